@@ -1,0 +1,70 @@
+//! `crepuscular export`: one frame's geometry in world space, one OBJ per object, plus a
+//! `scene.json` with camera, light, medium and the object list (for other renderers, e.g. a
+//! Mitsuba comparison).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+use crepuscular::image::write_atomic;
+use crepuscular::scene::builtin::resolve_scene;
+use crepuscular::scene::loaders::write_obj;
+use crepuscular::scene::{LightKind, Mesh, Phase};
+use serde_json::json;
+
+#[derive(Args)]
+pub struct ExportArgs {
+    /// Built-in scene name or scene file.
+    #[arg(long)]
+    pub scene: String,
+    /// Frame index whose object placements are exported.
+    #[arg(long, default_value_t = 0)]
+    pub frame: u32,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run(args: ExportArgs) -> anyhow::Result<()> {
+    let scene = resolve_scene(&args.scene)?;
+    if args.frame >= scene.timeline.frames {
+        anyhow::bail!("--frame {} is past the scene's last frame {}", args.frame, scene.timeline.frames - 1);
+    }
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let mut objects = Vec::new();
+    for (i, o) in scene.objects.iter().enumerate() {
+        let m = scene.world_from_object(i, args.frame);
+        let world = Mesh { positions: o.mesh.positions.iter().map(|p| m.transform_point3(*p)).collect(), triangles: o.mesh.triangles.clone() };
+        let file = format!("{:02}_{}.obj", i, o.name.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_"));
+        let mut bytes = Vec::new();
+        write_obj(&world, &mut bytes)?;
+        write_atomic(&args.out.join(&file), &bytes)?;
+        objects.push(json!({
+            "name": o.name, "file": file, "albedo": o.albedo.to_array(),
+            "casts_shadows": o.casts_shadows, "triangles": o.mesh.triangles.len(),
+        }));
+    }
+    let light = &scene.light;
+    let light_json = match &light.kind {
+        LightKind::Point => json!({"kind": "point", "position": light.position.to_array(), "intensity": light.intensity.to_array()}),
+        LightKind::Spot { target, cutoff_deg } => json!({
+            "kind": "spot", "position": light.position.to_array(), "target": target.to_array(),
+            "cutoff_deg": cutoff_deg, "intensity": light.intensity.to_array(),
+        }),
+    };
+    let phase = match scene.medium.phase {
+        Phase::Isotropic => json!("isotropic"),
+        Phase::HenyeyGreenstein(g) => json!({"henyey_greenstein": g}),
+    };
+    let doc = json!({
+        "scene": scene.name, "frame": args.frame, "time_s": scene.time(args.frame),
+        "camera": {"position": scene.camera.position.to_array(), "target": scene.camera.target.to_array(),
+                   "up": [0.0, 1.0, 0.0], "fov_y_deg": scene.camera.fov_y_deg, "size": scene.camera.size},
+        "light": light_json,
+        "medium": {"sigma_a": scene.medium.sigma_a.to_array(), "sigma_s": scene.medium.sigma_s.to_array(), "phase": phase},
+        "objects": objects,
+    });
+    write_atomic(&args.out.join("scene.json"), serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    eprintln!("exported {} objects of {} frame {} to {}", scene.objects.len(), scene.name, args.frame, args.out.display());
+    Ok(())
+}

@@ -1,0 +1,39 @@
+//! `crepuscular`: headless renderer of volumetric shadows. Parses the command line and hands
+//! over to one module per subcommand.
+
+mod export;
+mod render;
+mod scenes;
+
+use clap::{Parser, Subcommand};
+
+/// Real-time volumetric shadows (god rays) in participating media, on any wgpu adapter.
+#[derive(Parser)]
+#[command(name = "crepuscular", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render an animation to PNG frames (and optionally linear PFM) with per-frame statistics.
+    Render(render::RenderArgs),
+    /// List the built-in scenes.
+    Scenes,
+    /// Write one frame's geometry as world-space OBJ files plus scene.json.
+    Export(export::ExportArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command.unwrap_or(Command::Render(render::RenderArgs::default())) {
+        Command::Render(args) => render::run(args),
+        Command::Scenes => scenes::run(),
+        Command::Export(args) => export::run(args),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}

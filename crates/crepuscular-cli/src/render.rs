@@ -1,0 +1,200 @@
+//! `crepuscular render`: renders a scene's animation headless into a directory of frames and a
+//! `stats.json` (keys of DESIGN §6: a `frames` array with `index`, `full`, `coverage`,
+//! `frame_ms`, plus `true_change`, the fraction of pixels whose `Lsctr` changed since the
+//! previous frame).
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+use clap::{Args, ValueEnum};
+use crepuscular::gpu::context::ContextOptions;
+use crepuscular::gpu::GpuContext;
+use crepuscular::image::{write_atomic, write_pfm, write_png};
+use crepuscular::renderer::{Method, Renderer};
+use crepuscular::scene::builtin::{resolve_scene, DEFAULT_SCENE};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+/// Default image size: keeps the default run (dragon, all frames) under a minute on lavapipe
+/// with two cores.
+pub const DEFAULT_SIZE: [u32; 2] = [480, 270];
+
+#[derive(Clone, Copy, ValueEnum, Default)]
+pub enum MethodArg {
+    /// Ray march every pixel over [0, ds].
+    #[default]
+    Naive,
+}
+
+#[derive(Args, Default)]
+pub struct RenderArgs {
+    /// Built-in scene name (see `crepuscular scenes`) or path to a scene TOML file.
+    #[arg(long, default_value = DEFAULT_SCENE)]
+    pub scene: Option<String>,
+    /// How in-scattering is computed.
+    #[arg(long, value_enum, default_value = "naive")]
+    pub method: MethodArg,
+    /// Number of frames (default: the scene's timeline from --start on).
+    #[arg(long)]
+    pub frames: Option<u32>,
+    /// First frame index to render (default 0).
+    #[arg(long, default_value_t = 0)]
+    pub start: u32,
+    /// Image size WIDTHxHEIGHT (default 480x270; the scene's own size with --size scene).
+    #[arg(long)]
+    pub size: Option<String>,
+    /// Output directory (default ./out/<scene name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write linear float images: frame_NNNN.pfm (radiance) and lsctr_NNNN.pfm (in-scattering alone).
+    #[arg(long)]
+    pub hdr: bool,
+}
+
+#[derive(Serialize)]
+struct FrameStats {
+    index: u32,
+    full: bool,
+    coverage: f64,
+    frame_ms: f64,
+    true_change: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct Stats<'a> {
+    scene: &'a str,
+    method: &'a str,
+    size: [u32; 2],
+    adapter: &'a crepuscular::gpu::AdapterSummary,
+    triangles: usize,
+    frame_ms_median: f64,
+    frame_ms_p95: f64,
+    true_change_mean: Option<f64>,
+    frames: Vec<FrameStats>,
+}
+
+/// Parses `WxH`.
+pub fn parse_size(s: &str) -> anyhow::Result<[u32; 2]> {
+    let (w, h) = s.split_once(['x', 'X']).with_context(|| format!("--size must look like 640x360, got `{s}`"))?;
+    let w: u32 = w.trim().parse().with_context(|| format!("--size width `{w}` is not a number"))?;
+    let h: u32 = h.trim().parse().with_context(|| format!("--size height `{h}` is not a number"))?;
+    if !(1..=16384).contains(&w) || !(1..=16384).contains(&h) {
+        bail!("--size {w}x{h}: each side must be in 1..=16384");
+    }
+    Ok([w, h])
+}
+
+/// Median and 95th percentile (nearest rank).
+pub fn median_p95(values: &[f64]) -> (f64, f64) {
+    if values.is_empty() {
+        return (0.0, 0.0);
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let rank = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1];
+    (rank(0.5), rank(0.95))
+}
+
+pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    let scene_name = args.scene.clone().unwrap_or_else(|| DEFAULT_SCENE.to_string());
+    let scene = resolve_scene(&scene_name)?;
+    let size = match args.size.as_deref() {
+        None => DEFAULT_SIZE,
+        Some("scene") => scene.camera.size,
+        Some(s) => parse_size(s)?,
+    };
+    let frames = args.frames.unwrap_or(scene.timeline.frames.saturating_sub(args.start));
+    if frames == 0 {
+        bail!("--frames must be at least 1 (the scene has {} frames; --start {})", scene.timeline.frames, args.start);
+    }
+    let method = match args.method {
+        MethodArg::Naive => Method::Naive,
+    };
+    let ctx = GpuContext::new(ContextOptions::default())?;
+    let mut renderer = Renderer::new(&ctx, &scene, size)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+
+    eprintln!(
+        "rendering {} ({} triangles) {}x{}, {} frames, method {} on {} ({})",
+        scene.name,
+        scene.triangle_count(),
+        size[0],
+        size[1],
+        frames,
+        method.name(),
+        ctx.adapter.name,
+        ctx.adapter.backend
+    );
+    let bar = ProgressBar::new(frames as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} frames  {elapsed_precise} (eta {eta})  {msg}")
+            .expect("static progress template"),
+    );
+    let mut stats = Vec::with_capacity(frames as usize);
+    let mut previous: Option<Vec<[f32; 3]>> = None;
+    for index in args.start..args.start + frames {
+        let timing = renderer.render(&ctx, &scene, index)?;
+        let lsctr = renderer.read_lsctr(&ctx)?;
+        let true_change = previous.as_ref().map(|p| {
+            let changed = p.iter().zip(&lsctr).filter(|(a, b)| a.map(f32::to_bits) != b.map(f32::to_bits)).count();
+            changed as f64 / lsctr.len() as f64
+        });
+        let ldr = renderer.read_ldr(&ctx)?;
+        write_png(&out.join(format!("frame_{index:04}.png")), size[0], size[1], &ldr)?;
+        if args.hdr {
+            write_pfm(&out.join(format!("frame_{index:04}.pfm")), size[0], size[1], &renderer.read_radiance(&ctx)?)?;
+            write_pfm(&out.join(format!("lsctr_{index:04}.pfm")), size[0], size[1], &lsctr)?;
+        }
+        previous = Some(lsctr);
+        bar.set_message(format!("{:.1} ms/frame", timing.frame_ms));
+        bar.inc(1);
+        stats.push(FrameStats { index, full: true, coverage: 1.0, frame_ms: timing.frame_ms, true_change });
+    }
+    bar.finish();
+    let times: Vec<f64> = stats.iter().map(|f| f.frame_ms).collect();
+    let (frame_ms_median, frame_ms_p95) = median_p95(&times);
+    let changes: Vec<f64> = stats.iter().filter_map(|f| f.true_change).collect();
+    let true_change_mean = (!changes.is_empty()).then(|| changes.iter().sum::<f64>() / changes.len() as f64);
+    let summary = Stats {
+        scene: &scene.name,
+        method: method.name(),
+        size,
+        adapter: &ctx.adapter,
+        triangles: scene.triangle_count(),
+        frame_ms_median,
+        frame_ms_p95,
+        true_change_mean,
+        frames: stats,
+    };
+    let json = serde_json::to_string_pretty(&summary)?;
+    write_atomic(&out.join("stats.json"), json.as_bytes())?;
+    eprintln!(
+        "wrote {} frames to {} (median {:.1} ms/frame{})",
+        frames,
+        out.display(),
+        frame_ms_median,
+        true_change_mean.map(|c| format!(", mean true change {:.1} %", c * 100.0)).unwrap_or_default()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_and_reject() {
+        assert_eq!(parse_size("640x360").unwrap(), [640, 360]);
+        assert!(parse_size("640").is_err());
+        assert!(parse_size("0x10").is_err());
+        assert!(parse_size("axb").is_err());
+    }
+
+    #[test]
+    fn median_and_p95_by_nearest_rank() {
+        let v: Vec<f64> = (1..=20).map(f64::from).collect();
+        // Nearest rank: ceil(0.5·20) = 10th value, ceil(0.95·20) = 19th value.
+        assert_eq!(median_p95(&v), (10.0, 19.0));
+    }
+}

@@ -1,0 +1,6 @@
+//! Headless wgpu: device creation, error capture, read-back of textures.
+
+pub mod context;
+pub mod readback;
+
+pub use context::{AdapterSummary, GpuContext};

@@ -1,0 +1,57 @@
+//! Copying textures back to the CPU, with the 256-byte row alignment wgpu requires.
+
+use crate::error::{Error, Result};
+use crate::gpu::GpuContext;
+
+/// Reads a whole 2D `Rgba32Float` texture (layer 0, mip 0) as RGBA `f32`, row-major, no padding.
+pub fn read_rgba32f(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<Vec<[f32; 4]>> {
+    let bytes = read_texture(ctx, texture, 16)?;
+    Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&bytes).to_vec())
+}
+
+/// Reads a whole 2D `Rgba8Unorm` texture as RGBA bytes.
+pub fn read_rgba8(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<Vec<[u8; 4]>> {
+    let bytes = read_texture(ctx, texture, 4)?;
+    Ok(bytemuck::cast_slice::<u8, [u8; 4]>(&bytes).to_vec())
+}
+
+/// Reads layer 0, mip 0 of `texture` whose texels are `texel_bytes` wide; returns tightly packed rows.
+pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture, texel_bytes: u32) -> Result<Vec<u8>> {
+    let (w, h) = (texture.width(), texture.height());
+    let row = w * texel_bytes;
+    let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: padded as u64 * h as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+    encoder.copy_texture_to_buffer(
+        texture.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(h) },
+        },
+        wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+    );
+    ctx.queue.submit([encoder.finish()]);
+    let slice = buffer.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.wait_idle()?;
+    rx.recv()
+        .map_err(|e| Error::Device(format!("read-back channel: {e}")))?
+        .map_err(|e| Error::Device(format!("mapping the read-back buffer: {e}")))?;
+    let data = slice.get_mapped_range().map_err(|e| Error::Device(format!("read-back buffer: {e:?}")))?;
+    let mut out = Vec::with_capacity((row * h) as usize);
+    for y in 0..h as usize {
+        let start = y * padded as usize;
+        out.extend_from_slice(&data[start..start + row as usize]);
+    }
+    drop(data);
+    buffer.unmap();
+    Ok(out)
+}

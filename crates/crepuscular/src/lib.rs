@@ -1,0 +1,27 @@
+//! # crepuscular
+//!
+//! Real-time volumetric shadows ("god rays") in a homogeneous single-scattering medium, on the
+//! GPU through wgpu, after H.-Y. Lin, *Temporally Adaptive Sampling for Volumetric Shadow
+//! Algorithms* (NCTU), which builds on C. Wyman and S. Ramsey, *Interactive Volumetric Shadows
+//! in Participating Media with Single-Scattering* (IEEE RT 2008) and B. Sun, R. Ramamoorthi,
+//! S. Narasimhan, S. Nayar, *A Practical Analytic Single Scattering Model for Real Time
+//! Rendering* (SIGGRAPH 2005).
+//!
+//! The frame (see [`renderer`]): animate → shadow map → surface pass (`ds`, `Ls`) →
+//! scattering (`Lsctr`, Eq. 1 of the thesis) → composite `Ls·e^{−σt·ds} + Lsctr` → tone map.
+//!
+//! - [`scene`]: the scene model, TOML scene files, mesh loaders, built-in scenes.
+//! - [`physics`]: the CPU f64 reference integrator (ground truth for tests).
+//! - [`gpu`]: headless wgpu context and read-back helpers.
+//! - [`passes`]: one module per GPU pass.
+//! - [`image`]: PNG and PFM output.
+
+pub mod error;
+pub mod gpu;
+pub mod image;
+pub mod passes;
+pub mod physics;
+pub mod renderer;
+pub mod scene;
+
+pub use error::{Error, Result};

@@ -1,0 +1,204 @@
+//! The per-frame uniform shared by every pass after the shadow map, and its bind group
+//! (group 0: the uniform, the shadow map, the comparison sampler).
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3, Vec4};
+
+use crate::scene::{LightKind, Phase, Scene};
+
+/// Mirrored in `common.wgsl` as `FrameUniform`; field comments there.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub struct FrameUniform {
+    /// Clip from world (camera).
+    pub clip_from_world: [[f32; 4]; 4],
+    /// World from clip (camera ray reconstruction).
+    pub world_from_clip: [[f32; 4]; 4],
+    /// Eye position.
+    pub eye: [f32; 4],
+    /// Light position; w: 0 point, 1 spot.
+    pub light_position: [f32; 4],
+    /// Radiant intensity I0 (W/sr).
+    pub light_intensity: [f32; 4],
+    /// Spot axis; w: cos(cutoff).
+    pub spot_axis: [f32; 4],
+    /// σs (1/m).
+    pub sigma_s: [f32; 4],
+    /// σt (1/m).
+    pub sigma_t: [f32; 4],
+    /// x: HG g; y: 1 for HG.
+    pub phase: [f32; 4],
+    /// Width, height, 1/width, 1/height.
+    pub size: [f32; 4],
+    /// March step (m), max samples, exposure.
+    pub march: [f32; 4],
+    /// Faces, texels per side, texel angle, normal offset in texels.
+    pub shadow: [f32; 4],
+    /// Clip from world of each shadow-map face.
+    pub light_clip_from_world: [[[f32; 4]; 4]; 6],
+}
+
+/// Near plane of the camera and of the light's shadow-map projections (m).
+pub const NEAR: f32 = 0.02;
+/// Surface normal offset of the shadow lookup, in shadow-map texels (against acne).
+pub const NORMAL_OFFSET_TEXELS: f32 = 1.5;
+
+/// Far plane that encloses the whole scene seen from `from`.
+pub fn far_plane(scene: &Scene, frame: u32, from: Vec3) -> f32 {
+    let mut far: f32 = 1.0;
+    for (i, o) in scene.objects.iter().enumerate() {
+        let m = scene.world_from_object(i, frame);
+        let (lo, hi) = o.mesh.bounds();
+        for k in 0..8 {
+            let c = Vec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            );
+            far = far.max(m.transform_point3(c).distance(from));
+        }
+    }
+    far * 1.05 + 1.0
+}
+
+/// Clip-from-world matrices of the shadow-map faces (1 for a spot light, 6 for a point light)
+/// and the texel angle (tangent units per texel at unit distance).
+pub fn light_faces(scene: &Scene, frame: u32) -> (Vec<Mat4>, f32) {
+    let light = &scene.light;
+    let far = far_plane(scene, frame, light.position);
+    match &light.kind {
+        LightKind::Spot { target, cutoff_deg } => {
+            let axis = (*target - light.position).normalize();
+            let up = if axis.cross(Vec3::Y).length() < 1e-3 { Vec3::Z } else { Vec3::Y };
+            let view = Mat4::look_at_rh(light.position, light.position + axis, up);
+            let proj = Mat4::perspective_rh(2.0 * cutoff_deg.to_radians(), 1.0, NEAR, far);
+            (vec![proj * view], 2.0 * cutoff_deg.to_radians().tan() / light.shadow_map_size as f32)
+        }
+        LightKind::Point => {
+            let proj = Mat4::perspective_rh(std::f32::consts::FRAC_PI_2, 1.0, NEAR, far);
+            let dirs = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z];
+            let faces = dirs
+                .iter()
+                .map(|d| {
+                    let up = if d.y.abs() > 0.5 { Vec3::Z } else { Vec3::Y };
+                    proj * Mat4::look_at_rh(light.position, light.position + *d, up)
+                })
+                .collect();
+            (faces, 2.0 / light.shadow_map_size as f32)
+        }
+    }
+}
+
+impl FrameUniform {
+    /// The uniform of `frame` at image size `size`.
+    pub fn new(scene: &Scene, frame: u32, size: [u32; 2]) -> Self {
+        let cam = &scene.camera;
+        let camera = crate::scene::Camera { size, ..cam.clone() };
+        let far = far_plane(scene, frame, cam.position);
+        let clip_from_world = camera.clip_from_view(NEAR, far) * camera.view_from_world();
+        let (faces, texel_angle) = light_faces(scene, frame);
+        let mut light_clip_from_world = [[[0.0; 4]; 4]; 6];
+        for (k, f) in faces.iter().enumerate() {
+            light_clip_from_world[k] = f.to_cols_array_2d();
+        }
+        let light = &scene.light;
+        let (kind, axis, cos_cutoff) = match &light.kind {
+            LightKind::Point => (0.0, Vec3::Z, -1.0),
+            LightKind::Spot { target, cutoff_deg } => (1.0, (*target - light.position).normalize(), cutoff_deg.to_radians().cos()),
+        };
+        let phase = match scene.medium.phase {
+            Phase::Isotropic => [0.0, 0.0, 0.0, 0.0],
+            Phase::HenyeyGreenstein(g) => [g, 1.0, 0.0, 0.0],
+        };
+        let v4 = |v: Vec3, w: f32| Vec4::from((v, w)).to_array();
+        Self {
+            clip_from_world: clip_from_world.to_cols_array_2d(),
+            world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
+            eye: v4(cam.position, 1.0),
+            light_position: v4(light.position, kind),
+            light_intensity: v4(light.intensity, 0.0),
+            spot_axis: v4(axis, cos_cutoff),
+            sigma_s: v4(scene.medium.sigma_s, 0.0),
+            sigma_t: v4(scene.medium.sigma_t(), 0.0),
+            phase,
+            size: [size[0] as f32, size[1] as f32, 1.0 / size[0] as f32, 1.0 / size[1] as f32],
+            march: [scene.render.march_step, scene.render.max_samples as f32, scene.render.exposure, 0.0],
+            shadow: [faces.len() as f32, light.shadow_map_size as f32, texel_angle, NORMAL_OFFSET_TEXELS],
+            light_clip_from_world,
+        }
+    }
+}
+
+/// The frame uniform buffer and the group-0 layout every pass after the shadow map binds.
+pub struct FrameResources {
+    /// The uniform buffer.
+    pub buffer: wgpu::Buffer,
+    /// Group 0 layout: uniform, shadow map (depth 2D array), comparison sampler.
+    pub layout: wgpu::BindGroupLayout,
+    /// Group 0 bind group.
+    pub bind_group: wgpu::BindGroup,
+}
+
+impl FrameResources {
+    /// Creates the buffer and binds `shadow_map` (a depth 2D-array view).
+    pub fn new(device: &wgpu::Device, shadow_map: &wgpu::TextureView) -> Self {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame uniform"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame layout"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: all,
+                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: all,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: all,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+            ],
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow comparison sampler"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame bind group"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(shadow_map) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
+            ],
+        });
+        Self { buffer, layout, bind_group }
+    }
+
+    /// Uploads this frame's uniform.
+    pub fn update(&self, queue: &wgpu::Queue, uniform: &FrameUniform) {
+        queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(uniform));
+    }
+}

@@ -1,0 +1,57 @@
+//! The GPU passes, one module each, in frame order (see [`crate::renderer`] for the sequence):
+//!
+//! 1. [`shadow_map`]: depth of the shadow casters from the light (spot: one perspective map;
+//!    point: six 90° faces).
+//! 2. [`surface`]: per pixel the distance `ds` to the visible surface and its direct light `Ls`.
+//! 3. [`scatter_naive`]: in-scattered radiance `Lsctr` by ray marching Eq. (1) over `[0, ds]`.
+//! 4. [`composite`]: `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding.
+//!
+//! Shared pieces: [`frame`] (the per-frame uniform and its bind group, used by every pass after
+//! the shadow map) and [`geometry`] (the scene's meshes and per-object uniforms on the GPU).
+//! Each pass's WGSL lives in `src/shaders/`, with `common.wgsl` prepended by [`shader_source`].
+
+pub mod composite;
+pub mod compute;
+pub mod frame;
+pub mod geometry;
+pub mod scatter_naive;
+pub mod shadow_map;
+pub mod surface;
+
+/// WGSL shared by all passes after the shadow map (frame uniform, visibility, phase, jitter).
+pub const COMMON_WGSL: &str = include_str!("../shaders/common.wgsl");
+
+/// Every shader of the crate: `(name, full source)`, for the naga validation test and for
+/// building pipelines.
+pub fn all_shaders() -> Vec<(&'static str, String)> {
+    vec![
+        ("shadow_map", include_str!("../shaders/shadow_map.wgsl").to_string()),
+        ("surface", shader_source(include_str!("../shaders/surface.wgsl"))),
+        ("scatter_naive", shader_source(include_str!("../shaders/scatter_naive.wgsl"))),
+        ("composite", shader_source(include_str!("../shaders/composite.wgsl"))),
+    ]
+}
+
+/// A pass's WGSL with the common prelude prepended.
+pub fn shader_source(pass: &str) -> String {
+    format!("{COMMON_WGSL}\n{pass}")
+}
+
+/// Creates a shader module from WGSL source.
+pub(crate) fn shader_module(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(label), source: wgpu::ShaderSource::Wgsl(source.into()) })
+}
+
+#[cfg(test)]
+mod tests {
+    /// Every shader parses and validates with naga, without a GPU.
+    #[test]
+    fn shaders_validate_with_naga() {
+        for (name, src) in super::all_shaders() {
+            let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
+            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
+                .validate(&module)
+                .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        }
+    }
+}

@@ -1,0 +1,424 @@
+//! Mesh file loaders: OBJ, PLY (also gzipped), STL and glTF 2.0 (`.gltf` and `.glb`).
+//!
+//! [`load_mesh`] picks the format from the file extension (case-insensitive), parses the file
+//! into a [`Mesh`], welds it by position ([`Mesh::weld`]) and rejects meshes without triangles.
+//! Only geometry is read: positions and triangles. Normals, texture coordinates, colours and
+//! materials are ignored, since shadow casting needs none of them.
+//!
+//! Every loader treats the file as untrusted: sizes and indices read from it are checked before
+//! use (checked arithmetic, no unchecked slicing), so malformed input gives an
+//! [`Error::Input`] naming the file, a location (`line 12`, `byte 84`, `accessor 2`) and
+//! what is wrong, never a panic.
+
+use std::path::Path;
+
+use glam::Vec3;
+
+use crate::error::{Error, Result};
+use crate::scene::mesh::Mesh;
+
+mod gltf;
+mod obj;
+mod ply;
+mod stl;
+
+pub use obj::write_obj;
+
+/// The extensions [`load_mesh`] understands, for error messages and help texts.
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[".obj", ".ply", ".ply.gz", ".stl", ".gltf", ".glb"];
+
+/// Upper bound on vertices and triangles of one loaded mesh. Far above anything the renderer
+/// can draw interactively; it stops a small file that instances a mesh many times (glTF) from
+/// exhausting memory, and keeps every vertex index within `u32`.
+pub(crate) const MAX_ELEMENTS: usize = 1 << 28;
+
+/// Mesh file formats, chosen by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Obj,
+    Ply,
+    PlyGz,
+    Stl,
+    Gltf,
+    Glb,
+}
+
+impl Format {
+    fn from_path(path: &Path) -> Option<Format> {
+        let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
+        // `.ply.gz` first: its last extension alone (`.gz`) says nothing about the content.
+        [
+            (".ply.gz", Format::PlyGz),
+            (".obj", Format::Obj),
+            (".ply", Format::Ply),
+            (".stl", Format::Stl),
+            (".gltf", Format::Gltf),
+            (".glb", Format::Glb),
+        ]
+        .into_iter()
+        .find(|(ext, _)| name.ends_with(ext))
+        .map(|(_, format)| format)
+    }
+}
+
+/// Loads a triangle mesh from an OBJ, PLY, gzipped PLY, STL, glTF or GLB file.
+///
+/// The format follows from the extension (case-insensitive). The result is welded by position
+/// and has at least one triangle; any problem with the file is an [`Error::Input`] that names
+/// the file and, where possible, the line, byte or glTF object at fault.
+pub fn load_mesh(path: &Path) -> Result<Mesh> {
+    // Check the extension before reading, so a wrong file type is reported as such.
+    format_of(path)?;
+    let bytes = std::fs::read(path).map_err(|e| Error::input(path, None, format!("cannot read the file: {e}")))?;
+    load_mesh_from_bytes(path, &bytes)
+}
+
+/// Parses a mesh file already in memory. `path` chooses the format (by extension), names the
+/// file in errors and, for `.gltf`, is where external buffers are looked up relative to.
+/// Otherwise identical to [`load_mesh`].
+pub fn load_mesh_from_bytes(path: &Path, bytes: &[u8]) -> Result<Mesh> {
+    let mut mesh = match format_of(path)? {
+        Format::Obj => obj::parse(path, bytes)?,
+        Format::Ply => ply::parse(path, bytes, false)?,
+        Format::PlyGz => {
+            let bytes = gunzip(path, bytes)?;
+            ply::parse(path, &bytes, true)?
+        }
+        Format::Stl => stl::parse(path, bytes)?,
+        Format::Gltf => gltf::parse(path, bytes, false)?,
+        Format::Glb => gltf::parse(path, bytes, true)?,
+    };
+    mesh.weld();
+    if mesh.triangles.is_empty() {
+        return Err(Error::input(
+            path,
+            None,
+            "no triangles (the file has none, or all are degenerate: two corners at the same position)",
+        ));
+    }
+    Ok(mesh)
+}
+
+fn format_of(path: &Path) -> Result<Format> {
+    Format::from_path(path).ok_or_else(|| {
+        Error::input(
+            path,
+            None,
+            format!("unsupported mesh file extension; supported are {}", SUPPORTED_EXTENSIONS.join(", ")),
+        )
+    })
+}
+
+fn gunzip(path: &Path, bytes: &[u8]) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let mut out = Vec::new();
+    flate2::read::GzDecoder::new(bytes)
+        .read_to_end(&mut out)
+        .map_err(|e| Error::input(path, None, format!("cannot decompress gzip data: {e}")))?;
+    Ok(out)
+}
+
+/// Whether all three coordinates are finite (neither NaN nor infinite).
+pub(crate) fn is_finite(p: Vec3) -> bool {
+    p.x.is_finite() && p.y.is_finite() && p.z.is_finite()
+}
+
+/// Appends the fan triangulation `(c0, ci, ci+1)` of a convex polygon's corner indices.
+/// The caller guarantees at least three corners.
+pub(crate) fn fan(corners: &[u32], triangles: &mut Vec<[u32; 3]>) {
+    if let Some((&first, rest)) = corners.split_first() {
+        triangles.extend(rest.windows(2).map(|w| [first, w[0], w[1]]));
+    }
+}
+
+/// Whitespace-separated tokens of a text, with 1-based line numbers.
+pub(crate) struct Tokens<'a> {
+    text: &'a str,
+    pos: usize,
+    line: usize,
+}
+
+impl<'a> Tokens<'a> {
+    pub(crate) fn new(text: &'a str) -> Self {
+        Tokens { text, pos: 0, line: 1 }
+    }
+
+    /// The line the next token would be read from (the current line at the end of the text).
+    pub(crate) fn line(&self) -> usize {
+        self.line
+    }
+
+    /// The next token and its line, or `None` at the end of the text.
+    pub(crate) fn next_token(&mut self) -> Option<(&'a str, usize)> {
+        let bytes = self.text.as_bytes();
+        while let Some(&b) = bytes.get(self.pos) {
+            if !b.is_ascii_whitespace() {
+                break;
+            }
+            if b == b'\n' {
+                self.line += 1;
+            }
+            self.pos += 1;
+        }
+        let start = self.pos;
+        while bytes.get(self.pos).is_some_and(|b| !b.is_ascii_whitespace()) {
+            self.pos += 1;
+        }
+        // Token boundaries are ASCII whitespace, hence char boundaries.
+        (self.pos > start).then(|| (&self.text[start..self.pos], self.line))
+    }
+
+    /// Skips the rest of the current line (up to and including its newline).
+    pub(crate) fn skip_line(&mut self) {
+        match self.text.as_bytes().get(self.pos..).and_then(|rest| rest.iter().position(|&b| b == b'\n')) {
+            Some(n) => {
+                self.pos += n + 1;
+                self.line += 1;
+            }
+            None => self.pos = self.text.len(),
+        }
+    }
+}
+
+/// Shared helpers for the loader tests: canonical triangle sets, temp dirs, small meshes.
+#[cfg(test)]
+pub(crate) mod test_util {
+    use std::path::PathBuf;
+
+    use glam::Vec3;
+
+    use crate::scene::mesh::Mesh;
+
+    /// The mesh's triangles as position triples, each rotated (keeping its cyclic order, hence
+    /// its orientation) to start at its lexicographically smallest corner, then sorted. Two
+    /// meshes with equal canonical lists have the same triangles, whatever their vertex order.
+    pub fn canonical(mesh: &Mesh) -> Vec<[[u32; 3]; 3]> {
+        let key = |p: Vec3| [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f32::to_bits);
+        let lex = |a: &Vec3, b: &Vec3| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)).then(a.z.total_cmp(&b.z));
+        let mut out: Vec<[[u32; 3]; 3]> = mesh
+            .triangle_positions()
+            .map(|t| {
+                let first = (0..3).min_by(|&i, &j| lex(&t[i], &t[j])).unwrap_or(0);
+                [0, 1, 2].map(|k| key(t[(first + k) % 3]))
+            })
+            .collect();
+        out.sort_unstable();
+        out
+    }
+
+    /// A fresh, empty directory under the system temp dir, unique to this process and `name`.
+    pub fn temp_dir(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("crepuscular-test-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("create temp dir");
+        dir
+    }
+
+    /// The shipped meshes folder.
+    pub fn assets() -> PathBuf {
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/meshes"))
+    }
+
+    /// A unit tetrahedron, outward CCW, for small format tests.
+    pub fn tetrahedron() -> Mesh {
+        Mesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z],
+            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        }
+    }
+
+    /// Signed volume (divergence theorem); positive for a closed mesh with outward winding.
+    pub fn signed_volume(mesh: &Mesh) -> f64 {
+        mesh.triangle_positions().map(|[a, b, c]| a.as_dvec3().dot(b.as_dvec3().cross(c.as_dvec3())) / 6.0).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_util::*;
+    use super::*;
+
+    #[test]
+    fn unknown_extension_names_supported_ones() {
+        let err = load_mesh_from_bytes(Path::new("model.fbx"), b"").unwrap_err().to_string();
+        // The message must name the file and list every supported extension.
+        assert!(err.contains("model.fbx"), "{err}");
+        for ext in SUPPORTED_EXTENSIONS {
+            assert!(err.contains(ext), "{err} lacks {ext}");
+        }
+    }
+
+    #[test]
+    fn extension_is_case_insensitive() {
+        // `.PLY.GZ` must be recognised as gzipped PLY, not as an unknown `.GZ`.
+        assert_eq!(Format::from_path(Path::new("a/B.PLY.GZ")), Some(Format::PlyGz));
+        assert_eq!(Format::from_path(Path::new("x.Obj")), Some(Format::Obj));
+        assert_eq!(Format::from_path(Path::new("x.GLB")), Some(Format::Glb));
+        assert_eq!(Format::from_path(Path::new("x.gz")), None);
+    }
+
+    #[test]
+    fn missing_file_is_an_error_naming_it() {
+        let err = load_mesh(Path::new("/nonexistent/dir/mesh.obj")).unwrap_err().to_string();
+        // A read failure names the file and says it could not be read.
+        assert!(err.contains("/nonexistent/dir/mesh.obj") && err.contains("cannot read"), "{err}");
+    }
+
+    #[test]
+    fn corrupt_gzip_is_an_error() {
+        let err = load_mesh_from_bytes(Path::new("d.ply.gz"), b"\x1f\x8b\x08garbage").unwrap_err().to_string();
+        // Bad gzip data is reported as such (before any PLY parsing).
+        assert!(err.contains("d.ply.gz") && err.contains("gzip"), "{err}");
+    }
+
+    /// Writes `mesh` in every format and variant into `dir`; returns the paths.
+    fn write_all_formats(mesh: &Mesh, dir: &Path, stem: &str) -> Vec<std::path::PathBuf> {
+        use std::io::Write;
+        let mut files = Vec::new();
+        let mut put = |name: String, bytes: &[u8]| {
+            let path = dir.join(name);
+            std::fs::write(&path, bytes).unwrap();
+            files.push(path);
+        };
+        put(format!("{stem}.obj"), obj::write_split_test_obj(mesh).as_bytes());
+        put(format!("{stem}-ascii.ply"), &ply::write_test_ply(mesh, "ascii"));
+        put(format!("{stem}-le.PLY"), &ply::write_test_ply(mesh, "binary_little_endian"));
+        put(format!("{stem}-be.ply"), &ply::write_test_ply(mesh, "binary_big_endian"));
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        gz.write_all(&ply::write_test_ply(mesh, "binary_little_endian")).unwrap();
+        put(format!("{stem}.ply.gz"), &gz.finish().unwrap());
+        put(format!("{stem}-ascii.stl"), stl::write_test_ascii(mesh).as_bytes());
+        put(format!("{stem}-binary.stl"), &stl::write_test_binary(mesh));
+        let bin_name = format!("{stem} buffer.bin");
+        let (json, bin) = gltf::write_test_gltf(mesh, gltf::TestLayout::External, &bin_name.replace(' ', "%20"));
+        std::fs::write(dir.join(&bin_name), bin).unwrap();
+        put(format!("{stem}-external.gltf"), &json);
+        put(format!("{stem}-embedded.gltf"), &gltf::write_test_gltf(mesh, gltf::TestLayout::DataUri, "").0);
+        put(format!("{stem}.glb"), &gltf::write_test_gltf(mesh, gltf::TestLayout::Glb, "").0);
+        files
+    }
+
+    #[test]
+    fn every_format_gives_the_same_triangles() {
+        let mut torus =
+            crate::scene::shapes::Shape::Torus { major_radius: 1.0, minor_radius: 0.3, segments: 24, sides: 12 }.mesh();
+        torus.weld();
+        let bunny = load_mesh(&assets().join("bunny_3k.obj")).unwrap();
+        let dir = temp_dir("all-formats");
+        for (stem, mesh) in [("torus", &torus), ("bunny", &bunny)] {
+            let expected = canonical(mesh);
+            let files = write_all_formats(mesh, &dir, stem);
+            // Ten variants: split OBJ, PLY x3, PLY.gz, STL x2, glTF x2, GLB.
+            assert_eq!(files.len(), 10);
+            for file in files {
+                let loaded = load_mesh(&file).unwrap_or_else(|e| panic!("{e}"));
+                // Every writer stores the exact f32 bits (shortest round-trip decimals or raw
+                // binary), and welding is by exact position, so the triangle sets (orientation
+                // included) must be identical, not merely close.
+                assert_eq!(canonical(&loaded), expected, "{}", file.display());
+                // Welding restores full sharing, even from split OBJ corners and STL.
+                assert_eq!(loaded.positions.len(), mesh.positions.len(), "{}", file.display());
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn shipped_meshes_load_with_expected_counts() {
+        // (file, vertices, triangles) after welding, measured; see the notes per file.
+        let cases = [
+            // File: 1,839 v / 3,674 t; welding changes nothing (all distinct, all used).
+            ("bunny_3k.obj", 1_839, 3_674),
+            ("bunny_75k.obj", 37_706, 75_408),
+            ("armadillo_52k.obj", 26_002, 52_000),
+            ("knot_genus1_4k.obj", 2_080, 4_160),
+            // Non-manifold with 1,254 duplicate faces: welding keeps duplicates (they are not
+            // degenerate), so the count is the file's.
+            ("dragon_vrip_res3.ply.gz", 22_998, 47_794),
+            ("dragon_vrip_res4.ply.gz", 5_205, 11_102),
+        ];
+        for (name, vertices, triangles) in cases {
+            let mesh = load_mesh(&assets().join(name)).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!((mesh.positions.len(), mesh.triangles.len()), (vertices, triangles), "{name}");
+        }
+    }
+
+    #[test]
+    fn every_format_rejects_empty_and_garbage_without_panicking() {
+        for ext in SUPPORTED_EXTENSIONS {
+            let path = std::path::PathBuf::from(format!("empty{ext}"));
+            let msg = load_mesh_from_bytes(&path, b"").unwrap_err().to_string();
+            // An empty file is an error naming the file, whatever the format.
+            assert!(msg.contains(&format!("empty{ext}")), "{msg}");
+            // Arbitrary bytes (a deterministic pseudo-random stream) must fail cleanly too.
+            let mut x = 0x2545_f491_4f6c_dd1du64;
+            let noise: Vec<u8> = (0..4096)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    (x >> 24) as u8
+                })
+                .collect();
+            for len in [1, 3, 12, 84, 85, 100, 1000, 4096] {
+                let _ = load_mesh_from_bytes(&path, &noise[..len]);
+            }
+        }
+    }
+
+    #[test]
+    fn random_corruption_never_panics() {
+        // Deterministic xorshift, so a failure is reproducible.
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut mesh = crate::scene::shapes::Shape::Box { size: glam::Vec3::ONE }.mesh();
+        mesh.weld();
+        let files: Vec<(&str, Vec<u8>)> = vec![
+            ("f.obj", obj::write_split_test_obj(&mesh).into_bytes()),
+            ("f.ply", ply::write_test_ply(&mesh, "ascii")),
+            ("f.ply", ply::write_test_ply(&mesh, "binary_little_endian")),
+            ("f.ply", ply::write_test_ply(&mesh, "binary_big_endian")),
+            ("f.stl", stl::write_test_ascii(&mesh).into_bytes()),
+            ("f.stl", stl::write_test_binary(&mesh)),
+            ("f.gltf", gltf::write_test_gltf(&mesh, gltf::TestLayout::DataUri, "").0),
+            ("f.glb", gltf::write_test_gltf(&mesh, gltf::TestLayout::Glb, "").0),
+        ];
+        // Bytes that tend to matter: digits, separators, signs, extreme binary values.
+        let interesting = [b'0', b'9', b'-', b' ', b'\n', b'/', b'"', b'{', b'e', 0x00, 0x7f, 0x80, 0xff];
+        for (name, good) in &files {
+            for _ in 0..1500 {
+                let mut bytes = good.clone();
+                for _ in 0..1 + next() % 3 {
+                    let at = (next() % bytes.len() as u64) as usize;
+                    let r = next();
+                    bytes[at] = if r % 2 == 0 {
+                        interesting[(r / 2 % interesting.len() as u64) as usize]
+                    } else {
+                        (r >> 8) as u8
+                    };
+                }
+                // Ok or Err are both fine; a panic fails the test. Errors must name the file.
+                if let Err(e) = load_mesh_from_bytes(Path::new(name), &bytes) {
+                    assert!(e.to_string().contains(name), "{e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn tokens_track_lines() {
+        let mut t = Tokens::new("a b\n\n  c # x\nd");
+        // Tokens come with the 1-based line they start on; blank lines count.
+        assert_eq!(t.next_token(), Some(("a", 1)));
+        t.skip_line();
+        assert_eq!(t.next_token(), Some(("c", 3)));
+        t.skip_line();
+        assert_eq!(t.next_token(), Some(("d", 4)));
+        assert_eq!(t.next_token(), None);
+    }
+}

@@ -1,0 +1,217 @@
+//! Wavefront OBJ: reading positions and faces, and writing a mesh back out.
+//!
+//! Read: `v x y z [w]` (extra numbers after `z`, a weight or the common `r g b` colour
+//! extension, are checked to be numbers and ignored) and `f` with corners `i`, `i/t`, `i//n` or
+//! `i/t/n`. Indices are 1-based; negative indices count back from the latest vertex (`-1` is the
+//! last one defined so far). Polygons are fan-triangulated (OBJ polygons are meant to be
+//! convex and planar). Everything else (`vn`, `vt`, `g`, `o`, `s`, `usemtl`, `mtllib`, lines,
+//! comments, unknown statements) is ignored; `\` line continuations are not supported.
+//! Errors carry the line number.
+
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::{fan, is_finite, MAX_ELEMENTS};
+use crate::error::{Error, Result};
+use crate::scene::mesh::Mesh;
+
+/// Parses OBJ text (bytes; invalid UTF-8 is tolerated in the statements we ignore).
+pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<Mesh> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut mesh = Mesh::default();
+    let mut corners: Vec<u32> = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let err = |message: String| Error::input(path, Some(format!("line {}", n + 1)), message);
+        let mut words = line.split_ascii_whitespace();
+        match words.next() {
+            Some("v") => {
+                let mut coord = [0.0f32; 3];
+                for (axis, c) in coord.iter_mut().enumerate() {
+                    let word = words.next().ok_or_else(|| err(format!("vertex has {axis} coordinates, needs 3")))?;
+                    *c = parse_number(word).ok_or_else(|| err(format!("bad number `{word}` in vertex")))?;
+                }
+                for word in words {
+                    parse_number(word).ok_or_else(|| err(format!("bad number `{word}` in vertex")))?;
+                }
+                let p = Vec3::from(coord);
+                if !is_finite(p) {
+                    return Err(err(format!("vertex coordinate is not finite: {} {} {}", p.x, p.y, p.z)));
+                }
+                if mesh.positions.len() >= MAX_ELEMENTS {
+                    return Err(err(format!("more than {MAX_ELEMENTS} vertices")));
+                }
+                mesh.positions.push(p);
+            }
+            Some("f") => {
+                corners.clear();
+                for word in words {
+                    corners.push(resolve_index(word, mesh.positions.len()).map_err(&err)?);
+                }
+                if corners.len() < 3 {
+                    return Err(err(format!("face has {} vertices, needs at least 3", corners.len())));
+                }
+                if mesh.triangles.len() + corners.len() - 2 > MAX_ELEMENTS {
+                    return Err(err(format!("more than {MAX_ELEMENTS} triangles")));
+                }
+                fan(&corners, &mut mesh.triangles);
+            }
+            _ => {}
+        }
+    }
+    Ok(mesh)
+}
+
+/// A finite-or-not `f32` (finiteness is checked by the caller so it can say so).
+fn parse_number(word: &str) -> Option<f32> {
+    word.parse::<f32>().ok()
+}
+
+/// The 0-based vertex index of a face corner `i[/t[/n]]`, given `count` vertices so far.
+fn resolve_index(word: &str, count: usize) -> std::result::Result<u32, String> {
+    let index = word.split('/').next().unwrap_or(word);
+    let i: i64 = index.parse().map_err(|_| format!("bad vertex index `{word}` in face"))?;
+    let resolved = match i {
+        0 => return Err("vertex index 0 in face (OBJ indices start at 1)".into()),
+        // 1-based from the first vertex.
+        i if i > 0 => i - 1,
+        // Relative: -1 is the latest vertex.
+        i => (count as i64).saturating_add(i),
+    };
+    if resolved < 0 || resolved >= count as i64 {
+        return Err(format!("vertex index {i} out of range: {count} vertices defined so far"));
+    }
+    // `count` is at most MAX_ELEMENTS, so the index fits in u32.
+    u32::try_from(resolved).map_err(|_| format!("vertex index {i} too large"))
+}
+
+/// Writes `mesh` as OBJ: a comment, one `v` line per vertex and one `f` line per triangle.
+///
+/// Coordinates are written in Rust's shortest round-trip form, so loading the file again gives
+/// bit-identical positions.
+pub fn write_obj(mesh: &Mesh, w: &mut impl std::io::Write) -> std::io::Result<()> {
+    writeln!(w, "# crepuscular export: {} vertices, {} triangles", mesh.positions.len(), mesh.triangles.len())?;
+    for p in &mesh.positions {
+        writeln!(w, "v {} {} {}", p.x, p.y, p.z)?;
+    }
+    for t in &mesh.triangles {
+        writeln!(w, "f {} {} {}", u64::from(t[0]) + 1, u64::from(t[1]) + 1, u64::from(t[2]) + 1)?;
+    }
+    Ok(())
+}
+
+/// Test-only writer: OBJ with every triangle's corners split (no sharing, as at UV seams) and
+/// all four corner syntaxes, relative indices and ignorable statements mixed in.
+#[cfg(test)]
+pub(crate) fn write_split_test_obj(mesh: &Mesh) -> String {
+    use std::fmt::Write;
+    let mut s = String::from("# test file\nmtllib none.mtl\no object\ng group\ns 1\nusemtl stuff\n");
+    let mut count = 0i64;
+    for (n, tri) in mesh.triangle_positions().enumerate() {
+        for p in tri {
+            // Include a `w` on some vertices: it must be ignored.
+            if n % 5 == 0 {
+                writeln!(s, "v {} {} {} 1", p.x, p.y, p.z).unwrap();
+            } else {
+                writeln!(s, "v {} {} {}", p.x, p.y, p.z).unwrap();
+            }
+            writeln!(s, "vt 0.5 0.5\nvn 0 0 1").unwrap();
+        }
+        count += 3;
+        // Corner references: absolute (1-based) or relative (negative).
+        let idx = |k: i64| if n % 2 == 0 { (count - 2 + k).to_string() } else { (k - 3).to_string() };
+        let corner = |k: i64| match (n + k as usize) % 4 {
+            0 => idx(k),
+            1 => format!("{}/{}", idx(k), idx(k)),
+            2 => format!("{}//{}", idx(k), idx(k)),
+            _ => format!("{}/{}/{}", idx(k), idx(k), idx(k)),
+        };
+        writeln!(s, "f {} {} {}", corner(0), corner(1), corner(2)).unwrap();
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::load_mesh_from_bytes;
+    use super::super::test_util::*;
+    use super::*;
+
+    fn load(text: &str) -> Result<Mesh> {
+        load_mesh_from_bytes(Path::new("t.obj"), text.as_bytes())
+    }
+
+    fn message(text: &str) -> String {
+        load(text).expect_err("must fail").to_string()
+    }
+
+    #[test]
+    fn quad_and_pentagon_fan_triangulate() {
+        let m = load("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv -1 0.5 0\nf 1 2 3 4\nf 1 4 5\n").unwrap();
+        // A quad fans to (1,2,3),(1,3,4); the triangle stays: 3 triangles, 0-based.
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3], [0, 3, 4]]);
+    }
+
+    #[test]
+    fn corner_syntaxes_and_relative_indices() {
+        let text = "v 0 0 0\nvt 0 0\nvn 0 0 1\nv 1 0 0\nv 0 1 0\nf 1/1 2//1 3/1/1\nf -3 -2 -1\n";
+        let m = load(text).unwrap();
+        // Both faces name vertices 1,2,3; welding keeps 3 vertices and the two equal triangles.
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 1, 2]]);
+    }
+
+    #[test]
+    fn write_obj_round_trips_exactly() {
+        let mut mesh = crate::scene::shapes::Shape::Sphere { radius: 0.7, segments: 9, rings: 5 }.mesh();
+        mesh.weld();
+        let mut out = Vec::new();
+        write_obj(&mesh, &mut out).unwrap();
+        let back = load_mesh_from_bytes(Path::new("x.obj"), &out).unwrap();
+        // `{}` on f32 is the shortest string that parses back to the same bits, and the writer
+        // keeps vertex order, so the whole mesh (not just its triangle set) is identical.
+        assert_eq!(back, mesh);
+    }
+
+    #[test]
+    fn errors_name_line_and_problem() {
+        // Each case: the file, and substrings the message must contain (file, line, what).
+        let cases: &[(&str, &[&str])] = &[
+            ("v 0 0 0\nv 1 x 0\n", &["line 2", "bad number `x`"]),
+            ("v 0 0\n", &["line 1", "needs 3"]),
+            ("v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n", &["line 3", "not finite"]),
+            ("v 0 0 0\nv 1 0 0\nv inf 1 0\n", &["line 3", "not finite"]),
+            ("v 0 0 0\nv 1 0 0\nv 1e39 1 0\n", &["line 3", "not finite"]),
+            ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", &["line 4", "index 0"]),
+            ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", &["line 4", "index 4 out of range", "3 vertices"]),
+            ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n", &["line 4", "index -4 out of range"]),
+            ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", &["line 4", "2 vertices"]),
+            ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 a\n", &["line 4", "bad vertex index `a`"]),
+            // Forward references are not allowed: indices refer to vertices defined so far.
+            ("f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n", &["line 1", "out of range"]),
+            ("", &["no triangles"]),
+            ("v 0 0 0\nv 1 0 0\nv 0 1 0\n", &["no triangles"]),
+            ("v 0 0 0\nv 0 0 0\nv 0 1 0\nf 1 2 3\n", &["no triangles", "degenerate"]),
+        ];
+        for (text, needles) in cases {
+            let msg = message(text);
+            assert!(msg.contains("t.obj"), "{msg}");
+            for needle in *needles {
+                assert!(msg.contains(needle), "{text:?}: `{msg}` lacks `{needle}`");
+            }
+        }
+    }
+
+    #[test]
+    fn truncation_never_panics() {
+        let mut mesh = tetrahedron();
+        mesh.weld();
+        let text = write_split_test_obj(&mesh);
+        // OBJ declares no counts, so a file cut at a line boundary is a valid smaller mesh: we
+        // can only require no panic, and that any error names the file.
+        for cut in 0..text.len() {
+            if let Err(e) = load_mesh_from_bytes(Path::new("t.obj"), &text.as_bytes()[..cut]) {
+                assert!(e.to_string().contains("t.obj"), "{e}");
+            }
+        }
+    }
+}

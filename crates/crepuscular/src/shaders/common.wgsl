@@ -1,0 +1,107 @@
+// Shared by every pass: the frame uniform, light visibility through the shadow map, phase
+// functions, the fixed per-pixel jitter. Prepended to each pass's shader (passes/mod.rs).
+
+const PI: f32 = 3.14159265358979;
+
+struct FrameUniform {
+    clip_from_world: mat4x4<f32>,
+    world_from_clip: mat4x4<f32>,
+    // xyz: eye position (world).
+    eye: vec4<f32>,
+    // xyz: light position; w: 0 = point, 1 = spot.
+    light_position: vec4<f32>,
+    // rgb: radiant intensity I0 (W/sr).
+    light_intensity: vec4<f32>,
+    // xyz: spot axis (unit); w: cos(cutoff).
+    spot_axis: vec4<f32>,
+    sigma_s: vec4<f32>,
+    sigma_t: vec4<f32>,
+    // x: Henyey–Greenstein g; y: 1 for Henyey–Greenstein, 0 for isotropic.
+    phase: vec4<f32>,
+    // width, height, 1/width, 1/height of the full-resolution image.
+    size: vec4<f32>,
+    // x: march step (m); y: max samples per ray; z: exposure.
+    march: vec4<f32>,
+    // x: shadow-map faces (1 spot, 6 point); y: texels per side; z: texel angle (tan units per
+    // texel at unit distance); w: surface normal offset in texels.
+    shadow: vec4<f32>,
+    light_clip_from_world: array<mat4x4<f32>, 6>,
+};
+
+@group(0) @binding(0) var<uniform> frame: FrameUniform;
+@group(0) @binding(1) var shadow_map: texture_depth_2d_array;
+@group(0) @binding(2) var shadow_sampler: sampler_comparison;
+
+// Cube face whose 90° frustum contains direction v (major axis), in the order +X −X +Y −Y +Z −Z.
+fn cube_face(v: vec3<f32>) -> u32 {
+    let a = abs(v);
+    if a.x >= a.y && a.x >= a.z {
+        return select(1u, 0u, v.x > 0.0);
+    }
+    if a.y >= a.z {
+        return select(3u, 2u, v.y > 0.0);
+    }
+    return select(5u, 4u, v.z > 0.0);
+}
+
+// 1 inside the spot cone (always for a point light), 0 outside.
+fn in_cone(p: vec3<f32>) -> f32 {
+    if frame.light_position.w < 0.5 {
+        return 1.0;
+    }
+    let l = normalize(p - frame.light_position.xyz);
+    return select(0.0, 1.0, dot(l, frame.spot_axis.xyz) >= frame.spot_axis.w);
+}
+
+// Visibility of the light from p through the shadow map (2×2 bilinear PCF from the comparison
+// sampler), times the spot cone.
+fn light_visibility(p: vec3<f32>) -> f32 {
+    let cone = in_cone(p);
+    if cone == 0.0 {
+        return 0.0;
+    }
+    var face = 0u;
+    if frame.shadow.x > 1.5 {
+        face = cube_face(p - frame.light_position.xyz);
+    }
+    let c = frame.light_clip_from_world[face] * vec4<f32>(p, 1.0);
+    if c.w <= 0.0 {
+        return 0.0;
+    }
+    let ndc = c.xyz / c.w;
+    let uv = ndc.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5, 0.5);
+    if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || ndc.z > 1.0 {
+        return cone;
+    }
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, face, ndc.z);
+}
+
+// Phase function ρ for light travelling along `light_dir` scattered towards the eye, i.e. into
+// direction `-view_dir`.
+fn phase(light_dir: vec3<f32>, view_dir: vec3<f32>) -> f32 {
+    if frame.phase.y < 0.5 {
+        return 1.0 / (4.0 * PI);
+    }
+    let g = frame.phase.x;
+    let cos_theta = dot(light_dir, -view_dir);
+    let denom = 1.0 + g * g - 2.0 * g * cos_theta;
+    return (1.0 - g * g) / (4.0 * PI * denom * sqrt(denom));
+}
+
+// Fixed per-pixel jitter in [0, 1): the same every frame, so recomputing an unchanged pixel
+// gives identical bits (temporal reuse depends on it).
+fn pixel_jitter(p: vec2<u32>) -> f32 {
+    var h = p.x * 1973u + p.y * 9277u + 26699u;
+    h = (h ^ (h >> 16u)) * 0x7feb352du;
+    h = (h ^ (h >> 15u)) * 0x846ca68bu;
+    h = h ^ (h >> 16u);
+    return f32(h >> 8u) * (1.0 / 16777216.0);
+}
+
+// World-space direction of the camera ray through the centre of pixel `p` (full resolution).
+fn camera_ray(pixel: vec2<f32>) -> vec3<f32> {
+    let ndc = vec2<f32>(pixel.x * frame.size.z * 2.0 - 1.0, 1.0 - pixel.y * frame.size.w * 2.0);
+    let far = frame.world_from_clip * vec4<f32>(ndc, 1.0, 1.0);
+    let near = frame.world_from_clip * vec4<f32>(ndc, 0.0, 1.0);
+    return normalize(far.xyz / far.w - near.xyz / near.w);
+}

@@ -1,0 +1,30 @@
+// Composite L = Ls·e^{−σt·ds} + Lsctr, then tone map (exposure, ACES fit of Narkowicz 2015)
+// and encode sRGB.
+
+@group(1) @binding(0) var surface: texture_2d<f32>;
+@group(1) @binding(1) var lsctr: texture_2d<f32>;
+@group(1) @binding(2) var hdr_out: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(3) var ldr_out: texture_storage_2d<rgba8unorm, write>;
+
+fn aces(x: vec3<f32>) -> vec3<f32> {
+    return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
+    let lo = c * 12.92;
+    let hi = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return select(hi, lo, c <= vec3<f32>(0.0031308));
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let size = textureDimensions(hdr_out);
+    if id.x >= size.x || id.y >= size.y {
+        return;
+    }
+    let s = textureLoad(surface, vec2<i32>(id.xy), 0);
+    let scatter = textureLoad(lsctr, vec2<i32>(id.xy), 0).rgb;
+    let l = s.rgb * exp(-frame.sigma_t.rgb * s.w) + scatter;
+    textureStore(hdr_out, vec2<i32>(id.xy), vec4<f32>(l, 1.0));
+    textureStore(ldr_out, vec2<i32>(id.xy), vec4<f32>(srgb_encode(aces(l * frame.march.z)), 1.0));
+}

@@ -1,0 +1,129 @@
+//! GPU `naive` against the CPU f64 reference integrator (exact ray-cast visibility, adaptive
+//! quadrature) on small scenes with a sphere and a box as occluders, for a spot and a point light.
+
+mod common;
+
+use std::path::Path;
+
+use crepuscular::physics::reference::{render_reference, ReferenceOptions};
+use crepuscular::renderer::Renderer;
+use crepuscular::scene::file::parse_scene;
+use crepuscular::scene::Scene;
+
+const SIZE: [u32; 2] = [96, 54];
+
+fn scene(light: &str) -> Scene {
+    let text = format!(
+        r#"
+[camera]
+position = [0.0, 1.5, 4.5]
+target = [0.0, 1.0, 0.0]
+fov_y_deg = 60.0
+size = [96, 54]
+
+{light}
+
+[medium]
+sigma_a = [0.02, 0.03, 0.04]
+sigma_s = [0.10, 0.12, 0.15]
+
+[render]
+# Fine steps: the quadrature error of the jittered march is then far below the bound.
+march_step = 0.01
+
+[[object]]
+name = "room"
+mesh = {{ builtin = "box", size = [8.0, 4.0, 10.0] }}
+albedo = [0.6, 0.6, 0.6]
+transform = {{ translate = [0.0, 2.0, 0.0] }}
+casts_shadows = false
+
+[[object]]
+name = "sphere"
+mesh = {{ builtin = "sphere", radius = 0.5, segments = 64, rings = 32 }}
+albedo = [0.8, 0.4, 0.3]
+transform = {{ translate = [-0.6, 1.2, 0.0] }}
+
+[[object]]
+name = "box"
+mesh = {{ builtin = "box", size = [0.6, 1.2, 0.6] }}
+albedo = [0.3, 0.6, 0.8]
+transform = {{ translate = [0.9, 0.6, -0.8], rotate_deg = [0.0, 30.0, 0.0] }}
+"#
+    );
+    parse_scene(&text, Path::new("test-scene.toml")).unwrap()
+}
+
+/// Relative L1 error Σ|gpu − ref| / Σ|ref| over the pixels kept and all three channels.
+fn relative_l1(gpu: &[[f32; 3]], reference: &[[f64; 3]], keep: &[bool]) -> f64 {
+    let (mut err, mut sum) = (0.0, 0.0);
+    for ((g, r), k) in gpu.iter().zip(reference).zip(keep) {
+        if *k {
+            for c in 0..3 {
+                err += (g[c] as f64 - r[c]).abs();
+                sum += r[c].abs();
+            }
+        }
+    }
+    err / sum
+}
+
+fn check(light: &str, label: &str) {
+    let ctx = common::gpu();
+    let scene = scene(light);
+    let mut renderer = Renderer::new(&ctx, &scene, SIZE).unwrap();
+    renderer.render(&ctx, &scene, 0).unwrap();
+    let lsctr = renderer.read_lsctr(&ctx).unwrap();
+    let radiance = renderer.read_radiance(&ctx).unwrap();
+    let reference = render_reference(&scene, 0, SIZE, &ReferenceOptions::default());
+
+    // Pixels whose surface point lies within two shadow-map texels of a shadow boundary are
+    // where a shadow map legitimately differs from exact visibility (texel quantisation, PCF,
+    // depth bias); they are excluded from the radiance bound, and only there.
+    let keep: Vec<bool> = reference.near_shadow_boundary.iter().map(|b| !b).collect();
+    let excluded = keep.iter().filter(|k| !**k).count() as f64 / keep.len() as f64;
+    let all = vec![true; keep.len()];
+    let e_lsctr_all = relative_l1(&lsctr, &reference.lsctr, &all);
+    let e_lsctr = relative_l1(&lsctr, &reference.lsctr, &keep);
+    let e_radiance = relative_l1(&radiance, &reference.radiance, &keep);
+    eprintln!(
+        "{label}: Lsctr rel. L1 {:.4} % (all pixels {:.4} %), radiance {:.4} %, excluded {:.1} % of pixels",
+        e_lsctr * 100.0,
+        e_lsctr_all * 100.0,
+        e_radiance * 100.0,
+        excluded * 100.0
+    );
+    // 2 %: the issue's bound. Expected error sources: shadow-map quantisation of the shafts'
+    // edges (one 1024² texel ≈ 2 mm at 2 m), the jittered 1 cm march, f32 arithmetic.
+    assert!(e_lsctr < 0.02, "{label}: Lsctr error {e_lsctr}");
+    assert!(e_radiance < 0.02, "{label}: radiance error {e_radiance}");
+    // The exclusion must stay a thin band around shadow edges, or the bound would mean little.
+    assert!(excluded < 0.10, "{label}: {excluded} of pixels excluded");
+    // The scene must actually have shadows in view and in the medium, or the test proves little.
+    let lit = reference.surface.iter().filter(|s| s[0] > 0.0).count();
+    assert!(lit > keep.len() / 4 && lit < keep.len() * 19 / 20, "{label}: {lit} lit pixels of {}", keep.len());
+}
+
+#[test]
+fn naive_matches_cpu_reference_spot_light() {
+    check(
+        r#"[light]
+kind = "spot"
+position = [-3.0, 3.2, 1.0]
+target = [0.0, 0.8, -0.3]
+cutoff_deg = 40.0
+intensity = [30.0, 30.0, 30.0]"#,
+        "spot",
+    );
+}
+
+#[test]
+fn naive_matches_cpu_reference_point_light() {
+    check(
+        r#"[light]
+kind = "point"
+position = [-1.5, 3.0, 1.2]
+intensity = [20.0, 20.0, 20.0]"#,
+        "point",
+    );
+}
