@@ -12,7 +12,7 @@ use crepuscular::scene::Scene;
 
 const SIZE: [u32; 2] = [96, 54];
 
-fn scene(light: &str) -> Scene {
+fn scene(light: &str, sphere: &str) -> Scene {
     let text = format!(
         r#"
 [camera]
@@ -42,7 +42,7 @@ casts_shadows = false
 name = "sphere"
 mesh = {{ builtin = "sphere", radius = 0.5, segments = 64, rings = 32 }}
 albedo = [0.8, 0.4, 0.3]
-transform = {{ translate = [-0.6, 1.2, 0.0] }}
+transform = {{ translate = {sphere} }}
 
 [[object]]
 name = "box"
@@ -68,9 +68,9 @@ fn relative_l1(gpu: &[[f32; 3]], reference: &[[f64; 3]], keep: &[bool]) -> f64 {
     err / sum
 }
 
-fn check(light: &str, label: &str) {
+fn check(light: &str, sphere: &str, label: &str) {
     let ctx = common::gpu();
-    let scene = scene(light);
+    let scene = scene(light, sphere);
     let mut renderer = Renderer::new(&ctx, &scene, SIZE).unwrap();
     renderer.render(&ctx, &scene, 0).unwrap();
     let lsctr = renderer.read_lsctr(&ctx).unwrap();
@@ -100,6 +100,16 @@ fn check(light: &str, label: &str) {
     // The exclusion must stay a thin band around shadow edges, or the bound would mean little.
     assert!(excluded < 0.10, "{label}: {excluded} of pixels excluded");
     // The scene must actually have shadows in view and in the medium, or the test proves little.
+    // Sensitivity: the same comparison against a reference without shadows (occluders made
+    // non-casting) must fail the bound by far, so the bound can tell a missing shadow.
+    let mut unshadowed = scene.clone();
+    for o in &mut unshadowed.objects {
+        o.casts_shadows = false;
+    }
+    let no_shadow = render_reference(&unshadowed, 0, SIZE, &ReferenceOptions::default());
+    let e_no_shadow = relative_l1(&lsctr, &no_shadow.lsctr, &all);
+    eprintln!("{label}: against an unshadowed reference the Lsctr error would be {:.2} %", e_no_shadow * 100.0);
+    assert!(e_no_shadow > 0.05, "{label}: the scene's shadows barely change Lsctr ({e_no_shadow})");
     let lit = reference.surface.iter().filter(|s| s[0] > 0.0).count();
     assert!(lit > keep.len() / 4 && lit < keep.len() * 19 / 20, "{label}: {lit} lit pixels of {}", keep.len());
 }
@@ -109,10 +119,11 @@ fn naive_matches_cpu_reference_spot_light() {
     check(
         r#"[light]
 kind = "spot"
-position = [-3.0, 3.2, 1.0]
-target = [0.0, 0.8, -0.3]
+position = [-2.6, 3.0, 0.6]
+target = [0.0, 0.6, -0.4]
 cutoff_deg = 40.0
 intensity = [30.0, 30.0, 30.0]"#,
+        "[-1.7, 2.3, 0.2]",
         "spot",
     );
 }
@@ -122,8 +133,9 @@ fn naive_matches_cpu_reference_point_light() {
     check(
         r#"[light]
 kind = "point"
-position = [-1.5, 3.0, 1.2]
+position = [-0.2, 2.2, 0.0]
 intensity = [20.0, 20.0, 20.0]"#,
+        "[-0.9, 1.8, 0.3]",
         "point",
     );
 }

@@ -1082,6 +1082,8 @@ mod tests {
         let world = ReferenceWorld::new(&s, 0);
         let dir = (DVec3::new(0.0, 0.0, 0.0) - world.eye).normalize();
         let ds = ds_of(&world, dir);
+        // None of the 4 evenly spaced samples is in the cone: only the hints can find it.
+        assert!((0..4).all(|i| !world.lit(world.eye + ds * i as f64 / 3.0 * dir)));
         let lit = world.lit_intervals(world.eye, dir, ds, 4);
         assert_eq!(lit.len(), 1, "{lit:?}");
         let (a, b) = cone_interval(&world, dir, ds).unwrap();
@@ -1176,8 +1178,9 @@ mod tests {
             // still within reach on either side...
             assert!(mask(edge + 1.5 * width(edge)) && mask(edge - 1.5 * width(edge)));
         }
-        // ...and well away from the edges, lit or shadowed, unmarked, although the floor is lit
-        // at grazing angles (incidence ~60–80°, footprint ≤ 2 texels/cos ≈ 12 texel widths).
+        // ...and well away from the edges (> 0.8 m), lit or shadowed, unmarked, although the floor
+        // is lit obliquely (incidence up to 76°, a 2-texel footprint up to 2/cos ≈ 8 texel widths
+        // ≈ 0.8 m long at x = 6).
         for x in [-5.0, -1.5, 3.0, 6.0] {
             assert!((x - edge_near).abs() > 0.8 && (x - edge_far).abs() > 0.8);
             assert!(!mask(x), "x = {x}");

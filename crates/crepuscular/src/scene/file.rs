@@ -520,3 +520,83 @@ fn builtin_shape(c: &Check, field: &str, b: &BuiltinFile) -> Result<Shape> {
     }
     Ok(shape)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+[camera]
+position = [0.0, 1.0, 5.0]
+target = [0.0, 1.0, 0.0]
+fov_y_deg = 50.0
+size = [64, 36]
+
+[light]
+kind = "spot"
+position = [-2.0, 3.0, 0.0]
+target = [0.0, 0.0, 0.0]
+cutoff_deg = 30.0
+intensity = [10.0, 10.0, 10.0]
+
+[medium]
+sigma_a = [0.01, 0.01, 0.01]
+sigma_s = [0.1, 0.1, 0.1]
+
+[[object]]
+name = "ball"
+mesh = { builtin = "sphere", radius = 0.5 }
+motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0, 0.0] } }
+"#;
+
+    fn err(text: &str) -> String {
+        match parse_scene(text, Path::new("scenes/test.toml")) {
+            Ok(_) => panic!("expected an error"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn a_good_scene_parses_with_defaults() {
+        let s = parse_scene(GOOD, Path::new("scenes/test.toml")).unwrap();
+        assert_eq!(s.name, "test");
+        assert_eq!(s.timeline.frames, 90);
+        assert_eq!(s.light.shadow_map_size, 1024);
+        assert_eq!(s.objects[0].mesh.triangles.len(), 2 * 48 * 23);
+        // Axes are normalised on load.
+        assert!(matches!(s.objects[0].motion, Some(Motion::Spin { axis, .. }) if (axis.length() - 1.0).abs() < 1e-6));
+    }
+
+    #[test]
+    fn bad_values_name_the_file_and_the_field() {
+        let e = err(&GOOD.replace("sigma_s = [0.1, 0.1, 0.1]", "sigma_s = [0.1, -0.1, 0.1]"));
+        assert!(e.contains("scenes/test.toml") && e.contains("medium.sigma_s[1]") && e.contains("≥ 0"), "{e}");
+        let e = err(&GOOD.replace("fov_y_deg = 50.0", "fov_y_deg = nan"));
+        assert!(e.contains("camera.fov_y_deg") && e.contains("finite"), "{e}");
+        let e = err(&GOOD.replace("cutoff_deg = 30.0", "cutoff_deg = 89.0"));
+        assert!(e.contains("light.cutoff_deg"), "{e}");
+        let e = err(&GOOD.replace("radius = 0.5 }", "radius = 0.5, rings = 1 }"));
+        assert!(e.contains("object[0].mesh"), "{e}");
+        let e = err(&GOOD.replace("radius = 0.5 }", "radius = 0.5, sides = 4 }"));
+        assert!(e.contains("object[0].mesh.sides") && e.contains("not a parameter"), "{e}");
+        let e = err(&GOOD.replace("axis = [0.0, 2.0, 0.0]", "axis = [0.0, 0.0, 0.0]"));
+        assert!(e.contains("object[0].motion.spin.axis"), "{e}");
+        let e = err(&GOOD.replace("kind = \"spot\"", "kind = \"area\""));
+        assert!(e.contains("light.kind") && e.contains("area"), "{e}");
+    }
+
+    #[test]
+    fn unknown_fields_and_syntax_errors_give_the_line() {
+        // GOOD starts with a newline: `fov_y_deg` is on line 5, the unknown key on line 6.
+        let e = err(&GOOD.replace("fov_y_deg = 50.0", "fov_y_deg = 50.0\nfov_x_deg = 20.0"));
+        assert!(e.contains("scenes/test.toml") && e.contains("line 6") && e.contains("fov_x_deg"), "{e}");
+        let e = err(&GOOD.replace("size = [64, 36]", "size = [64, 36"));
+        assert!(e.contains("line "), "{e}");
+    }
+
+    #[test]
+    fn a_missing_mesh_file_names_it() {
+        let e = err(&GOOD.replace("{ builtin = \"sphere\", radius = 0.5 }", "\"meshes/nope.obj\""));
+        assert!(e.contains("nope.obj"), "{e}");
+    }
+}

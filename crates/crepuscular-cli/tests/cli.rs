@@ -1,0 +1,95 @@
+//! The command line end to end: outputs, their JSON keys (other tools script against them),
+//! and errors that name the problem and write nothing.
+
+use std::path::Path;
+use std::process::Command;
+
+fn crepuscular() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_crepuscular"))
+}
+
+fn run(cmd: &mut Command) -> (bool, String) {
+    let out = cmd.output().expect("running crepuscular");
+    (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn render_writes_frames_and_stats_with_stable_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let (ok, err) = run(crepuscular().args(["render", "--scene", "dragon", "--size", "64x36", "--frames", "3", "--start", "40", "--hdr", "--out"]).arg(&out));
+    assert!(ok, "{err}");
+    for k in 40..43 {
+        for f in [format!("frame_{k:04}.png"), format!("frame_{k:04}.pfm"), format!("lsctr_{k:04}.pfm")] {
+            assert!(out.join(&f).is_file(), "missing {f}");
+        }
+    }
+    // Nothing but the outputs: no temporary files left behind.
+    let names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names.len(), 3 * 3 + 1, "{names:?}");
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("stats.json")).unwrap()).unwrap();
+    let frames = stats["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), 3);
+    assert_eq!(frames[0]["index"], 40);
+    for f in frames {
+        assert!(f["full"].is_boolean() && f["coverage"].is_number() && f["frame_ms"].as_f64().unwrap() > 0.0, "{f}");
+    }
+    // The dragon moves every frame, so some pixels change and most do not.
+    let change = frames[1]["true_change"].as_f64().unwrap();
+    assert!(change > 0.0 && change < 0.9, "true_change {change}");
+    assert!(frames[0]["true_change"].is_null());
+    assert!(stats["adapter"]["name"].is_string());
+    // The linear image reads back with the right size.
+    let (w, h, px) = crepuscular::image::read_pfm(&out.join("frame_0040.pfm")).unwrap();
+    assert_eq!((w, h, px.len()), (64, 36, 64 * 36));
+}
+
+#[test]
+fn a_bad_scene_is_reported_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("bad.toml");
+    let good = std::fs::read_to_string(crepuscular::scene::builtin::builtin_path("dragon").unwrap()).unwrap();
+    std::fs::write(&scene, good.replace("sigma_s = [0.25, 0.25, 0.25]", "sigma_s = [0.25, -1.0, 0.25]")).unwrap();
+    let out = dir.path().join("out");
+    let (ok, err) = run(crepuscular().args(["render", "--scene"]).arg(&scene).arg("--out").arg(&out));
+    assert!(!ok);
+    assert!(err.contains("bad.toml") && err.contains("medium.sigma_s[1]"), "{err}");
+    assert!(!out.exists(), "an output directory was created for a bad scene");
+
+    std::fs::write(&scene, good.replace("../meshes/dragon_vrip_res3.ply.gz", "../meshes/missing.ply")).unwrap();
+    let (ok, err) = run(crepuscular().args(["render", "--scene"]).arg(&scene).arg("--out").arg(&out));
+    assert!(!ok && err.contains("missing.ply"), "{err}");
+    assert!(!out.exists());
+
+    let (ok, err) = run(crepuscular().args(["render", "--scene", "no-such-scene"]));
+    assert!(!ok && err.contains("no-such-scene"), "{err}");
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn no_adapter_says_what_to_install() {
+    // Metal is never available on Linux, so asking for it alone leaves no adapter.
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, err) = run(crepuscular().env("WGPU_BACKEND", "metal").args(["render", "--frames", "1", "--out"]).arg(dir.path().join("o")));
+    assert!(!ok);
+    assert!(err.contains("no GPU adapter") && err.contains("mesa-vulkan-drivers"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn export_writes_world_space_objs_and_scene_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, err) = run(crepuscular().args(["export", "--scene", "dragon", "--frame", "30", "--out"]).arg(dir.path()));
+    assert!(ok, "{err}");
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("scene.json")).unwrap()).unwrap();
+    let objects = doc["objects"].as_array().unwrap();
+    let dragon = objects.iter().find(|o| o["name"] == "dragon").unwrap();
+    let mesh = crepuscular::scene::loaders::load_mesh(&dir.path().join(dragon["file"].as_str().unwrap())).unwrap();
+    assert_eq!(mesh.triangles.len() as u64, dragon["triangles"].as_u64().unwrap());
+    // World space at frame 30 (t = 1 s): the dragon has moved +1.2 m in x from its rest pose.
+    let scene = crepuscular::scene::builtin::resolve_scene("dragon").unwrap();
+    let i = scene.objects.iter().position(|o| o.name == "dragon").unwrap();
+    let want = scene.world_from_object(i, 30).transform_point3(scene.objects[i].mesh.positions[0]);
+    assert!(mesh.positions[0].distance(want) < 1e-5, "{} vs {want}", mesh.positions[0]);
+    assert!(Path::new(&dir.path().join("scene.json")).is_file());
+}
