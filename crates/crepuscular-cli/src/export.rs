@@ -34,7 +34,10 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
     let mut objects = Vec::new();
     for (i, o) in scene.objects.iter().enumerate() {
         let m = scene.world_from_object(i, args.frame);
-        let world = Mesh { positions: o.mesh.positions.iter().map(|p| m.transform_point3(*p)).collect(), triangles: o.mesh.triangles.clone() };
+        let world = Mesh {
+            positions: o.mesh.positions.iter().map(|p| m.transform_point3(*p)).collect(),
+            triangles: o.mesh.triangles.clone(),
+        };
         let file = format!("{:02}_{}.obj", i, o.name.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_"));
         let mut bytes = Vec::new();
         write_obj(&world, &mut bytes)?;
@@ -46,7 +49,9 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
     }
     let light = &scene.light;
     let light_json = match &light.kind {
-        LightKind::Point => json!({"kind": "point", "position": light.position.to_array(), "intensity": light.intensity.to_array()}),
+        LightKind::Point => {
+            json!({"kind": "point", "position": light.position.to_array(), "intensity": light.intensity.to_array()})
+        }
         LightKind::Spot { target, cutoff_deg } => json!({
             "kind": "spot", "position": light.position.to_array(), "target": target.to_array(),
             "cutoff_deg": cutoff_deg, "intensity": light.intensity.to_array(),
@@ -65,6 +70,12 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
         "objects": objects,
     });
     write_atomic(&args.out.join("scene.json"), serde_json::to_string_pretty(&doc)?.as_bytes())?;
-    eprintln!("exported {} objects of {} frame {} to {}", scene.objects.len(), scene.name, args.frame, args.out.display());
+    eprintln!(
+        "exported {} objects of {} frame {} to {}",
+        scene.objects.len(),
+        scene.name,
+        args.frame,
+        args.out.display()
+    );
     Ok(())
 }

@@ -17,7 +17,9 @@ fn run(cmd: &mut Command) -> (bool, String) {
 fn render_writes_frames_and_stats_with_stable_keys() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let (ok, err) = run(crepuscular().args(["render", "--scene", "dragon", "--size", "64x36", "--frames", "3", "--start", "40", "--hdr", "--out"]).arg(&out));
+    let (ok, err) = run(crepuscular()
+        .args(["render", "--scene", "dragon", "--size", "64x36", "--frames", "3", "--start", "40", "--hdr", "--out"])
+        .arg(&out));
     assert!(ok, "{err}");
     for k in 40..43 {
         for f in [format!("frame_{k:04}.png"), format!("frame_{k:04}.pfm"), format!("lsctr_{k:04}.pfm")] {
@@ -25,9 +27,11 @@ fn render_writes_frames_and_stats_with_stable_keys() {
         }
     }
     // Nothing but the outputs: no temporary files left behind.
-    let names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let names: Vec<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert_eq!(names.len(), 3 * 3 + 1, "{names:?}");
-    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("stats.json")).unwrap()).unwrap();
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("stats.json")).unwrap()).unwrap();
     let frames = stats["frames"].as_array().unwrap();
     assert_eq!(frames.len(), 3);
     assert_eq!(frames[0]["index"], 40);
@@ -70,7 +74,10 @@ fn a_bad_scene_is_reported_and_nothing_is_written() {
 fn no_adapter_says_what_to_install() {
     // Metal is never available on Linux, so asking for it alone leaves no adapter.
     let dir = tempfile::tempdir().unwrap();
-    let (ok, err) = run(crepuscular().env("WGPU_BACKEND", "metal").args(["render", "--frames", "1", "--out"]).arg(dir.path().join("o")));
+    let (ok, err) = run(crepuscular()
+        .env("WGPU_BACKEND", "metal")
+        .args(["render", "--frames", "1", "--out"])
+        .arg(dir.path().join("o")));
     assert!(!ok);
     assert!(err.contains("no GPU adapter") && err.contains("mesa-vulkan-drivers"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
@@ -81,7 +88,8 @@ fn export_writes_world_space_objs_and_scene_json() {
     let dir = tempfile::tempdir().unwrap();
     let (ok, err) = run(crepuscular().args(["export", "--scene", "dragon", "--frame", "30", "--out"]).arg(dir.path()));
     assert!(ok, "{err}");
-    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("scene.json")).unwrap()).unwrap();
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("scene.json")).unwrap()).unwrap();
     let objects = doc["objects"].as_array().unwrap();
     let dragon = objects.iter().find(|o| o["name"] == "dragon").unwrap();
     let mesh = crepuscular::scene::loaders::load_mesh(&dir.path().join(dragon["file"].as_str().unwrap())).unwrap();

@@ -57,7 +57,9 @@ pub fn read_png(path: &Path) -> Result<(u32, u32, Vec<[u8; 4]>)> {
     let px = match info.color_type {
         png::ColorType::Rgba => buf.chunks_exact(4).take((w * h) as usize).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
         png::ColorType::Rgb => buf.chunks_exact(3).take((w * h) as usize).map(|c| [c[0], c[1], c[2], 255]).collect(),
-        png::ColorType::GrayscaleAlpha => buf.chunks_exact(2).take((w * h) as usize).map(|c| [c[0], c[0], c[0], c[1]]).collect(),
+        png::ColorType::GrayscaleAlpha => {
+            buf.chunks_exact(2).take((w * h) as usize).map(|c| [c[0], c[0], c[0], c[1]]).collect()
+        }
         other => return Err(bad(format!("unsupported PNG colour type {other:?}"))),
     };
     Ok((w, h, px))

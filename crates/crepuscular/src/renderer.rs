@@ -83,7 +83,8 @@ impl Renderer {
             self.frame.update(&ctx.queue, &uniform);
             self.geometry.update(&ctx.queue, scene, index);
             let (faces, _) = light_faces(scene, index);
-            let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+            let mut encoder =
+                ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
             self.shadow_map.record(&ctx.queue, &mut encoder, &self.geometry, &faces);
             self.surface.record(&mut encoder, &self.frame, &self.geometry);
             self.scatter.record(&mut encoder, &self.frame);

@@ -34,7 +34,10 @@ fn builtin_scenes_match_reference_images() {
         renderer.render(&ctx, &scene, FRAME - 10).unwrap();
         let earlier = renderer.read_ldr(&ctx).unwrap();
         let (mean, p99) = common::flip_stats(&format!("scene-{name}"), SIZE[0], SIZE[1], &earlier);
-        eprintln!("{name}: frame {} against the frame-{FRAME} reference: FLIP mean {mean:.4}, p99 {p99:.4}", FRAME - 10);
+        eprintln!(
+            "{name}: frame {} against the frame-{FRAME} reference: FLIP mean {mean:.4}, p99 {p99:.4}",
+            FRAME - 10
+        );
         if mean <= MEAN && p99 <= P99 {
             failures.push(format!("{name}: a frame 10 frames off passes the bounds (mean {mean}, p99 {p99})"));
         }

@@ -53,7 +53,8 @@ pub fn compare_with_reference(
     let dir = reference_dir();
     let reference_path = dir.join(format!("{name}.png"));
     let actual_path = dir.join(format!("{name}-actual.png"));
-    let write_actual = || crepuscular::image::write_png(&actual_path, width, height, actual).expect("writing -actual image");
+    let write_actual =
+        || crepuscular::image::write_png(&actual_path, width, height, actual).expect("writing -actual image");
     if !reference_path.exists() {
         write_actual();
         return Err(format!(

@@ -17,13 +17,24 @@ pub struct CompositePass {
 
 impl CompositePass {
     /// Creates the pass combining `surface` (`(Ls, ds)`) and `lsctr`, at `size`.
-    pub fn new(device: &wgpu::Device, frame: &FrameResources, surface: &wgpu::TextureView, lsctr: &wgpu::TextureView, size: [u32; 2]) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        frame: &FrameResources,
+        surface: &wgpu::TextureView,
+        lsctr: &wgpu::TextureView,
+        size: [u32; 2],
+    ) -> Self {
         let hdr = compute::storage_texture(device, "composite::hdr", size, wgpu::TextureFormat::Rgba32Float);
         let ldr = compute::storage_texture(device, "composite::ldr", size, wgpu::TextureFormat::Rgba8Unorm);
         let layout = compute::layout(
             device,
             "composite layout",
-            &[Slot::Texture, Slot::Texture, Slot::Storage(wgpu::TextureFormat::Rgba32Float), Slot::Storage(wgpu::TextureFormat::Rgba8Unorm)],
+            &[
+                Slot::Texture,
+                Slot::Texture,
+                Slot::Storage(wgpu::TextureFormat::Rgba32Float),
+                Slot::Storage(wgpu::TextureFormat::Rgba8Unorm),
+            ],
         );
         let bind_group = compute::bind_views(
             device,

@@ -11,7 +11,12 @@ pub enum Slot {
 }
 
 /// A 2D texture usable as a storage target, a sampled input and a copy source.
-pub fn storage_texture(device: &wgpu::Device, label: &str, size: [u32; 2], format: wgpu::TextureFormat) -> wgpu::Texture {
+pub fn storage_texture(
+    device: &wgpu::Device,
+    label: &str,
+    size: [u32; 2],
+    format: wgpu::TextureFormat,
+) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
@@ -19,7 +24,9 @@ pub fn storage_texture(device: &wgpu::Device, label: &str, size: [u32; 2], forma
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format,
-        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        usage: wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC,
         view_formats: &[],
     })
 }
@@ -51,7 +58,12 @@ pub fn layout(device: &wgpu::Device, label: &str, slots: &[Slot]) -> wgpu::BindG
 }
 
 /// A bind group of texture views in binding order.
-pub fn bind_views(device: &wgpu::Device, label: &str, layout: &wgpu::BindGroupLayout, views: &[&wgpu::TextureView]) -> wgpu::BindGroup {
+pub fn bind_views(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    views: &[&wgpu::TextureView],
+) -> wgpu::BindGroup {
     let entries: Vec<_> = views
         .iter()
         .enumerate()
@@ -61,7 +73,13 @@ pub fn bind_views(device: &wgpu::Device, label: &str, layout: &wgpu::BindGroupLa
 }
 
 /// A compute pipeline with group 0 = frame, group 1 = `group1`, entry point `main`.
-pub fn pipeline(device: &wgpu::Device, label: &str, source: &str, frame: &wgpu::BindGroupLayout, group1: &wgpu::BindGroupLayout) -> wgpu::ComputePipeline {
+pub fn pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    source: &str,
+    frame: &wgpu::BindGroupLayout,
+    group1: &wgpu::BindGroupLayout,
+) -> wgpu::ComputePipeline {
     let module = super::shader_module(device, label, source);
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
@@ -79,8 +97,15 @@ pub fn pipeline(device: &wgpu::Device, label: &str, source: &str, frame: &wgpu::
 }
 
 /// Records one dispatch of 8×8 workgroups covering `size`.
-pub fn dispatch(encoder: &mut wgpu::CommandEncoder, label: &str, pipeline: &wgpu::ComputePipeline, groups: [&wgpu::BindGroup; 2], size: [u32; 2]) {
-    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: None });
+pub fn dispatch(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    pipeline: &wgpu::ComputePipeline,
+    groups: [&wgpu::BindGroup; 2],
+    size: [u32; 2],
+) {
+    let mut pass =
+        encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: None });
     pass.set_pipeline(pipeline);
     pass.set_bind_group(0, groups[0], &[]);
     pass.set_bind_group(1, groups[1], &[]);

@@ -104,7 +104,9 @@ impl FrameUniform {
         let light = &scene.light;
         let (kind, axis, cos_cutoff) = match &light.kind {
             LightKind::Point => (0.0, Vec3::Z, -1.0),
-            LightKind::Spot { target, cutoff_deg } => (1.0, (*target - light.position).normalize(), cutoff_deg.to_radians().cos()),
+            LightKind::Spot { target, cutoff_deg } => {
+                (1.0, (*target - light.position).normalize(), cutoff_deg.to_radians().cos())
+            }
         };
         let phase = match scene.medium.phase {
             Phase::Isotropic => [0.0, 0.0, 0.0, 0.0],
@@ -155,7 +157,11 @@ impl FrameResources {
                 wgpu::BindGroupLayoutEntry {
                     binding: 0,
                     visibility: all,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
                 wgpu::BindGroupLayoutEntry {

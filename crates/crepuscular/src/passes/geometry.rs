@@ -112,7 +112,13 @@ impl SceneGeometry {
                 }),
             }],
         });
-        Self { meshes, casts_shadows: scene.objects.iter().map(|o| o.casts_shadows).collect(), objects, object_layout, object_bind_group }
+        Self {
+            meshes,
+            casts_shadows: scene.objects.iter().map(|o| o.casts_shadows).collect(),
+            objects,
+            object_layout,
+            object_bind_group,
+        }
     }
 
     /// Writes every object's placement at `frame`.

@@ -34,6 +34,12 @@ impl NaiveScatterPass {
 
     /// Records the pass.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources) {
-        compute::dispatch(encoder, "scatter naive pass", &self.pipeline, [&frame.bind_group, &self.bind_group], self.size);
+        compute::dispatch(
+            encoder,
+            "scatter naive pass",
+            &self.pipeline,
+            [&frame.bind_group, &self.bind_group],
+            self.size,
+        );
     }
 }

@@ -78,7 +78,11 @@ impl ShadowMapPass {
             layout: &face_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &faces, offset: 0, size: wgpu::BufferSize::new(64) }),
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &faces,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(64),
+                }),
             }],
         });
         let shader = super::shader_module(device, "shadow map", include_str!("../shaders/shadow_map.wgsl"));
@@ -113,7 +117,13 @@ impl ShadowMapPass {
     }
 
     /// Records the depth render of every face.
-    pub fn record(&self, queue: &wgpu::Queue, encoder: &mut wgpu::CommandEncoder, geometry: &SceneGeometry, faces: &[Mat4]) {
+    pub fn record(
+        &self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        geometry: &SceneGeometry,
+        faces: &[Mat4],
+    ) {
         let mut bytes = vec![0u8; UNIFORM_STRIDE as usize * 6];
         for (k, m) in faces.iter().enumerate() {
             let at = k * UNIFORM_STRIDE as usize;

@@ -14,7 +14,9 @@ use serde::Deserialize;
 
 use super::motion::Keyframe;
 use super::shapes::Shape;
-use super::{Camera, Light, LightKind, Medium, Mesh, Motion, Object, Phase, RenderSettings, Scene, Timeline, Transform};
+use super::{
+    Camera, Light, LightKind, Medium, Mesh, Motion, Object, Phase, RenderSettings, Scene, Timeline, Transform,
+};
 use crate::error::{Error, Result};
 
 #[derive(Deserialize)]
@@ -250,8 +252,8 @@ impl Check<'_> {
 
 /// Reads, validates and loads a scene file and its meshes.
 pub fn load_scene(path: &Path) -> Result<Scene> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Error::input(path, None, format!("cannot read scene file: {e}")))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| Error::input(path, None, format!("cannot read scene file: {e}")))?;
     parse_scene(&text, path)
 }
 
@@ -290,19 +292,23 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
     let kind = match file.light.kind.as_str() {
         "point" => {
             if file.light.target.is_some() || file.light.cutoff_deg.is_some() {
-                return c.fail("light.kind", "`target` and `cutoff_deg` are for spot lights only; this light is `point`");
+                return c
+                    .fail("light.kind", "`target` and `cutoff_deg` are for spot lights only; this light is `point`");
             }
             LightKind::Point
         }
         "spot" => {
             let Some(target) = file.light.target else { return c.fail("light.target", "a spot light needs a target") };
             let Some(cutoff) = file.light.cutoff_deg else {
-                return c.fail("light.cutoff_deg", "a spot light needs a cone half-angle")
+                return c.fail("light.cutoff_deg", "a spot light needs a cone half-angle");
             };
             let target = c.vec3("light.target", target)?;
             let cutoff = c.finite("light.cutoff_deg", cutoff)?;
             if !(1.0..=80.0).contains(&cutoff) {
-                return c.fail("light.cutoff_deg", format!("must be in [1, 80] degrees (one perspective shadow map), got {cutoff}"));
+                return c.fail(
+                    "light.cutoff_deg",
+                    format!("must be in [1, 80] degrees (one perspective shadow map), got {cutoff}"),
+                );
             }
             if target.distance(position) < 1e-6 {
                 return c.fail("light.target", "must differ from light.position");
@@ -413,7 +419,10 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
                     let time_s = c.finite(&g("time_s"), key.time_s)?;
                     if let Some(prev) = out.last() {
                         if time_s <= prev.time_s {
-                            return c.fail(&g("time_s"), format!("keyframe times must increase, {time_s} ≤ {}", prev.time_s));
+                            return c.fail(
+                                &g("time_s"),
+                                format!("keyframe times must increase, {time_s} ≤ {}", prev.time_s),
+                            );
                         }
                     }
                     out.push(Keyframe {
@@ -428,9 +437,9 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         objects.push(Object { name: o.name, mesh, albedo, transform, motion, casts_shadows: o.casts_shadows });
     }
 
-    let name = file
-        .name
-        .unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into()));
+    let name = file.name.unwrap_or_else(|| {
+        path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into())
+    });
     Ok(Scene { name, camera, light, medium, timeline, render, objects })
 }
 
@@ -452,7 +461,10 @@ fn builtin_shape(c: &Check, field: &str, b: &BuiltinFile) -> Result<Shape> {
         ];
         for (n, g) in given {
             if g && !allowed.contains(&n) {
-                return c.fail(&fx(n), format!("not a parameter of builtin \"{}\" (it takes: {})", b.builtin, allowed.join(", ")));
+                return c.fail(
+                    &fx(n),
+                    format!("not a parameter of builtin \"{}\" (it takes: {})", b.builtin, allowed.join(", ")),
+                );
             }
         }
         Ok(())

@@ -140,7 +140,11 @@ mod tests {
 
     #[test]
     fn orbit_keeps_orientation() {
-        let rest = Transform { translate: Vec3::new(3.0, 0.5, 0.0), rotate_deg: Vec3::new(0.0, 30.0, 0.0), ..Default::default() };
+        let rest = Transform {
+            translate: Vec3::new(3.0, 0.5, 0.0),
+            rotate_deg: Vec3::new(0.0, 30.0, 0.0),
+            ..Default::default()
+        };
         let m = Motion::Orbit { axis: Vec3::Y, deg_per_s: 45.0, center: Vec3::ZERO };
         let w = m.world_from_object(&rest, 2.0); // 90°
         assert!(origin_at(w).distance(Vec3::new(0.0, 0.5, -3.0)) < EPS);
