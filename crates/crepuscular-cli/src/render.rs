@@ -10,7 +10,7 @@ use clap::{Args, ValueEnum};
 use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::GpuContext;
 use crepuscular::image::{write_atomic, write_pfm, write_png};
-use crepuscular::renderer::{Method, Renderer};
+use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, DEFAULT_SCENE};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -24,6 +24,8 @@ pub enum MethodArg {
     /// Ray march every pixel over [0, ds].
     #[default]
     Naive,
+    /// Shadow volumes bound the marched interval; analytic airlight elsewhere (Wyman & Ramsey 2008).
+    Hybrid,
 }
 
 #[derive(Args, Default)]
@@ -46,6 +48,9 @@ pub struct RenderArgs {
     /// Output directory (default ./out/<scene name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Scattering resolution divisor (1, 2 or 4), with depth-aware upsampling.
+    #[arg(long, default_value_t = 1, value_parser = parse_scatter_scale)]
+    pub scatter_scale: u32,
     /// Also write linear float images: frame_NNNN.pfm (radiance) and lsctr_NNNN.pfm (in-scattering alone).
     #[arg(long)]
     pub hdr: bool,
@@ -64,6 +69,7 @@ struct FrameStats {
 struct Stats<'a> {
     scene: &'a str,
     method: &'a str,
+    scatter_scale: u32,
     size: [u32; 2],
     adapter: &'a crepuscular::gpu::AdapterSummary,
     triangles: usize,
@@ -71,6 +77,15 @@ struct Stats<'a> {
     frame_ms_p95: f64,
     true_change_mean: Option<f64>,
     frames: Vec<FrameStats>,
+}
+
+fn parse_scatter_scale(s: &str) -> Result<u32, String> {
+    match s {
+        "1" => Ok(1),
+        "2" => Ok(2),
+        "4" => Ok(4),
+        _ => Err(format!("must be 1, 2 or 4, got `{s}`")),
+    }
 }
 
 /// Parses `WxH`.
@@ -109,9 +124,11 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     }
     let method = match args.method {
         MethodArg::Naive => Method::Naive,
+        MethodArg::Hybrid => Method::Hybrid,
     };
     let ctx = GpuContext::new(ContextOptions::default())?;
-    let mut renderer = Renderer::new(&ctx, &scene, size)?;
+    let scatter_scale = if args.scatter_scale == 0 { 1 } else { args.scatter_scale };
+    let mut renderer = Renderer::new(&ctx, &scene, RenderOptions { size, method, scatter_scale })?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
 
@@ -159,6 +176,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let summary = Stats {
         scene: &scene.name,
         method: method.name(),
+        scatter_scale,
         size,
         adapter: &ctx.adapter,
         triangles: scene.triangle_count(),

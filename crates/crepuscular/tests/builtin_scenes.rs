@@ -2,7 +2,7 @@
 
 mod common;
 
-use crepuscular::renderer::Renderer;
+use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
 
 /// Size of the reference images: small, so six scenes render fast on lavapipe.
@@ -23,7 +23,7 @@ fn builtin_scenes_match_reference_images() {
     let mut failures = Vec::new();
     for (name, _) in BUILTIN_SCENES {
         let scene = resolve_scene(name).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let mut renderer = Renderer::new(&ctx, &scene, SIZE).unwrap();
+        let mut renderer = Renderer::new(&ctx, &scene, RenderOptions::new(SIZE, Method::Naive)).unwrap();
         renderer.render(&ctx, &scene, FRAME).unwrap();
         let ldr = renderer.read_ldr(&ctx).unwrap();
         if let Err(e) = common::compare_with_reference(&format!("scene-{name}"), SIZE[0], SIZE[1], &ldr, MEAN, P99) {

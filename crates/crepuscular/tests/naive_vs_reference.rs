@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 
 use crepuscular::physics::reference::{render_reference, ReferenceOptions};
-use crepuscular::renderer::Renderer;
+use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::file::parse_scene;
 use crepuscular::scene::Scene;
 
@@ -71,7 +71,7 @@ fn relative_l1(gpu: &[[f32; 3]], reference: &[[f64; 3]], keep: &[bool]) -> f64 {
 fn check(light: &str, sphere: &str, label: &str) {
     let ctx = common::gpu();
     let scene = scene(light, sphere);
-    let mut renderer = Renderer::new(&ctx, &scene, SIZE).unwrap();
+    let mut renderer = Renderer::new(&ctx, &scene, RenderOptions::new(SIZE, Method::Naive)).unwrap();
     renderer.render(&ctx, &scene, 0).unwrap();
     let lsctr = renderer.read_lsctr(&ctx).unwrap();
     let radiance = renderer.read_radiance(&ctx).unwrap();

@@ -73,6 +73,9 @@ impl GpuContext {
         if has_timestamps {
             required_features |= wgpu::Features::TIMESTAMP_QUERY;
         }
+        // MIN/MAX blending of R32Float gives the shadow volumes' front and back distances in one
+        // pass (lavapipe and desktop GPUs have it); the hybrid method reports its absence.
+        required_features |= adapter.features() & wgpu::Features::FLOAT32_BLENDABLE;
         let adapter_limits = adapter.limits();
         let required_limits = wgpu::Limits {
             max_texture_dimension_2d: adapter_limits.max_texture_dimension_2d.min(16384),

@@ -30,8 +30,10 @@ pub struct FrameUniform {
     pub phase: [f32; 4],
     /// Width, height, 1/width, 1/height.
     pub size: [f32; 4],
-    /// March step (m), max samples, exposure.
+    /// March step (m), max samples, exposure, shadow-volume extrusion length (m).
     pub march: [f32; 4],
+    /// Scattering resolution divisor.
+    pub scatter: [u32; 4],
     /// Faces, texels per side, texel angle, normal offset in texels.
     pub shadow: [f32; 4],
     /// Clip from world of each shadow-map face.
@@ -91,7 +93,7 @@ pub fn light_faces(scene: &Scene, frame: u32) -> (Vec<Mat4>, f32) {
 
 impl FrameUniform {
     /// The uniform of `frame` at image size `size`.
-    pub fn new(scene: &Scene, frame: u32, size: [u32; 2]) -> Self {
+    pub fn new(scene: &Scene, frame: u32, size: [u32; 2], scatter_scale: u32) -> Self {
         let cam = &scene.camera;
         let camera = crate::scene::Camera { size, ..cam.clone() };
         let far = far_plane(scene, frame, cam.position);
@@ -124,7 +126,13 @@ impl FrameUniform {
             sigma_t: v4(scene.medium.sigma_t(), 0.0),
             phase,
             size: [size[0] as f32, size[1] as f32, 1.0 / size[0] as f32, 1.0 / size[1] as f32],
-            march: [scene.render.march_step, scene.render.max_samples as f32, scene.render.exposure, 0.0],
+            march: [
+                scene.render.march_step,
+                scene.render.max_samples as f32,
+                scene.render.exposure,
+                far_plane(scene, frame, light.position),
+            ],
+            scatter: [scatter_scale, 0, 0, 0],
             shadow: [faces.len() as f32, light.shadow_map_size as f32, texel_angle, NORMAL_OFFSET_TEXELS],
             light_clip_from_world,
         }

@@ -3,8 +3,11 @@
 //! 1. [`shadow_map`]: depth of the shadow casters from the light (spot: one perspective map;
 //!    point: six 90° faces).
 //! 2. [`surface`]: per pixel the distance `ds` to the visible surface and its direct light `Ls`.
-//! 3. [`scatter_naive`]: in-scattered radiance `Lsctr` by ray marching Eq. (1) over `[0, ds]`.
-//! 4. [`composite`]: `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding.
+//! 3. [`shadow_volumes`] (hybrid only): front-most and back-most shadow-polygon distances.
+//! 4. [`scatter_naive`] or [`scatter_hybrid`]: in-scattered radiance `Lsctr` (Eq. 1), by ray
+//!    marching `[0, ds]`, or analytically outside the shadow polygons and marching between them;
+//!    at full or reduced resolution, then [`upsample`]d.
+//! 5. [`composite`]: `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding.
 //!
 //! Shared pieces: [`frame`] (the per-frame uniform and its bind group, used by every pass after
 //! the shadow map) and [`geometry`] (the scene's meshes and per-object uniforms on the GPU).
@@ -14,9 +17,12 @@ pub mod composite;
 pub mod compute;
 pub mod frame;
 pub mod geometry;
+pub mod scatter_hybrid;
 pub mod scatter_naive;
 pub mod shadow_map;
+pub mod shadow_volumes;
 pub mod surface;
+pub mod upsample;
 
 /// WGSL shared by all passes after the shadow map (frame uniform, visibility, phase, jitter).
 pub const COMMON_WGSL: &str = include_str!("../shaders/common.wgsl");
@@ -28,6 +34,9 @@ pub fn all_shaders() -> Vec<(&'static str, String)> {
         ("shadow_map", include_str!("../shaders/shadow_map.wgsl").to_string()),
         ("surface", shader_source(include_str!("../shaders/surface.wgsl"))),
         ("scatter_naive", shader_source(include_str!("../shaders/scatter_naive.wgsl"))),
+        ("shadow_volumes", shader_source(include_str!("../shaders/shadow_volumes.wgsl"))),
+        ("scatter_hybrid", scatter_hybrid::source()),
+        ("upsample", shader_source(include_str!("../shaders/upsample.wgsl"))),
         ("composite", shader_source(include_str!("../shaders/composite.wgsl"))),
     ]
 }

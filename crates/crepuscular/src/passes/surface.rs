@@ -7,7 +7,8 @@ use super::geometry::{SceneGeometry, VERTEX_LAYOUT};
 
 /// Format of the `(Ls, ds)` target.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
-const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Format of the surface depth buffer (shared with the shadow-volume pass).
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// The surface pass and its targets.
 pub struct SurfacePass {
@@ -16,7 +17,8 @@ pub struct SurfacePass {
     pub texture: wgpu::Texture,
     /// View of [`Self::texture`].
     pub view: wgpu::TextureView,
-    depth_view: wgpu::TextureView,
+    /// The depth buffer (read by the shadow-volume pass).
+    pub depth_view: wgpu::TextureView,
 }
 
 impl SurfacePass {
@@ -41,7 +43,7 @@ impl SurfacePass {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
-            format: DEPTH,
+            format: DEPTH_FORMAT,
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             view_formats: &[],
         });
@@ -63,7 +65,7 @@ impl SurfacePass {
             },
             primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
             depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH,
+                format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
                 depth_compare: Some(wgpu::CompareFunction::Less),
                 stencil: Default::default(),

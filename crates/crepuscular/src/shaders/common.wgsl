@@ -20,8 +20,10 @@ struct FrameUniform {
     phase: vec4<f32>,
     // width, height, 1/width, 1/height of the full-resolution image.
     size: vec4<f32>,
-    // x: march step (m); y: max samples per ray; z: exposure.
+    // x: march step (m); y: max samples per ray; z: exposure; w: shadow-volume extrusion (m).
     march: vec4<f32>,
+    // x: scattering resolution divisor (1, 2 or 4).
+    scatter: vec4<u32>,
     // x: shadow-map faces (1 spot, 6 point); y: texels per side; z: texel angle (tan units per
     // texel at unit distance); w: surface normal offset in texels.
     shadow: vec4<f32>,
@@ -96,6 +98,14 @@ fn pixel_jitter(p: vec2<u32>) -> f32 {
     h = (h ^ (h >> 15u)) * 0x846ca68bu;
     h = h ^ (h >> 16u);
     return f32(h >> 8u) * (1.0 / 16777216.0);
+}
+
+// The full-resolution pixel whose ray a scattering invocation at `id` traces: the centre pixel
+// of its block at reduced scattering resolution, the pixel itself at full resolution.
+fn scatter_pixel(id: vec2<u32>) -> vec2<u32> {
+    let s = frame.scatter.x;
+    let full = vec2<u32>(frame.size.xy);
+    return min(id * s + vec2<u32>(s / 2u), full - vec2<u32>(1u));
 }
 
 // World-space direction of the camera ray through the centre of pixel `p` (full resolution).

@@ -10,12 +10,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= size.x || id.y >= size.y {
         return;
     }
-    let ds = textureLoad(surface, vec2<i32>(id.xy), 0).w;
-    let dir = camera_ray(vec2<f32>(id.xy) + vec2<f32>(0.5));
+    let full = scatter_pixel(id.xy);
+    let ds = textureLoad(surface, vec2<i32>(full), 0).w;
+    let dir = camera_ray(vec2<f32>(full) + vec2<f32>(0.5));
     let eye = frame.eye.xyz;
     let n = u32(clamp(ceil(ds / frame.march.x), 1.0, frame.march.y));
     let dx = ds / f32(n);
-    let jitter = pixel_jitter(id.xy);
+    let jitter = pixel_jitter(full);
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < n; i = i + 1u) {
         let x = (f32(i) + jitter) * dx;
@@ -29,5 +30,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         }
     }
     let lsctr = sum * frame.sigma_s.rgb * frame.light_intensity.rgb * dx;
-    textureStore(lsctr_out, vec2<i32>(id.xy), vec4<f32>(lsctr, 1.0));
+    textureStore(lsctr_out, vec2<i32>(id.xy), vec4<f32>(lsctr, ds));
 }

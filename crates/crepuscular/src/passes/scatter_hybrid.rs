@@ -1,0 +1,98 @@
+//! Hybrid scattering (Wyman & Ramsey 2008, the thesis's baseline): analytic airlight (Sun et
+//! al. 2005) on the parts of each ray that meet no shadow polygon, ray marching only between the
+//! front-most and back-most shadow polygons ([`super::shadow_volumes`]), on the naive method's
+//! sample grid. The `F` table of the airlight integral is built once on the CPU
+//! ([`crate::physics::airlight::FTable`]) and read in `airlight.wgsl`.
+
+use wgpu::util::DeviceExt;
+
+use super::compute::{self, Slot};
+use super::frame::FrameResources;
+use crate::physics::airlight::FTable;
+
+/// Format of `Lsctr`.
+pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
+/// WGSL of the pass: common prelude, airlight, the pass.
+pub fn source() -> String {
+    super::shader_source(&format!(
+        "{}\n{}",
+        include_str!("../shaders/airlight.wgsl"),
+        include_str!("../shaders/scatter_hybrid.wgsl")
+    ))
+}
+
+/// Uploads the `F/w` table as an `R32Float` texture (`u` along x, `w` along y).
+pub fn f_table_texture(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::Texture {
+    let table = FTable::build(FTable::DEFAULT_NU, FTable::DEFAULT_NW, FTable::DEFAULT_U_MAX);
+    device.create_texture_with_data(
+        queue,
+        &wgpu::TextureDescriptor {
+            label: Some("airlight F table"),
+            size: wgpu::Extent3d { width: table.nu, height: table.nw, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::R32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        bytemuck::cast_slice(&table.data),
+    )
+}
+
+/// The hybrid scattering pass and its `Lsctr` target.
+pub struct HybridScatterPass {
+    pipeline: wgpu::ComputePipeline,
+    bind_group: wgpu::BindGroup,
+    size: [u32; 2],
+    /// In-scattered radiance per pixel (rgb).
+    pub texture: wgpu::Texture,
+    /// View of [`Self::texture`].
+    pub view: wgpu::TextureView,
+}
+
+/// The textures the hybrid pass reads.
+pub struct HybridInputs<'a> {
+    /// `(Ls, ds)`.
+    pub surface: &'a wgpu::TextureView,
+    /// Nearest shadow-polygon distance.
+    pub front: &'a wgpu::TextureView,
+    /// Farthest shadow-polygon distance.
+    pub back: &'a wgpu::TextureView,
+    /// The `F/w` table.
+    pub f_table: &'a wgpu::TextureView,
+}
+
+impl HybridScatterPass {
+    /// Creates the pass at `size`.
+    pub fn new(device: &wgpu::Device, frame: &FrameResources, inputs: HybridInputs<'_>, size: [u32; 2]) -> Self {
+        let texture = compute::storage_texture(device, "scatter::lsctr", size, FORMAT);
+        let view = texture.create_view(&Default::default());
+        let layout = compute::layout(
+            device,
+            "scatter hybrid layout",
+            &[Slot::Texture, Slot::Texture, Slot::Texture, Slot::Texture, Slot::Storage(FORMAT)],
+        );
+        let bind_group = compute::bind_views(
+            device,
+            "scatter hybrid",
+            &layout,
+            &[inputs.surface, inputs.front, inputs.back, inputs.f_table, &view],
+        );
+        let pipeline = compute::pipeline(device, "scatter hybrid", &source(), &frame.layout, &layout);
+        Self { pipeline, bind_group, size, texture, view }
+    }
+
+    /// Records the pass.
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources) {
+        compute::dispatch(
+            encoder,
+            "scatter hybrid pass",
+            &self.pipeline,
+            [&frame.bind_group, &self.bind_group],
+            self.size,
+        );
+    }
+}

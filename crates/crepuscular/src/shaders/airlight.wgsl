@@ -1,0 +1,175 @@
+// Analytic airlight (Sun, Ramamoorthi, Narasimhan, Nayar 2005) for a lit segment [x0, x1] of a
+// camera ray, per colour channel:
+//   K(x0, x1) = ∫ e^{−σt(d(x)+x)} / d(x)² dx = 2·e^{−σt·c}/h · [F(A1, ξ(x1)) − F(A1, ξ(x0))],
+// c = Dsv·cosγ (the ray parameter closest to the light), h = Dsv·sinγ (the light's distance from
+// the ray's line), A1 = σt·h, ξ(x) = π/4 + ½·atan((x − c)/h), F(u, w) = ∫₀^w e^{−u·tan ξ} dξ.
+// F comes from a table of G = F/w (physics/airlight.rs: FTable, 256², u mapped by a square root),
+// read with a full-precision manual bilinear filter (hardware filtering may use 8-bit weights).
+//
+// The closed form cancels catastrophically when the F difference is small against F itself (the
+// light behind the eye, a segment far past the light) and its prefactor e^{−σt·c} overflows; so
+// where the table's error bound exceeds 1 % of the segment's own value, the same integral is
+// taken by 16-point Gauss–Legendre quadrature in θ = 2ξ − π/2, where it reads
+// K = (1/h)·∫ e^{−σt(d+x)} dθ: bounded, smooth, no cancellation (DESIGN §2). Henyey–Greenstein
+// segments have no closed form and always take the quadrature.
+
+const F_TABLE_U_MAX: f32 = 10.0;
+// Relative accuracy of the table (measured max 1.4e-4 at 256²; 1e-3 is the promised bound).
+const F_TABLE_EPS: f32 = 1e-3;
+
+struct AirlightRay {
+    eye: vec3<f32>,
+    dir: vec3<f32>,
+    // Ray parameter of the point closest to the light.
+    c: f32,
+    // Distance of the light from the ray's line.
+    h: f32,
+    // The part of the ray inside the spot cone (everything for a point light).
+    cone: vec2<f32>,
+};
+
+// Interval of ray parameters inside the spot cone: f(t) = dot(p(t) − L, A) − cos(cutoff)·|p(t) − L|
+// is concave, so {f ≥ 0} is one interval, bounded by roots of the quadratic
+// (dot(w + t·v, A))² = cos²·|w + t·v|² that lie on the forward nappe.
+fn cone_interval(eye: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
+    let big = 1.0e30;
+    if frame.light_position.w < 0.5 {
+        return vec2<f32>(-big, big);
+    }
+    let axis = frame.spot_axis.xyz;
+    let cs = frame.spot_axis.w;
+    let w = eye - frame.light_position.xyz;
+    let va = dot(dir, axis);
+    let wa = dot(w, axis);
+    let a = va * va - cs * cs;
+    let b = 2.0 * (va * wa - cs * cs * dot(dir, w));
+    let c = wa * wa - cs * cs * dot(w, w);
+    let f0 = wa - cs * length(w);
+    var roots = array<f32, 2>(big, big);
+    var count = 0u;
+    if abs(a) < 1e-7 {
+        if abs(b) > 1e-12 {
+            roots[0] = -c / b;
+            count = 1u;
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            // Numerically stable pair of roots.
+            let q = -0.5 * (b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc));
+            let r0 = q / a;
+            let r1 = select(c / q, r0, q == 0.0);
+            roots[0] = min(r0, r1);
+            roots[1] = max(r0, r1);
+            count = 2u;
+        }
+    }
+    // Keep roots on the forward nappe.
+    var valid = array<f32, 2>(0.0, 0.0);
+    var n = 0u;
+    for (var i = 0u; i < count; i = i + 1u) {
+        if wa + roots[i] * va >= 0.0 {
+            valid[n] = roots[i];
+            n = n + 1u;
+        }
+    }
+    if n == 2u {
+        return vec2<f32>(valid[0], valid[1]);
+    }
+    if n == 1u {
+        // A half-line: inside beyond the root if the ray moves into the cone there.
+        let p = w + valid[0] * dir;
+        let slope = va - cs * dot(p, dir) / max(length(p), 1e-20);
+        if slope > 0.0 {
+            return vec2<f32>(valid[0], big);
+        }
+        return vec2<f32>(-big, valid[0]);
+    }
+    if f0 >= 0.0 {
+        return vec2<f32>(-big, big);
+    }
+    return vec2<f32>(big, -big);
+}
+
+fn airlight_ray(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> AirlightRay {
+    let to_light = frame.light_position.xyz - eye;
+    let c = dot(to_light, dir);
+    let h = length(to_light - c * dir);
+    return AirlightRay(eye, dir, c, h, cone_interval(eye, dir));
+}
+
+// G = F/w from the table, bilinear at full precision.
+fn table_g(u: f32, w: f32) -> f32 {
+    let dims = vec2<f32>(textureDimensions(f_table));
+    let s = vec2<f32>(sqrt(clamp(u / F_TABLE_U_MAX, 0.0, 1.0)), clamp(w / (0.5 * PI), 0.0, 1.0)) * (dims - 1.0);
+    let i0 = vec2<i32>(floor(s));
+    let i1 = min(i0 + 1, vec2<i32>(dims) - 1);
+    let f = s - vec2<f32>(i0);
+    let g00 = textureLoad(f_table, vec2<i32>(i0.x, i0.y), 0).x;
+    let g10 = textureLoad(f_table, vec2<i32>(i1.x, i0.y), 0).x;
+    let g01 = textureLoad(f_table, vec2<i32>(i0.x, i1.y), 0).x;
+    let g11 = textureLoad(f_table, vec2<i32>(i1.x, i1.y), 0).x;
+    return mix(mix(g00, g10, f.x), mix(g01, g11, f.x), f.y);
+}
+
+fn table_f(u: f32, w: f32) -> f32 {
+    return w * table_g(u, w);
+}
+
+// θ(x) = atan((x − c)/h) ∈ (−π/2, π/2).
+fn theta(ray: AirlightRay, x: f32) -> f32 {
+    return atan2(x - ray.c, ray.h);
+}
+
+// 16-point Gauss–Legendre on [−1, 1] (nodes ±t_i, weights w_i).
+const GL_T = array<f32, 8>(0.0950125098, 0.2816035508, 0.4580167777, 0.6178762444, 0.7554044084, 0.8656312024, 0.9445750231, 0.9894009350);
+const GL_W = array<f32, 8>(0.1894506105, 0.1826034150, 0.1691565194, 0.1495959888, 0.1246289713, 0.0951585117, 0.0622535239, 0.0271524594);
+
+// ∫ ρ·e^{−σt(d+x)}/d² dx over [x0, x1] by quadrature in θ (dx/d² = dθ/h).
+fn airlight_quadrature(ray: AirlightRay, x0: f32, x1: f32) -> vec3<f32> {
+    let t0 = theta(ray, x0);
+    let t1 = theta(ray, x1);
+    let mid = 0.5 * (t0 + t1);
+    let half = 0.5 * (t1 - t0);
+    var sum = vec3<f32>(0.0);
+    for (var i = 0u; i < 8u; i = i + 1u) {
+        for (var s = 0u; s < 2u; s = s + 1u) {
+            let t = mid + select(-1.0, 1.0, s == 0u) * half * GL_T[i];
+            let x = ray.c + ray.h * tan(t);
+            let p = ray.eye + ray.dir * x;
+            let to_p = p - frame.light_position.xyz;
+            let d = length(to_p);
+            sum = sum + GL_W[i] * phase(to_p / d, ray.dir) * exp(-frame.sigma_t.rgb * (d + x));
+        }
+    }
+    return sum * half / ray.h;
+}
+
+// ∫_{x0}^{x1} ρ·e^{−σt(d+x)}/d² dx, isotropic by the closed form where it is well conditioned.
+fn airlight(ray: AirlightRay, x0: f32, x1: f32) -> vec3<f32> {
+    if frame.phase.y > 0.5 || ray.h < 1e-6 {
+        return airlight_quadrature(ray, x0, x1);
+    }
+    let xi0 = 0.25 * PI + 0.5 * theta(ray, x0);
+    let xi1 = 0.25 * PI + 0.5 * theta(ray, x1);
+    var out = vec3<f32>(0.0);
+    var fallback = false;
+    for (var k = 0; k < 3; k = k + 1) {
+        let st = frame.sigma_t[k];
+        let u = st * ray.h;
+        let exponent = -st * ray.c;
+        let f1 = table_f(u, xi1);
+        let f0 = table_f(u, xi0);
+        let diff = f1 - f0;
+        // Table error bound: F_TABLE_EPS·F1 against the difference, and no overflow.
+        if u > F_TABLE_U_MAX || exponent > 30.0 || diff <= 0.0 || F_TABLE_EPS * f1 > 0.01 * diff {
+            fallback = true;
+        } else {
+            out[k] = 2.0 * exp(exponent) / ray.h * diff / (4.0 * PI);
+        }
+    }
+    if fallback {
+        return airlight_quadrature(ray, x0, x1);
+    }
+    return out;
+}
