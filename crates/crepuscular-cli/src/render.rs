@@ -62,6 +62,7 @@ struct FrameStats {
     full: bool,
     coverage: f64,
     frame_ms: f64,
+    passes_ms: serde_json::Map<String, serde_json::Value>,
     true_change: Option<f64>,
 }
 
@@ -75,6 +76,8 @@ struct Stats<'a> {
     triangles: usize,
     frame_ms_median: f64,
     frame_ms_p95: f64,
+    /// Median GPU time per pass over the frames (ms).
+    passes_ms: serde_json::Map<String, serde_json::Value>,
     true_change_mean: Option<f64>,
     frames: Vec<FrameStats>,
 }
@@ -166,11 +169,19 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         previous = Some(lsctr);
         bar.set_message(format!("{:.1} ms/frame", timing.frame_ms));
         bar.inc(1);
-        stats.push(FrameStats { index, full: true, coverage: 1.0, frame_ms: timing.frame_ms, true_change });
+        let passes_ms = timing.passes_ms.iter().map(|(k, v)| (k.to_string(), serde_json::json!(v))).collect();
+        stats.push(FrameStats { index, full: true, coverage: 1.0, frame_ms: timing.frame_ms, passes_ms, true_change });
     }
     bar.finish();
     let times: Vec<f64> = stats.iter().map(|f| f.frame_ms).collect();
     let (frame_ms_median, frame_ms_p95) = median_p95(&times);
+    let mut passes_ms = serde_json::Map::new();
+    if let Some(first) = stats.first() {
+        for name in first.passes_ms.keys() {
+            let v: Vec<f64> = stats.iter().filter_map(|f| f.passes_ms.get(name).and_then(|x| x.as_f64())).collect();
+            passes_ms.insert(name.clone(), serde_json::json!(median_p95(&v).0));
+        }
+    }
     let changes: Vec<f64> = stats.iter().filter_map(|f| f.true_change).collect();
     let true_change_mean = (!changes.is_empty()).then(|| changes.iter().sum::<f64>() / changes.len() as f64);
     let summary = Stats {
@@ -182,6 +193,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         triangles: scene.triangle_count(),
         frame_ms_median,
         frame_ms_p95,
+        passes_ms,
         true_change_mean,
         frames: stats,
     };

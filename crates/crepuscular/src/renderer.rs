@@ -8,6 +8,7 @@
 use std::time::Instant;
 
 use crate::error::Result;
+use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
 use crate::passes::composite::CompositePass;
 use crate::passes::frame::{light_faces, FrameResources, FrameUniform};
@@ -41,10 +42,13 @@ impl Method {
 }
 
 /// What one frame cost.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct FrameTiming {
     /// Wall time from recording to the GPU finishing (ms).
     pub frame_ms: f64,
+    /// GPU time per pass (ms) from timestamp queries, in frame order; empty when the adapter
+    /// has no timestamp queries.
+    pub passes_ms: Vec<(&'static str, f64)>,
 }
 
 /// How to render.
@@ -89,6 +93,7 @@ pub struct Renderer {
     scatter: Scatter,
     upsample: Option<UpsamplePass>,
     composite: CompositePass,
+    timer: PassTimer,
 }
 
 impl Renderer {
@@ -138,7 +143,8 @@ impl Renderer {
             let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, scatter.lsctr().1, size));
             let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(scatter.lsctr().1);
             let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
-            Self { options, geometry, shadow_map, frame, surface, scatter, upsample, composite }
+            let timer = PassTimer::new(ctx);
+            Self { options, geometry, shadow_map, frame, surface, scatter, upsample, composite, timer }
         })
     }
 
@@ -160,25 +166,30 @@ impl Renderer {
             self.frame.update(&ctx.queue, &uniform);
             self.geometry.update(&ctx.queue, scene, index);
             let (faces, _) = light_faces(scene, index);
+            let timer = &mut self.timer;
+            timer.begin_frame();
             let mut encoder =
                 ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-            self.shadow_map.record(&ctx.queue, &mut encoder, &self.geometry, &faces);
-            self.surface.record(&mut encoder, &self.frame, &self.geometry);
+            self.shadow_map.record(&ctx.queue, &mut encoder, &self.geometry, &faces, timer);
+            self.surface.record(&mut encoder, &self.frame, &self.geometry, timer);
             match &self.scatter {
-                Scatter::Naive(pass) => pass.record(&mut encoder, &self.frame),
+                Scatter::Naive(pass) => pass.record(&mut encoder, &self.frame, timer),
                 Scatter::Hybrid { volumes, pass, .. } => {
-                    volumes.record(&mut encoder, &self.frame, &self.geometry, &self.surface.depth_view);
-                    pass.record(&mut encoder, &self.frame);
+                    volumes.record(&mut encoder, &self.frame, &self.geometry, &self.surface.depth_view, timer);
+                    pass.record(&mut encoder, &self.frame, timer);
                 }
             }
             if let Some(u) = &self.upsample {
-                u.record(&mut encoder, &self.frame);
+                u.record(&mut encoder, &self.frame, timer);
             }
-            self.composite.record(&mut encoder, &self.frame);
+            self.composite.record(&mut encoder, &self.frame, timer);
+            timer.resolve(&mut encoder);
             ctx.queue.submit([encoder.finish()]);
             ctx.wait_idle()
         })??;
-        Ok(FrameTiming { frame_ms: start.elapsed().as_secs_f64() * 1e3 })
+        let frame_ms = start.elapsed().as_secs_f64() * 1e3;
+        let passes_ms = self.timer.read(ctx)?;
+        Ok(FrameTiming { frame_ms, passes_ms })
     }
 
     /// The tone-mapped sRGB image of the last frame.

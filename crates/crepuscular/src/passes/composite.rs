@@ -3,6 +3,7 @@
 
 use super::compute::{self, Slot};
 use super::frame::FrameResources;
+use crate::gpu::profiling::PassTimer;
 
 /// The composite pass and its two outputs.
 pub struct CompositePass {
@@ -48,7 +49,14 @@ impl CompositePass {
     }
 
     /// Records the pass.
-    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources) {
-        compute::dispatch(encoder, "composite pass", &self.pipeline, [&frame.bind_group, &self.bind_group], self.size);
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
+        compute::dispatch(
+            encoder,
+            "composite",
+            &self.pipeline,
+            [&frame.bind_group, &self.bind_group],
+            self.size,
+            timer,
+        );
     }
 }

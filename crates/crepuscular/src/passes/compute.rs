@@ -1,6 +1,8 @@
 //! Helpers shared by the full-screen compute passes: storage-texture creation, bind-group
 //! layouts from a list of binding kinds, dispatch sizes.
 
+use crate::gpu::profiling::PassTimer;
+
 /// What a binding of a compute pass's group 1 is.
 #[derive(Clone, Copy)]
 pub enum Slot {
@@ -99,13 +101,16 @@ pub fn pipeline(
 /// Records one dispatch of 8×8 workgroups covering `size`.
 pub fn dispatch(
     encoder: &mut wgpu::CommandEncoder,
-    label: &str,
+    label: &'static str,
     pipeline: &wgpu::ComputePipeline,
     groups: [&wgpu::BindGroup; 2],
     size: [u32; 2],
+    timer: &mut PassTimer,
 ) {
-    let mut pass =
-        encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: None });
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(label),
+        timestamp_writes: timer.compute(label),
+    });
     pass.set_pipeline(pipeline);
     pass.set_bind_group(0, groups[0], &[]);
     pass.set_bind_group(1, groups[1], &[]);

@@ -8,6 +8,7 @@ use wgpu::util::DeviceExt;
 
 use super::compute::{self, Slot};
 use super::frame::FrameResources;
+use crate::gpu::profiling::PassTimer;
 use crate::physics::airlight::FTable;
 
 /// Format of `Lsctr`.
@@ -86,13 +87,7 @@ impl HybridScatterPass {
     }
 
     /// Records the pass.
-    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources) {
-        compute::dispatch(
-            encoder,
-            "scatter hybrid pass",
-            &self.pipeline,
-            [&frame.bind_group, &self.bind_group],
-            self.size,
-        );
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
+        compute::dispatch(encoder, "scatter", &self.pipeline, [&frame.bind_group, &self.bind_group], self.size, timer);
     }
 }

@@ -5,6 +5,7 @@
 
 use super::compute::{self, Slot};
 use super::frame::FrameResources;
+use crate::gpu::profiling::PassTimer;
 
 /// Format of `Lsctr`.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
@@ -33,13 +34,7 @@ impl NaiveScatterPass {
     }
 
     /// Records the pass.
-    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources) {
-        compute::dispatch(
-            encoder,
-            "scatter naive pass",
-            &self.pipeline,
-            [&frame.bind_group, &self.bind_group],
-            self.size,
-        );
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
+        compute::dispatch(encoder, "scatter", &self.pipeline, [&frame.bind_group, &self.bind_group], self.size, timer);
     }
 }

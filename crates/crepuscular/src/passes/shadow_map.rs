@@ -8,6 +8,8 @@
 
 use glam::Mat4;
 
+use crate::gpu::profiling::PassTimer;
+
 use super::geometry::{SceneGeometry, UNIFORM_STRIDE, VERTEX_LAYOUT};
 
 /// Depth format of the shadow map.
@@ -123,6 +125,7 @@ impl ShadowMapPass {
         encoder: &mut wgpu::CommandEncoder,
         geometry: &SceneGeometry,
         faces: &[Mat4],
+        timer: &mut PassTimer,
     ) {
         let mut bytes = vec![0u8; UNIFORM_STRIDE as usize * 6];
         for (k, m) in faces.iter().enumerate() {
@@ -139,7 +142,7 @@ impl ShadowMapPass {
                     depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                     stencil_ops: None,
                 }),
-                timestamp_writes: None,
+                timestamp_writes: timer.render("shadow map"),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });

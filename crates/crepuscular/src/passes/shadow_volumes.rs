@@ -16,6 +16,7 @@ use wgpu::util::DeviceExt;
 
 use super::frame::FrameResources;
 use super::geometry::{SceneGeometry, UNIFORM_STRIDE};
+use crate::gpu::profiling::PassTimer;
 use crate::scene::Mesh;
 
 /// Format of the two distance targets.
@@ -252,6 +253,7 @@ impl ShadowVolumePass {
         frame: &FrameResources,
         geometry: &SceneGeometry,
         depth: &wgpu::TextureView,
+        timer: &mut PassTimer,
     ) {
         let clear = |v: f64| wgpu::Operations {
             load: wgpu::LoadOp::Clear(wgpu::Color { r: v, g: 0.0, b: 0.0, a: 0.0 }),
@@ -278,7 +280,7 @@ impl ShadowVolumePass {
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store }),
                 stencil_ops: None,
             }),
-            timestamp_writes: None,
+            timestamp_writes: timer.render("shadow volumes"),
             occlusion_query_set: None,
             multiview_mask: None,
         });

@@ -4,6 +4,7 @@
 
 use super::frame::FrameResources;
 use super::geometry::{SceneGeometry, VERTEX_LAYOUT};
+use crate::gpu::profiling::PassTimer;
 
 /// Format of the `(Ls, ds)` target.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
@@ -91,7 +92,13 @@ impl SurfacePass {
     }
 
     /// Records the pass.
-    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, geometry: &SceneGeometry) {
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
+        geometry: &SceneGeometry,
+        timer: &mut PassTimer,
+    ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("surface pass"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -109,7 +116,7 @@ impl SurfacePass {
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                 stencil_ops: None,
             }),
-            timestamp_writes: None,
+            timestamp_writes: timer.render("surface"),
             occlusion_query_set: None,
             multiview_mask: None,
         });

@@ -3,6 +3,7 @@
 
 use super::compute::{self, Slot};
 use super::frame::FrameResources;
+use crate::gpu::profiling::PassTimer;
 
 /// The upsampling pass and its full-resolution `Lsctr` target.
 pub struct UpsamplePass {
@@ -35,7 +36,7 @@ impl UpsamplePass {
     }
 
     /// Records the pass.
-    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources) {
-        compute::dispatch(encoder, "upsample pass", &self.pipeline, [&frame.bind_group, &self.bind_group], self.size);
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
+        compute::dispatch(encoder, "upsample", &self.pipeline, [&frame.bind_group, &self.bind_group], self.size, timer);
     }
 }

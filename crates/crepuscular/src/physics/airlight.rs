@@ -47,16 +47,26 @@
 //! relative error of the `F` values, `ε_ξ` the rounding of `ξ` and `ΔF`, `Δξ` the exact
 //! differences. Two regimes make this large:
 //!
-//! - **Light behind (`cosγ < 0`) and `Tsv` large.** Since `d + x ≥ Dsv` (triangle inequality)
-//!   the `ξ`-integrand `e^{−A1·tanξ} = e^{−σt(d+x)}·e^{Tsv·cosγ} ≤ e^{−Tsv(1−cosγ)}`, so `ΔF` is
-//!   as small as `e^{−2Tsv}` while the `F` values are `O(1)`: the huge factor `e^{−Tsv·cosγ}`
-//!   multiplies a catastrophically cancelling difference. With `F` exact to `1e-12` it fails for
-//!   `Tsv·(1 − cosγ) ≳ 6`; in `f32` (a GPU with an `F` table) already for `Tsv·(1 − cosγ) ≳ 3`.
+//! - **Thick medium, light to the side or behind: `Tsv·(1 − cosγ)` large** (worst for
+//!   `cosγ < 0`). Since `d + x ≥ Dsv` (triangle inequality) the `ξ`-integrand
+//!   `e^{−A1·tanξ} = e^{−σt(d+x)}·e^{Tsv·cosγ} ≤ e^{−Tsv(1−cosγ)}`, so `ΔF` is as small as
+//!   `e^{−Tsv(1−cosγ)}` (down to `e^{−2Tsv}`) while the `F` values are `O(1/(1 + A1))`: the
+//!   factor `e^{−Tsv·cosγ}` multiplies a catastrophically cancelling difference.
 //! - **`sinγ → 0`.** The prefactor `1/h` blows up while `Δξ ∝ h` vanishes (`ξ` crowds at `0`
 //!   or `π/2`), so the error grows like `ε/h`; at `sinγ = 0` it is `0/0` (non-finite).
 //!
-//! The tests record the measured failures on the grid of the brief; on that grid the closed form
-//! is within `1e-6` exactly where the condition estimate above is below `1e5`.
+//! Measured on the brief's grid (`γ ∈ {1e-4 … π − 1e-4}`, `Dsv ∈ {0.5, 3, 15}`,
+//! `σt ∈ {0.001 … 1}`, four segments within `[0, 30]`; test
+//! `closed_form_matches_quadrature_where_well_conditioned`), in `f64` with `F` from
+//! [`f_exact`]: 408 of 432 cases are within `1e-6`, among them all 320 whose condition estimate
+//! is `≤ 1e5`. The 24 failures: 15 at `Dsv = 15, σt = 1, γ ∈ {2, 3, π − 0.01, π − 1e-4}`
+//! (`Tsv(1 − cosγ) ≥ 21`; errors `1e-6 … 6e5`, i.e. meaningless), 5 at `γ = π − 1e-4` with
+//! `Tsv(1 − cosγ) ∈ {6, 9}` (errors `2e-6 … 4e-3`), and 4 on the segment `[5, 30]` past the
+//! light at `σt = 1`, `sinγ ≤ 0.01`, `Dsv ≤ 3` (errors `1e-6 … 2.4e-5`). In `f32` (the
+//! GPU with a perfect `F` table; test `f32_closed_form_is_garbage_where_stable_form_is_fine`)
+//! the error exceeds `1e-3` of the pixel's whole in-scattering from `Tsv(1 − cosγ) ≈ 6`, reaches
+//! 10–100 % at `Tsv(1 − cosγ) ≥ 15`, and a whole `[0, 30]` pixel at `Dsv = 15, σt = 1, γ ≥ 2`
+//! comes out as exactly `0`.
 //!
 //! # The stable evaluation ([`segment_stable`])
 //!
@@ -89,7 +99,9 @@
 //! over `u ∈ [0, 10]`, `w ∈ [0.01, π/2 − 0.01]`): bilinear `F` needs `≥ 512²` texels (`6.7e-4`),
 //! bilinear `G` has `6.0e-4` at `128²` and `1.4e-4` at `256²`; a uniform `u` mapping is ~10× worse
 //! (the `u·ln u` behaviour of `F(u, π/2)` at small `u`). Default and tested: `256 × 256`,
-//! `u_max = 10`, max relative error `4.5e-4` over the whole `u ∈ [0, 10]`, `w ∈ (0, π/2]`.
+//! `u_max = 10`, max relative error `4.8e-4` (at cell centres; `4.4e-4` on a dense off-node grid)
+//! over the whole `u ∈ [0, 10]`, `w ∈ (0, π/2)`, worst at `u → 0`, `w → π/2`. Should scenes need
+//! `A1` up to 20: `256²` with `u_max = 20` measured `5.9e-4` over `u ∈ [0, 20]` in development.
 //!
 //! Layout: `data` is row-major, `nu` texels wide (texture `x` = the `u` axis) and `nw` rows high
 //! (texture `y` = the `w` axis): texel `(i, j)` is `data[j·nu + i]` and holds `G(u_i, w_j)` with
@@ -211,8 +223,9 @@ pub fn segment_quadrature(geom: &RayGeometry, sigma_t: f64, x0: f64, x1: f64) ->
 }
 
 /// `K(x0, x1)` by the closed form `2·e^{−Tsv·cosγ}/(Dsv·sinγ)·[F(A1, ξ(x1)) − F(A1, ξ(x0))]`
-/// with [`f_exact`], exactly as written in the paper. Ill-conditioned for `cosγ < 0` with large
-/// `Tsv` and for `sinγ → 0` (see the module doc); non-finite at `sinγ = 0`.
+/// with [`f_exact`], exactly as written in the paper. Ill-conditioned where `Tsv·(1 − cosγ)` is
+/// large (worst with the light behind, `cosγ < 0`) and for `sinγ → 0` (see the module doc for
+/// the measured failures); non-finite at `sinγ = 0`.
 pub fn segment_analytic(geom: &RayGeometry, sigma_t: f64, x0: f64, x1: f64) -> f64 {
     let h = geom.height();
     let u = sigma_t * h;
@@ -278,8 +291,8 @@ impl FTable {
     pub const DEFAULT_NU: u32 = 256;
     /// Recommended texels along `w`.
     pub const DEFAULT_NW: u32 = 256;
-    /// Recommended `u_max`: `A1 = σt·Dsv·sinγ ≤ 10` for `σt ≤ 1/m`, `Dsv ≤ 10 m`, and far more
-    /// rays than that at `Dsv ≤ 20 m`.
+    /// Recommended `u_max`: covers `A1 = σt·Dsv·sinγ` whenever `σt·Dsv ≤ 10` (e.g. `σt ≤ 1/m`,
+    /// `Dsv ≤ 10 m`); larger `A1` are clamped to it.
     pub const DEFAULT_U_MAX: f64 = 10.0;
 
     /// Samples `G = F/w` (`G(u, 0) = 1`) at the `nu × nw` nodes, rounded to `f32`.
@@ -369,6 +382,7 @@ impl FTable {
 }
 
 /// Kronrod abscissae on `[−1, 1]` (the odd-indexed ones are the Gauss points) and weights.
+#[allow(clippy::excessive_precision)] // QUADPACK's digits, verbatim
 const XGK: [f64; 8] = [
     0.991455371120812639206854697526329,
     0.949107912342758524526189684047851,
@@ -379,6 +393,7 @@ const XGK: [f64; 8] = [
     0.207784955007898467600689403773245,
     0.0,
 ];
+#[allow(clippy::excessive_precision)] // QUADPACK's digits, verbatim
 const WGK: [f64; 8] = [
     0.022935322010529224963732008058970,
     0.063092092629978553290700663189204,
@@ -390,6 +405,7 @@ const WGK: [f64; 8] = [
     0.209482141084727828012999174891714,
 ];
 /// 7-point Gauss weights of the abscissae `XGK[1], XGK[3], XGK[5], XGK[7]`.
+#[allow(clippy::excessive_precision)] // QUADPACK's digits, verbatim
 const WG: [f64; 4] = [
     0.129484966168869693270611432679082,
     0.279705391489276667901467771423780,
@@ -771,9 +787,9 @@ mod tests {
         let table = FTable::build(FTable::DEFAULT_NU, FTable::DEFAULT_NW, FTable::DEFAULT_U_MAX);
         assert_eq!(table.data.len(), 256 * 256);
         // Dense grid (600² points uniform in the table coordinates, ~2.3 per cell and axis, off
-        // the nodes). Measured 4.5e-4 (at u → 0, w → π/2), so the required 1e-3 holds with 2× margin.
+        // the nodes). Measured 4.4e-4 (at u → 0, w → π/2): the required 1e-3 holds with 2× margin.
         let dense = table.max_relative_error([0.0, 10.0], 600);
-        // The bilinear error peaks mid-cell: check every cell centre of the table too.
+        // The bilinear error peaks mid-cell: check every cell centre of the table too (4.8e-4).
         let mut mid_cells = 0.0f64;
         for i in 0..table.nu - 1 {
             let s = (f64::from(i) + 0.5) / f64::from(table.nu - 1);
@@ -783,7 +799,8 @@ mod tests {
                 mid_cells = mid_cells.max(rel(table.lookup(u, w), f_exact(u, w)));
             }
         }
-        // Hardware filtering uses 8-bit fractional weights; the error budget must survive that.
+        // Hardware filtering uses 8-bit fractional weights; the error budget must survive that
+        // (4.4e-4: rounding a weight by ≤ 1/512 moves G by ≤ 1/512 of a cell's change, ≤ ~1e-4).
         let quantised = table.max_relative_error_with([0.0, 10.0], 300, |f| (f * 256.0).round() / 256.0);
         eprintln!(
             "FTable 256×256, u_max 10: dense {dense:.2e}, cell centres {mid_cells:.2e}, 8-bit weights {quantised:.2e}"

@@ -1,0 +1,168 @@
+//! The hybrid method (shadow volumes + analytic airlight) against the naive ray march with many
+//! samples, same shadow map, on every built-in scene and on the hard cases: an open mesh (a
+//! mesh with holes), the non-manifold Stanford dragon (inside the built-in scenes), and the eye
+//! inside a shadow volume.
+
+mod common;
+
+use std::path::Path;
+
+use crepuscular::renderer::{Method, RenderOptions, Renderer};
+use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
+use crepuscular::scene::file::parse_scene;
+use crepuscular::scene::Scene;
+
+const SIZE: [u32; 2] = [192, 108];
+/// Sample spacing for both methods (the scenes use 0.08 m): fine enough that the naive march's
+/// quadrature error is far below the bound, so what is measured is the hybrid's own error.
+const STEP: f32 = 0.02;
+
+struct Difference {
+    /// Σ|hybrid − naive| / Σ naive over pixels and channels.
+    relative_l1: f64,
+    /// Fraction of pixels off by more than 10 % of their value (and 1e-3 absolute): a missing
+    /// or spurious shaft shows up here even when the mean is small.
+    far_off: f64,
+}
+
+fn compare(ctx: &crepuscular::gpu::GpuContext, scene: &Scene, frame: u32) -> Difference {
+    let mut scene = scene.clone();
+    scene.render.march_step = STEP;
+    scene.render.max_samples = 4096;
+    let lsctr = |method| {
+        let mut r = Renderer::new(ctx, &scene, RenderOptions::new(SIZE, method)).unwrap();
+        r.render(ctx, &scene, frame).unwrap();
+        r.read_lsctr(ctx).unwrap()
+    };
+    let naive = lsctr(Method::Naive);
+    let hybrid = lsctr(Method::Hybrid);
+    let (mut err, mut sum, mut far) = (0.0, 0.0, 0usize);
+    for (h, n) in hybrid.iter().zip(&naive) {
+        for c in 0..3 {
+            err += (h[c] - n[c]).abs() as f64;
+            sum += n[c].abs() as f64;
+        }
+        if (h[0] - n[0]).abs() > 0.1 * n[0] + 1e-3 {
+            far += 1;
+        }
+    }
+    Difference { relative_l1: err / sum, far_off: far as f64 / naive.len() as f64 }
+}
+
+fn assert_close(name: &str, d: &Difference) {
+    eprintln!("{name}: relative L1 {:.3} %, pixels off by > 10 %: {:.3} %", d.relative_l1 * 100.0, d.far_off * 100.0);
+    // 1 %: the issue's bound. What remains is the shadow map against exact shadow polygons at
+    // shaft edges (the naive method sees the map's texels, the hybrid the polygons, on the
+    // analytic ends) and the F table (≤ 1e-3 relative).
+    assert!(d.relative_l1 < 0.01, "{name}: hybrid differs from naive by {:.3} %", d.relative_l1 * 100.0);
+    // A missing shaft would put whole regions here; edge pixels of shafts may legitimately differ.
+    assert!(d.far_off < 0.005, "{name}: {:.3} % of pixels far off", d.far_off * 100.0);
+}
+
+#[test]
+fn hybrid_matches_naive_on_every_builtin_scene() {
+    let ctx = common::gpu();
+    for (name, _) in BUILTIN_SCENES {
+        let scene = resolve_scene(name).unwrap();
+        assert_close(name, &compare(&ctx, &scene, 45));
+    }
+}
+
+fn test_scene(dir: &Path, light: &str, camera: &str) -> Scene {
+    // An open box (two faces missing) and a bowl (a sphere without its top cap): both have
+    // boundary edges, which must be extruded for the shafts through their holes to be right.
+    let mut obj = String::new();
+    let box_v = [
+        [-0.5, -0.5, -0.5],
+        [0.5, -0.5, -0.5],
+        [0.5, 0.5, -0.5],
+        [-0.5, 0.5, -0.5],
+        [-0.5, -0.5, 0.5],
+        [0.5, -0.5, 0.5],
+        [0.5, 0.5, 0.5],
+        [-0.5, 0.5, 0.5],
+    ];
+    for v in box_v {
+        obj += &format!("v {} {} {}\n", v[0], v[1], v[2]);
+    }
+    // Bottom, back, left, right faces; top and front are open.
+    for f in [[1, 2, 6, 5], [1, 4, 3, 2], [1, 5, 8, 4], [2, 3, 7, 6]] {
+        obj += &format!("f {} {} {} {}\n", f[0], f[1], f[2], f[3]);
+    }
+    std::fs::write(dir.join("open_box.obj"), obj).unwrap();
+    let sphere = crepuscular::scene::shapes::Shape::Sphere { radius: 0.45, segments: 32, rings: 16 }.mesh();
+    let mut bowl = sphere.clone();
+    bowl.triangles.retain(|t| t.iter().map(|&i| sphere.positions[i as usize].y).fold(f32::MIN, f32::max) < 0.3);
+    let mut bytes = Vec::new();
+    crepuscular::scene::loaders::write_obj(&bowl, &mut bytes).unwrap();
+    std::fs::write(dir.join("bowl.obj"), bytes).unwrap();
+    let text = format!(
+        r#"
+{camera}
+fov_y_deg = 60.0
+size = [192, 108]
+
+{light}
+
+[medium]
+sigma_a = [0.02, 0.02, 0.02]
+sigma_s = [0.2, 0.2, 0.2]
+
+[[object]]
+name = "room"
+mesh = {{ builtin = "box", size = [8.0, 4.0, 10.0] }}
+albedo = [0.6, 0.6, 0.6]
+transform = {{ translate = [0.0, 2.0, 0.0] }}
+casts_shadows = false
+
+[[object]]
+name = "open-box"
+mesh = "open_box.obj"
+albedo = [0.7, 0.5, 0.4]
+transform = {{ translate = [-1.2, 2.0, -0.5], rotate_deg = [20.0, 30.0, 0.0], scale = 0.9 }}
+
+[[object]]
+name = "bowl"
+mesh = "bowl.obj"
+albedo = [0.4, 0.6, 0.7]
+transform = {{ translate = [0.8, 1.6, -0.3], rotate_deg = [0.0, 0.0, 60.0] }}
+"#
+    );
+    parse_scene(&text, &dir.join("open.toml")).unwrap()
+}
+
+const CAMERA: &str = "[camera]\nposition = [0.0, 1.6, 4.5]\ntarget = [0.0, 1.4, 0.0]";
+const SPOT: &str = "[light]\nkind = \"spot\"\nposition = [-2.5, 3.5, 1.0]\ntarget = [0.5, 0.8, -1.0]\ncutoff_deg = 45.0\nintensity = [30.0, 30.0, 30.0]";
+const POINT: &str = "[light]\nkind = \"point\"\nposition = [-0.2, 3.2, 0.4]\nintensity = [25.0, 25.0, 25.0]";
+
+#[test]
+fn hybrid_matches_naive_on_open_meshes() {
+    let ctx = common::gpu();
+    let dir = tempfile_dir("open");
+    for (label, light) in [("open meshes, spot", SPOT), ("open meshes, point", POINT)] {
+        let scene = test_scene(&dir, light, CAMERA);
+        assert_close(label, &compare(&ctx, &scene, 0));
+    }
+}
+
+#[test]
+fn hybrid_matches_naive_with_the_eye_inside_a_shadow_volume() {
+    let ctx = common::gpu();
+    let dir = tempfile_dir("eye");
+    // The eye sits right under the bowl, in its shadow from the point light above.
+    let camera = "[camera]\nposition = [0.8, 0.9, -0.2]\ntarget = [-1.0, 1.2, -3.0]";
+    let scene = test_scene(&dir, POINT, camera);
+    let ctx_scene = scene.clone();
+    let world = crepuscular::physics::reference::ReferenceWorld::new(&ctx_scene, 0);
+    assert!(
+        !world.lit(ctx_scene.camera.position.as_dvec3()),
+        "the eye must be in shadow for this test to mean anything"
+    );
+    assert_close("eye in shadow", &compare(&ctx, &scene, 0));
+}
+
+fn tempfile_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("crepuscular-hybrid-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
