@@ -71,7 +71,7 @@ impl RenderOptions {
 
 enum Scatter {
     Naive(NaiveScatterPass),
-    Hybrid { volumes: ShadowVolumePass, pass: HybridScatterPass, _f_table: wgpu::Texture },
+    Hybrid { volumes: Box<ShadowVolumePass>, pass: HybridScatterPass, _f_table: wgpu::Texture },
 }
 
 impl Scatter {
@@ -137,7 +137,7 @@ impl Renderer {
                         f_table: &f_table.create_view(&Default::default()),
                     };
                     let pass = HybridScatterPass::new(device, &frame, inputs, scatter_size);
-                    Scatter::Hybrid { volumes, pass, _f_table: f_table }
+                    Scatter::Hybrid { volumes: Box::new(volumes), pass, _f_table: f_table }
                 }
             };
             let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, scatter.lsctr().1, size));
@@ -175,7 +175,14 @@ impl Renderer {
             match &self.scatter {
                 Scatter::Naive(pass) => pass.record(&mut encoder, &self.frame, timer),
                 Scatter::Hybrid { volumes, pass, .. } => {
-                    volumes.record(&mut encoder, &self.frame, &self.geometry, &self.surface.depth_view, timer);
+                    volumes.record(
+                        &ctx.queue,
+                        &mut encoder,
+                        &self.frame,
+                        &self.geometry,
+                        &self.surface.depth_view,
+                        timer,
+                    );
                     pass.record(&mut encoder, &self.frame, timer);
                 }
             }

@@ -34,11 +34,40 @@ pub fn all_shaders() -> Vec<(&'static str, String)> {
         ("shadow_map", include_str!("../shaders/shadow_map.wgsl").to_string()),
         ("surface", shader_source(include_str!("../shaders/surface.wgsl"))),
         ("scatter_naive", shader_source(include_str!("../shaders/scatter_naive.wgsl"))),
-        ("shadow_volumes", shader_source(include_str!("../shaders/shadow_volumes.wgsl"))),
+        ("shadow_volumes", shader_source(&shader_variant(include_str!("../shaders/shadow_volumes.wgsl"), &[]))),
+        (
+            "shadow_volumes (CLASSIFY)",
+            shader_source(&shader_variant(include_str!("../shaders/shadow_volumes.wgsl"), &["CLASSIFY"])),
+        ),
         ("scatter_hybrid", scatter_hybrid::source()),
         ("upsample", shader_source(include_str!("../shaders/upsample.wgsl"))),
         ("composite", shader_source(include_str!("../shaders/composite.wgsl"))),
     ]
+}
+
+/// Selects a variant of `source`: lines between `#ifdef NAME` and `#else`/`#endif` are kept
+/// when `NAME` is in `defines`, the `#else` part otherwise (not nested).
+pub fn shader_variant(source: &str, defines: &[&str]) -> String {
+    let mut out = String::with_capacity(source.len());
+    let mut keep = true;
+    let mut active: Option<bool> = None;
+    for line in source.lines() {
+        let t = line.trim();
+        if let Some(name) = t.strip_prefix("#ifdef ") {
+            let on = defines.contains(&name.trim());
+            active = Some(on);
+            keep = on;
+        } else if t == "#else" && active.is_some() {
+            keep = !active.unwrap_or(true);
+        } else if t == "#endif" && active.is_some() {
+            active = None;
+            keep = true;
+        } else if keep {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    out
 }
 
 /// A pass's WGSL with the common prelude prepended.
@@ -56,6 +85,13 @@ pub(crate) fn shader_module(device: &wgpu::Device, label: &str, source: &str) ->
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn variants_keep_the_right_branch() {
+        let src = "a\n#ifdef X\nb\n#else\nc\n#endif\nd\n";
+        assert_eq!(super::shader_variant(src, &["X"]), "a\nb\nd\n");
+        assert_eq!(super::shader_variant(src, &[]), "a\nc\nd\n");
+    }
+
     /// Every shader parses and validates with naga, without a GPU.
     #[test]
     fn shaders_validate_with_naga() {

@@ -14,13 +14,12 @@ use crate::physics::airlight::FTable;
 /// Format of `Lsctr`.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
+/// The airlight functions (`airlight.wgsl`); whoever includes them declares `f_table`.
+pub const AIRLIGHT_WGSL: &str = include_str!("../shaders/airlight.wgsl");
+
 /// WGSL of the pass: common prelude, airlight, the pass.
 pub fn source() -> String {
-    super::shader_source(&format!(
-        "{}\n{}",
-        include_str!("../shaders/airlight.wgsl"),
-        include_str!("../shaders/scatter_hybrid.wgsl")
-    ))
+    super::shader_source(&format!("{AIRLIGHT_WGSL}\n{}", include_str!("../shaders/scatter_hybrid.wgsl")))
 }
 
 /// Uploads the `F/w` table as an `R32Float` texture (`u` along x, `w` along y).

@@ -81,13 +81,17 @@ pub fn build_edges(mesh: &Mesh) -> (Vec<EdgeRecord>, EdgeCounts) {
 
 struct CasterEdges {
     object: usize,
-    bind_group: wgpu::BindGroup,
-    vertex_count: u32,
+    edge_count: u32,
+    classify_group: wgpu::BindGroup,
+    draw_group: wgpu::BindGroup,
+    /// `DrawIndirectArgs`, the vertex count filled in by the classify pass.
+    draw_args: wgpu::Buffer,
 }
 
 /// The shadow-volume pass and its `d_front`, `d_back` targets.
 pub struct ShadowVolumePass {
     pipeline: wgpu::RenderPipeline,
+    classify: wgpu::ComputePipeline,
     casters: Vec<CasterEdges>,
     /// Nearest shadow-polygon distance per pixel ([`NONE_FRONT`] where none).
     pub front: wgpu::Texture,
@@ -108,19 +112,24 @@ impl ShadowVolumePass {
         scene: &crate::scene::Scene,
         size: [u32; 2],
     ) -> Self {
-        let storage = |binding| wgpu::BindGroupLayoutEntry {
+        let storage = |binding, visibility, read_only| wgpu::BindGroupLayoutEntry {
             binding,
-            visibility: wgpu::ShaderStages::VERTEX,
+            visibility,
             ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                ty: wgpu::BufferBindingType::Storage { read_only },
                 has_dynamic_offset: false,
                 min_binding_size: None,
             },
             count: None,
         };
-        let edge_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shadow volume edges layout"),
-            entries: &[storage(0), storage(1)],
+        let (c, v) = (wgpu::ShaderStages::COMPUTE, wgpu::ShaderStages::VERTEX);
+        let classify_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow volume classify layout"),
+            entries: &[storage(0, c, true), storage(1, c, true), storage(2, c, false), storage(3, c, false)],
+        });
+        let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow volume draw layout"),
+            entries: &[storage(0, v, true), storage(1, v, true), storage(2, v, true)],
         });
         let mut counts = EdgeCounts::default();
         let mut built: Vec<(*const Mesh, std::sync::Arc<wgpu::Buffer>, u32)> = Vec::new();
@@ -146,15 +155,33 @@ impl ShadowVolumePass {
                     (b, edges.len() as u32)
                 }
             };
-            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("shadow volume edges"),
-                layout: &edge_layout,
-                entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: geometry.meshes[i].vertices.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: buffer.as_entire_binding() },
-                ],
+            let silhouettes = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(&format!("shadow volume silhouettes ({})", o.name)),
+                size: 4 * n.max(1) as u64,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
             });
-            casters.push(CasterEdges { object: i, bind_group, vertex_count: n * 6 });
+            let draw_args = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(&format!("shadow volume draw ({})", o.name)),
+                size: 16,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+                wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() }
+            }
+            let vertices = &geometry.meshes[i].vertices;
+            let classify_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("shadow volume classify"),
+                layout: &classify_layout,
+                entries: &[entry(0, vertices), entry(1, &buffer), entry(2, &silhouettes), entry(3, &draw_args)],
+            });
+            let draw_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("shadow volume draw"),
+                layout: &draw_layout,
+                entries: &[entry(0, vertices), entry(1, &buffer), entry(2, &silhouettes)],
+            });
+            casters.push(CasterEdges { object: i, edge_count: n, classify_group, draw_group, draw_args });
         }
         let target = |label| {
             device.create_texture(&wgpu::TextureDescriptor {
@@ -172,14 +199,30 @@ impl ShadowVolumePass {
         };
         let front = target("shadow volumes::front");
         let back = target("shadow volumes::back");
-        let shader = super::shader_module(
+        let wgsl = include_str!("../shaders/shadow_volumes.wgsl");
+        let shader =
+            super::shader_module(device, "shadow volumes", &super::shader_source(&super::shader_variant(wgsl, &[])));
+        let classify_shader = super::shader_module(
             device,
-            "shadow volumes",
-            &super::shader_source(include_str!("../shaders/shadow_volumes.wgsl")),
+            "shadow volume classify",
+            &super::shader_source(&super::shader_variant(wgsl, &["CLASSIFY"])),
         );
+        let classify_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shadow volume classify"),
+            bind_group_layouts: &[Some(&frame.layout), Some(&geometry.object_layout), Some(&classify_layout)],
+            immediate_size: 0,
+        });
+        let classify = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("shadow volume classify"),
+            layout: Some(&classify_pipeline_layout),
+            module: &classify_shader,
+            entry_point: Some("classify"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("shadow volumes"),
-            bind_group_layouts: &[Some(&frame.layout), Some(&geometry.object_layout), Some(&edge_layout)],
+            bind_group_layouts: &[Some(&frame.layout), Some(&geometry.object_layout), Some(&draw_layout)],
             immediate_size: 0,
         });
         let blend = |operation| wgpu::BlendState {
@@ -234,7 +277,7 @@ impl ShadowVolumePass {
         });
         let front_view = front.create_view(&Default::default());
         let back_view = back.create_view(&Default::default());
-        Self { pipeline, casters, front, back, front_view, back_view, counts }
+        Self { pipeline, classify, casters, front, back, front_view, back_view, counts }
     }
 
     /// View of `d_front`.
@@ -249,12 +292,30 @@ impl ShadowVolumePass {
     /// Records the pass; `depth` is the surface pass's depth buffer.
     pub fn record(
         &self,
+        queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         frame: &FrameResources,
         geometry: &SceneGeometry,
         depth: &wgpu::TextureView,
         timer: &mut PassTimer,
     ) {
+        // Classify: reset each caster's indirect draw (0 vertices, 1 instance), then append.
+        for c in &self.casters {
+            queue.write_buffer(&c.draw_args, 0, bytemuck::cast_slice(&[0u32, 1, 0, 0]));
+        }
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("shadow volume classify"),
+                timestamp_writes: timer.compute("silhouettes"),
+            });
+            pass.set_pipeline(&self.classify);
+            pass.set_bind_group(0, &frame.bind_group, &[]);
+            for c in &self.casters {
+                pass.set_bind_group(1, &geometry.object_bind_group, &[(c.object as u64 * UNIFORM_STRIDE) as u32]);
+                pass.set_bind_group(2, &c.classify_group, &[]);
+                pass.dispatch_workgroups(c.edge_count.div_ceil(64), 1, 1);
+            }
+        }
         let clear = |v: f64| wgpu::Operations {
             load: wgpu::LoadOp::Clear(wgpu::Color { r: v, g: 0.0, b: 0.0, a: 0.0 }),
             store: wgpu::StoreOp::Store,
@@ -288,8 +349,8 @@ impl ShadowVolumePass {
         pass.set_bind_group(0, &frame.bind_group, &[]);
         for c in &self.casters {
             pass.set_bind_group(1, &geometry.object_bind_group, &[(c.object as u64 * UNIFORM_STRIDE) as u32]);
-            pass.set_bind_group(2, &c.bind_group, &[]);
-            pass.draw(0..c.vertex_count, 0..1);
+            pass.set_bind_group(2, &c.draw_group, &[]);
+            pass.draw_indirect(&c.draw_args, 0);
         }
     }
 }

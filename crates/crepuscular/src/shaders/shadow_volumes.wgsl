@@ -1,5 +1,5 @@
-// Shadow volumes (Wyman & Ramsey 2008): every edge of every shadow caster is a degenerate quad
-// extruded here in the vertex shader, away from the light, when it is a silhouette edge
+// Shadow volumes (Wyman & Ramsey 2008): every edge of every shadow caster is tested in a compute
+// pass (CLASSIFY) and extruded in the vertex shader, away from the light, when it is a silhouette edge
 // (its two faces disagree on facing the light) or when it cannot be classified — a boundary
 // edge, an edge of three or more faces, or inconsistent winding — which keeps the volume
 // conservative on open and non-manifold meshes. Rasterised against the scene's depth buffer
@@ -20,47 +20,65 @@ struct ObjectUniform {
 
 const ALWAYS: u32 = 0xffffffffu;
 
-struct VertexOut {
-    @builtin(position) clip: vec4<f32>,
-    @location(0) world: vec3<f32>,
-};
-
 fn world_position(i: u32) -> vec3<f32> {
     let p = vec3<f32>(positions[3u * i], positions[3u * i + 1u], positions[3u * i + 2u]);
     return (object.world_from_object * vec4<f32>(p, 1.0)).xyz;
 }
 
-@vertex
-fn vs_main(@builtin(vertex_index) vertex: u32) -> VertexOut {
-    let e = edges[vertex / 6u];
-    let corner = vertex % 6u;
-    let light = frame.light_position.xyz;
-    let p0 = world_position(e.x);
-    let p1 = world_position(e.y);
+#ifdef CLASSIFY
+// Compute pass: one invocation per edge appends the silhouettes to a compact list and counts
+// their vertices into an indirect draw, so the vertex stage only sees silhouette quads.
+struct DrawArgs {
+    vertex_count: atomic<u32>,
+    instance_count: u32,
+    first_vertex: u32,
+    first_instance: u32,
+};
+@group(2) @binding(2) var<storage, read_write> silhouettes: array<u32>;
+@group(2) @binding(3) var<storage, read_write> draw: DrawArgs;
+
+@compute @workgroup_size(64)
+fn classify(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= arrayLength(&edges) {
+        return;
+    }
+    let e = edges[id.x];
     var silhouette = e.w == ALWAYS;
     if !silhouette {
-        let pa = world_position(e.z);
-        let pb = world_position(e.w);
-        let faces_a = dot(cross(p1 - p0, pa - p0), light - p0) > 0.0;
-        let faces_b = dot(cross(p0 - p1, pb - p1), light - p1) > 0.0;
+        let light = frame.light_position.xyz;
+        let p0 = world_position(e.x);
+        let p1 = world_position(e.y);
+        let faces_a = dot(cross(p1 - p0, world_position(e.z) - p0), light - p0) > 0.0;
+        let faces_b = dot(cross(p0 - p1, world_position(e.w) - p1), light - p1) > 0.0;
         silhouette = faces_a != faces_b;
     }
-    var out: VertexOut;
-    if !silhouette {
-        // Outside the clip volume: the edge's two triangles are dropped.
-        out.clip = vec4<f32>(0.0, 0.0, -2.0, 1.0);
-        out.world = p0;
-        return out;
+    if silhouette {
+        let slot = atomicAdd(&draw.vertex_count, 6u) / 6u;
+        silhouettes[slot] = id.x;
     }
+}
+#else
+@group(2) @binding(2) var<storage, read> silhouettes: array<u32>;
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+};
+
+@vertex
+fn vs_main(@builtin(vertex_index) vertex: u32) -> VertexOut {
+    let e = edges[silhouettes[vertex / 6u]];
+    let light = frame.light_position.xyz;
     // Quad corners 0: p0, 1: p1, 2: p1 extruded, 3: p0 extruded; triangles (0 1 2) (0 2 3).
     let extrude = frame.march.w;
-    var p = p0;
-    switch corner {
-        case 1u: { p = p1; }
-        case 2u, 4u: { p = p1 + normalize(p1 - light) * extrude; }
-        case 5u: { p = p0 + normalize(p0 - light) * extrude; }
-        default: { p = p0; }
+    var p: vec3<f32>;
+    switch vertex % 6u {
+        case 1u: { p = world_position(e.y); }
+        case 2u, 4u: { let p1 = world_position(e.y); p = p1 + normalize(p1 - light) * extrude; }
+        case 5u: { let p0 = world_position(e.x); p = p0 + normalize(p0 - light) * extrude; }
+        default: { p = world_position(e.x); }
     }
+    var out: VertexOut;
     out.clip = frame.clip_from_world * vec4<f32>(p, 1.0);
     out.world = p;
     return out;
@@ -76,3 +94,4 @@ fn fs_main(in: VertexOut) -> Distances {
     let d = length(in.world - frame.eye.xyz);
     return Distances(vec4<f32>(d, 0.0, 0.0, 0.0), vec4<f32>(d, 0.0, 0.0, 0.0));
 }
+#endif
