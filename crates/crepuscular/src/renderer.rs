@@ -162,10 +162,10 @@ impl Renderer {
     pub fn render(&mut self, ctx: &GpuContext, scene: &Scene, index: u32) -> Result<FrameTiming> {
         let start = Instant::now();
         ctx.scoped("frame", || -> Result<()> {
-            let uniform = FrameUniform::new(scene, index, self.options.size, self.options.scatter_scale);
+            let uniform = FrameUniform::new(scene, self.options.size, self.options.scatter_scale);
             self.frame.update(&ctx.queue, &uniform);
             self.geometry.update(&ctx.queue, scene, index);
-            let (faces, _) = light_faces(scene, index);
+            let (faces, _) = light_faces(scene);
             let timer = &mut self.timer;
             timer.begin_frame();
             let mut encoder =

@@ -166,3 +166,29 @@ fn tempfile_dir(tag: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+#[test]
+fn reduced_resolution_scattering_stays_close_to_full_resolution() {
+    let ctx = common::gpu();
+    let scene = resolve_scene("dragon").unwrap();
+    for method in [Method::Naive, Method::Hybrid] {
+        let lsctr = |scale| {
+            let options = RenderOptions { size: SIZE, method, scatter_scale: scale };
+            let mut r = Renderer::new(&ctx, &scene, options).unwrap();
+            r.render(&ctx, &scene, 45).unwrap();
+            r.read_lsctr(&ctx).unwrap()
+        };
+        let full = lsctr(1);
+        for (scale, bound) in [(2, 0.02), (4, 0.05)] {
+            let low = lsctr(scale);
+            let err: f64 =
+                low.iter().zip(&full).map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).abs() as f64).sum::<f64>()).sum();
+            let sum: f64 = full.iter().map(|b| (b[0] + b[1] + b[2]) as f64).sum();
+            eprintln!("{} at 1/{scale} resolution: relative L1 {:.2} %", method.name(), err / sum * 100.0);
+            // Bounds from the measured 0.9 % (1/2) and 2.8 % (1/4) on lavapipe, with room for
+            // another adapter: the shafts are smooth, so the residual is at shaft and object
+            // edges, which a depth-aware filter cannot recover below the sample spacing.
+            assert!(err / sum < bound, "{} at 1/{scale}: {:.2} %", method.name(), err / sum * 100.0);
+        }
+    }
+}

@@ -45,8 +45,21 @@ pub const NEAR: f32 = 0.02;
 /// Surface normal offset of the shadow lookup, in shadow-map texels (against acne).
 pub const NORMAL_OFFSET_TEXELS: f32 = 1.5;
 
-/// Far plane that encloses the whole scene seen from `from`.
-pub fn far_plane(scene: &Scene, frame: u32, from: Vec3) -> f32 {
+/// Far plane that encloses the whole scene seen from `from`, over the whole animation (sampled
+/// at up to 257 frames, plus a 5 % margin), so that projections do not change from frame to
+/// frame: temporal reuse needs a pixel's inputs to change only when the scene does.
+pub fn far_plane(scene: &Scene, from: Vec3) -> f32 {
+    let last = scene.timeline.frames.saturating_sub(1);
+    let stride = (last / 256).max(1);
+    let frames = (0..=last).step_by(stride as usize).chain(std::iter::once(last));
+    let mut far: f32 = 1.0;
+    for frame in frames {
+        far = far.max(far_plane_at(scene, frame, from));
+    }
+    far * 1.05 + 1.0
+}
+
+fn far_plane_at(scene: &Scene, frame: u32, from: Vec3) -> f32 {
     let mut far: f32 = 1.0;
     for (i, o) in scene.objects.iter().enumerate() {
         let m = scene.world_from_object(i, frame);
@@ -60,14 +73,14 @@ pub fn far_plane(scene: &Scene, frame: u32, from: Vec3) -> f32 {
             far = far.max(m.transform_point3(c).distance(from));
         }
     }
-    far * 1.05 + 1.0
+    far
 }
 
 /// Clip-from-world matrices of the shadow-map faces (1 for a spot light, 6 for a point light)
 /// and the texel angle (tangent units per texel at unit distance).
-pub fn light_faces(scene: &Scene, frame: u32) -> (Vec<Mat4>, f32) {
+pub fn light_faces(scene: &Scene) -> (Vec<Mat4>, f32) {
     let light = &scene.light;
-    let far = far_plane(scene, frame, light.position);
+    let far = far_plane(scene, light.position);
     match &light.kind {
         LightKind::Spot { target, cutoff_deg } => {
             let axis = (*target - light.position).normalize();
@@ -92,13 +105,13 @@ pub fn light_faces(scene: &Scene, frame: u32) -> (Vec<Mat4>, f32) {
 }
 
 impl FrameUniform {
-    /// The uniform of `frame` at image size `size`.
-    pub fn new(scene: &Scene, frame: u32, size: [u32; 2], scatter_scale: u32) -> Self {
+    /// The uniform at image size `size` (nothing in it depends on the frame index).
+    pub fn new(scene: &Scene, size: [u32; 2], scatter_scale: u32) -> Self {
         let cam = &scene.camera;
         let camera = crate::scene::Camera { size, ..cam.clone() };
-        let far = far_plane(scene, frame, cam.position);
+        let far = far_plane(scene, cam.position);
         let clip_from_world = camera.clip_from_view(NEAR, far) * camera.view_from_world();
-        let (faces, texel_angle) = light_faces(scene, frame);
+        let (faces, texel_angle) = light_faces(scene);
         let mut light_clip_from_world = [[[0.0; 4]; 4]; 6];
         for (k, f) in faces.iter().enumerate() {
             light_clip_from_world[k] = f.to_cols_array_2d();
@@ -130,7 +143,7 @@ impl FrameUniform {
                 scene.render.march_step,
                 scene.render.max_samples as f32,
                 scene.render.exposure,
-                far_plane(scene, frame, light.position),
+                far_plane(scene, light.position),
             ],
             scatter: [scatter_scale, 0, 0, 0],
             shadow: [faces.len() as f32, light.shadow_map_size as f32, texel_angle, NORMAL_OFFSET_TEXELS],
