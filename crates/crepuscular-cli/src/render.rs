@@ -10,6 +10,7 @@ use clap::{Args, ValueEnum};
 use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::GpuContext;
 use crepuscular::image::{write_atomic, write_pfm, write_png};
+use crepuscular::passes::temporal_mask::{MaskKind, TILE};
 use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, DEFAULT_SCENE};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -26,6 +27,15 @@ pub enum MethodArg {
     Naive,
     /// Shadow volumes bound the marched interval; analytic airlight elsewhere (Wyman & Ramsey 2008).
     Hybrid,
+    /// Hybrid on the pixels a temporal mask selects, last frame's scattering elsewhere (the thesis).
+    Adaptive,
+}
+
+#[derive(Clone, Copy, ValueEnum, Default)]
+pub enum MaskArg {
+    /// Recompute exactly the pixels whose inputs changed: bit-exact reuse.
+    #[default]
+    Exact,
 }
 
 #[derive(Args, Default)]
@@ -51,6 +61,24 @@ pub struct RenderArgs {
     /// Scattering resolution divisor (1, 2 or 4), with depth-aware upsampling.
     #[arg(long, default_value_t = 1, value_parser = parse_scatter_scale)]
     pub scatter_scale: u32,
+    /// Temporal mask of the adaptive method.
+    #[arg(long, value_enum, default_value = "exact")]
+    pub mask: MaskArg,
+    /// Reused frame number N of the adaptive method: a full recompute every N frames, or `inf`.
+    #[arg(long, default_value = "3", value_parser = parse_reuse)]
+    pub reuse: Reuse,
+    /// Coverage above which the adaptive method recomputes everything instead (judged on the
+    /// previous frame; above 1 disables the fallback).
+    #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE)]
+    pub fallback: f64,
+    /// Also render the full recompute of every frame (the same path, all tiles) and record the
+    /// differences in stats.json (`differing_pixels`, `max_abs_diff`, `true_change`); writes the
+    /// mask overlays too.
+    #[arg(long)]
+    pub check: bool,
+    /// Write mask overlays mask_NNNN.png: the recomputed tiles in red (the thesis's Fig. 4.5).
+    #[arg(long)]
+    pub overlay: bool,
     /// Also write linear float images: frame_NNNN.pfm (radiance) and lsctr_NNNN.pfm (in-scattering alone).
     #[arg(long)]
     pub hdr: bool,
@@ -64,22 +92,55 @@ struct FrameStats {
     frame_ms: f64,
     passes_ms: serde_json::Map<String, serde_json::Value>,
     true_change: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    differing_pixels: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_abs_diff: Option<f64>,
 }
 
 #[derive(Serialize)]
 struct Stats<'a> {
     scene: &'a str,
     method: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mask: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reuse: Option<String>,
     scatter_scale: u32,
     size: [u32; 2],
     adapter: &'a crepuscular::gpu::AdapterSummary,
     triangles: usize,
     frame_ms_median: f64,
     frame_ms_p95: f64,
+    coverage_mean: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    differing_pixels_max: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_abs_diff: Option<f64>,
     /// Median GPU time per pass over the frames (ms).
     passes_ms: serde_json::Map<String, serde_json::Value>,
     true_change_mean: Option<f64>,
     frames: Vec<FrameStats>,
+}
+
+/// `--reuse`: a frame count, or `None` for `inf`.
+#[derive(Clone, Copy, Debug)]
+pub struct Reuse(pub Option<u32>);
+
+impl Default for Reuse {
+    fn default() -> Self {
+        Reuse(Some(3))
+    }
+}
+
+fn parse_reuse(s: &str) -> Result<Reuse, String> {
+    match s {
+        "inf" => Ok(Reuse(None)),
+        _ => match s.parse::<u32>() {
+            Ok(n) if n >= 1 => Ok(Reuse(Some(n))),
+            _ => Err(format!("must be a whole number ≥ 1 or `inf`, got `{s}`")),
+        },
+    }
 }
 
 fn parse_scatter_scale(s: &str) -> Result<u32, String> {
@@ -128,10 +189,23 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let method = match args.method {
         MethodArg::Naive => Method::Naive,
         MethodArg::Hybrid => Method::Hybrid,
+        MethodArg::Adaptive => Method::Adaptive,
+    };
+    let mask = match args.mask {
+        MaskArg::Exact => MaskKind::Exact,
     };
     let ctx = GpuContext::new(ContextOptions::default())?;
     let scatter_scale = if args.scatter_scale == 0 { 1 } else { args.scatter_scale };
-    let mut renderer = Renderer::new(&ctx, &scene, RenderOptions { size, method, scatter_scale })?;
+    let reuse = args.reuse.0;
+    let options = RenderOptions { size, method, scatter_scale, mask, reuse, fallback_coverage: args.fallback };
+    let mut renderer = Renderer::new(&ctx, &scene, options)?;
+    // The reference of --check: the same method and path with every tile recomputed every frame.
+    let mut reference = if args.check {
+        let full = RenderOptions { reuse: Some(1), ..options };
+        Some(Renderer::new(&ctx, &scene, full)?)
+    } else {
+        None
+    };
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
 
@@ -156,21 +230,53 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     for index in args.start..args.start + frames {
         let timing = renderer.render(&ctx, &scene, index)?;
         let lsctr = renderer.read_lsctr(&ctx)?;
+        let mut differing_pixels = None;
+        let mut max_abs_diff = None;
+        // True change: pixels whose fully recomputed Lsctr differs bit-wise from last frame's.
+        let full_lsctr = match &mut reference {
+            Some(r) => {
+                r.render(&ctx, &scene, index)?;
+                let (a, b) = (renderer.read_scatter(&ctx)?, r.read_scatter(&ctx)?);
+                let diffs = a.iter().zip(&b).filter(|(x, y)| x.map(f32::to_bits) != y.map(f32::to_bits)).count();
+                let max = a
+                    .iter()
+                    .zip(&b)
+                    .flat_map(|(x, y)| (0..3).map(move |c| (x[c] - y[c]).abs() as f64))
+                    .fold(0.0, f64::max);
+                differing_pixels = Some(diffs);
+                max_abs_diff = Some(max);
+                r.read_lsctr(&ctx)?
+            }
+            None => lsctr.clone(),
+        };
         let true_change = previous.as_ref().map(|p| {
-            let changed = p.iter().zip(&lsctr).filter(|(a, b)| a.map(f32::to_bits) != b.map(f32::to_bits)).count();
-            changed as f64 / lsctr.len() as f64
+            let changed = p.iter().zip(&full_lsctr).filter(|(a, b)| a.map(f32::to_bits) != b.map(f32::to_bits)).count();
+            changed as f64 / full_lsctr.len() as f64
         });
         let ldr = renderer.read_ldr(&ctx)?;
         write_png(&out.join(format!("frame_{index:04}.png")), size[0], size[1], &ldr)?;
+        if method == Method::Adaptive && (args.check || args.overlay) {
+            let overlay = mask_overlay(&ldr, size, scatter_scale, &timing.tiles, timing.full);
+            write_png(&out.join(format!("mask_{index:04}.png")), size[0], size[1], &overlay)?;
+        }
         if args.hdr {
             write_pfm(&out.join(format!("frame_{index:04}.pfm")), size[0], size[1], &renderer.read_radiance(&ctx)?)?;
             write_pfm(&out.join(format!("lsctr_{index:04}.pfm")), size[0], size[1], &lsctr)?;
         }
-        previous = Some(lsctr);
+        previous = Some(full_lsctr);
         bar.set_message(format!("{:.1} ms/frame", timing.frame_ms));
         bar.inc(1);
         let passes_ms = timing.passes_ms.iter().map(|(k, v)| (k.to_string(), serde_json::json!(v))).collect();
-        stats.push(FrameStats { index, full: true, coverage: 1.0, frame_ms: timing.frame_ms, passes_ms, true_change });
+        stats.push(FrameStats {
+            index,
+            full: timing.full,
+            coverage: timing.coverage,
+            frame_ms: timing.frame_ms,
+            passes_ms,
+            true_change,
+            differing_pixels,
+            max_abs_diff,
+        });
     }
     bar.finish();
     let times: Vec<f64> = stats.iter().map(|f| f.frame_ms).collect();
@@ -184,9 +290,18 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     }
     let changes: Vec<f64> = stats.iter().filter_map(|f| f.true_change).collect();
     let true_change_mean = (!changes.is_empty()).then(|| changes.iter().sum::<f64>() / changes.len() as f64);
+    let coverage_mean = stats.iter().map(|f| f.coverage).sum::<f64>() / stats.len() as f64;
+    let differing_pixels_max = stats.iter().filter_map(|f| f.differing_pixels).max();
+    let max_abs_diff_all = stats.iter().filter_map(|f| f.max_abs_diff).reduce(f64::max);
+    let adaptive = method == Method::Adaptive;
     let summary = Stats {
         scene: &scene.name,
         method: method.name(),
+        mask: adaptive.then_some("exact"),
+        reuse: adaptive.then(|| reuse.map(|n| n.to_string()).unwrap_or_else(|| "inf".into())),
+        coverage_mean,
+        differing_pixels_max,
+        max_abs_diff: max_abs_diff_all,
         scatter_scale,
         size,
         adapter: &ctx.adapter,
@@ -200,13 +315,34 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let json = serde_json::to_string_pretty(&summary)?;
     write_atomic(&out.join("stats.json"), json.as_bytes())?;
     eprintln!(
-        "wrote {} frames to {} (median {:.1} ms/frame{})",
+        "wrote {} frames to {} (median {:.1} ms/frame{}{}{})",
         frames,
         out.display(),
         frame_ms_median,
-        true_change_mean.map(|c| format!(", mean true change {:.1} %", c * 100.0)).unwrap_or_default()
+        true_change_mean.map(|c| format!(", mean true change {:.1} %", c * 100.0)).unwrap_or_default(),
+        if adaptive { format!(", mean coverage {:.1} %", coverage_mean * 100.0) } else { String::new() },
+        differing_pixels_max.map(|d| format!(", differing pixels (max over frames) {d}")).unwrap_or_default()
     );
     Ok(())
+}
+
+/// The frame with its recomputed tiles tinted red (the whole frame when it was a full recompute).
+fn mask_overlay(ldr: &[[u8; 4]], size: [u32; 2], scale: u32, tiles: &[[u32; 2]], full: bool) -> Vec<[u8; 4]> {
+    let mut hit = vec![full; ldr.len()];
+    if !full {
+        let block = TILE * scale;
+        for t in tiles {
+            for y in (t[1] * block)..((t[1] + 1) * block).min(size[1]) {
+                for x in (t[0] * block)..((t[0] + 1) * block).min(size[0]) {
+                    hit[(y * size[0] + x) as usize] = true;
+                }
+            }
+        }
+    }
+    ldr.iter()
+        .zip(&hit)
+        .map(|(p, h)| if *h { [((p[0] as u16 + 255) / 2) as u8, p[1] / 2, p[2] / 2, 255] } else { *p })
+        .collect()
 }
 
 #[cfg(test)]

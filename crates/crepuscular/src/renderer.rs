@@ -1,9 +1,13 @@
-//! The frame, in order: animate → shadow map → surface → (shadow volumes) → scattering →
-//! (upsample) → composite/tone map.
+//! The frame, in order: animate → shadow map → surface → (shadow volumes) → (temporal mask) →
+//! scattering → (upsample) → composite/tone map.
 //!
 //! [`Renderer`] owns every pass and target for one scene at one image size. Each call to
-//! [`Renderer::render`] renders one frame index from scratch (all state is a function of the
-//! frame index) and waits for the GPU, so its wall time is the frame's time.
+//! [`Renderer::render`] renders one frame index and waits for the GPU, so its wall time is the
+//! frame's time. `naive` and `hybrid` recompute everything every frame; `adaptive` (the
+//! thesis's method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles
+//! its mask selects (see [`crate::passes::temporal_mask`]), with a full recompute on the first
+//! frame, when the camera, light, medium or a static object changed, every `reuse` frames, and
+//! when last frame's coverage passed the fallback threshold.
 
 use std::time::Instant;
 
@@ -11,6 +15,7 @@ use crate::error::Result;
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
 use crate::passes::composite::CompositePass;
+use crate::passes::compute;
 use crate::passes::frame::{light_faces, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::scatter_hybrid::{f_table_texture, HybridInputs, HybridScatterPass};
@@ -18,6 +23,7 @@ use crate::passes::scatter_naive::NaiveScatterPass;
 use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
 use crate::passes::surface::SurfacePass;
+use crate::passes::temporal_mask::{coverage, MaskInputs, MaskKind, TemporalMask};
 use crate::passes::upsample::UpsamplePass;
 use crate::scene::{LightKind, Scene};
 
@@ -29,6 +35,8 @@ pub enum Method {
     Naive,
     /// Shadow volumes bound the marched interval; analytic airlight elsewhere (Wyman & Ramsey 2008).
     Hybrid,
+    /// `hybrid` on the pixels a temporal mask selects; last frame's `Lsctr` elsewhere (the thesis).
+    Adaptive,
 }
 
 impl Method {
@@ -37,11 +45,12 @@ impl Method {
         match self {
             Method::Naive => "naive",
             Method::Hybrid => "hybrid",
+            Method::Adaptive => "adaptive",
         }
     }
 }
 
-/// What one frame cost.
+/// What one frame cost and did.
 #[derive(Clone, Debug)]
 pub struct FrameTiming {
     /// Wall time from recording to the GPU finishing (ms).
@@ -49,10 +58,16 @@ pub struct FrameTiming {
     /// GPU time per pass (ms) from timestamp queries, in frame order; empty when the adapter
     /// has no timestamp queries.
     pub passes_ms: Vec<(&'static str, f64)>,
+    /// Whether every pixel was recomputed.
+    pub full: bool,
+    /// Fraction of scattering pixels recomputed.
+    pub coverage: f64,
+    /// The recomputed 8×8 tiles of scattering pixels, `[column, row]` (adaptive only).
+    pub tiles: Vec<[u32; 2]>,
 }
 
 /// How to render.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderOptions {
     /// Image size (may differ from the scene's camera size).
     pub size: [u32; 2],
@@ -60,12 +75,31 @@ pub struct RenderOptions {
     pub method: Method,
     /// Scattering resolution divisor: 1, 2 or 4.
     pub scatter_scale: u32,
+    /// Mask of the adaptive method.
+    pub mask: MaskKind,
+    /// Reused frame number `N` of the adaptive method: a full recompute every `N` frames
+    /// (`None`: never, after the first).
+    pub reuse: Option<u32>,
+    /// Coverage above which the adaptive method skips its mask and recomputes everything
+    /// (judged on the last frame's coverage); `> 1` disables the fallback.
+    pub fallback_coverage: f64,
 }
 
+/// Default [`RenderOptions::fallback_coverage`]: above it a masked frame is predicted to cost
+/// as much as a full one (mask work plus tile overhead; see docs/BENCHMARKS.md).
+pub const DEFAULT_FALLBACK_COVERAGE: f64 = 0.85;
+
 impl RenderOptions {
-    /// Full-resolution `method` at `size`.
+    /// Full-resolution `method` at `size`, exact mask, `reuse` 3 (the thesis's default).
     pub fn new(size: [u32; 2], method: Method) -> Self {
-        Self { size, method, scatter_scale: 1 }
+        Self {
+            size,
+            method,
+            scatter_scale: 1,
+            mask: MaskKind::Exact,
+            reuse: Some(3),
+            fallback_coverage: DEFAULT_FALLBACK_COVERAGE,
+        }
     }
 }
 
@@ -83,14 +117,51 @@ impl Scatter {
     }
 }
 
+/// What decides whether history may be reused at all: everything but the moving objects.
+#[derive(Clone, Debug, PartialEq)]
+struct StaticSignature {
+    camera: crate::scene::Camera,
+    light: crate::scene::Light,
+    medium: crate::scene::Medium,
+    statics: Vec<(usize, [f32; 16])>,
+}
+
+impl StaticSignature {
+    fn of(scene: &Scene) -> Self {
+        Self {
+            camera: scene.camera.clone(),
+            light: scene.light.clone(),
+            medium: scene.medium,
+            statics: scene
+                .objects
+                .iter()
+                .enumerate()
+                .filter(|(_, o)| o.motion.is_none())
+                .map(|(i, o)| (i, o.transform.matrix().to_cols_array()))
+                .collect(),
+        }
+    }
+}
+
+struct Temporal {
+    mask: TemporalMask,
+    /// Signature of the scene the history belongs to (`None`: no history yet).
+    history: Option<StaticSignature>,
+    frames_since_full: u32,
+    /// Coverage of the exact mask in the last frame where it ran: the fallback's prediction.
+    predicted_coverage: f64,
+}
+
 /// Renders frames of one scene.
 pub struct Renderer {
     options: RenderOptions,
+    scatter_size: [u32; 2],
     geometry: SceneGeometry,
     shadow_map: ShadowMapPass,
     frame: FrameResources,
     surface: SurfacePass,
     scatter: Scatter,
+    temporal: Option<Temporal>,
     upsample: Option<UpsamplePass>,
     composite: CompositePass,
     timer: PassTimer,
@@ -104,6 +175,9 @@ impl Renderer {
                 "scatter scale must be 1, 2 or 4, got {}",
                 options.scatter_scale
             )));
+        }
+        if options.reuse == Some(0) {
+            return Err(crate::Error::Device("the reused frame number must be at least 1".into()));
         }
         if options.method != Method::Naive && !ctx.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE) {
             return Err(crate::Error::Device(format!(
@@ -125,9 +199,12 @@ impl Renderer {
             let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size);
             let frame = FrameResources::new(device, &shadow_map.array_view);
             let surface = SurfacePass::new(device, &frame, &geometry, size);
+            let tiles_layout = compute::tiles_layout(device);
             let scatter = match options.method {
-                Method::Naive => Scatter::Naive(NaiveScatterPass::new(device, &frame, &surface.view, scatter_size)),
-                Method::Hybrid => {
+                Method::Naive => {
+                    Scatter::Naive(NaiveScatterPass::new(device, &frame, &surface.view, &tiles_layout, scatter_size))
+                }
+                Method::Hybrid | Method::Adaptive => {
                     let volumes = ShadowVolumePass::new(device, &frame, &geometry, scene, size);
                     let f_table = f_table_texture(device, &ctx.queue);
                     let inputs = HybridInputs {
@@ -136,15 +213,41 @@ impl Renderer {
                         back: volumes.back_view(),
                         f_table: &f_table.create_view(&Default::default()),
                     };
-                    let pass = HybridScatterPass::new(device, &frame, inputs, scatter_size);
+                    let pass = HybridScatterPass::new(device, &frame, inputs, &tiles_layout, scatter_size);
                     Scatter::Hybrid { volumes: Box::new(volumes), pass, _f_table: f_table }
                 }
             };
+            let temporal = (options.method == Method::Adaptive).then(|| {
+                let Scatter::Hybrid { volumes, .. } = &scatter else { unreachable!("adaptive builds hybrid passes") };
+                let inputs = MaskInputs {
+                    surface: &surface.texture,
+                    distances: Some((&volumes.front, &volumes.back)),
+                    shadow_map: &shadow_map.texture,
+                };
+                Temporal {
+                    mask: TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size),
+                    history: None,
+                    frames_since_full: 0,
+                    predicted_coverage: 0.0,
+                }
+            });
             let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, scatter.lsctr().1, size));
             let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(scatter.lsctr().1);
             let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
             let timer = PassTimer::new(ctx);
-            Self { options, geometry, shadow_map, frame, surface, scatter, upsample, composite, timer }
+            Self {
+                options,
+                scatter_size,
+                geometry,
+                shadow_map,
+                frame,
+                surface,
+                scatter,
+                temporal,
+                upsample,
+                composite,
+                timer,
+            }
         })
     }
 
@@ -153,14 +256,37 @@ impl Renderer {
         self.options.size
     }
 
+    /// Size of the scattering grid (the image size divided by the scatter scale).
+    pub fn scatter_size(&self) -> [u32; 2] {
+        self.scatter_size
+    }
+
     /// The options it was built with.
     pub fn options(&self) -> RenderOptions {
         self.options
     }
 
+    /// Forgets the temporal history: the next adaptive frame is a full recompute.
+    pub fn reset_history(&mut self) {
+        if let Some(t) = &mut self.temporal {
+            t.history = None;
+        }
+    }
+
     /// Renders frame `index` of `scene` and waits for it.
     pub fn render(&mut self, ctx: &GpuContext, scene: &Scene, index: u32) -> Result<FrameTiming> {
         let start = Instant::now();
+        // Adaptive: full or masked, decided before recording.
+        let plan = self.temporal.as_ref().map(|t| {
+            let signature = StaticSignature::of(scene);
+            let valid = t.history.as_ref() == Some(&signature);
+            let reuse_reached = self.options.reuse.is_some_and(|n| t.frames_since_full + 1 >= n);
+            let fallback = t.predicted_coverage > self.options.fallback_coverage;
+            let full = !valid || reuse_reached || fallback;
+            let kind = if full { MaskKind::All } else { self.options.mask };
+            // A fallback frame still runs the exact mask, only to predict the next frame.
+            (signature, full, kind, valid && fallback && !reuse_reached)
+        });
         ctx.scoped("frame", || -> Result<()> {
             let uniform = FrameUniform::new(scene, self.options.size, self.options.scatter_scale);
             self.frame.update(&ctx.queue, &uniform);
@@ -183,7 +309,19 @@ impl Renderer {
                         &self.surface.depth_view,
                         timer,
                     );
-                    pass.record(&mut encoder, &self.frame, timer);
+                    match (&self.temporal, &plan) {
+                        (Some(t), Some((_, _, kind, probe))) => {
+                            t.mask.record(&ctx.queue, &mut encoder, &self.frame, *kind, *probe, timer);
+                            pass.record_tiles(&mut encoder, &self.frame, &t.mask.tile_list(), timer);
+                            let inputs = MaskInputs {
+                                surface: &self.surface.texture,
+                                distances: Some((&volumes.front, &volumes.back)),
+                                shadow_map: &self.shadow_map.texture,
+                            };
+                            t.mask.record_history(&mut encoder, &inputs);
+                        }
+                        _ => pass.record(&mut encoder, &self.frame, timer),
+                    }
                 }
             }
             if let Some(u) = &self.upsample {
@@ -196,7 +334,21 @@ impl Renderer {
         })??;
         let frame_ms = start.elapsed().as_secs_f64() * 1e3;
         let passes_ms = self.timer.read(ctx)?;
-        Ok(FrameTiming { frame_ms, passes_ms })
+        let (full, coverage_now, tiles) = match (&mut self.temporal, plan) {
+            (Some(t), Some((signature, full, kind, probe))) => {
+                let (tiles, exact_tiles) = t.mask.read_tiles(ctx)?;
+                let c = coverage(&tiles, self.scatter_size);
+                if kind == MaskKind::Exact || probe {
+                    let [w, h] = t.mask.grid();
+                    t.predicted_coverage = exact_tiles as f64 / (w * h) as f64;
+                }
+                t.history = Some(signature);
+                t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
+                (full, c, tiles)
+            }
+            _ => (true, 1.0, Vec::new()),
+        };
+        Ok(FrameTiming { frame_ms, passes_ms, full, coverage: coverage_now, tiles })
     }
 
     /// The tone-mapped sRGB image of the last frame.
@@ -209,13 +361,19 @@ impl Renderer {
         Ok(readback::read_rgba32f(ctx, &self.composite.hdr)?.into_iter().map(|p| [p[0], p[1], p[2]]).collect())
     }
 
-    /// In-scattered radiance `Lsctr` of the last frame.
+    /// In-scattered radiance `Lsctr` of the last frame at full resolution (upsampled if the
+    /// scattering runs at reduced resolution).
     pub fn read_lsctr(&self, ctx: &GpuContext) -> Result<Vec<[f32; 3]>> {
         let texture = self.upsample.as_ref().map(|u| &u.texture).unwrap_or(self.scatter.lsctr().0);
         Ok(readback::read_rgba32f(ctx, texture)?.into_iter().map(|p| [p[0], p[1], p[2]]).collect())
     }
 
-    /// `(d_front, d_back)` per pixel of the last frame (hybrid only).
+    /// `Lsctr` on the scattering grid itself (what temporal reuse keeps), rgb.
+    pub fn read_scatter(&self, ctx: &GpuContext) -> Result<Vec<[f32; 3]>> {
+        Ok(readback::read_rgba32f(ctx, self.scatter.lsctr().0)?.into_iter().map(|p| [p[0], p[1], p[2]]).collect())
+    }
+
+    /// `(d_front, d_back)` per pixel of the last frame (hybrid and adaptive only).
     pub fn read_shadow_distances(&self, ctx: &GpuContext) -> Result<Option<(Vec<f32>, Vec<f32>)>> {
         match &self.scatter {
             Scatter::Hybrid { volumes, .. } => {

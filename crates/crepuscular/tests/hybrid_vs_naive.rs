@@ -173,7 +173,7 @@ fn reduced_resolution_scattering_stays_close_to_full_resolution() {
     let scene = resolve_scene("dragon").unwrap();
     for method in [Method::Naive, Method::Hybrid] {
         let lsctr = |scale| {
-            let options = RenderOptions { size: SIZE, method, scatter_scale: scale };
+            let options = RenderOptions { scatter_scale: scale, ..RenderOptions::new(SIZE, method) };
             let mut r = Renderer::new(&ctx, &scene, options).unwrap();
             r.render(&ctx, &scene, 45).unwrap();
             r.read_lsctr(&ctx).unwrap()

@@ -82,17 +82,39 @@ pub fn pipeline(
     frame: &wgpu::BindGroupLayout,
     group1: &wgpu::BindGroupLayout,
 ) -> wgpu::ComputePipeline {
+    pipeline_with(device, label, source, &[frame, group1])
+}
+
+/// A compute pipeline with the given bind-group layouts (group 0 first), entry point `main`.
+pub fn pipeline_with(
+    device: &wgpu::Device,
+    label: &str,
+    source: &str,
+    groups: &[&wgpu::BindGroupLayout],
+) -> wgpu::ComputePipeline {
+    pipeline_entry(device, label, source, groups, "main")
+}
+
+/// A compute pipeline with the given bind-group layouts (group 0 first) and entry point.
+pub fn pipeline_entry(
+    device: &wgpu::Device,
+    label: &str,
+    source: &str,
+    groups: &[&wgpu::BindGroupLayout],
+    entry: &str,
+) -> wgpu::ComputePipeline {
     let module = super::shader_module(device, label, source);
+    let groups: Vec<Option<&wgpu::BindGroupLayout>> = groups.iter().map(|g| Some(*g)).collect();
     let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
-        bind_group_layouts: &[Some(frame), Some(group1)],
+        bind_group_layouts: &groups,
         immediate_size: 0,
     });
     device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(label),
         layout: Some(&layout),
         module: &module,
-        entry_point: Some("main"),
+        entry_point: Some(entry),
         compilation_options: Default::default(),
         cache: None,
     })
@@ -115,4 +137,49 @@ pub fn dispatch(
     pass.set_bind_group(0, groups[0], &[]);
     pass.set_bind_group(1, groups[1], &[]);
     pass.dispatch_workgroups(size[0].div_ceil(8), size[1].div_ceil(8), 1);
+}
+
+/// Layout of a tiled pass's group 2: the tile list (`array<u32>`, x | y << 16), read-only.
+pub fn tiles_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("tile list layout"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    })
+}
+
+/// The tile list a tiled pass runs over: its bind group (group 2) and its indirect dispatch.
+pub struct TileList<'a> {
+    /// Group 2 of the tiled pipeline.
+    pub group: &'a wgpu::BindGroup,
+    /// `DispatchIndirectArgs` (tile count, 1, 1).
+    pub dispatch: &'a wgpu::Buffer,
+}
+
+/// Records one indirect dispatch of a tiled pipeline over `tiles`.
+pub fn dispatch_tiles(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &'static str,
+    pipeline: &wgpu::ComputePipeline,
+    groups: [&wgpu::BindGroup; 2],
+    tiles: &TileList<'_>,
+    timer: &mut PassTimer,
+) {
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(label),
+        timestamp_writes: timer.compute(label),
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, groups[0], &[]);
+    pass.set_bind_group(1, groups[1], &[]);
+    pass.set_bind_group(2, tiles.group, &[]);
+    pass.dispatch_workgroups_indirect(tiles.dispatch, 0);
 }

@@ -22,6 +22,7 @@ pub mod scatter_naive;
 pub mod shadow_map;
 pub mod shadow_volumes;
 pub mod surface;
+pub mod temporal_mask;
 pub mod upsample;
 
 /// WGSL shared by all passes after the shadow map (frame uniform, visibility, phase, jitter).
@@ -33,35 +34,54 @@ pub fn all_shaders() -> Vec<(&'static str, String)> {
     vec![
         ("shadow_map", include_str!("../shaders/shadow_map.wgsl").to_string()),
         ("surface", shader_source(include_str!("../shaders/surface.wgsl"))),
-        ("scatter_naive", shader_source(include_str!("../shaders/scatter_naive.wgsl"))),
+        ("scatter_naive", shader_source(&shader_variant(include_str!("../shaders/scatter_naive.wgsl"), &[]))),
         ("shadow_volumes", shader_source(&shader_variant(include_str!("../shaders/shadow_volumes.wgsl"), &[]))),
         (
             "shadow_volumes (CLASSIFY)",
             shader_source(&shader_variant(include_str!("../shaders/shadow_volumes.wgsl"), &["CLASSIFY"])),
         ),
-        ("scatter_hybrid", scatter_hybrid::source()),
+        ("scatter_hybrid", scatter_hybrid::source(false)),
+        ("scatter_hybrid (TILED)", scatter_hybrid::source(true)),
+        (
+            "scatter_naive (TILED)",
+            shader_source(&shader_variant(include_str!("../shaders/scatter_naive.wgsl"), &["TILED"])),
+        ),
+        ("temporal_mask (ALL)", shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &[]))),
+        (
+            "temporal_mask (EXACT)",
+            shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &["EXACT"])),
+        ),
+        (
+            "temporal_mask (EXACT, HYBRID)",
+            shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &["EXACT", "HYBRID"])),
+        ),
+        ("shadow_diff", include_str!("../shaders/shadow_diff.wgsl").to_string()),
         ("upsample", shader_source(include_str!("../shaders/upsample.wgsl"))),
         ("composite", shader_source(include_str!("../shaders/composite.wgsl"))),
     ]
 }
 
-/// Selects a variant of `source`: lines between `#ifdef NAME` and `#else`/`#endif` are kept
-/// when `NAME` is in `defines`, the `#else` part otherwise (not nested).
+/// Selects a variant of `source`: lines between `#ifdef NAME` and its `#else`/`#endif` are kept
+/// when `NAME` is in `defines`, the `#else` part otherwise; blocks nest.
 pub fn shader_variant(source: &str, defines: &[&str]) -> String {
     let mut out = String::with_capacity(source.len());
+    // Per open block: (this block's condition, whether the enclosing text is kept).
+    let mut stack: Vec<(bool, bool)> = Vec::new();
     let mut keep = true;
-    let mut active: Option<bool> = None;
     for line in source.lines() {
         let t = line.trim();
         if let Some(name) = t.strip_prefix("#ifdef ") {
             let on = defines.contains(&name.trim());
-            active = Some(on);
-            keep = on;
-        } else if t == "#else" && active.is_some() {
-            keep = !active.unwrap_or(true);
-        } else if t == "#endif" && active.is_some() {
-            active = None;
-            keep = true;
+            stack.push((on, keep));
+            keep = keep && on;
+        } else if t == "#else" {
+            if let Some(&(on, outer)) = stack.last() {
+                keep = outer && !on;
+            }
+        } else if t == "#endif" {
+            if let Some((_, outer)) = stack.pop() {
+                keep = outer;
+            }
         } else if keep {
             out.push_str(line);
             out.push('\n');
@@ -70,9 +90,12 @@ pub fn shader_variant(source: &str, defines: &[&str]) -> String {
     out
 }
 
+/// WGSL of how a ray is integrated (`ray_plan.wgsl`), part of the prelude.
+pub const RAY_PLAN_WGSL: &str = include_str!("../shaders/ray_plan.wgsl");
+
 /// A pass's WGSL with the common prelude prepended.
 pub fn shader_source(pass: &str) -> String {
-    format!("{COMMON_WGSL}\n{pass}")
+    format!("{COMMON_WGSL}\n{RAY_PLAN_WGSL}\n{pass}")
 }
 
 /// Creates a shader module from WGSL source.
@@ -90,6 +113,10 @@ mod tests {
         let src = "a\n#ifdef X\nb\n#else\nc\n#endif\nd\n";
         assert_eq!(super::shader_variant(src, &["X"]), "a\nb\nd\n");
         assert_eq!(super::shader_variant(src, &[]), "a\nc\nd\n");
+        let nested = "#ifdef A\na\n#ifdef B\nb\n#else\nc\n#endif\n#else\nd\n#endif\n";
+        assert_eq!(super::shader_variant(nested, &["A", "B"]), "a\nb\n");
+        assert_eq!(super::shader_variant(nested, &["A"]), "a\nc\n");
+        assert_eq!(super::shader_variant(nested, &["B"]), "d\n");
     }
 
     /// Every shader parses and validates with naga, without a GPU.

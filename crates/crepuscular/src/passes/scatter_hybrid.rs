@@ -17,9 +17,11 @@ pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 /// The airlight functions (`airlight.wgsl`); whoever includes them declares `f_table`.
 pub const AIRLIGHT_WGSL: &str = include_str!("../shaders/airlight.wgsl");
 
-/// WGSL of the pass: common prelude, airlight, the pass.
-pub fn source() -> String {
-    super::shader_source(&format!("{AIRLIGHT_WGSL}\n{}", include_str!("../shaders/scatter_hybrid.wgsl")))
+/// WGSL of the pass: common prelude, airlight, the pass; `tiled`: over a tile list.
+pub fn source(tiled: bool) -> String {
+    let pass =
+        super::shader_variant(include_str!("../shaders/scatter_hybrid.wgsl"), if tiled { &["TILED"] } else { &[] });
+    super::shader_source(&format!("{AIRLIGHT_WGSL}\n{pass}"))
 }
 
 /// Uploads the `F/w` table as an `R32Float` texture (`u` along x, `w` along y).
@@ -45,6 +47,7 @@ pub fn f_table_texture(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::Text
 /// The hybrid scattering pass and its `Lsctr` target.
 pub struct HybridScatterPass {
     pipeline: wgpu::ComputePipeline,
+    tiled: wgpu::ComputePipeline,
     bind_group: wgpu::BindGroup,
     size: [u32; 2],
     /// In-scattered radiance per pixel (rgb).
@@ -67,7 +70,13 @@ pub struct HybridInputs<'a> {
 
 impl HybridScatterPass {
     /// Creates the pass at `size`.
-    pub fn new(device: &wgpu::Device, frame: &FrameResources, inputs: HybridInputs<'_>, size: [u32; 2]) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        frame: &FrameResources,
+        inputs: HybridInputs<'_>,
+        tiles_layout: &wgpu::BindGroupLayout,
+        size: [u32; 2],
+    ) -> Self {
         let texture = compute::storage_texture(device, "scatter::lsctr", size, FORMAT);
         let view = texture.create_view(&Default::default());
         let layout = compute::layout(
@@ -81,12 +90,29 @@ impl HybridScatterPass {
             &layout,
             &[inputs.surface, inputs.front, inputs.back, inputs.f_table, &view],
         );
-        let pipeline = compute::pipeline(device, "scatter hybrid", &source(), &frame.layout, &layout);
-        Self { pipeline, bind_group, size, texture, view }
+        let pipeline = compute::pipeline(device, "scatter hybrid", &source(false), &frame.layout, &layout);
+        let tiled = compute::pipeline_with(
+            device,
+            "scatter hybrid tiled",
+            &source(true),
+            &[&frame.layout, &layout, tiles_layout],
+        );
+        Self { pipeline, tiled, bind_group, size, texture, view }
     }
 
     /// Records the pass.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
         compute::dispatch(encoder, "scatter", &self.pipeline, [&frame.bind_group, &self.bind_group], self.size, timer);
+    }
+
+    /// Records the pass over the listed tiles only; the other pixels keep their value.
+    pub fn record_tiles(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
+        tiles: &compute::TileList<'_>,
+        timer: &mut PassTimer,
+    ) {
+        compute::dispatch_tiles(encoder, "scatter", &self.tiled, [&frame.bind_group, &self.bind_group], tiles, timer);
     }
 }

@@ -115,3 +115,67 @@ fn camera_ray(pixel: vec2<f32>) -> vec3<f32> {
     let near = frame.world_from_clip * vec4<f32>(ndc, 0.0, 1.0);
     return normalize(far.xyz / far.w - near.xyz / near.w);
 }
+
+// Interval of ray parameters inside the spot cone: f(t) = dot(p(t) − L, A) − cos(cutoff)·|p(t) − L|
+// is concave, so {f ≥ 0} is one interval, bounded by roots of the quadratic
+// (dot(w + t·v, A))² = cos²·|w + t·v|² that lie on the forward nappe.
+fn cone_interval(eye: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
+    let big = 1.0e30;
+    if frame.light_position.w < 0.5 {
+        return vec2<f32>(-big, big);
+    }
+    let axis = frame.spot_axis.xyz;
+    let cs = frame.spot_axis.w;
+    let w = eye - frame.light_position.xyz;
+    let va = dot(dir, axis);
+    let wa = dot(w, axis);
+    let a = va * va - cs * cs;
+    let b = 2.0 * (va * wa - cs * cs * dot(dir, w));
+    let c = wa * wa - cs * cs * dot(w, w);
+    let f0 = wa - cs * length(w);
+    var roots = array<f32, 2>(big, big);
+    var count = 0u;
+    if abs(a) < 1e-7 {
+        if abs(b) > 1e-12 {
+            roots[0] = -c / b;
+            count = 1u;
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            // Numerically stable pair of roots.
+            let q = -0.5 * (b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc));
+            let r0 = q / a;
+            let r1 = select(c / q, r0, q == 0.0);
+            roots[0] = min(r0, r1);
+            roots[1] = max(r0, r1);
+            count = 2u;
+        }
+    }
+    // Keep roots on the forward nappe.
+    var valid = array<f32, 2>(0.0, 0.0);
+    var n = 0u;
+    for (var i = 0u; i < count; i = i + 1u) {
+        if wa + roots[i] * va >= 0.0 {
+            valid[n] = roots[i];
+            n = n + 1u;
+        }
+    }
+    if n == 2u {
+        return vec2<f32>(valid[0], valid[1]);
+    }
+    if n == 1u {
+        // A half-line: inside beyond the root if the ray moves into the cone there.
+        let p = w + valid[0] * dir;
+        let slope = va - cs * dot(p, dir) / max(length(p), 1e-20);
+        if slope > 0.0 {
+            return vec2<f32>(valid[0], big);
+        }
+        return vec2<f32>(-big, valid[0]);
+    }
+    if f0 >= 0.0 {
+        return vec2<f32>(-big, big);
+    }
+    return vec2<f32>(big, -big);
+}
+

@@ -1,21 +1,21 @@
 // Naive single scattering (thesis Eq. 1): march every pixel's ray over [0, ds] with a fixed
-// per-pixel jitter, one shadow-map lookup per sample.
+// per-pixel jitter, one shadow-map lookup per sample. TILED: only the listed 8×8 tiles.
 
 @group(1) @binding(0) var surface: texture_2d<f32>;
 @group(1) @binding(1) var lsctr_out: texture_storage_2d<rgba32float, write>;
 
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn scatter_at(id: vec2<u32>) {
     let size = textureDimensions(lsctr_out);
     if id.x >= size.x || id.y >= size.y {
         return;
     }
-    let full = scatter_pixel(id.xy);
+    let full = scatter_pixel(id);
     let ds = textureLoad(surface, vec2<i32>(full), 0).w;
     let dir = camera_ray(vec2<f32>(full) + vec2<f32>(0.5));
     let eye = frame.eye.xyz;
-    let n = u32(clamp(ceil(ds / frame.march.x), 1.0, frame.march.y));
-    let dx = ds / f32(n);
+    let plan = plan_naive(ds);
+    let n = plan.n;
+    let dx = plan.dx;
     let jitter = pixel_jitter(full);
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < n; i = i + 1u) {
@@ -30,5 +30,20 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         }
     }
     let lsctr = sum * frame.sigma_s.rgb * frame.light_intensity.rgb * dx;
-    textureStore(lsctr_out, vec2<i32>(id.xy), vec4<f32>(lsctr, ds));
+    textureStore(lsctr_out, vec2<i32>(id), vec4<f32>(lsctr, ds));
 }
+
+#ifdef TILED
+@group(2) @binding(0) var<storage, read> tiles: array<u32>;
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id) local: vec3<u32>) {
+    let t = tiles[group.x];
+    scatter_at(vec2<u32>(t & 0xffffu, t >> 16u) * 8u + local.xy);
+}
+#else
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    scatter_at(id.xy);
+}
+#endif

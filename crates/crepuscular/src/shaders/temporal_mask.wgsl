@@ -1,0 +1,254 @@
+// Temporal mask → compact tile list (DESIGN §4). One workgroup per 8×8 tile of scattering
+// pixels; a tile is listed (and its pixels recomputed) when any of its pixels needs it:
+// ALL: every pixel (full recompute, and the reference path of `--check`);
+// EXACT: a pixel whose ray inputs changed since the last frame: its ds, d_front, d_back (bit-wise),
+// or a shadow-map texel that one of its lookups reads (tested through the changed-texel pyramid
+// along the ray's light-space footprint, PCF footprint included).
+// Listing appends the tile to `tiles` and counts it into an indirect dispatch.
+
+struct DispatchArgs {
+    x: atomic<u32>,
+    y: u32,
+    z: u32,
+};
+
+@group(1) @binding(0) var<storage, read_write> tiles: array<u32>;
+@group(1) @binding(1) var<storage, read_write> dispatch: DispatchArgs;
+#ifdef EXACT
+@group(1) @binding(2) var surface: texture_2d<f32>;
+@group(1) @binding(3) var surface_prev: texture_2d<f32>;
+@group(1) @binding(4) var d_front_tex: texture_2d<f32>;
+@group(1) @binding(5) var d_front_prev: texture_2d<f32>;
+@group(1) @binding(6) var d_back_tex: texture_2d<f32>;
+@group(1) @binding(7) var d_back_prev: texture_2d<f32>;
+@group(1) @binding(8) var changed: texture_2d_array<u32>;
+
+// The nearest depth at which a texel of face `face` in [lo, hi] (level-0 texel coordinates)
+// changed (+∞ if none), read at the coarsest level where the range spans at most 2×2 texels.
+fn range_changed_depth(face: u32, lo_in: vec2<i32>, hi_in: vec2<i32>) -> f32 {
+    let top = i32(textureNumLevels(changed)) - 1;
+    let n = i32(frame.shadow.y);
+    let lo = clamp(lo_in, vec2<i32>(0), vec2<i32>(n - 1));
+    let hi = clamp(hi_in, vec2<i32>(0), vec2<i32>(n - 1));
+    // extent < 2^level guarantees the range covers at most 2 texels per axis at that level.
+    let extent = u32(max(hi.x - lo.x, hi.y - lo.y));
+    let level = min(select(i32(firstLeadingBit(extent)) + 1, 0, extent <= 1u), top);
+    let a = lo >> vec2<u32>(u32(level));
+    let b = hi >> vec2<u32>(u32(level));
+    var nearest = 0x7f800000u;
+    for (var y = a.y; y <= b.y; y = y + 1) {
+        for (var x = a.x; x <= b.x; x = x + 1) {
+            nearest = min(nearest, textureLoad(changed, vec2<i32>(x, y), i32(face), level).x);
+        }
+    }
+    return bitcast<f32>(nearest);
+}
+
+// Light-space depth of p in `face` (what light_visibility compares).
+fn depth_of(p: vec3<f32>, face: u32) -> f32 {
+    let c = frame.light_clip_from_world[face] * vec4<f32>(p, 1.0);
+    return c.z / max(c.w, 1e-20);
+}
+
+// Continuous texel coordinate (the PCF footprint is floor(t) and floor(t) + 1) of p in `face`.
+fn texel_of(p: vec3<f32>, face: u32) -> vec2<f32> {
+    let c = frame.light_clip_from_world[face] * vec4<f32>(p, 1.0);
+    let uv = (c.xy / max(c.w, 1e-20)) * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5);
+    return uv * frame.shadow.y - vec2<f32>(0.5);
+}
+
+// Whether a texel read by a lookup anywhere on the segment [a, b] changed. Perspective maps the
+// segment to a 2D segment inside one face, so the bounding box of the projected ends covers every
+// lookup on it; the segment is cut into pieces to keep the boxes tight. A piece that crosses
+// cube faces tests both faces whole. One texel of margin covers rounding in the projection.
+// Whether a lookup on [pa, pb] (one face) may compare differently: it reads a changed texel and
+// reaches that texel's nearer depth. Depth is monotonic along a segment inside a frustum, so the
+// farther end bounds it; 1e-6 of margin covers rounding between this and the lookup.
+fn box_changed(pa: vec3<f32>, pb: vec3<f32>, face: u32) -> bool {
+    let ta = texel_of(pa, face);
+    let tb = texel_of(pb, face);
+    let lo = vec2<i32>(floor(min(ta, tb))) - vec2<i32>(1);
+    let hi = vec2<i32>(floor(max(ta, tb))) + vec2<i32>(2);
+    let farthest = max(depth_of(pa, face), depth_of(pb, face));
+    return farthest + 1e-6 >= range_changed_depth(face, lo, hi);
+}
+
+// [pa, pb] inside one face: the whole box first (one coarse test clears most rays), then pieces
+// to keep the boxes tight where it is flagged.
+fn face_segment_changed(a: vec3<f32>, b: vec3<f32>, face: u32) -> bool {
+    if !box_changed(a, b, face) {
+        return false;
+    }
+    let pieces = 8u;
+    for (var k = 0u; k < pieces; k = k + 1u) {
+        if box_changed(mix(a, b, f32(k) / f32(pieces)), mix(a, b, f32(k + 1u) / f32(pieces)), face) {
+            return true;
+        }
+    }
+    return false;
+}
+
+// The parameter interval of a + t·(b − a), t ∈ [0, 1], inside cube face `face`'s frustum
+// (|v_j| ≤ ±v_axis for the other two axes, v relative to the light), widened by 1e-4 so that
+// ties at face edges belong to both faces.
+fn face_interval(a: vec3<f32>, b: vec3<f32>, face: u32) -> vec2<f32> {
+    let va = a - frame.light_position.xyz;
+    let dv = b - a;
+    let axis = face / 2u;
+    let sign = select(1.0, -1.0, (face & 1u) == 1u);
+    var lo = 0.0;
+    var hi = 1.0;
+    for (var j = 0u; j < 3u; j = j + 1u) {
+        if j == axis {
+            continue;
+        }
+        for (var side = 0u; side < 2u; side = side + 1u) {
+            let sj = select(1.0, -1.0, side == 1u);
+            // c0 + c1·t ≥ 0 with c = sign·v_axis − sj·v_j.
+            let c0 = sign * va[axis] - sj * va[j];
+            let c1 = sign * dv[axis] - sj * dv[j];
+            if abs(c1) < 1e-12 {
+                if c0 < -1e-6 {
+                    return vec2<f32>(1.0, 0.0);
+                }
+            } else if c1 > 0.0 {
+                lo = max(lo, -c0 / c1 - 1e-4);
+            } else {
+                hi = min(hi, -c0 / c1 + 1e-4);
+            }
+        }
+    }
+    return vec2<f32>(max(lo, 0.0), min(hi, 1.0));
+}
+
+// Whether a texel read by a lookup anywhere on the segment [a, b] may compare differently.
+// Perspective maps the segment to a 2D segment inside each face it crosses, so the bounding box
+// of the projected ends covers every lookup there; a point light's segment is clipped to each
+// cube face it passes through.
+fn segment_changed(a: vec3<f32>, b: vec3<f32>) -> bool {
+    if frame.shadow.x < 1.5 {
+        return face_segment_changed(a, b, 0u);
+    }
+    for (var face = 0u; face < 6u; face = face + 1u) {
+        let t = face_interval(a, b, face);
+        if t.y >= t.x && face_segment_changed(mix(a, b, t.x), mix(a, b, t.y), face) {
+            return true;
+        }
+    }
+    return false;
+}
+
+// Whether a texel read by the plan's two deciding lookups changed.
+fn lookups_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>) -> bool {
+    if plan.start_lookup >= 0.0 {
+        let p = eye + dir * plan.start_lookup;
+        if segment_changed(p, p) {
+            return true;
+        }
+    }
+    if plan.back_lookup >= 0.0 {
+        let p = eye + dir * plan.back_lookup;
+        if segment_changed(p, p) {
+            return true;
+        }
+    }
+    return false;
+}
+
+fn pixel_needs_update(id: vec2<u32>) -> bool {
+    let full = vec2<i32>(scatter_pixel(id));
+    let ds = textureLoad(surface, full, 0).w;
+    if bitcast<u32>(ds) != bitcast<u32>(textureLoad(surface_prev, full, 0).w) {
+        return true;
+    }
+    var plan: RayPlan;
+    let eye = frame.eye.xyz;
+    let dir = camera_ray(vec2<f32>(full) + vec2<f32>(0.5));
+    // Every lookup of the pixel lies on [0, ds] inside the cone: if that whole stretch misses
+    // the changed texels' depths, only the distances can still matter.
+    let cone = cone_interval(eye, dir);
+    let ray_lo = max(cone.x, 0.0);
+    let ray_hi = min(cone.y, ds);
+    let ray_clean = ray_hi < ray_lo || !segment_changed(eye + dir * max(ray_lo - 0.01, 0.0), eye + dir * (ray_hi + 0.01));
+#ifdef HYBRID
+    let front = textureLoad(d_front_tex, full, 0).x;
+    let back = textureLoad(d_back_tex, full, 0).x;
+    let front_prev = textureLoad(d_front_prev, full, 0).x;
+    let back_prev = textureLoad(d_back_prev, full, 0).x;
+    let same_distances = bitcast<u32>(front) == bitcast<u32>(front_prev) && bitcast<u32>(back) == bitcast<u32>(back_prev);
+    if ray_clean && same_distances {
+        return false;
+    }
+    plan = plan_hybrid(eye, dir, ds, front, back);
+    if lookups_changed(plan, eye, dir) {
+        return true;
+    }
+    // d_front, d_back matter only through the plan they give (which cells are marched, which
+    // ends are lit). Last frame's plan is re-derived from last frame's distances with this
+    // frame's map, which is last frame's map wherever its lookups' texels did not change.
+    if !same_distances {
+        let before = plan_hybrid(eye, dir, ds, front_prev, back_prev);
+        if lookups_changed(before, eye, dir) || before.k0 != plan.k0 || before.k1 != plan.k1
+            || before.all_analytic != plan.all_analytic || before.tail_lit != plan.tail_lit {
+            return true;
+        }
+    }
+#else
+    if ray_clean {
+        return false;
+    }
+    plan = plan_naive(ds);
+    plan.cone = cone;
+#endif
+    if ray_clean {
+        return false;
+    }
+    if plan.k1 > plan.k0 {
+        let jitter = pixel_jitter(vec2<u32>(full));
+        // Lookups happen only inside the cone; a sample's margin covers the f32 cone test.
+        let first = max((f32(plan.k0) + jitter) * plan.dx, plan.cone.x - plan.dx);
+        let last = min((f32(plan.k1 - 1u) + jitter) * plan.dx, plan.cone.y + plan.dx);
+        if last >= first && segment_changed(eye + dir * first, eye + dir * last) {
+            return true;
+        }
+    }
+    return false;
+}
+#endif
+
+// Per-tile flags: set by the mask (global atomics, no workgroup barrier: lavapipe runs barriers
+// slowly), read by the compaction.
+@group(1) @binding(9) var<storage, read_write> tile_flags: array<atomic<u32>>;
+
+#ifdef EXACT
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>) {
+    let s = frame.scatter.x;
+    let size = (vec2<u32>(frame.size.xy) + vec2<u32>(s - 1u)) / s;
+    let grid = (size + vec2<u32>(7u)) / 8u;
+    let tile = group.y * grid.x + group.x;
+    // Once a pixel of the tile needs it the tile is listed: later invocations skip the test.
+    if all(id.xy < size) && atomicLoad(&tile_flags[tile]) == 0u && pixel_needs_update(id.xy) {
+        atomicOr(&tile_flags[tile], 1u);
+    }
+}
+#endif
+
+// Compaction: one invocation per tile appends the flagged tiles (ALL: every tile) to the list
+// and counts them into the indirect dispatch.
+@compute @workgroup_size(64, 1, 1)
+fn compact(@builtin(global_invocation_id) id: vec3<u32>) {
+    let s = frame.scatter.x;
+    let size = (vec2<u32>(frame.size.xy) + vec2<u32>(s - 1u)) / s;
+    let grid = (size + vec2<u32>(7u)) / 8u;
+    if id.x >= grid.x * grid.y {
+        return;
+    }
+#ifdef EXACT
+    if atomicLoad(&tile_flags[id.x]) == 0u {
+        return;
+    }
+#endif
+    let slot = atomicAdd(&dispatch.x, 1u);
+    tiles[slot] = (id.x % grid.x) | ((id.x / grid.x) << 16u);
+}

@@ -1,0 +1,175 @@
+//! The exact temporal mask makes reuse bit-exact: `adaptive --mask exact --reuse inf` against the
+//! full recompute of every frame by the same path (all tiles), on every built-in scene and on
+//! scenes built to break masks: fast rotation, objects entering and leaving the view and the
+//! light's frustum, the eye inside a moving object's shadow volume, a point light.
+
+mod common;
+
+use std::path::Path;
+
+use crepuscular::gpu::GpuContext;
+use crepuscular::passes::temporal_mask::MaskKind;
+use crepuscular::renderer::{Method, RenderOptions, Renderer};
+use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
+use crepuscular::scene::file::parse_scene;
+use crepuscular::scene::Scene;
+
+const SIZE: [u32; 2] = [128, 72];
+
+/// Renders `frames` with reuse and with a full recompute; returns (differing pixels over all
+/// frames, mean coverage of the reused frames).
+fn check(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>, scale: u32) -> (usize, f64) {
+    let options = RenderOptions {
+        scatter_scale: scale,
+        mask: MaskKind::Exact,
+        reuse: None,
+        fallback_coverage: 2.0,
+        ..RenderOptions::new(SIZE, Method::Adaptive)
+    };
+    let mut adaptive = Renderer::new(ctx, scene, options).unwrap();
+    let mut full = Renderer::new(ctx, scene, RenderOptions { reuse: Some(1), ..options }).unwrap();
+    let (mut differing, mut coverage, mut reused) = (0, 0.0, 0);
+    for k in frames {
+        let t = adaptive.render(ctx, scene, k).unwrap();
+        let f = full.render(ctx, scene, k).unwrap();
+        assert!(f.full && f.coverage == 1.0);
+        if !t.full {
+            coverage += t.coverage;
+            reused += 1;
+        }
+        let (a, b) = (adaptive.read_scatter(ctx).unwrap(), full.read_scatter(ctx).unwrap());
+        differing += a.iter().zip(&b).filter(|(x, y)| x.map(f32::to_bits) != y.map(f32::to_bits)).count();
+    }
+    assert!(reused > 0, "no frame reused anything: the test would prove nothing");
+    (differing, coverage / reused as f64)
+}
+
+#[test]
+fn exact_mask_is_bit_exact_on_every_builtin_scene() {
+    let ctx = common::gpu();
+    for (name, _) in BUILTIN_SCENES {
+        let scene = resolve_scene(name).unwrap();
+        let (differing, coverage) = check(&ctx, &scene, 40..52, 1);
+        eprintln!("{name}: {differing} differing pixels, mean coverage {:.1} %", coverage * 100.0);
+        // Bit-exact by construction: any difference is a bug, no tolerance.
+        assert_eq!(differing, 0, "{name}");
+        // And the mask must actually skip work where little moves, or exactness would be
+        // trivial (donuts-dragon and big-scene are built to cover most of the screen).
+        if !matches!(name, "donuts-dragon" | "big-scene") {
+            assert!(coverage < 0.7, "{name}: coverage {coverage}");
+        }
+    }
+}
+
+#[test]
+fn exact_mask_is_bit_exact_at_reduced_scattering_resolution() {
+    let ctx = common::gpu();
+    let scene = resolve_scene("bunny").unwrap();
+    let (differing, _) = check(&ctx, &scene, 30..38, 2);
+    assert_eq!(differing, 0);
+}
+
+fn scene(text: &str) -> Scene {
+    parse_scene(text, Path::new("temporal-test.toml")).unwrap()
+}
+
+fn room(light: &str, camera: &str, objects: &str) -> String {
+    format!(
+        r#"
+{camera}
+fov_y_deg = 60.0
+size = [128, 72]
+
+{light}
+
+[medium]
+sigma_a = [0.02, 0.02, 0.02]
+sigma_s = [0.2, 0.2, 0.2]
+
+[render]
+march_step = 0.08
+
+[[object]]
+name = "room"
+mesh = {{ builtin = "box", size = [10.0, 5.0, 12.0] }}
+albedo = [0.6, 0.6, 0.6]
+transform = {{ translate = [0.0, 2.5, 0.0] }}
+casts_shadows = false
+
+[[object]]
+name = "pillar"
+mesh = {{ builtin = "box", size = [0.3, 5.0, 0.3] }}
+transform = {{ translate = [-2.5, 2.5, -1.0] }}
+{objects}
+"#
+    )
+}
+
+const CAMERA: &str = "[camera]\nposition = [0.0, 1.8, 5.0]\ntarget = [0.0, 1.4, 0.0]";
+const SPOT: &str = "[light]\nkind = \"spot\"\nposition = [-4.5, 2.5, -1.0]\ntarget = [1.0, 1.2, -0.5]\ncutoff_deg = 35.0\nintensity = [60.0, 60.0, 60.0]";
+const POINT: &str = "[light]\nkind = \"point\"\nposition = [-1.0, 3.8, -0.5]\nintensity = [40.0, 40.0, 40.0]";
+
+#[test]
+fn exact_mask_is_bit_exact_under_fast_rotation() {
+    let ctx = common::gpu();
+    // A torus knot turning 720°/s about a tilted axis: 24° a frame, the thesis's worst case.
+    let objects = r#"
+[[object]]
+name = "knot"
+mesh = { builtin = "torus-knot", radius = 0.8, tube_radius = 0.2, segments = 256, sides = 16 }
+transform = { translate = [-0.5, 1.5, -0.5] }
+motion = { spin = { axis = [0.3, 1.0, 0.2], deg_per_s = 720.0, pivot = [-0.5, 1.5, -0.5] } }
+"#;
+    for light in [SPOT, POINT] {
+        let (differing, coverage) = check(&ctx, &scene(&room(light, CAMERA, objects)), 0..12, 1);
+        eprintln!("fast rotation: {differing} differing, coverage {:.1} %", coverage * 100.0);
+        assert_eq!(differing, 0);
+    }
+}
+
+#[test]
+fn exact_mask_is_bit_exact_for_objects_entering_and_leaving_view_and_light() {
+    let ctx = common::gpu();
+    // A sphere sweeping 4 m/s across the whole room: it leaves the spot cone and the view and
+    // comes back; a box dropping through the top of the view.
+    let objects = r#"
+[[object]]
+name = "ball"
+mesh = { builtin = "sphere", radius = 0.5, segments = 32, rings = 16 }
+transform = { translate = [-4.0, 1.5, -0.5] }
+motion = { linear = { velocity = [4.0, 0.0, 0.0], duration_s = 2.0 } }
+
+[[object]]
+name = "crate"
+mesh = { builtin = "box", size = [0.6, 0.6, 0.6] }
+transform = { translate = [1.0, 6.0, 0.0] }
+motion = { keyframes = [ { time_s = 0.0, translate = [1.0, 6.0, 0.0] }, { time_s = 0.5, translate = [1.0, 0.3, 0.0], rotate_deg = [0.0, 90.0, 0.0] } ] }
+"#;
+    for light in [SPOT, POINT] {
+        let (differing, _) = check(&ctx, &scene(&room(light, CAMERA, objects)), 0..30, 1);
+        assert_eq!(differing, 0);
+    }
+}
+
+#[test]
+fn exact_mask_is_bit_exact_with_the_eye_in_a_moving_shadow_volume() {
+    let ctx = common::gpu();
+    // A slab passes between the spot light and the camera, putting the eye in its shadow.
+    let camera = "[camera]\nposition = [-2.0, 2.0, 3.0]\ntarget = [1.0, 1.2, -1.0]";
+    let objects = r#"
+[[object]]
+name = "slab"
+mesh = { builtin = "box", size = [0.2, 2.0, 2.0] }
+transform = { translate = [-3.5, 2.0, -1.0] }
+motion = { linear = { velocity = [0.0, 0.0, 3.0], duration_s = 1.5 } }
+"#;
+    let light = "[light]\nkind = \"spot\"\nposition = [-4.5, 2.2, 1.0]\ntarget = [1.0, 1.5, 2.0]\ncutoff_deg = 40.0\nintensity = [60.0, 60.0, 60.0]";
+    let s = scene(&room(light, camera, objects));
+    // Some frame has the eye in shadow, some not (else the test would not cover the case).
+    let lit: Vec<bool> = (0..45)
+        .map(|k| crepuscular::physics::reference::ReferenceWorld::new(&s, k).lit(s.camera.position.as_dvec3()))
+        .collect();
+    assert!(lit.iter().any(|l| *l) && lit.iter().any(|l| !*l), "{lit:?}");
+    let (differing, _) = check(&ctx, &s, 0..45, 1);
+    assert_eq!(differing, 0);
+}
