@@ -36,6 +36,8 @@ pub enum MaskArg {
     /// Recompute exactly the pixels whose inputs changed: bit-exact reuse.
     #[default]
     Exact,
+    /// The thesis's: moving objects and their shadow volumes at both poses, depth test off.
+    Thesis,
 }
 
 #[derive(Args, Default)]
@@ -193,6 +195,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     };
     let mask = match args.mask {
         MaskArg::Exact => MaskKind::Exact,
+        MaskArg::Thesis => MaskKind::Thesis,
     };
     let ctx = GpuContext::new(ContextOptions::default())?;
     let scatter_scale = if args.scatter_scale == 0 { 1 } else { args.scatter_scale };
@@ -297,7 +300,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let summary = Stats {
         scene: &scene.name,
         method: method.name(),
-        mask: adaptive.then_some("exact"),
+        mask: adaptive.then_some(mask.name()),
         reuse: adaptive.then(|| reuse.map(|n| n.to_string()).unwrap_or_else(|| "inf".into())),
         coverage_mean,
         differing_pixels_max,

@@ -24,6 +24,7 @@ use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
 use crate::passes::surface::SurfacePass;
 use crate::passes::temporal_mask::{coverage, MaskInputs, MaskKind, TemporalMask};
+use crate::passes::thesis_mask::ThesisMaskPass;
 use crate::passes::upsample::UpsamplePass;
 use crate::scene::{LightKind, Scene};
 
@@ -145,6 +146,9 @@ impl StaticSignature {
 
 struct Temporal {
     mask: TemporalMask,
+    thesis: Option<ThesisMaskPass>,
+    /// Frame index of the history (the thesis mask draws that frame's poses).
+    last_index: u32,
     /// Signature of the scene the history belongs to (`None`: no history yet).
     history: Option<StaticSignature>,
     frames_since_full: u32,
@@ -219,13 +223,18 @@ impl Renderer {
             };
             let temporal = (options.method == Method::Adaptive).then(|| {
                 let Scatter::Hybrid { volumes, .. } = &scatter else { unreachable!("adaptive builds hybrid passes") };
+                let thesis = (options.mask == MaskKind::Thesis)
+                    .then(|| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
                 let inputs = MaskInputs {
                     surface: &surface.texture,
                     distances: Some((&volumes.front, &volumes.back)),
                     shadow_map: &shadow_map.texture,
+                    thesis: thesis.as_ref().map(|t| t.view()),
                 };
                 Temporal {
                     mask: TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size),
+                    thesis,
+                    last_index: 0,
                     history: None,
                     frames_since_full: 0,
                     predicted_coverage: 0.0,
@@ -284,8 +293,9 @@ impl Renderer {
             let fallback = t.predicted_coverage > self.options.fallback_coverage;
             let full = !valid || reuse_reached || fallback;
             let kind = if full { MaskKind::All } else { self.options.mask };
-            // A fallback frame still runs the exact mask, only to predict the next frame.
-            (signature, full, kind, valid && fallback && !reuse_reached)
+            // A fallback frame still runs the mask, only to predict the next frame.
+            let probe = (valid && fallback && !reuse_reached).then_some(self.options.mask);
+            (signature, full, kind, probe)
         });
         ctx.scoped("frame", || -> Result<()> {
             let uniform = FrameUniform::new(scene, self.options.size, self.options.scatter_scale);
@@ -311,12 +321,17 @@ impl Renderer {
                     );
                     match (&self.temporal, &plan) {
                         (Some(t), Some((_, _, kind, probe))) => {
+                            if let (Some(thesis), true) = (&t.thesis, *kind == MaskKind::Thesis || probe.is_some()) {
+                                self.geometry.update_previous(&ctx.queue, scene, t.last_index);
+                                thesis.record(&ctx.queue, &mut encoder, &self.frame, &self.geometry, volumes);
+                            }
                             t.mask.record(&ctx.queue, &mut encoder, &self.frame, *kind, *probe, timer);
                             pass.record_tiles(&mut encoder, &self.frame, &t.mask.tile_list(), timer);
                             let inputs = MaskInputs {
                                 surface: &self.surface.texture,
                                 distances: Some((&volumes.front, &volumes.back)),
                                 shadow_map: &self.shadow_map.texture,
+                                thesis: None,
                             };
                             t.mask.record_history(&mut encoder, &inputs);
                         }
@@ -338,11 +353,12 @@ impl Renderer {
             (Some(t), Some((signature, full, kind, probe))) => {
                 let (tiles, exact_tiles) = t.mask.read_tiles(ctx)?;
                 let c = coverage(&tiles, self.scatter_size);
-                if kind == MaskKind::Exact || probe {
+                if kind != MaskKind::All || probe.is_some() {
                     let [w, h] = t.mask.grid();
                     t.predicted_coverage = exact_tiles as f64 / (w * h) as f64;
                 }
                 t.history = Some(signature);
+                t.last_index = index;
                 t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
                 (full, c, tiles)
             }

@@ -43,6 +43,10 @@ pub struct SceneGeometry {
     pub object_layout: wgpu::BindGroupLayout,
     /// Bind group of [`Self::objects`].
     pub object_bind_group: wgpu::BindGroup,
+    /// Object uniforms at another frame's poses (the thesis mask draws previous poses).
+    pub previous: wgpu::Buffer,
+    /// Bind group of [`Self::previous`].
+    pub previous_bind_group: wgpu::BindGroup,
 }
 
 /// Vertex layout of every geometry pass: one `vec3<f32>` position.
@@ -81,12 +85,16 @@ impl SceneGeometry {
                 m
             })
             .collect();
-        let objects = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("object uniforms"),
-            size: UNIFORM_STRIDE * scene.objects.len().max(1) as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let uniforms = |label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: UNIFORM_STRIDE * scene.objects.len().max(1) as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let objects = uniforms("object uniforms");
+        let previous = uniforms("object uniforms (previous poses)");
         let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("object uniform layout"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -100,29 +108,44 @@ impl SceneGeometry {
                 count: None,
             }],
         });
-        let object_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("object uniforms"),
-            layout: &object_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &objects,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(std::mem::size_of::<ObjectUniform>() as u64),
-                }),
-            }],
-        });
+        let bind = |buffer: &wgpu::Buffer| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("object uniforms"),
+                layout: &object_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(std::mem::size_of::<ObjectUniform>() as u64),
+                    }),
+                }],
+            })
+        };
+        let object_bind_group = bind(&objects);
+        let previous_bind_group = bind(&previous);
         Self {
             meshes,
             casts_shadows: scene.objects.iter().map(|o| o.casts_shadows).collect(),
             objects,
             object_layout,
             object_bind_group,
+            previous,
+            previous_bind_group,
         }
     }
 
     /// Writes every object's placement at `frame`.
     pub fn update(&self, queue: &wgpu::Queue, scene: &Scene, frame: u32) {
+        self.write(queue, &self.objects, scene, frame);
+    }
+
+    /// Writes every object's placement at `frame` into [`Self::previous`].
+    pub fn update_previous(&self, queue: &wgpu::Queue, scene: &Scene, frame: u32) {
+        self.write(queue, &self.previous, scene, frame);
+    }
+
+    fn write(&self, queue: &wgpu::Queue, buffer: &wgpu::Buffer, scene: &Scene, frame: u32) {
         let mut bytes = vec![0u8; (UNIFORM_STRIDE as usize) * scene.objects.len()];
         for (i, o) in scene.objects.iter().enumerate() {
             let u = ObjectUniform {
@@ -132,7 +155,7 @@ impl SceneGeometry {
             let at = i * UNIFORM_STRIDE as usize;
             bytes[at..at + std::mem::size_of::<ObjectUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
         }
-        queue.write_buffer(&self.objects, 0, &bytes);
+        queue.write_buffer(buffer, 0, &bytes);
     }
 
     /// Records draws of all objects (or only shadow casters) into `pass`, object uniform at group `group`.

@@ -23,6 +23,7 @@ pub mod shadow_map;
 pub mod shadow_volumes;
 pub mod surface;
 pub mod temporal_mask;
+pub mod thesis_mask;
 pub mod upsample;
 
 /// WGSL shared by all passes after the shadow map (frame uniform, visibility, phase, jitter).
@@ -56,6 +57,11 @@ pub fn all_shaders() -> Vec<(&'static str, String)> {
             shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &["EXACT", "HYBRID"])),
         ),
         ("shadow_diff", include_str!("../shaders/shadow_diff.wgsl").to_string()),
+        ("thesis_mask objects", shader_source(thesis_mask::OBJECT_WGSL)),
+        (
+            "temporal_mask (THESIS)",
+            shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &["THESIS"])),
+        ),
         ("upsample", shader_source(include_str!("../shaders/upsample.wgsl"))),
         ("composite", shader_source(include_str!("../shaders/composite.wgsl"))),
     ]

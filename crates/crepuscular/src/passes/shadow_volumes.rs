@@ -79,8 +79,11 @@ pub fn build_edges(mesh: &Mesh) -> (Vec<EdgeRecord>, EdgeCounts) {
     (edges, counts)
 }
 
-struct CasterEdges {
-    object: usize,
+/// One list of silhouette edges of one caster, filled by the classify pass each frame, and the
+/// indirect draw of its quads.
+pub struct SilhouetteSet {
+    /// The object it belongs to.
+    pub object: usize,
     edge_count: u32,
     classify_group: wgpu::BindGroup,
     draw_group: wgpu::BindGroup,
@@ -88,11 +91,19 @@ struct CasterEdges {
     draw_args: wgpu::Buffer,
 }
 
+struct CasterEdges {
+    set: SilhouetteSet,
+    edges: std::sync::Arc<wgpu::Buffer>,
+}
+
 /// The shadow-volume pass and its `d_front`, `d_back` targets.
 pub struct ShadowVolumePass {
     pipeline: wgpu::RenderPipeline,
     classify: wgpu::ComputePipeline,
     casters: Vec<CasterEdges>,
+    classify_layout: wgpu::BindGroupLayout,
+    draw_layout: wgpu::BindGroupLayout,
+    shader: wgpu::ShaderModule,
     /// Nearest shadow-polygon distance per pixel ([`NONE_FRONT`] where none).
     pub front: wgpu::Texture,
     /// Farthest shadow-polygon distance per pixel in front of the surface (0 where none).
@@ -155,33 +166,17 @@ impl ShadowVolumePass {
                     (b, edges.len() as u32)
                 }
             };
-            let silhouettes = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(&format!("shadow volume silhouettes ({})", o.name)),
-                size: 4 * n.max(1) as u64,
-                usage: wgpu::BufferUsages::STORAGE,
-                mapped_at_creation: false,
-            });
-            let draw_args = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(&format!("shadow volume draw ({})", o.name)),
-                size: 16,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-                wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() }
-            }
-            let vertices = &geometry.meshes[i].vertices;
-            let classify_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("shadow volume classify"),
-                layout: &classify_layout,
-                entries: &[entry(0, vertices), entry(1, &buffer), entry(2, &silhouettes), entry(3, &draw_args)],
-            });
-            let draw_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("shadow volume draw"),
-                layout: &draw_layout,
-                entries: &[entry(0, vertices), entry(1, &buffer), entry(2, &silhouettes)],
-            });
-            casters.push(CasterEdges { object: i, edge_count: n, classify_group, draw_group, draw_args });
+            let set = silhouette_set(
+                device,
+                &classify_layout,
+                &draw_layout,
+                &geometry.meshes[i].vertices,
+                &buffer,
+                n,
+                i,
+                &o.name,
+            );
+            casters.push(CasterEdges { set, edges: buffer.clone() });
         }
         let target = |label| {
             device.create_texture(&wgpu::TextureDescriptor {
@@ -277,7 +272,79 @@ impl ShadowVolumePass {
         });
         let front_view = front.create_view(&Default::default());
         let back_view = back.create_view(&Default::default());
-        Self { pipeline, classify, casters, front, back, front_view, back_view, counts }
+        Self {
+            pipeline,
+            classify,
+            casters,
+            classify_layout,
+            draw_layout,
+            shader,
+            front,
+            back,
+            front_view,
+            back_view,
+            counts,
+        }
+    }
+
+    /// A new silhouette list of caster `object` (None if it casts no shadow), for drawing its
+    /// shadow volume at another pose (the thesis mask).
+    pub fn silhouette_set(
+        &self,
+        device: &wgpu::Device,
+        geometry: &SceneGeometry,
+        object: usize,
+    ) -> Option<SilhouetteSet> {
+        let c = self.casters.iter().find(|c| c.set.object == object)?;
+        Some(silhouette_set(
+            device,
+            &self.classify_layout,
+            &self.draw_layout,
+            &geometry.meshes[object].vertices,
+            &c.edges,
+            c.set.edge_count,
+            object,
+            "thesis mask",
+        ))
+    }
+
+    /// Records the classification of `set`'s caster with object uniforms `objects` (group 1).
+    pub fn record_classify(
+        &self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
+        objects: &wgpu::BindGroup,
+        sets: &[&SilhouetteSet],
+    ) {
+        for set in sets {
+            queue.write_buffer(&set.draw_args, 0, bytemuck::cast_slice(&[0u32, 1, 0, 0]));
+        }
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("thesis silhouettes"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.classify);
+        pass.set_bind_group(0, &frame.bind_group, &[]);
+        for set in sets {
+            pass.set_bind_group(1, objects, &[(set.object as u64 * UNIFORM_STRIDE) as u32]);
+            pass.set_bind_group(2, &set.classify_group, &[]);
+            pass.dispatch_workgroups(set.edge_count.div_ceil(64), 1, 1);
+        }
+    }
+
+    /// Records the quads of `set` (classified before) into `pass`, whose pipeline uses this
+    /// pass's vertex stage ([`Self::vertex_stage`]).
+    pub fn draw_set<'a>(&self, pass: &mut wgpu::RenderPass<'a>, objects: &'a wgpu::BindGroup, set: &'a SilhouetteSet) {
+        pass.set_bind_group(1, objects, &[(set.object as u64 * UNIFORM_STRIDE) as u32]);
+        pass.set_bind_group(2, &set.draw_group, &[]);
+        pass.draw_indirect(&set.draw_args, 0);
+    }
+
+    /// The shadow-volume shader module (vertex entry `vs_main`, fragment entry `fs_mask`) and
+    /// the group-2 layout its vertex stage needs, for other pipelines drawing the quads.
+    pub fn vertex_stage(&self) -> (&wgpu::ShaderModule, &wgpu::BindGroupLayout) {
+        (&self.shader, &self.draw_layout)
     }
 
     /// View of `d_front`.
@@ -301,7 +368,7 @@ impl ShadowVolumePass {
     ) {
         // Classify: reset each caster's indirect draw (0 vertices, 1 instance), then append.
         for c in &self.casters {
-            queue.write_buffer(&c.draw_args, 0, bytemuck::cast_slice(&[0u32, 1, 0, 0]));
+            queue.write_buffer(&c.set.draw_args, 0, bytemuck::cast_slice(&[0u32, 1, 0, 0]));
         }
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -311,6 +378,7 @@ impl ShadowVolumePass {
             pass.set_pipeline(&self.classify);
             pass.set_bind_group(0, &frame.bind_group, &[]);
             for c in &self.casters {
+                let c = &c.set;
                 pass.set_bind_group(1, &geometry.object_bind_group, &[(c.object as u64 * UNIFORM_STRIDE) as u32]);
                 pass.set_bind_group(2, &c.classify_group, &[]);
                 pass.dispatch_workgroups(c.edge_count.div_ceil(64), 1, 1);
@@ -348,11 +416,52 @@ impl ShadowVolumePass {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &frame.bind_group, &[]);
         for c in &self.casters {
+            let c = &c.set;
             pass.set_bind_group(1, &geometry.object_bind_group, &[(c.object as u64 * UNIFORM_STRIDE) as u32]);
             pass.set_bind_group(2, &c.draw_group, &[]);
             pass.draw_indirect(&c.draw_args, 0);
         }
     }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn silhouette_set(
+    device: &wgpu::Device,
+    classify_layout: &wgpu::BindGroupLayout,
+    draw_layout: &wgpu::BindGroupLayout,
+    vertices_arg: &wgpu::Buffer,
+    buffer: &wgpu::Buffer,
+    n: u32,
+    object: usize,
+    name: &str,
+) -> SilhouetteSet {
+    let silhouettes = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(&format!("shadow volume silhouettes ({})", name)),
+        size: 4 * n.max(1) as u64,
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
+    let draw_args = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(&format!("shadow volume draw ({})", name)),
+        size: 16,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+        wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() }
+    }
+    let vertices = vertices_arg;
+    let classify_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("shadow volume classify"),
+        layout: &classify_layout,
+        entries: &[entry(0, vertices), entry(1, &buffer), entry(2, &silhouettes), entry(3, &draw_args)],
+    });
+    let draw_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("shadow volume draw"),
+        layout: &draw_layout,
+        entries: &[entry(0, vertices), entry(1, &buffer), entry(2, &silhouettes)],
+    });
+    SilhouetteSet { object, edge_count: n, classify_group, draw_group, draw_args }
 }
 
 #[cfg(test)]

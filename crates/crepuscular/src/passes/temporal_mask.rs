@@ -27,6 +27,19 @@ pub enum MaskKind {
     All,
     /// Exactly the pixels whose inputs changed.
     Exact,
+    /// The thesis's: moving objects and their shadow volumes at both poses, depth test off.
+    Thesis,
+}
+
+impl MaskKind {
+    /// Command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            MaskKind::All => "all",
+            MaskKind::Exact => "exact",
+            MaskKind::Thesis => "thesis",
+        }
+    }
 }
 
 /// Tile edge in scattering pixels.
@@ -40,6 +53,8 @@ pub struct MaskInputs<'a> {
     pub distances: Option<(&'a wgpu::Texture, &'a wgpu::Texture)>,
     /// The shadow map (depth array).
     pub shadow_map: &'a wgpu::Texture,
+    /// The thesis mask's coverage target, when that mask is used.
+    pub thesis: Option<&'a wgpu::TextureView>,
 }
 
 /// Tile lists, masks and the history they compare against.
@@ -55,6 +70,7 @@ pub struct TemporalMask {
     exact: wgpu::ComputePipeline,
     exact_compact: wgpu::ComputePipeline,
     exact_group: wgpu::BindGroup,
+    thesis: Option<(wgpu::ComputePipeline, wgpu::ComputePipeline, wgpu::BindGroup)>,
     tile_flags: wgpu::Buffer,
     surface_prev: wgpu::Texture,
     distances_prev: Option<(wgpu::Texture, wgpu::Texture)>,
@@ -255,6 +271,22 @@ impl TemporalMask {
             exact_entries.extend([(4, view(f)), (5, view(fp)), (6, view(b)), (7, view(bp))]);
         }
         exact_entries.push((8, array_view(&pyramid, 0, None)));
+        let thesis = inputs.thesis.map(|view| {
+            let layout = mask_layout(device, "temporal mask thesis layout", &[(10, false)]);
+            let source = super::shader_source(&super::shader_variant(wgsl, &["THESIS"]));
+            let groups = [&frame.layout, &layout];
+            let main = compute::pipeline_with(device, "temporal mask thesis", &source, &groups);
+            let compact = compute::pipeline_entry(device, "temporal mask thesis compact", &source, &groups, "compact");
+            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("temporal mask thesis"),
+                layout: &layout,
+                entries: &buffer_entries(vec![wgpu::BindGroupEntry {
+                    binding: 10,
+                    resource: wgpu::BindingResource::TextureView(view),
+                }]),
+            });
+            (main, compact, group)
+        });
         let exact_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("temporal mask exact"),
             layout: &exact_layout,
@@ -277,6 +309,7 @@ impl TemporalMask {
             exact,
             exact_compact,
             exact_group,
+            thesis,
             tile_flags,
             surface_prev,
             distances_prev,
@@ -300,27 +333,27 @@ impl TemporalMask {
         TileList { group: &self.tiles_group, dispatch: &self.dispatch }
     }
 
-    /// Records the mask and the tile compaction for `kind`. With `probe`, the exact mask runs
-    /// first only to count its tiles (the coverage it would have had: the fallback's
-    /// prediction), then `kind` makes the list.
+    /// Records the mask `kind` and the tile compaction. With `probe`, that mask runs first only
+    /// to count its tiles (the coverage it would have had: the fallback's prediction), then
+    /// `kind` makes the list. The thesis mask needs its raster recorded before.
     pub fn record(
         &self,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         frame: &FrameResources,
         kind: MaskKind,
-        probe: bool,
+        probe: Option<MaskKind>,
         timer: &mut PassTimer,
     ) {
         queue.write_buffer(&self.dispatch, 0, bytemuck::cast_slice(&[0u32, 1, 1]));
         queue.write_buffer(&self.probe, 0, &[0; 4]);
-        if probe && kind != MaskKind::Exact {
-            self.record_kind(encoder, frame, MaskKind::Exact, timer);
+        if let Some(p) = probe.filter(|p| *p != kind) {
+            self.record_kind(encoder, frame, p, timer);
             encoder.copy_buffer_to_buffer(&self.dispatch, 0, &self.probe, 0, 4);
             encoder.clear_buffer(&self.dispatch, 0, Some(4));
         }
         self.record_kind(encoder, frame, kind, timer);
-        if kind == MaskKind::Exact {
+        if kind != MaskKind::All {
             encoder.copy_buffer_to_buffer(&self.dispatch, 0, &self.probe, 0, 4);
         }
     }
@@ -347,7 +380,7 @@ impl TemporalMask {
             }
         }
         let tiles = self.grid[0] * self.grid[1];
-        if kind == MaskKind::Exact {
+        if kind != MaskKind::All {
             encoder.clear_buffer(&self.tile_flags, 0, None);
         }
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -365,6 +398,13 @@ impl TemporalMask {
                 pass.set_bind_group(1, &self.exact_group, &[]);
                 pass.dispatch_workgroups(self.grid[0], self.grid[1], 1);
                 pass.set_pipeline(&self.exact_compact);
+            }
+            MaskKind::Thesis => {
+                let (main, compact, group) = self.thesis.as_ref().expect("thesis mask requested but not built");
+                pass.set_pipeline(main);
+                pass.set_bind_group(1, group, &[]);
+                pass.dispatch_workgroups(self.grid[0], self.grid[1], 1);
+                pass.set_pipeline(compact);
             }
         }
         pass.dispatch_workgroups(tiles.div_ceil(64), 1, 1);
@@ -393,7 +433,7 @@ impl TemporalMask {
     }
 
     /// The tiles recomputed in the last frame, `[column, row]`, and the number of tiles the
-    /// exact mask selected (0 when it did not run), after the frame finished.
+    /// configured mask selected (0 when it did not run), after the frame finished.
     pub fn read_tiles(&self, ctx: &crate::gpu::GpuContext) -> crate::Result<(Vec<[u32; 2]>, u32)> {
         let slice = self.readback.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();

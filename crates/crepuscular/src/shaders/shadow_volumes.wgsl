@@ -94,4 +94,10 @@ fn fs_main(in: VertexOut) -> Distances {
     let d = length(in.world - frame.eye.xyz);
     return Distances(vec4<f32>(d, 0.0, 0.0, 0.0), vec4<f32>(d, 0.0, 0.0, 0.0));
 }
+
+// The thesis mask (passes/thesis_mask.rs) draws the same quads, depth test off, as coverage.
+@fragment
+fn fs_mask() -> @location(0) vec4<f32> {
+    return vec4<f32>(1.0, 0.0, 0.0, 0.0);
+}
 #endif

@@ -220,6 +220,22 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
 // slowly), read by the compaction.
 @group(1) @binding(9) var<storage, read_write> tile_flags: array<atomic<u32>>;
 
+#ifdef THESIS
+// The thesis's mask (its §4.1–4.2, §5.1): the moving objects and their shadow volumes at the
+// previous and current poses, rasterised with the depth test off (passes/thesis_mask.rs).
+@group(1) @binding(10) var thesis_mask: texture_2d<f32>;
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>) {
+    let s = frame.scatter.x;
+    let size = (vec2<u32>(frame.size.xy) + vec2<u32>(s - 1u)) / s;
+    let grid = (size + vec2<u32>(7u)) / 8u;
+    if all(id.xy < size) && textureLoad(thesis_mask, vec2<i32>(scatter_pixel(id.xy)), 0).x > 0.0 {
+        atomicOr(&tile_flags[group.y * grid.x + group.x], 1u);
+    }
+}
+#endif
+
 #ifdef EXACT
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>) {
@@ -245,6 +261,11 @@ fn compact(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
 #ifdef EXACT
+    if atomicLoad(&tile_flags[id.x]) == 0u {
+        return;
+    }
+#endif
+#ifdef THESIS
     if atomicLoad(&tile_flags[id.x]) == 0u {
         return;
     }
