@@ -424,12 +424,13 @@ impl ShadowVolumePass {
     }
 }
 
+/// Buffers and bind groups of one silhouette list of a caster (`n` edges in `buffer`).
 #[allow(clippy::too_many_arguments)]
 fn silhouette_set(
     device: &wgpu::Device,
     classify_layout: &wgpu::BindGroupLayout,
     draw_layout: &wgpu::BindGroupLayout,
-    vertices_arg: &wgpu::Buffer,
+    vertices: &wgpu::Buffer,
     buffer: &wgpu::Buffer,
     n: u32,
     object: usize,
@@ -450,16 +451,15 @@ fn silhouette_set(
     fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
         wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() }
     }
-    let vertices = vertices_arg;
     let classify_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("shadow volume classify"),
-        layout: &classify_layout,
-        entries: &[entry(0, vertices), entry(1, &buffer), entry(2, &silhouettes), entry(3, &draw_args)],
+        layout: classify_layout,
+        entries: &[entry(0, vertices), entry(1, buffer), entry(2, &silhouettes), entry(3, &draw_args)],
     });
     let draw_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("shadow volume draw"),
-        layout: &draw_layout,
-        entries: &[entry(0, vertices), entry(1, &buffer), entry(2, &silhouettes)],
+        layout: draw_layout,
+        entries: &[entry(0, vertices), entry(1, buffer), entry(2, &silhouettes)],
     });
     SilhouetteSet { object, edge_count: n, classify_group, draw_group, draw_args }
 }
