@@ -11,7 +11,7 @@ use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::GpuContext;
 use crepuscular::image::{write_atomic, write_pfm, write_png};
 use crepuscular::passes::temporal_mask::{MaskKind, TILE};
-use crepuscular::renderer::{Method, RenderOptions, Renderer};
+use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, DEFAULT_SCENE};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -29,6 +29,15 @@ pub enum MethodArg {
     Hybrid,
     /// Hybrid on the pixels a temporal mask selects, last frame's scattering elsewhere (the thesis).
     Adaptive,
+}
+
+#[derive(Clone, Copy, ValueEnum, Default)]
+pub enum MaskedPassArg {
+    /// Compute pass over a compacted list of 8×8 tiles, indirect dispatch.
+    #[default]
+    Tiles,
+    /// Stencil-tested full-screen fragment pass (the thesis's form).
+    Stencil,
 }
 
 #[derive(Clone, Copy, ValueEnum, Default)]
@@ -69,6 +78,9 @@ pub struct RenderArgs {
     /// Reused frame number N of the adaptive method: a full recompute every N frames, or `inf`.
     #[arg(long, default_value = "3", value_parser = parse_reuse)]
     pub reuse: Reuse,
+    /// Form of the adaptive method's masked scattering.
+    #[arg(long, value_enum, default_value = "tiles")]
+    pub masked_pass: MaskedPassArg,
     /// Coverage above which the adaptive method recomputes everything instead (judged on the
     /// previous frame; above 1 disables the fallback).
     #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE)]
@@ -200,7 +212,12 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let ctx = GpuContext::new(ContextOptions::default())?;
     let scatter_scale = if args.scatter_scale == 0 { 1 } else { args.scatter_scale };
     let reuse = args.reuse.0;
-    let options = RenderOptions { size, method, scatter_scale, mask, reuse, fallback_coverage: args.fallback };
+    let masked_pass = match args.masked_pass {
+        MaskedPassArg::Tiles => MaskedPass::Tiles,
+        MaskedPassArg::Stencil => MaskedPass::Stencil,
+    };
+    let options =
+        RenderOptions { size, method, scatter_scale, mask, reuse, fallback_coverage: args.fallback, masked_pass };
     let mut renderer = Renderer::new(&ctx, &scene, options)?;
     // The reference of --check: the same method and path with every tile recomputed every frame.
     let mut reference = if args.check {

@@ -18,6 +18,7 @@ use crate::passes::composite::CompositePass;
 use crate::passes::compute;
 use crate::passes::frame::{light_faces, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
+use crate::passes::masked_fragment::MaskedFragmentPass;
 use crate::passes::scatter_hybrid::{f_table_texture, HybridInputs, HybridScatterPass};
 use crate::passes::scatter_naive::NaiveScatterPass;
 use crate::passes::shadow_map::ShadowMapPass;
@@ -84,6 +85,19 @@ pub struct RenderOptions {
     /// Coverage above which the adaptive method skips its mask and recomputes everything
     /// (judged on the last frame's coverage); `> 1` disables the fallback.
     pub fallback_coverage: f64,
+    /// How the adaptive method runs its masked scattering.
+    pub masked_pass: MaskedPass,
+}
+
+/// The two forms of the masked scattering (DESIGN §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MaskedPass {
+    /// A compute pass over the compacted list of 8×8 tiles, indirect dispatch (the default:
+    /// measured faster on lavapipe, docs/BENCHMARKS.md).
+    Tiles,
+    /// A stencil-tested full-screen fragment pass (the thesis's form).
+    Stencil,
 }
 
 /// Default [`RenderOptions::fallback_coverage`]: above it a masked frame is predicted to cost
@@ -100,6 +114,7 @@ impl RenderOptions {
             mask: MaskKind::Exact,
             reuse: Some(3),
             fallback_coverage: DEFAULT_FALLBACK_COVERAGE,
+            masked_pass: MaskedPass::Tiles,
         }
     }
 }
@@ -146,6 +161,7 @@ impl StaticSignature {
 
 struct Temporal {
     mask: TemporalMask,
+    fragment: Option<MaskedFragmentPass>,
     thesis: Option<ThesisMaskPass>,
     /// Frame index of the history (the thesis mask draws that frame's poses).
     last_index: u32,
@@ -222,7 +238,9 @@ impl Renderer {
                 }
             };
             let temporal = (options.method == Method::Adaptive).then(|| {
-                let Scatter::Hybrid { volumes, .. } = &scatter else { unreachable!("adaptive builds hybrid passes") };
+                let Scatter::Hybrid { volumes, _f_table: f_table, .. } = &scatter else {
+                    unreachable!("adaptive builds hybrid passes")
+                };
                 let thesis = (options.mask == MaskKind::Thesis)
                     .then(|| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
                 let inputs = MaskInputs {
@@ -231,8 +249,19 @@ impl Renderer {
                     shadow_map: &shadow_map.texture,
                     thesis: thesis.as_ref().map(|t| t.view()),
                 };
+                let mask = TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size);
+                let fragment = (options.masked_pass == MaskedPass::Stencil).then(|| {
+                    let inputs = HybridInputs {
+                        surface: &surface.view,
+                        front: volumes.front_view(),
+                        back: volumes.back_view(),
+                        f_table: &f_table.create_view(&Default::default()),
+                    };
+                    MaskedFragmentPass::new(device, &frame, inputs, mask.tile_flags(), scatter_size)
+                });
                 Temporal {
-                    mask: TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size),
+                    mask,
+                    fragment,
                     thesis,
                     last_index: 0,
                     history: None,
@@ -326,7 +355,12 @@ impl Renderer {
                                 thesis.record(&ctx.queue, &mut encoder, &self.frame, &self.geometry, volumes);
                             }
                             t.mask.record(&ctx.queue, &mut encoder, &self.frame, *kind, *probe, timer);
-                            pass.record_tiles(&mut encoder, &self.frame, &t.mask.tile_list(), timer);
+                            match &t.fragment {
+                                Some(f) => {
+                                    f.record(&mut encoder, &self.frame, &pass.view, *kind == MaskKind::All, timer)
+                                }
+                                None => pass.record_tiles(&mut encoder, &self.frame, &t.mask.tile_list(), timer),
+                            }
                             let inputs = MaskInputs {
                                 surface: &self.surface.texture,
                                 distances: Some((&volumes.front, &volumes.back)),

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use crepuscular::gpu::GpuContext;
 use crepuscular::passes::temporal_mask::MaskKind;
-use crepuscular::renderer::{Method, RenderOptions, Renderer};
+use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
 use crepuscular::scene::file::parse_scene;
 use crepuscular::scene::Scene;
@@ -19,13 +19,20 @@ const SIZE: [u32; 2] = [128, 72];
 /// Renders `frames` with reuse and with a full recompute; returns (differing pixels over all
 /// frames, mean coverage of the reused frames).
 fn check(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>, scale: u32) -> (usize, f64) {
-    let options = RenderOptions {
-        scatter_scale: scale,
+    check_with(ctx, scene, frames, RenderOptions { scatter_scale: scale, ..exact_inf() })
+}
+
+/// Exact mask, reuse `inf`, fallback off.
+fn exact_inf() -> RenderOptions {
+    RenderOptions {
         mask: MaskKind::Exact,
         reuse: None,
         fallback_coverage: 2.0,
         ..RenderOptions::new(SIZE, Method::Adaptive)
-    };
+    }
+}
+
+fn check_with(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>, options: RenderOptions) -> (usize, f64) {
     let mut adaptive = Renderer::new(ctx, scene, options).unwrap();
     let mut full = Renderer::new(ctx, scene, RenderOptions { reuse: Some(1), ..options }).unwrap();
     let (mut differing, mut coverage, mut reused) = (0, 0.0, 0);
@@ -172,4 +179,54 @@ motion = { linear = { velocity = [0.0, 0.0, 3.0], duration_s = 1.5 } }
     assert!(lit.iter().any(|l| *l) && lit.iter().any(|l| !*l), "{lit:?}");
     let (differing, _) = check(&ctx, &s, 0..45, 1);
     assert_eq!(differing, 0);
+}
+
+#[test]
+fn the_stencil_tested_fragment_form_is_bit_exact_and_equals_the_tile_form() {
+    let ctx = common::gpu();
+    let scene = resolve_scene("dragon").unwrap();
+    let stencil = RenderOptions { masked_pass: MaskedPass::Stencil, ..exact_inf() };
+    let (differing, _) = check_with(&ctx, &scene, 40..48, stencil);
+    assert_eq!(differing, 0);
+    // Both forms compute each pixel with the same WGSL function on the same inputs.
+    let mut a = Renderer::new(&ctx, &scene, stencil).unwrap();
+    let mut b = Renderer::new(&ctx, &scene, exact_inf()).unwrap();
+    for k in 40..44 {
+        a.render(&ctx, &scene, k).unwrap();
+        b.render(&ctx, &scene, k).unwrap();
+        let (x, y) = (a.read_scatter(&ctx).unwrap(), b.read_scatter(&ctx).unwrap());
+        let diff = x.iter().zip(&y).filter(|(p, q)| p.map(f32::to_bits) != q.map(f32::to_bits)).count();
+        assert_eq!(diff, 0, "frame {k}: the fragment and compute forms differ in {diff} pixels");
+    }
+}
+
+#[test]
+fn thesis_mask_misses_are_measured_and_reuse_one_repairs_everything() {
+    let ctx = common::gpu();
+    for name in ["dragon", "buddha"] {
+        let scene = resolve_scene(name).unwrap();
+        for reuse in [Some(1), Some(3), None] {
+            let options = RenderOptions { mask: MaskKind::Thesis, reuse, ..exact_inf() };
+            let mut adaptive = Renderer::new(&ctx, &scene, options).unwrap();
+            let mut full = Renderer::new(&ctx, &scene, RenderOptions { reuse: Some(1), ..options }).unwrap();
+            let (mut differing, mut max_err) = (0usize, 0.0f32);
+            for k in 40..52 {
+                adaptive.render(&ctx, &scene, k).unwrap();
+                full.render(&ctx, &scene, k).unwrap();
+                let (x, y) = (adaptive.read_scatter(&ctx).unwrap(), full.read_scatter(&ctx).unwrap());
+                for (p, q) in x.iter().zip(&y) {
+                    if p.map(f32::to_bits) != q.map(f32::to_bits) {
+                        differing += 1;
+                        max_err = (0..3).map(|c| (p[c] - q[c]).abs()).fold(max_err, f32::max);
+                    }
+                }
+            }
+            eprintln!("{name}, thesis mask, reuse {reuse:?}: {differing} differing pixels over 12 frames, max error {max_err:.2e}");
+            if reuse == Some(1) {
+                // Every frame recomputed: nothing may differ.
+                assert_eq!(differing, 0, "{name}");
+            }
+            assert!(max_err.is_finite());
+        }
+    }
 }

@@ -17,6 +17,7 @@ pub mod composite;
 pub mod compute;
 pub mod frame;
 pub mod geometry;
+pub mod masked_fragment;
 pub mod scatter_hybrid;
 pub mod scatter_naive;
 pub mod shadow_map;
@@ -43,6 +44,8 @@ pub fn all_shaders() -> Vec<(&'static str, String)> {
         ),
         ("scatter_hybrid", scatter_hybrid::source(false)),
         ("scatter_hybrid (TILED)", scatter_hybrid::source(true)),
+        ("scatter_hybrid (FRAGMENT)", scatter_hybrid::fragment_source()),
+        ("stencil_mask", shader_source(include_str!("../shaders/stencil_mask.wgsl"))),
         (
             "scatter_naive (TILED)",
             shader_source(&shader_variant(include_str!("../shaders/scatter_naive.wgsl"), &["TILED"])),
@@ -67,8 +70,9 @@ pub fn all_shaders() -> Vec<(&'static str, String)> {
     ]
 }
 
-/// Selects a variant of `source`: lines between `#ifdef NAME` and its `#else`/`#endif` are kept
-/// when `NAME` is in `defines`, the `#else` part otherwise; blocks nest.
+/// Selects a variant of `source`: lines between `#ifdef NAME` (`#ifndef NAME`) and its
+/// `#else`/`#endif` are kept when `NAME` is (is not) in `defines`, the `#else` part otherwise;
+/// blocks nest.
 pub fn shader_variant(source: &str, defines: &[&str]) -> String {
     let mut out = String::with_capacity(source.len());
     // Per open block: (this block's condition, whether the enclosing text is kept).
@@ -76,8 +80,12 @@ pub fn shader_variant(source: &str, defines: &[&str]) -> String {
     let mut keep = true;
     for line in source.lines() {
         let t = line.trim();
-        if let Some(name) = t.strip_prefix("#ifdef ") {
-            let on = defines.contains(&name.trim());
+        let condition = match (t.strip_prefix("#ifdef "), t.strip_prefix("#ifndef ")) {
+            (Some(name), _) => Some(defines.contains(&name.trim())),
+            (_, Some(name)) => Some(!defines.contains(&name.trim())),
+            _ => None,
+        };
+        if let Some(on) = condition {
             stack.push((on, keep));
             keep = keep && on;
         } else if t == "#else" {

@@ -24,6 +24,12 @@ pub fn source(tiled: bool) -> String {
     super::shader_source(&format!("{AIRLIGHT_WGSL}\n{pass}"))
 }
 
+/// WGSL of the stencil-tested full-screen fragment form of the pass.
+pub fn fragment_source() -> String {
+    let pass = super::shader_variant(include_str!("../shaders/scatter_hybrid.wgsl"), &["FRAGMENT"]);
+    super::shader_source(&format!("{AIRLIGHT_WGSL}\n{pass}"))
+}
+
 /// Uploads the `F/w` table as an `R32Float` texture (`u` along x, `w` along y).
 pub fn f_table_texture(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::Texture {
     let table = FTable::build(FTable::DEFAULT_NU, FTable::DEFAULT_NW, FTable::DEFAULT_U_MAX);
@@ -77,7 +83,20 @@ impl HybridScatterPass {
         tiles_layout: &wgpu::BindGroupLayout,
         size: [u32; 2],
     ) -> Self {
-        let texture = compute::storage_texture(device, "scatter::lsctr", size, FORMAT);
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("scatter::lsctr"),
+            size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: FORMAT,
+            // Render attachment too: the stencil-tested fragment form writes it.
+            usage: wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
         let view = texture.create_view(&Default::default());
         let layout = compute::layout(
             device,

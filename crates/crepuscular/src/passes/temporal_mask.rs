@@ -328,6 +328,11 @@ impl TemporalMask {
         self.grid
     }
 
+    /// Per-tile flags (`u32` per tile, row-major) set by the last exact or thesis mask.
+    pub fn tile_flags(&self) -> &wgpu::Buffer {
+        &self.tile_flags
+    }
+
     /// The tile list for the scattering pass.
     pub fn tile_list(&self) -> TileList<'_> {
         TileList { group: &self.tiles_group, dispatch: &self.dispatch }

@@ -10,7 +10,9 @@
 @group(1) @binding(1) var d_front_tex: texture_2d<f32>;
 @group(1) @binding(2) var d_back_tex: texture_2d<f32>;
 @group(1) @binding(3) var f_table: texture_2d<f32>;
+#ifndef FRAGMENT
 @group(1) @binding(4) var lsctr_out: texture_storage_2d<rgba32float, write>;
+#endif
 
 fn march_cells(eye: vec3<f32>, dir: vec3<f32>, k0: u32, k1: u32, dx: f32, jitter: f32) -> vec3<f32> {
     var sum = vec3<f32>(0.0);
@@ -38,11 +40,8 @@ fn lit_segment(ray: AirlightRay, a: f32, b: f32) -> vec3<f32> {
     return airlight(ray, lo, hi) * frame.sigma_s.rgb * frame.light_intensity.rgb;
 }
 
-fn scatter_at(id: vec2<u32>) {
-    let size = textureDimensions(lsctr_out);
-    if id.x >= size.x || id.y >= size.y {
-        return;
-    }
+// (Lsctr, ds of its ray) of scattering pixel `id`.
+fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     let full = scatter_pixel(id);
     let pixel = vec2<i32>(full);
     let ds = textureLoad(surface, pixel, 0).w;
@@ -60,9 +59,33 @@ fn scatter_at(id: vec2<u32>) {
             lsctr = lsctr + lit_segment(ray, f32(plan.k1) * plan.dx, ds);
         }
     }
-    textureStore(lsctr_out, vec2<i32>(id), vec4<f32>(lsctr, ds));
+    return vec4<f32>(lsctr, ds);
 }
 
+#ifndef FRAGMENT
+fn scatter_at(id: vec2<u32>) {
+    let size = textureDimensions(lsctr_out);
+    if id.x >= size.x || id.y >= size.y {
+        return;
+    }
+    textureStore(lsctr_out, vec2<i32>(id), scatter_value(id));
+}
+#endif
+
+#ifdef FRAGMENT
+// The thesis's form: a full-screen pass whose fragments the stencil test keeps only where the
+// mask is set (passes/stencil_mask.rs wrote the stencil); the others keep last frame's value.
+@vertex
+fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+}
+
+@fragment
+fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    return scatter_value(vec2<u32>(position.xy));
+}
+#else
 #ifdef TILED
 @group(2) @binding(0) var<storage, read> tiles: array<u32>;
 
@@ -76,4 +99,5 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id) l
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     scatter_at(id.xy);
 }
+#endif
 #endif
