@@ -302,11 +302,11 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let times: Vec<f64> = stats.iter().map(|f| f.frame_ms).collect();
     let (frame_ms_median, frame_ms_p95) = median_p95(&times);
     let mut passes_ms = serde_json::Map::new();
-    if let Some(first) = stats.first() {
-        for name in first.passes_ms.keys() {
-            let v: Vec<f64> = stats.iter().filter_map(|f| f.passes_ms.get(name).and_then(|x| x.as_f64())).collect();
-            passes_ms.insert(name.clone(), serde_json::json!(median_p95(&v).0));
-        }
+    // Median over the frames that ran the pass (a reused frame runs the mask, a full one not).
+    let names: std::collections::BTreeSet<&String> = stats.iter().flat_map(|f| f.passes_ms.keys()).collect();
+    for name in names {
+        let v: Vec<f64> = stats.iter().filter_map(|f| f.passes_ms.get(name).and_then(|x| x.as_f64())).collect();
+        passes_ms.insert(name.clone(), serde_json::json!(median_p95(&v).0));
     }
     let changes: Vec<f64> = stats.iter().filter_map(|f| f.true_change).collect();
     let true_change_mean = (!changes.is_empty()).then(|| changes.iter().sum::<f64>() / changes.len() as f64);

@@ -170,7 +170,13 @@ struct Temporal {
     frames_since_full: u32,
     /// Coverage of the exact mask in the last frame where it ran: the fallback's prediction.
     predicted_coverage: f64,
+    /// Fallback frames left before the mask runs again to re-predict.
+    probe_wait: u32,
 }
+
+/// While falling back, the mask is re-run (to see whether reuse pays again) every this many
+/// frames: its cost is then spread thin over the full frames.
+pub const FALLBACK_PROBE_INTERVAL: u32 = 8;
 
 /// Renders frames of one scene.
 pub struct Renderer {
@@ -267,6 +273,7 @@ impl Renderer {
                     history: None,
                     frames_since_full: 0,
                     predicted_coverage: 0.0,
+                    probe_wait: 0,
                 }
             });
             let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, scatter.lsctr().1, size));
@@ -323,7 +330,7 @@ impl Renderer {
             let full = !valid || reuse_reached || fallback;
             let kind = if full { MaskKind::All } else { self.options.mask };
             // A fallback frame still runs the mask, only to predict the next frame.
-            let probe = (valid && fallback && !reuse_reached).then_some(self.options.mask);
+            let probe = (valid && fallback && !reuse_reached && t.probe_wait == 0).then_some(self.options.mask);
             (signature, full, kind, probe)
         });
         ctx.scoped("frame", || -> Result<()> {
@@ -391,6 +398,12 @@ impl Renderer {
                     let [w, h] = t.mask.grid();
                     t.predicted_coverage = exact_tiles as f64 / (w * h) as f64;
                 }
+                let falling_back = t.predicted_coverage > self.options.fallback_coverage;
+                t.probe_wait = match (falling_back, probe.is_some()) {
+                    (true, true) => FALLBACK_PROBE_INTERVAL - 1,
+                    (true, false) => t.probe_wait.saturating_sub(1),
+                    (false, _) => 0,
+                };
                 t.history = Some(signature);
                 t.last_index = index;
                 t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
