@@ -101,3 +101,31 @@ fn export_writes_world_space_objs_and_scene_json() {
     assert!(mesh.positions[0].distance(want) < 1e-5, "{} vs {want}", mesh.positions[0]);
     assert!(Path::new(&dir.path().join("scene.json")).is_file());
 }
+
+#[test]
+fn adaptive_check_records_differences_and_writes_overlays() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let (ok, err) = run(crepuscular()
+        .args(["render", "--scene", "bunny", "--method", "adaptive", "--reuse", "inf", "--check", "--size", "96x54"])
+        .args(["--frames", "4", "--start", "30", "--out"])
+        .arg(&out));
+    assert!(ok, "{err}");
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("stats.json")).unwrap()).unwrap();
+    assert_eq!(stats["method"], "adaptive");
+    assert_eq!(stats["mask"], "exact");
+    assert_eq!(stats["reuse"], "inf");
+    let frames = stats["frames"].as_array().unwrap();
+    // First frame full, the others reused: the mask must select less than everything.
+    assert_eq!(frames[0]["full"], true);
+    assert!(frames[1..].iter().all(|f| f["full"] == false && f["coverage"].as_f64().unwrap() < 1.0), "{frames:?}");
+    // The exact mask's promise, checked against the full recompute of every frame.
+    assert!(frames.iter().all(|f| f["differing_pixels"] == 0 && f["max_abs_diff"] == 0.0), "{frames:?}");
+    assert_eq!(stats["differing_pixels_max"], 0);
+    for k in 30..34 {
+        assert!(out.join(format!("mask_{k:04}.png")).is_file());
+    }
+    let (ok, err) = run(crepuscular().args(["render", "--method", "adaptive", "--reuse", "0"]));
+    assert!(!ok && err.contains("--reuse"), "{err}");
+}
