@@ -149,6 +149,7 @@ impl TemporalMask {
             exact_textures.extend([(4, false), (5, false), (6, false), (7, false)]);
         }
         exact_textures.push((8, true));
+        exact_textures.push((11, false));
         let exact_layout = mask_layout(device, "temporal mask exact layout", &exact_textures);
         let all = compute::pipeline_entry(
             device,
@@ -271,6 +272,7 @@ impl TemporalMask {
             exact_entries.extend([(4, view(f)), (5, view(fp)), (6, view(b)), (7, view(bp))]);
         }
         exact_entries.push((8, array_view(&pyramid, 0, None)));
+        exact_entries.push((11, array_view(&shadow_prev, 0, None)));
         let thesis = inputs.thesis.map(|view| {
             let layout = mask_layout(device, "temporal mask thesis layout", &[(10, false)]);
             let source = super::shader_source(&super::shader_variant(wgsl, &["THESIS"]));
@@ -457,7 +459,7 @@ impl TemporalMask {
 }
 
 /// Group 1 of a mask pipeline: the tile list and dispatch (0, 1), then textures
-/// `(binding, is the u32 pyramid)`.
+/// `(binding, is the u32 pyramid)`; binding 11 is last frame's shadow map (depth array).
 fn mask_layout(device: &wgpu::Device, label: &str, textures: &[(u32, bool)]) -> wgpu::BindGroupLayout {
     let buffer = |binding| wgpu::BindGroupLayoutEntry {
         binding,
@@ -471,22 +473,15 @@ fn mask_layout(device: &wgpu::Device, label: &str, textures: &[(u32, bool)]) -> 
     };
     let mut entries = vec![buffer(0), buffer(1), buffer(9)];
     for &(binding, pyramid) in textures {
+        let (sample_type, view_dimension) = match (binding, pyramid) {
+            (11, _) => (wgpu::TextureSampleType::Depth, wgpu::TextureViewDimension::D2Array),
+            (_, true) => (wgpu::TextureSampleType::Uint, wgpu::TextureViewDimension::D2Array),
+            _ => (wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
+        };
         entries.push(wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Texture {
-                sample_type: if pyramid {
-                    wgpu::TextureSampleType::Uint
-                } else {
-                    wgpu::TextureSampleType::Float { filterable: false }
-                },
-                view_dimension: if pyramid {
-                    wgpu::TextureViewDimension::D2Array
-                } else {
-                    wgpu::TextureViewDimension::D2
-                },
-                multisampled: false,
-            },
+            ty: wgpu::BindingType::Texture { sample_type, view_dimension, multisampled: false },
             count: None,
         });
     }

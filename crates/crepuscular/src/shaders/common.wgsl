@@ -58,6 +58,12 @@ fn in_cone(p: vec3<f32>) -> f32 {
 // Visibility of the light from p through the shadow map (2×2 bilinear PCF from the comparison
 // sampler), times the spot cone.
 fn light_visibility(p: vec3<f32>) -> f32 {
+    return visibility_in(shadow_map, p);
+}
+
+// The same through another map with the same layout (the exact temporal mask compares against
+// last frame's map with the very same arithmetic).
+fn visibility_in(map: texture_depth_2d_array, p: vec3<f32>) -> f32 {
     let cone = in_cone(p);
     if cone == 0.0 {
         return 0.0;
@@ -75,7 +81,7 @@ fn light_visibility(p: vec3<f32>) -> f32 {
     if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || ndc.z > 1.0 {
         return cone;
     }
-    return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, face, ndc.z);
+    return textureSampleCompareLevel(map, shadow_sampler, uv, face, ndc.z);
 }
 
 // Phase function ρ for light travelling along `light_dir` scattered towards the eye, i.e. into

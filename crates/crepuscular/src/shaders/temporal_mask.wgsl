@@ -22,6 +22,7 @@ struct DispatchArgs {
 @group(1) @binding(6) var d_back_tex: texture_2d<f32>;
 @group(1) @binding(7) var d_back_prev: texture_2d<f32>;
 @group(1) @binding(8) var changed: texture_2d_array<u32>;
+@group(1) @binding(11) var shadow_prev: texture_depth_2d_array;
 
 // The nearest depth at which a texel of face `face` in [lo, hi] (level-0 texel coordinates)
 // changed (+∞ if none), read at the coarsest level where the range spans at most 2×2 texels.
@@ -139,17 +140,34 @@ fn segment_changed(a: vec3<f32>, b: vec3<f32>) -> bool {
 }
 
 // Whether a texel read by the plan's two deciding lookups changed.
+// Whether the lookup at p gives another value through last frame's map (bit-wise).
+fn lookup_changed(p: vec3<f32>) -> bool {
+    return bitcast<u32>(light_visibility(p)) != bitcast<u32>(visibility_in(shadow_prev, p));
+}
+
 fn lookups_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>) -> bool {
-    if plan.start_lookup >= 0.0 {
-        let p = eye + dir * plan.start_lookup;
-        if segment_changed(p, p) {
-            return true;
+    return (plan.start_lookup >= 0.0 && lookup_changed(eye + dir * plan.start_lookup))
+        || (plan.back_lookup >= 0.0 && lookup_changed(eye + dir * plan.back_lookup));
+}
+
+// Whether a marched sample's lookup gives another value than last frame. The samples are
+// taken in 8 runs; a run whose light-space footprint misses the changed texels' depths (one
+// pyramid test) is skipped, the others are looked up in both maps, sample by sample.
+fn samples_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>, jitter: f32) -> bool {
+    let count = plan.k1 - plan.k0;
+    let runs = min(8u, count);
+    for (var r = 0u; r < runs; r = r + 1u) {
+        let i0 = plan.k0 + count * r / runs;
+        let i1 = plan.k0 + count * (r + 1u) / runs;
+        let a = eye + dir * ((f32(i0) + jitter) * plan.dx);
+        let b = eye + dir * ((f32(i1 - 1u) + jitter) * plan.dx);
+        if !segment_changed(a, b) {
+            continue;
         }
-    }
-    if plan.back_lookup >= 0.0 {
-        let p = eye + dir * plan.back_lookup;
-        if segment_changed(p, p) {
-            return true;
+        for (var i = i0; i < i1; i = i + 1u) {
+            if lookup_changed(eye + dir * ((f32(i) + jitter) * plan.dx)) {
+                return true;
+            }
         }
     }
     return false;
@@ -203,16 +221,7 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
     if ray_clean {
         return false;
     }
-    if plan.k1 > plan.k0 {
-        let jitter = pixel_jitter(vec2<u32>(full));
-        // Lookups happen only inside the cone; a sample's margin covers the f32 cone test.
-        let first = max((f32(plan.k0) + jitter) * plan.dx, plan.cone.x - plan.dx);
-        let last = min((f32(plan.k1 - 1u) + jitter) * plan.dx, plan.cone.y + plan.dx);
-        if last >= first && segment_changed(eye + dir * first, eye + dir * last) {
-            return true;
-        }
-    }
-    return false;
+    return plan.k1 > plan.k0 && samples_changed(plan, eye, dir, pixel_jitter(vec2<u32>(full)));
 }
 #endif
 
