@@ -121,7 +121,7 @@ impl RenderOptions {
 
 enum Scatter {
     Naive(NaiveScatterPass),
-    Hybrid { volumes: Box<ShadowVolumePass>, pass: HybridScatterPass, _f_table: wgpu::Texture },
+    Hybrid { volumes: Box<ShadowVolumePass>, pass: HybridScatterPass, f_table: wgpu::Texture },
 }
 
 impl Scatter {
@@ -240,11 +240,11 @@ impl Renderer {
                         f_table: &f_table.create_view(&Default::default()),
                     };
                     let pass = HybridScatterPass::new(device, &frame, inputs, &tiles_layout, scatter_size);
-                    Scatter::Hybrid { volumes: Box::new(volumes), pass, _f_table: f_table }
+                    Scatter::Hybrid { volumes: Box::new(volumes), pass, f_table }
                 }
             };
             let temporal = (options.method == Method::Adaptive).then(|| {
-                let Scatter::Hybrid { volumes, _f_table: f_table, .. } = &scatter else {
+                let Scatter::Hybrid { volumes, f_table, .. } = &scatter else {
                     unreachable!("adaptive builds hybrid passes")
                 };
                 let thesis = (options.mask == MaskKind::Thesis)
