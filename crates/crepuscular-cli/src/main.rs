@@ -1,6 +1,7 @@
 //! `crepuscular`: headless renderer of volumetric shadows. Parses the command line and hands
 //! over to one module per subcommand.
 
+mod bench;
 mod export;
 mod render;
 mod scenes;
@@ -19,6 +20,8 @@ struct Cli {
 enum Command {
     /// Render an animation to PNG frames (and optionally linear PFM) with per-frame statistics.
     Render(render::RenderArgs),
+    /// Benchmark scenes × methods × scatter scales: bench.json, bench.md (Table 6.1) and a chart.
+    Bench(bench::BenchArgs),
     /// List the built-in scenes.
     Scenes,
     /// Write one frame's geometry as world-space OBJ files plus scene.json.
@@ -29,6 +32,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command.unwrap_or(Command::Render(render::RenderArgs::default())) {
         Command::Render(args) => render::run(args),
+        Command::Bench(args) => bench::run(args),
         Command::Scenes => scenes::run(),
         Command::Export(args) => export::run(args),
     };

@@ -1,0 +1,149 @@
+//! `crepuscular bench` end to end: bench.json with the key names of DESIGN §6 and sane values,
+//! bench.md with the Table 6.1 layout, a decodable chart; an unknown method fails and writes
+//! nothing.
+
+use std::process::Command;
+
+fn crepuscular() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_crepuscular"))
+}
+
+#[test]
+fn bench_writes_json_table_and_chart() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bench");
+    let output = crepuscular()
+        .args([
+            "bench",
+            "--scenes",
+            "dragon",
+            "--methods",
+            "naive,hybrid,adaptive-exact",
+            "--scales",
+            "1",
+            "--size",
+            "64x36",
+            "--frames",
+            "4",
+            "--warmup",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .expect("running crepuscular");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    assert!(json["adapter"]["name"].is_string() && json["adapter"]["backend"].is_string(), "{}", json["adapter"]);
+    assert_eq!(json["size"], serde_json::json!([64, 36]));
+    assert_eq!(json["frames"], 4);
+    assert_eq!(json["warmup"], 1);
+    let results = json["results"].as_array().unwrap();
+    assert_eq!(results.len(), 3, "{results:?}");
+    let keys = [
+        "scene",
+        "method",
+        "mask",
+        "reuse",
+        "scatter_scale",
+        "frame_ms_median",
+        "frame_ms_p95",
+        "fps",
+        "coverage_mean",
+        "true_change_mean",
+        "passes_ms",
+        "differing_pixels_max",
+        "max_abs_diff",
+        "full_frames",
+        "ideal_ms",
+        "actual_over_ideal",
+    ];
+    for r in results {
+        for k in keys {
+            assert!(r.get(k).is_some(), "missing key {k} in {r}");
+        }
+        assert_eq!(r["scene"], "dragon");
+        assert_eq!(r["scatter_scale"], 1);
+        let fps = r["fps"].as_f64().unwrap();
+        let median = r["frame_ms_median"].as_f64().unwrap();
+        assert!(fps > 0.0 && (fps * median - 1000.0).abs() < 1e-6, "{r}");
+        assert!(r["frame_ms_p95"].as_f64().unwrap() >= median, "{r}");
+        let coverage = r["coverage_mean"].as_f64().unwrap();
+        assert!(coverage > 0.0 && coverage <= 1.0, "{r}");
+        assert!(r["passes_ms"].is_object(), "{r}");
+    }
+    let row = |m: &str| results.iter().find(|r| r["method"] == m).unwrap_or_else(|| panic!("no {m} row"));
+    let (naive, hybrid, adaptive) = (row("naive"), row("hybrid"), row("adaptive"));
+    for r in [naive, hybrid] {
+        assert!(r["mask"].is_null() && r["reuse"].is_null(), "{r}");
+        assert_eq!(r["coverage_mean"], 1.0, "{r}");
+        assert_eq!(r["full_frames"], 4, "{r}");
+        assert!(r["ideal_ms"].is_null() && r["actual_over_ideal"].is_null(), "{r}");
+        assert!(r["differing_pixels_max"].is_null() && r["true_change_mean"].is_null(), "{r}");
+    }
+    assert_eq!(adaptive["mask"], "exact");
+    assert_eq!(adaptive["reuse"], 3);
+    // The exact mask reuses bit-exactly.
+    assert_eq!(adaptive["differing_pixels_max"], 0, "{adaptive}");
+    assert_eq!(adaptive["max_abs_diff"], 0.0, "{adaptive}");
+    // Frame 0 (history reset after warm-up) and frame 3 (N = 3) are full recomputes.
+    assert!(adaptive["full_frames"].as_u64().unwrap() >= 2, "{adaptive}");
+    let change = adaptive["true_change_mean"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&change), "{adaptive}");
+    // The limit of DESIGN §8: needs per-pass timestamps, which lavapipe has.
+    let ideal = adaptive["ideal_ms"].as_f64().unwrap();
+    assert!(ideal > 0.0, "{adaptive}");
+    assert!(
+        (adaptive["actual_over_ideal"].as_f64().unwrap() - adaptive["frame_ms_median"].as_f64().unwrap() / ideal).abs()
+            < 1e-9
+    );
+    assert!(hybrid["passes_ms"]["scatter"].as_f64().unwrap() > 0.0, "{hybrid}");
+
+    let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
+    assert!(md.contains("| scene | scale | hybrid fps |"), "{md}");
+    let dragon_row = md.lines().find(|l| l.starts_with("| dragon | 1 |") && l.contains("adaptive-exact")).unwrap();
+    assert!(dragon_row.contains("1.31×"), "{dragon_row}");
+    assert!(md.contains("frame-time ratio in one run on one adapter"), "{md}");
+    assert!(md.contains("## Hybrid against naive"), "{md}");
+
+    let (w, h, px) = crepuscular::image::read_png(&out.join("bench.png")).unwrap();
+    assert!((400..=4000).contains(&w) && (200..=4000).contains(&h), "{w}x{h}");
+    // Not blank: bars in more than two colours.
+    let mut colours: Vec<[u8; 4]> = px.clone();
+    colours.sort();
+    colours.dedup();
+    assert!(colours.len() > 3, "{colours:?}");
+    // Only the outputs, no temporary files left behind.
+    let mut names: Vec<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(names, ["bench.json", "bench.md", "bench.png"]);
+}
+
+#[test]
+fn unknown_method_or_scene_fails_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bench");
+    let output = crepuscular()
+        .args(["bench", "--scenes", "dragon", "--methods", "hybrid,warp-drive", "--size", "64x36", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(stderr.contains("warp-drive") && stderr.contains("adaptive-exact"), "{stderr}");
+    assert!(!out.join("bench.json").exists() && !out.exists());
+
+    let output = crepuscular()
+        .args(["bench", "--scenes", "dragon,no-such-scene", "--size", "64x36", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(stderr.contains("no-such-scene") && stderr.contains("donuts-dragon"), "{stderr}");
+    assert!(!out.exists());
+}
