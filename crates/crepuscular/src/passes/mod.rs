@@ -36,7 +36,7 @@ pub fn all_shaders() -> Vec<(&'static str, String)> {
     vec![
         ("shadow_map", include_str!("../shaders/shadow_map.wgsl").to_string()),
         ("surface", shader_source(include_str!("../shaders/surface.wgsl"))),
-        ("scatter_naive", shader_source(&shader_variant(include_str!("../shaders/scatter_naive.wgsl"), &[]))),
+        ("scatter_naive", shader_source(&scatter_variant(include_str!("../shaders/scatter_naive.wgsl"), &[]))),
         ("shadow_volumes", shader_source(&shader_variant(include_str!("../shaders/shadow_volumes.wgsl"), &[]))),
         (
             "shadow_volumes (CLASSIFY)",
@@ -48,7 +48,7 @@ pub fn all_shaders() -> Vec<(&'static str, String)> {
         ("stencil_mask", shader_source(include_str!("../shaders/stencil_mask.wgsl"))),
         (
             "scatter_naive (TILED)",
-            shader_source(&shader_variant(include_str!("../shaders/scatter_naive.wgsl"), &["TILED"])),
+            shader_source(&scatter_variant(include_str!("../shaders/scatter_naive.wgsl"), &["TILED"])),
         ),
         ("temporal_mask (ALL)", shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &[]))),
         (
@@ -106,6 +106,14 @@ pub fn shader_variant(source: &str, defines: &[&str]) -> String {
 
 /// WGSL of how a ray is integrated (`ray_plan.wgsl`), part of the prelude.
 pub const RAY_PLAN_WGSL: &str = include_str!("../shaders/ray_plan.wgsl");
+
+/// The scattering passes' entry points (`scatter_entry.wgsl`).
+pub const SCATTER_ENTRY_WGSL: &str = include_str!("../shaders/scatter_entry.wgsl");
+
+/// A scattering pass's WGSL (without the prelude): the pass, its entry points, variant `defines`.
+pub fn scatter_variant(pass: &str, defines: &[&str]) -> String {
+    shader_variant(&format!("{pass}\n{SCATTER_ENTRY_WGSL}"), defines)
+}
 
 /// A pass's WGSL with the common prelude prepended.
 pub fn shader_source(pass: &str) -> String {

@@ -20,13 +20,13 @@ pub const AIRLIGHT_WGSL: &str = include_str!("../shaders/airlight.wgsl");
 /// WGSL of the pass: common prelude, airlight, the pass; `tiled`: over a tile list.
 pub fn source(tiled: bool) -> String {
     let pass =
-        super::shader_variant(include_str!("../shaders/scatter_hybrid.wgsl"), if tiled { &["TILED"] } else { &[] });
+        super::scatter_variant(include_str!("../shaders/scatter_hybrid.wgsl"), if tiled { &["TILED"] } else { &[] });
     super::shader_source(&format!("{AIRLIGHT_WGSL}\n{pass}"))
 }
 
 /// WGSL of the stencil-tested full-screen fragment form of the pass.
 pub fn fragment_source() -> String {
-    let pass = super::shader_variant(include_str!("../shaders/scatter_hybrid.wgsl"), &["FRAGMENT"]);
+    let pass = super::scatter_variant(include_str!("../shaders/scatter_hybrid.wgsl"), &["FRAGMENT"]);
     super::shader_source(&format!("{AIRLIGHT_WGSL}\n{pass}"))
 }
 

@@ -35,10 +35,10 @@ impl NaiveScatterPass {
         let view = texture.create_view(&Default::default());
         let layout = compute::layout(device, "scatter naive layout", &[Slot::Texture, Slot::Storage(FORMAT)]);
         let bind_group = compute::bind_views(device, "scatter naive", &layout, &[surface, &view]);
-        let source = super::shader_source(&super::shader_variant(include_str!("../shaders/scatter_naive.wgsl"), &[]));
+        let source = super::shader_source(&super::scatter_variant(include_str!("../shaders/scatter_naive.wgsl"), &[]));
         let pipeline = compute::pipeline(device, "scatter naive", &source, &frame.layout, &layout);
         let tiled_source =
-            super::shader_source(&super::shader_variant(include_str!("../shaders/scatter_naive.wgsl"), &["TILED"]));
+            super::shader_source(&super::scatter_variant(include_str!("../shaders/scatter_naive.wgsl"), &["TILED"]));
         let tiled = compute::pipeline_with(
             device,
             "scatter naive tiled",

@@ -85,19 +85,4 @@ fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> 
 fn fs_main(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     return scatter_value(vec2<u32>(position.xy));
 }
-#else
-#ifdef TILED
-@group(2) @binding(0) var<storage, read> tiles: array<u32>;
-
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id) local: vec3<u32>) {
-    let t = tiles[group.x];
-    scatter_at(vec2<u32>(t & 0xffffu, t >> 16u) * 8u + local.xy);
-}
-#else
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    scatter_at(id.xy);
-}
-#endif
 #endif

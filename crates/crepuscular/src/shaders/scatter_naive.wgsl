@@ -32,18 +32,3 @@ fn scatter_at(id: vec2<u32>) {
     let lsctr = sum * frame.sigma_s.rgb * frame.light_intensity.rgb * dx;
     textureStore(lsctr_out, vec2<i32>(id), vec4<f32>(lsctr, ds));
 }
-
-#ifdef TILED
-@group(2) @binding(0) var<storage, read> tiles: array<u32>;
-
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_id) local: vec3<u32>) {
-    let t = tiles[group.x];
-    scatter_at(vec2<u32>(t & 0xffffu, t >> 16u) * 8u + local.xy);
-}
-#else
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    scatter_at(id.xy);
-}
-#endif
