@@ -226,6 +226,7 @@ struct FrameRecord {
     frame_ms: f64,
     passes_ms: Vec<(&'static str, f64)>,
     coverage: f64,
+    tile_coverage: f64,
     full: bool,
     differing_pixels: Option<usize>,
     max_abs_diff: Option<f64>,
@@ -314,6 +315,7 @@ fn run_cell(
             frame_ms: t.frame_ms,
             passes_ms: t.passes_ms,
             coverage: t.coverage,
+            tile_coverage: t.tile_coverage,
             full: t.full,
             differing_pixels,
             max_abs_diff,
@@ -359,6 +361,10 @@ struct Row {
     frame_ms_p95: f64,
     fps: f64,
     coverage_mean: f64,
+    /// Mean fraction of pixels inside the dispatched 8×8 tiles.
+    tile_coverage_mean: f64,
+    /// Mean coverage over the frames the mask chose (the full recomputes left out).
+    masked_coverage_mean: Option<f64>,
     true_change_mean: Option<f64>,
     passes_ms: OrderedMap,
     differing_pixels_max: Option<usize>,
@@ -415,6 +421,11 @@ fn summarize(
         frame_ms_p95: p95,
         fps: if median > 0.0 { 1000.0 / median } else { 0.0 },
         coverage_mean: records.iter().map(|r| r.coverage).sum::<f64>() / n,
+        tile_coverage_mean: records.iter().map(|r| r.tile_coverage).sum::<f64>() / n,
+        masked_coverage_mean: {
+            let masked: Vec<f64> = records.iter().filter(|r| !r.full).map(|r| r.coverage).collect();
+            (!masked.is_empty()).then(|| masked.iter().sum::<f64>() / masked.len() as f64)
+        },
         true_change_mean: reference.and_then(Reference::true_change_mean),
         passes_ms: median_passes(records),
         differing_pixels_max: records.iter().filter_map(|r| r.differing_pixels).max(),

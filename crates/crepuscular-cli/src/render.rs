@@ -10,7 +10,7 @@ use clap::{Args, ValueEnum};
 use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::GpuContext;
 use crepuscular::image::{write_atomic, write_pfm, write_png};
-use crepuscular::passes::temporal_mask::{MaskKind, TILE};
+use crepuscular::passes::temporal_mask::{MaskKind, MaskTile, TILE};
 use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, DEFAULT_SCENE};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -103,6 +103,7 @@ struct FrameStats {
     index: u32,
     full: bool,
     coverage: f64,
+    tile_coverage: f64,
     frame_ms: f64,
     passes_ms: serde_json::Map<String, serde_json::Value>,
     true_change: Option<f64>,
@@ -127,6 +128,7 @@ struct Stats<'a> {
     frame_ms_median: f64,
     frame_ms_p95: f64,
     coverage_mean: f64,
+    tile_coverage_mean: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     differing_pixels_max: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -291,6 +293,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             index,
             full: timing.full,
             coverage: timing.coverage,
+            tile_coverage: timing.tile_coverage,
             frame_ms: timing.frame_ms,
             passes_ms,
             true_change,
@@ -311,6 +314,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let changes: Vec<f64> = stats.iter().filter_map(|f| f.true_change).collect();
     let true_change_mean = (!changes.is_empty()).then(|| changes.iter().sum::<f64>() / changes.len() as f64);
     let coverage_mean = stats.iter().map(|f| f.coverage).sum::<f64>() / stats.len() as f64;
+    let tile_coverage_mean = stats.iter().map(|f| f.tile_coverage).sum::<f64>() / stats.len() as f64;
     let differing_pixels_max = stats.iter().filter_map(|f| f.differing_pixels).max();
     let max_abs_diff_all = stats.iter().filter_map(|f| f.max_abs_diff).reduce(f64::max);
     let adaptive = method == Method::Adaptive;
@@ -320,6 +324,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         mask: adaptive.then_some(mask.name()),
         reuse: adaptive.then(|| reuse.map(|n| n.to_string()).unwrap_or_else(|| "inf".into())),
         coverage_mean,
+        tile_coverage_mean,
         differing_pixels_max,
         max_abs_diff: max_abs_diff_all,
         scatter_scale,
@@ -346,15 +351,17 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The frame with its recomputed tiles tinted red (the whole frame when it was a full recompute).
-fn mask_overlay(ldr: &[[u8; 4]], size: [u32; 2], scale: u32, tiles: &[[u32; 2]], full: bool) -> Vec<[u8; 4]> {
+/// The frame with its recomputed pixels tinted red (the whole frame when it was a full
+/// recompute; at scatter scale s each scattering pixel is an s×s block).
+fn mask_overlay(ldr: &[[u8; 4]], size: [u32; 2], scale: u32, tiles: &[MaskTile], full: bool) -> Vec<[u8; 4]> {
     let mut hit = vec![full; ldr.len()];
     if !full {
-        let block = TILE * scale;
         for t in tiles {
-            for y in (t[1] * block)..((t[1] + 1) * block).min(size[1]) {
-                for x in (t[0] * block)..((t[0] + 1) * block).min(size[0]) {
-                    hit[(y * size[0] + x) as usize] = true;
+            for y in (t.position[1] * TILE * scale)..((t.position[1] + 1) * TILE * scale).min(size[1]) {
+                for x in (t.position[0] * TILE * scale)..((t.position[0] + 1) * TILE * scale).min(size[0]) {
+                    if t.has(x / scale % TILE, y / scale % TILE) {
+                        hit[(y * size[0] + x) as usize] = true;
+                    }
                 }
             }
         }

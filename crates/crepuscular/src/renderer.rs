@@ -24,7 +24,7 @@ use crate::passes::scatter_naive::NaiveScatterPass;
 use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
 use crate::passes::surface::SurfacePass;
-use crate::passes::temporal_mask::{coverage, MaskInputs, MaskKind, TemporalMask};
+use crate::passes::temporal_mask::{coverage, tile_coverage, MaskInputs, MaskKind, MaskTile, TemporalMask};
 use crate::passes::thesis_mask::ThesisMaskPass;
 use crate::passes::upsample::UpsamplePass;
 use crate::scene::{LightKind, Scene};
@@ -64,8 +64,10 @@ pub struct FrameTiming {
     pub full: bool,
     /// Fraction of scattering pixels recomputed.
     pub coverage: f64,
-    /// The recomputed 8×8 tiles of scattering pixels, `[column, row]` (adaptive only).
-    pub tiles: Vec<[u32; 2]>,
+    /// Fraction of scattering pixels inside the dispatched 8×8 tiles (≥ `coverage`).
+    pub tile_coverage: f64,
+    /// The dispatched 8×8 tiles of scattering pixels and their recomputed pixels (adaptive only).
+    pub tiles: Vec<MaskTile>,
 }
 
 /// How to render.
@@ -390,13 +392,12 @@ impl Renderer {
         })??;
         let frame_ms = start.elapsed().as_secs_f64() * 1e3;
         let passes_ms = self.timer.read(ctx)?;
-        let (full, coverage_now, tiles) = match (&mut self.temporal, plan) {
+        let (full, tiles) = match (&mut self.temporal, plan) {
             (Some(t), Some((signature, full, kind, probe))) => {
-                let (tiles, exact_tiles) = t.mask.read_tiles(ctx)?;
-                let c = coverage(&tiles, self.scatter_size);
+                let (tiles, mask_pixels) = t.mask.read_tiles(ctx)?;
                 if kind != MaskKind::All || probe.is_some() {
-                    let [w, h] = t.mask.grid();
-                    t.predicted_coverage = exact_tiles as f64 / (w * h) as f64;
+                    let [w, h] = self.scatter_size;
+                    t.predicted_coverage = mask_pixels as f64 / (w * h) as f64;
                 }
                 let falling_back = t.predicted_coverage > self.options.fallback_coverage;
                 t.probe_wait = match (falling_back, probe.is_some()) {
@@ -407,11 +408,15 @@ impl Renderer {
                 t.history = Some(signature);
                 t.last_index = index;
                 t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
-                (full, c, tiles)
+                (full, tiles)
             }
-            _ => (true, 1.0, Vec::new()),
+            _ => (true, Vec::new()),
         };
-        Ok(FrameTiming { frame_ms, passes_ms, full, coverage: coverage_now, tiles })
+        let (coverage_now, tiles_now) = match self.temporal {
+            Some(_) => (coverage(&tiles, self.scatter_size), tile_coverage(&tiles, self.scatter_size)),
+            None => (1.0, 1.0),
+        };
+        Ok(FrameTiming { frame_ms, passes_ms, full, coverage: coverage_now, tile_coverage: tiles_now, tiles })
     }
 
     /// The tone-mapped sRGB image of the last frame.

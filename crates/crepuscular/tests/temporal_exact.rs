@@ -68,6 +68,47 @@ fn exact_mask_is_bit_exact_on_every_builtin_scene() {
     }
 }
 
+/// Mean over the reused frames of `frames` of (coverage of the exact mask, true change: the
+/// fraction of pixels whose full recompute differs bit-wise from the previous frame's).
+fn coverage_and_true_change(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>) -> (f64, f64) {
+    let mut adaptive = Renderer::new(ctx, scene, exact_inf()).unwrap();
+    let mut full = Renderer::new(ctx, scene, RenderOptions { reuse: Some(1), ..exact_inf() }).unwrap();
+    let (mut coverage, mut change, mut reused) = (0.0, 0.0, 0);
+    let mut previous: Option<Vec<[f32; 3]>> = None;
+    for k in frames {
+        let t = adaptive.render(ctx, scene, k).unwrap();
+        full.render(ctx, scene, k).unwrap();
+        let now = full.read_scatter(ctx).unwrap();
+        if let (false, Some(p)) = (t.full, &previous) {
+            let changed = p.iter().zip(&now).filter(|(a, b)| a.map(f32::to_bits) != b.map(f32::to_bits)).count();
+            let changed = changed as f64 / now.len() as f64;
+            // A bit-exact mask recomputes at least every pixel that changed.
+            assert!(t.coverage >= changed, "frame {k}: coverage {} < true change {changed}", t.coverage);
+            coverage += t.coverage;
+            change += changed;
+            reused += 1;
+        }
+        previous = Some(now);
+    }
+    assert!(reused > 0);
+    (coverage / reused as f64, change / reused as f64)
+}
+
+#[test]
+fn exact_mask_covers_little_more_than_what_changes() {
+    let ctx = common::gpu();
+    for name in ["dragon", "bunny", "buddha"] {
+        let scene = resolve_scene(name).unwrap();
+        let (coverage, change) = coverage_and_true_change(&ctx, &scene, 40..50);
+        let ratio = coverage / change;
+        eprintln!("{name}: coverage {:.1} %, true change {:.1} %, ratio {ratio:.2}", coverage * 100.0, change * 100.0);
+        // The bound (1.3× the true change). Measured 1.02×–1.04× here; the same mask
+        // recomputing every ray whose run of samples crosses changed texels, without the
+        // per-sample lookups, measured 1.69× on dragon (320×180), so the bound tells them apart.
+        assert!(ratio <= 1.3, "{name}: coverage {coverage} is {ratio:.2}× the true change {change}");
+    }
+}
+
 #[test]
 fn exact_mask_is_bit_exact_at_reduced_scattering_resolution() {
     let ctx = common::gpu();

@@ -139,7 +139,8 @@ pub fn dispatch(
     pass.dispatch_workgroups(size[0].div_ceil(8), size[1].div_ceil(8), 1);
 }
 
-/// Layout of a tiled pass's group 2: the tile list (`array<u32>`, x | y << 16), read-only.
+/// Layout of a tiled pass's group 2: the tile list (`array<u32>`, three words per tile: x | y << 16
+/// and the tile's 64-bit pixel mask), read-only.
 pub fn tiles_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("tile list layout"),

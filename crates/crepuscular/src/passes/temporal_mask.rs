@@ -1,7 +1,8 @@
 //! Temporal reuse masks (the thesis's contribution, and our exact mask beyond it; DESIGN §4):
-//! which 8×8 tiles of scattering pixels must be recomputed this frame, as a compact tile list
-//! with an indirect dispatch, so the scattering pass runs only there and every other pixel keeps
-//! last frame's `Lsctr`.
+//! which scattering pixels must be recomputed this frame, as a per-pixel mask grouped into 8×8
+//! tiles and a compact list of the tiles with any pixel set (each with its 64-bit pixel mask),
+//! with an indirect dispatch, so the scattering pass runs only there, only on the set pixels,
+//! and every other pixel keeps last frame's `Lsctr`.
 //!
 //! - [`MaskKind::All`]: every tile (a full recompute; also the reference of `--check`, which
 //!   must take the very same path).
@@ -44,6 +45,22 @@ impl MaskKind {
 
 /// Tile edge in scattering pixels.
 pub const TILE: u32 = 8;
+
+/// A listed tile: its position in the tile grid and the pixels of it that were recomputed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MaskTile {
+    /// `[column, row]` in the grid of 8×8 tiles.
+    pub position: [u32; 2],
+    /// Bit `i` set: pixel `(i % 8, i / 8)` of the tile was recomputed.
+    pub pixels: u64,
+}
+
+impl MaskTile {
+    /// Whether pixel `(x, y)` of the tile (each in `0..8`) was recomputed.
+    pub fn has(&self, x: u32, y: u32) -> bool {
+        self.pixels >> (y * TILE + x) & 1 == 1
+    }
+}
 
 /// The inputs of the current frame the mask compares against the last one.
 pub struct MaskInputs<'a> {
@@ -109,13 +126,13 @@ impl TemporalMask {
         let count = (grid[0] * grid[1]) as u64;
         let tiles = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("temporal::tiles"),
-            size: 4 * count,
+            size: 12 * count,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
         let dispatch = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("temporal::dispatch"),
-            size: 12,
+            size: 16,
             usage: wgpu::BufferUsages::STORAGE
                 | wgpu::BufferUsages::INDIRECT
                 | wgpu::BufferUsages::COPY_DST
@@ -124,12 +141,12 @@ impl TemporalMask {
         });
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("temporal::tiles readback"),
-            size: 16 + 4 * count,
+            size: 20 + 12 * count,
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
         let probe = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("temporal::exact tile count"),
+            label: Some("temporal::predicted pixel count"),
             size: 4,
             usage: wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
@@ -154,7 +171,7 @@ impl TemporalMask {
         let all = compute::pipeline_entry(
             device,
             "temporal mask all",
-            &super::shader_source(&super::shader_variant(wgsl, &[])),
+            &super::shader_source(&super::shader_variant(wgsl, &["ALL"])),
             &[&frame.layout, &all_layout],
             "compact",
         );
@@ -169,8 +186,8 @@ impl TemporalMask {
             "compact",
         );
         let tile_flags = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("temporal::tile flags"),
-            size: 4 * count,
+            label: Some("temporal::tile pixel masks"),
+            size: 8 * count,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -213,7 +230,7 @@ impl TemporalMask {
             mip_level_count: levels,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::R32Uint,
+            format: wgpu::TextureFormat::Rg32Uint,
             usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         });
@@ -330,7 +347,8 @@ impl TemporalMask {
         self.grid
     }
 
-    /// Per-tile flags (`u32` per tile, row-major) set by the last exact or thesis mask.
+    /// Per-tile pixel masks (two `u32` per tile, row-major; bit `i` of the pair: pixel
+    /// `(i % 8, i / 8)`) set by the last mask.
     pub fn tile_flags(&self) -> &wgpu::Buffer {
         &self.tile_flags
     }
@@ -341,7 +359,7 @@ impl TemporalMask {
     }
 
     /// Records the mask `kind` and the tile compaction. With `probe`, that mask runs first only
-    /// to count its tiles (the coverage it would have had: the fallback's prediction), then
+    /// to count its pixels (the coverage it would have had: the fallback's prediction), then
     /// `kind` makes the list. The thesis mask needs its raster recorded before.
     pub fn record(
         &self,
@@ -352,16 +370,17 @@ impl TemporalMask {
         probe: Option<MaskKind>,
         timer: &mut PassTimer,
     ) {
-        queue.write_buffer(&self.dispatch, 0, bytemuck::cast_slice(&[0u32, 1, 1]));
+        queue.write_buffer(&self.dispatch, 0, bytemuck::cast_slice(&[0u32, 1, 1, 0]));
         queue.write_buffer(&self.probe, 0, &[0; 4]);
         if let Some(p) = probe.filter(|p| *p != kind) {
             self.record_kind(encoder, frame, p, timer);
-            encoder.copy_buffer_to_buffer(&self.dispatch, 0, &self.probe, 0, 4);
+            encoder.copy_buffer_to_buffer(&self.dispatch, 12, &self.probe, 0, 4);
             encoder.clear_buffer(&self.dispatch, 0, Some(4));
+            encoder.clear_buffer(&self.dispatch, 12, Some(4));
         }
         self.record_kind(encoder, frame, kind, timer);
         if kind != MaskKind::All {
-            encoder.copy_buffer_to_buffer(&self.dispatch, 0, &self.probe, 0, 4);
+            encoder.copy_buffer_to_buffer(&self.dispatch, 12, &self.probe, 0, 4);
         }
     }
 
@@ -434,14 +453,14 @@ impl TemporalMask {
             self.shadow_prev.as_image_copy(),
             inputs.shadow_map.size(),
         );
-        encoder.copy_buffer_to_buffer(&self.dispatch, 0, &self.readback, 0, 12);
-        encoder.copy_buffer_to_buffer(&self.probe, 0, &self.readback, 12, 4);
-        encoder.copy_buffer_to_buffer(&self.tiles, 0, &self.readback, 16, self.tiles.size());
+        encoder.copy_buffer_to_buffer(&self.dispatch, 0, &self.readback, 0, 16);
+        encoder.copy_buffer_to_buffer(&self.probe, 0, &self.readback, 16, 4);
+        encoder.copy_buffer_to_buffer(&self.tiles, 0, &self.readback, 20, self.tiles.size());
     }
 
-    /// The tiles recomputed in the last frame, `[column, row]`, and the number of tiles the
-    /// configured mask selected (0 when it did not run), after the frame finished.
-    pub fn read_tiles(&self, ctx: &crate::gpu::GpuContext) -> crate::Result<(Vec<[u32; 2]>, u32)> {
+    /// The tiles recomputed in the last frame, and the number of pixels the configured mask
+    /// selected (0 when it did not run), after the frame finished.
+    pub fn read_tiles(&self, ctx: &crate::gpu::GpuContext) -> crate::Result<(Vec<MaskTile>, u32)> {
         let slice = self.readback.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -453,8 +472,12 @@ impl TemporalMask {
         let words: Vec<u32> =
             bytemuck::cast_slice(&slice.get_mapped_range().map_err(|e| err(format!("{e:?}")))?).to_vec();
         self.readback.unmap();
-        let n = (words[0] as usize).min(words.len() - 4);
-        Ok((words[4..4 + n].iter().map(|t| [t & 0xffff, t >> 16]).collect(), words[3]))
+        let n = (words[0] as usize).min((words.len() - 5) / 3);
+        let tiles = words[5..5 + 3 * n]
+            .chunks_exact(3)
+            .map(|t| MaskTile { position: [t[0] & 0xffff, t[0] >> 16], pixels: t[1] as u64 | (t[2] as u64) << 32 })
+            .collect();
+        Ok((tiles, words[4]))
     }
 }
 
@@ -500,15 +523,44 @@ fn compute_auto(device: &wgpu::Device, label: &str, source: &str, entry: &str) -
     })
 }
 
-/// Fraction of the scattering pixels inside `tiles` of a `scatter_size` image.
-pub fn coverage(tiles: &[[u32; 2]], scatter_size: [u32; 2]) -> f64 {
-    let pixels: u64 = tiles
-        .iter()
-        .map(|t| {
-            let w = (scatter_size[0] - (t[0] * TILE).min(scatter_size[0])).min(TILE);
-            let h = (scatter_size[1] - (t[1] * TILE).min(scatter_size[1])).min(TILE);
-            (w * h) as u64
-        })
-        .sum();
+/// The part of tile `t` inside a `scatter_size` image, as a pixel mask.
+fn inside(t: [u32; 2], scatter_size: [u32; 2]) -> u64 {
+    let w = (scatter_size[0] - (t[0] * TILE).min(scatter_size[0])).min(TILE);
+    let h = (scatter_size[1] - (t[1] * TILE).min(scatter_size[1])).min(TILE);
+    let row = (1u64 << w) - 1;
+    (0..h).fold(0, |m, y| m | row << (y * TILE))
+}
+
+/// Fraction of the scattering pixels of a `scatter_size` image that `tiles` recomputed.
+pub fn coverage(tiles: &[MaskTile], scatter_size: [u32; 2]) -> f64 {
+    let pixels: u64 = tiles.iter().map(|t| (t.pixels & inside(t.position, scatter_size)).count_ones() as u64).sum();
     pixels as f64 / (scatter_size[0] as u64 * scatter_size[1] as u64) as f64
+}
+
+/// Fraction of the scattering pixels of a `scatter_size` image inside the listed `tiles` (what
+/// a pass that recomputed whole tiles would have covered).
+pub fn tile_coverage(tiles: &[MaskTile], scatter_size: [u32; 2]) -> f64 {
+    let pixels: u64 = tiles.iter().map(|t| inside(t.position, scatter_size).count_ones() as u64).sum();
+    pixels as f64 / (scatter_size[0] as u64 * scatter_size[1] as u64) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn coverage_counts_set_pixels_inside_the_image() {
+        // A 12×10 image: tile (1, 1) holds 4×2 image pixels.
+        let size = [12, 10];
+        let full = MaskTile { position: [0, 0], pixels: u64::MAX };
+        let corner = MaskTile { position: [1, 1], pixels: u64::MAX };
+        assert_eq!(coverage(&[full], size), 64.0 / 120.0);
+        assert_eq!(coverage(&[corner], size), 8.0 / 120.0);
+        assert_eq!(tile_coverage(&[corner], size), 8.0 / 120.0);
+        // One set pixel inside, one outside the image (x = 5 of tile 1 is image column 13).
+        let sparse = MaskTile { position: [1, 0], pixels: 1 | 1 << 5 };
+        assert_eq!(coverage(&[sparse], size), 1.0 / 120.0);
+        assert_eq!(tile_coverage(&[sparse], size), 32.0 / 120.0);
+        assert!(sparse.has(0, 0) && !sparse.has(1, 0));
+    }
 }

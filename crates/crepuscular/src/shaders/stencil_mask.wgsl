@@ -1,6 +1,6 @@
-// Writes the stencil of the masked fragment pass from the per-tile flags the mask set: a
-// full-screen triangle whose fragments survive (and set stencil = 1, the pipeline's Replace)
-// only in flagged tiles.
+// Writes the stencil of the masked fragment pass from the per-tile pixel masks the mask set
+// (two words per tile, bit i: pixel (i % 8, i / 8)): a full-screen triangle whose fragments
+// survive (and set stencil = 1, the pipeline's Replace) only on set pixels.
 
 @group(1) @binding(0) var<storage, read> tile_flags: array<u32>;
 
@@ -15,8 +15,10 @@ fn fs_main(@builtin(position) position: vec4<f32>) {
     let s = frame.scatter.x;
     let size = (vec2<u32>(frame.size.xy) + vec2<u32>(s - 1u)) / s;
     let grid = (size + vec2<u32>(7u)) / 8u;
-    let tile = vec2<u32>(position.xy) / 8u;
-    if tile_flags[tile.y * grid.x + tile.x] == 0u {
+    let pixel = vec2<u32>(position.xy);
+    let tile = pixel / 8u;
+    let bit = (pixel.y % 8u) * 8u + pixel.x % 8u;
+    if ((tile_flags[2u * (tile.y * grid.x + tile.x) + (bit >> 5u)] >> (bit & 31u)) & 1u) == 0u {
         discard;
     }
 }

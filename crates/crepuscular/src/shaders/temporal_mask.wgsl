@@ -1,15 +1,20 @@
 // Temporal mask → compact tile list (DESIGN §4). One workgroup per 8×8 tile of scattering
-// pixels; a tile is listed (and its pixels recomputed) when any of its pixels needs it:
+// pixels; each pixel that needs recomputing sets its bit in the tile's 64-bit pixel mask, and a
+// tile with any bit set is listed (the scattering pass then recomputes exactly those pixels):
 // ALL: every pixel (full recompute, and the reference path of `--check`);
 // EXACT: a pixel whose ray inputs changed since the last frame: its ds, d_front, d_back (bit-wise),
 // or a shadow-map texel that one of its lookups reads (tested through the changed-texel pyramid
-// along the ray's light-space footprint, PCF footprint included).
-// Listing appends the tile to `tiles` and counts it into an indirect dispatch.
+// along the ray's light-space footprint, PCF footprint included);
+// THESIS: a pixel the thesis's raster covered.
+// Listing appends (tile, mask bits) to `tiles`, counts the tile into an indirect dispatch and
+// its pixels into `pixels`.
 
 struct DispatchArgs {
     x: atomic<u32>,
     y: u32,
     z: u32,
+    // Pixels listed (not read by the dispatch).
+    pixels: atomic<u32>,
 };
 
 @group(1) @binding(0) var<storage, read_write> tiles: array<u32>;
@@ -24,9 +29,10 @@ struct DispatchArgs {
 @group(1) @binding(8) var changed: texture_2d_array<u32>;
 @group(1) @binding(11) var shadow_prev: texture_depth_2d_array;
 
-// The nearest depth at which a texel of face `face` in [lo, hi] (level-0 texel coordinates)
-// changed (+∞ if none), read at the coarsest level where the range spans at most 2×2 texels.
-fn range_changed_depth(face: u32, lo_in: vec2<i32>, hi_in: vec2<i32>) -> f32 {
+// The interval of depths (nearest, farthest) over which a comparison against a texel of face
+// `face` in [lo, hi] (level-0 texel coordinates) changed its result (empty, (+∞, 0), if none),
+// read at the coarsest level where the range spans at most 2×2 texels.
+fn range_changed_depths(face: u32, lo_in: vec2<i32>, hi_in: vec2<i32>) -> vec2<f32> {
     let top = i32(textureNumLevels(changed)) - 1;
     let n = i32(frame.shadow.y);
     let lo = clamp(lo_in, vec2<i32>(0), vec2<i32>(n - 1));
@@ -36,13 +42,14 @@ fn range_changed_depth(face: u32, lo_in: vec2<i32>, hi_in: vec2<i32>) -> f32 {
     let level = min(select(i32(firstLeadingBit(extent)) + 1, 0, extent <= 1u), top);
     let a = lo >> vec2<u32>(u32(level));
     let b = hi >> vec2<u32>(u32(level));
-    var nearest = 0x7f800000u;
+    var depths = vec2<u32>(0x7f800000u, 0u);
     for (var y = a.y; y <= b.y; y = y + 1) {
         for (var x = a.x; x <= b.x; x = x + 1) {
-            nearest = min(nearest, textureLoad(changed, vec2<i32>(x, y), i32(face), level).x);
+            let t = textureLoad(changed, vec2<i32>(x, y), i32(face), level).xy;
+            depths = vec2<u32>(min(depths.x, t.x), max(depths.y, t.y));
         }
     }
-    return bitcast<f32>(nearest);
+    return bitcast<vec2<f32>>(depths);
 }
 
 // Light-space depth of p in `face` (what light_visibility compares).
@@ -58,20 +65,20 @@ fn texel_of(p: vec3<f32>, face: u32) -> vec2<f32> {
     return uv * frame.shadow.y - vec2<f32>(0.5);
 }
 
-// Whether a texel read by a lookup anywhere on the segment [a, b] changed. Perspective maps the
-// segment to a 2D segment inside one face, so the bounding box of the projected ends covers every
-// lookup on it; the segment is cut into pieces to keep the boxes tight. A piece that crosses
-// cube faces tests both faces whole. One texel of margin covers rounding in the projection.
-// Whether a lookup on [pa, pb] (one face) may compare differently: it reads a changed texel and
-// reaches that texel's nearer depth. Depth is monotonic along a segment inside a frustum, so the
-// farther end bounds it; 1e-6 of margin covers rounding between this and the lookup.
+// Whether a lookup on [pa, pb] (one face) may compare differently: it reads a changed texel at a
+// depth inside that texel's interval of changed results. Perspective maps the segment to a 2D
+// segment inside one face, so the bounding box of the projected ends covers every lookup on it
+// (one texel of margin covers rounding in the projection), and depth is monotonic along it, so
+// its ends bound its depths (1e-6 of margin covers rounding between this and the lookup).
 fn box_changed(pa: vec3<f32>, pb: vec3<f32>, face: u32) -> bool {
     let ta = texel_of(pa, face);
     let tb = texel_of(pb, face);
     let lo = vec2<i32>(floor(min(ta, tb))) - vec2<i32>(1);
     let hi = vec2<i32>(floor(max(ta, tb))) + vec2<i32>(2);
-    let farthest = max(depth_of(pa, face), depth_of(pb, face));
-    return farthest + 1e-6 >= range_changed_depth(face, lo, hi);
+    let za = depth_of(pa, face);
+    let zb = depth_of(pb, face);
+    let changed = range_changed_depths(face, lo, hi);
+    return max(za, zb) + 1e-6 >= changed.x && min(za, zb) - 1e-6 <= changed.y;
 }
 
 // [pa, pb] inside one face: the whole box first (one coarse test clears most rays), then pieces
@@ -152,16 +159,17 @@ fn lookups_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>) -> bool {
 
 // Whether a marched sample's lookup gives another value than last frame. The samples are
 // taken in 8 runs; a run whose light-space footprint misses the changed texels' depths (one
-// pyramid test) is skipped, the others are looked up in both maps, sample by sample.
+// pyramid test, refined in pieces) is skipped, the others are looked up in both maps, sample by
+// sample. The sample-by-sample lookups are most of the mask's time, and what makes it tight:
+// without them (a flagged run recomputes the pixel) dragon's mask covers 1.8× the pixels that
+// change, with them 1.04× (docs/BENCHMARKS.md).
 fn samples_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>, jitter: f32) -> bool {
     let count = plan.k1 - plan.k0;
     let runs = min(8u, count);
     for (var r = 0u; r < runs; r = r + 1u) {
         let i0 = plan.k0 + count * r / runs;
         let i1 = plan.k0 + count * (r + 1u) / runs;
-        let a = eye + dir * ((f32(i0) + jitter) * plan.dx);
-        let b = eye + dir * ((f32(i1 - 1u) + jitter) * plan.dx);
-        if !segment_changed(a, b) {
+        if !segment_changed(eye + dir * ((f32(i0) + jitter) * plan.dx), eye + dir * ((f32(i1 - 1u) + jitter) * plan.dx)) {
             continue;
         }
         for (var i = i0; i < i1; i = i + 1u) {
@@ -225,9 +233,20 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
 }
 #endif
 
-// Per-tile flags: set by the mask (global atomics, no workgroup barrier: lavapipe runs barriers
-// slowly), read by the compaction.
+// Per-tile pixel masks, two words per tile (bit i: pixel (i % 8, i / 8) of the tile): set by
+// the mask (global atomics, no workgroup barrier: lavapipe runs barriers slowly), read by the
+// compaction and by the stencil form of the masked pass.
 @group(1) @binding(9) var<storage, read_write> tile_flags: array<atomic<u32>>;
+
+fn scatter_size() -> vec2<u32> {
+    let s = frame.scatter.x;
+    return (vec2<u32>(frame.size.xy) + vec2<u32>(s - 1u)) / s;
+}
+
+fn set_pixel(tile: vec2<u32>, bit: u32) {
+    let grid = (scatter_size() + vec2<u32>(7u)) / 8u;
+    atomicOr(&tile_flags[2u * (tile.y * grid.x + tile.x) + (bit >> 5u)], 1u << (bit & 31u));
+}
 
 #ifdef THESIS
 // The thesis's mask (its §4.1–4.2, §5.1): the moving objects and their shadow volumes at the
@@ -235,50 +254,52 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
 @group(1) @binding(10) var thesis_mask: texture_2d<f32>;
 
 @compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>) {
-    let s = frame.scatter.x;
-    let size = (vec2<u32>(frame.size.xy) + vec2<u32>(s - 1u)) / s;
-    let grid = (size + vec2<u32>(7u)) / 8u;
-    if all(id.xy < size) && textureLoad(thesis_mask, vec2<i32>(scatter_pixel(id.xy)), 0).x > 0.0 {
-        atomicOr(&tile_flags[group.y * grid.x + group.x], 1u);
+fn main(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(local_invocation_index) bit: u32,
+) {
+    if all(id.xy < scatter_size()) && textureLoad(thesis_mask, vec2<i32>(scatter_pixel(id.xy)), 0).x > 0.0 {
+        set_pixel(group.xy, bit);
     }
 }
 #endif
 
 #ifdef EXACT
 @compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>) {
-    let s = frame.scatter.x;
-    let size = (vec2<u32>(frame.size.xy) + vec2<u32>(s - 1u)) / s;
-    let grid = (size + vec2<u32>(7u)) / 8u;
-    let tile = group.y * grid.x + group.x;
-    // Once a pixel of the tile needs it the tile is listed: later invocations skip the test.
-    if all(id.xy < size) && atomicLoad(&tile_flags[tile]) == 0u && pixel_needs_update(id.xy) {
-        atomicOr(&tile_flags[tile], 1u);
+fn main(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(local_invocation_index) bit: u32,
+) {
+    if all(id.xy < scatter_size()) && pixel_needs_update(id.xy) {
+        set_pixel(group.xy, bit);
     }
 }
 #endif
 
-// Compaction: one invocation per tile appends the flagged tiles (ALL: every tile) to the list
-// and counts them into the indirect dispatch.
+// Compaction: one invocation per tile appends the tiles with a pixel set (ALL: every tile,
+// every pixel) to the list, three words each (x | y << 16, then the two mask words), and
+// counts them into the indirect dispatch and their pixels into `pixels`.
 @compute @workgroup_size(64, 1, 1)
 fn compact(@builtin(global_invocation_id) id: vec3<u32>) {
-    let s = frame.scatter.x;
-    let size = (vec2<u32>(frame.size.xy) + vec2<u32>(s - 1u)) / s;
-    let grid = (size + vec2<u32>(7u)) / 8u;
+    let grid = (scatter_size() + vec2<u32>(7u)) / 8u;
     if id.x >= grid.x * grid.y {
         return;
     }
-#ifdef EXACT
-    if atomicLoad(&tile_flags[id.x]) == 0u {
-        return;
-    }
-#endif
-#ifdef THESIS
-    if atomicLoad(&tile_flags[id.x]) == 0u {
+#ifdef ALL
+    let bits = vec2<u32>(0xffffffffu);
+    atomicStore(&tile_flags[2u * id.x], bits.x);
+    atomicStore(&tile_flags[2u * id.x + 1u], bits.y);
+#else
+    let bits = vec2<u32>(atomicLoad(&tile_flags[2u * id.x]), atomicLoad(&tile_flags[2u * id.x + 1u]));
+    if all(bits == vec2<u32>(0u)) {
         return;
     }
 #endif
     let slot = atomicAdd(&dispatch.x, 1u);
-    tiles[slot] = (id.x % grid.x) | ((id.x / grid.x) << 16u);
+    atomicAdd(&dispatch.pixels, countOneBits(bits.x) + countOneBits(bits.y));
+    tiles[3u * slot] = (id.x % grid.x) | ((id.x / grid.x) << 16u);
+    tiles[3u * slot + 1u] = bits.x;
+    tiles[3u * slot + 2u] = bits.y;
 }
