@@ -73,12 +73,19 @@ pub struct BenchArgs {
     /// Comma-separated scattering resolution divisors (1, 2 or 4).
     #[arg(long, default_value = "1,2")]
     pub scales: String,
-    /// Timed frames per cell: frames 0..N of each scene (default and cap: the scene's timeline).
-    #[arg(long)]
-    pub frames: Option<u32>,
+    /// Timed frames per cell: frames 0..N of each scene (capped by the scene's timeline). The
+    /// default keeps the whole default bench at 640x360 within 20 minutes on a 2-core lavapipe
+    /// machine (docs/BENCHMARKS.md).
+    #[arg(long, default_value_t = 20)]
+    pub frames: u32,
     /// Frames rendered and discarded by each cell's renderer before timing.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 3)]
     pub warmup: u32,
+    /// The adaptive cells' fallback: predicted coverage above which they recompute everything,
+    /// as in `render --fallback` (above 1 disables it, the measured-cost rule included).
+    /// Figure 5.2 always runs without it, as the thesis did.
+    #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE)]
+    pub fallback: f64,
     /// Image size WIDTHxHEIGHT.
     #[arg(long, default_value = DEFAULT_SIZE)]
     pub size: String,
@@ -512,7 +519,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let size = parse_size(&args.size)?;
     let methods = parse_methods(&args.methods)?;
     let scales = parse_scales(&args.scales)?;
-    if args.frames == Some(0) {
+    if args.frames == 0 {
         bail!("--frames must be at least 1");
     }
     let mut scenes = resolve_scenes(args.scenes.as_deref())?;
@@ -529,7 +536,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let frames_of = |s: &Scene| args.frames.map_or(s.timeline.frames, |n| n.min(s.timeline.frames)).max(1);
+    let frames_of = |s: &Scene| args.frames.min(s.timeline.frames).max(1);
     let check = !args.no_check;
 
     let mut notes = Vec::new();
@@ -630,6 +637,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             scatter_scale: cell.scale,
             mask: cell.spec.mask.and_then(mask_kind).unwrap_or(MaskKind::Exact),
             reuse: if cell.spec.is_adaptive() { cell.spec.reuse } else { Some(DEFAULT_REUSE) },
+            fallback_coverage: args.fallback,
             ..RenderOptions::new(size, cell.spec.method)
         };
         let used_ref = if needs_ref { reference.as_ref() } else { None };
@@ -682,6 +690,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                 let options = RenderOptions {
                     mask: mask_kind(mask).unwrap_or(MaskKind::Exact),
                     reuse,
+                    fallback_coverage: 2.0,
                     ..RenderOptions::new(size, Method::Adaptive)
                 };
                 let records = run_cell(&ctx, scene, options, args.warmup, frames, reference.as_ref(), &bar)?;
@@ -1382,6 +1391,7 @@ mod tests {
                 frame_ms: 100.0,
                 passes_ms: passes,
                 coverage,
+                tile_coverage: coverage,
                 full: false,
                 differing_pixels: None,
                 max_abs_diff: None,

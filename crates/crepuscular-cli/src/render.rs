@@ -82,7 +82,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value = "tiles")]
     pub masked_pass: MaskedPassArg,
     /// Coverage above which the adaptive method recomputes everything instead (judged on the
-    /// previous frame; above 1 disables the fallback).
+    /// last masked frame; above 1 disables the fallback, the measured-cost rule included).
     #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE)]
     pub fallback: f64,
     /// Also render the full recompute of every frame (the same path, all tiles) and record the

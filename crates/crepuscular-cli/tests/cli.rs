@@ -108,7 +108,7 @@ fn adaptive_check_records_differences_and_writes_overlays() {
     let out = dir.path().join("out");
     let (ok, err) = run(crepuscular()
         .args(["render", "--scene", "bunny", "--method", "adaptive", "--reuse", "inf", "--check", "--size", "96x54"])
-        .args(["--frames", "4", "--start", "30", "--out"])
+        .args(["--frames", "4", "--start", "30", "--fallback", "2", "--out"])
         .arg(&out));
     assert!(ok, "{err}");
     let stats: serde_json::Value =
@@ -117,7 +117,8 @@ fn adaptive_check_records_differences_and_writes_overlays() {
     assert_eq!(stats["mask"], "exact");
     assert_eq!(stats["reuse"], "inf");
     let frames = stats["frames"].as_array().unwrap();
-    // First frame full, the others reused: the mask must select less than everything.
+    // First frame full, the others reused (the fallback is off: on lavapipe masked frames may
+    // measure slower than full ones): the mask must select less than everything.
     assert_eq!(frames[0]["full"], true);
     assert!(frames[1..].iter().all(|f| f["full"] == false && f["coverage"].as_f64().unwrap() < 1.0), "{frames:?}");
     // The exact mask's promise, checked against the full recompute of every frame.

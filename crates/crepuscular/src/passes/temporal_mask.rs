@@ -80,7 +80,6 @@ pub struct TemporalMask {
     tiles: wgpu::Buffer,
     dispatch: wgpu::Buffer,
     readback: wgpu::Buffer,
-    probe: wgpu::Buffer,
     tiles_group: wgpu::BindGroup,
     all: wgpu::ComputePipeline,
     all_group: wgpu::BindGroup,
@@ -132,7 +131,7 @@ impl TemporalMask {
         });
         let dispatch = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("temporal::dispatch"),
-            size: 16,
+            size: 12,
             usage: wgpu::BufferUsages::STORAGE
                 | wgpu::BufferUsages::INDIRECT
                 | wgpu::BufferUsages::COPY_DST
@@ -141,14 +140,8 @@ impl TemporalMask {
         });
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("temporal::tiles readback"),
-            size: 20 + 12 * count,
+            size: 12 + 12 * count,
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let probe = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("temporal::predicted pixel count"),
-            size: 4,
-            usage: wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let tiles_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -321,7 +314,6 @@ impl TemporalMask {
             tiles,
             dispatch,
             readback,
-            probe,
             tiles_group,
             all,
             all_group,
@@ -358,39 +350,17 @@ impl TemporalMask {
         TileList { group: &self.tiles_group, dispatch: &self.dispatch }
     }
 
-    /// Records the mask `kind` and the tile compaction. With `probe`, that mask runs first only
-    /// to count its pixels (the coverage it would have had: the fallback's prediction), then
-    /// `kind` makes the list. The thesis mask needs its raster recorded before.
+    /// Records the mask `kind` and the tile compaction. The thesis mask needs its raster
+    /// recorded before.
     pub fn record(
         &self,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         frame: &FrameResources,
         kind: MaskKind,
-        probe: Option<MaskKind>,
         timer: &mut PassTimer,
     ) {
-        queue.write_buffer(&self.dispatch, 0, bytemuck::cast_slice(&[0u32, 1, 1, 0]));
-        queue.write_buffer(&self.probe, 0, &[0; 4]);
-        if let Some(p) = probe.filter(|p| *p != kind) {
-            self.record_kind(encoder, frame, p, timer);
-            encoder.copy_buffer_to_buffer(&self.dispatch, 12, &self.probe, 0, 4);
-            encoder.clear_buffer(&self.dispatch, 0, Some(4));
-            encoder.clear_buffer(&self.dispatch, 12, Some(4));
-        }
-        self.record_kind(encoder, frame, kind, timer);
-        if kind != MaskKind::All {
-            encoder.copy_buffer_to_buffer(&self.dispatch, 12, &self.probe, 0, 4);
-        }
-    }
-
-    fn record_kind(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        frame: &FrameResources,
-        kind: MaskKind,
-        timer: &mut PassTimer,
-    ) {
+        queue.write_buffer(&self.dispatch, 0, bytemuck::cast_slice(&[0u32, 1, 1]));
         if kind == MaskKind::Exact {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("changed texels"),
@@ -453,14 +423,12 @@ impl TemporalMask {
             self.shadow_prev.as_image_copy(),
             inputs.shadow_map.size(),
         );
-        encoder.copy_buffer_to_buffer(&self.dispatch, 0, &self.readback, 0, 16);
-        encoder.copy_buffer_to_buffer(&self.probe, 0, &self.readback, 16, 4);
-        encoder.copy_buffer_to_buffer(&self.tiles, 0, &self.readback, 20, self.tiles.size());
+        encoder.copy_buffer_to_buffer(&self.dispatch, 0, &self.readback, 0, 12);
+        encoder.copy_buffer_to_buffer(&self.tiles, 0, &self.readback, 12, self.tiles.size());
     }
 
-    /// The tiles recomputed in the last frame, and the number of pixels the configured mask
-    /// selected (0 when it did not run), after the frame finished.
-    pub fn read_tiles(&self, ctx: &crate::gpu::GpuContext) -> crate::Result<(Vec<MaskTile>, u32)> {
+    /// The tiles listed in the last frame with their recomputed pixels, after the frame finished.
+    pub fn read_tiles(&self, ctx: &crate::gpu::GpuContext) -> crate::Result<Vec<MaskTile>> {
         let slice = self.readback.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -472,12 +440,11 @@ impl TemporalMask {
         let words: Vec<u32> =
             bytemuck::cast_slice(&slice.get_mapped_range().map_err(|e| err(format!("{e:?}")))?).to_vec();
         self.readback.unmap();
-        let n = (words[0] as usize).min((words.len() - 5) / 3);
-        let tiles = words[5..5 + 3 * n]
+        let n = (words[0] as usize).min((words.len() - 3) / 3);
+        Ok(words[3..3 + 3 * n]
             .chunks_exact(3)
             .map(|t| MaskTile { position: [t[0] & 0xffff, t[0] >> 16], pixels: t[1] as u64 | (t[2] as u64) << 32 })
-            .collect();
-        Ok((tiles, words[4]))
+            .collect())
     }
 }
 

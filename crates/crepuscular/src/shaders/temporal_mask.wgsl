@@ -6,15 +6,12 @@
 // or a shadow-map texel that one of its lookups reads (tested through the changed-texel pyramid
 // along the ray's light-space footprint, PCF footprint included);
 // THESIS: a pixel the thesis's raster covered.
-// Listing appends (tile, mask bits) to `tiles`, counts the tile into an indirect dispatch and
-// its pixels into `pixels`.
+// Listing appends (tile, mask bits) to `tiles` and counts the tile into an indirect dispatch.
 
 struct DispatchArgs {
     x: atomic<u32>,
     y: u32,
     z: u32,
-    // Pixels listed (not read by the dispatch).
-    pixels: atomic<u32>,
 };
 
 @group(1) @binding(0) var<storage, read_write> tiles: array<u32>;
@@ -280,7 +277,7 @@ fn main(
 
 // Compaction: one invocation per tile appends the tiles with a pixel set (ALL: every tile,
 // every pixel) to the list, three words each (x | y << 16, then the two mask words), and
-// counts them into the indirect dispatch and their pixels into `pixels`.
+// counts them into the indirect dispatch.
 @compute @workgroup_size(64, 1, 1)
 fn compact(@builtin(global_invocation_id) id: vec3<u32>) {
     let grid = (scatter_size() + vec2<u32>(7u)) / 8u;
@@ -298,7 +295,6 @@ fn compact(@builtin(global_invocation_id) id: vec3<u32>) {
     }
 #endif
     let slot = atomicAdd(&dispatch.x, 1u);
-    atomicAdd(&dispatch.pixels, countOneBits(bits.x) + countOneBits(bits.y));
     tiles[3u * slot] = (id.x % grid.x) | ((id.x / grid.x) << 16u);
     tiles[3u * slot + 1u] = bits.x;
     tiles[3u * slot + 2u] = bits.y;
