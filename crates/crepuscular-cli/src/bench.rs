@@ -86,6 +86,9 @@ pub struct BenchArgs {
     /// Figure 5.2 always runs without it, as the thesis did.
     #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE)]
     pub fallback: f64,
+    /// Precision of the exact mask in the adaptive-exact cells, as in `render --precision`.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub precision: crate::render::PrecisionArg,
     /// Image size WIDTHxHEIGHT.
     #[arg(long, default_value = DEFAULT_SIZE)]
     pub size: String,
@@ -235,6 +238,7 @@ struct FrameRecord {
     coverage: f64,
     tile_coverage: f64,
     full: bool,
+    arm: &'static str,
     differing_pixels: Option<usize>,
     max_abs_diff: Option<f64>,
 }
@@ -324,6 +328,7 @@ fn run_cell(
             coverage: t.coverage,
             tile_coverage: t.tile_coverage,
             full: t.full,
+            arm: t.arm.name(),
             differing_pixels,
             max_abs_diff,
         });
@@ -377,6 +382,8 @@ struct Row {
     differing_pixels_max: Option<usize>,
     max_abs_diff: Option<f64>,
     full_frames: usize,
+    /// Timed frames per way of rendering (full, thesis, or the exact mask's precision).
+    arms: std::collections::BTreeMap<&'static str, usize>,
     ideal_ms: Option<f64>,
     actual_over_ideal: Option<f64>,
     /// Wall time of the cell (renderer creation, warm-up, timed frames, checks), seconds.
@@ -438,6 +445,10 @@ fn summarize(
         differing_pixels_max: records.iter().filter_map(|r| r.differing_pixels).max(),
         max_abs_diff: records.iter().filter_map(|r| r.max_abs_diff).reduce(f64::max),
         full_frames: records.iter().filter(|r| r.full).count(),
+        arms: records.iter().fold(Default::default(), |mut m, r| {
+            *m.entry(r.arm).or_insert(0) += 1;
+            m
+        }),
         ideal_ms: None,
         actual_over_ideal: None,
         wall_s,
@@ -638,6 +649,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             mask: cell.spec.mask.and_then(mask_kind).unwrap_or(MaskKind::Exact),
             reuse: if cell.spec.is_adaptive() { cell.spec.reuse } else { Some(DEFAULT_REUSE) },
             fallback_coverage: args.fallback,
+            precision: args.precision.precision(),
             ..RenderOptions::new(size, cell.spec.method)
         };
         let used_ref = if needs_ref { reference.as_ref() } else { None };
@@ -1393,6 +1405,7 @@ mod tests {
                 coverage,
                 tile_coverage: coverage,
                 full: false,
+                arm: "fine",
                 differing_pixels: None,
                 max_abs_diff: None,
             }]

@@ -10,7 +10,7 @@ use clap::{Args, ValueEnum};
 use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::GpuContext;
 use crepuscular::image::{write_atomic, write_pfm, write_png};
-use crepuscular::passes::temporal_mask::{MaskKind, MaskTile, TILE};
+use crepuscular::passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, DEFAULT_SCENE};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -49,6 +49,31 @@ pub enum MaskArg {
     Thesis,
 }
 
+#[derive(Clone, Copy, ValueEnum, Default)]
+pub enum PrecisionArg {
+    /// Measure the three and use the cheapest, re-measuring now and then.
+    #[default]
+    Auto,
+    /// Depth, shadow-polygon distances and the whole ray's light-space footprint.
+    Coarse,
+    /// And the planning lookups and 8 runs of marched samples.
+    Runs,
+    /// And every sample of a flagged run: the tightest.
+    Fine,
+}
+
+impl PrecisionArg {
+    /// The renderer's option (`None`: measured).
+    pub fn precision(self) -> Option<Precision> {
+        match self {
+            PrecisionArg::Auto => None,
+            PrecisionArg::Coarse => Some(Precision::Coarse),
+            PrecisionArg::Runs => Some(Precision::Runs),
+            PrecisionArg::Fine => Some(Precision::Fine),
+        }
+    }
+}
+
 #[derive(Args, Default)]
 pub struct RenderArgs {
     /// Built-in scene name (see `crepuscular scenes`) or path to a scene TOML file.
@@ -85,6 +110,10 @@ pub struct RenderArgs {
     /// last masked frame; above 1 disables the fallback, the measured-cost rule included).
     #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE)]
     pub fallback: f64,
+    /// Precision of the exact mask: each reuses bit-exactly, a tighter one recomputes fewer
+    /// pixels but costs more to test.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub precision: PrecisionArg,
     /// Also render the full recompute of every frame (the same path, all tiles) and record the
     /// differences in stats.json (`differing_pixels`, `max_abs_diff`, `true_change`); writes the
     /// mask overlays too.
@@ -102,6 +131,8 @@ pub struct RenderArgs {
 struct FrameStats {
     index: u32,
     full: bool,
+    /// How the frame was rendered: full, thesis, or the exact mask's precision.
+    arm: &'static str,
     coverage: f64,
     tile_coverage: f64,
     frame_ms: f64,
@@ -218,8 +249,16 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         MaskedPassArg::Tiles => MaskedPass::Tiles,
         MaskedPassArg::Stencil => MaskedPass::Stencil,
     };
-    let options =
-        RenderOptions { size, method, scatter_scale, mask, reuse, fallback_coverage: args.fallback, masked_pass };
+    let options = RenderOptions {
+        size,
+        method,
+        scatter_scale,
+        mask,
+        reuse,
+        fallback_coverage: args.fallback,
+        precision: args.precision.precision(),
+        masked_pass,
+    };
     let mut renderer = Renderer::new(&ctx, &scene, options)?;
     // The reference of --check: the same method and path with every tile recomputed every frame.
     let mut reference = if args.check {
@@ -292,6 +331,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         stats.push(FrameStats {
             index,
             full: timing.full,
+            arm: timing.arm.name(),
             coverage: timing.coverage,
             tile_coverage: timing.tile_coverage,
             frame_ms: timing.frame_ms,

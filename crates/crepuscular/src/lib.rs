@@ -23,5 +23,6 @@ pub mod passes;
 pub mod physics;
 pub mod renderer;
 pub mod scene;
+pub mod schedule;
 
 pub use error::{Error, Result};

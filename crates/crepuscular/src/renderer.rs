@@ -6,9 +6,9 @@
 //! frame's time. `naive` and `hybrid` recompute everything every frame; `adaptive` (the
 //! thesis's method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles
 //! its mask selects (see [`crate::passes::temporal_mask`]), with a full recompute on the first
-//! frame, when the camera, light, medium or a static object changed, every `reuse` frames, and
-//! while falling back (see [`Fallback`]): when the last masked frame's coverage passed the
-//! threshold, or masked frames measured no faster than full ones.
+//! frame, when the camera, light, medium or a static object changed, and every `reuse` frames;
+//! otherwise the [`Schedule`] picks the frame's way by measured cost: a full recompute (the
+//! automatic fallback) or the exact mask at one of its precisions.
 
 use std::time::Instant;
 
@@ -25,10 +25,11 @@ use crate::passes::scatter_naive::NaiveScatterPass;
 use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
 use crate::passes::surface::SurfacePass;
-use crate::passes::temporal_mask::{coverage, tile_coverage, MaskInputs, MaskKind, MaskTile, TemporalMask};
+use crate::passes::temporal_mask::{coverage, tile_coverage, MaskInputs, MaskKind, MaskTile, Precision, TemporalMask};
 use crate::passes::thesis_mask::ThesisMaskPass;
 use crate::passes::upsample::UpsamplePass;
 use crate::scene::{LightKind, Scene};
+use crate::schedule::{Arm, Schedule};
 
 /// How in-scattering is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -63,6 +64,8 @@ pub struct FrameTiming {
     pub passes_ms: Vec<(&'static str, f64)>,
     /// Whether every pixel was recomputed.
     pub full: bool,
+    /// How the frame was rendered (`Full` for naive and hybrid).
+    pub arm: Arm,
     /// Fraction of scattering pixels recomputed.
     pub coverage: f64,
     /// Fraction of scattering pixels inside the dispatched 8×8 tiles (≥ `coverage`).
@@ -87,8 +90,10 @@ pub struct RenderOptions {
     pub reuse: Option<u32>,
     /// Coverage above which the adaptive method skips its mask and recomputes everything
     /// (judged on the last masked frame's coverage); `> 1` disables the fallback, the
-    /// measured-cost one included (see [`Fallback`]).
+    /// measured-cost one included (see [`Schedule`]).
     pub fallback_coverage: f64,
+    /// Precision of the exact mask; `None`: the cheapest, measured (see [`Schedule`]).
+    pub precision: Option<Precision>,
     /// How the adaptive method runs its masked scattering.
     pub masked_pass: MaskedPass,
 }
@@ -118,6 +123,7 @@ impl RenderOptions {
             mask: MaskKind::Exact,
             reuse: Some(3),
             fallback_coverage: DEFAULT_FALLBACK_COVERAGE,
+            precision: None,
             masked_pass: MaskedPass::Tiles,
         }
     }
@@ -172,81 +178,19 @@ struct Temporal {
     /// Signature of the scene the history belongs to (`None`: no history yet).
     history: Option<StaticSignature>,
     frames_since_full: u32,
-    fallback: Fallback,
+    schedule: Schedule,
 }
 
-/// While falling back, a masked frame is still rendered (a probe: does reuse pay again?) after
-/// this many full frames, doubling after each probe that fails up to
-/// [`FALLBACK_PROBE_INTERVAL_MAX`], so its cost is spread ever thinner over the full frames.
-pub const FALLBACK_PROBE_INTERVAL: u32 = 8;
-/// The longest wait between probes.
-pub const FALLBACK_PROBE_INTERVAL_MAX: u32 = 64;
-/// With reuse `inf`, a full frame every this many masked frames keeps the full frame's measured
-/// cost current (the measured-cost fallback compares against it).
-pub const FULL_COST_REFRESH: u32 = 16;
-
-/// The automatic fallback to a full recompute. Two rules, either of which falls back: the
-/// predicted coverage (the last masked frame's) passes [`RenderOptions::fallback_coverage`], or
-/// masked frames measure (wall time, smoothed) no faster than full frames of the same renderer.
-/// With the exact mask a masked frame is bit-identical to a full one, so the choice changes only
-/// the cost; while falling back, probes re-measure.
-#[derive(Clone, Debug, Default)]
-struct Fallback {
-    /// Coverage of the last masked frame.
-    predicted_coverage: f64,
-    /// Smoothed wall time of full and of masked frames (ms).
-    full_ms: Option<f64>,
-    masked_ms: Option<f64>,
-    /// Masked frames since the last full one.
-    masked_since_full: u32,
-    /// Full frames left before the next probe, and the wait after the next failed probe.
-    probe_wait: u32,
-    probe_interval: u32,
-}
-
-impl Fallback {
-    fn smooth(old: Option<f64>, new: f64) -> Option<f64> {
-        Some(old.map_or(new, |o| 0.5 * (o + new)))
-    }
-
-    /// Whether the rules say to fall back (`threshold > 1`: never).
-    fn active(&self, threshold: f64) -> bool {
-        threshold <= 1.0
-            && (self.predicted_coverage > threshold
-                || matches!((self.full_ms, self.masked_ms), (Some(f), Some(m)) if m >= f))
-    }
-
-    /// Whether the next frame must be full on the fallback's account.
-    fn wants_full(&self, threshold: f64) -> bool {
-        (self.active(threshold) && self.probe_wait > 0)
-            || (threshold <= 1.0 && self.masked_since_full >= FULL_COST_REFRESH)
-    }
-
-    /// Takes in a finished frame: full or masked, its wall time and coverage.
-    fn record(&mut self, threshold: f64, full: bool, frame_ms: f64, coverage: f64) {
-        let was_active = self.active(threshold);
-        if full {
-            self.full_ms = Self::smooth(self.full_ms, frame_ms);
-            self.masked_since_full = 0;
-        } else {
-            self.masked_ms = Self::smooth(self.masked_ms, frame_ms);
-            self.predicted_coverage = coverage;
-            self.masked_since_full += 1;
-        }
-        if !self.active(threshold) {
-            self.probe_wait = 0;
-            self.probe_interval = FALLBACK_PROBE_INTERVAL;
-        } else if !full {
-            // A masked frame that did not pay: wait, longer each time it happens in a row.
-            self.probe_interval = if was_active {
-                (self.probe_interval * 2).clamp(FALLBACK_PROBE_INTERVAL, FALLBACK_PROBE_INTERVAL_MAX)
-            } else {
-                FALLBACK_PROBE_INTERVAL
-            };
-            self.probe_wait = self.probe_interval;
-        } else {
-            self.probe_wait = self.probe_wait.saturating_sub(1);
-        }
+/// The masked arms `options` allow: the exact mask at its precision (all three, coarsest
+/// first, when it is left to measurement) or the thesis mask.
+fn masked_arms(options: &RenderOptions) -> Vec<Arm> {
+    match options.mask {
+        MaskKind::Exact => match options.precision {
+            Some(p) => vec![Arm::Exact(p)],
+            None => Precision::ALL.map(Arm::Exact).to_vec(),
+        },
+        MaskKind::Thesis => vec![Arm::Thesis],
+        MaskKind::All => Vec::new(),
     }
 }
 
@@ -344,7 +288,7 @@ impl Renderer {
                     last_index: 0,
                     history: None,
                     frames_since_full: 0,
-                    fallback: Fallback { probe_interval: FALLBACK_PROBE_INTERVAL, ..Default::default() },
+                    schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
                 }
             });
             let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, scatter.lsctr().1, size));
@@ -397,9 +341,8 @@ impl Renderer {
             let signature = StaticSignature::of(scene);
             let valid = t.history.as_ref() == Some(&signature);
             let reuse_reached = self.options.reuse.is_some_and(|n| t.frames_since_full + 1 >= n);
-            let full = !valid || reuse_reached || t.fallback.wants_full(self.options.fallback_coverage);
-            let kind = if full { MaskKind::All } else { self.options.mask };
-            (signature, full, kind)
+            let arm = if !valid || reuse_reached { Arm::Full } else { t.schedule.next() };
+            (signature, arm)
         });
         ctx.scoped("frame", || -> Result<()> {
             let uniform = FrameUniform::new(scene, self.options.size, self.options.scatter_scale);
@@ -424,15 +367,20 @@ impl Renderer {
                         timer,
                     );
                     match (&self.temporal, &plan) {
-                        (Some(t), Some((_, _, kind))) => {
-                            if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, *kind) {
+                        (Some(t), Some((_, arm))) => {
+                            let (kind, precision) = match *arm {
+                                Arm::Full => (MaskKind::All, Precision::Coarse),
+                                Arm::Exact(p) => (MaskKind::Exact, p),
+                                Arm::Thesis => (MaskKind::Thesis, Precision::Coarse),
+                            };
+                            if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, kind) {
                                 self.geometry.update_previous(&ctx.queue, scene, t.last_index);
                                 thesis.record(&ctx.queue, &mut encoder, &self.frame, &self.geometry, volumes);
                             }
-                            t.mask.record(&ctx.queue, &mut encoder, &self.frame, *kind, timer);
+                            t.mask.record(&ctx.queue, &mut encoder, &self.frame, kind, precision, timer);
                             match &t.fragment {
                                 Some(f) => {
-                                    f.record(&mut encoder, &self.frame, &pass.view, *kind == MaskKind::All, timer)
+                                    f.record(&mut encoder, &self.frame, &pass.view, kind == MaskKind::All, timer)
                                 }
                                 None => pass.record_tiles(&mut encoder, &self.frame, &t.mask.tile_list(), timer),
                             }
@@ -458,22 +406,31 @@ impl Renderer {
         })??;
         let frame_ms = start.elapsed().as_secs_f64() * 1e3;
         let passes_ms = self.timer.read(ctx)?;
-        let (full, tiles) = match (&mut self.temporal, plan) {
-            (Some(t), Some((signature, full, _))) => {
+        let (arm, tiles) = match (&mut self.temporal, plan) {
+            (Some(t), Some((signature, arm))) => {
                 let tiles = t.mask.read_tiles(ctx)?;
-                t.fallback.record(self.options.fallback_coverage, full, frame_ms, coverage(&tiles, self.scatter_size));
+                t.schedule.record(arm, frame_ms, coverage(&tiles, self.scatter_size));
+                let full = arm == Arm::Full;
                 t.history = Some(signature);
                 t.last_index = index;
                 t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
-                (full, tiles)
+                (arm, tiles)
             }
-            _ => (true, Vec::new()),
+            _ => (Arm::Full, Vec::new()),
         };
         let (coverage_now, tiles_now) = match self.temporal {
             Some(_) => (coverage(&tiles, self.scatter_size), tile_coverage(&tiles, self.scatter_size)),
             None => (1.0, 1.0),
         };
-        Ok(FrameTiming { frame_ms, passes_ms, full, coverage: coverage_now, tile_coverage: tiles_now, tiles })
+        Ok(FrameTiming {
+            frame_ms,
+            passes_ms,
+            full: arm == Arm::Full,
+            arm,
+            coverage: coverage_now,
+            tile_coverage: tiles_now,
+            tiles,
+        })
     }
 
     /// The tone-mapped sRGB image of the last frame.
@@ -513,73 +470,5 @@ impl Renderer {
     /// `(Ls.rgb, ds)` of the last frame.
     pub fn read_surface(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>> {
         readback::read_rgba32f(ctx, &self.surface.texture)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn fallback() -> Fallback {
-        Fallback { probe_interval: FALLBACK_PROBE_INTERVAL, ..Default::default() }
-    }
-
-    /// Runs `frames` frames whose full and masked wall times are given; returns which were full.
-    fn run(f: &mut Fallback, frames: usize, full_ms: f64, masked_ms: f64, coverage: f64) -> Vec<bool> {
-        let threshold = DEFAULT_FALLBACK_COVERAGE;
-        (0..frames)
-            .map(|i| {
-                let full = i == 0 || f.wants_full(threshold);
-                f.record(threshold, full, if full { full_ms } else { masked_ms }, coverage);
-                full
-            })
-            .collect()
-    }
-
-    fn full_at(v: &[bool]) -> Vec<usize> {
-        v.iter().enumerate().filter(|(_, f)| **f).map(|(i, _)| i).collect()
-    }
-
-    #[test]
-    fn masked_frames_that_pay_stay_with_a_full_one_to_refresh_the_cost() {
-        let v = run(&mut fallback(), 40, 100.0, 60.0, 0.3);
-        assert_eq!(full_at(&v), vec![0, 17, 34]);
-    }
-
-    #[test]
-    fn masked_frames_that_do_not_pay_fall_back_and_probe_ever_more_rarely() {
-        let v = run(&mut fallback(), 60, 100.0, 120.0, 0.3);
-        // Masked frame 1 fails: 8 full, probe 10 fails: 16 full, probe 27 fails: 32 full.
-        let masked: Vec<usize> = v.iter().enumerate().filter(|(_, f)| !**f).map(|(i, _)| i).collect();
-        assert_eq!(masked, vec![1, 10, 27]);
-    }
-
-    #[test]
-    fn coverage_above_the_threshold_falls_back_even_when_cheaper() {
-        let v = run(&mut fallback(), 12, 100.0, 90.0, 0.95);
-        assert_eq!(v.iter().filter(|f| !**f).count(), 2, "{v:?}");
-    }
-
-    #[test]
-    fn a_threshold_above_one_never_falls_back() {
-        let mut f = fallback();
-        let threshold = 2.0;
-        for _ in 0..40 {
-            assert!(!f.wants_full(threshold));
-            f.record(threshold, false, 500.0, 1.0);
-        }
-    }
-
-    #[test]
-    fn a_probe_that_pays_leaves_the_fallback() {
-        let mut f = fallback();
-        run(&mut f, 3, 100.0, 120.0, 0.3);
-        assert!(f.active(DEFAULT_FALLBACK_COVERAGE));
-        // Motion slows down: masked frames get cheap; the next probe must see it and stay.
-        let v = run(&mut f, 30, 100.0, 30.0, 0.1);
-        // Frame 0 is full by `run`, the probe is due within 8 full frames, and after it only the
-        // cost refresh (one in 17) is full.
-        assert!(v[9..].iter().filter(|f| **f).count() <= 2, "{v:?}");
-        assert!(!f.active(DEFAULT_FALLBACK_COVERAGE));
     }
 }

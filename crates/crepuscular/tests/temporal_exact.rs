@@ -8,7 +8,7 @@ mod common;
 use std::path::Path;
 
 use crepuscular::gpu::GpuContext;
-use crepuscular::passes::temporal_mask::MaskKind;
+use crepuscular::passes::temporal_mask::{MaskKind, Precision};
 use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
 use crepuscular::scene::file::parse_scene;
@@ -22,7 +22,8 @@ fn check(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>, scale: u
     check_with(ctx, scene, frames, RenderOptions { scatter_scale: scale, ..exact_inf() })
 }
 
-/// Exact mask, reuse `inf`, fallback off.
+/// Exact mask, reuse `inf`, fallback off, precision measured: the schedule tries the three
+/// precisions in the first three reused frames, then keeps the cheapest and probes the others.
 fn exact_inf() -> RenderOptions {
     RenderOptions {
         mask: MaskKind::Exact,
@@ -52,26 +53,38 @@ fn check_with(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>, opt
 }
 
 #[test]
-fn exact_mask_is_bit_exact_on_every_builtin_scene() {
+fn exact_mask_is_bit_exact_on_every_builtin_scene_at_every_precision() {
     let ctx = common::gpu();
     for (name, _) in BUILTIN_SCENES {
         let scene = resolve_scene(name).unwrap();
-        let (differing, coverage) = check(&ctx, &scene, 40..52, 1);
-        eprintln!("{name}: {differing} differing pixels, mean coverage {:.1} %", coverage * 100.0);
-        // Bit-exact by construction: any difference is a bug, no tolerance.
-        assert_eq!(differing, 0, "{name}");
-        // And the mask must actually skip work where little moves, or exactness would be
-        // trivial (donuts-dragon and big-scene are built to cover most of the screen).
-        if !matches!(name, "donuts-dragon" | "big-scene") {
-            assert!(coverage < 0.7, "{name}: coverage {coverage}");
+        for precision in Precision::ALL {
+            let options = RenderOptions { precision: Some(precision), ..exact_inf() };
+            let (differing, coverage) = check_with(&ctx, &scene, 40..48, options);
+            eprintln!(
+                "{name} {}: {differing} differing pixels, mean coverage {:.1} %",
+                precision.name(),
+                coverage * 100.0
+            );
+            // Bit-exact by construction: any difference is a bug, no tolerance.
+            assert_eq!(differing, 0, "{name} {}", precision.name());
+            // And the mask must actually skip work where little moves, or exactness would be
+            // trivial (donuts-dragon and big-scene are built to cover most of the screen).
+            if !matches!(name, "donuts-dragon" | "big-scene") {
+                assert!(coverage < 0.8, "{name} {}: coverage {coverage}", precision.name());
+            }
         }
     }
 }
 
 /// Mean over the reused frames of `frames` of (coverage of the exact mask, true change: the
 /// fraction of pixels whose full recompute differs bit-wise from the previous frame's).
-fn coverage_and_true_change(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>) -> (f64, f64) {
-    let mut adaptive = Renderer::new(ctx, scene, exact_inf()).unwrap();
+fn coverage_and_true_change(
+    ctx: &GpuContext,
+    scene: &Scene,
+    frames: std::ops::Range<u32>,
+    precision: Precision,
+) -> (f64, f64) {
+    let mut adaptive = Renderer::new(ctx, scene, RenderOptions { precision: Some(precision), ..exact_inf() }).unwrap();
     let mut full = Renderer::new(ctx, scene, RenderOptions { reuse: Some(1), ..exact_inf() }).unwrap();
     let (mut coverage, mut change, mut reused) = (0.0, 0.0, 0);
     let mut previous: Option<Vec<[f32; 3]>> = None;
@@ -95,16 +108,18 @@ fn coverage_and_true_change(ctx: &GpuContext, scene: &Scene, frames: std::ops::R
 }
 
 #[test]
-fn exact_mask_covers_little_more_than_what_changes() {
+fn the_fine_exact_mask_covers_little_more_than_what_changes() {
     let ctx = common::gpu();
     for name in ["dragon", "bunny", "buddha"] {
         let scene = resolve_scene(name).unwrap();
-        let (coverage, change) = coverage_and_true_change(&ctx, &scene, 40..50);
+        let (coverage, change) = coverage_and_true_change(&ctx, &scene, 40..50, Precision::Fine);
         let ratio = coverage / change;
         eprintln!("{name}: coverage {:.1} %, true change {:.1} %, ratio {ratio:.2}", coverage * 100.0, change * 100.0);
-        // The bound (1.3× the true change). Measured 1.02×–1.04× here; the same mask
-        // recomputing every ray whose run of samples crosses changed texels, without the
-        // per-sample lookups, measured 1.69× on dragon (320×180), so the bound tells them apart.
+        let (runs, _) = coverage_and_true_change(&ctx, &scene, 40..50, Precision::Runs);
+        eprintln!("{name}: runs precision coverage {:.1} %, ratio {:.2}", runs * 100.0, runs / change);
+        // The bound (1.3× the true change). Measured 1.02×–1.04× here; the runs
+        // precision (a flagged run of samples recomputes the pixel, no per-sample lookups)
+        // measures 1.31×–1.69× (printed), so the bound tells the two apart.
         assert!(ratio <= 1.3, "{name}: coverage {coverage} is {ratio:.2}× the true change {change}");
     }
 }

@@ -50,15 +50,16 @@ pub fn all_shaders() -> Vec<(&'static str, String)> {
             "scatter_naive (TILED)",
             shader_source(&scatter_variant(include_str!("../shaders/scatter_naive.wgsl"), &["TILED"])),
         ),
-        ("temporal_mask (ALL)", shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &[]))),
         (
-            "temporal_mask (EXACT)",
-            shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &["EXACT"])),
+            "temporal_mask (ALL)",
+            shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &["ALL"])),
         ),
-        (
-            "temporal_mask (EXACT, HYBRID)",
-            shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &["EXACT", "HYBRID"])),
-        ),
+        ("temporal_mask (EXACT, COARSE)", temporal_mask::exact_source(false, temporal_mask::Precision::Coarse)),
+        ("temporal_mask (EXACT, RUNS)", temporal_mask::exact_source(false, temporal_mask::Precision::Runs)),
+        ("temporal_mask (EXACT, FINE)", temporal_mask::exact_source(false, temporal_mask::Precision::Fine)),
+        ("temporal_mask (EXACT, HYBRID, COARSE)", temporal_mask::exact_source(true, temporal_mask::Precision::Coarse)),
+        ("temporal_mask (EXACT, HYBRID, RUNS)", temporal_mask::exact_source(true, temporal_mask::Precision::Runs)),
+        ("temporal_mask (EXACT, HYBRID, FINE)", temporal_mask::exact_source(true, temporal_mask::Precision::Fine)),
         ("shadow_diff", include_str!("../shaders/shadow_diff.wgsl").to_string()),
         ("thesis_mask objects", shader_source(thesis_mask::OBJECT_WGSL)),
         (

@@ -43,6 +43,52 @@ impl MaskKind {
     }
 }
 
+/// How tightly the exact mask tests a pixel. Every precision selects a superset of the pixels
+/// whose value changes (so each reuses bit-exactly); a tighter one recomputes fewer pixels but
+/// costs more to test. Which is cheaper overall depends on the adapter and the motion, so by
+/// default the renderer measures and picks (see `renderer`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// `ds`, `d_front`, `d_back` and the whole ray's light-space footprint.
+    Coarse,
+    /// And the planning lookups and 8 runs of marched samples' footprints.
+    Runs,
+    /// And each sample of a flagged run, looked up in both maps.
+    Fine,
+}
+
+impl Precision {
+    /// Every precision, coarsest first.
+    pub const ALL: [Precision; 3] = [Precision::Coarse, Precision::Runs, Precision::Fine];
+
+    /// Command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::Coarse => "coarse",
+            Precision::Runs => "runs",
+            Precision::Fine => "fine",
+        }
+    }
+
+    fn define(self) -> &'static str {
+        match self {
+            Precision::Coarse => "COARSE",
+            Precision::Runs => "RUNS",
+            Precision::Fine => "FINE",
+        }
+    }
+}
+
+/// Source of the exact mask at `precision`, for hybrid (`d_front`, `d_back` tested) or naive rays.
+pub fn exact_source(hybrid: bool, precision: Precision) -> String {
+    let mut defines = vec!["EXACT", precision.define()];
+    if hybrid {
+        defines.push("HYBRID");
+    }
+    super::shader_source(&super::shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &defines))
+}
+
 /// Tile edge in scattering pixels.
 pub const TILE: u32 = 8;
 
@@ -83,7 +129,7 @@ pub struct TemporalMask {
     tiles_group: wgpu::BindGroup,
     all: wgpu::ComputePipeline,
     all_group: wgpu::BindGroup,
-    exact: wgpu::ComputePipeline,
+    exact: [wgpu::ComputePipeline; 3],
     exact_compact: wgpu::ComputePipeline,
     exact_group: wgpu::BindGroup,
     thesis: Option<(wgpu::ComputePipeline, wgpu::ComputePipeline, wgpu::BindGroup)>,
@@ -152,7 +198,6 @@ impl TemporalMask {
 
         let wgsl = include_str!("../shaders/temporal_mask.wgsl");
         let hybrid = inputs.distances.is_some();
-        let exact_defines: &[&str] = if hybrid { &["EXACT", "HYBRID"] } else { &["EXACT"] };
         let all_layout = mask_layout(device, "temporal mask all layout", &[]);
         let mut exact_textures = vec![(2, false), (3, false)];
         if hybrid {
@@ -168,13 +213,14 @@ impl TemporalMask {
             &[&frame.layout, &all_layout],
             "compact",
         );
-        let exact_source = super::shader_source(&super::shader_variant(wgsl, exact_defines));
-        let exact =
-            compute::pipeline_with(device, "temporal mask exact", &exact_source, &[&frame.layout, &exact_layout]);
+        let exact = Precision::ALL.map(|p| {
+            let source = exact_source(hybrid, p);
+            compute::pipeline_with(device, "temporal mask exact", &source, &[&frame.layout, &exact_layout])
+        });
         let exact_compact = compute::pipeline_entry(
             device,
             "temporal mask exact compact",
-            &exact_source,
+            &exact_source(hybrid, Precision::Coarse),
             &[&frame.layout, &exact_layout],
             "compact",
         );
@@ -350,14 +396,15 @@ impl TemporalMask {
         TileList { group: &self.tiles_group, dispatch: &self.dispatch }
     }
 
-    /// Records the mask `kind` and the tile compaction. The thesis mask needs its raster
-    /// recorded before.
+    /// Records the mask `kind` (the exact one at `precision`) and the tile compaction. The thesis
+    /// mask needs its raster recorded before.
     pub fn record(
         &self,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         frame: &FrameResources,
         kind: MaskKind,
+        precision: Precision,
         timer: &mut PassTimer,
     ) {
         queue.write_buffer(&self.dispatch, 0, bytemuck::cast_slice(&[0u32, 1, 1]));
@@ -390,7 +437,7 @@ impl TemporalMask {
                 pass.set_bind_group(1, &self.all_group, &[]);
             }
             MaskKind::Exact => {
-                pass.set_pipeline(&self.exact);
+                pass.set_pipeline(&self.exact[precision as usize]);
                 pass.set_bind_group(1, &self.exact_group, &[]);
                 pass.dispatch_workgroups(self.grid[0], self.grid[1], 1);
                 pass.set_pipeline(&self.exact_compact);

@@ -4,7 +4,10 @@
 // ALL: every pixel (full recompute, and the reference path of `--check`);
 // EXACT: a pixel whose ray inputs changed since the last frame: its ds, d_front, d_back (bit-wise),
 // or a shadow-map texel that one of its lookups reads (tested through the changed-texel pyramid
-// along the ray's light-space footprint, PCF footprint included);
+// along the ray's light-space footprint, PCF footprint included), at one of three precisions,
+// each a superset of the pixels that change (so each reuses bit-exactly), dearer to test as it
+// gets tighter: COARSE (the whole ray's footprint), RUNS (the footprints of the planning lookups
+// and of 8 runs of marched samples), FINE (the flagged runs looked up sample by sample);
 // THESIS: a pixel the thesis's raster covered.
 // Listing appends (tile, mask bits) to `tiles` and counts the tile into an indirect dispatch.
 
@@ -154,12 +157,11 @@ fn lookups_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>) -> bool {
         || (plan.back_lookup >= 0.0 && lookup_changed(eye + dir * plan.back_lookup));
 }
 
-// Whether a marched sample's lookup gives another value than last frame. The samples are
+// Whether a marched sample's lookup may give another value than last frame. The samples are
 // taken in 8 runs; a run whose light-space footprint misses the changed texels' depths (one
-// pyramid test, refined in pieces) is skipped, the others are looked up in both maps, sample by
-// sample. The sample-by-sample lookups are most of the mask's time, and what makes it tight:
-// without them (a flagged run recomputes the pixel) dragon's mask covers 1.8× the pixels that
-// change, with them 1.04× (docs/BENCHMARKS.md).
+// pyramid test, refined in pieces) is skipped; a flagged run decides (RUNS) or is looked up in
+// both maps, sample by sample (FINE). On dragon RUNS covers about 1.7× the pixels that change,
+// FINE 1.04× (docs/BENCHMARKS.md).
 fn samples_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>, jitter: f32) -> bool {
     let count = plan.k1 - plan.k0;
     let runs = min(8u, count);
@@ -169,11 +171,15 @@ fn samples_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>, jitter: f32) -
         if !segment_changed(eye + dir * ((f32(i0) + jitter) * plan.dx), eye + dir * ((f32(i1 - 1u) + jitter) * plan.dx)) {
             continue;
         }
+#ifdef FINE
         for (var i = i0; i < i1; i = i + 1u) {
             if lookup_changed(eye + dir * ((f32(i) + jitter) * plan.dx)) {
                 return true;
             }
         }
+#else
+        return true;
+#endif
     }
     return false;
 }
@@ -202,6 +208,9 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
     if ray_clean && same_distances {
         return false;
     }
+#ifdef COARSE
+    return true;
+#else
     plan = plan_hybrid(eye, dir, ds, front, back);
     if lookups_changed(plan, eye, dir) {
         return true;
@@ -216,17 +225,24 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
             return true;
         }
     }
+#endif
 #else
     if ray_clean {
         return false;
     }
+#ifdef COARSE
+    return true;
+#else
     plan = plan_naive(ds);
     plan.cone = cone;
 #endif
+#endif
+#ifndef COARSE
     if ray_clean {
         return false;
     }
     return plan.k1 > plan.k0 && samples_changed(plan, eye, dir, pixel_jitter(vec2<u32>(full)));
+#endif
 }
 #endif
 
