@@ -4,7 +4,9 @@
 //! The ways ("arms") are those a [`Schedule`] is built with: always [`Arm::Full`], and one
 //! masked arm per mask precision allowed. With the exact mask every arm gives the same bits, so
 //! the choice changes only the cost, and the schedule runs the arm that measured cheapest (wall
-//! time per frame, smoothed). An arm not measured yet is tried first; an arm that is not the
+//! time per frame, smoothed). An arm not measured yet is tried first (its first frame is not
+//! counted: the first dispatches of a pipeline can be slower, and one slow frame would make it
+//! lose for a while); an arm that is not the
 //! cheapest is re-measured now and then (a probe), after [`PROBE_INTERVAL`] frames, the wait
 //! doubling with every probe that does not win, up to [`PROBE_INTERVAL_MAX`]: the cost of
 //! probing is spread ever thinner, and a change in the motion is still noticed. A masked arm
@@ -43,7 +45,9 @@ pub const PROBE_INTERVAL_MAX: u32 = 64;
 #[derive(Clone, Debug)]
 struct ArmState {
     arm: Arm,
-    /// Smoothed wall time per frame (ms).
+    /// Frames it ran.
+    runs: u32,
+    /// Smoothed wall time per frame (ms), from its second frame on.
     ms: Option<f64>,
     /// Coverage of its last frame (masked arms).
     coverage: f64,
@@ -66,7 +70,7 @@ impl Schedule {
     pub fn new(masked: &[Arm], threshold: f64) -> Self {
         let arms = std::iter::once(Arm::Full)
             .chain(masked.iter().copied())
-            .map(|arm| ArmState { arm, ms: None, coverage: 0.0, wait: 0, interval: PROBE_INTERVAL })
+            .map(|arm| ArmState { arm, runs: 0, ms: None, coverage: 0.0, wait: 0, interval: PROBE_INTERVAL })
             .collect();
         Self { arms, threshold }
     }
@@ -114,8 +118,12 @@ impl Schedule {
         };
         let before = self.best();
         let a = &mut self.arms[ran];
-        a.ms = Some(a.ms.map_or(frame_ms, |old| 0.5 * (old + frame_ms)));
+        a.runs += 1;
         a.coverage = coverage;
+        if a.runs == 1 {
+            return;
+        }
+        a.ms = Some(a.ms.map_or(frame_ms, |old| 0.5 * (old + frame_ms)));
         let best = self.best();
         for (i, a) in self.arms.iter_mut().enumerate() {
             if Some(i) == best {
@@ -166,16 +174,16 @@ mod tests {
     fn a_cheaper_mask_runs_and_the_full_arm_is_probed_ever_more_rarely() {
         let mut s = Schedule::new(&[FINE], 0.85);
         let v = run(&mut s, 60, |a| if a == Arm::Full { (100.0, 1.0) } else { (60.0, 0.3) });
-        // Full at 0 loses once the mask is measured (frame 1): probes after 8, 16 frames (the
-        // next after 32 more, past the end).
-        assert_eq!(at(&v, Arm::Full), vec![0, 10, 27]);
+        // Each arm's first frame is not counted (frames 0 and 2), so full runs twice; it loses
+        // once the mask is measured (frame 3): probes after 8, then 16 frames.
+        assert_eq!(at(&v, Arm::Full), vec![0, 1, 12, 29]);
     }
 
     #[test]
     fn a_dearer_mask_falls_back_and_is_probed_ever_more_rarely() {
         let mut s = Schedule::new(&[FINE], 0.85);
         let v = run(&mut s, 60, |a| if a == Arm::Full { (100.0, 1.0) } else { (120.0, 0.3) });
-        assert_eq!(at(&v, FINE), vec![1, 10, 27]);
+        assert_eq!(at(&v, FINE), vec![2, 3, 12, 29]);
     }
 
     #[test]
@@ -186,15 +194,15 @@ mod tests {
             COARSE => (70.0, 0.5),
             _ => (80.0, 0.3),
         });
-        assert_eq!(&v[..3], &[Arm::Full, COARSE, FINE]);
-        assert!(at(&v, COARSE).len() >= 33, "{v:?}");
+        assert_eq!(&v[..6], &[Arm::Full, Arm::Full, COARSE, COARSE, FINE, FINE]);
+        assert!(at(&v, COARSE).len() >= 30, "{v:?}");
     }
 
     #[test]
     fn coverage_above_the_threshold_falls_back_even_when_cheaper() {
         let mut s = Schedule::new(&[FINE], 0.85);
         let v = run(&mut s, 12, |a| if a == Arm::Full { (100.0, 1.0) } else { (90.0, 0.95) });
-        assert_eq!(at(&v, FINE), vec![1, 10], "{v:?}");
+        assert_eq!(at(&v, FINE), vec![2, 3], "{v:?}");
     }
 
     #[test]
@@ -211,7 +219,7 @@ mod tests {
     #[test]
     fn a_probe_that_wins_takes_over() {
         let mut s = Schedule::new(&[FINE], 0.85);
-        run(&mut s, 3, |a| if a == Arm::Full { (100.0, 1.0) } else { (120.0, 0.3) });
+        run(&mut s, 4, |a| if a == Arm::Full { (100.0, 1.0) } else { (120.0, 0.3) });
         assert_eq!(s.next(), Arm::Full);
         // Motion slows down: masked frames get cheap; the next probe must see it and stay.
         let v = run(&mut s, 30, |a| if a == Arm::Full { (100.0, 1.0) } else { (30.0, 0.1) });

@@ -52,46 +52,53 @@ fn range_changed_depths(face: u32, lo_in: vec2<i32>, hi_in: vec2<i32>) -> vec2<f
     return bitcast<vec2<f32>>(depths);
 }
 
-// Light-space depth of p in `face` (what light_visibility compares).
-fn depth_of(p: vec3<f32>, face: u32) -> f32 {
-    let c = frame.light_clip_from_world[face] * vec4<f32>(p, 1.0);
-    return c.z / max(c.w, 1e-20);
+// A point in light space: its continuous texel coordinate in the face (the PCF footprint is
+// floor(t) and floor(t) + 1) and its depth (what light_visibility compares).
+struct LightPoint {
+    texel: vec2<f32>,
+    depth: f32,
+};
+
+// The light-space point of clip-space position c.
+fn light_point(c: vec4<f32>) -> LightPoint {
+    let w = max(c.w, 1e-20);
+    let uv = (c.xy / w) * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5);
+    return LightPoint(uv * frame.shadow.y - vec2<f32>(0.5), c.z / w);
 }
 
-// Continuous texel coordinate (the PCF footprint is floor(t) and floor(t) + 1) of p in `face`.
-fn texel_of(p: vec3<f32>, face: u32) -> vec2<f32> {
-    let c = frame.light_clip_from_world[face] * vec4<f32>(p, 1.0);
-    let uv = (c.xy / max(c.w, 1e-20)) * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5);
-    return uv * frame.shadow.y - vec2<f32>(0.5);
-}
-
-// Whether a lookup on [pa, pb] (one face) may compare differently: it reads a changed texel at a
-// depth inside that texel's interval of changed results. Perspective maps the segment to a 2D
-// segment inside one face, so the bounding box of the projected ends covers every lookup on it
-// (one texel of margin covers rounding in the projection), and depth is monotonic along it, so
-// its ends bound its depths (1e-6 of margin covers rounding between this and the lookup).
-fn box_changed(pa: vec3<f32>, pb: vec3<f32>, face: u32) -> bool {
-    let ta = texel_of(pa, face);
-    let tb = texel_of(pb, face);
-    let lo = vec2<i32>(floor(min(ta, tb))) - vec2<i32>(1);
-    let hi = vec2<i32>(floor(max(ta, tb))) + vec2<i32>(2);
-    let za = depth_of(pa, face);
-    let zb = depth_of(pb, face);
+// Whether a lookup on the segment [a, b] (one face) may compare differently: it reads a changed
+// texel at a depth inside that texel's interval of changed results. Perspective maps the segment
+// to a 2D segment inside one face, so the bounding box of the projected ends covers every lookup
+// on it (one texel of margin covers rounding in the projection), and depth is monotonic along
+// it, so its ends bound its depths (1e-6 of margin covers rounding between this and the lookup).
+fn box_changed(a: LightPoint, b: LightPoint, face: u32) -> bool {
+    let lo = vec2<i32>(floor(min(a.texel, b.texel))) - vec2<i32>(1);
+    let hi = vec2<i32>(floor(max(a.texel, b.texel))) + vec2<i32>(2);
     let changed = range_changed_depths(face, lo, hi);
-    return max(za, zb) + 1e-6 >= changed.x && min(za, zb) - 1e-6 <= changed.y;
+    return max(a.depth, b.depth) + 1e-6 >= changed.x && min(a.depth, b.depth) - 1e-6 <= changed.y;
 }
 
-// [pa, pb] inside one face: the whole box first (one coarse test clears most rays), then pieces
-// to keep the boxes tight where it is flagged.
-fn face_segment_changed(a: vec3<f32>, b: vec3<f32>, face: u32) -> bool {
-    if !box_changed(a, b, face) {
+// [a, b] inside one face: the whole box first (one coarse test clears most rays), then, where
+// it is flagged, `pieces` pieces to keep the boxes tight (0: the whole box decides). The map
+// from world to clip space is linear, so the pieces' ends are interpolated in clip space: two
+// matrix products per segment.
+fn face_segment_changed(a: vec3<f32>, b: vec3<f32>, face: u32, pieces: u32) -> bool {
+    let m = frame.light_clip_from_world[face];
+    let ca = m * vec4<f32>(a, 1.0);
+    let cb = m * vec4<f32>(b, 1.0);
+    var start = light_point(ca);
+    if !box_changed(start, light_point(cb), face) {
         return false;
     }
-    let pieces = 8u;
-    for (var k = 0u; k < pieces; k = k + 1u) {
-        if box_changed(mix(a, b, f32(k) / f32(pieces)), mix(a, b, f32(k + 1u) / f32(pieces)), face) {
+    if pieces == 0u {
+        return true;
+    }
+    for (var k = 1u; k <= pieces; k = k + 1u) {
+        let end = light_point(mix(ca, cb, f32(k) / f32(pieces)));
+        if box_changed(start, end, face) {
             return true;
         }
+        start = end;
     }
     return false;
 }
@@ -129,17 +136,37 @@ fn face_interval(a: vec3<f32>, b: vec3<f32>, face: u32) -> vec2<f32> {
     return vec2<f32>(max(lo, 0.0), min(hi, 1.0));
 }
 
-// Whether a texel read by a lookup anywhere on the segment [a, b] may compare differently.
-// Perspective maps the segment to a 2D segment inside each face it crosses, so the bounding box
-// of the projected ends covers every lookup there; a point light's segment is clipped to each
-// cube face it passes through.
-fn segment_changed(a: vec3<f32>, b: vec3<f32>) -> bool {
+// The pixel's ray (eye + x·dir) and, for a point light, the interval of x inside each cube
+// face's frustum over the whole stretch the mask tests (set once per pixel by set_ray: each
+// segment of the ray is then clipped to the faces by two comparisons, not six plane tests).
+var<private> ray_eye: vec3<f32>;
+var<private> ray_dir: vec3<f32>;
+var<private> ray_faces: array<vec2<f32>, 6>;
+
+fn set_ray(eye: vec3<f32>, dir: vec3<f32>, x0: f32, x1: f32) {
+    ray_eye = eye;
+    ray_dir = dir;
+    if frame.shadow.x > 1.5 {
+        for (var face = 0u; face < 6u; face = face + 1u) {
+            let t = face_interval(eye + dir * x0, eye + dir * x1, face);
+            ray_faces[face] = vec2<f32>(mix(x0, x1, t.x), mix(x0, x1, t.y));
+        }
+    }
+}
+
+// Whether a texel read by a lookup anywhere on the ray's segment [x0, x1] (inside the stretch
+// given to set_ray) may compare differently. Perspective maps the segment to a 2D segment inside
+// each face it crosses, so the bounding box of the projected ends covers every lookup there; a
+// point light's segment is clipped to each cube face it passes through (the faces' intervals
+// are widened, so ties at face edges belong to both).
+fn segment_changed(x0: f32, x1: f32) -> bool {
     if frame.shadow.x < 1.5 {
-        return face_segment_changed(a, b, 0u);
+        return face_segment_changed(ray_eye + ray_dir * x0, ray_eye + ray_dir * x1, 0u, 8u);
     }
     for (var face = 0u; face < 6u; face = face + 1u) {
-        let t = face_interval(a, b, face);
-        if t.y >= t.x && face_segment_changed(mix(a, b, t.x), mix(a, b, t.y), face) {
+        let lo = max(x0, ray_faces[face].x);
+        let hi = min(x1, ray_faces[face].y);
+        if hi >= lo && face_segment_changed(ray_eye + ray_dir * lo, ray_eye + ray_dir * hi, face, 8u) {
             return true;
         }
     }
@@ -168,7 +195,7 @@ fn samples_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>, jitter: f32) -
     for (var r = 0u; r < runs; r = r + 1u) {
         let i0 = plan.k0 + count * r / runs;
         let i1 = plan.k0 + count * (r + 1u) / runs;
-        if !segment_changed(eye + dir * ((f32(i0) + jitter) * plan.dx), eye + dir * ((f32(i1 - 1u) + jitter) * plan.dx)) {
+        if !segment_changed((f32(i0) + jitter) * plan.dx, (f32(i1 - 1u) + jitter) * plan.dx) {
             continue;
         }
 #ifdef FINE
@@ -198,7 +225,10 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
     let cone = cone_interval(eye, dir);
     let ray_lo = max(cone.x, 0.0);
     let ray_hi = min(cone.y, ds);
-    let ray_clean = ray_hi < ray_lo || !segment_changed(eye + dir * max(ray_lo - 0.01, 0.0), eye + dir * (ray_hi + 0.01));
+    // Every sample and planning lookup lies inside [ray_lo, ray_hi]; 0.01 of margin.
+    let stretch = vec2<f32>(max(ray_lo - 0.01, 0.0), ray_hi + 0.01);
+    set_ray(eye, dir, stretch.x, stretch.y);
+    let ray_clean = ray_hi < ray_lo || !segment_changed(stretch.x, stretch.y);
 #ifdef HYBRID
     let front = textureLoad(d_front_tex, full, 0).x;
     let back = textureLoad(d_back_tex, full, 0).x;
