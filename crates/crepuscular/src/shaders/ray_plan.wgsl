@@ -15,16 +15,18 @@ struct RayPlan {
     all_analytic: bool,
     // The part after the marched cells, [k1·dx, ds], is lit (analytic) or dark.
     tail_lit: bool,
-    // Ray parameters of the planning lookups (negative: not made).
+    // Ray parameters of the planning lookups (negative: not made) and the visibilities they gave.
     start_lookup: f32,
     back_lookup: f32,
+    start_visibility: f32,
+    back_visibility: f32,
     // The ray's part inside the spot cone.
     cone: vec2<f32>,
 };
 
 fn plan_naive(ds: f32) -> RayPlan {
     let n = u32(clamp(ceil(ds / frame.march.x), 1.0, frame.march.y));
-    return RayPlan(n, ds / f32(n), 0u, n, false, false, -1.0, -1.0, vec2<f32>(-1.0e30, 1.0e30));
+    return RayPlan(n, ds / f32(n), 0u, n, false, false, -1.0, -1.0, 0.0, 0.0, vec2<f32>(-1.0e30, 1.0e30));
 }
 
 fn plan_hybrid(eye: vec3<f32>, dir: vec3<f32>, ds: f32, front_in: f32, back_in: f32) -> RayPlan {
@@ -38,7 +40,8 @@ fn plan_hybrid(eye: vec3<f32>, dir: vec3<f32>, ds: f32, front_in: f32, back_in: 
     let start = max(plan.cone.x, 0.0);
     if start < ds {
         plan.start_lookup = start + 1e-3;
-        if light_visibility(eye + dir * plan.start_lookup) < 1.0 {
+        plan.start_visibility = light_visibility(eye + dir * plan.start_lookup);
+        if plan.start_visibility < 1.0 {
             front = start;
             if no_polygon {
                 back = ds;
@@ -60,6 +63,7 @@ fn plan_hybrid(eye: vec3<f32>, dir: vec3<f32>, ds: f32, front_in: f32, back_in: 
     if hi > lo {
         plan.back_lookup = 0.5 * (lo + hi);
         let v = light_visibility(eye + dir * plan.back_lookup);
+        plan.back_visibility = v;
         if v < 1.0 {
             plan.tail_lit = false;
             if v > 0.0 {

@@ -78,29 +78,33 @@ fn box_changed(a: LightPoint, b: LightPoint, face: u32) -> bool {
     return max(a.depth, b.depth) + 1e-6 >= changed.x && min(a.depth, b.depth) - 1e-6 <= changed.y;
 }
 
-// [a, b] inside one face: the whole box first (one coarse test clears most rays), then, where
-// it is flagged, `pieces` pieces to keep the boxes tight (0: the whole box decides). The map
-// from world to clip space is linear, so the pieces' ends are interpolated in clip space: two
-// matrix products per segment.
-fn face_segment_changed(a: vec3<f32>, b: vec3<f32>, face: u32, pieces: u32) -> bool {
+// The ray's segment [x0, x1] inside one face: the whole box first (one coarse test clears most
+// rays), then, where it is flagged, 8 pieces to keep the boxes tight. The map from world to clip
+// space is linear, so the pieces' ends are interpolated in clip space: two matrix products per
+// segment. With `record`, every piece is tested and the flagged ones are marked in
+// `flagged_bins` (the first flagged piece decides otherwise).
+fn face_segment_changed(x0: f32, x1: f32, face: u32, record: bool) -> bool {
     let m = frame.light_clip_from_world[face];
-    let ca = m * vec4<f32>(a, 1.0);
-    let cb = m * vec4<f32>(b, 1.0);
+    let ca = m * vec4<f32>(ray_eye + ray_dir * x0, 1.0);
+    let cb = m * vec4<f32>(ray_eye + ray_dir * x1, 1.0);
     var start = light_point(ca);
     if !box_changed(start, light_point(cb), face) {
         return false;
     }
-    if pieces == 0u {
-        return true;
-    }
+    let pieces = 8u;
+    var any = false;
     for (var k = 1u; k <= pieces; k = k + 1u) {
         let end = light_point(mix(ca, cb, f32(k) / f32(pieces)));
         if box_changed(start, end, face) {
-            return true;
+            if !record {
+                return true;
+            }
+            any = true;
+            flagged_bins = flagged_bins | bins_of(mix(x0, x1, f32(k - 1u) / f32(pieces)), mix(x0, x1, f32(k) / f32(pieces)));
         }
         start = end;
     }
-    return false;
+    return any;
 }
 
 // The parameter interval of a + t·(b − a), t ∈ [0, 1], inside cube face `face`'s frustum
@@ -142,10 +146,25 @@ fn face_interval(a: vec3<f32>, b: vec3<f32>, face: u32) -> vec2<f32> {
 var<private> ray_eye: vec3<f32>;
 var<private> ray_dir: vec3<f32>;
 var<private> ray_faces: array<vec2<f32>, 6>;
+// The stretch cut into 32 bins, and the bins where the whole stretch's test flagged a piece:
+// a later segment test (the runs) is needed only where it meets a flagged bin.
+var<private> ray_stretch: vec2<f32>;
+var<private> flagged_bins: u32;
+
+// The bins that [x0, x1] meets (bin() is monotonic in x, so two overlapping segments share one).
+fn bins_of(x0: f32, x1: f32) -> u32 {
+    let scale = 32.0 / max(ray_stretch.y - ray_stretch.x, 1e-20);
+    let b0 = u32(clamp(floor((x0 - ray_stretch.x) * scale), 0.0, 31.0));
+    let b1 = u32(clamp(floor((x1 - ray_stretch.x) * scale), 0.0, 31.0));
+    let upto = select((2u << b1) - 1u, 0xffffffffu, b1 == 31u);
+    return upto & ~((1u << b0) - 1u);
+}
 
 fn set_ray(eye: vec3<f32>, dir: vec3<f32>, x0: f32, x1: f32) {
     ray_eye = eye;
     ray_dir = dir;
+    ray_stretch = vec2<f32>(x0, x1);
+    flagged_bins = 0u;
     if frame.shadow.x > 1.5 {
         for (var face = 0u; face < 6u; face = face + 1u) {
             let t = face_interval(eye + dir * x0, eye + dir * x1, face);
@@ -159,29 +178,38 @@ fn set_ray(eye: vec3<f32>, dir: vec3<f32>, x0: f32, x1: f32) {
 // each face it crosses, so the bounding box of the projected ends covers every lookup there; a
 // point light's segment is clipped to each cube face it passes through (the faces' intervals
 // are widened, so ties at face edges belong to both).
-fn segment_changed(x0: f32, x1: f32) -> bool {
+fn segment_changed(x0: f32, x1: f32, record: bool) -> bool {
     if frame.shadow.x < 1.5 {
-        return face_segment_changed(ray_eye + ray_dir * x0, ray_eye + ray_dir * x1, 0u, 8u);
+        return face_segment_changed(x0, x1, 0u, record);
     }
+    var any = false;
     for (var face = 0u; face < 6u; face = face + 1u) {
         let lo = max(x0, ray_faces[face].x);
         let hi = min(x1, ray_faces[face].y);
-        if hi >= lo && face_segment_changed(ray_eye + ray_dir * lo, ray_eye + ray_dir * hi, face, 8u) {
-            return true;
+        if hi >= lo && face_segment_changed(lo, hi, face, record) {
+            if !record {
+                return true;
+            }
+            any = true;
         }
     }
-    return false;
+    return any;
 }
 
-// Whether a texel read by the plan's two deciding lookups changed.
 // Whether the lookup at p gives another value through last frame's map (bit-wise).
 fn lookup_changed(p: vec3<f32>) -> bool {
     return bitcast<u32>(light_visibility(p)) != bitcast<u32>(visibility_in(shadow_prev, p));
 }
 
-fn lookups_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>) -> bool {
-    return (plan.start_lookup >= 0.0 && lookup_changed(eye + dir * plan.start_lookup))
-        || (plan.back_lookup >= 0.0 && lookup_changed(eye + dir * plan.back_lookup));
+// Whether one of the plan's deciding lookups (whose values the plan kept) gives another value
+// through last frame's map; the eye-side one only with `start` (it depends on the eye and the
+// direction alone, so both plans of a pixel make the same one).
+fn plan_lookups_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>, start: bool) -> bool {
+    let p = eye + dir * plan.start_lookup;
+    let q = eye + dir * plan.back_lookup;
+    return (start && plan.start_lookup >= 0.0
+        && bitcast<u32>(plan.start_visibility) != bitcast<u32>(visibility_in(shadow_prev, p)))
+        || (plan.back_lookup >= 0.0 && bitcast<u32>(plan.back_visibility) != bitcast<u32>(visibility_in(shadow_prev, q)));
 }
 
 // Whether a marched sample's lookup may give another value than last frame. The samples are
@@ -195,7 +223,9 @@ fn samples_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>, jitter: f32) -
     for (var r = 0u; r < runs; r = r + 1u) {
         let i0 = plan.k0 + count * r / runs;
         let i1 = plan.k0 + count * (r + 1u) / runs;
-        if !segment_changed((f32(i0) + jitter) * plan.dx, (f32(i1 - 1u) + jitter) * plan.dx) {
+        let x0 = (f32(i0) + jitter) * plan.dx;
+        let x1 = (f32(i1 - 1u) + jitter) * plan.dx;
+        if (bins_of(x0, x1) & flagged_bins) == 0u || !segment_changed(x0, x1, false) {
             continue;
         }
 #ifdef FINE
@@ -228,7 +258,11 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
     // Every sample and planning lookup lies inside [ray_lo, ray_hi]; 0.01 of margin.
     let stretch = vec2<f32>(max(ray_lo - 0.01, 0.0), ray_hi + 0.01);
     set_ray(eye, dir, stretch.x, stretch.y);
-    let ray_clean = ray_hi < ray_lo || !segment_changed(stretch.x, stretch.y);
+#ifdef COARSE
+    let ray_clean = ray_hi < ray_lo || !segment_changed(stretch.x, stretch.y, false);
+#else
+    let ray_clean = ray_hi < ray_lo || !segment_changed(stretch.x, stretch.y, true);
+#endif
 #ifdef HYBRID
     let front = textureLoad(d_front_tex, full, 0).x;
     let back = textureLoad(d_back_tex, full, 0).x;
@@ -242,7 +276,7 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
     return true;
 #else
     plan = plan_hybrid(eye, dir, ds, front, back);
-    if lookups_changed(plan, eye, dir) {
+    if plan_lookups_changed(plan, eye, dir, true) {
         return true;
     }
     // d_front, d_back matter only through the plan they give (which cells are marched, which
@@ -250,7 +284,7 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
     // frame's map, which is last frame's map wherever its lookups' texels did not change.
     if !same_distances {
         let before = plan_hybrid(eye, dir, ds, front_prev, back_prev);
-        if lookups_changed(before, eye, dir) || before.k0 != plan.k0 || before.k1 != plan.k1
+        if plan_lookups_changed(before, eye, dir, false) || before.k0 != plan.k0 || before.k1 != plan.k1
             || before.all_analytic != plan.all_analytic || before.tail_lit != plan.tail_lit {
             return true;
         }
