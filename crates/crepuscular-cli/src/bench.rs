@@ -847,13 +847,16 @@ fn bench_markdown(info: &RunInfo<'_>, rows: &[Row], figure: Option<&[Figure52Row
          Ideal = the adaptive cell's own fixed passes (median GPU time of every pass but scatter, mask, changed texels \
          and stencil) + mean coverage × the hybrid cell's median scatter pass (DESIGN §8); actual/ideal = median frame \
          time / ideal. Per-pass times come from timestamp queries, which on lavapipe (a CPU rasteriser) are \
-         approximate, and frame times are wall times, so actual/ideal above 1 also holds CPU overhead.\n"
+         approximate, and frame times are wall times, so actual/ideal above 1 also holds CPU overhead. \
+         \"frames\" counts the timed frames by how they were rendered: full recomputes (forced: the first frame, \
+         every N; or chosen: the fallback) and masked frames by mask (the exact mask's precision: coarse, runs, fine, \
+         chosen by measured cost unless --precision says).\n"
     );
     let _ = writeln!(
         md,
-        "| scene | scale | hybrid fps | method | adaptive fps | speedup | thesis | coverage | true change | differing px (max) | max abs diff | adaptive ms | ideal ms | actual/ideal |"
+        "| scene | scale | hybrid fps | method | adaptive fps | speedup | thesis | coverage | true change | frames | differing px (max) | max abs diff | adaptive ms | ideal ms | actual/ideal |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut any = false;
     for (scene, scale) in &keys {
         let hybrid = find(scene, *scale, "hybrid");
@@ -862,7 +865,7 @@ fn bench_markdown(info: &RunInfo<'_>, rows: &[Row], figure: Option<&[Figure52Row
             let speedup = hybrid.map(|h| h.frame_ms_median / r.frame_ms_median);
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {:.2} | {} | {} | {} | {} | {} | {} | {:.1} | {} | {} |",
+                "| {} | {} | {} | {} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {} | {} |",
                 scene,
                 scale,
                 fmt_opt(hybrid.map(|h| h.fps), |v| format!("{v:.2}")),
@@ -872,6 +875,7 @@ fn bench_markdown(info: &RunInfo<'_>, rows: &[Row], figure: Option<&[Figure52Row
                 fmt_opt(thesis_ratio(scene), |v| format!("{v:.2}×")),
                 percent(r.coverage_mean),
                 fmt_opt(r.true_change_mean, percent),
+                r.arms.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", "),
                 r.differing_pixels_max.map(|d| d.to_string()).unwrap_or_else(|| "—".into()),
                 fmt_opt(r.max_abs_diff, |v| if v == 0.0 { "0".into() } else { format!("{v:.3e}") }),
                 r.frame_ms_median,
