@@ -194,9 +194,19 @@ fn masked_arms(options: &RenderOptions) -> Vec<Arm> {
     }
 }
 
+/// What the frame uniform (written to its buffer) and the shadow-map faces were computed for:
+/// they do not depend on the frame index, and their far planes walk the whole animation, so
+/// they are computed once and again only when the camera, light, medium, render settings or a
+/// static object change.
+struct FrameConstants {
+    key: (StaticSignature, crate::scene::RenderSettings, crate::scene::Timeline),
+    faces: Vec<glam::Mat4>,
+}
+
 /// Renders frames of one scene.
 pub struct Renderer {
     options: RenderOptions,
+    constants: Option<FrameConstants>,
     scatter_size: [u32; 2],
     geometry: SceneGeometry,
     shadow_map: ShadowMapPass,
@@ -297,6 +307,7 @@ impl Renderer {
             let timer = PassTimer::new(ctx);
             Self {
                 options,
+                constants: None,
                 scatter_size,
                 geometry,
                 shadow_map,
@@ -344,16 +355,21 @@ impl Renderer {
             let arm = if !valid || reuse_reached { Arm::Full } else { t.schedule.next() };
             (signature, arm)
         });
-        ctx.scoped("frame", || -> Result<()> {
+        let key = (StaticSignature::of(scene), scene.render, scene.timeline);
+        if self.constants.as_ref().is_none_or(|c| c.key != key) {
             let uniform = FrameUniform::new(scene, self.options.size, self.options.scatter_scale);
             self.frame.update(&ctx.queue, &uniform);
+            self.constants = Some(FrameConstants { key, faces: light_faces(scene).0 });
+        }
+        let constants = self.constants.as_ref().expect("set above");
+        ctx.scoped("frame", || -> Result<()> {
+            let faces = &constants.faces;
             self.geometry.update(&ctx.queue, scene, index);
-            let (faces, _) = light_faces(scene);
             let timer = &mut self.timer;
             timer.begin_frame();
             let mut encoder =
                 ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-            self.shadow_map.record(&ctx.queue, &mut encoder, &self.geometry, &faces, timer);
+            self.shadow_map.record(&ctx.queue, &mut encoder, &self.geometry, faces, timer);
             self.surface.record(&mut encoder, &self.frame, &self.geometry, timer);
             match &self.scatter {
                 Scatter::Naive(pass) => pass.record(&mut encoder, &self.frame, timer),

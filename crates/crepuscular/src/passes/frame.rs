@@ -52,18 +52,19 @@ pub fn far_plane(scene: &Scene, from: Vec3) -> f32 {
     let last = scene.timeline.frames.saturating_sub(1);
     let stride = (last / 256).max(1);
     let frames = (0..=last).step_by(stride as usize).chain(std::iter::once(last));
+    let bounds: Vec<(Vec3, Vec3)> = scene.objects.iter().map(|o| o.mesh.bounds()).collect();
     let mut far: f32 = 1.0;
     for frame in frames {
-        far = far.max(far_plane_at(scene, frame, from));
+        far = far.max(far_plane_at(scene, &bounds, frame, from));
     }
     far * 1.05 + 1.0
 }
 
-fn far_plane_at(scene: &Scene, frame: u32, from: Vec3) -> f32 {
+/// The farthest corner from `from` of the objects' `bounds` (object space) at `frame`.
+fn far_plane_at(scene: &Scene, bounds: &[(Vec3, Vec3)], frame: u32, from: Vec3) -> f32 {
     let mut far: f32 = 1.0;
-    for (i, o) in scene.objects.iter().enumerate() {
+    for (i, &(lo, hi)) in bounds.iter().enumerate() {
         let m = scene.world_from_object(i, frame);
-        let (lo, hi) = o.mesh.bounds();
         for k in 0..8 {
             let c = Vec3::new(
                 if k & 1 == 0 { lo.x } else { hi.x },
@@ -79,8 +80,12 @@ fn far_plane_at(scene: &Scene, frame: u32, from: Vec3) -> f32 {
 /// Clip-from-world matrices of the shadow-map faces (1 for a spot light, 6 for a point light)
 /// and the texel angle (tangent units per texel at unit distance).
 pub fn light_faces(scene: &Scene) -> (Vec<Mat4>, f32) {
+    light_faces_to(scene, far_plane(scene, scene.light.position))
+}
+
+/// [`light_faces`] with the light's far plane given.
+fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
     let light = &scene.light;
-    let far = far_plane(scene, light.position);
     match &light.kind {
         LightKind::Spot { target, cutoff_deg } => {
             let axis = (*target - light.position).normalize();
@@ -111,7 +116,8 @@ impl FrameUniform {
         let camera = crate::scene::Camera { size, ..cam.clone() };
         let far = far_plane(scene, cam.position);
         let clip_from_world = camera.clip_from_view(NEAR, far) * camera.view_from_world();
-        let (faces, texel_angle) = light_faces(scene);
+        let light_far = far_plane(scene, scene.light.position);
+        let (faces, texel_angle) = light_faces_to(scene, light_far);
         let mut light_clip_from_world = [[[0.0; 4]; 4]; 6];
         for (k, f) in faces.iter().enumerate() {
             light_clip_from_world[k] = f.to_cols_array_2d();
@@ -139,12 +145,7 @@ impl FrameUniform {
             sigma_t: v4(scene.medium.sigma_t(), 0.0),
             phase,
             size: [size[0] as f32, size[1] as f32, 1.0 / size[0] as f32, 1.0 / size[1] as f32],
-            march: [
-                scene.render.march_step,
-                scene.render.max_samples as f32,
-                scene.render.exposure,
-                far_plane(scene, light.position),
-            ],
+            march: [scene.render.march_step, scene.render.max_samples as f32, scene.render.exposure, light_far],
             scatter: [scatter_scale, 0, 0, 0],
             shadow: [faces.len() as f32, light.shadow_map_size as f32, texel_angle, NORMAL_OFFSET_TEXELS],
             light_clip_from_world,
