@@ -78,8 +78,9 @@ pub struct BenchArgs {
     /// machine (docs/BENCHMARKS.md).
     #[arg(long, default_value_t = 20)]
     pub frames: u32,
-    /// Frames rendered and discarded by each cell's renderer before timing.
-    #[arg(long, default_value_t = 3)]
+    /// Frames rendered and discarded by each cell's renderer before timing (they also let an
+    /// adaptive cell's schedule try its ways of rendering: full, then each precision, twice).
+    #[arg(long, default_value_t = 6)]
     pub warmup: u32,
     /// The adaptive cells' fallback: predicted coverage above which they recompute everything,
     /// as in `render --fallback` (above 1 disables it, the measured-cost rule included).
@@ -806,7 +807,8 @@ fn bench_markdown(info: &RunInfo<'_>, rows: &[Row], figure: Option<&[Figure52Row
     let _ = writeln!(
         md,
         "- warm-up: {} frames per cell, rendered by the cell's own renderer and discarded; then its temporal \
-         history is reset, so an adaptive cell's first timed frame is a full recompute, as at the start of an animation",
+         history is reset, so an adaptive cell's first timed frame is a full recompute, as at the start of an animation; \
+         its schedule keeps what it measured in the warm-up (each way of rendering is tried twice before it is trusted)",
         info.warmup
     );
     let _ = writeln!(

@@ -70,7 +70,8 @@ pub struct FrameTiming {
     pub coverage: f64,
     /// Fraction of scattering pixels inside the dispatched 8×8 tiles (≥ `coverage`).
     pub tile_coverage: f64,
-    /// The dispatched 8×8 tiles of scattering pixels and their recomputed pixels (adaptive only).
+    /// The dispatched 8×8 tiles of scattering pixels and their recomputed pixels (masked
+    /// adaptive frames only; empty for full ones).
     pub tiles: Vec<MaskTile>,
 }
 
@@ -353,7 +354,7 @@ impl Renderer {
             let valid = t.history.as_ref() == Some(&signature);
             let reuse_reached = self.options.reuse.is_some_and(|n| t.frames_since_full + 1 >= n);
             let arm = if !valid || reuse_reached { Arm::Full } else { t.schedule.next() };
-            (signature, arm)
+            (signature, arm, t.schedule.needs_history(arm))
         });
         let key = (StaticSignature::of(scene), scene.render, scene.timeline);
         if self.constants.as_ref().is_none_or(|c| c.key != key) {
@@ -383,7 +384,7 @@ impl Renderer {
                         timer,
                     );
                     match (&self.temporal, &plan) {
-                        (Some(t), Some((_, arm))) => {
+                        (Some(t), Some((_, arm, keep_history))) => {
                             let (kind, precision) = match *arm {
                                 Arm::Full => (MaskKind::All, Precision::Coarse),
                                 Arm::Exact(p) => (MaskKind::Exact, p),
@@ -393,12 +394,19 @@ impl Renderer {
                                 self.geometry.update_previous(&ctx.queue, scene, t.last_index);
                                 thesis.record(&ctx.queue, &mut encoder, &self.frame, &self.geometry, volumes);
                             }
-                            t.mask.record(&ctx.queue, &mut encoder, &self.frame, kind, precision, timer);
-                            match &t.fragment {
-                                Some(f) => {
+                            match (&t.fragment, *arm) {
+                                // A full frame of the compute form is the plain full-screen
+                                // dispatch: the same per-pixel function, so the same bits, with
+                                // no mask or tile list to pay for.
+                                (None, Arm::Full) => pass.record(&mut encoder, &self.frame, timer),
+                                (None, _) => {
+                                    t.mask.record(&ctx.queue, &mut encoder, &self.frame, kind, precision, timer);
+                                    pass.record_tiles(&mut encoder, &self.frame, &t.mask.tile_list(), timer)
+                                }
+                                (Some(f), _) => {
+                                    t.mask.record(&ctx.queue, &mut encoder, &self.frame, kind, precision, timer);
                                     f.record(&mut encoder, &self.frame, &pass.view, kind == MaskKind::All, timer)
                                 }
-                                None => pass.record_tiles(&mut encoder, &self.frame, &t.mask.tile_list(), timer),
                             }
                             let inputs = MaskInputs {
                                 surface: &self.surface.texture,
@@ -406,7 +414,12 @@ impl Renderer {
                                 shadow_map: &self.shadow_map.texture,
                                 thesis: None,
                             };
-                            t.mask.record_history(&mut encoder, &inputs);
+                            if *keep_history {
+                                t.mask.record_history(&mut encoder, &inputs);
+                            }
+                            if *arm != Arm::Full {
+                                t.mask.record_tile_readback(&mut encoder);
+                            }
                         }
                         _ => pass.record(&mut encoder, &self.frame, timer),
                     }
@@ -423,20 +436,20 @@ impl Renderer {
         let frame_ms = start.elapsed().as_secs_f64() * 1e3;
         let passes_ms = self.timer.read(ctx)?;
         let (arm, tiles) = match (&mut self.temporal, plan) {
-            (Some(t), Some((signature, arm))) => {
-                let tiles = t.mask.read_tiles(ctx)?;
-                t.schedule.record(arm, frame_ms, coverage(&tiles, self.scatter_size));
+            (Some(t), Some((signature, arm, keep_history))) => {
                 let full = arm == Arm::Full;
-                t.history = Some(signature);
+                let tiles = if full { Vec::new() } else { t.mask.read_tiles(ctx)? };
+                t.schedule.record(arm, frame_ms, if full { 1.0 } else { coverage(&tiles, self.scatter_size) });
+                t.history = keep_history.then_some(signature);
                 t.last_index = index;
                 t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
                 (arm, tiles)
             }
             _ => (Arm::Full, Vec::new()),
         };
-        let (coverage_now, tiles_now) = match self.temporal {
-            Some(_) => (coverage(&tiles, self.scatter_size), tile_coverage(&tiles, self.scatter_size)),
-            None => (1.0, 1.0),
+        let (coverage_now, tiles_now) = match arm {
+            Arm::Full => (1.0, 1.0),
+            _ => (coverage(&tiles, self.scatter_size), tile_coverage(&tiles, self.scatter_size)),
         };
         Ok(FrameTiming {
             frame_ms,

@@ -140,6 +140,24 @@ impl Schedule {
         }
     }
 
+    /// Whether the frame after one rendered by `arm` may be masked, so that this frame's inputs
+    /// must be kept as history for it: not when `arm` is the full one, the full arm is the
+    /// cheapest, and no masked arm is untried or has its probe due after this frame. (Keeping
+    /// history costs copies of the shadow map and the screen-size inputs every frame, a few
+    /// per cent of a full frame on lavapipe; a wrong "no" only makes the next frame full.)
+    pub fn needs_history(&self, arm: Arm) -> bool {
+        if arm != Arm::Full {
+            return true;
+        }
+        let full_best = self.best().is_some_and(|i| self.arms[i].arm == Arm::Full);
+        !full_best
+            || (0..self.arms.len()).any(|i| {
+                self.candidate(i)
+                    && self.arms[i].arm != Arm::Full
+                    && (self.arms[i].ms.is_none() || self.arms[i].wait <= 1)
+            })
+    }
+
     /// Smoothed wall time of `arm` (ms), if measured.
     pub fn measured_ms(&self, arm: Arm) -> Option<f64> {
         self.arms.iter().find(|a| a.arm == arm).and_then(|a| a.ms)
@@ -196,6 +214,26 @@ mod tests {
         });
         assert_eq!(&v[..6], &[Arm::Full, Arm::Full, COARSE, COARSE, FINE, FINE]);
         assert!(at(&v, COARSE).len() >= 30, "{v:?}");
+    }
+
+    #[test]
+    fn history_is_kept_only_where_a_masked_frame_may_follow() {
+        let mut s = Schedule::new(&[FINE], 0.85);
+        // Untried: needed.
+        assert!(s.needs_history(Arm::Full));
+        let v = run(&mut s, 12, |a| if a == Arm::Full { (100.0, 1.0) } else { (120.0, 0.3) });
+        // FINE lost at frame 3 and waits 8 frames: its probe is frame 12, so frame 11 (and no
+        // full frame before it) must keep history; a masked frame always does.
+        assert_eq!(at(&v, FINE), vec![2, 3]);
+        assert!(s.needs_history(Arm::Full));
+        assert!(s.needs_history(FINE));
+        let mut t = Schedule::new(&[FINE], 0.85);
+        run(&mut t, 6, |a| if a == Arm::Full { (100.0, 1.0) } else { (120.0, 0.3) });
+        assert!(!t.needs_history(Arm::Full));
+        // When the mask is the cheapest, a forced full frame keeps history.
+        let mut u = Schedule::new(&[FINE], 0.85);
+        run(&mut u, 6, |a| if a == Arm::Full { (100.0, 1.0) } else { (60.0, 0.3) });
+        assert!(u.needs_history(Arm::Full));
     }
 
     #[test]

@@ -453,8 +453,7 @@ impl TemporalMask {
         pass.dispatch_workgroups(tiles.div_ceil(64), 1, 1);
     }
 
-    /// Records the copies that make this frame's inputs the next frame's history, and of the
-    /// tile list for [`Self::read_tiles`].
+    /// Records the copies that make this frame's inputs the next frame's history.
     pub fn record_history(&self, encoder: &mut wgpu::CommandEncoder, inputs: &MaskInputs<'_>) {
         encoder.copy_texture_to_texture(
             inputs.surface.as_image_copy(),
@@ -470,6 +469,10 @@ impl TemporalMask {
             self.shadow_prev.as_image_copy(),
             inputs.shadow_map.size(),
         );
+    }
+
+    /// Records the copy of the tile list for [`Self::read_tiles`].
+    pub fn record_tile_readback(&self, encoder: &mut wgpu::CommandEncoder) {
         encoder.copy_buffer_to_buffer(&self.dispatch, 0, &self.readback, 0, 12);
         encoder.copy_buffer_to_buffer(&self.tiles, 0, &self.readback, 12, self.tiles.size());
     }
