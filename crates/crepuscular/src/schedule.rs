@@ -6,7 +6,9 @@
 //! the choice changes only the cost, and the schedule runs the arm that measured cheapest (wall
 //! time per frame, smoothed). An arm not measured yet is tried first (its first frame is not
 //! counted: the first dispatches of a pipeline can be slower, and one slow frame would make it
-//! lose for a while); an arm that is not the
+//! lose for a while) — but a finer precision only once the one just coarser is the cheapest
+//! arm: a finer test costs more, so it can only pay where masking pays already, and trying
+//! it where it does not costs frames; an arm that is not the
 //! cheapest is re-measured now and then (a probe), after [`PROBE_INTERVAL`] frames, the wait
 //! doubling with every probe that does not win, up to [`PROBE_INTERVAL_MAX`]: the cost of
 //! probing is spread ever thinner, and a change in the motion is still noticed. A masked arm
@@ -99,13 +101,25 @@ impl Schedule {
             .map(|(i, _)| i)
     }
 
+    /// Whether arm `i`, not measured yet, is to be tried: the full arm and the first masked arm
+    /// always, a finer precision once the arm just before it is the cheapest (or once begun).
+    fn open(&self, i: usize) -> bool {
+        let first_masked = self.arms.iter().position(|a| a.arm != Arm::Full).unwrap_or(0);
+        i <= first_masked || self.arms[i].runs > 0 || self.best() == Some(i - 1)
+    }
+
+    /// Whether arm `i` is to be tried next: not measured yet, and open.
+    fn untried(&self, i: usize) -> bool {
+        self.candidate(i) && self.arms[i].ms.is_none() && self.open(i)
+    }
+
     /// The arm to run next (when the frame is free to reuse at all).
     pub fn next(&self) -> Arm {
         let candidates = (0..self.arms.len()).filter(|&i| self.candidate(i));
         // Untried arms first, then a probe that is due, then the cheapest.
-        let untried = candidates.clone().find(|&i| self.arms[i].ms.is_none());
+        let untried = candidates.clone().find(|&i| self.untried(i));
         let best = self.best();
-        let due = candidates.clone().find(|&i| Some(i) != best && self.arms[i].wait == 0);
+        let due = candidates.clone().find(|&i| Some(i) != best && self.arms[i].ms.is_some() && self.arms[i].wait == 0);
         let i = untried.or(due).or(best).unwrap_or_else(|| candidates.clone().next().unwrap_or(0));
         self.arms[i].arm
     }
@@ -152,9 +166,8 @@ impl Schedule {
         let full_best = self.best().is_some_and(|i| self.arms[i].arm == Arm::Full);
         !full_best
             || (0..self.arms.len()).any(|i| {
-                self.candidate(i)
-                    && self.arms[i].arm != Arm::Full
-                    && (self.arms[i].ms.is_none() || self.arms[i].wait <= 1)
+                let a = &self.arms[i];
+                a.arm != Arm::Full && (self.untried(i) || (self.candidate(i) && a.ms.is_some() && a.wait <= 1))
             })
     }
 
@@ -234,6 +247,23 @@ mod tests {
         let mut u = Schedule::new(&[FINE], 0.85);
         run(&mut u, 6, |a| if a == Arm::Full { (100.0, 1.0) } else { (60.0, 0.3) });
         assert!(u.needs_history(Arm::Full));
+    }
+
+    #[test]
+    fn a_finer_precision_is_tried_only_where_the_coarser_one_pays() {
+        let runs = Arm::Exact(Precision::Runs);
+        let mut s = Schedule::new(&[COARSE, runs, FINE], 0.85);
+        let v = run(&mut s, 40, |a| if a == Arm::Full { (100.0, 1.0) } else { (120.0, 0.3) });
+        assert!(at(&v, runs).is_empty() && at(&v, FINE).is_empty(), "{v:?}");
+        // Where coarse pays, runs is tried; where runs does not beat coarse, fine is not.
+        let mut s = Schedule::new(&[COARSE, runs, FINE], 0.85);
+        let v = run(&mut s, 40, |a| match a {
+            Arm::Full => (100.0, 1.0),
+            COARSE => (80.0, 0.6),
+            _ => (90.0, 0.3),
+        });
+        assert_eq!(&v[..6], &[Arm::Full, Arm::Full, COARSE, COARSE, runs, runs]);
+        assert!(at(&v, FINE).is_empty(), "{v:?}");
     }
 
     #[test]

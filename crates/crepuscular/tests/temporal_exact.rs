@@ -22,8 +22,9 @@ fn check(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>, scale: u
     check_with(ctx, scene, frames, RenderOptions { scatter_scale: scale, ..exact_inf() })
 }
 
-/// Exact mask, reuse `inf`, fallback off, precision measured: the schedule tries the three
-/// precisions in the first three reused frames, then keeps the cheapest and probes the others.
+/// Exact mask, reuse `inf`, fallback off, precision measured: the schedule tries the coarse
+/// precision, a finer one where the coarser is the cheapest, and switches among them by cost
+/// (every precision is checked on its own on the built-in scenes).
 fn exact_inf() -> RenderOptions {
     RenderOptions {
         mask: MaskKind::Exact,
