@@ -170,11 +170,6 @@ impl Schedule {
                 a.arm != Arm::Full && (self.untried(i) || (self.candidate(i) && a.ms.is_some() && a.wait <= 1))
             })
     }
-
-    /// Smoothed wall time of `arm` (ms), if measured.
-    pub fn measured_ms(&self, arm: Arm) -> Option<f64> {
-        self.arms.iter().find(|a| a.arm == arm).and_then(|a| a.ms)
-    }
 }
 
 #[cfg(test)]

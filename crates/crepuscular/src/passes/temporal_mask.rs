@@ -380,11 +380,6 @@ impl TemporalMask {
         }
     }
 
-    /// Tile grid `[columns, rows]`.
-    pub fn grid(&self) -> [u32; 2] {
-        self.grid
-    }
-
     /// Per-tile pixel masks (two `u32` per tile, row-major; bit `i` of the pair: pixel
     /// `(i % 8, i / 8)`) set by the last mask.
     pub fn tile_flags(&self) -> &wgpu::Buffer {

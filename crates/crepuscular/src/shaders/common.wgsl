@@ -106,6 +106,12 @@ fn pixel_jitter(p: vec2<u32>) -> f32 {
     return f32(h >> 8u) * (1.0 / 16777216.0);
 }
 
+// Size of the scattering grid: the image size divided by the scatter scale, rounded up.
+fn scatter_size() -> vec2<u32> {
+    let s = frame.scatter.x;
+    return (vec2<u32>(frame.size.xy) + vec2<u32>(s - 1u)) / s;
+}
+
 // The full-resolution pixel whose ray a scattering invocation at `id` traces: the centre pixel
 // of its block at reduced scattering resolution, the pixel itself at full resolution.
 fn scatter_pixel(id: vec2<u32>) -> vec2<u32> {

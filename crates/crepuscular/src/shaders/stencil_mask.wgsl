@@ -12,9 +12,7 @@ fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
 
 @fragment
 fn fs_main(@builtin(position) position: vec4<f32>) {
-    let s = frame.scatter.x;
-    let size = (vec2<u32>(frame.size.xy) + vec2<u32>(s - 1u)) / s;
-    let grid = (size + vec2<u32>(7u)) / 8u;
+    let grid = (scatter_size() + vec2<u32>(7u)) / 8u;
     let pixel = vec2<u32>(position.xy);
     let tile = pixel / 8u;
     let bit = (pixel.y % 8u) * 8u + pixel.x % 8u;

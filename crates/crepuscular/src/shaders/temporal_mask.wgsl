@@ -315,11 +315,6 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
 // compaction and by the stencil form of the masked pass.
 @group(1) @binding(9) var<storage, read_write> tile_flags: array<atomic<u32>>;
 
-fn scatter_size() -> vec2<u32> {
-    let s = frame.scatter.x;
-    return (vec2<u32>(frame.size.xy) + vec2<u32>(s - 1u)) / s;
-}
-
 fn set_pixel(tile: vec2<u32>, bit: u32) {
     let grid = (scatter_size() + vec2<u32>(7u)) / 8u;
     atomicOr(&tile_flags[2u * (tile.y * grid.x + tile.x) + (bit >> 5u)], 1u << (bit & 31u));
