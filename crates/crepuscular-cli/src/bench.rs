@@ -496,16 +496,8 @@ struct Figure52Row {
 
 #[derive(Serialize)]
 struct BenchJson<'a> {
-    adapter: &'a AdapterSummary,
-    size: [u32; 2],
-    frames: u32,
-    warmup: u32,
-    /// Whether adaptive cells were checked against the full recompute.
-    checked: bool,
-    /// What was asked for but is not in this build, and similar remarks.
-    notes: &'a [String],
-    /// Wall time of the whole bench, seconds.
-    wall_s: f64,
+    #[serde(flatten)]
+    info: &'a RunInfo<'a>,
     results: &'a [Row],
     #[serde(skip_serializing_if = "Option::is_none")]
     figure52: Option<&'a [Figure52Row]>,
@@ -732,17 +724,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         notes: &notes,
         wall_s,
     };
-    let json = BenchJson {
-        adapter: &ctx.adapter,
-        size,
-        frames: frames_top,
-        warmup: args.warmup,
-        checked: check,
-        notes: &notes,
-        wall_s,
-        results: &rows,
-        figure52: args.figure52.then_some(&figure[..]),
-    };
+    let json = BenchJson { info: &info, results: &rows, figure52: args.figure52.then_some(&figure[..]) };
     let hybrid_fps_dragon = rows.iter().find(|r| r.scene == "dragon" && r.method == "hybrid" && r.scatter_scale == 1);
     let markdown = bench_markdown(&info, &rows, args.figure52.then_some(&figure[..]));
     let chart = bar_chart(&info, &rows);
@@ -765,14 +747,18 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// What every output states at its top.
+/// What every output states at its top (and bench.json's first keys).
+#[derive(Serialize)]
 struct RunInfo<'a> {
     adapter: &'a AdapterSummary,
     size: [u32; 2],
     frames: u32,
     warmup: u32,
+    /// Whether adaptive cells were checked against the full recompute.
     checked: bool,
+    /// What was asked for but is not in this build, and similar remarks.
     notes: &'a [String],
+    /// Wall time of the whole bench, seconds.
     wall_s: f64,
 }
 
