@@ -349,14 +349,15 @@ impl Renderer {
     pub fn render(&mut self, ctx: &GpuContext, scene: &Scene, index: u32) -> Result<FrameTiming> {
         let start = Instant::now();
         // Adaptive: full or masked, decided before recording.
+        let signature = StaticSignature::of(scene);
         let plan = self.temporal.as_ref().map(|t| {
-            let signature = StaticSignature::of(scene);
+            let signature = signature.clone();
             let valid = t.history.as_ref() == Some(&signature);
             let reuse_reached = self.options.reuse.is_some_and(|n| t.frames_since_full + 1 >= n);
             let arm = if !valid || reuse_reached { Arm::Full } else { t.schedule.next() };
             (signature, arm, t.schedule.needs_history(arm))
         });
-        let key = (StaticSignature::of(scene), scene.render, scene.timeline);
+        let key = (signature, scene.render, scene.timeline);
         if self.constants.as_ref().is_none_or(|c| c.key != key) {
             let uniform = FrameUniform::new(scene, self.options.size, self.options.scatter_scale);
             self.frame.update(&ctx.queue, &uniform);
@@ -435,22 +436,20 @@ impl Renderer {
         })??;
         let frame_ms = start.elapsed().as_secs_f64() * 1e3;
         let passes_ms = self.timer.read(ctx)?;
-        let (arm, tiles) = match (&mut self.temporal, plan) {
+        let (arm, tiles, coverage_now) = match (&mut self.temporal, plan) {
             (Some(t), Some((signature, arm, keep_history))) => {
                 let full = arm == Arm::Full;
                 let tiles = if full { Vec::new() } else { t.mask.read_tiles(ctx)? };
-                t.schedule.record(arm, frame_ms, if full { 1.0 } else { coverage(&tiles, self.scatter_size) });
+                let covered = if full { 1.0 } else { coverage(&tiles, self.scatter_size) };
+                t.schedule.record(arm, frame_ms, covered);
                 t.history = keep_history.then_some(signature);
                 t.last_index = index;
                 t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
-                (arm, tiles)
+                (arm, tiles, covered)
             }
-            _ => (Arm::Full, Vec::new()),
+            _ => (Arm::Full, Vec::new(), 1.0),
         };
-        let (coverage_now, tiles_now) = match arm {
-            Arm::Full => (1.0, 1.0),
-            _ => (coverage(&tiles, self.scatter_size), tile_coverage(&tiles, self.scatter_size)),
-        };
+        let tiles_now = if arm == Arm::Full { 1.0 } else { tile_coverage(&tiles, self.scatter_size) };
         Ok(FrameTiming {
             frame_ms,
             passes_ms,
