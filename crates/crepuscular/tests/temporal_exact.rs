@@ -287,3 +287,35 @@ fn thesis_mask_misses_are_measured_and_reuse_one_repairs_everything() {
         }
     }
 }
+
+#[test]
+fn exact_mask_is_bit_exact_for_every_shadow_map_size() {
+    let ctx = common::gpu();
+    // Odd and non-power-of-two sizes: the changed-texel pyramid must see every texel of every
+    // level (issue 9: with levels rounded down, an odd level's last row and column were lost
+    // and 3-101 pixels per frame differed at 255, 1000, 1023). Masked frames are forced
+    // (fallback off) and every precision is checked, fine included (the tightest test).
+    let mut spot = resolve_scene("dragon").unwrap();
+    let objects = r#"
+[[object]]
+name = "knot"
+mesh = { builtin = "torus-knot", radius = 0.8, tube_radius = 0.2, segments = 128, sides = 12 }
+transform = { translate = [-0.5, 1.5, -0.5] }
+motion = { spin = { axis = [0.3, 1.0, 0.2], deg_per_s = 240.0, pivot = [-0.5, 1.5, -0.5] } }
+"#;
+    let mut point = scene(&room(POINT, CAMERA, objects));
+    for (light, sizes) in [("spot", &[255u32, 1000, 1023, 17][..]), ("point", &[600, 255, 129][..])] {
+        let s = if light == "spot" { &mut spot } else { &mut point };
+        let frames = if light == "spot" { 40..46 } else { 0..6 };
+        for &size in sizes {
+            s.light.shadow_map_size = size;
+            for precision in Precision::ALL {
+                let options = RenderOptions { precision: Some(precision), ..exact_inf() };
+                let (differing, _) = check_with(&ctx, s, frames.clone(), options);
+                eprintln!("{light} {size}² {}: {differing} differing pixels", precision.name());
+                // Bit-exact by construction: any difference is a bug, no tolerance.
+                assert_eq!(differing, 0, "{light} light, shadow map {size}², {}", precision.name());
+            }
+        }
+    }
+}

@@ -141,7 +141,7 @@ pub struct TemporalMask {
     diff_group: wgpu::BindGroup,
     reduce: wgpu::ComputePipeline,
     reduce_groups: Vec<(wgpu::BindGroup, u32)>,
-    shadow_size: u32,
+    pyramid_size: u32,
     shadow_layers: u32,
 }
 
@@ -262,10 +262,17 @@ impl TemporalMask {
             usage: wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         });
-        let levels = shadow_size.ilog2() + 1;
+        // Level 0 is the shadow map's size rounded up to a power of two, so that every level is
+        // exactly half the one below: texel `i` of a level covers texels `2i` and `2i + 1` of
+        // the level below at every size. With mip sizes rounded down (`size >> level`), an odd
+        // level's last row and column never reached the level above, and a lookup there read
+        // past the level's edge (an empty interval): changed texels went unseen (issue 9).
+        // Texels past the shadow map's edge hold the empty interval.
+        let pyramid_size = shadow_size.next_power_of_two();
+        let levels = pyramid_size.ilog2() + 1;
         let pyramid = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("temporal::changed texels"),
-            size: wgpu::Extent3d { width: shadow_size, height: shadow_size, depth_or_array_layers: shadow_layers },
+            size: wgpu::Extent3d { width: pyramid_size, height: pyramid_size, depth_or_array_layers: shadow_layers },
             mip_level_count: levels,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -318,7 +325,7 @@ impl TemporalMask {
                         },
                     ],
                 });
-                (group, (shadow_size >> level).max(1))
+                (group, pyramid_size >> level)
             })
             .collect();
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
@@ -375,7 +382,7 @@ impl TemporalMask {
             diff_group,
             reduce,
             reduce_groups,
-            shadow_size,
+            pyramid_size,
             shadow_layers,
         }
     }
@@ -410,7 +417,7 @@ impl TemporalMask {
             });
             pass.set_pipeline(&self.diff);
             pass.set_bind_group(0, &self.diff_group, &[]);
-            pass.dispatch_workgroups(self.shadow_size.div_ceil(8), self.shadow_size.div_ceil(8), self.shadow_layers);
+            pass.dispatch_workgroups(self.pyramid_size.div_ceil(8), self.pyramid_size.div_ceil(8), self.shadow_layers);
             pass.set_pipeline(&self.reduce);
             for (group, size) in &self.reduce_groups {
                 pass.set_bind_group(0, group, &[]);

@@ -14,8 +14,15 @@
 
 @compute @workgroup_size(8, 8, 1)
 fn diff(@builtin(global_invocation_id) id: vec3<u32>) {
+    // The pyramid's level 0 is the shadow map's size rounded up to a power of two; texels past
+    // the shadow map's edge hold the empty interval.
+    let m = textureDimensions(level0);
+    if id.x >= m.x || id.y >= m.y {
+        return;
+    }
     let n = textureDimensions(current);
     if id.x >= n.x || id.y >= n.y {
+        textureStore(level0, vec2<i32>(id.xy), i32(id.z), vec4<u32>(0x7f800000u, 0u, 0u, 0u));
         return;
     }
     let a = textureLoad(current, vec2<i32>(id.xy), i32(id.z), 0);
@@ -35,11 +42,11 @@ fn reduce(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= n.x || id.y >= n.y {
         return;
     }
-    let m = vec2<i32>(textureDimensions(finer)) - 1;
+    // Sizes are powers of two: the finer level is exactly twice this one.
     let base = vec2<i32>(id.xy) * 2;
     var v = vec2<u32>(0x7f800000u, 0u);
     for (var k = 0; k < 4; k = k + 1) {
-        let q = min(base + vec2<i32>(k & 1, k >> 1u), m);
+        let q = base + vec2<i32>(k & 1, k >> 1u);
         let t = textureLoad(finer, q, i32(id.z), 0).xy;
         v = vec2<u32>(min(v.x, t.x), max(v.y, t.y));
     }
