@@ -12,8 +12,9 @@ use crate::scene::{LightKind, Phase, Scene};
 pub struct FrameUniform {
     /// Clip from world (camera).
     pub clip_from_world: [[f32; 4]; 4],
-    /// World from clip (camera ray reconstruction).
-    pub world_from_clip: [[f32; 4]; 4],
+    /// Columns: the camera's ray basis (right·tan·aspect, up·tan, forward; w unused), see
+    /// [`crate::scene::Camera::ray_basis`].
+    pub ray_basis: [[f32; 4]; 4],
     /// Eye position.
     pub eye: [f32; 4],
     /// Light position; w: 0 point, 1 spot.
@@ -114,8 +115,8 @@ impl FrameUniform {
     pub fn new(scene: &Scene, size: [u32; 2], scatter_scale: u32) -> Self {
         let cam = &scene.camera;
         let camera = crate::scene::Camera { size, ..cam.clone() };
-        let far = far_plane(scene, cam.position);
-        let clip_from_world = camera.clip_from_view(NEAR, far) * camera.view_from_world();
+        let clip_from_world = camera.clip_from_view(NEAR) * camera.view_from_world();
+        let [right, up, forward] = camera.ray_basis();
         let light_far = far_plane(scene, scene.light.position);
         let (faces, texel_angle) = light_faces_to(scene, light_far);
         let mut light_clip_from_world = [[[0.0; 4]; 4]; 6];
@@ -136,7 +137,7 @@ impl FrameUniform {
         let v4 = |v: Vec3, w: f32| Vec4::from((v, w)).to_array();
         Self {
             clip_from_world: clip_from_world.to_cols_array_2d(),
-            world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
+            ray_basis: [v4(right, 0.0), v4(up, 0.0), v4(forward, 0.0), [0.0; 4]],
             eye: v4(cam.position, 1.0),
             light_position: v4(light.position, kind),
             light_intensity: v4(light.intensity, 0.0),

@@ -245,7 +245,7 @@ impl ShadowVolumePass {
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: super::surface::DEPTH_FORMAT,
                 depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::Less),
+                depth_compare: Some(wgpu::CompareFunction::Greater),
                 stencil: Default::default(),
                 bias: Default::default(),
             }),

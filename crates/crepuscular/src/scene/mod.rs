@@ -37,10 +37,27 @@ impl Camera {
     pub fn view_from_world(&self) -> Mat4 {
         Mat4::look_at_rh(self.position, self.target, Vec3::Y)
     }
-    /// Perspective projection to wgpu clip space (depth 0..1), near/far chosen by the renderer.
-    pub fn clip_from_view(&self, near: f32, far: f32) -> Mat4 {
+    /// Perspective projection to wgpu clip space with reversed Z and an infinite far plane:
+    /// depth 1 at the near plane `near`, falling as `near / z` towards 0 at infinity. A float
+    /// depth buffer then keeps about the same relative precision at every distance, so no far
+    /// plane has to enclose the scene (one far-away object used to stretch it until depth
+    /// precision collapsed).
+    pub fn clip_from_view(&self, near: f32) -> Mat4 {
         let aspect = self.size[0] as f32 / self.size[1] as f32;
-        Mat4::perspective_rh(self.fov_y_deg.to_radians(), aspect, near, far)
+        Mat4::perspective_infinite_reverse_rh(self.fov_y_deg.to_radians(), aspect, near)
+    }
+
+    /// World-space vectors `(right·tan·aspect, up·tan, forward)` (`tan` of half the vertical
+    /// field of view): the ray through normalised device coordinates `(x, y)` points along
+    /// `x·right' + y·up' + forward`. Independent of any depth range, unlike an inverse
+    /// projection.
+    pub fn ray_basis(&self) -> [Vec3; 3] {
+        let aspect = self.size[0] as f32 / self.size[1] as f32;
+        let tan = (0.5 * self.fov_y_deg.to_radians()).tan();
+        let forward = (self.target - self.position).normalize();
+        let right = forward.cross(Vec3::Y).normalize();
+        let up = right.cross(forward);
+        [right * (tan * aspect), up * tan, forward]
     }
 }
 

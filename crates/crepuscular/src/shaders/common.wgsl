@@ -4,8 +4,10 @@
 const PI: f32 = 3.14159265358979;
 
 struct FrameUniform {
+    // Camera: reversed Z, infinite far plane (depth 1 at the near plane, 0 at infinity).
     clip_from_world: mat4x4<f32>,
-    world_from_clip: mat4x4<f32>,
+    // Columns: right·tan·aspect, up·tan, forward (world); a pixel's ray is their combination.
+    ray_basis: mat4x4<f32>,
     // xyz: eye position (world).
     eye: vec4<f32>,
     // xyz: light position; w: 0 = point, 1 = spot.
@@ -123,9 +125,8 @@ fn scatter_pixel(id: vec2<u32>) -> vec2<u32> {
 // World-space direction of the camera ray through the centre of pixel `p` (full resolution).
 fn camera_ray(pixel: vec2<f32>) -> vec3<f32> {
     let ndc = vec2<f32>(pixel.x * frame.size.z * 2.0 - 1.0, 1.0 - pixel.y * frame.size.w * 2.0);
-    let far = frame.world_from_clip * vec4<f32>(ndc, 1.0, 1.0);
-    let near = frame.world_from_clip * vec4<f32>(ndc, 0.0, 1.0);
-    return normalize(far.xyz / far.w - near.xyz / near.w);
+    let b = frame.ray_basis;
+    return normalize(ndc.x * b[0].xyz + ndc.y * b[1].xyz + b[2].xyz);
 }
 
 // Interval of ray parameters inside the spot cone: f(t) = dot(p(t) − L, A) − cos(cutoff)·|p(t) − L|
