@@ -79,9 +79,9 @@ struct Sample {
     frame: u32,
     rss_kib: u64,
     buffers: isize,
-    textures: isize,
     bind_groups: isize,
-    gpu_memory: isize,
+    buffer_bytes: isize,
+    texture_bytes: isize,
 }
 
 fn sample(ctx: &GpuContext, frame: u32) -> Sample {
@@ -90,9 +90,10 @@ fn sample(ctx: &GpuContext, frame: u32) -> Sample {
         frame,
         rss_kib: rss_kib(),
         buffers: c.hal.buffers.read(),
-        textures: c.hal.textures.read(),
         bind_groups: c.hal.bind_groups.read(),
-        gpu_memory: c.hal.buffer_memory.read() + c.hal.texture_memory.read(),
+        // wgpu-hal 30's Vulkan backend counts texture memory but not texture objects.
+        buffer_bytes: c.hal.buffer_memory.read(),
+        texture_bytes: c.hal.texture_memory.read(),
     }
 }
 
@@ -156,13 +157,13 @@ fn main() -> anyhow::Result<()> {
         if k % every == 0 || k + 1 == frames {
             let s = sample(&ctx, k);
             println!(
-                "{:>7} {:>10} {:>8} {:>9} {:>11} {:>12} {:>10} {:>8.1}%",
+                "{:>7} {:>10} {:>8} {:>11} {:>12} {:>13} {:>10} {:>8.1}%",
                 s.frame,
                 s.rss_kib,
                 s.buffers,
-                s.textures,
                 s.bind_groups,
-                s.gpu_memory,
+                s.buffer_bytes,
+                s.texture_bytes,
                 differing,
                 100.0 * window_coverage.0 / window_coverage.1.max(1) as f64
             );
@@ -199,7 +200,7 @@ fn main() -> anyhow::Result<()> {
     // Bounds: live GPU objects and GPU bytes must not grow at all (every per-frame object is
     // created once); resident memory may drift by allocator fragmentation, bounded at 16 MiB
     // over the run (a leak of one 64×36 readback a frame would be ~90 MiB over 10,000 frames).
-    if objects_growth != (0, 0, 0) || gpu_growth != 0 {
+    if objects_growth != (0, 0) || gpu_growth != 0 {
         eprintln!("FAIL: live GPU objects or GPU memory grew");
         failed = true;
     }
