@@ -181,12 +181,11 @@ fn main() -> anyhow::Result<()> {
     let settled = &samples[1.min(samples.len() - 1)..];
     let (first, last) = (&settled[0], &settled[settled.len() - 1]);
     let rss_growth = last.rss_kib as i64 - first.rss_kib as i64;
-    let objects_growth =
-        (last.buffers - first.buffers, last.textures - first.textures, last.bind_groups - first.bind_groups);
-    let gpu_growth = last.gpu_memory - first.gpu_memory;
+    let objects_growth = (last.buffers - first.buffers, last.bind_groups - first.bind_groups);
+    let gpu_growth = (last.buffer_bytes - first.buffer_bytes) + (last.texture_bytes - first.texture_bytes);
     println!(
-        "growth after frame {}: rss {rss_growth} KiB, buffers {}, textures {}, bind groups {}, gpu bytes {gpu_growth}",
-        first.frame, objects_growth.0, objects_growth.1, objects_growth.2
+        "growth after frame {}: rss {rss_growth} KiB, buffers {}, bind groups {}, gpu bytes {gpu_growth}",
+        first.frame, objects_growth.0, objects_growth.1
     );
     let mut failed = false;
     if differing != 0 {
