@@ -25,7 +25,14 @@ use crepuscular::scene::Scene;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
+use crate::console::{shown, shown_path};
+use crate::output::OutputDir;
 use crate::render::{median_p95, parse_size};
+
+/// The names `bench` writes, and so removes at start as an earlier bench's.
+fn owns(name: &str) -> bool {
+    matches!(name, "bench.json" | "bench.md" | "bench.png" | "figure52.png" | PARTIAL)
+}
 
 /// Methods benchmarked when `--methods` is not given.
 pub const DEFAULT_METHODS: &str = "naive,hybrid,adaptive-thesis,adaptive-exact,adaptive-exact-inf";
@@ -84,8 +91,9 @@ pub struct BenchArgs {
     pub warmup: u32,
     /// The adaptive cells' fallback: predicted coverage above which they recompute everything,
     /// as in `render --fallback` (above 1 disables it, the measured-cost rule included).
-    /// Figure 5.2 always runs without it, as the thesis did.
-    #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE)]
+    /// Figure 5.2 always runs without it, as the thesis did. A fraction in [0, 2].
+    #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE,
+          value_parser = crate::render::parse_fallback, allow_negative_numbers = true)]
     pub fallback: f64,
     /// Precision of the exact mask in the adaptive-exact cells, as in `render --precision`.
     #[arg(long, value_enum, default_value = "auto")]
@@ -93,7 +101,8 @@ pub struct BenchArgs {
     /// Image size WIDTHxHEIGHT.
     #[arg(long, default_value = DEFAULT_SIZE)]
     pub size: String,
-    /// Output directory.
+    /// Output directory (locked while the bench runs; an earlier bench's outputs in it are
+    /// replaced).
     #[arg(long, default_value = "out/bench")]
     pub out: PathBuf,
     /// Also measure the thesis's Figure 5.2: frame rate against the reused frame number N in
@@ -280,7 +289,7 @@ fn render_reference(
     frames: u32,
     bar: &ProgressBar,
 ) -> anyhow::Result<Reference> {
-    bar.set_message(format!("{} / reference (full recompute) / scale {scale}", scene.name));
+    bar.set_message(format!("{} / reference (full recompute) / scale {scale}", shown(&scene.name)));
     let options = RenderOptions { scatter_scale: scale, reuse: Some(1), ..RenderOptions::new(size, Method::Adaptive) };
     let mut renderer = Renderer::new(ctx, scene, options)?;
     let mut scatter: Vec<Vec<[f32; 3]>> = Vec::with_capacity(frames as usize);
@@ -506,9 +515,9 @@ struct BenchJson<'a> {
 /// A progress line above the bar, or on stderr when the bar is hidden (not a terminal).
 fn say(bar: &ProgressBar, line: String) {
     if bar.is_hidden() {
-        eprintln!("{line}");
+        note!("{line}");
     } else {
-        bar.println(line);
+        bar.println(crate::console::escape_keeping_newlines(&line));
     }
 }
 
@@ -568,6 +577,10 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     }
 
     let ctx = GpuContext::new(ContextOptions::default())?;
+    Renderer::check_size(&ctx, size)?;
+    // Locked from here on; removed again (if created) when the bench fails before its first cell.
+    let mut out = OutputDir::open(&args.out, owns)?;
+    out.clean()?;
     // Progress: every frame rendered, warm-up and references included.
     let mut total: u64 = 0;
     let mut references_needed: Vec<(usize, u32)> = Vec::new();
@@ -586,7 +599,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     }
     total += references_needed.iter().map(|&(s, _)| frames_of(&scenes[s]) as u64).sum::<u64>();
 
-    eprintln!(
+    note!(
         "bench: {} scenes × {} methods × {} scales at {}x{}, {} warm-up frames, on {} ({})",
         matrix_scenes,
         methods.len(),
@@ -598,7 +611,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         ctx.adapter.backend
     );
     for n in &notes {
-        eprintln!("note: {n}");
+        note!("note: {n}");
     }
     let bar = ProgressBar::new(total);
     bar.set_style(
@@ -635,7 +648,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             }
         }
         let label = cell.spec.label();
-        bar.set_message(format!("{} / {} / scale {}", scene.name, label, cell.scale));
+        bar.set_message(format!("{} / {} / scale {}", shown(&scene.name), label, cell.scale));
         let t = Instant::now();
         let options = RenderOptions {
             scatter_scale: cell.scale,
@@ -668,8 +681,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         let partial = serde_json::json!({
             "adapter": &ctx.adapter, "size": size, "warmup": args.warmup, "complete": false, "results": &rows,
         });
-        std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-        write_atomic(&args.out.join(PARTIAL), serde_json::to_string_pretty(&partial)?.as_bytes())?;
+        write_atomic(&out.path().join(PARTIAL), serde_json::to_string_pretty(&partial)?.as_bytes())?;
+        out.keep();
     }
     if let Some(r) = reference.take() {
         if Some(&r.scene) == figure_scene.map(|i| &scenes[i].name) && r.scale == 1 {
@@ -691,7 +704,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         for &mask in &figure_masks {
             for &reuse in &figure_reuse {
                 let spec = MethodSpec { method: Method::Adaptive, mask: Some(mask), reuse };
-                bar.set_message(format!("figure 5.2: {} / {} / scale 1", scene.name, spec.label()));
+                bar.set_message(format!("figure 5.2: {} / {} / scale 1", shown(&scene.name), spec.label()));
                 let options = RenderOptions {
                     mask: mask_kind(mask).unwrap_or(MaskKind::Exact),
                     reuse,
@@ -730,19 +743,20 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let chart = bar_chart(&info, &rows);
     let fig_chart = args.figure52.then(|| figure52_chart(&info, &figure, hybrid_fps_dragon.map(|r| r.fps)));
 
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    write_atomic(&args.out.join("bench.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
-    write_atomic(&args.out.join("bench.md"), markdown.as_bytes())?;
-    write_png(&args.out.join("bench.png"), chart.w, chart.h, &chart.px)?;
+    let dir = out.path().to_path_buf();
+    write_atomic(&dir.join("bench.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    write_atomic(&dir.join("bench.md"), markdown.as_bytes())?;
+    write_png(&dir.join("bench.png"), chart.w, chart.h, &chart.px)?;
     if let Some(c) = fig_chart {
-        write_png(&args.out.join("figure52.png"), c.w, c.h, &c.px)?;
+        write_png(&dir.join("figure52.png"), c.w, c.h, &c.px)?;
     }
-    let _ = std::fs::remove_file(args.out.join(PARTIAL));
-    eprintln!(
+    out.keep();
+    let _ = std::fs::remove_file(dir.join(PARTIAL));
+    note!(
         "bench: {} cells in {:.1} s; wrote bench.json, bench.md, bench.png to {}",
         rows.len(),
         wall_s,
-        args.out.display()
+        shown_path(&dir)
     );
     Ok(())
 }

@@ -4,13 +4,23 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::Args;
 use crepuscular::image::write_atomic;
-use crepuscular::scene::builtin::resolve_scene;
 use crepuscular::scene::loaders::write_obj;
 use crepuscular::scene::{LightKind, Mesh, Phase};
 use serde_json::json;
+
+use crate::console::{shown, shown_path};
+use crate::output::Staging;
+
+/// The names `export` writes: `NN_object.obj` per object and `scene.json`.
+pub fn owns(name: &str) -> bool {
+    name == "scene.json"
+        || name
+            .strip_suffix(".obj")
+            .and_then(|s| s.split_once('_'))
+            .is_some_and(|(index, _)| index.len() >= 2 && index.bytes().all(|b| b.is_ascii_digit()))
+}
 
 #[derive(Args)]
 pub struct ExportArgs {
@@ -20,17 +30,20 @@ pub struct ExportArgs {
     /// Frame index whose object placements are exported.
     #[arg(long, default_value_t = 0)]
     pub frame: u32,
-    /// Output directory.
+    /// Output directory: new, empty, or an earlier export's (replaced as a whole once the new
+    /// export is complete).
     #[arg(long)]
     pub out: PathBuf,
 }
 
 pub fn run(args: ExportArgs) -> anyhow::Result<()> {
-    let scene = resolve_scene(&args.scene)?;
+    let scene = crate::scene_arg::resolve(&args.scene)?;
     if args.frame >= scene.timeline.frames {
         anyhow::bail!("--frame {} is past the scene's last frame {}", args.frame, scene.timeline.frames - 1);
     }
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    // Written into a fresh directory beside --out, renamed into place once complete.
+    let staging = Staging::new(&args.out, owns)?;
+    let dir = staging.path().to_path_buf();
     let mut objects = Vec::new();
     for (i, o) in scene.objects.iter().enumerate() {
         let m = scene.world_from_object(i, args.frame);
@@ -41,7 +54,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
         let file = format!("{:02}_{}.obj", i, o.name.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_"));
         let mut bytes = Vec::new();
         write_obj(&world, &mut bytes)?;
-        write_atomic(&args.out.join(&file), &bytes)?;
+        write_atomic(&dir.join(&file), &bytes)?;
         objects.push(json!({
             "name": o.name, "file": file, "albedo": o.albedo.to_array(),
             "casts_shadows": o.casts_shadows, "triangles": o.mesh.triangles.len(),
@@ -69,13 +82,14 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
         "medium": {"sigma_a": scene.medium.sigma_a.to_array(), "sigma_s": scene.medium.sigma_s.to_array(), "phase": phase},
         "objects": objects,
     });
-    write_atomic(&args.out.join("scene.json"), serde_json::to_string_pretty(&doc)?.as_bytes())?;
-    eprintln!(
+    write_atomic(&dir.join("scene.json"), serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    staging.commit()?;
+    note!(
         "exported {} objects of {} frame {} to {}",
         scene.objects.len(),
-        scene.name,
+        shown(&scene.name),
         args.frame,
-        args.out.display()
+        shown_path(&args.out)
     );
     Ok(())
 }

@@ -1,9 +1,13 @@
 //! `crepuscular`: headless renderer of volumetric shadows. Parses the command line and hands
 //! over to one module per subcommand.
 
+#[macro_use]
+mod console;
 mod bench;
 mod export;
+mod output;
 mod render;
+mod scene_arg;
 mod scenes;
 
 use clap::{Parser, Subcommand};
@@ -37,7 +41,11 @@ fn main() {
         Command::Export(args) => export::run(args),
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        // The reader of stdout stopped reading (`crepuscular scenes | head -1`): not a failure.
+        if e.downcast_ref::<console::ReaderGone>().is_some() {
+            std::process::exit(0);
+        }
+        note!("error: {}", console::error_message(&e));
         std::process::exit(1);
     }
 }

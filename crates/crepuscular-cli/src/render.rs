@@ -4,6 +4,7 @@
 //! previous frame).
 
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
@@ -12,9 +13,12 @@ use crepuscular::gpu::GpuContext;
 use crepuscular::image::{write_atomic, write_pfm, write_png};
 use crepuscular::passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer};
-use crepuscular::scene::builtin::{resolve_scene, DEFAULT_SCENE};
+use crepuscular::scene::builtin::DEFAULT_SCENE;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
+
+use crate::console::{shown, shown_path};
+use crate::output::{numbered, OutputDir};
 
 /// Default image size: keeps the default run (dragon, all frames) under a minute on lavapipe
 /// with two cores.
@@ -91,7 +95,7 @@ pub struct RenderArgs {
     /// Image size WIDTHxHEIGHT (default 480x270; the scene's own size with --size scene).
     #[arg(long)]
     pub size: Option<String>,
-    /// Output directory (default ./out/<scene name>).
+    /// Output directory (default ./out/<scene name>, the name made safe as a directory name).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Scattering resolution divisor (1, 2 or 4), with depth-aware upsampling.
@@ -108,7 +112,9 @@ pub struct RenderArgs {
     pub masked_pass: MaskedPassArg,
     /// Coverage above which the adaptive method recomputes everything instead (judged on the
     /// last masked frame; above 1 disables the fallback, the measured-cost rule included).
-    #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE)]
+    /// A fraction in [0, 2].
+    #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE,
+          value_parser = parse_fallback, allow_negative_numbers = true)]
     pub fallback: f64,
     /// Precision of the exact mask: each reuses bit-exactly, a tighter one recomputes fewer
     /// pixels but costs more to test.
@@ -144,8 +150,27 @@ struct FrameStats {
     max_abs_diff: Option<f64>,
 }
 
+/// The parts of `stats.json` that do not depend on the frames.
+struct Head<'a> {
+    scene: &'a str,
+    method: Method,
+    mask: MaskKind,
+    reuse: Option<u32>,
+    scatter_scale: u32,
+    size: [u32; 2],
+    adapter: &'a crepuscular::gpu::AdapterSummary,
+    triangles: usize,
+    start: u32,
+    frames_requested: u32,
+}
+
 #[derive(Serialize)]
 struct Stats<'a> {
+    /// `false` until every requested frame is written (an interrupted or failed run).
+    complete: bool,
+    /// Why a failed run stopped.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    error: Option<&'a str>,
     scene: &'a str,
     method: &'a str,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -156,10 +181,14 @@ struct Stats<'a> {
     size: [u32; 2],
     adapter: &'a crepuscular::gpu::AdapterSummary,
     triangles: usize,
+    /// First frame index and frames asked for (`frames` holds those written so far).
+    start: u32,
+    frames_requested: u32,
     frame_ms_median: f64,
     frame_ms_p95: f64,
-    coverage_mean: f64,
-    tile_coverage_mean: f64,
+    /// `null` while no frame is written.
+    coverage_mean: Option<f64>,
+    tile_coverage_mean: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     differing_pixels_max: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -167,7 +196,93 @@ struct Stats<'a> {
     /// Median GPU time per pass over the frames (ms).
     passes_ms: serde_json::Map<String, serde_json::Value>,
     true_change_mean: Option<f64>,
-    frames: Vec<FrameStats>,
+    frames: &'a [FrameStats],
+}
+
+fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let (n, sum) = values.fold((0usize, 0.0), |(n, sum), v| (n + 1, sum + v));
+    (n > 0).then(|| sum / n as f64)
+}
+
+/// `stats.json` for the frames written so far.
+fn stats_json(
+    head: &Head<'_>,
+    stats: &[FrameStats],
+    complete: bool,
+    error: Option<&str>,
+) -> serde_json::Result<String> {
+    let times: Vec<f64> = stats.iter().map(|f| f.frame_ms).collect();
+    let (frame_ms_median, frame_ms_p95) = median_p95(&times);
+    let mut passes_ms = serde_json::Map::new();
+    // Median over the frames that ran the pass (a reused frame runs the mask, a full one not).
+    let names: std::collections::BTreeSet<&String> = stats.iter().flat_map(|f| f.passes_ms.keys()).collect();
+    for name in names {
+        let v: Vec<f64> = stats.iter().filter_map(|f| f.passes_ms.get(name).and_then(|x| x.as_f64())).collect();
+        passes_ms.insert(name.clone(), serde_json::json!(median_p95(&v).0));
+    }
+    let adaptive = head.method == Method::Adaptive;
+    let summary = Stats {
+        complete,
+        error,
+        scene: head.scene,
+        method: head.method.name(),
+        mask: adaptive.then_some(head.mask.name()),
+        reuse: adaptive.then(|| head.reuse.map(|n| n.to_string()).unwrap_or_else(|| "inf".into())),
+        coverage_mean: mean(stats.iter().map(|f| f.coverage)),
+        tile_coverage_mean: mean(stats.iter().map(|f| f.tile_coverage)),
+        differing_pixels_max: stats.iter().filter_map(|f| f.differing_pixels).max(),
+        max_abs_diff: stats.iter().filter_map(|f| f.max_abs_diff).reduce(f64::max),
+        scatter_scale: head.scatter_scale,
+        size: head.size,
+        adapter: head.adapter,
+        triangles: head.triangles,
+        start: head.start,
+        frames_requested: head.frames_requested,
+        frame_ms_median,
+        frame_ms_p95,
+        passes_ms,
+        true_change_mean: mean(stats.iter().filter_map(|f| f.true_change)),
+        frames: stats,
+    };
+    serde_json::to_string_pretty(&summary)
+}
+
+/// How often an unfinished run rewrites `stats.json` with the frames so far.
+const STATS_EVERY: Duration = Duration::from_secs(2);
+
+/// The names `render` writes, and so removes at start as an earlier run's.
+pub fn owns(name: &str) -> bool {
+    name == "stats.json"
+        || numbered(name, "frame_", &[".png", ".pfm"])
+        || numbered(name, "lsctr_", &[".pfm"])
+        || numbered(name, "mask_", &[".png"])
+}
+
+/// The frame indices `start..start + frames`; a last index past `u32::MAX` is an error.
+/// (Frames past the scene's timeline are rendered: frame k is at time k / fps.)
+pub fn frame_range(start: u32, frames: u32) -> anyhow::Result<std::ops::RangeInclusive<u32>> {
+    if frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    match start.checked_add(frames - 1) {
+        Some(last) => Ok(start..=last),
+        None => bail!(
+            "--start {start} --frames {frames}: the last frame index would be {}, past the largest frame index {}",
+            start as u64 + frames as u64 - 1,
+            u32::MAX
+        ),
+    }
+}
+
+/// `--fallback`: a coverage fraction in [0, 2] (above 1 turns the fallback off; anything
+/// larger is most likely a percentage typed by mistake).
+pub fn parse_fallback(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.0..=2.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "must be a coverage fraction in [0, 2] (0.85 means 85 %; above 1 turns the fallback off), got `{s}`"
+        )),
+    }
 }
 
 /// `--reuse`: a frame count, or `None` for `inf`.
@@ -223,7 +338,7 @@ pub fn median_p95(values: &[f64]) -> (f64, f64) {
 
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let scene_name = args.scene.clone().unwrap_or_else(|| DEFAULT_SCENE.to_string());
-    let scene = resolve_scene(&scene_name)?;
+    let scene = crate::scene_arg::resolve(&scene_name)?;
     let size = match args.size.as_deref() {
         None => DEFAULT_SIZE,
         Some("scene") => scene.camera.size,
@@ -233,6 +348,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     if frames == 0 {
         bail!("--frames must be at least 1 (the scene has {} frames; --start {})", scene.timeline.frames, args.start);
     }
+    let indices = frame_range(args.start, frames)?;
     let method = match args.method {
         MethodArg::Naive => Method::Naive,
         MethodArg::Hybrid => Method::Hybrid,
@@ -243,6 +359,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         MaskArg::Thesis => MaskKind::Thesis,
     };
     let ctx = GpuContext::new(ContextOptions::default())?;
+    Renderer::check_size(&ctx, size)?;
     let scatter_scale = if args.scatter_scale == 0 { 1 } else { args.scatter_scale };
     let reuse = args.reuse.0;
     let masked_pass = match args.masked_pass {
@@ -259,6 +376,10 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         precision: args.precision.precision(),
         masked_pass,
     };
+    let out_path =
+        args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(crate::scene_arg::dir_name(&scene.name)));
+    // Locked from here on; removed again (if created) when the run fails before its first frame.
+    let mut out = OutputDir::open(&out_path, owns)?;
     let mut renderer = Renderer::new(&ctx, &scene, options)?;
     // The reference of --check: the same method and path with every tile recomputed every frame.
     let mut reference = if args.check {
@@ -267,12 +388,26 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    out.clean()?;
+    let dir = out.path().to_path_buf();
+    let head = Head {
+        scene: &scene.name,
+        method,
+        mask,
+        reuse,
+        scatter_scale,
+        size,
+        adapter: &ctx.adapter,
+        triangles: scene.triangle_count(),
+        start: args.start,
+        frames_requested: frames,
+    };
+    let stats_path = dir.join("stats.json");
+    write_atomic(&stats_path, stats_json(&head, &[], false, None)?.as_bytes())?;
 
-    eprintln!(
+    note!(
         "rendering {} ({} triangles) {}x{}, {} frames, method {} on {} ({})",
-        scene.name,
+        shown(&scene.name),
         scene.triangle_count(),
         size[0],
         size[1],
@@ -286,9 +421,11 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} frames  {elapsed_precise} (eta {eta})  {msg}")
             .expect("static progress template"),
     );
-    let mut stats = Vec::with_capacity(frames as usize);
+    // Grows with the frames written (never sized from --frames).
+    let mut stats: Vec<FrameStats> = Vec::new();
     let mut previous: Option<Vec<[f32; 3]>> = None;
-    for index in args.start..args.start + frames {
+    let mut written_at = Instant::now();
+    let mut frame = |index: u32, stats: &mut Vec<FrameStats>| -> anyhow::Result<()> {
         let timing = renderer.render(&ctx, &scene, index)?;
         let lsctr = renderer.read_lsctr(&ctx)?;
         let mut differing_pixels = None;
@@ -315,14 +452,14 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             changed as f64 / full_lsctr.len() as f64
         });
         let ldr = renderer.read_ldr(&ctx)?;
-        write_png(&out.join(format!("frame_{index:04}.png")), size[0], size[1], &ldr)?;
+        write_png(&dir.join(format!("frame_{index:04}.png")), size[0], size[1], &ldr)?;
         if method == Method::Adaptive && (args.check || args.overlay) {
             let overlay = mask_overlay(&ldr, size, scatter_scale, &timing.tiles, timing.full);
-            write_png(&out.join(format!("mask_{index:04}.png")), size[0], size[1], &overlay)?;
+            write_png(&dir.join(format!("mask_{index:04}.png")), size[0], size[1], &overlay)?;
         }
         if args.hdr {
-            write_pfm(&out.join(format!("frame_{index:04}.pfm")), size[0], size[1], &renderer.read_radiance(&ctx)?)?;
-            write_pfm(&out.join(format!("lsctr_{index:04}.pfm")), size[0], size[1], &lsctr)?;
+            write_pfm(&dir.join(format!("frame_{index:04}.pfm")), size[0], size[1], &renderer.read_radiance(&ctx)?)?;
+            write_pfm(&dir.join(format!("lsctr_{index:04}.pfm")), size[0], size[1], &lsctr)?;
         }
         previous = Some(full_lsctr);
         bar.set_message(format!("{:.1} ms/frame", timing.frame_ms));
@@ -340,53 +477,46 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             differing_pixels,
             max_abs_diff,
         });
+        Ok(())
+    };
+    for index in indices {
+        if let Err(e) = frame(index, &mut stats) {
+            bar.abandon();
+            if !stats.is_empty() {
+                // The frames written stay, described as an incomplete run that failed.
+                let message = crate::console::error_message(&e);
+                let _ = write_atomic(&stats_path, stats_json(&head, &stats, false, Some(&message))?.as_bytes());
+            }
+            return Err(e);
+        }
+        out.keep();
+        if written_at.elapsed() >= STATS_EVERY {
+            write_atomic(&stats_path, stats_json(&head, &stats, false, None)?.as_bytes())?;
+            written_at = Instant::now();
+        }
     }
     bar.finish();
-    let times: Vec<f64> = stats.iter().map(|f| f.frame_ms).collect();
-    let (frame_ms_median, frame_ms_p95) = median_p95(&times);
-    let mut passes_ms = serde_json::Map::new();
-    // Median over the frames that ran the pass (a reused frame runs the mask, a full one not).
-    let names: std::collections::BTreeSet<&String> = stats.iter().flat_map(|f| f.passes_ms.keys()).collect();
-    for name in names {
-        let v: Vec<f64> = stats.iter().filter_map(|f| f.passes_ms.get(name).and_then(|x| x.as_f64())).collect();
-        passes_ms.insert(name.clone(), serde_json::json!(median_p95(&v).0));
-    }
-    let changes: Vec<f64> = stats.iter().filter_map(|f| f.true_change).collect();
-    let true_change_mean = (!changes.is_empty()).then(|| changes.iter().sum::<f64>() / changes.len() as f64);
-    let coverage_mean = stats.iter().map(|f| f.coverage).sum::<f64>() / stats.len() as f64;
-    let tile_coverage_mean = stats.iter().map(|f| f.tile_coverage).sum::<f64>() / stats.len() as f64;
-    let differing_pixels_max = stats.iter().filter_map(|f| f.differing_pixels).max();
-    let max_abs_diff_all = stats.iter().filter_map(|f| f.max_abs_diff).reduce(f64::max);
+    write_atomic(&stats_path, stats_json(&head, &stats, true, None)?.as_bytes())?;
+    let (frame_ms_median, _) = median_p95(&stats.iter().map(|f| f.frame_ms).collect::<Vec<_>>());
     let adaptive = method == Method::Adaptive;
-    let summary = Stats {
-        scene: &scene.name,
-        method: method.name(),
-        mask: adaptive.then_some(mask.name()),
-        reuse: adaptive.then(|| reuse.map(|n| n.to_string()).unwrap_or_else(|| "inf".into())),
-        coverage_mean,
-        tile_coverage_mean,
-        differing_pixels_max,
-        max_abs_diff: max_abs_diff_all,
-        scatter_scale,
-        size,
-        adapter: &ctx.adapter,
-        triangles: scene.triangle_count(),
-        frame_ms_median,
-        frame_ms_p95,
-        passes_ms,
-        true_change_mean,
-        frames: stats,
-    };
-    let json = serde_json::to_string_pretty(&summary)?;
-    write_atomic(&out.join("stats.json"), json.as_bytes())?;
-    eprintln!(
+    note!(
         "wrote {} frames to {} (median {:.1} ms/frame{}{}{})",
-        frames,
-        out.display(),
+        stats.len(),
+        shown_path(&dir),
         frame_ms_median,
-        true_change_mean.map(|c| format!(", mean true change {:.1} %", c * 100.0)).unwrap_or_default(),
-        if adaptive { format!(", mean coverage {:.1} %", coverage_mean * 100.0) } else { String::new() },
-        differing_pixels_max.map(|d| format!(", differing pixels (max over frames) {d}")).unwrap_or_default()
+        mean(stats.iter().filter_map(|f| f.true_change))
+            .map(|c| format!(", mean true change {:.1} %", c * 100.0))
+            .unwrap_or_default(),
+        match mean(stats.iter().map(|f| f.coverage)) {
+            Some(c) if adaptive => format!(", mean coverage {:.1} %", c * 100.0),
+            _ => String::new(),
+        },
+        stats
+            .iter()
+            .filter_map(|f| f.differing_pixels)
+            .max()
+            .map(|d| format!(", differing pixels (max over frames) {d}"))
+            .unwrap_or_default()
     );
     Ok(())
 }

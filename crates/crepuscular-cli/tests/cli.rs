@@ -2,16 +2,9 @@
 //! and errors that name the problem and write nothing.
 
 use std::path::Path;
-use std::process::Command;
 
-fn crepuscular() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_crepuscular"))
-}
-
-fn run(cmd: &mut Command) -> (bool, String) {
-    let out = cmd.output().expect("running crepuscular");
-    (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
-}
+mod common;
+use common::{crepuscular, run};
 
 #[test]
 fn render_writes_frames_and_stats_with_stable_keys() {

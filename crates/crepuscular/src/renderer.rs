@@ -323,6 +323,48 @@ impl Renderer {
         })
     }
 
+    /// Checks that a `size` image fits `ctx`'s device, before anything is created: each side
+    /// within `max_texture_dimension_2d`, and the largest target (RGBA32F) with its read-back
+    /// buffer (rows padded to 256 bytes) within `max_buffer_size`. Past those, creating the
+    /// targets or mapping the read-back fails later with a less telling GPU error.
+    pub fn check_size(ctx: &GpuContext, size: [u32; 2]) -> Result<()> {
+        let limits = ctx.device.limits();
+        let [w, h] = size;
+        let too_big = |why: String| {
+            Err(crate::Error::Device(format!(
+                "a {w}x{h} image is too big for this adapter ({}): {why}",
+                ctx.adapter.name
+            )))
+        };
+        let max_side = limits.max_texture_dimension_2d;
+        if w.max(h) > max_side {
+            return too_big(format!("a texture side may be at most {max_side} pixels (max_texture_dimension_2d)"));
+        }
+        let bytes = |[w, h]: [u32; 2]| {
+            (w as u64 * 16).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT as u64)
+                * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT as u64
+                * h as u64
+        };
+        if bytes(size) > limits.max_buffer_size {
+            // The largest square that fits, for the message.
+            let (mut lo, mut hi) = (0u32, max_side);
+            while lo < hi {
+                let mid = lo + (hi - lo).div_ceil(2);
+                if bytes([mid, mid]) <= limits.max_buffer_size {
+                    lo = mid
+                } else {
+                    hi = mid - 1
+                }
+            }
+            return too_big(format!(
+                "reading back one RGBA32F target takes {} bytes, over max_buffer_size {} (the largest square image is {lo}x{lo})",
+                bytes(size),
+                limits.max_buffer_size
+            ));
+        }
+        Ok(())
+    }
+
     /// Image size.
     pub fn size(&self) -> [u32; 2] {
         self.options.size
