@@ -2,20 +2,27 @@
 //!
 //! Every field is documented in README.md ("Scene format"). Unknown fields are errors (a typo
 //! must not be silently ignored), every number must be finite, and impossible values (negative
-//! σ, a cone wider than a shadow map can hold, zero scale) are rejected with the field's path.
-//! Mesh paths are relative to the scene file.
+//! σ, a cone wider than a shadow map can hold, zero scale) are rejected. Numbers whose magnitude
+//! `f32` rendering cannot represent are rejected too, against the bounds documented in
+//! [`super`] ("Representable ranges"). Every error names the file, the line, the field's path
+//! (and the object's name), the value and what is accepted. Mesh paths are relative to the
+//! scene file.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use serde::Deserialize;
+use toml::de::{DeTable, DeValue};
+use toml::Spanned;
 
 use super::motion::Keyframe;
-use super::shapes::Shape;
+use super::shapes::{Shape, MAX_COUNT};
 use super::{
     Camera, Light, LightKind, Medium, Mesh, Motion, Object, Phase, RenderSettings, Scene, Timeline, Transform,
+    MAX_ANGLE_DEG, MAX_COORDINATE, MAX_DEG_PER_S, MAX_EXPOSURE, MAX_FPS, MAX_FRAMES, MAX_INTENSITY, MAX_SCALE,
+    MAX_SIGMA, MAX_SPEED, MAX_TIME_S, MIN_EXPOSURE, MIN_FPS, MIN_SCALE,
 };
 use crate::error::{Error, Result};
 
@@ -124,7 +131,8 @@ impl Default for RenderFile {
 #[serde(deny_unknown_fields)]
 struct ObjectFile {
     name: String,
-    mesh: MeshFile,
+    /// A path string or a builtin table; converted by hand for precise messages.
+    mesh: toml::Value,
     #[serde(default = "default_albedo")]
     albedo: [f32; 3],
     #[serde(default)]
@@ -140,42 +148,13 @@ fn default_true() -> bool {
     true
 }
 
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum MeshFile {
-    Path(String),
-    Builtin(BuiltinFile),
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct BuiltinFile {
-    builtin: String,
-    size: Option<toml::Value>,
-    radius: Option<f32>,
-    segments: Option<u32>,
-    rings: Option<u32>,
-    sides: Option<u32>,
-    major_radius: Option<f32>,
-    minor_radius: Option<f32>,
-    tube_radius: Option<f32>,
-    p: Option<u32>,
-    q: Option<u32>,
-}
-
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct TransformFile {
     translate: Option<[f32; 3]>,
     rotate_deg: Option<[f32; 3]>,
-    scale: Option<ScaleFile>,
-}
-
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum ScaleFile {
-    Uniform(f32),
-    PerAxis([f32; 3]),
+    /// A number or an array of 3 numbers; converted by hand for precise messages.
+    scale: Option<toml::Value>,
 }
 
 #[derive(Deserialize)]
@@ -196,14 +175,193 @@ struct KeyframeFile {
     rotate_deg: [f32; 3],
 }
 
-/// Validation context: the file, for error messages.
-struct Check<'a> {
-    path: &'a Path,
+/// Why each bound exists, in the messages (the constants' docs say more).
+const WHY_COORDINATE: &str = "scene::MAX_COORDINATE: f32 resolves about 0.1 m there";
+const WHY_SIGMA: &str = "scene::MAX_SIGMA: a mean free path of 0.1 mm; more overflows σt·distance in f32";
+const WHY_INTENSITY: &str = "scene::MAX_INTENSITY: more overflows σs·I0 in f32";
+const WHY_FPS: &str = "scene::MIN_FPS..MAX_FPS: frame times k / fps must stay representable";
+const WHY_TIME: &str = "scene::MAX_TIME_S: no timeline is longer";
+const WHY_SPEED: &str = "scene::MAX_SPEED";
+const WHY_DEG_PER_S: &str = "scene::MAX_DEG_PER_S: one turn per frame at the highest frame rate";
+const WHY_ANGLE: &str = "scene::MAX_ANGLE_DEG: f32 resolves 0.06° there";
+const WHY_SCALE: &str = "scene::MIN_SCALE..MAX_SCALE";
+const WHY_EXPOSURE: &str = "scene::MIN_EXPOSURE..MAX_EXPOSURE: about ±20 stops";
+const WHY_SIZE: &str = "object-space size, scene::MAX_COORDINATE";
+
+/// A number for a message: plain for ordinary magnitudes, scientific for extreme ones (`1e30`
+/// rather than thirty-one digits).
+fn num(v: f32) -> String {
+    num64(v as f64)
+}
+fn num64(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-2..1e4).contains(&a) {
+        // Shortest round-trip digits of the f32, so `1e-3` and `3e38` read as written.
+        format!("{:e}", v as f32)
+    } else {
+        format!("{}", v as f32)
+    }
 }
 
-impl Check<'_> {
+/// What a TOML value is, for "got …" in messages.
+fn describe(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => format!("a string ({s:?})"),
+        toml::Value::Integer(i) => format!("an integer ({i})"),
+        toml::Value::Float(x) => format!("a float ({x})"),
+        toml::Value::Boolean(b) => format!("a boolean ({b})"),
+        toml::Value::Datetime(d) => format!("a date-time ({d})"),
+        toml::Value::Array(a) => format!("an array of {} elements", a.len()),
+        toml::Value::Table(_) => "a table".to_string(),
+    }
+}
+
+/// A TOML number (integer or float) as `f32`.
+fn number(v: &toml::Value) -> Option<f32> {
+    match v {
+        toml::Value::Float(x) => Some(*x as f32),
+        toml::Value::Integer(i) => Some(*i as f32),
+        _ => None,
+    }
+}
+
+/// One step of a field path such as `object[2].transform.scale[1]`.
+enum Seg<'s> {
+    Key(&'s str),
+    Index(usize),
+}
+
+fn segments(field: &str) -> Vec<Seg<'_>> {
+    let mut out = Vec::new();
+    for part in field.split('.') {
+        let (key, mut rest) = part.split_at(part.find('[').unwrap_or(part.len()));
+        if !key.is_empty() {
+            out.push(Seg::Key(key));
+        }
+        while let Some((n, tail)) = rest.strip_prefix('[').and_then(|r| r.split_once(']')) {
+            match n.parse() {
+                Ok(n) => out.push(Seg::Index(n)),
+                Err(_) => break,
+            }
+            rest = tail;
+        }
+    }
+    out
+}
+
+/// Validation context: the file and its text parsed with spans, so that every error, including
+/// those found after deserialisation, gives the line of the field at fault.
+struct Check<'a> {
+    path: &'a Path,
+    text: &'a str,
+    /// The document as a spanned tree; `None` only if it does not parse (then serde's error,
+    /// which has its own span, is reported first).
+    tree: Option<Spanned<DeValue<'a>>>,
+}
+
+impl<'a> Check<'a> {
+    fn new(path: &'a Path, text: &'a str) -> Self {
+        let tree = DeTable::parse(text).ok().map(|t| {
+            let span = t.span();
+            Spanned::new(span, DeValue::Table(t.into_inner()))
+        });
+        Check { path, text, tree }
+    }
+
+    /// 1-based line of byte `offset`.
+    fn line(&self, offset: usize) -> usize {
+        self.text.as_bytes()[..offset.min(self.text.len())].iter().filter(|&&b| b == b'\n').count() + 1
+    }
+
+    /// The spanned node of `field`, or of its deepest ancestor present in the file (a missing
+    /// field is reported at its table).
+    fn node(&self, field: &str) -> Option<&Spanned<DeValue<'a>>> {
+        let mut node = self.tree.as_ref()?;
+        for seg in segments(field) {
+            let next = match seg {
+                Seg::Key(k) => node.get_ref().get(k),
+                Seg::Index(i) => node.get_ref().get(i),
+            };
+            match next {
+                Some(n) => node = n,
+                None => break,
+            }
+        }
+        Some(node)
+    }
+
+    /// The name of the object a field path `object[i]…` belongs to.
+    fn object_name(&self, field: &str) -> Option<&str> {
+        let segs = segments(field);
+        let (Some(Seg::Key("object")), Some(Seg::Index(i))) = (segs.first(), segs.get(1)) else { return None };
+        self.tree.as_ref()?.get_ref().get("object")?.get_ref().get(*i)?.get_ref().get("name")?.get_ref().as_str()
+    }
+
+    /// `line N, field `path`` (with the object's name for object fields).
+    fn location(&self, field: &str, offset: Option<usize>) -> String {
+        let mut l = String::new();
+        if let Some(o) = offset.or_else(|| self.node(field).map(|n| n.span().start)) {
+            l = format!("line {}, ", self.line(o));
+        }
+        l += &format!("field `{field}`");
+        if let Some(name) = self.object_name(field) {
+            l += &format!(" of object \"{name}\"");
+        }
+        l
+    }
+
+    /// The path of the deepest key or value whose span holds byte `offset`.
+    fn path_at(&self, offset: usize) -> Option<String> {
+        fn walk(v: &DeValue, offset: usize, path: &mut String, best: &mut Option<String>) {
+            let mut visit = |path: &mut String, key_span: Option<std::ops::Range<usize>>, x: &Spanned<DeValue>| {
+                if key_span.is_some_and(|s| s.contains(&offset)) || x.span().contains(&offset) {
+                    *best = Some(path.clone());
+                }
+                walk(x.get_ref(), offset, path, best);
+            };
+            match v {
+                DeValue::Table(t) => {
+                    for (k, x) in t.iter() {
+                        let len = path.len();
+                        if !path.is_empty() {
+                            path.push('.');
+                        }
+                        path.push_str(k.get_ref());
+                        visit(path, Some(k.span()), x);
+                        path.truncate(len);
+                    }
+                }
+                DeValue::Array(a) => {
+                    for (i, x) in a.iter().enumerate() {
+                        let len = path.len();
+                        path.push_str(&format!("[{i}]"));
+                        visit(path, None, x);
+                        path.truncate(len);
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut best = None;
+        walk(self.tree.as_ref()?.get_ref(), offset, &mut String::new(), &mut best);
+        best
+    }
+
+    /// A deserialisation error from `toml`, with its line and, where the document parses, the
+    /// field it is about.
+    fn toml_error(&self, e: &toml::de::Error) -> Error {
+        let location = e.span().map(|s| {
+            let at = s.start.min(self.text.len());
+            match self.path_at(at) {
+                Some(field) => self.location(&field, Some(at)),
+                None => format!("line {}", self.line(at)),
+            }
+        });
+        Error::input(self.path, location, e.message().to_string())
+    }
+
     fn fail<T>(&self, field: &str, message: impl Into<String>) -> Result<T> {
-        Err(Error::input(self.path, Some(format!("field `{field}`")), message))
+        Err(Error::input(self.path, Some(self.location(field, None)), message))
     }
     fn finite(&self, field: &str, v: f32) -> Result<f32> {
         if v.is_finite() {
@@ -212,20 +370,34 @@ impl Check<'_> {
             self.fail(field, format!("must be a finite number, got {v}"))
         }
     }
-    fn vec3(&self, field: &str, v: [f32; 3]) -> Result<Vec3> {
+    /// `v` in `[lo, hi]`; `unit` (with a leading space) and `why` are for the message.
+    fn range(&self, field: &str, v: f32, lo: f32, hi: f32, unit: &str, why: &str) -> Result<f32> {
+        if self.finite(field, v)? >= lo && v <= hi {
+            Ok(v)
+        } else {
+            self.fail(field, format!("must be in [{}, {}]{unit} ({why}), got {}", num(lo), num(hi), num(v)))
+        }
+    }
+    /// `v` in `(lo, hi]`.
+    fn range_above(&self, field: &str, v: f32, lo: f32, hi: f32, unit: &str, why: &str) -> Result<f32> {
+        if self.finite(field, v)? > lo && v <= hi {
+            Ok(v)
+        } else {
+            self.fail(field, format!("must be in ({}, {}]{unit} ({why}), got {}", num(lo), num(hi), num(v)))
+        }
+    }
+    fn range3(&self, field: &str, v: [f32; 3], lo: f32, hi: f32, unit: &str, why: &str) -> Result<Vec3> {
         for (i, c) in v.iter().enumerate() {
-            self.finite(&format!("{field}[{i}]"), *c)?;
+            self.range(&format!("{field}[{i}]"), *c, lo, hi, unit, why)?;
         }
         Ok(Vec3::from(v))
     }
-    fn non_negative3(&self, field: &str, v: [f32; 3]) -> Result<Vec3> {
-        let v = self.vec3(field, v)?;
-        for i in 0..3 {
-            if v[i] < 0.0 {
-                return self.fail(&format!("{field}[{i}]"), format!("must be ≥ 0, got {}", v[i]));
-            }
-        }
-        Ok(v)
+    /// A world-space point: every coordinate within ±[`MAX_COORDINATE`].
+    fn point(&self, field: &str, v: [f32; 3]) -> Result<Vec3> {
+        self.range3(field, v, -MAX_COORDINATE, MAX_COORDINATE, " m", WHY_COORDINATE)
+    }
+    fn angles(&self, field: &str, v: [f32; 3]) -> Result<Vec3> {
+        self.range3(field, v, -MAX_ANGLE_DEG, MAX_ANGLE_DEG, "°", WHY_ANGLE)
     }
     fn positive(&self, field: &str, v: f32) -> Result<f32> {
         if self.finite(field, v)? > 0.0 {
@@ -241,37 +413,56 @@ impl Check<'_> {
             self.fail(field, format!("must be in {lo}..={hi}, got {v}"))
         }
     }
+    /// A direction, normalised. Any finite non-zero vector will do: it is divided by its largest
+    /// component first, so `[1e30, 0, 0]` does not overflow the length.
     fn axis(&self, field: &str, v: [f32; 3]) -> Result<Vec3> {
-        let a = self.vec3(field, v)?;
-        if a.length() < 1e-6 {
-            return self.fail(field, "must be a non-zero vector");
+        for (i, c) in v.iter().enumerate() {
+            self.finite(&format!("{field}[{i}]"), *c)?;
         }
-        Ok(a.normalize())
+        let a = Vec3::from(v);
+        let m = a.abs().max_element();
+        if m < 1e-6 {
+            return self.fail(field, format!("must be a non-zero vector (some |component| ≥ 1e-6), got {a}"));
+        }
+        Ok((a / m).normalize())
     }
+}
+
+/// Decodes a scene file's bytes; an invalid UTF-8 sequence is reported by line and byte.
+fn decode_utf8<'b>(path: &Path, bytes: &'b [u8]) -> Result<&'b str> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        let at = e.valid_up_to();
+        let before = &bytes[..at];
+        let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+        let column = at - before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1) + 1;
+        let len = e.error_len().unwrap_or(bytes.len() - at);
+        let seq: Vec<String> = bytes[at..at + len].iter().map(|b| format!("0x{b:02X}")).collect();
+        Error::input(
+            path,
+            Some(format!("line {line}, byte {column}")),
+            format!(
+                "not valid UTF-8: invalid byte sequence {} at byte offset {at} of the file (scene files are UTF-8 text)",
+                seq.join(" ")
+            ),
+        )
+    })
 }
 
 /// Reads, validates and loads a scene file and its meshes.
 pub fn load_scene(path: &Path) -> Result<Scene> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| Error::input(path, None, format!("cannot read scene file: {e}")))?;
-    parse_scene(&text, path)
+    let bytes = std::fs::read(path).map_err(|e| Error::input(path, None, format!("cannot read scene file: {e}")))?;
+    parse_scene(decode_utf8(path, &bytes)?, path)
 }
 
 /// Parses scene TOML `text`; `path` names the file in errors and anchors relative mesh paths.
 pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
-    let file: SceneFile = toml::from_str(text).map_err(|e| {
-        let location = e.span().map(|s| {
-            let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
-            format!("line {line}")
-        });
-        Error::input(path, location, e.message().to_string())
-    })?;
-    let c = Check { path };
+    let c = Check::new(path, text);
+    let file: SceneFile = toml::from_str(text).map_err(|e| c.toml_error(&e))?;
     let base = path.parent().unwrap_or(Path::new("."));
 
     let camera = Camera {
-        position: c.vec3("camera.position", file.camera.position)?,
-        target: c.vec3("camera.target", file.camera.target)?,
+        position: c.point("camera.position", file.camera.position)?,
+        target: c.point("camera.target", file.camera.target)?,
         fov_y_deg: c.finite("camera.fov_y_deg", file.camera.fov_y_deg)?,
         size: file.camera.size,
     };
@@ -288,7 +479,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         return c.fail("camera.target", "the view direction must not be vertical (+Y is up)");
     }
 
-    let position = c.vec3("light.position", file.light.position)?;
+    let position = c.point("light.position", file.light.position)?;
     let kind = match file.light.kind.as_str() {
         "point" => {
             if file.light.target.is_some() || file.light.cutoff_deg.is_some() {
@@ -302,7 +493,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
             let Some(cutoff) = file.light.cutoff_deg else {
                 return c.fail("light.cutoff_deg", "a spot light needs a cone half-angle");
             };
-            let target = c.vec3("light.target", target)?;
+            let target = c.point("light.target", target)?;
             let cutoff = c.finite("light.cutoff_deg", cutoff)?;
             if !(1.0..=80.0).contains(&cutoff) {
                 return c.fail(
@@ -320,7 +511,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
     let light = Light {
         kind,
         position,
-        intensity: c.non_negative3("light.intensity", file.light.intensity)?,
+        intensity: c.range3("light.intensity", file.light.intensity, 0.0, MAX_INTENSITY, " W/sr", WHY_INTENSITY)?,
         shadow_map_size: c.range_u32("light.shadow_map_size", file.light.shadow_map_size, 16, 8192)?,
     };
 
@@ -335,20 +526,23 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         }
     };
     let medium = Medium {
-        sigma_a: c.non_negative3("medium.sigma_a", file.medium.sigma_a)?,
-        sigma_s: c.non_negative3("medium.sigma_s", file.medium.sigma_s)?,
+        sigma_a: c.range3("medium.sigma_a", file.medium.sigma_a, 0.0, MAX_SIGMA, " 1/m", WHY_SIGMA)?,
+        sigma_s: c.range3("medium.sigma_s", file.medium.sigma_s, 0.0, MAX_SIGMA, " 1/m", WHY_SIGMA)?,
         phase,
     };
 
     let timeline = Timeline {
-        fps: c.positive("timeline.fps", file.timeline.fps)?,
-        frames: c.range_u32("timeline.frames", file.timeline.frames, 1, 1_000_000)?,
+        fps: c.range("timeline.fps", file.timeline.fps, MIN_FPS, MAX_FPS, " frames/s", WHY_FPS)?,
+        frames: c.range_u32("timeline.frames", file.timeline.frames, 1, MAX_FRAMES)?,
     };
     let render = RenderSettings {
         march_step: c.positive("render.march_step", file.render.march_step)?,
         max_samples: c.range_u32("render.max_samples", file.render.max_samples, 1, 65536)?,
         exposure: c.positive("render.exposure", file.render.exposure)?,
     };
+    c.range("render.exposure", render.exposure, MIN_EXPOSURE, MAX_EXPOSURE, "", WHY_EXPOSURE)?;
+    // Time of the last frame: how far a linear motion gets.
+    let last_time = (timeline.frames - 1) as f64 / timeline.fps as f64;
 
     if file.objects.is_empty() {
         return c.fail("object", "a scene needs at least one [[object]]");
@@ -360,13 +554,10 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         if objects.iter().any(|p: &Object| p.name == o.name) {
             return c.fail(&f("name"), format!("duplicate object name \"{}\"", o.name));
         }
-        let albedo = c.non_negative3(&f("albedo"), o.albedo)?;
-        if albedo.max_element() > 1.0 {
-            return c.fail(&f("albedo"), format!("must be in [0, 1] (energy conservation), got {albedo}"));
-        }
-        let mesh = match o.mesh {
-            MeshFile::Path(p) => {
-                let full: PathBuf = base.join(&p);
+        let albedo = c.range3(&f("albedo"), o.albedo, 0.0, 1.0, "", "energy conservation")?;
+        let mesh = match &o.mesh {
+            toml::Value::String(p) => {
+                let full: PathBuf = base.join(p);
                 let key = full.to_string_lossy().into_owned();
                 match meshes.get(&key) {
                     Some(m) => m.clone(),
@@ -377,37 +568,59 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
                     }
                 }
             }
-            MeshFile::Builtin(b) => Arc::new(builtin_shape(&c, &f("mesh"), &b)?.mesh()),
+            toml::Value::Table(t) => Arc::new(builtin_shape(&c, &f("mesh"), t)?.mesh()),
+            other => {
+                return c.fail(
+                    &f("mesh"),
+                    format!(
+                        "must be a mesh file path string or a builtin table like {{ builtin = \"sphere\", radius = 1.0 }}, \
+                         got {}",
+                        describe(other)
+                    ),
+                )
+            }
         };
         let transform = Transform {
-            translate: c.vec3(&f("transform.translate"), o.transform.translate.unwrap_or([0.0; 3]))?,
-            rotate_deg: c.vec3(&f("transform.rotate_deg"), o.transform.rotate_deg.unwrap_or([0.0; 3]))?,
-            scale: match o.transform.scale {
-                None => Vec3::ONE,
-                Some(ScaleFile::Uniform(s)) => Vec3::splat(c.positive(&f("transform.scale"), s)?),
-                Some(ScaleFile::PerAxis(s)) => {
-                    for (k, v) in s.iter().enumerate() {
-                        c.positive(&f(&format!("transform.scale[{k}]")), *v)?;
-                    }
-                    Vec3::from(s)
-                }
-            },
+            translate: c.point(&f("transform.translate"), o.transform.translate.unwrap_or([0.0; 3]))?,
+            rotate_deg: c.angles(&f("transform.rotate_deg"), o.transform.rotate_deg.unwrap_or([0.0; 3]))?,
+            scale: scale(&c, &f("transform.scale"), o.transform.scale.as_ref())?,
         };
         let motion = match o.motion {
             None => None,
             Some(MotionFile::Linear { velocity, duration_s }) => Some(Motion::Linear {
-                velocity: c.vec3(&f("motion.linear.velocity"), velocity)?,
-                duration_s: c.positive(&f("motion.linear.duration_s"), duration_s)?,
+                velocity: c.range3(&f("motion.linear.velocity"), velocity, -MAX_SPEED, MAX_SPEED, " m/s", WHY_SPEED)?,
+                duration_s: c.range_above(
+                    &f("motion.linear.duration_s"),
+                    duration_s,
+                    0.0,
+                    MAX_TIME_S,
+                    " s",
+                    WHY_TIME,
+                )?,
             }),
             Some(MotionFile::Spin { axis, deg_per_s, pivot }) => Some(Motion::Spin {
                 axis: c.axis(&f("motion.spin.axis"), axis)?,
-                deg_per_s: c.finite(&f("motion.spin.deg_per_s"), deg_per_s)?,
-                pivot: c.vec3(&f("motion.spin.pivot"), pivot)?,
+                deg_per_s: c.range(
+                    &f("motion.spin.deg_per_s"),
+                    deg_per_s,
+                    -MAX_DEG_PER_S,
+                    MAX_DEG_PER_S,
+                    "°/s",
+                    WHY_DEG_PER_S,
+                )?,
+                pivot: c.point(&f("motion.spin.pivot"), pivot)?,
             }),
             Some(MotionFile::Orbit { axis, deg_per_s, center }) => Some(Motion::Orbit {
                 axis: c.axis(&f("motion.orbit.axis"), axis)?,
-                deg_per_s: c.finite(&f("motion.orbit.deg_per_s"), deg_per_s)?,
-                center: c.vec3(&f("motion.orbit.center"), center)?,
+                deg_per_s: c.range(
+                    &f("motion.orbit.deg_per_s"),
+                    deg_per_s,
+                    -MAX_DEG_PER_S,
+                    MAX_DEG_PER_S,
+                    "°/s",
+                    WHY_DEG_PER_S,
+                )?,
+                center: c.point(&f("motion.orbit.center"), center)?,
             }),
             Some(MotionFile::Keyframes(keys)) => {
                 if keys.is_empty() {
@@ -416,7 +629,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
                 let mut out: Vec<Keyframe> = Vec::with_capacity(keys.len());
                 for (k, key) in keys.iter().enumerate() {
                     let g = |n: &str| f(&format!("motion.keyframes[{k}].{n}"));
-                    let time_s = c.finite(&g("time_s"), key.time_s)?;
+                    let time_s = c.range(&g("time_s"), key.time_s, -MAX_TIME_S, MAX_TIME_S, " s", WHY_TIME)?;
                     if let Some(prev) = out.last() {
                         if time_s <= prev.time_s {
                             return c.fail(
@@ -427,14 +640,16 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
                     }
                     out.push(Keyframe {
                         time_s,
-                        translate: c.vec3(&g("translate"), key.translate)?,
-                        rotate_deg: c.vec3(&g("rotate_deg"), key.rotate_deg)?,
+                        translate: c.point(&g("translate"), key.translate)?,
+                        rotate_deg: c.angles(&g("rotate_deg"), key.rotate_deg)?,
                     });
                 }
                 Some(Motion::Keyframes(out))
             }
         };
-        objects.push(Object { name: o.name, mesh, albedo, transform, motion, casts_shadows: o.casts_shadows });
+        let object = Object { name: o.name, mesh, albedo, transform, motion, casts_shadows: o.casts_shadows };
+        check_reach(&c, &f, &object, last_time)?;
+        objects.push(object);
     }
 
     let name = file.name.unwrap_or_else(|| {
@@ -443,94 +658,206 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
     Ok(Scene { name, camera, light, medium, timeline, render, objects })
 }
 
-fn builtin_shape(c: &Check, field: &str, b: &BuiltinFile) -> Result<Shape> {
-    let fx = |n: &str| format!("{field}.{n}");
-    let f32_or = |n: &str, v: Option<f32>, d: f32| c.finite(&fx(n), v.unwrap_or(d));
-    let unused = |allowed: &[&str]| -> Result<()> {
-        let given = [
-            ("size", b.size.is_some()),
-            ("radius", b.radius.is_some()),
-            ("segments", b.segments.is_some()),
-            ("rings", b.rings.is_some()),
-            ("sides", b.sides.is_some()),
-            ("major_radius", b.major_radius.is_some()),
-            ("minor_radius", b.minor_radius.is_some()),
-            ("tube_radius", b.tube_radius.is_some()),
-            ("p", b.p.is_some()),
-            ("q", b.q.is_some()),
-        ];
-        for (n, g) in given {
-            if g && !allowed.contains(&n) {
-                return c.fail(
-                    &fx(n),
-                    format!("not a parameter of builtin \"{}\" (it takes: {})", b.builtin, allowed.join(", ")),
-                );
+/// A transform's scale: a number (uniform) or an array of 3 numbers, each in
+/// `[MIN_SCALE, MAX_SCALE]`.
+fn scale(c: &Check, field: &str, v: Option<&toml::Value>) -> Result<Vec3> {
+    let factor = |field: &str, v: &toml::Value| match number(v) {
+        Some(x) => c.range(field, x, MIN_SCALE, MAX_SCALE, "", WHY_SCALE),
+        None => c.fail(field, format!("must be a number, got {}", describe(v))),
+    };
+    match v {
+        None => Ok(Vec3::ONE),
+        Some(toml::Value::Array(a)) if a.len() == 3 => {
+            let mut s = [0.0; 3];
+            for (k, x) in a.iter().enumerate() {
+                s[k] = factor(&format!("{field}[{k}]"), x)?;
             }
+            Ok(Vec3::from(s))
         }
-        Ok(())
+        Some(v @ (toml::Value::Integer(_) | toml::Value::Float(_))) => Ok(Vec3::splat(factor(field, v)?)),
+        Some(other) => c.fail(
+            field,
+            format!("must be a number (uniform scale) or an array of 3 numbers (per axis), got {}", describe(other)),
+        ),
+    }
+}
+
+/// The built-in shapes and the parameters each takes.
+const BUILTINS: [(&str, &[&str]); 5] = [
+    ("plane", &["size"]),
+    ("box", &["size"]),
+    ("sphere", &["radius", "segments", "rings"]),
+    ("torus", &["major_radius", "minor_radius", "segments", "sides"]),
+    ("torus-knot", &["p", "q", "radius", "tube_radius", "segments", "sides"]),
+];
+
+fn builtin_shape(c: &Check, field: &str, t: &toml::Table) -> Result<Shape> {
+    let fx = |n: &str| format!("{field}.{n}");
+    let names = || BUILTINS.map(|(n, _)| format!("\"{n}\"")).join(", ");
+    let kind = match t.get("builtin") {
+        Some(toml::Value::String(k)) => k.as_str(),
+        Some(other) => {
+            return c.fail(&fx("builtin"), format!("must be a shape name ({}), got {}", names(), describe(other)))
+        }
+        None => {
+            return c
+                .fail(field, format!("a builtin mesh table needs `builtin = <shape>` with a shape among {}", names()))
+        }
+    };
+    let Some((_, allowed)) = BUILTINS.iter().find(|(n, _)| *n == kind) else {
+        return c.fail(&fx("builtin"), format!("unknown shape \"{kind}\" ({})", names()));
+    };
+    if let Some(k) = t.keys().find(|k| *k != "builtin" && !allowed.contains(&k.as_str())) {
+        let message = if BUILTINS.iter().any(|(_, p)| p.contains(&k.as_str())) {
+            format!("not a parameter of builtin \"{kind}\" (it takes: {})", allowed.join(", "))
+        } else {
+            format!("unknown field `{k}` in builtin mesh \"{kind}\", expected one of: builtin, {}", allowed.join(", "))
+        };
+        return c.fail(&fx(k), message);
+    }
+    // A length in (0, MAX_COORDINATE] m.
+    let length = |n: &str, v: &toml::Value| match number(v) {
+        Some(x) => c.range_above(&fx(n), x, 0.0, MAX_COORDINATE, " m", WHY_SIZE),
+        None => c.fail(&fx(n), format!("must be a number (m), got {}", describe(v))),
+    };
+    let f32_or = |n: &str, d: f32| t.get(n).map_or(Ok(d), |v| length(n, v));
+    // A count; its range per shape is checked by `Shape::validate`.
+    let u32_or = |n: &str, d: u32| match t.get(n) {
+        None => Ok(d),
+        Some(toml::Value::Integer(i)) => u32::try_from(*i)
+            .or_else(|_| c.fail(&fx(n), format!("must be a non-negative integer (at most {MAX_COUNT}), got {i}"))),
+        Some(v) => c.fail(&fx(n), format!("must be an integer, got {}", describe(v))),
     };
     let size = |dims: usize, d: &[f32]| -> Result<Vec<f32>> {
-        match &b.size {
+        match t.get("size") {
             None => Ok(d.to_vec()),
-            Some(toml::Value::Array(a)) if a.len() == dims => a
-                .iter()
-                .enumerate()
-                .map(|(k, v)| match v {
-                    toml::Value::Float(x) => c.finite(&fx(&format!("size[{k}]")), *x as f32),
-                    toml::Value::Integer(x) => Ok(*x as f32),
-                    _ => c.fail(&fx(&format!("size[{k}]")), "must be a number"),
-                })
-                .collect(),
-            Some(_) => c.fail(&fx("size"), format!("must be an array of {dims} numbers")),
+            Some(toml::Value::Array(a)) if a.len() == dims => {
+                a.iter().enumerate().map(|(k, v)| length(&format!("size[{k}]"), v)).collect()
+            }
+            Some(v) => c.fail(&fx("size"), format!("must be an array of {dims} numbers (m), got {}", describe(v))),
         }
     };
-    let shape = match b.builtin.as_str() {
+    let shape = match kind {
         "plane" => {
-            unused(&["size"])?;
             let s = size(2, &[1.0, 1.0])?;
             Shape::Plane { size: [s[0], s[1]] }
         }
         "box" => {
-            unused(&["size"])?;
             let s = size(3, &[1.0, 1.0, 1.0])?;
             Shape::Box { size: Vec3::new(s[0], s[1], s[2]) }
         }
-        "sphere" => {
-            unused(&["radius", "segments", "rings"])?;
-            Shape::Sphere {
-                radius: f32_or("radius", b.radius, 0.5)?,
-                segments: b.segments.unwrap_or(48),
-                rings: b.rings.unwrap_or(24),
-            }
-        }
-        "torus" => {
-            unused(&["major_radius", "minor_radius", "segments", "sides"])?;
-            Shape::Torus {
-                major_radius: f32_or("major_radius", b.major_radius, 0.5)?,
-                minor_radius: f32_or("minor_radius", b.minor_radius, 0.2)?,
-                segments: b.segments.unwrap_or(48),
-                sides: b.sides.unwrap_or(24),
-            }
-        }
-        "torus-knot" => {
-            unused(&["p", "q", "radius", "tube_radius", "segments", "sides"])?;
-            Shape::TorusKnot {
-                p: b.p.unwrap_or(2),
-                q: b.q.unwrap_or(3),
-                radius: f32_or("radius", b.radius, 0.5)?,
-                tube_radius: f32_or("tube_radius", b.tube_radius, 0.1)?,
-                segments: b.segments.unwrap_or(256),
-                sides: b.sides.unwrap_or(24),
-            }
-        }
-        other => {
-            return c.fail(&fx("builtin"), format!("unknown shape \"{other}\" (plane, box, sphere, torus, torus-knot)"))
-        }
+        "sphere" => Shape::Sphere {
+            radius: f32_or("radius", 0.5)?,
+            segments: u32_or("segments", 48)?,
+            rings: u32_or("rings", 24)?,
+        },
+        "torus" => Shape::Torus {
+            major_radius: f32_or("major_radius", 0.5)?,
+            minor_radius: f32_or("minor_radius", 0.2)?,
+            segments: u32_or("segments", 48)?,
+            sides: u32_or("sides", 24)?,
+        },
+        _ => Shape::TorusKnot {
+            p: u32_or("p", 2)?,
+            q: u32_or("q", 3)?,
+            radius: f32_or("radius", 0.5)?,
+            tube_radius: f32_or("tube_radius", 0.1)?,
+            segments: u32_or("segments", 256)?,
+            sides: u32_or("sides", 24)?,
+        },
     };
     if let Err(e) = shape.validate() {
         return c.fail(field, e);
     }
     Ok(shape)
+}
+
+/// Checks that every vertex of `o` stays within ±[`MAX_COORDINATE`] on every axis at every frame
+/// up to `last_time` (s). Each pose is bounded by a box around a centre: the mesh's bounds,
+/// scaled and rotated, around the translation for a static object and both ends of a linear
+/// motion (its extreme positions); the mesh's bounding sphere swept around the pivot or centre
+/// for a spin or an orbit, and around each keyframe (whose rotations vary).
+fn check_reach(c: &Check, f: &dyn Fn(&str) -> String, o: &Object, last_time: f64) -> Result<()> {
+    if let Some(p) = o.mesh.positions.iter().find(|p| !p.is_finite()) {
+        return c.fail(&f("mesh"), format!("has a vertex at {p}: positions must be finite"));
+    }
+    let scale = o.transform.scale.as_dvec3();
+    // Object-space radius of the mesh's bounding sphere about its origin, scaled.
+    let radius = o.mesh.positions.iter().map(|p| p.as_dvec3().length()).fold(0.0, f64::max) * scale.max_element();
+    let sphere = DVec3::splat(radius);
+    // Half-extent of the rest pose's world bounding box about the object origin.
+    let (lo, hi) = o.mesh.bounds();
+    let rotation = o.transform.rotation().as_dquat();
+    let mut rest_box = DVec3::ZERO;
+    for k in 0..8 {
+        let corner = DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x } as f64,
+            if k & 2 == 0 { lo.y } else { hi.y } as f64,
+            if k & 4 == 0 { lo.z } else { hi.z } as f64,
+        );
+        rest_box = rest_box.max((rotation * (corner * scale)).abs());
+    }
+    let rest = o.transform.translate.as_dvec3();
+    // (field at fault, which pose, centre, half-extent about it)
+    let poses: Vec<(String, String, DVec3, DVec3)> = match &o.motion {
+        None => vec![(f("transform"), "at rest".into(), rest, rest_box)],
+        Some(Motion::Linear { velocity, duration_s }) => {
+            let s = (*duration_s as f64).min(last_time);
+            vec![
+                (f("transform"), "at rest".into(), rest, rest_box),
+                (
+                    f("motion.linear"),
+                    format!(
+                        "at the far end of its motion (translate + velocity × {} s, the shorter of duration_s and \
+                         the last frame's time)",
+                        num64(s)
+                    ),
+                    rest + velocity.as_dvec3() * s,
+                    rest_box,
+                ),
+            ]
+        }
+        Some(Motion::Spin { pivot, .. }) => {
+            let p = pivot.as_dvec3();
+            vec![(f("motion.spin"), "spinning about its pivot".into(), p, sphere + (rest - p).length())]
+        }
+        Some(Motion::Orbit { center, .. }) => {
+            let p = center.as_dvec3();
+            vec![(f("motion.orbit"), "orbiting its center".into(), p, sphere + (rest - p).length())]
+        }
+        Some(Motion::Keyframes(keys)) => keys
+            .iter()
+            .enumerate()
+            .map(|(k, key)| {
+                (
+                    f(&format!("motion.keyframes[{k}].translate")),
+                    "at this keyframe".into(),
+                    key.translate.as_dvec3(),
+                    sphere,
+                )
+            })
+            .collect(),
+    };
+    for (field, pose, centre, extent) in poses {
+        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+            let reach = centre[axis].abs() + extent[axis];
+            if reach.is_nan() || reach > MAX_COORDINATE as f64 {
+                return c.fail(
+                    &field,
+                    format!(
+                        "{pose}, the object's mesh reaches |{name}| = {} m (centre {name} = {} m, mesh extent {} m); \
+                         every point of the scene must stay in [{}, {}] m at every frame ({WHY_COORDINATE})",
+                        num64(reach),
+                        num64(centre[axis]),
+                        num64(extent[axis]),
+                        num(-MAX_COORDINATE),
+                        num(MAX_COORDINATE)
+                    ),
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -582,7 +909,7 @@ motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0,
     #[test]
     fn bad_values_name_the_file_and_the_field() {
         let e = err(&GOOD.replace("sigma_s = [0.1, 0.1, 0.1]", "sigma_s = [0.1, -0.1, 0.1]"));
-        assert!(e.contains("scenes/test.toml") && e.contains("medium.sigma_s[1]") && e.contains("≥ 0"), "{e}");
+        assert!(e.contains("scenes/test.toml") && e.contains("medium.sigma_s[1]") && e.contains("[0, 1e4]"), "{e}");
         let e = err(&GOOD.replace("fov_y_deg = 50.0", "fov_y_deg = nan"));
         assert!(e.contains("camera.fov_y_deg") && e.contains("finite"), "{e}");
         let e = err(&GOOD.replace("cutoff_deg = 30.0", "cutoff_deg = 89.0"));

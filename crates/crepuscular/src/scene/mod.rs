@@ -4,6 +4,26 @@
 //! describes, already validated and with meshes loaded. Everything time-dependent is a pure
 //! function of the frame index ([`Scene::world_from_object`]), so any frame can be rendered
 //! alone and every run is deterministic.
+//!
+//! # Representable ranges
+//!
+//! The GPU works in `f32` (24-bit significand, largest value about 3.4e38). A scene file is
+//! rejected, with the field, the value, the accepted range and the line, when a number is
+//! outside the range below, because outside it the renderer's products and sums stop being
+//! representable (NaN or infinity in the output) or lose all precision:
+//!
+//! - every world-space point of the scene: the camera, the light, every object's vertices at
+//!   every frame of the timeline (motions included): `|x|, |y|, |z| ≤` [`MAX_COORDINATE`]. The
+//!   renderer may rely on this bound (near/far planes, shadow-volume extrusion, light range).
+//! - `σa`, `σs`: `[0,` [`MAX_SIGMA`]`]`; intensity: `[0,` [`MAX_INTENSITY`]`]`;
+//! - `fps`: `[`[`MIN_FPS`]`,` [`MAX_FPS`]`]`, `frames`: `[1,` [`MAX_FRAMES`]`]`, hence every frame
+//!   time is at most [`MAX_TIME_S`];
+//! - keyframe times and `linear.duration_s`: at most [`MAX_TIME_S`] in magnitude; speeds at most
+//!   [`MAX_SPEED`], angular speeds at most [`MAX_DEG_PER_S`], Euler angles at most
+//!   [`MAX_ANGLE_DEG`]; scale factors in `[`[`MIN_SCALE`]`,` [`MAX_SCALE`]`]`; exposure in
+//!   `[`[`MIN_EXPOSURE`]`,` [`MAX_EXPOSURE`]`]`.
+//!
+//! Scenes built in code (not from a file) are not checked; they should respect the same ranges.
 
 pub mod builtin;
 pub mod file;
@@ -18,6 +38,75 @@ use glam::{Mat4, Vec3};
 
 pub use mesh::Mesh;
 pub use motion::Motion;
+
+/// Largest `|x|`, `|y|`, `|z|` (m) of any world-space point of a scene loaded from a file: the
+/// camera position and target, the light position and target, and every vertex of every object
+/// at every frame of the timeline (checked with the mesh's bounding sphere around the object
+/// origin, so conservatively). `f32` has a 24-bit significand: at 1e6 m adjacent values are
+/// 0.0625 m apart, so geometry there is resolved to about 0.1 m, which is as coarse as a scene
+/// of human-sized objects tolerates; the squared distances the renderer forms (up to
+/// `3·(2e6)² ≈ 1.2e13`) stay far below `f32::MAX`.
+pub const MAX_COORDINATE: f32 = 1e6;
+
+/// Largest absorption or scattering coefficient (1/m). At 1e4/m the mean free path is 0.1 mm
+/// and one default march step (0.05 m) at `σt = 1e4` has a transmittance of `e^{-500}`, which is already 0 in
+/// `f32` (it underflows below `e^{-104}`): a denser medium looks the same. The bound keeps
+/// `σt = σa + σs ≤ 2e4`, the optical depth `σt·d` across the whole coordinate range
+/// (`d ≤ 2√3·MAX_COORDINATE ≈ 3.5e6` m) below 7e10, and `σs·I0 ≤ 1e4·MAX_INTENSITY = 1e12`:
+/// 26 decades of `f32` range are left for the phase function's peak (≤ 1.6e3 for |g| < 0.99)
+/// and the `1/d²` falloff (`σs = 3e38` used to overflow `σt` and write NaN into the image).
+pub const MAX_SIGMA: f32 = 1e4;
+
+/// Largest radiant intensity (W/sr) per channel: 1e8 W/sr is about 1.3e9 W emitted in all
+/// directions, far brighter than any light inside a scene of [`MAX_COORDINATE`] extent (the
+/// sun's 3e25 W/sr matters only from its 1.5e11 m, outside that range). With [`MAX_SIGMA`] it
+/// bounds `σs·I0` by 1e12, and with [`MAX_EXPOSURE`] the tone-mapped product by 1e18.
+pub const MAX_INTENSITY: f32 = 1e8;
+
+/// Lowest frame rate (frames/s): one frame every 1000 s (a time-lapse). Frame `k` is at time
+/// `k / fps`; `fps = 1e-40` made that infinite and every moving object vanished (NaN matrices).
+pub const MIN_FPS: f32 = 1e-3;
+
+/// Highest frame rate (frames/s), a high-speed camera. Together with [`MAX_FRAMES`] (< 2^24)
+/// consecutive frame times stay distinct in `f32`.
+pub const MAX_FPS: f32 = 1e4;
+
+/// Most frames in a timeline.
+pub const MAX_FRAMES: u32 = 1_000_000;
+
+/// Longest time (s) a scene can reach: [`MAX_FRAMES`] frames at [`MIN_FPS`], 1e9 s. Keyframe
+/// times and a linear motion's leg duration beyond it can never be reached, so larger
+/// magnitudes are rejected as mistakes.
+pub const MAX_TIME_S: f32 = 1e9;
+
+/// Largest speed (m/s) per component of a linear motion: an object this fast crosses the whole
+/// coordinate range (`2·MAX_COORDINATE`) between two frames at [`MAX_FPS`]; its reach over the
+/// timeline is bounded separately by [`MAX_COORDINATE`].
+pub const MAX_SPEED: f32 = 2e10;
+
+/// Largest angular speed (degrees/s) of a spin or an orbit: one full turn per frame at
+/// [`MAX_FPS`]; anything faster aliases to a slower motion. The angle `deg_per_s · t` then
+/// stays below 3.6e15 degrees, finite in `f32`.
+pub const MAX_DEG_PER_S: f32 = 3.6e6;
+
+/// Largest Euler angle (degrees) of a transform or keyframe: `f32` spacing at 1e6 is 0.0625°;
+/// beyond about 1.7e7 it exceeds 1° and the angle means nothing.
+pub const MAX_ANGLE_DEG: f32 = 1e6;
+
+/// Smallest scale factor of a transform. The normal matrix divides by the scale, so a factor
+/// far below it (1e-30) overflows `f32`; a 1 m mesh scaled by 1e-6 is 1 µm.
+pub const MIN_SCALE: f32 = 1e-6;
+
+/// Largest scale factor of a transform (the scaled mesh must also fit in [`MAX_COORDINATE`]).
+pub const MAX_SCALE: f32 = 1e6;
+
+/// Smallest exposure multiplier: about twenty stops down.
+pub const MIN_EXPOSURE: f32 = 1e-6;
+
+/// Largest exposure multiplier: about twenty stops up. The tone mapper's `x·(2.51x + 0.03)`
+/// overflows `f32` for `x > 1.2e19`, and `∞/∞` is NaN; with [`MAX_INTENSITY`] and [`MAX_SIGMA`]
+/// an exposed radiance stays far below that except within nanometres of the light.
+pub const MAX_EXPOSURE: f32 = 1e6;
 
 /// A pinhole camera.
 #[derive(Clone, Debug, PartialEq)]
