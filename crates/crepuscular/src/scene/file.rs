@@ -441,7 +441,8 @@ fn decode_utf8<'b>(path: &Path, bytes: &'b [u8]) -> Result<&'b str> {
             path,
             Some(format!("line {line}, byte {column}")),
             format!(
-                "not valid UTF-8: invalid byte sequence {} at byte offset {at} of the file (scene files are UTF-8 text)",
+                "not valid UTF-8: invalid byte sequence {} at byte offset {at} of the file (scene files are \
+                 UTF-8 text)",
                 seq.join(" ")
             ),
         )
@@ -573,8 +574,8 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
                 return c.fail(
                     &f("mesh"),
                     format!(
-                        "must be a mesh file path string or a builtin table like {{ builtin = \"sphere\", radius = 1.0 }}, \
-                         got {}",
+                        "must be a mesh file path string or a builtin table like \
+                         {{ builtin = \"sphere\", radius = 1.0 }}, got {}",
                         describe(other)
                     ),
                 )

@@ -41,16 +41,17 @@ pub use motion::Motion;
 
 /// Largest `|x|`, `|y|`, `|z|` (m) of any world-space point of a scene loaded from a file: the
 /// camera position and target, the light position and target, and every vertex of every object
-/// at every frame of the timeline (checked with the mesh's bounding sphere around the object
-/// origin, so conservatively). `f32` has a 24-bit significand: at 1e6 m adjacent values are
-/// 0.0625 m apart, so geometry there is resolved to about 0.1 m, which is as coarse as a scene
-/// of human-sized objects tolerates; the squared distances the renderer forms (up to
-/// `3·(2e6)² ≈ 1.2e13`) stay far below `f32::MAX`.
+/// at every frame of the timeline (checked conservatively: with the mesh's scaled and rotated
+/// bounding box for static objects and linear motions, with its bounding sphere swept around
+/// the pivot, centre or keyframes otherwise). `f32` has a 24-bit significand: at 1e6 m
+/// adjacent values are 0.0625 m apart, so geometry there is resolved to about 0.1 m, which is
+/// as coarse as a scene of human-sized objects tolerates; the squared distances the renderer
+/// forms (up to `3·(2e6)² ≈ 1.2e13`) stay far below `f32::MAX`.
 pub const MAX_COORDINATE: f32 = 1e6;
 
 /// Largest absorption or scattering coefficient (1/m). At 1e4/m the mean free path is 0.1 mm
-/// and one default march step (0.05 m) at `σt = 1e4` has a transmittance of `e^{-500}`, which is already 0 in
-/// `f32` (it underflows below `e^{-104}`): a denser medium looks the same. The bound keeps
+/// and one default march step (0.05 m) at `σt = 1e4` has a transmittance of `e^{-500}`, which
+/// is already 0 in `f32` (it underflows below `e^{-104}`): a denser medium looks the same. The bound keeps
 /// `σt = σa + σs ≤ 2e4`, the optical depth `σt·d` across the whole coordinate range
 /// (`d ≤ 2√3·MAX_COORDINATE ≈ 3.5e6` m) below 7e10, and `σs·I0 ≤ 1e4·MAX_INTENSITY = 1e12`:
 /// 26 decades of `f32` range are left for the phase function's peak (≤ 1.6e3 for |g| < 0.99)
@@ -60,7 +61,7 @@ pub const MAX_SIGMA: f32 = 1e4;
 /// Largest radiant intensity (W/sr) per channel: 1e8 W/sr is about 1.3e9 W emitted in all
 /// directions, far brighter than any light inside a scene of [`MAX_COORDINATE`] extent (the
 /// sun's 3e25 W/sr matters only from its 1.5e11 m, outside that range). With [`MAX_SIGMA`] it
-/// bounds `σs·I0` by 1e12, and with [`MAX_EXPOSURE`] the tone-mapped product by 1e18.
+/// bounds `σs·I0` by 1e12.
 pub const MAX_INTENSITY: f32 = 1e8;
 
 /// Lowest frame rate (frames/s): one frame every 1000 s (a time-lapse). Frame `k` is at time
@@ -93,8 +94,10 @@ pub const MAX_DEG_PER_S: f32 = 3.6e6;
 /// beyond about 1.7e7 it exceeds 1° and the angle means nothing.
 pub const MAX_ANGLE_DEG: f32 = 1e6;
 
-/// Smallest scale factor of a transform. The normal matrix divides by the scale, so a factor
-/// far below it (1e-30) overflows `f32`; a 1 m mesh scaled by 1e-6 is 1 µm.
+/// Smallest scale factor of a transform. Surface normals are `normalize(cross(dpdx, dpdy))` of
+/// the world position: for a mesh scaled by 1e-30 that cross product underflows `f32` to 0 and
+/// the normal is NaN. At 1e-6 a 1 m mesh is 1 µm and the product of its per-pixel derivatives
+/// (about 1e-18 m²) is still far above `f32`'s smallest normal number (1.2e-38).
 pub const MIN_SCALE: f32 = 1e-6;
 
 /// Largest scale factor of a transform (the scaled mesh must also fit in [`MAX_COORDINATE`]).
@@ -104,8 +107,11 @@ pub const MAX_SCALE: f32 = 1e6;
 pub const MIN_EXPOSURE: f32 = 1e-6;
 
 /// Largest exposure multiplier: about twenty stops up. The tone mapper's `x·(2.51x + 0.03)`
-/// overflows `f32` for `x > 1.2e19`, and `∞/∞` is NaN; with [`MAX_INTENSITY`] and [`MAX_SIGMA`]
-/// an exposed radiance stays far below that except within nanometres of the light.
+/// overflows `f32` for `x > 1.2e19` (and `∞/∞` is NaN), which an exposure of 1e30 reached with
+/// ordinary radiances. Per-field bounds cannot exclude it for every combination: in a 1e4/m
+/// forward-scattering medium (Henyey–Greenstein peak 1.6e3) a 1e8 W/sr light gives a radiance of
+/// about 5e15/h for a ray passing h m from it, so at this exposure the tone mapper's input must
+/// be clamped by the renderer for such extreme scenes.
 pub const MAX_EXPOSURE: f32 = 1e6;
 
 /// A pinhole camera.
