@@ -6,7 +6,11 @@
 @group(1) @binding(2) var hdr_out: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(3) var ldr_out: texture_storage_2d<rgba8unorm, write>;
 
-fn aces(x: vec3<f32>) -> vec3<f32> {
+fn aces(x_in: vec3<f32>) -> vec3<f32> {
+    // The fit is 1 (after the clamp) for every x above ~30; its products overflow f32 past
+    // ~1e19 (NaN). Clamping its input at 1e4 leaves every image the same bits and an extreme,
+    // in-range light (issue 9: 1e8 W/sr, σ = 1e4, exposure 1e6) white instead of NaN.
+    let x = min(x_in, vec3<f32>(1.0e4));
     return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), vec3<f32>(0.0), vec3<f32>(1.0));
 }
 
