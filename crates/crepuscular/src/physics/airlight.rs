@@ -5,7 +5,7 @@
 //! Reference: B. Sun, R. Ramamoorthi, S. G. Narasimhan, S. K. Nayar, *A Practical Analytic
 //! Single Scattering Model for Real Time Rendering*, ACM Trans. Graph. 24(3) (SIGGRAPH 2005),
 //! 1040–1049. Quadrature: the 7/15-point Gauss–Kronrod pair of R. Piessens et al., *QUADPACK*
-//! (Springer 1983).
+//! (Springer 1983), in [`super::quadrature`].
 //!
 //! # The integral
 //!
@@ -119,11 +119,11 @@
 //! filtering rounds the weights to 8 fractional bits; the tests show the table stays within
 //! `1e-3` with such weights too.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
 use glam::DVec3;
+
+use super::quadrature::integrate;
 
 /// Relative tolerance of every adaptive quadrature in this module.
 const REL_TOL: f64 = 1e-12;
@@ -381,121 +381,10 @@ impl FTable {
     }
 }
 
-/// Kronrod abscissae on `[−1, 1]` (the odd-indexed ones are the Gauss points) and weights.
-#[allow(clippy::excessive_precision)] // QUADPACK's digits, verbatim
-const XGK: [f64; 8] = [
-    0.991455371120812639206854697526329,
-    0.949107912342758524526189684047851,
-    0.864864423359769072789712788640926,
-    0.741531185599394439863864773280788,
-    0.586087235467691130294144845693013,
-    0.405845151377397166906606412076961,
-    0.207784955007898467600689403773245,
-    0.0,
-];
-#[allow(clippy::excessive_precision)] // QUADPACK's digits, verbatim
-const WGK: [f64; 8] = [
-    0.022935322010529224963732008058970,
-    0.063092092629978553290700663189204,
-    0.104790010322250183839876322541518,
-    0.140653259715525918745189590510238,
-    0.169004726639267902826583426598550,
-    0.190350578064785409913256402421014,
-    0.204432940075298892414161999234649,
-    0.209482141084727828012999174891714,
-];
-/// 7-point Gauss weights of the abscissae `XGK[1], XGK[3], XGK[5], XGK[7]`.
-#[allow(clippy::excessive_precision)] // QUADPACK's digits, verbatim
-const WG: [f64; 4] = [
-    0.129484966168869693270611432679082,
-    0.279705391489276667901467771423780,
-    0.381830050505118944950369775488975,
-    0.417959183673469387755102040816327,
-];
-
-/// The most pieces an adaptive integration may split into.
-const MAX_PIECES: usize = 100_000;
-
-/// One interval of an adaptive integration, ordered by its error estimate.
-struct Piece {
-    a: f64,
-    b: f64,
-    value: f64,
-    error: f64,
-}
-
-impl PartialEq for Piece {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-impl Eq for Piece {}
-impl PartialOrd for Piece {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Piece {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.error.total_cmp(&other.error)
-    }
-}
-
-/// G7K15 over `[a, b]`: the Kronrod value and `|Kronrod − Gauss|` as its error estimate.
-fn gk15(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> Piece {
-    let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
-    let f_mid = f(mid);
-    let (mut k, mut g) = (WGK[7] * f_mid, WG[3] * f_mid);
-    for (j, (&x, &wk)) in XGK.iter().zip(&WGK).take(7).enumerate() {
-        let pair = f(mid - half * x) + f(mid + half * x);
-        k += wk * pair;
-        if j % 2 == 1 {
-            g += WG[j / 2] * pair;
-        }
-    }
-    Piece { a, b, value: k * half, error: ((k - g) * half).abs() }
-}
-
-/// Globally adaptive G7K15 of `f` over the consecutive intervals of the sorted `breaks`:
-/// bisects the piece with the largest error estimate until the summed estimate is within
-/// `rel_tol` of the summed value (or pieces cannot be split further).
-fn integrate(f: impl Fn(f64) -> f64, breaks: &[f64], rel_tol: f64) -> f64 {
-    let mut heap: BinaryHeap<Piece> =
-        breaks.windows(2).filter(|ab| ab[1] > ab[0]).map(|ab| gk15(&f, ab[0], ab[1])).collect();
-    let sums = |heap: &BinaryHeap<Piece>| heap.iter().fold((0.0, 0.0), |(v, e), p| (v + p.value, e + p.error));
-    let (mut value, mut error) = sums(&heap);
-    while heap.len() < MAX_PIECES {
-        if error <= rel_tol * value.abs() {
-            // The running sums drift; confirm on exact ones.
-            (value, error) = sums(&heap);
-            if error <= rel_tol * value.abs() {
-                break;
-            }
-        }
-        let Some(worst) = heap.pop() else { break };
-        if worst.error == 0.0 {
-            heap.push(worst);
-            break;
-        }
-        let mid = 0.5 * (worst.a + worst.b);
-        if mid <= worst.a || mid >= worst.b {
-            // Too short to split: keep its value, stop refining it.
-            error -= worst.error;
-            heap.push(Piece { error: 0.0, ..worst });
-            continue;
-        }
-        let (left, right) = (gk15(&f, worst.a, mid), gk15(&f, mid, worst.b));
-        value += left.value + right.value - worst.value;
-        error += left.error + right.error - worst.error;
-        heap.push(left);
-        heap.push(right);
-    }
-    heap.iter().map(|p| p.value).sum()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::quadrature::{WGK, XGK};
 
     const GAMMAS: [f64; 9] =
         [1e-4, 0.01, 0.3, 1.0, FRAC_PI_2, 2.0, 3.0, std::f64::consts::PI - 0.01, std::f64::consts::PI - 1e-4];

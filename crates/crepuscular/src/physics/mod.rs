@@ -1,6 +1,8 @@
-//! CPU physics: the f64 reference integrator of Eq. (1) with exact ray-cast visibility, and the
-//! BVH it casts rays against.
+//! CPU physics: the f64 reference integrator of Eq. (1) with exact ray-cast visibility, the
+//! BVH it casts rays against, the analytic airlight model, and the Gauss–Kronrod quadrature
+//! both integrate with.
 
 pub mod airlight;
 pub mod bvh;
+pub mod quadrature;
 pub mod reference;

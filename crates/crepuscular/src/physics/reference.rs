@@ -39,7 +39,8 @@
 //! missed (by design: they are as invisible to any ray marcher).
 //!
 //! On each lit interval the smooth integrand is integrated by globally adaptive 15-point
-//! Gauss–Kronrod quadrature to a relative tolerance of `1e-9`, after the substitution
+//! Gauss–Kronrod quadrature ([`super::quadrature::integrate_segments`]) to a relative tolerance
+//! of `1e-9`, after the substitution
 //! `x = t* ∓ h·cot β` (`t*` the ray parameter closest to the light, `h` the light's distance to
 //! the ray's line), split at `t*`. It turns the `1/d²` peak where the ray passes near the light
 //! into a bounded, smooth integrand (`dx/d² = dβ/h`), and is accurate however close the ray
@@ -63,6 +64,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use glam::{DVec3, DVec4};
 
 use super::bvh::Bvh;
+use super::quadrature::integrate_segments;
 use crate::scene::{LightKind, Phase, Scene};
 
 /// Relative tolerance of the `Lsctr` quadrature.
@@ -575,7 +577,7 @@ impl ReferenceWorld {
             let base = self.phase(cos_theta) * scale;
             std::array::from_fn(|c| base * (-self.sigma_t[c] * path).exp())
         };
-        let sum = adaptive_gauss_kronrod(integrand, &segs, REL_TOL);
+        let sum = integrate_segments(integrand, &segs, REL_TOL, MAX_SEGMENTS);
         std::array::from_fn(|c| self.sigma_s[c] * self.intensity[c] * sum[c])
     }
 
@@ -604,116 +606,6 @@ impl ReferenceWorld {
             }
             self.lit(self.light + s * (q - self.light)) != here
         })
-    }
-}
-
-/// 15-point Kronrod nodes (non-negative half, descending) and weights, and the embedded 7-point
-/// Gauss weights (for nodes 1, 3, 5, 7), from QUADPACK's `qk15`.
-#[allow(clippy::excessive_precision)] // QUADPACK's digits, verbatim
-const XGK: [f64; 8] = [
-    0.991455371120812639206854697526329,
-    0.949107912342758524526189684047851,
-    0.864864423359769072789712788640926,
-    0.741531185599394439863864773280788,
-    0.586087235467691130294144845693013,
-    0.405845151377397166906606412076961,
-    0.207784955007898467600689403773245,
-    0.0,
-];
-#[allow(clippy::excessive_precision)] // QUADPACK's digits, verbatim
-const WGK: [f64; 8] = [
-    0.022935322010529224963732008058970,
-    0.063092092629978553290700663189204,
-    0.104790010322250183839876322541518,
-    0.140653259715525918745189590510238,
-    0.169004726639267902826583426598550,
-    0.190350578064785409913256402421014,
-    0.204432940075298892414161999234649,
-    0.209482141084727828012999174891714,
-];
-#[allow(clippy::excessive_precision)] // QUADPACK's digits, verbatim
-const WG: [f64; 4] = [
-    0.129484966168869693270611432679082,
-    0.279705391489276667901467771423780,
-    0.381830050505118944950369775488975,
-    0.417959183673469387755102040816327,
-];
-
-/// Kronrod estimate and `|Kronrod − Gauss|` per channel over `[a, b]`.
-fn gk15<F: Fn(Var, f64) -> [f64; 3]>(f: &F, var: Var, a: f64, b: f64) -> ([f64; 3], [f64; 3]) {
-    let c = 0.5 * (a + b);
-    let hw = 0.5 * (b - a);
-    let mut k = [0.0; 3];
-    let mut g = [0.0; 3];
-    let fc = f(var, c);
-    for ch in 0..3 {
-        k[ch] = WGK[7] * fc[ch];
-        g[ch] = WG[3] * fc[ch];
-    }
-    for j in 0..7 {
-        let dx = hw * XGK[j];
-        let (f1, f2) = (f(var, c - dx), f(var, c + dx));
-        for ch in 0..3 {
-            let s = f1[ch] + f2[ch];
-            k[ch] += WGK[j] * s;
-            if j % 2 == 1 {
-                g[ch] += WG[j / 2] * s;
-            }
-        }
-    }
-    let val = k.map(|v| v * hw);
-    let err = std::array::from_fn(|ch| ((k[ch] - g[ch]) * hw).abs());
-    (val, err)
-}
-
-/// Globally adaptive Gauss–Kronrod over `segments` (summed): bisects the segment with the
-/// largest error until every channel's summed error is within `rel_tol` of its summed value.
-fn adaptive_gauss_kronrod<F: Fn(Var, f64) -> [f64; 3]>(f: F, segments: &[(Var, f64, f64)], rel_tol: f64) -> [f64; 3] {
-    struct Seg {
-        var: Var,
-        a: f64,
-        b: f64,
-        val: [f64; 3],
-        err: [f64; 3],
-    }
-    let mut segs: Vec<Seg> = segments
-        .iter()
-        .filter(|s| s.2 > s.1)
-        .map(|&(var, a, b)| {
-            let (val, err) = gk15(&f, var, a, b);
-            Seg { var, a, b, val, err }
-        })
-        .collect();
-    loop {
-        let mut total = [0.0; 3];
-        let mut error = [0.0; 3];
-        for s in &segs {
-            for c in 0..3 {
-                total[c] += s.val[c];
-                error[c] += s.err[c];
-            }
-        }
-        let done = (0..3).all(|c| error[c] <= rel_tol * total[c].abs());
-        if done || segs.len() >= MAX_SEGMENTS {
-            return total;
-        }
-        let scale = total.map(|t| 1.0 / t.abs().max(1e-300));
-        let worst = (0..segs.len())
-            .filter(|&i| {
-                let m = 0.5 * (segs[i].a + segs[i].b);
-                m > segs[i].a && m < segs[i].b
-            })
-            .max_by(|&i, &j| {
-                let e = |s: &Seg| (0..3).map(|c| s.err[c] * scale[c]).fold(0.0, f64::max);
-                e(&segs[i]).total_cmp(&e(&segs[j]))
-            });
-        let Some(i) = worst else { return total };
-        let s = segs.swap_remove(i);
-        let m = 0.5 * (s.a + s.b);
-        for (a, b) in [(s.a, m), (m, s.b)] {
-            let (val, err) = gk15(&f, s.var, a, b);
-            segs.push(Seg { var: s.var, a, b, val, err });
-        }
     }
 }
 
