@@ -15,6 +15,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use clap::Args;
+use crepuscular::compare::compare_bits;
 use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::{AdapterSummary, GpuContext};
 use crepuscular::image::{write_atomic, write_png};
@@ -260,17 +261,6 @@ impl Reference {
     }
 }
 
-fn bits_differ(a: &[f32; 3], b: &[f32; 3]) -> bool {
-    a.map(f32::to_bits) != b.map(f32::to_bits)
-}
-
-/// Pixels that differ bit-wise, and the largest absolute channel difference.
-fn compare(a: &[[f32; 3]], b: &[[f32; 3]]) -> (usize, f64) {
-    let differing = a.iter().zip(b).filter(|(x, y)| bits_differ(x, y)).count();
-    let max = a.iter().zip(b).flat_map(|(x, y)| (0..3).map(move |c| (x[c] - y[c]).abs() as f64)).fold(0.0, f64::max);
-    (differing, max)
-}
-
 /// Renders the reference of `scene` at `scale` (adaptive path, every tile every frame).
 fn render_reference(
     ctx: &GpuContext,
@@ -288,9 +278,8 @@ fn render_reference(
     for index in 0..frames {
         renderer.render(ctx, scene, index)?;
         let now = renderer.read_scatter(ctx)?;
-        true_change.push(scatter.last().map(|prev| {
-            prev.iter().zip(&now).filter(|(a, b)| bits_differ(a, b)).count() as f64 / now.len().max(1) as f64
-        }));
+        true_change
+            .push(scatter.last().map(|prev| compare_bits(prev, &now).differing as f64 / now.len().max(1) as f64));
         scatter.push(now);
         bar.inc(1);
     }
@@ -318,8 +307,8 @@ fn run_cell(
         let t = renderer.render(ctx, scene, index)?;
         let (differing_pixels, max_abs_diff) = match reference {
             Some(r) => {
-                let (d, m) = compare(&renderer.read_scatter(ctx)?, &r.scatter[index as usize]);
-                (Some(d), Some(m))
+                let diff = compare_bits(&renderer.read_scatter(ctx)?, &r.scatter[index as usize]);
+                (Some(diff.differing), Some(diff.max_abs))
             }
             None => (None, None),
         };

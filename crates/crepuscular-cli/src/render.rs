@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
+use crepuscular::compare::compare_bits;
 use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::GpuContext;
 use crepuscular::image::{write_atomic, write_pfm, write_png};
@@ -297,23 +298,15 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         let full_lsctr = match &mut reference {
             Some(r) => {
                 r.render(&ctx, &scene, index)?;
-                let (a, b) = (renderer.read_scatter(&ctx)?, r.read_scatter(&ctx)?);
-                let diffs = a.iter().zip(&b).filter(|(x, y)| x.map(f32::to_bits) != y.map(f32::to_bits)).count();
-                let max = a
-                    .iter()
-                    .zip(&b)
-                    .flat_map(|(x, y)| (0..3).map(move |c| (x[c] - y[c]).abs() as f64))
-                    .fold(0.0, f64::max);
-                differing_pixels = Some(diffs);
-                max_abs_diff = Some(max);
+                let diff = compare_bits(&renderer.read_scatter(&ctx)?, &r.read_scatter(&ctx)?);
+                differing_pixels = Some(diff.differing);
+                max_abs_diff = Some(diff.max_abs);
                 r.read_lsctr(&ctx)?
             }
             None => lsctr.clone(),
         };
-        let true_change = previous.as_ref().map(|p| {
-            let changed = p.iter().zip(&full_lsctr).filter(|(a, b)| a.map(f32::to_bits) != b.map(f32::to_bits)).count();
-            changed as f64 / full_lsctr.len() as f64
-        });
+        let true_change =
+            previous.as_ref().map(|p| compare_bits(p, &full_lsctr).differing as f64 / full_lsctr.len() as f64);
         let ldr = renderer.read_ldr(&ctx)?;
         write_png(&out.join(format!("frame_{index:04}.png")), size[0], size[1], &ldr)?;
         if method == Method::Adaptive && (args.check || args.overlay) {

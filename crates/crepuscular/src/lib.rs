@@ -15,7 +15,9 @@
 //! - [`gpu`]: headless wgpu context and read-back helpers.
 //! - [`passes`]: one module per GPU pass.
 //! - [`image`]: PNG and PFM output.
+//! - [`compare`]: bit-exact comparison of two images.
 
+pub mod compare;
 pub mod error;
 pub mod gpu;
 pub mod image;

@@ -7,6 +7,7 @@ mod common;
 
 use std::path::Path;
 
+use crepuscular::compare::compare_bits;
 use crepuscular::gpu::GpuContext;
 use crepuscular::passes::temporal_mask::{MaskKind, Precision};
 use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer};
@@ -47,7 +48,7 @@ fn check_with(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>, opt
             reused += 1;
         }
         let (a, b) = (adaptive.read_scatter(ctx).unwrap(), full.read_scatter(ctx).unwrap());
-        differing += a.iter().zip(&b).filter(|(x, y)| x.map(f32::to_bits) != y.map(f32::to_bits)).count();
+        differing += compare_bits(&a, &b).differing;
     }
     assert!(reused > 0, "no frame reused anything: the test would prove nothing");
     (differing, coverage / reused as f64)
@@ -94,8 +95,7 @@ fn coverage_and_true_change(
         full.render(ctx, scene, k).unwrap();
         let now = full.read_scatter(ctx).unwrap();
         if let (false, Some(p)) = (t.full, &previous) {
-            let changed = p.iter().zip(&now).filter(|(a, b)| a.map(f32::to_bits) != b.map(f32::to_bits)).count();
-            let changed = changed as f64 / now.len() as f64;
+            let changed = compare_bits(p, &now).differing as f64 / now.len() as f64;
             // A bit-exact mask recomputes at least every pixel that changed.
             assert!(t.coverage >= changed, "frame {k}: coverage {} < true change {changed}", t.coverage);
             coverage += t.coverage;
@@ -252,7 +252,7 @@ fn the_stencil_tested_fragment_form_is_bit_exact_and_equals_the_tile_form() {
         a.render(&ctx, &scene, k).unwrap();
         b.render(&ctx, &scene, k).unwrap();
         let (x, y) = (a.read_scatter(&ctx).unwrap(), b.read_scatter(&ctx).unwrap());
-        let diff = x.iter().zip(&y).filter(|(p, q)| p.map(f32::to_bits) != q.map(f32::to_bits)).count();
+        let diff = compare_bits(&x, &y).differing;
         assert_eq!(diff, 0, "frame {k}: the fragment and compute forms differ in {diff} pixels");
     }
 }
@@ -266,17 +266,14 @@ fn thesis_mask_misses_are_measured_and_reuse_one_repairs_everything() {
             let options = RenderOptions { mask: MaskKind::Thesis, reuse, ..exact_inf() };
             let mut adaptive = Renderer::new(&ctx, &scene, options).unwrap();
             let mut full = Renderer::new(&ctx, &scene, RenderOptions { reuse: Some(1), ..options }).unwrap();
-            let (mut differing, mut max_err) = (0usize, 0.0f32);
+            let (mut differing, mut max_err) = (0usize, 0.0f64);
             for k in 40..52 {
                 adaptive.render(&ctx, &scene, k).unwrap();
                 full.render(&ctx, &scene, k).unwrap();
                 let (x, y) = (adaptive.read_scatter(&ctx).unwrap(), full.read_scatter(&ctx).unwrap());
-                for (p, q) in x.iter().zip(&y) {
-                    if p.map(f32::to_bits) != q.map(f32::to_bits) {
-                        differing += 1;
-                        max_err = (0..3).map(|c| (p[c] - q[c]).abs()).fold(max_err, f32::max);
-                    }
-                }
+                let diff = compare_bits(&x, &y);
+                differing += diff.differing;
+                max_err = max_err.max(diff.max_abs);
             }
             eprintln!("{name}, thesis mask, reuse {reuse:?}: {differing} differing pixels over 12 frames, max error {max_err:.2e}");
             if reuse == Some(1) {
