@@ -1,0 +1,235 @@
+//! Measuring: the full-recompute references, and the timed cells of the matrix and of Figure 5.2,
+//! each with its own [`Renderer`] (warm-up, history reset, timed frames `0..frames`, every
+//! adaptive frame compared bit-wise with the reference, [`compare_bits`]).
+
+use std::time::Instant;
+
+use crepuscular::compare::compare_bits;
+use crepuscular::gpu::GpuContext;
+use crepuscular::passes::temporal_mask::MaskKind;
+use crepuscular::renderer::{Method, RenderOptions, Renderer};
+use crepuscular::scene::Scene;
+use indicatif::ProgressBar;
+
+use super::args::{mask_kind, MethodSpec, Plan, DEFAULT_REUSE, FIGURE52_REUSE};
+use super::rows::{summarize, Figure52Row, Row};
+
+/// What one timed frame cost and did.
+pub(super) struct FrameRecord {
+    pub(super) frame_ms: f64,
+    pub(super) passes_ms: Vec<(&'static str, f64)>,
+    pub(super) coverage: f64,
+    pub(super) tile_coverage: f64,
+    pub(super) full: bool,
+    pub(super) arm: &'static str,
+    pub(super) differing_pixels: Option<usize>,
+    pub(super) max_abs_diff: Option<f64>,
+}
+
+/// The full recompute of frames `0..frames` of one scene at one scale: `Lsctr` on the
+/// scattering grid per frame, and the true change per frame (`None` for the first).
+pub(super) struct Reference {
+    pub(super) scene: String,
+    pub(super) scale: u32,
+    pub(super) scatter: Vec<Vec<[f32; 3]>>,
+    pub(super) true_change: Vec<Option<f64>>,
+}
+
+impl Reference {
+    pub(super) fn true_change_mean(&self) -> Option<f64> {
+        let v: Vec<f64> = self.true_change.iter().flatten().copied().collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+}
+
+/// Renders the reference of `scene` at `scale` (adaptive path, every tile every frame).
+fn render_reference(
+    ctx: &GpuContext,
+    scene: &Scene,
+    size: [u32; 2],
+    scale: u32,
+    frames: u32,
+    bar: &ProgressBar,
+) -> anyhow::Result<Reference> {
+    bar.set_message(format!("{} / reference (full recompute) / scale {scale}", scene.name));
+    let options = RenderOptions { scatter_scale: scale, reuse: Some(1), ..RenderOptions::new(size, Method::Adaptive) };
+    let mut renderer = Renderer::new(ctx, scene, options)?;
+    let mut scatter: Vec<Vec<[f32; 3]>> = Vec::with_capacity(frames as usize);
+    let mut true_change = Vec::with_capacity(frames as usize);
+    for index in 0..frames {
+        renderer.render(ctx, scene, index)?;
+        let now = renderer.read_scatter(ctx)?;
+        true_change
+            .push(scatter.last().map(|prev| compare_bits(prev, &now).differing as f64 / now.len().max(1) as f64));
+        scatter.push(now);
+        bar.inc(1);
+    }
+    Ok(Reference { scene: scene.name.clone(), scale, scatter, true_change })
+}
+
+/// Times one cell: warm-up, history reset, frames `0..frames`; compares against `reference`.
+fn run_cell(
+    ctx: &GpuContext,
+    scene: &Scene,
+    options: RenderOptions,
+    warmup: u32,
+    frames: u32,
+    reference: Option<&Reference>,
+    bar: &ProgressBar,
+) -> anyhow::Result<Vec<FrameRecord>> {
+    let mut renderer = Renderer::new(ctx, scene, options)?;
+    for index in 0..warmup {
+        renderer.render(ctx, scene, index)?;
+        bar.inc(1);
+    }
+    renderer.reset_history();
+    let mut records = Vec::with_capacity(frames as usize);
+    for index in 0..frames {
+        let t = renderer.render(ctx, scene, index)?;
+        let (differing_pixels, max_abs_diff) = match reference {
+            Some(r) => {
+                let diff = compare_bits(&renderer.read_scatter(ctx)?, &r.scatter[index as usize]);
+                (Some(diff.differing), Some(diff.max_abs))
+            }
+            None => (None, None),
+        };
+        records.push(FrameRecord {
+            frame_ms: t.frame_ms,
+            passes_ms: t.passes_ms,
+            coverage: t.coverage,
+            tile_coverage: t.tile_coverage,
+            full: t.full,
+            arm: t.arm.name(),
+            differing_pixels,
+            max_abs_diff,
+        });
+        bar.inc(1);
+    }
+    Ok(records)
+}
+
+/// A progress line above the bar, or on stderr when the bar is hidden (not a terminal).
+fn say(bar: &ProgressBar, line: String) {
+    if bar.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        bar.println(line);
+    }
+}
+
+/// Measures the cells of `plan` in order, rendering each reference before the first cell that
+/// needs it; `after_cell` gets the rows so far after every cell. Returns the rows and, when
+/// Figure 5.2 can reuse it, dragon's reference at scale 1.
+pub(super) fn matrix(
+    ctx: &GpuContext,
+    plan: &Plan,
+    bar: &ProgressBar,
+    mut after_cell: impl FnMut(&[Row]) -> anyhow::Result<()>,
+) -> anyhow::Result<(Vec<Row>, Option<Reference>)> {
+    let mut rows: Vec<Row> = Vec::new();
+    let mut kept_reference: Option<Reference> = None;
+    let mut reference: Option<Reference> = None;
+    for cell in &plan.cells {
+        let scene = &plan.scenes[cell.scene];
+        let frames = plan.frames_of(scene);
+        let needs_ref = plan.check && cell.spec.is_adaptive();
+        let have_ref = reference.as_ref().is_some_and(|r| r.scene == scene.name && r.scale == cell.scale);
+        if needs_ref && !have_ref {
+            let t = Instant::now();
+            let r = render_reference(ctx, scene, plan.size, cell.scale, frames, bar)?;
+            say(
+                bar,
+                format!(
+                    "{} reference scale {}: {} frames in {:.1} s",
+                    scene.name,
+                    cell.scale,
+                    frames,
+                    t.elapsed().as_secs_f64()
+                ),
+            );
+            // Figure 5.2 reuses dragon's reference at scale 1.
+            if let Some(old) = reference.replace(r) {
+                if plan.is_figure_reference(&old.scene, old.scale) {
+                    kept_reference = Some(old);
+                }
+            }
+        }
+        let label = cell.spec.label();
+        bar.set_message(format!("{} / {} / scale {}", scene.name, label, cell.scale));
+        let t = Instant::now();
+        let options = RenderOptions {
+            scatter_scale: cell.scale,
+            mask: cell.spec.mask.and_then(mask_kind).unwrap_or(MaskKind::Exact),
+            reuse: if cell.spec.is_adaptive() { cell.spec.reuse } else { Some(DEFAULT_REUSE) },
+            fallback_coverage: plan.fallback,
+            precision: plan.precision,
+            ..RenderOptions::new(plan.size, cell.spec.method)
+        };
+        let used_ref = if needs_ref { reference.as_ref() } else { None };
+        let records = run_cell(ctx, scene, options, plan.warmup, frames, used_ref, bar)?;
+        let row = summarize(&scene.name, &cell.spec, cell.scale, &records, used_ref, t.elapsed().as_secs_f64());
+        say(
+            bar,
+            format!(
+                "{} {} scale {}: median {:.1} ms ({:.2} fps), coverage {:.1} %{}, cell {:.1} s",
+                row.scene,
+                row.variant,
+                row.scatter_scale,
+                row.frame_ms_median,
+                row.fps,
+                row.coverage_mean * 100.0,
+                row.differing_pixels_max.map(|d| format!(", differing pixels max {d}")).unwrap_or_default(),
+                row.wall_s
+            ),
+        );
+        rows.push(row);
+        after_cell(&rows)?;
+    }
+    if let Some(r) = reference.take() {
+        if plan.is_figure_reference(&r.scene, r.scale) {
+            kept_reference = Some(r);
+        }
+    }
+    Ok((rows, kept_reference))
+}
+
+/// Figure 5.2: frame rate against N on dragon at scale 1, per mask, without the fallback (as
+/// the thesis ran it); `reference` is dragon's at scale 1 when the matrix rendered it.
+pub(super) fn figure52(
+    ctx: &GpuContext,
+    plan: &Plan,
+    reference: Option<Reference>,
+    bar: &ProgressBar,
+) -> anyhow::Result<Vec<Figure52Row>> {
+    let mut figure = Vec::new();
+    let Some(scene) = plan.figure() else { return Ok(figure) };
+    let frames = plan.frames_of(scene);
+    let reference = match (plan.check, reference) {
+        (false, _) => None,
+        (true, Some(r)) => Some(r),
+        (true, None) => Some(render_reference(ctx, scene, plan.size, 1, frames, bar)?),
+    };
+    for &mask in &plan.figure_masks {
+        for &reuse in &FIGURE52_REUSE {
+            let spec = MethodSpec { method: Method::Adaptive, mask: Some(mask), reuse };
+            bar.set_message(format!("figure 5.2: {} / {} / scale 1", scene.name, spec.label()));
+            let options = RenderOptions {
+                mask: mask_kind(mask).unwrap_or(MaskKind::Exact),
+                reuse,
+                fallback_coverage: 2.0,
+                ..RenderOptions::new(plan.size, Method::Adaptive)
+            };
+            let records = run_cell(ctx, scene, options, plan.warmup, frames, reference.as_ref(), bar)?;
+            let row = summarize(&scene.name, &spec, 1, &records, reference.as_ref(), 0.0);
+            figure.push(Figure52Row {
+                mask,
+                reuse: spec.reuse_json(),
+                fps: row.fps,
+                frame_ms_median: row.frame_ms_median,
+                coverage_mean: row.coverage_mean,
+                differing_pixels_max: row.differing_pixels_max,
+            });
+        }
+    }
+    Ok(figure)
+}

@@ -1,0 +1,126 @@
+//! `crepuscular bench`: the thesis's Table 6.1 and more. Renders a matrix of scenes × methods ×
+//! scatter scales, times every frame, checks adaptive results against a full recompute of the
+//! same frames, and writes `bench.json` (keys of DESIGN §6), `bench.md` (tables laid out like
+//! Table 6.1) and `bench.png` (a bar chart); with `--figure52` also the thesis's Figure 5.2
+//! (frame rate against the reused frame number `N`) as rows in `bench.json` and `figure52.png`.
+//!
+//! Timing: each cell (scene, method, scale) gets its own [`Renderer`]; it renders `--warmup`
+//! frames that are discarded, its temporal history is reset, and then frames `0..frames` are
+//! timed (wall time per frame, GPU finished). The full-recompute reference of the adaptive cells
+//! (the same adaptive path with every tile recomputed every frame, `reuse` 1) is rendered once
+//! per scene and scale, before the cells, and never timed.
+//!
+//! Modules: [`args`] (the command line, the method grammar, the [`args::Plan`] of cells),
+//! [`measure`] (references and timed cells), [`rows`] (the rows of `bench.json`), [`report`]
+//! (`bench.md`) and [`chart`] (`bench.png`, `figure52.png`).
+//!
+//! [`Renderer`]: crepuscular::renderer::Renderer
+
+mod args;
+mod chart;
+mod measure;
+mod report;
+mod rows;
+
+use std::time::Instant;
+
+use anyhow::Context;
+pub use args::BenchArgs;
+use crepuscular::gpu::context::ContextOptions;
+use crepuscular::gpu::GpuContext;
+use crepuscular::image::{write_atomic, write_png};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use args::Plan;
+use rows::{fill_ideal, BenchJson, RunInfo};
+
+/// Table 6.1 of the thesis: adaptive/hybrid frame-rate ratio per scene, on its GPU.
+const THESIS_RATIO: [(&str, f64); 6] = [
+    ("dragon", 1.31),
+    ("bunny", 1.34),
+    ("buddha", 1.41),
+    ("donuts-dragon", 0.95),
+    ("big-scene", 1.10),
+    ("yeah-right", 1.10),
+];
+
+/// The thesis's Table 6.1 ratio of a scene, where it measured one.
+fn thesis_ratio(scene: &str) -> Option<f64> {
+    THESIS_RATIO.iter().find(|(n, _)| *n == scene).map(|(_, r)| *r)
+}
+
+/// Rows measured so far, while the bench runs.
+const PARTIAL: &str = "bench.partial.json";
+
+pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+    let plan = Plan::new(&args)?;
+    let ctx = GpuContext::new(ContextOptions::default())?;
+    eprintln!(
+        "bench: {} scenes × {} methods × {} scales at {}x{}, {} warm-up frames, on {} ({})",
+        plan.matrix_scenes,
+        plan.methods.len(),
+        plan.scales.len(),
+        plan.size[0],
+        plan.size[1],
+        plan.warmup,
+        ctx.adapter.name,
+        ctx.adapter.backend
+    );
+    for n in &plan.notes {
+        eprintln!("note: {n}");
+    }
+    // Progress: every frame rendered, warm-up and references included.
+    let bar = ProgressBar::new(plan.total_frames());
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} frames  {elapsed_precise} (eta {eta})  {msg}")
+            .expect("static progress template"),
+    );
+    let started = Instant::now();
+    // A long run that is interrupted keeps what it measured: the rows so far, rewritten
+    // atomically after every cell and removed once the final outputs are written.
+    let write_partial = |rows: &[rows::Row]| -> anyhow::Result<()> {
+        let partial = serde_json::json!({
+            "adapter": &ctx.adapter, "size": plan.size, "warmup": plan.warmup, "complete": false, "results": rows,
+        });
+        std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+        write_atomic(&args.out.join(PARTIAL), serde_json::to_string_pretty(&partial)?.as_bytes())?;
+        Ok(())
+    };
+    let (mut rows, kept_reference) = measure::matrix(&ctx, &plan, &bar, write_partial)?;
+    fill_ideal(&mut rows);
+    let figure = measure::figure52(&ctx, &plan, kept_reference, &bar)?;
+    bar.finish_and_clear();
+    let wall_s = started.elapsed().as_secs_f64();
+
+    let info = RunInfo {
+        adapter: &ctx.adapter,
+        size: plan.size,
+        frames: plan.scenes.iter().map(|s| plan.frames_of(s)).max().unwrap_or(0),
+        warmup: plan.warmup,
+        checked: plan.check,
+        notes: &plan.notes,
+        wall_s,
+    };
+    let figure = plan.figure52.then_some(&figure[..]);
+    let json = BenchJson { info: &info, results: &rows, figure52: figure };
+    let markdown = report::bench_markdown(&info, &rows, figure);
+    let chart = chart::bench_chart(&info, &rows)?;
+    let hybrid_fps_dragon = rows.iter().find(|r| r.scene == "dragon" && r.method == "hybrid" && r.scatter_scale == 1);
+    let fig_chart = figure.map(|f| chart::figure52_chart(&info, f, hybrid_fps_dragon.map(|r| r.fps))).transpose()?;
+
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    write_atomic(&args.out.join("bench.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    write_atomic(&args.out.join("bench.md"), markdown.as_bytes())?;
+    write_png(&args.out.join("bench.png"), chart.w, chart.h, &chart.px)?;
+    if let Some(c) = fig_chart {
+        write_png(&args.out.join("figure52.png"), c.w, c.h, &c.px)?;
+    }
+    let _ = std::fs::remove_file(args.out.join(PARTIAL));
+    eprintln!(
+        "bench: {} cells in {:.1} s; wrote bench.json, bench.md, bench.png to {}",
+        rows.len(),
+        wall_s,
+        args.out.display()
+    );
+    Ok(())
+}
