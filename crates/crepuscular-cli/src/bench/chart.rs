@@ -10,6 +10,8 @@
 use std::sync::OnceLock;
 
 use anyhow::anyhow;
+use plotters::coord::combinators::WithKeyPoints;
+use plotters::coord::types::{RangedCoordf64, RangedCoordi32};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -156,37 +158,64 @@ const Y_LABELS: u32 = 80;
 /// x units per group of bars.
 const GROUP: i32 = 1000;
 
-fn bar_panel(area: &Area<'_>, p: &BarPanel<'_>) -> anyhow::Result<()> {
-    let w = area.dim_in_pixel().0 as i32;
-    area.draw(&Text::new(p.title.clone(), (w / 2, 6), font(19).pos(Pos::new(HPos::Center, VPos::Top))))?;
-    let area = legend(&area.split_vertically(34).1, Y_LABELS as i32 + 10, &p.legend)?;
-    let n = p.groups.len().max(1) as i32;
-    let max = p.bars.iter().map(|b| b.value).chain(p.line).fold(0.0, f64::max);
-    let top = if max > 0.0 && max.is_finite() { max * 1.15 } else { 1.0 };
-    // x in integer units, GROUP per scene (plotters' key points need integer coordinates to
-    // label); bars fill the middle of their group.
-    let keys: Vec<i32> = (0..n).map(|g| g * GROUP + GROUP / 2).collect();
-    let mut chart = ChartBuilder::on(&area)
+type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<WithKeyPoints<RangedCoordi32>, RangedCoordf64>>;
+
+/// What the axes of a chart show.
+struct Axes<'a> {
+    /// x in integer units (plotters labels only integer key points), labelled at `keys`.
+    x: std::ops::Range<i32>,
+    keys: Vec<i32>,
+    x_label: &'a dyn Fn(&i32) -> String,
+    x_desc: &'a str,
+    y_desc: &'a str,
+    /// The largest value drawn: y runs from 0 to 15 % above it.
+    y_max: f64,
+}
+
+/// A chart filling `area`, with its axes, labels and horizontal grid lines drawn.
+fn chart<'a, 'b>(area: &'a Area<'b>, axes: Axes<'_>) -> anyhow::Result<Chart<'a, 'b>> {
+    let top = if axes.y_max > 0.0 && axes.y_max.is_finite() { axes.y_max * 1.15 } else { 1.0 };
+    let mut chart = ChartBuilder::on(area)
         .margin_left(10)
-        .margin_right(24)
+        .margin_right(28)
         .margin_bottom(6)
         .x_label_area_size(56)
         .y_label_area_size(Y_LABELS)
-        .build_cartesian_2d((0..n * GROUP).with_key_points(keys), 0.0..top)?;
-    let group_label = |x: &i32| p.groups.get((x / GROUP) as usize).map(|s| s.to_string()).unwrap_or_default();
+        .build_cartesian_2d(axes.x.with_key_points(axes.keys), 0.0..top)?;
     chart
         .configure_mesh()
         .disable_x_mesh()
         .bold_line_style(GRID)
         .light_line_style(TRANSPARENT)
         .axis_style(BLACK_TEXT)
-        .x_label_formatter(&group_label)
+        .x_label_formatter(axes.x_label)
         .y_labels(8)
         .label_style(font(16))
         .axis_desc_style(font(17))
-        .x_desc(p.x_desc)
-        .y_desc(p.y_desc)
+        .x_desc(axes.x_desc)
+        .y_desc(axes.y_desc)
         .draw()?;
+    Ok(chart)
+}
+
+fn bar_panel(area: &Area<'_>, p: &BarPanel<'_>) -> anyhow::Result<()> {
+    let w = area.dim_in_pixel().0 as i32;
+    area.draw(&Text::new(p.title.clone(), (w / 2, 6), font(19).pos(Pos::new(HPos::Center, VPos::Top))))?;
+    let area = legend(&area.split_vertically(34).1, Y_LABELS as i32 + 10, &p.legend)?;
+    let n = p.groups.len().max(1) as i32;
+    let group_label = |x: &i32| p.groups.get((x / GROUP) as usize).map(|s| s.to_string()).unwrap_or_default();
+    let mut chart = chart(
+        &area,
+        Axes {
+            x: 0..n * GROUP,
+            keys: (0..n).map(|g| g * GROUP + GROUP / 2).collect(),
+            x_label: &group_label,
+            x_desc: p.x_desc,
+            y_desc: p.y_desc,
+            y_max: p.bars.iter().map(|b| b.value).chain(p.line).fold(0.0, f64::max),
+        },
+    )?;
+    let top = chart.y_range().end;
     // Bars at most a quarter of a group wide, the group's set centred.
     let slots = p.slots.max(1) as i32;
     let slot_w = (GROUP * 84 / 100 / slots).min(GROUP / 4);
@@ -325,35 +354,25 @@ pub(super) fn figure52_chart(
     if hybrid_fps.is_some() {
         entries.push(Entry { label: "hybrid".into(), colour: method_colour("hybrid", 0), dashed: true });
     }
-    let max = figure.iter().map(|f| f.fps).chain(hybrid_fps).fold(0.0, f64::max);
-    let top = if max > 0.0 && max.is_finite() { max * 1.15 } else { 1.0 };
+    // x = 10·(index of N in 1, …, 8, inf).
+    let n_label = |x: &i32| match (x + 5) / 10 {
+        8 => "inf".to_string(),
+        i => (i + 1).to_string(),
+    };
     draw(1000, 640, |root| {
         let body = titled(root, "Figure 5.2: dragon, frame rate against N (scatter scale 1)", &subtitle(info))?;
         let area = legend(&body, Y_LABELS as i32 + 10, &entries)?;
-        let mut chart = ChartBuilder::on(&area)
-            .margin_left(10)
-            .margin_right(30)
-            .margin_bottom(6)
-            .x_label_area_size(56)
-            .y_label_area_size(Y_LABELS)
-            .build_cartesian_2d((-4..84).with_key_points((0..9).map(|i| i * 10).collect()), 0.0..top)?;
-        // x = 10·(index of N in 1, …, 8, inf).
-        let n_label = |x: &i32| match (x + 5) / 10 {
-            8 => "inf".to_string(),
-            i => (i + 1).to_string(),
-        };
-        chart
-            .configure_mesh()
-            .bold_line_style(GRID)
-            .light_line_style(TRANSPARENT)
-            .axis_style(BLACK_TEXT)
-            .x_label_formatter(&n_label)
-            .y_labels(8)
-            .label_style(font(16))
-            .axis_desc_style(font(17))
-            .x_desc("reused frame number N (a full recompute every N frames)")
-            .y_desc("frames per second")
-            .draw()?;
+        let mut chart = chart(
+            &area,
+            Axes {
+                x: -4..84,
+                keys: (0..9).map(|i| i * 10).collect(),
+                x_label: &n_label,
+                x_desc: "reused frame number N (a full recompute every N frames)",
+                y_desc: "frames per second",
+                y_max: figure.iter().map(|f| f.fps).chain(hybrid_fps).fold(0.0, f64::max),
+            },
+        )?;
         if let Some(hf) = hybrid_fps {
             let style = method_colour("hybrid", 0).stroke_width(2);
             chart.draw_series(DashedLineSeries::new([(-4, hf), (84, hf)], 10, 6, style))?;
