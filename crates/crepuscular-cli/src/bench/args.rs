@@ -2,7 +2,7 @@
 //! `--scales` grammars, the scenes, and the [`Plan`] of cells they make, all checked before the
 //! GPU is touched.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use clap::Args;
@@ -189,6 +189,10 @@ fn resolve_scenes(arg: Option<&str>) -> anyhow::Result<Vec<Scene>> {
     }
     let mut scenes: Vec<Scene> = Vec::new();
     for name in &names {
+        let is_builtin = BUILTIN_SCENES.iter().any(|(n, _)| n == name);
+        if !is_builtin && !Path::new(name).exists() {
+            bail!("unknown scene `{name}`: neither a built-in scene ({}) nor a scene file", builtin_names());
+        }
         // The same resolution as `render`: a path that is a directory or not a regular file
         // says so.
         let scene = crate::scene_arg::resolve(name).with_context(|| format!("loading scene `{name}`"))?;
