@@ -20,8 +20,7 @@ use crate::passes::compute;
 use crate::passes::frame::{light_faces, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::masked_fragment::MaskedFragmentPass;
-use crate::passes::scatter_hybrid::{f_table_texture, HybridInputs, HybridScatterPass};
-use crate::passes::scatter_naive::NaiveScatterPass;
+use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
 use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
 use crate::passes::surface::SurfacePass;
@@ -131,8 +130,8 @@ impl RenderOptions {
 }
 
 enum Scatter {
-    Naive(NaiveScatterPass),
-    Hybrid { volumes: Box<ShadowVolumePass>, pass: HybridScatterPass, f_table: wgpu::Texture },
+    Naive(ScatterPass),
+    Hybrid { volumes: Box<ShadowVolumePass>, pass: ScatterPass, f_table: wgpu::Texture },
 }
 
 impl Scatter {
@@ -255,7 +254,8 @@ impl Renderer {
             let tiles_layout = compute::tiles_layout(device);
             let scatter = match options.method {
                 Method::Naive => {
-                    Scatter::Naive(NaiveScatterPass::new(device, &frame, &surface.view, &tiles_layout, scatter_size))
+                    let inputs = ScatterInputs::Naive { surface: &surface.view };
+                    Scatter::Naive(ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size))
                 }
                 Method::Hybrid | Method::Adaptive => {
                     let volumes = ShadowVolumePass::new(device, &frame, &geometry, scene, size);
@@ -266,7 +266,8 @@ impl Renderer {
                         back: volumes.back_view(),
                         f_table: &f_table.create_view(&Default::default()),
                     };
-                    let pass = HybridScatterPass::new(device, &frame, inputs, &tiles_layout, scatter_size);
+                    let inputs = ScatterInputs::Hybrid(inputs);
+                    let pass = ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size);
                     Scatter::Hybrid { volumes: Box::new(volumes), pass, f_table }
                 }
             };

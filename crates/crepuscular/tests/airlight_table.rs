@@ -3,7 +3,7 @@
 
 mod common;
 
-use crepuscular::passes::scatter_hybrid::{f_table_texture, AIRLIGHT_WGSL};
+use crepuscular::passes::scatter::{f_table_texture, AIRLIGHT_WGSL};
 use crepuscular::physics::airlight::f_exact;
 use wgpu::util::DeviceExt;
 

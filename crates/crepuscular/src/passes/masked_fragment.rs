@@ -4,7 +4,7 @@
 //! same bits; which one is the default is decided by measurement (docs/BENCHMARKS.md).
 
 use super::frame::FrameResources;
-use super::scatter_hybrid::{fragment_source, HybridInputs, FORMAT};
+use super::scatter::{HybridInputs, FORMAT};
 use crate::gpu::profiling::PassTimer;
 
 const STENCIL: wgpu::TextureFormat = wgpu::TextureFormat::Stencil8;
@@ -151,7 +151,8 @@ impl MaskedFragmentPass {
             false,
             stencil_state(wgpu::CompareFunction::Always, wgpu::StencilOperation::Replace),
         );
-        let scatter_module = super::shader_module(device, "masked scatter", &fragment_source());
+        let scatter_module =
+            super::shader_module(device, "masked scatter", &super::scatter::source(&["HYBRID", "FRAGMENT"]));
         let scatter = pipeline(
             "masked scatter",
             &scatter_module,

@@ -4,9 +4,9 @@
 //!    point: six 90° faces).
 //! 2. [`surface`]: per pixel the distance `ds` to the visible surface and its direct light `Ls`.
 //! 3. [`shadow_volumes`] (hybrid only): front-most and back-most shadow-polygon distances.
-//! 4. [`scatter_naive`] or [`scatter_hybrid`]: in-scattered radiance `Lsctr` (Eq. 1), by ray
-//!    marching `[0, ds]`, or analytically outside the shadow polygons and marching between them;
-//!    at full or reduced resolution, then [`upsample`]d.
+//! 4. [`scatter`]: in-scattered radiance `Lsctr` (Eq. 1), naive (ray marching `[0, ds]`) or
+//!    hybrid (analytically outside the shadow polygons, marching between them); at full or
+//!    reduced resolution, then [`upsample`]d.
 //! 5. [`composite`]: `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding.
 //!
 //! Shared pieces: [`frame`] (the per-frame uniform and its bind group, used by every pass after
@@ -18,8 +18,7 @@ pub mod compute;
 pub mod frame;
 pub mod geometry;
 pub mod masked_fragment;
-pub mod scatter_hybrid;
-pub mod scatter_naive;
+pub mod scatter;
 pub mod shadow_map;
 pub mod shadow_volumes;
 pub mod surface;
@@ -36,20 +35,17 @@ pub fn all_shaders() -> Vec<(&'static str, String)> {
     vec![
         ("shadow_map", include_str!("../shaders/shadow_map.wgsl").to_string()),
         ("surface", shader_source(include_str!("../shaders/surface.wgsl"))),
-        ("scatter_naive", shader_source(&scatter_variant(include_str!("../shaders/scatter_naive.wgsl"), &[]))),
+        ("scatter naive", scatter::source(&[])),
         ("shadow_volumes", shader_source(&shader_variant(include_str!("../shaders/shadow_volumes.wgsl"), &[]))),
         (
             "shadow_volumes (CLASSIFY)",
             shader_source(&shader_variant(include_str!("../shaders/shadow_volumes.wgsl"), &["CLASSIFY"])),
         ),
-        ("scatter_hybrid", scatter_hybrid::source(false)),
-        ("scatter_hybrid (TILED)", scatter_hybrid::source(true)),
-        ("scatter_hybrid (FRAGMENT)", scatter_hybrid::fragment_source()),
+        ("scatter (HYBRID)", scatter::source(&["HYBRID"])),
+        ("scatter (HYBRID, TILED)", scatter::source(&["HYBRID", "TILED"])),
+        ("scatter (HYBRID, FRAGMENT)", scatter::source(&["HYBRID", "FRAGMENT"])),
         ("stencil_mask", shader_source(include_str!("../shaders/stencil_mask.wgsl"))),
-        (
-            "scatter_naive (TILED)",
-            shader_source(&scatter_variant(include_str!("../shaders/scatter_naive.wgsl"), &["TILED"])),
-        ),
+        ("scatter (TILED)", scatter::source(&["TILED"])),
         (
             "temporal_mask (ALL)",
             shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &["ALL"])),
@@ -107,14 +103,6 @@ pub fn shader_variant(source: &str, defines: &[&str]) -> String {
 
 /// WGSL of how a ray is integrated (`ray_plan.wgsl`), part of the prelude.
 pub const RAY_PLAN_WGSL: &str = include_str!("../shaders/ray_plan.wgsl");
-
-/// The scattering passes' entry points (`scatter_entry.wgsl`).
-pub const SCATTER_ENTRY_WGSL: &str = include_str!("../shaders/scatter_entry.wgsl");
-
-/// A scattering pass's WGSL (without the prelude): the pass, its entry points, variant `defines`.
-pub fn scatter_variant(pass: &str, defines: &[&str]) -> String {
-    shader_variant(&format!("{pass}\n{SCATTER_ENTRY_WGSL}"), defines)
-}
 
 /// A pass's WGSL with the common prelude prepended.
 pub fn shader_source(pass: &str) -> String {

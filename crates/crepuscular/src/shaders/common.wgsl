@@ -192,3 +192,9 @@ fn cone_interval(eye: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(big, -big);
 }
 
+
+// Clip-space corner `i` (0, 1, 2) of the full-screen triangle of the full-screen fragment passes.
+fn fullscreen_position(i: u32) -> vec4<f32> {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+}

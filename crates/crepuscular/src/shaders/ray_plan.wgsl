@@ -1,5 +1,5 @@
-// How a pixel's ray is integrated (shared by the scattering passes and the exact temporal
-// mask, which must know exactly which shadow-map texels a pixel reads).
+// How a pixel's ray is integrated (shared by the scattering pass and the exact temporal mask,
+// which must know exactly which shadow-map texels a pixel reads), and the march itself.
 //
 // Naive: march all n cells of ds/n. Hybrid (Wyman & Ramsey 2008): outside [d_front, d_back]
 // visibility is constant, so those parts are analytic and only the cells covering
@@ -74,4 +74,23 @@ fn plan_hybrid(eye: vec3<f32>, dir: vec3<f32>, ds: f32, front_in: f32, back_in: 
     plan.k0 = min(u32(floor(max(front, 0.0) / plan.dx)), plan.n);
     plan.k1 = clamp(u32(ceil(back / plan.dx)), plan.k0, plan.n);
     return plan;
+}
+
+// In-scattering of the marched cells [k0, k1) of width dx (thesis Eq. 1 by quadrature): one
+// shadow-map lookup per sample at the fixed per-pixel `jitter` within its cell, so a pixel's
+// samples are the same every frame and with both methods.
+fn march_cells(eye: vec3<f32>, dir: vec3<f32>, k0: u32, k1: u32, dx: f32, jitter: f32) -> vec3<f32> {
+    var sum = vec3<f32>(0.0);
+    for (var i = k0; i < k1; i = i + 1u) {
+        let x = (f32(i) + jitter) * dx;
+        let p = eye + dir * x;
+        let to_p = p - frame.light_position.xyz;
+        let d2 = dot(to_p, to_p);
+        let d = sqrt(d2);
+        let v = light_visibility(p);
+        if v > 0.0 {
+            sum = sum + v * phase(to_p / d, dir) / d2 * exp(-frame.sigma_t.rgb * (d + x));
+        }
+    }
+    return sum * frame.sigma_s.rgb * frame.light_intensity.rgb * dx;
 }

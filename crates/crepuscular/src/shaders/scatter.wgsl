@@ -1,35 +1,28 @@
-// Hybrid single scattering (Wyman & Ramsey 2008): per pixel the ray is split at the shadow
-// polygons' front-most and back-most distances (ray_plan.wgsl). Outside [d_front, d_back] no
-// shadow boundary is crossed, so visibility is constant there and the in-scattering is analytic
-// (airlight.wgsl, Sun et al. 2005), clipped to the spot cone; inside, the ray is marched on
-// exactly the sample grid of the naive method (cells of ds/n, the same fixed jitter).
-// TILED: one workgroup per listed 8×8 tile (temporal reuse), the other pixels keep last
-// frame's value.
+// Single scattering, Lsctr per pixel (thesis Eq. 1), one pass for both methods; the march is
+// `march_cells` (ray_plan.wgsl), on the same sample grid for both (cells of ds/n, the same
+// fixed per-pixel jitter).
+// Naive (no define): march every pixel's ray over [0, ds], one shadow-map lookup per sample.
+// HYBRID (Wyman & Ramsey 2008): the ray is split at the shadow polygons' front-most and
+// back-most distances (plan_hybrid). Outside [d_front, d_back] no shadow boundary is crossed, so
+// visibility is constant there and the in-scattering is analytic (airlight.wgsl, Sun et al.
+// 2005), clipped to the spot cone; inside, the ray is marched.
+// Entry points: one invocation per pixel; TILED: one workgroup per listed 8×8 tile (temporal
+// reuse), recomputing the pixels whose bit its mask set, the others keep last frame's value;
+// FRAGMENT (HYBRID only): the stencil-tested full-screen fragment form.
 
 @group(1) @binding(0) var surface: texture_2d<f32>;
+#ifdef HYBRID
 @group(1) @binding(1) var d_front_tex: texture_2d<f32>;
 @group(1) @binding(2) var d_back_tex: texture_2d<f32>;
 @group(1) @binding(3) var f_table: texture_2d<f32>;
 #ifndef FRAGMENT
 @group(1) @binding(4) var lsctr_out: texture_storage_2d<rgba32float, write>;
 #endif
+#else
+@group(1) @binding(1) var lsctr_out: texture_storage_2d<rgba32float, write>;
+#endif
 
-fn march_cells(eye: vec3<f32>, dir: vec3<f32>, k0: u32, k1: u32, dx: f32, jitter: f32) -> vec3<f32> {
-    var sum = vec3<f32>(0.0);
-    for (var i = k0; i < k1; i = i + 1u) {
-        let x = (f32(i) + jitter) * dx;
-        let p = eye + dir * x;
-        let to_p = p - frame.light_position.xyz;
-        let d2 = dot(to_p, to_p);
-        let d = sqrt(d2);
-        let v = light_visibility(p);
-        if v > 0.0 {
-            sum = sum + v * phase(to_p / d, dir) / d2 * exp(-frame.sigma_t.rgb * (d + x));
-        }
-    }
-    return sum * frame.sigma_s.rgb * frame.light_intensity.rgb * dx;
-}
-
+#ifdef HYBRID
 // In-scattering over [a, b] at constant visibility 1, clipped to the spot cone.
 fn lit_segment(ray: AirlightRay, a: f32, b: f32) -> vec3<f32> {
     let lo = max(a, ray.cone.x);
@@ -39,6 +32,7 @@ fn lit_segment(ray: AirlightRay, a: f32, b: f32) -> vec3<f32> {
     }
     return airlight(ray, lo, hi) * frame.sigma_s.rgb * frame.light_intensity.rgb;
 }
+#endif
 
 // (Lsctr, ds of its ray) of scattering pixel `id`.
 fn scatter_value(id: vec2<u32>) -> vec4<f32> {
@@ -48,6 +42,7 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     let dir = camera_ray(vec2<f32>(full) + vec2<f32>(0.5));
     let eye = frame.eye.xyz;
     let jitter = pixel_jitter(full);
+#ifdef HYBRID
     let ray = airlight_ray(eye, dir, ds);
     let plan = plan_hybrid(eye, dir, ds, textureLoad(d_front_tex, pixel, 0).x, textureLoad(d_back_tex, pixel, 0).x);
     var lsctr = vec3<f32>(0.0);
@@ -60,6 +55,10 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
         }
     }
     return vec4<f32>(lsctr, ds);
+#else
+    let plan = plan_naive(ds);
+    return vec4<f32>(march_cells(eye, dir, 0u, plan.n, plan.dx, jitter), ds);
+#endif
 }
 
 #ifndef FRAGMENT
@@ -70,15 +69,37 @@ fn scatter_at(id: vec2<u32>) {
     }
     textureStore(lsctr_out, vec2<i32>(id), scatter_value(id));
 }
+
+#ifdef TILED
+// Three words per listed tile: x | y << 16, then its 64-bit pixel mask (temporal_mask.wgsl).
+@group(2) @binding(0) var<storage, read> tiles: array<u32>;
+
+@compute @workgroup_size(8, 8, 1)
+fn main(
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(local_invocation_id) local: vec3<u32>,
+    @builtin(local_invocation_index) bit: u32,
+) {
+    let t = tiles[3u * group.x];
+    if ((tiles[3u * group.x + 1u + (bit >> 5u)] >> (bit & 31u)) & 1u) == 0u {
+        return;
+    }
+    scatter_at(vec2<u32>(t & 0xffffu, t >> 16u) * 8u + local.xy);
+}
+#else
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    scatter_at(id.xy);
+}
+#endif
 #endif
 
 #ifdef FRAGMENT
 // The thesis's form: a full-screen pass whose fragments the stencil test keeps only where the
-// mask is set (passes/stencil_mask.rs wrote the stencil); the others keep last frame's value.
+// mask is set (stencil_mask.wgsl wrote the stencil); the others keep last frame's value.
 @vertex
 fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+    return fullscreen_position(i);
 }
 
 @fragment
