@@ -6,7 +6,7 @@
 //! of a point light are six passes under one label). Without `TIMESTAMP_QUERY` every request
 //! returns `None` and [`PassTimer::read`] returns no times.
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::gpu::GpuContext;
 
 /// Most timestamped passes per frame.
@@ -102,20 +102,9 @@ impl PassTimer {
         if n == 0 {
             return Ok(Vec::new());
         }
-        let slice = readback.slice(..n * 8);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        ctx.wait_idle()?;
-        rx.recv()
-            .map_err(|e| Error::Device(format!("timestamp channel: {e}")))?
-            .map_err(|e| Error::Device(format!("mapping timestamps: {e}")))?;
-        let ticks: Vec<u64> = {
-            let data = slice.get_mapped_range().map_err(|e| Error::Device(format!("timestamps: {e:?}")))?;
-            bytemuck::cast_slice(&data).to_vec()
-        };
-        readback.unmap();
+        let ticks: Vec<u64> = super::readback::map_read(ctx, readback.slice(..n * 8), "timestamps", |data| {
+            bytemuck::cast_slice(data).to_vec()
+        })?;
         let mut out: Vec<(&'static str, f64)> = Vec::new();
         for (k, label) in self.labels.iter().enumerate() {
             let ms = ticks[2 * k + 1].saturating_sub(ticks[2 * k]) as f64 * self.period_ns * 1e-6;

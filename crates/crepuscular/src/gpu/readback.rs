@@ -1,7 +1,31 @@
-//! Copying textures back to the CPU, with the 256-byte row alignment wgpu requires.
+//! Copying GPU results back to the CPU: [`map_read`], the one map-and-wait every read-back goes
+//! through (textures here, timestamps, the temporal mask's tile list), and whole textures with
+//! the 256-byte row alignment wgpu requires.
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
+
+/// Maps `slice` (of a `MAP_READ` buffer whose copies were submitted) for reading, waits for the
+/// device, and returns what `read` makes of its bytes; the buffer is unmapped again. `what`
+/// names the data in errors.
+pub fn map_read<T>(
+    ctx: &GpuContext,
+    slice: wgpu::BufferSlice<'_>,
+    what: &str,
+    read: impl FnOnce(&[u8]) -> T,
+) -> Result<T> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.wait_idle()?;
+    rx.recv()
+        .map_err(|e| Error::Device(format!("reading {what}: {e}")))?
+        .map_err(|e| Error::Device(format!("mapping {what}: {e}")))?;
+    let out = slice.get_mapped_range().map(|data| read(&data));
+    slice.buffer().unmap();
+    out.map_err(|e| Error::Device(format!("reading {what}: {e:?}")))
+}
 
 /// Reads a whole 2D `Rgba32Float` texture (layer 0, mip 0) as RGBA `f32`, row-major, no padding.
 pub fn read_rgba32f(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<Vec<[f32; 4]>> {
@@ -36,22 +60,12 @@ pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture, texel_bytes: u32)
         wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
     );
     ctx.queue.submit([encoder.finish()]);
-    let slice = buffer.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.wait_idle()?;
-    rx.recv()
-        .map_err(|e| Error::Device(format!("read-back channel: {e}")))?
-        .map_err(|e| Error::Device(format!("mapping the read-back buffer: {e}")))?;
-    let data = slice.get_mapped_range().map_err(|e| Error::Device(format!("read-back buffer: {e:?}")))?;
-    let mut out = Vec::with_capacity((row * h) as usize);
-    for y in 0..h as usize {
-        let start = y * padded as usize;
-        out.extend_from_slice(&data[start..start + row as usize]);
-    }
-    drop(data);
-    buffer.unmap();
-    Ok(out)
+    map_read(ctx, buffer.slice(..), "the read-back buffer", |data| {
+        let mut out = Vec::with_capacity((row * h) as usize);
+        for y in 0..h as usize {
+            let start = y * padded as usize;
+            out.extend_from_slice(&data[start..start + row as usize]);
+        }
+        out
+    })
 }

@@ -1,9 +1,17 @@
 //! Composite and tone map: `L = Ls·e^{−σt·ds} + Lsctr` (thesis Eq. 1) into a linear HDR target,
 //! then exposure, the ACES filmic fit (Narkowicz 2015) and sRGB encoding into an 8-bit target.
 
-use super::compute::{self, Slot};
+use super::compute::{self, Over};
 use super::frame::FrameResources;
+use super::shader::{Shader, PRELUDE};
+use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
+use crate::gpu::targets;
+
+const SHADER: Shader =
+    Shader { label: "composite", prelude: PRELUDE, wgsl: include_str!("../shaders/composite.wgsl"), defines: &[] };
+/// The pass's shaders.
+pub const SHADERS: &[Shader] = &[SHADER];
 
 /// The composite pass and its two outputs.
 pub struct CompositePass {
@@ -25,38 +33,20 @@ impl CompositePass {
         lsctr: &wgpu::TextureView,
         size: [u32; 2],
     ) -> Self {
-        let hdr = compute::storage_texture(device, "composite::hdr", size, wgpu::TextureFormat::Rgba32Float);
-        let ldr = compute::storage_texture(device, "composite::ldr", size, wgpu::TextureFormat::Rgba8Unorm);
-        let layout = compute::layout(
-            device,
-            "composite layout",
-            &[
-                Slot::Texture,
-                Slot::Texture,
-                Slot::Storage(wgpu::TextureFormat::Rgba32Float),
-                Slot::Storage(wgpu::TextureFormat::Rgba8Unorm),
-            ],
-        );
-        let bind_group = compute::bind_views(
-            device,
-            "composite",
-            &layout,
-            &[surface, lsctr, &hdr.create_view(&Default::default()), &ldr.create_view(&Default::default())],
-        );
-        let source = super::shader_source(include_str!("../shaders/composite.wgsl"));
-        let pipeline = compute::pipeline(device, "composite", &source, &frame.layout, &layout);
+        let (hdr_format, ldr_format) = (wgpu::TextureFormat::Rgba32Float, wgpu::TextureFormat::Rgba8Unorm);
+        let hdr = targets::storage_texture(device, "composite::hdr", size, hdr_format);
+        let ldr = targets::storage_texture(device, "composite::ldr", size, ldr_format);
+        let (hdr_view, ldr_view) = (hdr.create_view(&Default::default()), ldr.create_view(&Default::default()));
+        let outputs = [(&hdr_view, hdr_format), (&ldr_view, ldr_format)];
+        let (layout, bind_group) = compute::texture_group(device, "composite", &[surface, lsctr], &outputs);
+        let groups: &[_] = &[&frame.layout, &layout];
+        let pipeline = pipeline::compute(device, "composite", &SHADER.module(device), Some(groups), "main");
         Self { pipeline, bind_group, size, hdr, ldr }
     }
 
     /// Records the pass.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
-        compute::dispatch(
-            encoder,
-            "composite",
-            &self.pipeline,
-            [&frame.bind_group, &self.bind_group],
-            self.size,
-            timer,
-        );
+        let groups = [&frame.bind_group, &self.bind_group];
+        compute::dispatch(encoder, "composite", &self.pipeline, groups, Over::Pixels(self.size), timer);
     }
 }

@@ -11,7 +11,8 @@
 //!
 //! Shared pieces: [`frame`] (the per-frame uniform and its bind group, used by every pass after
 //! the shadow map) and [`geometry`] (the scene's meshes and per-object uniforms on the GPU).
-//! Each pass's WGSL lives in `src/shaders/`, with `common.wgsl` prepended by [`shader_source`].
+//! Each pass's WGSL lives in `src/shaders/`; each pass declares its programs once as
+//! [`shader::Shader`]s (`SHADERS`), built from by its constructor and validated by the tests.
 
 pub mod composite;
 pub mod compute;
@@ -19,6 +20,7 @@ pub mod frame;
 pub mod geometry;
 pub mod masked_fragment;
 pub mod scatter;
+pub mod shader;
 pub mod shadow_map;
 pub mod shadow_volumes;
 pub mod surface;
@@ -26,119 +28,54 @@ pub mod temporal_mask;
 pub mod thesis_mask;
 pub mod upsample;
 
-/// WGSL shared by all passes after the shadow map (frame uniform, visibility, phase, jitter).
-pub const COMMON_WGSL: &str = include_str!("../shaders/common.wgsl");
+pub use shader::{Shader, COMMON_WGSL};
 
-/// Every shader of the crate: `(name, full source)`, for the naga validation test and for
-/// building pipelines.
-pub fn all_shaders() -> Vec<(&'static str, String)> {
-    vec![
-        ("shadow_map", include_str!("../shaders/shadow_map.wgsl").to_string()),
-        ("surface", shader_source(include_str!("../shaders/surface.wgsl"))),
-        ("scatter naive", scatter::source(&[])),
-        ("shadow_volumes", shader_source(&shader_variant(include_str!("../shaders/shadow_volumes.wgsl"), &[]))),
-        (
-            "shadow_volumes (CLASSIFY)",
-            shader_source(&shader_variant(include_str!("../shaders/shadow_volumes.wgsl"), &["CLASSIFY"])),
-        ),
-        ("scatter (HYBRID)", scatter::source(&["HYBRID"])),
-        ("scatter (HYBRID, TILED)", scatter::source(&["HYBRID", "TILED"])),
-        ("scatter (HYBRID, FRAGMENT)", scatter::source(&["HYBRID", "FRAGMENT"])),
-        ("stencil_mask", shader_source(include_str!("../shaders/stencil_mask.wgsl"))),
-        ("scatter (TILED)", scatter::source(&["TILED"])),
-        (
-            "temporal_mask (ALL)",
-            shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &["ALL"])),
-        ),
-        ("temporal_mask (EXACT, COARSE)", temporal_mask::exact_source(false, temporal_mask::Precision::Coarse)),
-        ("temporal_mask (EXACT, RUNS)", temporal_mask::exact_source(false, temporal_mask::Precision::Runs)),
-        ("temporal_mask (EXACT, FINE)", temporal_mask::exact_source(false, temporal_mask::Precision::Fine)),
-        ("temporal_mask (EXACT, HYBRID, COARSE)", temporal_mask::exact_source(true, temporal_mask::Precision::Coarse)),
-        ("temporal_mask (EXACT, HYBRID, RUNS)", temporal_mask::exact_source(true, temporal_mask::Precision::Runs)),
-        ("temporal_mask (EXACT, HYBRID, FINE)", temporal_mask::exact_source(true, temporal_mask::Precision::Fine)),
-        ("shadow_diff", include_str!("../shaders/shadow_diff.wgsl").to_string()),
-        ("thesis_mask objects", shader_source(thesis_mask::OBJECT_WGSL)),
-        (
-            "temporal_mask (THESIS)",
-            shader_source(&shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &["THESIS"])),
-        ),
-        ("upsample", shader_source(include_str!("../shaders/upsample.wgsl"))),
-        ("composite", shader_source(include_str!("../shaders/composite.wgsl"))),
+/// Every shader of the crate: each pass's `SHADERS`, the very declarations its pipelines are
+/// built from (for the naga validation test).
+pub fn all_shaders() -> Vec<Shader> {
+    [
+        shadow_map::SHADERS,
+        surface::SHADERS,
+        shadow_volumes::SHADERS,
+        scatter::SHADERS,
+        masked_fragment::SHADERS,
+        temporal_mask::SHADERS,
+        thesis_mask::SHADERS,
+        upsample::SHADERS,
+        composite::SHADERS,
     ]
-}
-
-/// Selects a variant of `source`: lines between `#ifdef NAME` (`#ifndef NAME`) and its
-/// `#else`/`#endif` are kept when `NAME` is (is not) in `defines`, the `#else` part otherwise;
-/// blocks nest.
-pub fn shader_variant(source: &str, defines: &[&str]) -> String {
-    let mut out = String::with_capacity(source.len());
-    // Per open block: (this block's condition, whether the enclosing text is kept).
-    let mut stack: Vec<(bool, bool)> = Vec::new();
-    let mut keep = true;
-    for line in source.lines() {
-        let t = line.trim();
-        let condition = match (t.strip_prefix("#ifdef "), t.strip_prefix("#ifndef ")) {
-            (Some(name), _) => Some(defines.contains(&name.trim())),
-            (_, Some(name)) => Some(!defines.contains(&name.trim())),
-            _ => None,
-        };
-        if let Some(on) = condition {
-            stack.push((on, keep));
-            keep = keep && on;
-        } else if t == "#else" {
-            if let Some(&(on, outer)) = stack.last() {
-                keep = outer && !on;
-            }
-        } else if t == "#endif" {
-            if let Some((_, outer)) = stack.pop() {
-                keep = outer;
-            }
-        } else if keep {
-            out.push_str(line);
-            out.push('\n');
-        }
-    }
-    out
-}
-
-/// WGSL of how a ray is integrated (`ray_plan.wgsl`), part of the prelude.
-pub const RAY_PLAN_WGSL: &str = include_str!("../shaders/ray_plan.wgsl");
-
-/// A pass's WGSL with the common prelude prepended.
-pub fn shader_source(pass: &str) -> String {
-    format!("{COMMON_WGSL}\n{RAY_PLAN_WGSL}\n{pass}")
-}
-
-/// Creates a shader module from WGSL source.
-pub(crate) fn shader_module(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
-    device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    })
+    .concat()
 }
 
 #[cfg(test)]
 mod tests {
-    #[test]
-    fn variants_keep_the_right_branch() {
-        let src = "a\n#ifdef X\nb\n#else\nc\n#endif\nd\n";
-        assert_eq!(super::shader_variant(src, &["X"]), "a\nb\nd\n");
-        assert_eq!(super::shader_variant(src, &[]), "a\nc\nd\n");
-        let nested = "#ifdef A\na\n#ifdef B\nb\n#else\nc\n#endif\n#else\nd\n#endif\n";
-        assert_eq!(super::shader_variant(nested, &["A", "B"]), "a\nb\n");
-        assert_eq!(super::shader_variant(nested, &["A"]), "a\nc\n");
-        assert_eq!(super::shader_variant(nested, &["B"]), "d\n");
-    }
-
     /// Every shader parses and validates with naga, without a GPU.
     #[test]
     fn shaders_validate_with_naga() {
-        for (name, src) in super::all_shaders() {
+        for shader in super::all_shaders() {
+            let name = format!("{} {:?}", shader.label, shader.defines);
+            let src = shader.source();
             let module =
                 naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
             naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
                 .validate(&module)
                 .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        }
+    }
+
+    /// Every file in `src/shaders/` is part of a declared shader, so none escapes validation.
+    #[test]
+    fn every_shader_file_is_declared() {
+        let shaders = super::all_shaders();
+        let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/src/shaders"));
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            let text = std::fs::read_to_string(&path).unwrap();
+            assert!(
+                shaders.iter().any(|s| s.wgsl == text || s.prelude.contains(&text.as_str())),
+                "{} is in no pass's SHADERS",
+                path.display()
+            );
         }
     }
 }

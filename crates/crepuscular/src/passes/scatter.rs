@@ -13,9 +13,12 @@
 
 use wgpu::util::DeviceExt;
 
-use super::compute::{self, Slot};
+use super::compute::{self, Over, TileList};
 use super::frame::FrameResources;
+use super::shader::{Shader, COMMON_WGSL, PRELUDE, RAY_PLAN_WGSL};
+use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
+use crate::gpu::targets;
 use crate::physics::airlight::FTable;
 
 /// Format of `Lsctr`.
@@ -25,17 +28,21 @@ pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub const AIRLIGHT_WGSL: &str = include_str!("../shaders/airlight.wgsl");
 
 const WGSL: &str = include_str!("../shaders/scatter.wgsl");
+const HYBRID_PRELUDE: &[&str] = &[COMMON_WGSL, RAY_PLAN_WGSL, AIRLIGHT_WGSL];
 
-/// WGSL of the pass with the variant `defines` (`HYBRID`, `TILED`, `FRAGMENT`) and its prelude
-/// (the airlight functions too for `HYBRID`).
-pub fn source(defines: &[&str]) -> String {
-    let pass = super::shader_variant(WGSL, defines);
-    if defines.contains(&"HYBRID") {
-        super::shader_source(&format!("{AIRLIGHT_WGSL}\n{pass}"))
-    } else {
-        super::shader_source(&pass)
-    }
+const fn variant(label: &'static str, hybrid: bool, defines: &'static [&'static str]) -> Shader {
+    Shader { label, prelude: if hybrid { HYBRID_PRELUDE } else { PRELUDE }, wgsl: WGSL, defines }
 }
+
+/// Naive, over every pixel and over a tile list.
+const NAIVE: [Shader; 2] = [variant("scatter naive", false, &[]), variant("scatter naive tiled", false, &["TILED"])];
+/// Hybrid, over every pixel and over a tile list.
+const HYBRID: [Shader; 2] =
+    [variant("scatter hybrid", true, &["HYBRID"]), variant("scatter hybrid tiled", true, &["HYBRID", "TILED"])];
+/// The hybrid method as a stencil-tested full-screen fragment pass ([`super::masked_fragment`]).
+pub const FRAGMENT: Shader = variant("masked scatter", true, &["HYBRID", "FRAGMENT"]);
+/// The pass's shaders (and the masked fragment pass's).
+pub const SHADERS: &[Shader] = &[NAIVE[0], NAIVE[1], HYBRID[0], HYBRID[1], FRAGMENT];
 
 /// Uploads the `F/w` table as an `R32Float` texture (`u` along x, `w` along y).
 pub fn f_table_texture(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::Texture {
@@ -108,47 +115,29 @@ impl ScatterPass {
         tiles_layout: &wgpu::BindGroupLayout,
         size: [u32; 2],
     ) -> Self {
-        let (method, views, defines): (_, Vec<&wgpu::TextureView>, &[&str]) = match inputs {
-            ScatterInputs::Naive { surface } => ("naive", vec![surface], &[]),
-            ScatterInputs::Hybrid(h) => ("hybrid", h.views().to_vec(), &["HYBRID"]),
+        let (method, views, shaders, usage) = match inputs {
+            ScatterInputs::Naive { surface } => ("naive", vec![*surface], &NAIVE, targets::STORAGE),
+            // Render attachment too: the stencil-tested fragment form writes it.
+            ScatterInputs::Hybrid(h) => {
+                ("hybrid", h.views().to_vec(), &HYBRID, targets::STORAGE | wgpu::TextureUsages::RENDER_ATTACHMENT)
+            }
         };
-        // Render attachment too for hybrid: the stencil-tested fragment form writes it.
-        let usage = wgpu::TextureUsages::STORAGE_BINDING
-            | wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_SRC
-            | if defines.is_empty() { wgpu::TextureUsages::empty() } else { wgpu::TextureUsages::RENDER_ATTACHMENT };
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("scatter::lsctr"),
-            size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: FORMAT,
-            usage,
-            view_formats: &[],
-        });
+        let texture = targets::texture(device, "scatter::lsctr", targets::extent(size), 1, FORMAT, usage);
         let view = texture.create_view(&Default::default());
-        let mut slots = vec![Slot::Texture; views.len()];
-        slots.push(Slot::Storage(FORMAT));
-        let layout = compute::layout(device, &format!("scatter {method} layout"), &slots);
-        let mut group_views = views;
-        group_views.push(&view);
-        let bind_group = compute::bind_views(device, &format!("scatter {method}"), &layout, &group_views);
-        let pipeline =
-            compute::pipeline(device, &format!("scatter {method}"), &source(defines), &frame.layout, &layout);
-        let tiled_defines: Vec<&str> = defines.iter().copied().chain(["TILED"]).collect();
-        let tiled = compute::pipeline_with(
-            device,
-            &format!("scatter {method} tiled"),
-            &source(&tiled_defines),
-            &[&frame.layout, &layout, tiles_layout],
-        );
+        let (layout, bind_group) =
+            compute::texture_group(device, &format!("scatter {method}"), &views, &[(&view, FORMAT)]);
+        let build = |shader: &Shader, groups: &[&wgpu::BindGroupLayout]| {
+            pipeline::compute(device, shader.label, &shader.module(device), Some(groups), "main")
+        };
+        let pipeline = build(&shaders[0], &[&frame.layout, &layout]);
+        let tiled = build(&shaders[1], &[&frame.layout, &layout, tiles_layout]);
         Self { pipeline, tiled, bind_group, size, texture, view }
     }
 
     /// Records the pass.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
-        compute::dispatch(encoder, "scatter", &self.pipeline, [&frame.bind_group, &self.bind_group], self.size, timer);
+        let groups = [&frame.bind_group, &self.bind_group];
+        compute::dispatch(encoder, "scatter", &self.pipeline, groups, Over::Pixels(self.size), timer);
     }
 
     /// Records the pass over the listed tiles only; the other pixels keep their value.
@@ -156,9 +145,10 @@ impl ScatterPass {
         &self,
         encoder: &mut wgpu::CommandEncoder,
         frame: &FrameResources,
-        tiles: &compute::TileList<'_>,
+        tiles: &TileList<'_>,
         timer: &mut PassTimer,
     ) {
-        compute::dispatch_tiles(encoder, "scatter", &self.tiled, [&frame.bind_group, &self.bind_group], tiles, timer);
+        let groups = [&frame.bind_group, &self.bind_group];
+        compute::dispatch(encoder, "scatter", &self.tiled, groups, Over::Tiles(tiles), timer);
     }
 }

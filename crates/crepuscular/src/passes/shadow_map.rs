@@ -8,9 +8,17 @@
 
 use glam::Mat4;
 
-use crate::gpu::profiling::PassTimer;
-
 use super::geometry::{SceneGeometry, UNIFORM_STRIDE, VERTEX_LAYOUT};
+use super::shader::Shader;
+use crate::gpu::pipeline;
+use crate::gpu::profiling::PassTimer;
+use crate::gpu::targets;
+
+/// The depth-only shader (no prelude: it reads no frame uniform).
+const SHADER: Shader =
+    Shader { label: "shadow map", prelude: &[], wgsl: include_str!("../shaders/shadow_map.wgsl"), defines: &[] };
+/// The pass's shaders.
+pub const SHADERS: &[Shader] = &[SHADER];
 
 /// Depth format of the shadow map.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -30,18 +38,8 @@ pub struct ShadowMapPass {
 impl ShadowMapPass {
     /// Creates the pass for `face_count` (1 or 6) faces of `size`² texels.
     pub fn new(device: &wgpu::Device, geometry: &SceneGeometry, face_count: u32, size: u32) -> Self {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("shadow map"),
-            size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: face_count },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let extent = wgpu::Extent3d { width: size, height: size, depth_or_array_layers: face_count };
+        let texture = targets::texture(device, "shadow map", extent, 1, FORMAT, targets::RENDER);
         let array_view = texture.create_view(&wgpu::TextureViewDescriptor {
             label: Some("shadow map array"),
             dimension: Some(wgpu::TextureViewDimension::D2Array),
@@ -89,34 +87,21 @@ impl ShadowMapPass {
                 }),
             }],
         });
-        let shader = super::shader_module(device, "shadow map", include_str!("../shaders/shadow_map.wgsl"));
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadow map"),
-            bind_group_layouts: &[Some(&face_layout), Some(&geometry.object_layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadow map"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
+        let pipeline = pipeline::render(
+            device,
+            &pipeline::RenderSpec {
+                label: "shadow map",
+                module: &SHADER.module(device),
+                groups: &[&face_layout, &geometry.object_layout],
+                vertex: "vs_main",
                 buffers: &[Some(VERTEX_LAYOUT)],
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    bias: wgpu::DepthBiasState { constant: 4, slope_scale: 2.0, clamp: 0.0 },
+                    ..pipeline::depth_test(FORMAT, true, wgpu::CompareFunction::Less)
+                }),
+                fragment: None,
             },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: wgpu::DepthBiasState { constant: 4, slope_scale: 2.0, clamp: 0.0 },
-            }),
-            multisample: Default::default(),
-            fragment: None,
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         Self { pipeline, faces, face_bind_group, layer_views, texture, array_view }
     }
 
@@ -136,18 +121,8 @@ impl ShadowMapPass {
         }
         queue.write_buffer(&self.faces, 0, &bytes);
         for (k, view) in self.layer_views.iter().enumerate() {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("shadow map pass"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: timer.render("shadow map"),
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let depth = targets::depth(view, wgpu::LoadOp::Clear(1.0));
+            let mut pass = targets::render_pass(encoder, "shadow map pass", &[], depth, timer.render("shadow map"));
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &self.face_bind_group, &[(k as u64 * UNIFORM_STRIDE) as u32]);
             geometry.draw(&mut pass, 1, true);

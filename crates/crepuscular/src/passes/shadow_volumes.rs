@@ -16,8 +16,21 @@ use wgpu::util::DeviceExt;
 
 use super::frame::FrameResources;
 use super::geometry::{SceneGeometry, UNIFORM_STRIDE};
+use super::shader::{Shader, PRELUDE};
+use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
+use crate::gpu::targets;
 use crate::scene::Mesh;
+
+const WGSL: &str = include_str!("../shaders/shadow_volumes.wgsl");
+/// Extrusion and rasterisation of the quads (vertex `vs_main`, fragments `fs_main` and, for the
+/// thesis mask, `fs_mask`).
+const DRAW: Shader = Shader { label: "shadow volumes", prelude: PRELUDE, wgsl: WGSL, defines: &[] };
+/// The per-frame classification of the edges (compute `classify`).
+const CLASSIFY: Shader =
+    Shader { label: "shadow volume classify", prelude: PRELUDE, wgsl: WGSL, defines: &["CLASSIFY"] };
+/// The pass's shaders.
+pub const SHADERS: &[Shader] = &[DRAW, CLASSIFY];
 
 /// Format of the two distance targets.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
@@ -123,25 +136,15 @@ impl ShadowVolumePass {
         scene: &crate::scene::Scene,
         size: [u32; 2],
     ) -> Self {
-        let storage = |binding, visibility, read_only| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let (c, v) = (wgpu::ShaderStages::COMPUTE, wgpu::ShaderStages::VERTEX);
-        let classify_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shadow volume classify layout"),
-            entries: &[storage(0, c, true), storage(1, c, true), storage(2, c, false), storage(3, c, false)],
-        });
-        let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shadow volume draw layout"),
-            entries: &[storage(0, v, true), storage(1, v, true), storage(2, v, true)],
-        });
+        let (read, write) = (Slot::Buffer { read_only: true }, Slot::Buffer { read_only: false });
+        let classify_layout = pipeline::layout(
+            device,
+            "shadow volume classify layout",
+            wgpu::ShaderStages::COMPUTE,
+            &[read, read, write, write],
+        );
+        let draw_layout =
+            pipeline::layout(device, "shadow volume draw layout", wgpu::ShaderStages::VERTEX, &[read, read, read]);
         let mut counts = EdgeCounts::default();
         let mut built: Vec<(*const Mesh, std::sync::Arc<wgpu::Buffer>, u32)> = Vec::new();
         let mut casters = Vec::new();
@@ -178,98 +181,42 @@ impl ShadowVolumePass {
             );
             casters.push(CasterEdges { set, edges: buffer.clone() });
         }
-        let target = |label| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING
-                    | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            })
-        };
-        let front = target("shadow volumes::front");
-        let back = target("shadow volumes::back");
-        let wgsl = include_str!("../shaders/shadow_volumes.wgsl");
-        let shader =
-            super::shader_module(device, "shadow volumes", &super::shader_source(&super::shader_variant(wgsl, &[])));
-        let classify_shader = super::shader_module(
+        let front = targets::render_target(device, "shadow volumes::front", size, FORMAT);
+        let back = targets::render_target(device, "shadow volumes::back", size, FORMAT);
+        let shader = DRAW.module(device);
+        let classify = pipeline::compute(
             device,
-            "shadow volume classify",
-            &super::shader_source(&super::shader_variant(wgsl, &["CLASSIFY"])),
+            CLASSIFY.label,
+            &CLASSIFY.module(device),
+            Some(&[&frame.layout, &geometry.object_layout, &classify_layout]),
+            "classify",
         );
-        let classify_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadow volume classify"),
-            bind_group_layouts: &[Some(&frame.layout), Some(&geometry.object_layout), Some(&classify_layout)],
-            immediate_size: 0,
-        });
-        let classify = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("shadow volume classify"),
-            layout: Some(&classify_pipeline_layout),
-            module: &classify_shader,
-            entry_point: Some("classify"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadow volumes"),
-            bind_group_layouts: &[Some(&frame.layout), Some(&geometry.object_layout), Some(&draw_layout)],
-            immediate_size: 0,
-        });
-        let blend = |operation| wgpu::BlendState {
-            color: wgpu::BlendComponent {
+        // MIN (d_front) or MAX (d_back) of the eye distances.
+        let target = |operation| {
+            let c = wgpu::BlendComponent {
                 src_factor: wgpu::BlendFactor::One,
                 dst_factor: wgpu::BlendFactor::One,
                 operation,
-            },
-            alpha: wgpu::BlendComponent {
-                src_factor: wgpu::BlendFactor::One,
-                dst_factor: wgpu::BlendFactor::One,
-                operation,
-            },
+            };
+            let blend = Some(wgpu::BlendState { color: c, alpha: c });
+            Some(wgpu::ColorTargetState { format: FORMAT, blend, write_mask: wgpu::ColorWrites::RED })
         };
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadow volumes"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
+        let pipeline = pipeline::render(
+            device,
+            &pipeline::RenderSpec {
+                label: "shadow volumes",
                 module: &shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
+                groups: &[&frame.layout, &geometry.object_layout, &draw_layout],
+                vertex: "vs_main",
                 buffers: &[],
+                depth_stencil: Some(pipeline::depth_test(
+                    super::surface::DEPTH_FORMAT,
+                    false,
+                    wgpu::CompareFunction::Greater,
+                )),
+                fragment: Some(("fs_main", &[target(wgpu::BlendOperation::Min), target(wgpu::BlendOperation::Max)])),
             },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: super::surface::DEPTH_FORMAT,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::Greater),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[
-                    Some(wgpu::ColorTargetState {
-                        format: FORMAT,
-                        blend: Some(blend(wgpu::BlendOperation::Min)),
-                        write_mask: wgpu::ColorWrites::RED,
-                    }),
-                    Some(wgpu::ColorTargetState {
-                        format: FORMAT,
-                        blend: Some(blend(wgpu::BlendOperation::Max)),
-                        write_mask: wgpu::ColorWrites::RED,
-                    }),
-                ],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         let front_view = front.create_view(&Default::default());
         let back_view = back.create_view(&Default::default());
         Self {
@@ -384,35 +331,12 @@ impl ShadowVolumePass {
                 pass.dispatch_workgroups(c.edge_count.div_ceil(64), 1, 1);
             }
         }
-        let clear = |v: f64| wgpu::Operations {
-            load: wgpu::LoadOp::Clear(wgpu::Color { r: v, g: 0.0, b: 0.0, a: 0.0 }),
-            store: wgpu::StoreOp::Store,
-        };
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("shadow volumes pass"),
-            color_attachments: &[
-                Some(wgpu::RenderPassColorAttachment {
-                    view: &self.front_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: clear(NONE_FRONT as f64),
-                }),
-                Some(wgpu::RenderPassColorAttachment {
-                    view: &self.back_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: clear(0.0),
-                }),
-            ],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: timer.render("shadow volumes"),
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let clear = |v: f64| wgpu::LoadOp::Clear(wgpu::Color { r: v, g: 0.0, b: 0.0, a: 0.0 });
+        let colors =
+            [targets::color(&self.front_view, clear(NONE_FRONT as f64)), targets::color(&self.back_view, clear(0.0))];
+        let depth = targets::depth(depth, wgpu::LoadOp::Load);
+        let mut pass =
+            targets::render_pass(encoder, "shadow volumes pass", &colors, depth, timer.render("shadow volumes"));
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &frame.bind_group, &[]);
         for c in &self.casters {

@@ -4,7 +4,15 @@
 
 use super::frame::FrameResources;
 use super::geometry::{SceneGeometry, VERTEX_LAYOUT};
+use super::shader::{Shader, PRELUDE};
+use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
+use crate::gpu::targets;
+
+const SHADER: Shader =
+    Shader { label: "surface", prelude: PRELUDE, wgsl: include_str!("../shaders/surface.wgsl"), defines: &[] };
+/// The pass's shaders.
+pub const SHADERS: &[Shader] = &[SHADER];
 
 /// Format of the `(Ls, ds)` target.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
@@ -25,67 +33,20 @@ pub struct SurfacePass {
 impl SurfacePass {
     /// Creates the pass for images of `size`.
     pub fn new(device: &wgpu::Device, frame: &FrameResources, geometry: &SceneGeometry, size: [u32; 2]) -> Self {
-        let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 };
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("surface (Ls, ds)"),
-            size: extent,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let depth = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("surface depth"),
-            size: extent,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
-        let shader =
-            super::shader_module(device, "surface", &super::shader_source(include_str!("../shaders/surface.wgsl")));
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("surface"),
-            bind_group_layouts: &[Some(&frame.layout), Some(&geometry.object_layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("surface"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
+        let texture = targets::render_target(device, "surface (Ls, ds)", size, FORMAT);
+        let depth = targets::depth_target(device, "surface depth", size, DEPTH_FORMAT);
+        let pipeline = pipeline::render(
+            device,
+            &pipeline::RenderSpec {
+                label: "surface",
+                module: &SHADER.module(device),
+                groups: &[&frame.layout, &geometry.object_layout],
+                vertex: "vs_main",
                 buffers: &[Some(VERTEX_LAYOUT)],
+                depth_stencil: Some(pipeline::depth_test(DEPTH_FORMAT, true, wgpu::CompareFunction::Greater)),
+                fragment: Some(("fs_main", &[pipeline::color_target(FORMAT, wgpu::ColorWrites::ALL)])),
             },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Greater),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         let view = texture.create_view(&Default::default());
         let depth_view = depth.create_view(&Default::default());
         Self { pipeline, texture, view, depth_view }
@@ -99,27 +60,10 @@ impl SurfacePass {
         geometry: &SceneGeometry,
         timer: &mut PassTimer,
     ) {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("surface pass"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &self.view,
-                depth_slice: None,
-                resolve_target: None,
-                // No surface: no light, and ds = 0 so nothing is marched (scenes are closed).
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.depth_view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: timer.render("surface"),
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        // No surface: no light, and ds = 0 so nothing is marched (scenes are closed).
+        let color = targets::color(&self.view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
+        let depth = targets::depth(&self.depth_view, wgpu::LoadOp::Clear(0.0));
+        let mut pass = targets::render_pass(encoder, "surface pass", &[color], depth, timer.render("surface"));
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &frame.bind_group, &[]);
         geometry.draw(&mut pass, 1, false);

@@ -16,9 +16,12 @@
 //! History: the inputs of the last frame (`surface`, `d_front`, `d_back`, shadow map) are
 //! copied at the end of each frame ([`TemporalMask::record_history`]).
 
-use super::compute::{self, TileList};
+use super::compute::TileList;
 use super::frame::FrameResources;
+use super::shader::{Shader, PRELUDE};
+use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
+use crate::gpu::targets;
 
 /// Which mask selects the recomputed tiles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -70,24 +73,33 @@ impl Precision {
             Precision::Fine => "fine",
         }
     }
-
-    fn define(self) -> &'static str {
-        match self {
-            Precision::Coarse => "COARSE",
-            Precision::Runs => "RUNS",
-            Precision::Fine => "FINE",
-        }
-    }
 }
 
-/// Source of the exact mask at `precision`, for hybrid (`d_front`, `d_back` tested) or naive rays.
-pub fn exact_source(hybrid: bool, precision: Precision) -> String {
-    let mut defines = vec!["EXACT", precision.define()];
-    if hybrid {
-        defines.push("HYBRID");
-    }
-    super::shader_source(&super::shader_variant(include_str!("../shaders/temporal_mask.wgsl"), &defines))
+const WGSL: &str = include_str!("../shaders/temporal_mask.wgsl");
+
+const fn mask(label: &'static str, defines: &'static [&'static str]) -> Shader {
+    Shader { label, prelude: PRELUDE, wgsl: WGSL, defines }
 }
+
+/// Every tile (entry `compact` alone).
+const ALL: Shader = mask("temporal mask all", &["ALL"]);
+/// The thesis mask's coverage to pixel masks (`main`), then the tile list (`compact`).
+const THESIS: Shader = mask("temporal mask thesis", &["THESIS"]);
+/// The exact mask (`main`, and `compact` for the tile list) for naive rays, then for hybrid rays
+/// (`d_front`, `d_back` tested), each at every precision in [`Precision::ALL`]'s order.
+const EXACT: [Shader; 6] = [
+    mask("temporal mask exact", &["EXACT", "COARSE"]),
+    mask("temporal mask exact", &["EXACT", "RUNS"]),
+    mask("temporal mask exact", &["EXACT", "FINE"]),
+    mask("temporal mask exact", &["EXACT", "COARSE", "HYBRID"]),
+    mask("temporal mask exact", &["EXACT", "RUNS", "HYBRID"]),
+    mask("temporal mask exact", &["EXACT", "FINE", "HYBRID"]),
+];
+/// The changed-texel pyramid (entries `diff`, `reduce`; no prelude: no frame uniform).
+const SHADOW_DIFF: Shader =
+    Shader { label: "shadow diff", prelude: &[], wgsl: include_str!("../shaders/shadow_diff.wgsl"), defines: &[] };
+/// The masks' shaders.
+pub const SHADERS: &[Shader] = &[ALL, THESIS, EXACT[0], EXACT[1], EXACT[2], EXACT[3], EXACT[4], EXACT[5], SHADOW_DIFF];
 
 /// Tile edge in scattering pixels.
 pub const TILE: u32 = 8;
@@ -145,19 +157,6 @@ pub struct TemporalMask {
     shadow_layers: u32,
 }
 
-fn copy_target(device: &wgpu::Device, like: &wgpu::Texture, label: &str) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: like.size(),
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: like.format(),
-        usage: wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    })
-}
-
 impl TemporalMask {
     /// Creates the tile list for scattering at `scatter_size`, masks reading `inputs`.
     pub fn new(
@@ -196,7 +195,6 @@ impl TemporalMask {
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: tiles.as_entire_binding() }],
         });
 
-        let wgsl = include_str!("../shaders/temporal_mask.wgsl");
         let hybrid = inputs.distances.is_some();
         let all_layout = mask_layout(device, "temporal mask all layout", &[]);
         let mut exact_textures = vec![(2, false), (3, false)];
@@ -206,24 +204,20 @@ impl TemporalMask {
         exact_textures.push((8, true));
         exact_textures.push((11, false));
         let exact_layout = mask_layout(device, "temporal mask exact layout", &exact_textures);
-        let all = compute::pipeline_entry(
+        let all = pipeline::compute(
             device,
             "temporal mask all",
-            &super::shader_source(&super::shader_variant(wgsl, &["ALL"])),
-            &[&frame.layout, &all_layout],
+            &ALL.module(device),
+            Some(&[&frame.layout, &all_layout]),
             "compact",
         );
-        let exact = Precision::ALL.map(|p| {
-            let source = exact_source(hybrid, p);
-            compute::pipeline_with(device, "temporal mask exact", &source, &[&frame.layout, &exact_layout])
-        });
-        let exact_compact = compute::pipeline_entry(
-            device,
-            "temporal mask exact compact",
-            &exact_source(hybrid, Precision::Coarse),
-            &[&frame.layout, &exact_layout],
-            "compact",
-        );
+        let exact_modules = Precision::ALL.map(|p| EXACT[3 * usize::from(hybrid) + p as usize].module(device));
+        let exact_groups: &[_] = &[&frame.layout, &exact_layout];
+        let exact = exact_modules
+            .each_ref()
+            .map(|m| pipeline::compute(device, "temporal mask exact", m, Some(exact_groups), "main"));
+        let exact_compact =
+            pipeline::compute(device, "temporal mask exact compact", &exact_modules[0], Some(exact_groups), "compact");
         let tile_flags = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("temporal::tile pixel masks"),
             size: 8 * count,
@@ -246,22 +240,16 @@ impl TemporalMask {
             entries: &buffer_entries(vec![]),
         });
 
-        let surface_prev = copy_target(device, inputs.surface, "temporal::surface prev");
+        let surface_prev = targets::history_of(device, "temporal::surface prev", inputs.surface);
         let distances_prev = inputs.distances.map(|(f, b)| {
-            (copy_target(device, f, "temporal::front prev"), copy_target(device, b, "temporal::back prev"))
+            (
+                targets::history_of(device, "temporal::front prev", f),
+                targets::history_of(device, "temporal::back prev", b),
+            )
         });
         let shadow_size = inputs.shadow_map.width();
         let shadow_layers = inputs.shadow_map.depth_or_array_layers();
-        let shadow_prev = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("temporal::shadow map prev"),
-            size: inputs.shadow_map.size(),
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: inputs.shadow_map.format(),
-            usage: wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
+        let shadow_prev = targets::history_of(device, "temporal::shadow map prev", inputs.shadow_map);
         // Level 0 is the shadow map's size rounded up to a power of two, so that every level is
         // exactly half the one below: texel `i` of a level covers texels `2i` and `2i + 1` of
         // the level below at every size. With mip sizes rounded down (`size >> level`), an odd
@@ -270,16 +258,14 @@ impl TemporalMask {
         // Texels past the shadow map's edge hold the empty interval.
         let pyramid_size = shadow_size.next_power_of_two();
         let levels = pyramid_size.ilog2() + 1;
-        let pyramid = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("temporal::changed texels"),
-            size: wgpu::Extent3d { width: pyramid_size, height: pyramid_size, depth_or_array_layers: shadow_layers },
-            mip_level_count: levels,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rg32Uint,
-            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
+        let pyramid = targets::texture(
+            device,
+            "temporal::changed texels",
+            wgpu::Extent3d { width: pyramid_size, height: pyramid_size, depth_or_array_layers: shadow_layers },
+            levels,
+            wgpu::TextureFormat::Rg32Uint,
+            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
         let array_view = |t: &wgpu::Texture, base: u32, count: Option<u32>| {
             t.create_view(&wgpu::TextureViewDescriptor {
                 dimension: Some(wgpu::TextureViewDimension::D2Array),
@@ -288,9 +274,9 @@ impl TemporalMask {
                 ..Default::default()
             })
         };
-        let diff_src = include_str!("../shaders/shadow_diff.wgsl");
-        let diff = compute_auto(device, "shadow diff", diff_src, "diff");
-        let reduce = compute_auto(device, "shadow diff reduce", diff_src, "reduce");
+        let diff_module = SHADOW_DIFF.module(device);
+        let diff = pipeline::compute(device, "shadow diff", &diff_module, None, "diff");
+        let reduce = pipeline::compute(device, "shadow diff reduce", &diff_module, None, "reduce");
         let diff_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadow diff"),
             layout: &diff.get_bind_group_layout(0),
@@ -338,10 +324,10 @@ impl TemporalMask {
         exact_entries.push((11, array_view(&shadow_prev, 0, None)));
         let thesis = inputs.thesis.map(|view| {
             let layout = mask_layout(device, "temporal mask thesis layout", &[(10, false)]);
-            let source = super::shader_source(&super::shader_variant(wgsl, &["THESIS"]));
-            let groups = [&frame.layout, &layout];
-            let main = compute::pipeline_with(device, "temporal mask thesis", &source, &groups);
-            let compact = compute::pipeline_entry(device, "temporal mask thesis compact", &source, &groups, "compact");
+            let module = THESIS.module(device);
+            let groups: &[_] = &[&frame.layout, &layout];
+            let main = pipeline::compute(device, "temporal mask thesis", &module, Some(groups), "main");
+            let compact = pipeline::compute(device, "temporal mask thesis compact", &module, Some(groups), "compact");
             let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("temporal mask thesis"),
                 layout: &layout,
@@ -481,17 +467,9 @@ impl TemporalMask {
 
     /// The tiles listed in the last frame with their recomputed pixels, after the frame finished.
     pub fn read_tiles(&self, ctx: &crate::gpu::GpuContext) -> crate::Result<Vec<MaskTile>> {
-        let slice = self.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        ctx.wait_idle()?;
-        let err = |e: String| crate::Error::Device(format!("reading the tile list: {e}"));
-        rx.recv().map_err(|e| err(e.to_string()))?.map_err(|e| err(e.to_string()))?;
-        let words: Vec<u32> =
-            bytemuck::cast_slice(&slice.get_mapped_range().map_err(|e| err(format!("{e:?}")))?).to_vec();
-        self.readback.unmap();
+        let words: Vec<u32> = crate::gpu::readback::map_read(ctx, self.readback.slice(..), "the tile list", |data| {
+            bytemuck::cast_slice(data).to_vec()
+        })?;
         let n = (words[0] as usize).min((words.len() - 3) / 3);
         Ok(words[3..3 + 3 * n]
             .chunks_exact(3)
@@ -528,18 +506,6 @@ fn mask_layout(device: &wgpu::Device, label: &str, textures: &[(u32, bool)]) -> 
         });
     }
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries })
-}
-
-fn compute_auto(device: &wgpu::Device, label: &str, source: &str, entry: &str) -> wgpu::ComputePipeline {
-    let module = super::shader_module(device, label, source);
-    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(label),
-        layout: None,
-        module: &module,
-        entry_point: Some(entry),
-        compilation_options: Default::default(),
-        cache: None,
-    })
 }
 
 /// The part of tile `t` inside a `scatter_size` image, as a pixel mask.

@@ -12,10 +12,22 @@
 
 use super::frame::FrameResources;
 use super::geometry::{SceneGeometry, UNIFORM_STRIDE, VERTEX_LAYOUT};
+use super::shader::{Shader, PRELUDE};
 use super::shadow_volumes::{ShadowVolumePass, SilhouetteSet};
+use crate::gpu::{pipeline, targets};
 use crate::scene::Scene;
 
 const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
+
+/// The moving objects themselves, as coverage (their volumes use the shadow-volume pass's).
+const OBJECTS: Shader = Shader {
+    label: "thesis mask objects",
+    prelude: PRELUDE,
+    wgsl: include_str!("../shaders/thesis_mask.wgsl"),
+    defines: &[],
+};
+/// The pass's shaders.
+pub const SHADERS: &[Shader] = &[OBJECTS];
 
 /// The thesis mask's rasterisation.
 pub struct ThesisMaskPass {
@@ -39,72 +51,34 @@ impl ThesisMaskPass {
         scene: &Scene,
         size: [u32; 2],
     ) -> Self {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("temporal::thesis mask"),
-            size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
+        let texture = targets::render_target(device, "temporal::thesis mask", size, FORMAT);
         let view = texture.create_view(&Default::default());
-        let target = [Some(wgpu::ColorTargetState { format: FORMAT, blend: None, write_mask: wgpu::ColorWrites::RED })];
-        let object_shader = super::shader_module(device, "thesis mask objects", &super::shader_source(OBJECT_WGSL));
-        let object_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("thesis mask objects"),
-            bind_group_layouts: &[Some(&frame.layout), Some(&geometry.object_layout)],
-            immediate_size: 0,
-        });
-        let objects = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("thesis mask objects"),
-            layout: Some(&object_layout),
-            vertex: wgpu::VertexState {
-                module: &object_shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
+        let target = [pipeline::color_target(FORMAT, wgpu::ColorWrites::RED)];
+        let objects = pipeline::render(
+            device,
+            &pipeline::RenderSpec {
+                label: "thesis mask objects",
+                module: &OBJECTS.module(device),
+                groups: &[&frame.layout, &geometry.object_layout],
+                vertex: "vs_main",
                 buffers: &[Some(VERTEX_LAYOUT)],
+                depth_stencil: None,
+                fragment: Some(("fs_main", &target)),
             },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &object_shader,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         let (volume_shader, draw_layout) = volumes.vertex_stage();
-        let volume_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("thesis mask volumes"),
-            bind_group_layouts: &[Some(&frame.layout), Some(&geometry.object_layout), Some(draw_layout)],
-            immediate_size: 0,
-        });
-        let volumes_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("thesis mask volumes"),
-            layout: Some(&volume_layout),
-            vertex: wgpu::VertexState {
+        let volumes_pipeline = pipeline::render(
+            device,
+            &pipeline::RenderSpec {
+                label: "thesis mask volumes",
                 module: volume_shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
+                groups: &[&frame.layout, &geometry.object_layout, draw_layout],
+                vertex: "vs_main",
                 buffers: &[],
+                depth_stencil: None,
+                fragment: Some(("fs_mask", &target)),
             },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: volume_shader,
-                entry_point: Some("fs_mask"),
-                compilation_options: Default::default(),
-                targets: &target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         let moving = scene
             .objects
             .iter()
@@ -134,22 +108,8 @@ impl ThesisMaskPass {
             let sets: Vec<&SilhouetteSet> = self.moving.iter().filter_map(|(_, s)| s.as_ref().map(|s| &s[k])).collect();
             volumes.record_classify(queue, encoder, frame, objects, &sets);
         }
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("thesis mask pass"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &self.view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let color = targets::color(&self.view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
+        let mut pass = targets::render_pass(encoder, "thesis mask pass", &[color], None, None);
         pass.set_bind_group(0, &frame.bind_group, &[]);
         pass.set_pipeline(&self.objects);
         for objects in poses {
@@ -176,22 +136,3 @@ impl ThesisMaskPass {
         &self.view
     }
 }
-
-/// The moving objects themselves, as coverage.
-pub const OBJECT_WGSL: &str = r#"
-struct ObjectUniform {
-    world_from_object: mat4x4<f32>,
-    albedo: vec4<f32>,
-};
-@group(1) @binding(0) var<uniform> object: ObjectUniform;
-
-@vertex
-fn vs_main(@location(0) position: vec3<f32>) -> @builtin(position) vec4<f32> {
-    return frame.clip_from_world * (object.world_from_object * vec4<f32>(position, 1.0));
-}
-
-@fragment
-fn fs_main() -> @location(0) vec4<f32> {
-    return vec4<f32>(1.0, 0.0, 0.0, 0.0);
-}
-"#;

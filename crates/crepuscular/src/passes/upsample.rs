@@ -1,9 +1,17 @@
 //! Depth-aware upsampling of reduced-resolution scattering (`--scatter-scale 2|4`) to full
 //! resolution: bilinear weights times a depth-similarity weight, nearest-depth fallback.
 
-use super::compute::{self, Slot};
+use super::compute::{self, Over};
 use super::frame::FrameResources;
+use super::shader::{Shader, PRELUDE};
+use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
+use crate::gpu::targets;
+
+const SHADER: Shader =
+    Shader { label: "upsample", prelude: PRELUDE, wgsl: include_str!("../shaders/upsample.wgsl"), defines: &[] };
+/// The pass's shaders.
+pub const SHADERS: &[Shader] = &[SHADER];
 
 /// The upsampling pass and its full-resolution `Lsctr` target.
 pub struct UpsamplePass {
@@ -26,17 +34,17 @@ impl UpsamplePass {
         size: [u32; 2],
     ) -> Self {
         let format = wgpu::TextureFormat::Rgba32Float;
-        let texture = compute::storage_texture(device, "scatter::lsctr full", size, format);
+        let texture = targets::storage_texture(device, "scatter::lsctr full", size, format);
         let view = texture.create_view(&Default::default());
-        let layout = compute::layout(device, "upsample layout", &[Slot::Texture, Slot::Texture, Slot::Storage(format)]);
-        let bind_group = compute::bind_views(device, "upsample", &layout, &[surface, low, &view]);
-        let source = super::shader_source(include_str!("../shaders/upsample.wgsl"));
-        let pipeline = compute::pipeline(device, "upsample", &source, &frame.layout, &layout);
+        let (layout, bind_group) = compute::texture_group(device, "upsample", &[surface, low], &[(&view, format)]);
+        let groups: &[_] = &[&frame.layout, &layout];
+        let pipeline = pipeline::compute(device, "upsample", &SHADER.module(device), Some(groups), "main");
         Self { pipeline, bind_group, size, texture, view }
     }
 
     /// Records the pass.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
-        compute::dispatch(encoder, "upsample", &self.pipeline, [&frame.bind_group, &self.bind_group], self.size, timer);
+        let groups = [&frame.bind_group, &self.bind_group];
+        compute::dispatch(encoder, "upsample", &self.pipeline, groups, Over::Pixels(self.size), timer);
     }
 }
