@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# Renders the same short animations with two builds of `crepuscular` and compares every
-# linear float image (.pfm) byte for byte: a refactor that must not change behaviour passes
-# only if all are identical (`frame_ms` in stats.json naturally differs and is not compared).
+# Renders the same short animations with two builds of `crepuscular` and compares every linear
+# float image (.pfm) byte for byte, and every stats.json without its times (`frame_ms`,
+# `passes_ms` values): a refactor that must not change behaviour passes only if all agree.
+# (The adaptive method's schedule picks arms by measured time; over these few frames it tries
+# them in a fixed order, and every arm gives the same bits anyway.)
+# Env: SIZE (160x90), FRAMES (3), START (40).
 # Usage: scripts/bit-identical.sh BASE_BIN NEW_BIN OUTDIR
 #   e.g. cp target/release/crepuscular /tmp/base; <change>; cargo build --release;
 #        scripts/bit-identical.sh /tmp/base target/release/crepuscular /tmp/bitcheck
@@ -41,4 +44,19 @@ while IFS= read -r f; do
 done < <(find "$out/base" -name '*.pfm' | sort)
 [ "$compared" -gt 0 ] || { echo "no .pfm written"; exit 1; }
 echo "$compared .pfm compared, $differ differ"
-[ "$differ" -eq 0 ]
+# stats.json: everything but times must agree (arms, coverage, tiles, the names of the timed passes).
+stats=$(python3 - "$out" <<'PY'
+import glob, json, sys
+def untimed(o):
+    if isinstance(o, dict):
+        return {k: (sorted(v) if k == "passes_ms" else untimed(v)) for k, v in o.items() if not k.startswith("frame_ms")}
+    return [untimed(x) for x in o] if isinstance(o, list) else o
+files = sorted(glob.glob(sys.argv[1] + "/base/*/stats.json"))
+bad = [f for f in files if untimed(json.load(open(f))) != untimed(json.load(open(f.replace("/base/", "/new/", 1))))]
+for f in bad:
+    print("stats differ:", f)
+print(f"{len(files)} stats.json compared (times left out), {len(bad)} differ")
+PY
+)
+echo "$stats"
+[ "$differ" -eq 0 ] && ! grep -q "^stats differ" <<<"$stats"

@@ -255,7 +255,8 @@ impl ShadowVolumePass {
         ))
     }
 
-    /// Records the classification of `set`'s caster with object uniforms `objects` (group 1).
+    /// Records the classification of the casters of `sets` with object uniforms `objects`
+    /// (group 1) at another pose (the thesis mask's), untimed.
     pub fn record_classify(
         &self,
         queue: &wgpu::Queue,
@@ -264,13 +265,27 @@ impl ShadowVolumePass {
         objects: &wgpu::BindGroup,
         sets: &[&SilhouetteSet],
     ) {
+        self.classify(queue, encoder, "thesis silhouettes", None, frame, objects, sets);
+    }
+
+    /// Records the classification of `sets`: resets each one's indirect draw (0 vertices,
+    /// 1 instance), then appends its silhouette edges.
+    #[allow(clippy::too_many_arguments)]
+    fn classify(
+        &self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        label: &str,
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+        frame: &FrameResources,
+        objects: &wgpu::BindGroup,
+        sets: &[&SilhouetteSet],
+    ) {
         for set in sets {
             queue.write_buffer(&set.draw_args, 0, bytemuck::cast_slice(&[0u32, 1, 0, 0]));
         }
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("thesis silhouettes"),
-            timestamp_writes: None,
-        });
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: timestamps });
         pass.set_pipeline(&self.classify);
         pass.set_bind_group(0, &frame.bind_group, &[]);
         for set in sets {
@@ -313,24 +328,10 @@ impl ShadowVolumePass {
         depth: &wgpu::TextureView,
         timer: &mut PassTimer,
     ) {
-        // Classify: reset each caster's indirect draw (0 vertices, 1 instance), then append.
-        for c in &self.casters {
-            queue.write_buffer(&c.set.draw_args, 0, bytemuck::cast_slice(&[0u32, 1, 0, 0]));
-        }
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("shadow volume classify"),
-                timestamp_writes: timer.compute("silhouettes"),
-            });
-            pass.set_pipeline(&self.classify);
-            pass.set_bind_group(0, &frame.bind_group, &[]);
-            for c in &self.casters {
-                let c = &c.set;
-                pass.set_bind_group(1, &geometry.object_bind_group, &[(c.object as u64 * UNIFORM_STRIDE) as u32]);
-                pass.set_bind_group(2, &c.classify_group, &[]);
-                pass.dispatch_workgroups(c.edge_count.div_ceil(64), 1, 1);
-            }
-        }
+        let sets: Vec<&SilhouetteSet> = self.casters.iter().map(|c| &c.set).collect();
+        let objects = &geometry.object_bind_group;
+        let timestamps = timer.compute("silhouettes");
+        self.classify(queue, encoder, "shadow volume classify", timestamps, frame, objects, &sets);
         let clear = |v: f64| wgpu::LoadOp::Clear(wgpu::Color { r: v, g: 0.0, b: 0.0, a: 0.0 });
         let colors =
             [targets::color(&self.front_view, clear(NONE_FRONT as f64)), targets::color(&self.back_view, clear(0.0))];
@@ -339,11 +340,8 @@ impl ShadowVolumePass {
             targets::render_pass(encoder, "shadow volumes pass", &colors, depth, timer.render("shadow volumes"));
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &frame.bind_group, &[]);
-        for c in &self.casters {
-            let c = &c.set;
-            pass.set_bind_group(1, &geometry.object_bind_group, &[(c.object as u64 * UNIFORM_STRIDE) as u32]);
-            pass.set_bind_group(2, &c.draw_group, &[]);
-            pass.draw_indirect(&c.draw_args, 0);
+        for set in sets {
+            self.draw_set(&mut pass, objects, set);
         }
     }
 }
