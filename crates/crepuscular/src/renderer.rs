@@ -248,9 +248,11 @@ impl Renderer {
                 LightKind::Spot { .. } => 1,
                 LightKind::Point => 6,
             };
-            let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size);
+            // The targets the temporal mask compares with last frame's keep that frame's too.
+            let history = options.method == Method::Adaptive;
+            let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size, history);
             let frame = FrameResources::new(device, &shadow_map.array_view);
-            let surface = SurfacePass::new(device, &frame, &geometry, size);
+            let surface = SurfacePass::new(device, &frame, &geometry, size, history);
             let tiles_layout = compute::tiles_layout(device);
             let scatter = match options.method {
                 Method::Naive => {
@@ -258,7 +260,7 @@ impl Renderer {
                     Scatter::Naive(ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size))
                 }
                 Method::Hybrid | Method::Adaptive => {
-                    let volumes = ShadowVolumePass::new(device, &frame, &geometry, scene, size);
+                    let volumes = ShadowVolumePass::new(device, &frame, &geometry, scene, size, history);
                     let f_table = f_table_texture(device, &ctx.queue);
                     let inputs = HybridInputs {
                         surface: &surface.view,
@@ -365,6 +367,7 @@ impl Renderer {
             self.constants = Some(FrameConstants { key, faces: light_faces(scene).0 });
         }
         let constants = self.constants.as_ref().expect("set above");
+        self.frame.advance();
         ctx.scoped("frame", || -> Result<()> {
             let faces = &constants.faces;
             self.geometry.update(&ctx.queue, scene, index);
@@ -372,7 +375,7 @@ impl Renderer {
             timer.begin_frame();
             let mut encoder =
                 ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-            self.shadow_map.record(&ctx.queue, &mut encoder, &self.geometry, faces, timer);
+            self.shadow_map.record(&ctx.queue, &mut encoder, &self.frame, &self.geometry, faces, timer);
             self.surface.record(&mut encoder, &self.frame, &self.geometry, timer);
             match &self.scatter {
                 Scatter::Naive(pass) => pass.record(&mut encoder, &self.frame, timer),
@@ -386,7 +389,7 @@ impl Renderer {
                         timer,
                     );
                     match (&self.temporal, &plan) {
-                        (Some(t), Some((_, arm, keep_history))) => {
+                        (Some(t), Some((_, arm, _))) => {
                             let (kind, precision) = match *arm {
                                 Arm::Full => (MaskKind::All, Precision::Coarse),
                                 Arm::Exact(p) => (MaskKind::Exact, p),
@@ -409,15 +412,6 @@ impl Renderer {
                                     t.mask.record(&ctx.queue, &mut encoder, &self.frame, kind, precision, timer);
                                     f.record(&mut encoder, &self.frame, &pass.view, kind == MaskKind::All, timer)
                                 }
-                            }
-                            let inputs = MaskInputs {
-                                surface: &self.surface.texture,
-                                distances: Some((&volumes.front, &volumes.back)),
-                                shadow_map: &self.shadow_map.texture,
-                                thesis: None,
-                            };
-                            if *keep_history {
-                                t.mask.record_history(&mut encoder, &inputs);
                             }
                             if *arm != Arm::Full {
                                 t.mask.record_tile_readback(&mut encoder);
@@ -488,8 +482,8 @@ impl Renderer {
     pub fn read_shadow_distances(&self, ctx: &GpuContext) -> Result<Option<(Vec<f32>, Vec<f32>)>> {
         match &self.scatter {
             Scatter::Hybrid { volumes, .. } => {
-                let f = readback::read_texture(ctx, &volumes.front, 4)?;
-                let b = readback::read_texture(ctx, &volumes.back, 4)?;
+                let f = readback::read_texture(ctx, volumes.front.current(&self.frame), 4)?;
+                let b = readback::read_texture(ctx, volumes.back.current(&self.frame), 4)?;
                 Ok(Some((bytemuck::cast_slice(&f).to_vec(), bytemuck::cast_slice(&b).to_vec())))
             }
             Scatter::Naive(_) => Ok(None),
@@ -498,6 +492,6 @@ impl Renderer {
 
     /// `(Ls.rgb, ds)` of the last frame.
     pub fn read_surface(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>> {
-        readback::read_rgba32f(ctx, &self.surface.texture)
+        readback::read_rgba32f(ctx, self.surface.texture.current(&self.frame))
     }
 }

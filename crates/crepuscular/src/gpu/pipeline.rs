@@ -156,3 +156,21 @@ pub fn depth_test(format: wgpu::TextureFormat, write: bool, compare: wgpu::Compa
 pub fn color_target(format: wgpu::TextureFormat, write_mask: wgpu::ColorWrites) -> Option<wgpu::ColorTargetState> {
     Some(wgpu::ColorTargetState { format, blend: None, write_mask })
 }
+
+/// For tests: panics unless every variable of group `group` in the WGSL `source` is one of
+/// `bindings` (`(number, name)`) at that number, so bindings declared once in Rust agree with
+/// the shader's.
+#[cfg(test)]
+pub fn assert_bindings(source: &str, group: u32, bindings: &[(u32, &str)]) {
+    let module = naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{}", e.emit_to_string(source)));
+    for (_, var) in module.global_variables.iter() {
+        let (Some(name), Some(b)) = (&var.name, &var.binding) else { continue };
+        if b.group == group {
+            assert!(
+                bindings.contains(&(b.binding, name.as_str())),
+                "group {group}: {name} at {} is undeclared",
+                b.binding
+            );
+        }
+    }
+}

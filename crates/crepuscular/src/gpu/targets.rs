@@ -104,3 +104,13 @@ pub fn stencil(
     let stencil_ops = Some(wgpu::Operations { load, store: wgpu::StoreOp::Store });
     Some(wgpu::RenderPassDepthStencilAttachment { view, depth_ops: None, stencil_ops })
 }
+
+/// A 2D-array view of `texture`'s mip levels from `base` on (`count` of them, or all).
+pub fn array_view(texture: &wgpu::Texture, base: u32, count: Option<u32>) -> wgpu::TextureView {
+    texture.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        base_mip_level: base,
+        mip_level_count: count,
+        ..Default::default()
+    })
+}

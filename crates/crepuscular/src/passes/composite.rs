@@ -2,7 +2,7 @@
 //! then exposure, the ACES filmic fit (Narkowicz 2015) and sRGB encoding into an 8-bit target.
 
 use super::compute::{self, Over};
-use super::frame::FrameResources;
+use super::frame::{FrameResources, PingPong};
 use super::shader::{Shader, PRELUDE};
 use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
@@ -16,7 +16,7 @@ pub const SHADERS: &[Shader] = &[SHADER];
 /// The composite pass and its two outputs.
 pub struct CompositePass {
     pipeline: wgpu::ComputePipeline,
-    bind_group: wgpu::BindGroup,
+    bind_group: PingPong<wgpu::BindGroup>,
     size: [u32; 2],
     /// Linear radiance (rgb), `Rgba32Float`.
     pub hdr: wgpu::Texture,
@@ -29,7 +29,7 @@ impl CompositePass {
     pub fn new(
         device: &wgpu::Device,
         frame: &FrameResources,
-        surface: &wgpu::TextureView,
+        surface: &PingPong<wgpu::TextureView>,
         lsctr: &wgpu::TextureView,
         size: [u32; 2],
     ) -> Self {
@@ -38,7 +38,8 @@ impl CompositePass {
         let ldr = targets::storage_texture(device, "composite::ldr", size, ldr_format);
         let (hdr_view, ldr_view) = (hdr.create_view(&Default::default()), ldr.create_view(&Default::default()));
         let outputs = [(&hdr_view, hdr_format), (&ldr_view, ldr_format)];
-        let (layout, bind_group) = compute::texture_group(device, "composite", &[surface, lsctr], &outputs);
+        let (layout, bind_group) =
+            compute::texture_groups(device, "composite", surface, |k| vec![surface.slot(k), lsctr], &outputs);
         let groups: &[_] = &[&frame.layout, &layout];
         let pipeline = pipeline::compute(device, "composite", &SHADER.module(device), Some(groups), "main");
         Self { pipeline, bind_group, size, hdr, ldr }
@@ -46,7 +47,7 @@ impl CompositePass {
 
     /// Records the pass.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
-        let groups = [&frame.bind_group, &self.bind_group];
+        let groups = [frame.bind_group(), self.bind_group.current(frame)];
         compute::dispatch(encoder, "composite", &self.pipeline, groups, Over::Pixels(self.size), timer);
     }
 }

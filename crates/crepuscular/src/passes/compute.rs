@@ -1,6 +1,7 @@
 //! Recording the full-screen compute passes: one invocation per pixel in 8×8 workgroups, or one
 //! workgroup per listed 8×8 tile of the temporal mask's tile list (indirect dispatch).
 
+use super::frame::PingPong;
 use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
 
@@ -52,18 +53,22 @@ pub fn dispatch(
     }
 }
 
-/// Group 1 of a full-screen compute pass: `inputs` sampled, then `outputs` written as storage
-/// textures of their formats, in binding order; labelled `"{label} layout"` and `label`.
-pub fn texture_group(
+/// Group 1 of a full-screen compute pass, one per slot `k` of `like`: the sampled `inputs(k)`,
+/// then `outputs` written as storage textures of their formats, in binding order; labelled
+/// `"{label} layout"` (one layout for all) and `label`.
+pub fn texture_groups<'v, T>(
     device: &wgpu::Device,
     label: &str,
-    inputs: &[&wgpu::TextureView],
-    outputs: &[(&wgpu::TextureView, wgpu::TextureFormat)],
-) -> (wgpu::BindGroupLayout, wgpu::BindGroup) {
+    like: &PingPong<T>,
+    inputs: impl Fn(usize) -> Vec<&'v wgpu::TextureView>,
+    outputs: &[(&'v wgpu::TextureView, wgpu::TextureFormat)],
+) -> (wgpu::BindGroupLayout, PingPong<wgpu::BindGroup>) {
     let slots: Vec<Slot> =
-        inputs.iter().map(|_| Slot::Texture).chain(outputs.iter().map(|(_, f)| Slot::Storage(*f))).collect();
+        inputs(0).iter().map(|_| Slot::Texture).chain(outputs.iter().map(|(_, f)| Slot::Storage(*f))).collect();
     let layout = pipeline::layout(device, &format!("{label} layout"), wgpu::ShaderStages::COMPUTE, &slots);
-    let views: Vec<&wgpu::TextureView> = inputs.iter().copied().chain(outputs.iter().map(|(v, _)| *v)).collect();
-    let group = pipeline::bind_views(device, label, &layout, &views);
-    (layout, group)
+    let groups = PingPong::like(like, |k| {
+        let views: Vec<&wgpu::TextureView> = inputs(k).into_iter().chain(outputs.iter().map(|(v, _)| *v)).collect();
+        pipeline::bind_views(device, label, &layout, &views)
+    });
+    (layout, groups)
 }

@@ -1,5 +1,8 @@
 //! The per-frame uniform shared by every pass after the shadow map, and its bind group
-//! (group 0: the uniform, the shadow map, the comparison sampler).
+//! (group 0: the uniform, the shadow map, the comparison sampler); the frame's parity and the
+//! [`PingPong`] pairs it selects from (kajiya's `PingPongTemporalResource`): the targets whose
+//! last-frame values the temporal mask compares against are pairs, written alternately, so last
+//! frame's are still there, without copies.
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
@@ -154,19 +157,63 @@ impl FrameUniform {
     }
 }
 
+/// This frame's and last frame's of a per-frame resource (kajiya's `PingPongTemporalResource`):
+/// the frame writes the slot of its parity and reads last frame's from the other, and
+/// [`FrameResources::advance`] swaps them. Without history it has one slot, in both roles.
+pub struct PingPong<T>(Vec<T>);
+
+impl<T> PingPong<T> {
+    /// Two slots (`history`) or one, slot `k` made by `make(k)`.
+    pub fn new(history: bool, make: impl FnMut(usize) -> T) -> Self {
+        Self((0..1 + usize::from(history)).map(make).collect())
+    }
+
+    /// As many slots as `other`, slot `k` made by `make(k)`.
+    pub fn like<U>(other: &PingPong<U>, make: impl FnMut(usize) -> T) -> Self {
+        Self((0..other.0.len()).map(make).collect())
+    }
+
+    /// Slot `k` (modulo the number of slots).
+    pub fn slot(&self, k: usize) -> &T {
+        &self.0[k % self.0.len()]
+    }
+
+    /// This frame's.
+    pub fn current(&self, frame: &FrameResources) -> &T {
+        self.slot(frame.parity)
+    }
+
+    /// Last frame's (this frame's where there is no history).
+    pub fn previous(&self, frame: &FrameResources) -> &T {
+        self.slot(frame.parity + 1)
+    }
+
+    /// Whether it has two slots (last frame's kept).
+    pub fn has_history(&self) -> bool {
+        self.0.len() == 2
+    }
+
+    /// Each slot mapped by `f`.
+    pub fn map<U>(&self, f: impl FnMut(&T) -> U) -> PingPong<U> {
+        PingPong(self.0.iter().map(f).collect())
+    }
+}
+
 /// The frame uniform buffer and the group-0 layout every pass after the shadow map binds.
 pub struct FrameResources {
     /// The uniform buffer.
     pub buffer: wgpu::Buffer,
     /// Group 0 layout: uniform, shadow map (depth 2D array), comparison sampler.
     pub layout: wgpu::BindGroupLayout,
-    /// Group 0 bind group.
-    pub bind_group: wgpu::BindGroup,
+    /// Group 0 bind group per shadow-map slot.
+    groups: PingPong<wgpu::BindGroup>,
+    /// Which slot of every [`PingPong`] this frame writes.
+    parity: usize,
 }
 
 impl FrameResources {
-    /// Creates the buffer and binds `shadow_map` (a depth 2D-array view).
-    pub fn new(device: &wgpu::Device, shadow_map: &wgpu::TextureView) -> Self {
+    /// Creates the buffer and binds `shadow_map` (depth 2D-array views).
+    pub fn new(device: &wgpu::Device, shadow_map: &PingPong<wgpu::TextureView>) -> Self {
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniform"),
             size: std::mem::size_of::<FrameUniform>() as u64,
@@ -214,16 +261,28 @@ impl FrameResources {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame bind group"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(shadow_map) },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
-            ],
+        let groups = shadow_map.map(|view| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("frame bind group"),
+                layout: &layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(view) },
+                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(&sampler) },
+                ],
+            })
         });
-        Self { buffer, layout, bind_group }
+        Self { buffer, layout, groups, parity: 0 }
+    }
+
+    /// Group 0 of this frame.
+    pub fn bind_group(&self) -> &wgpu::BindGroup {
+        self.groups.current(self)
+    }
+
+    /// Starts a new frame: every [`PingPong`] swaps, last frame's targets become the history.
+    pub fn advance(&mut self) {
+        self.parity ^= 1;
     }
 
     /// Uploads this frame's uniform.

@@ -3,7 +3,7 @@
 //! from the same per-tile flags the mask set, so both forms recompute the same pixels and give the
 //! same bits; which one is the default is decided by measurement (docs/BENCHMARKS.md).
 
-use super::frame::FrameResources;
+use super::frame::{FrameResources, PingPong};
 use super::scatter::{HybridInputs, FORMAT, FRAGMENT};
 use super::shader::{Shader, PRELUDE};
 use crate::gpu::pipeline::{self, Slot};
@@ -29,7 +29,7 @@ pub struct MaskedFragmentPass {
     write: wgpu::RenderPipeline,
     write_group: wgpu::BindGroup,
     scatter: wgpu::RenderPipeline,
-    scatter_group: wgpu::BindGroup,
+    scatter_group: PingPong<wgpu::BindGroup>,
 }
 
 impl MaskedFragmentPass {
@@ -51,7 +51,9 @@ impl MaskedFragmentPass {
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: tile_flags.as_entire_binding() }],
         });
         let inputs_layout = pipeline::layout(device, "masked scatter layout", fragment, &[Slot::Texture; 4]);
-        let scatter_group = pipeline::bind_views(device, "masked scatter", &inputs_layout, &inputs.views());
+        let scatter_group = PingPong::like(inputs.surface, |k| {
+            pipeline::bind_views(device, "masked scatter", &inputs_layout, &inputs.views(k))
+        });
         let stencil_state = |compare, pass_op| {
             let keep = wgpu::StencilOperation::Keep;
             let face = wgpu::StencilFaceState { compare, fail_op: keep, depth_fail_op: keep, pass_op };
@@ -103,7 +105,7 @@ impl MaskedFragmentPass {
             if !all {
                 pass.set_pipeline(&self.write);
                 pass.set_stencil_reference(1);
-                pass.set_bind_group(0, &frame.bind_group, &[]);
+                pass.set_bind_group(0, frame.bind_group(), &[]);
                 pass.set_bind_group(1, &self.write_group, &[]);
                 pass.draw(0..3, 0..1);
             }
@@ -113,8 +115,8 @@ impl MaskedFragmentPass {
         let mut pass = targets::render_pass(encoder, "masked scatter pass", &[color], stencil, timer.render("scatter"));
         pass.set_pipeline(&self.scatter);
         pass.set_stencil_reference(1);
-        pass.set_bind_group(0, &frame.bind_group, &[]);
-        pass.set_bind_group(1, &self.scatter_group, &[]);
+        pass.set_bind_group(0, frame.bind_group(), &[]);
+        pass.set_bind_group(1, self.scatter_group.current(frame), &[]);
         pass.draw(0..3, 0..1);
     }
 }

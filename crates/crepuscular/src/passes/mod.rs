@@ -14,6 +14,7 @@
 //! Each pass's WGSL lives in `src/shaders/`; each pass declares its programs once as
 //! [`shader::Shader`]s (`SHADERS`), built from by its constructor and validated by the tests.
 
+pub mod changed_texels;
 pub mod composite;
 pub mod compute;
 pub mod frame;
@@ -40,6 +41,7 @@ pub fn all_shaders() -> Vec<Shader> {
         scatter::SHADERS,
         masked_fragment::SHADERS,
         temporal_mask::SHADERS,
+        changed_texels::SHADERS,
         thesis_mask::SHADERS,
         upsample::SHADERS,
         composite::SHADERS,

@@ -14,7 +14,7 @@
 use wgpu::util::DeviceExt;
 
 use super::compute::{self, Over, TileList};
-use super::frame::FrameResources;
+use super::frame::{FrameResources, PingPong};
 use super::shader::{Shader, COMMON_WGSL, PRELUDE, RAY_PLAN_WGSL};
 use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
@@ -67,19 +67,19 @@ pub fn f_table_texture(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::Text
 /// The textures the hybrid method reads.
 pub struct HybridInputs<'a> {
     /// `(Ls, ds)`.
-    pub surface: &'a wgpu::TextureView,
+    pub surface: &'a PingPong<wgpu::TextureView>,
     /// Nearest shadow-polygon distance.
-    pub front: &'a wgpu::TextureView,
+    pub front: &'a PingPong<wgpu::TextureView>,
     /// Farthest shadow-polygon distance.
-    pub back: &'a wgpu::TextureView,
+    pub back: &'a PingPong<wgpu::TextureView>,
     /// The `F/w` table.
     pub f_table: &'a wgpu::TextureView,
 }
 
 impl HybridInputs<'_> {
-    /// The views in binding order (group 1, bindings 0..4).
-    pub fn views(&self) -> [&wgpu::TextureView; 4] {
-        [self.surface, self.front, self.back, self.f_table]
+    /// The views of slot `k` of the pairs in binding order (group 1, bindings 0..4).
+    pub fn views(&self, k: usize) -> [&wgpu::TextureView; 4] {
+        [self.surface.slot(k), self.front.slot(k), self.back.slot(k), self.f_table]
     }
 }
 
@@ -88,7 +88,7 @@ pub enum ScatterInputs<'a> {
     /// Naive: the surface target `(Ls, ds)` alone.
     Naive {
         /// `(Ls, ds)`.
-        surface: &'a wgpu::TextureView,
+        surface: &'a PingPong<wgpu::TextureView>,
     },
     /// Hybrid: the surface, the shadow-polygon distances and the airlight table.
     Hybrid(HybridInputs<'a>),
@@ -98,7 +98,7 @@ pub enum ScatterInputs<'a> {
 pub struct ScatterPass {
     pipeline: wgpu::ComputePipeline,
     tiled: wgpu::ComputePipeline,
-    bind_group: wgpu::BindGroup,
+    bind_group: PingPong<wgpu::BindGroup>,
     size: [u32; 2],
     /// In-scattered radiance per pixel (rgb), `ds` of its ray (a).
     pub texture: wgpu::Texture,
@@ -115,17 +115,21 @@ impl ScatterPass {
         tiles_layout: &wgpu::BindGroupLayout,
         size: [u32; 2],
     ) -> Self {
-        let (method, views, shaders, usage) = match inputs {
-            ScatterInputs::Naive { surface } => ("naive", vec![*surface], &NAIVE, targets::STORAGE),
+        let (method, surface, shaders, usage) = match inputs {
+            ScatterInputs::Naive { surface } => ("naive", surface, &NAIVE, targets::STORAGE),
             // Render attachment too: the stencil-tested fragment form writes it.
             ScatterInputs::Hybrid(h) => {
-                ("hybrid", h.views().to_vec(), &HYBRID, targets::STORAGE | wgpu::TextureUsages::RENDER_ATTACHMENT)
+                ("hybrid", &h.surface, &HYBRID, targets::STORAGE | wgpu::TextureUsages::RENDER_ATTACHMENT)
             }
+        };
+        let views = |k| match inputs {
+            ScatterInputs::Naive { surface } => vec![surface.slot(k)],
+            ScatterInputs::Hybrid(h) => h.views(k).to_vec(),
         };
         let texture = targets::texture(device, "scatter::lsctr", targets::extent(size), 1, FORMAT, usage);
         let view = texture.create_view(&Default::default());
         let (layout, bind_group) =
-            compute::texture_group(device, &format!("scatter {method}"), &views, &[(&view, FORMAT)]);
+            compute::texture_groups(device, &format!("scatter {method}"), surface, views, &[(&view, FORMAT)]);
         let build = |shader: &Shader, groups: &[&wgpu::BindGroupLayout]| {
             pipeline::compute(device, shader.label, &shader.module(device), Some(groups), "main")
         };
@@ -136,7 +140,7 @@ impl ScatterPass {
 
     /// Records the pass.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
-        let groups = [&frame.bind_group, &self.bind_group];
+        let groups = [frame.bind_group(), self.bind_group.current(frame)];
         compute::dispatch(encoder, "scatter", &self.pipeline, groups, Over::Pixels(self.size), timer);
     }
 
@@ -148,7 +152,7 @@ impl ScatterPass {
         tiles: &TileList<'_>,
         timer: &mut PassTimer,
     ) {
-        let groups = [&frame.bind_group, &self.bind_group];
+        let groups = [frame.bind_group(), self.bind_group.current(frame)];
         compute::dispatch(encoder, "scatter", &self.tiled, groups, Over::Tiles(tiles), timer);
     }
 }

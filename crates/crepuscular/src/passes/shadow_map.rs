@@ -8,6 +8,7 @@
 
 use glam::Mat4;
 
+use super::frame::{FrameResources, PingPong};
 use super::geometry::{SceneGeometry, UNIFORM_STRIDE, VERTEX_LAYOUT};
 use super::shader::Shader;
 use crate::gpu::pipeline;
@@ -28,34 +29,40 @@ pub struct ShadowMapPass {
     pipeline: wgpu::RenderPipeline,
     faces: wgpu::Buffer,
     face_bind_group: wgpu::BindGroup,
-    layer_views: Vec<wgpu::TextureView>,
-    /// The depth texture, one layer per face.
-    pub texture: wgpu::Texture,
+    layer_views: PingPong<Vec<wgpu::TextureView>>,
+    /// The depth texture, one layer per face (this frame's and last frame's with history).
+    pub texture: PingPong<wgpu::Texture>,
     /// A view of all layers (`texture_depth_2d_array` in WGSL).
-    pub array_view: wgpu::TextureView,
+    pub array_view: PingPong<wgpu::TextureView>,
 }
 
 impl ShadowMapPass {
-    /// Creates the pass for `face_count` (1 or 6) faces of `size`² texels.
-    pub fn new(device: &wgpu::Device, geometry: &SceneGeometry, face_count: u32, size: u32) -> Self {
+    /// Creates the pass for `face_count` (1 or 6) faces of `size`² texels, with last frame's
+    /// map kept (`history`) or not.
+    pub fn new(device: &wgpu::Device, geometry: &SceneGeometry, face_count: u32, size: u32, history: bool) -> Self {
         let extent = wgpu::Extent3d { width: size, height: size, depth_or_array_layers: face_count };
-        let texture = targets::texture(device, "shadow map", extent, 1, FORMAT, targets::RENDER);
-        let array_view = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("shadow map array"),
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
-            ..Default::default()
-        });
-        let layer_views = (0..face_count)
-            .map(|k| {
-                texture.create_view(&wgpu::TextureViewDescriptor {
-                    label: Some("shadow map face"),
-                    dimension: Some(wgpu::TextureViewDimension::D2),
-                    base_array_layer: k,
-                    array_layer_count: Some(1),
-                    ..Default::default()
-                })
+        let texture =
+            PingPong::new(history, |_| targets::texture(device, "shadow map", extent, 1, FORMAT, targets::RENDER));
+        let array_view = texture.map(|t| {
+            t.create_view(&wgpu::TextureViewDescriptor {
+                label: Some("shadow map array"),
+                dimension: Some(wgpu::TextureViewDimension::D2Array),
+                ..Default::default()
             })
-            .collect();
+        });
+        let layer_views = texture.map(|t| {
+            (0..face_count)
+                .map(|k| {
+                    t.create_view(&wgpu::TextureViewDescriptor {
+                        label: Some("shadow map face"),
+                        dimension: Some(wgpu::TextureViewDimension::D2),
+                        base_array_layer: k,
+                        array_layer_count: Some(1),
+                        ..Default::default()
+                    })
+                })
+                .collect()
+        });
         let faces = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("shadow map faces"),
             size: UNIFORM_STRIDE * 6,
@@ -105,11 +112,12 @@ impl ShadowMapPass {
         Self { pipeline, faces, face_bind_group, layer_views, texture, array_view }
     }
 
-    /// Records the depth render of every face.
+    /// Records the depth render of every face into this frame's map.
     pub fn record(
         &self,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
         geometry: &SceneGeometry,
         faces: &[Mat4],
         timer: &mut PassTimer,
@@ -120,7 +128,7 @@ impl ShadowMapPass {
             bytes[at..at + 64].copy_from_slice(bytemuck::bytes_of(&m.to_cols_array()));
         }
         queue.write_buffer(&self.faces, 0, &bytes);
-        for (k, view) in self.layer_views.iter().enumerate() {
+        for (k, view) in self.layer_views.current(frame).iter().enumerate() {
             let depth = targets::depth(view, wgpu::LoadOp::Clear(1.0));
             let mut pass = targets::render_pass(encoder, "shadow map pass", &[], depth, timer.render("shadow map"));
             pass.set_pipeline(&self.pipeline);

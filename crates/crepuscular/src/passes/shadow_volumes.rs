@@ -14,7 +14,7 @@ use std::collections::HashMap;
 
 use wgpu::util::DeviceExt;
 
-use super::frame::FrameResources;
+use super::frame::{FrameResources, PingPong};
 use super::geometry::{SceneGeometry, UNIFORM_STRIDE};
 use super::shader::{Shader, PRELUDE};
 use crate::gpu::pipeline::{self, Slot};
@@ -117,24 +117,27 @@ pub struct ShadowVolumePass {
     classify_layout: wgpu::BindGroupLayout,
     draw_layout: wgpu::BindGroupLayout,
     shader: wgpu::ShaderModule,
-    /// Nearest shadow-polygon distance per pixel ([`NONE_FRONT`] where none).
-    pub front: wgpu::Texture,
+    /// Nearest shadow-polygon distance per pixel ([`NONE_FRONT`] where none); this frame's and
+    /// last frame's with history, like `back`.
+    pub front: PingPong<wgpu::Texture>,
     /// Farthest shadow-polygon distance per pixel in front of the surface (0 where none).
-    pub back: wgpu::Texture,
-    front_view: wgpu::TextureView,
-    back_view: wgpu::TextureView,
+    pub back: PingPong<wgpu::Texture>,
+    front_view: PingPong<wgpu::TextureView>,
+    back_view: PingPong<wgpu::TextureView>,
     /// Edge counts over all casters.
     pub counts: EdgeCounts,
 }
 
 impl ShadowVolumePass {
-    /// Builds edge lists of every shadow caster and the pass at `size`.
+    /// Builds edge lists of every shadow caster and the pass at `size`, with last frame's
+    /// targets kept (`history`) or not.
     pub fn new(
         device: &wgpu::Device,
         frame: &FrameResources,
         geometry: &SceneGeometry,
         scene: &crate::scene::Scene,
         size: [u32; 2],
+        history: bool,
     ) -> Self {
         let (read, write) = (Slot::Buffer { read_only: true }, Slot::Buffer { read_only: false });
         let classify_layout = pipeline::layout(
@@ -181,8 +184,8 @@ impl ShadowVolumePass {
             );
             casters.push(CasterEdges { set, edges: buffer.clone() });
         }
-        let front = targets::render_target(device, "shadow volumes::front", size, FORMAT);
-        let back = targets::render_target(device, "shadow volumes::back", size, FORMAT);
+        let front = PingPong::new(history, |_| targets::render_target(device, "shadow volumes::front", size, FORMAT));
+        let back = PingPong::new(history, |_| targets::render_target(device, "shadow volumes::back", size, FORMAT));
         let shader = DRAW.module(device);
         let classify = pipeline::compute(
             device,
@@ -217,8 +220,8 @@ impl ShadowVolumePass {
                 fragment: Some(("fs_main", &[target(wgpu::BlendOperation::Min), target(wgpu::BlendOperation::Max)])),
             },
         );
-        let front_view = front.create_view(&Default::default());
-        let back_view = back.create_view(&Default::default());
+        let front_view = front.map(|t| t.create_view(&Default::default()));
+        let back_view = back.map(|t| t.create_view(&Default::default()));
         Self {
             pipeline,
             classify,
@@ -287,7 +290,7 @@ impl ShadowVolumePass {
         let mut pass = encoder
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: timestamps });
         pass.set_pipeline(&self.classify);
-        pass.set_bind_group(0, &frame.bind_group, &[]);
+        pass.set_bind_group(0, frame.bind_group(), &[]);
         for set in sets {
             pass.set_bind_group(1, objects, &[(set.object as u64 * UNIFORM_STRIDE) as u32]);
             pass.set_bind_group(2, &set.classify_group, &[]);
@@ -309,12 +312,12 @@ impl ShadowVolumePass {
         (&self.shader, &self.draw_layout)
     }
 
-    /// View of `d_front`.
-    pub fn front_view(&self) -> &wgpu::TextureView {
+    /// Views of `d_front`.
+    pub fn front_view(&self) -> &PingPong<wgpu::TextureView> {
         &self.front_view
     }
-    /// View of `d_back`.
-    pub fn back_view(&self) -> &wgpu::TextureView {
+    /// Views of `d_back`.
+    pub fn back_view(&self) -> &PingPong<wgpu::TextureView> {
         &self.back_view
     }
 
@@ -333,13 +336,15 @@ impl ShadowVolumePass {
         let timestamps = timer.compute("silhouettes");
         self.classify(queue, encoder, "shadow volume classify", timestamps, frame, objects, &sets);
         let clear = |v: f64| wgpu::LoadOp::Clear(wgpu::Color { r: v, g: 0.0, b: 0.0, a: 0.0 });
-        let colors =
-            [targets::color(&self.front_view, clear(NONE_FRONT as f64)), targets::color(&self.back_view, clear(0.0))];
+        let colors = [
+            targets::color(self.front_view.current(frame), clear(NONE_FRONT as f64)),
+            targets::color(self.back_view.current(frame), clear(0.0)),
+        ];
         let depth = targets::depth(depth, wgpu::LoadOp::Load);
         let mut pass =
             targets::render_pass(encoder, "shadow volumes pass", &colors, depth, timer.render("shadow volumes"));
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &frame.bind_group, &[]);
+        pass.set_bind_group(0, frame.bind_group(), &[]);
         for set in sets {
             self.draw_set(&mut pass, objects, set);
         }

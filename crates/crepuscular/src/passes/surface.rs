@@ -2,7 +2,7 @@
 //! `Rgba32Float` target — the direct light of the visible surface (Lambertian, two-sided,
 //! shadowed through the shadow map) and its distance from the eye along the ray.
 
-use super::frame::FrameResources;
+use super::frame::{FrameResources, PingPong};
 use super::geometry::{SceneGeometry, VERTEX_LAYOUT};
 use super::shader::{Shader, PRELUDE};
 use crate::gpu::pipeline;
@@ -22,18 +22,24 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// The surface pass and its targets.
 pub struct SurfacePass {
     pipeline: wgpu::RenderPipeline,
-    /// `(Ls.rgb, ds)` per pixel.
-    pub texture: wgpu::Texture,
-    /// View of [`Self::texture`].
-    pub view: wgpu::TextureView,
+    /// `(Ls.rgb, ds)` per pixel (this frame's and last frame's with history).
+    pub texture: PingPong<wgpu::Texture>,
+    /// Views of [`Self::texture`].
+    pub view: PingPong<wgpu::TextureView>,
     /// The depth buffer (read by the shadow-volume pass).
     pub depth_view: wgpu::TextureView,
 }
 
 impl SurfacePass {
-    /// Creates the pass for images of `size`.
-    pub fn new(device: &wgpu::Device, frame: &FrameResources, geometry: &SceneGeometry, size: [u32; 2]) -> Self {
-        let texture = targets::render_target(device, "surface (Ls, ds)", size, FORMAT);
+    /// Creates the pass for images of `size`, with last frame's target kept (`history`) or not.
+    pub fn new(
+        device: &wgpu::Device,
+        frame: &FrameResources,
+        geometry: &SceneGeometry,
+        size: [u32; 2],
+        history: bool,
+    ) -> Self {
+        let texture = PingPong::new(history, |_| targets::render_target(device, "surface (Ls, ds)", size, FORMAT));
         let depth = targets::depth_target(device, "surface depth", size, DEPTH_FORMAT);
         let pipeline = pipeline::render(
             device,
@@ -47,7 +53,7 @@ impl SurfacePass {
                 fragment: Some(("fs_main", &[pipeline::color_target(FORMAT, wgpu::ColorWrites::ALL)])),
             },
         );
-        let view = texture.create_view(&Default::default());
+        let view = texture.map(|t| t.create_view(&Default::default()));
         let depth_view = depth.create_view(&Default::default());
         Self { pipeline, texture, view, depth_view }
     }
@@ -61,11 +67,11 @@ impl SurfacePass {
         timer: &mut PassTimer,
     ) {
         // No surface: no light, and ds = 0 so nothing is marched (scenes are closed).
-        let color = targets::color(&self.view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
+        let color = targets::color(self.view.current(frame), wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
         let depth = targets::depth(&self.depth_view, wgpu::LoadOp::Clear(0.0));
         let mut pass = targets::render_pass(encoder, "surface pass", &[color], depth, timer.render("surface"));
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &frame.bind_group, &[]);
+        pass.set_bind_group(0, frame.bind_group(), &[]);
         geometry.draw(&mut pass, 1, false);
     }
 }

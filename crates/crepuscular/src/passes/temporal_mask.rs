@@ -13,11 +13,13 @@
 //!   of a pixel is a pure function of exactly those inputs (fixed jitter, frame-independent
 //!   projections), reuse is then bit-exact for any motion.
 //!
-//! History: the inputs of the last frame (`surface`, `d_front`, `d_back`, shadow map) are
-//! copied at the end of each frame ([`TemporalMask::record_history`]).
+//! History: the inputs of the last frame (`surface`, `d_front`, `d_back`, shadow map) are the
+//! other slots of their [`PingPong`] pairs, swapped each frame: no copies. The changed shadow-map
+//! texels are found by [`super::changed_texels`].
 
+use super::changed_texels::ChangedTexels;
 use super::compute::TileList;
-use super::frame::FrameResources;
+use super::frame::{FrameResources, PingPong};
 use super::shader::{Shader, PRELUDE};
 use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
@@ -95,11 +97,8 @@ const EXACT: [Shader; 6] = [
     mask("temporal mask exact", &["EXACT", "RUNS", "HYBRID"]),
     mask("temporal mask exact", &["EXACT", "FINE", "HYBRID"]),
 ];
-/// The changed-texel pyramid (entries `diff`, `reduce`; no prelude: no frame uniform).
-const SHADOW_DIFF: Shader =
-    Shader { label: "shadow diff", prelude: &[], wgsl: include_str!("../shaders/shadow_diff.wgsl"), defines: &[] };
 /// The masks' shaders.
-pub const SHADERS: &[Shader] = &[ALL, THESIS, EXACT[0], EXACT[1], EXACT[2], EXACT[3], EXACT[4], EXACT[5], SHADOW_DIFF];
+pub const SHADERS: &[Shader] = &[ALL, THESIS, EXACT[0], EXACT[1], EXACT[2], EXACT[3], EXACT[4], EXACT[5]];
 
 /// Tile edge in scattering pixels.
 pub const TILE: u32 = 8;
@@ -120,16 +119,103 @@ impl MaskTile {
     }
 }
 
-/// The inputs of the current frame the mask compares against the last one.
+/// The inputs of the current frame the mask compares against the last one: pairs with history
+/// (this frame's slot against last frame's, see [`PingPong`]).
 pub struct MaskInputs<'a> {
     /// `(Ls, ds)` target.
-    pub surface: &'a wgpu::Texture,
+    pub surface: &'a PingPong<wgpu::Texture>,
     /// `d_front`, `d_back` (hybrid), or `None` (naive).
-    pub distances: Option<(&'a wgpu::Texture, &'a wgpu::Texture)>,
+    pub distances: Option<(&'a PingPong<wgpu::Texture>, &'a PingPong<wgpu::Texture>)>,
     /// The shadow map (depth array).
-    pub shadow_map: &'a wgpu::Texture,
+    pub shadow_map: &'a PingPong<wgpu::Texture>,
     /// The thesis mask's coverage target, when that mask is used.
     pub thesis: Option<&'a wgpu::TextureView>,
+}
+
+/// What a binding of the masks' group 1 holds.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Holds {
+    /// A read-write storage buffer.
+    Buffer,
+    /// A sampled float texture.
+    Texture,
+    /// The changed-texel pyramid (`texture_2d_array<u32>`).
+    Pyramid,
+    /// A depth 2D array (last frame's shadow map).
+    Depth,
+}
+
+/// A binding of the masks' group 1 (`temporal_mask.wgsl`), declared once: number, WGSL name and
+/// what it holds.
+type Binding = (u32, &'static str, Holds);
+
+const TILES: Binding = (0, "tiles", Holds::Buffer);
+const DISPATCH: Binding = (1, "dispatch", Holds::Buffer);
+const SURFACE: Binding = (2, "surface", Holds::Texture);
+const SURFACE_PREV: Binding = (3, "surface_prev", Holds::Texture);
+const FRONT: Binding = (4, "d_front_tex", Holds::Texture);
+const FRONT_PREV: Binding = (5, "d_front_prev", Holds::Texture);
+const BACK: Binding = (6, "d_back_tex", Holds::Texture);
+const BACK_PREV: Binding = (7, "d_back_prev", Holds::Texture);
+const CHANGED: Binding = (8, "changed", Holds::Pyramid);
+const TILE_FLAGS: Binding = (9, "tile_flags", Holds::Buffer);
+const THESIS_COVERAGE: Binding = (10, "thesis_mask", Holds::Texture);
+const SHADOW_PREV: Binding = (11, "shadow_prev", Holds::Depth);
+
+/// The layout of the masks' buffers ([`TILES`], [`DISPATCH`], [`TILE_FLAGS`]) and `textures`.
+fn mask_layout(device: &wgpu::Device, label: &str, textures: &[Binding]) -> wgpu::BindGroupLayout {
+    let entries: Vec<_> = [TILES, DISPATCH, TILE_FLAGS]
+        .iter()
+        .chain(textures)
+        .map(|&(binding, _, holds)| {
+            let texture = |sample_type, view_dimension| wgpu::BindingType::Texture {
+                sample_type,
+                view_dimension,
+                multisampled: false,
+            };
+            let ty = match holds {
+                Holds::Buffer => wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: false },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                Holds::Texture => {
+                    texture(wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2)
+                }
+                Holds::Pyramid => texture(wgpu::TextureSampleType::Uint, wgpu::TextureViewDimension::D2Array),
+                Holds::Depth => texture(wgpu::TextureSampleType::Depth, wgpu::TextureViewDimension::D2Array),
+            };
+            wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None }
+        })
+        .collect();
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries })
+}
+
+/// The group of a [`mask_layout`] of the bindings of `textures`: `buffers` (tile list,
+/// dispatch, tile pixel masks) and the textures.
+fn mask_group(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    buffers: [&wgpu::Buffer; 3],
+    textures: &[(Binding, wgpu::TextureView)],
+) -> wgpu::BindGroup {
+    let entries: Vec<_> =
+        [TILES, DISPATCH, TILE_FLAGS]
+            .iter()
+            .zip(buffers)
+            .map(|(b, buffer)| wgpu::BindGroupEntry { binding: b.0, resource: buffer.as_entire_binding() })
+            .chain(textures.iter().map(|(b, view)| wgpu::BindGroupEntry {
+                binding: b.0,
+                resource: wgpu::BindingResource::TextureView(view),
+            }))
+            .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
+}
+
+/// The bindings of `textures`.
+fn bindings(textures: &[(Binding, wgpu::TextureView)]) -> Vec<Binding> {
+    textures.iter().map(|(b, _)| *b).collect()
 }
 
 /// Tile lists, masks and the history they compare against.
@@ -143,18 +229,11 @@ pub struct TemporalMask {
     all_group: wgpu::BindGroup,
     exact: [wgpu::ComputePipeline; 3],
     exact_compact: wgpu::ComputePipeline,
-    exact_group: wgpu::BindGroup,
+    /// Per slot of the inputs' pairs: that slot against the other.
+    exact_group: PingPong<wgpu::BindGroup>,
     thesis: Option<(wgpu::ComputePipeline, wgpu::ComputePipeline, wgpu::BindGroup)>,
     tile_flags: wgpu::Buffer,
-    surface_prev: wgpu::Texture,
-    distances_prev: Option<(wgpu::Texture, wgpu::Texture)>,
-    shadow_prev: wgpu::Texture,
-    diff: wgpu::ComputePipeline,
-    diff_group: wgpu::BindGroup,
-    reduce: wgpu::ComputePipeline,
-    reduce_groups: Vec<(wgpu::BindGroup, u32)>,
-    pyramid_size: u32,
-    shadow_layers: u32,
+    changed: ChangedTexels,
 }
 
 impl TemporalMask {
@@ -166,6 +245,7 @@ impl TemporalMask {
         inputs: &MaskInputs<'_>,
         scatter_size: [u32; 2],
     ) -> Self {
+        assert!(inputs.surface.has_history(), "the temporal mask needs targets with history");
         let grid = [scatter_size[0].div_ceil(TILE), scatter_size[1].div_ceil(TILE)];
         let count = (grid[0] * grid[1]) as u64;
         let tiles = device.create_buffer(&wgpu::BufferDescriptor {
@@ -194,16 +274,16 @@ impl TemporalMask {
             layout: tiles_layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: tiles.as_entire_binding() }],
         });
+        let tile_flags = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("temporal::tile pixel masks"),
+            size: 8 * count,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let buffers = [&tiles, &dispatch, &tile_flags];
 
-        let hybrid = inputs.distances.is_some();
         let all_layout = mask_layout(device, "temporal mask all layout", &[]);
-        let mut exact_textures = vec![(2, false), (3, false)];
-        if hybrid {
-            exact_textures.extend([(4, false), (5, false), (6, false), (7, false)]);
-        }
-        exact_textures.push((8, true));
-        exact_textures.push((11, false));
-        let exact_layout = mask_layout(device, "temporal mask exact layout", &exact_textures);
+        let all_group = mask_group(device, "temporal mask all", &all_layout, buffers, &[]);
         let all = pipeline::compute(
             device,
             "temporal mask all",
@@ -211,6 +291,32 @@ impl TemporalMask {
             Some(&[&frame.layout, &all_layout]),
             "compact",
         );
+
+        let changed = ChangedTexels::new(device, inputs.shadow_map);
+        let view = |t: &wgpu::Texture| t.create_view(&Default::default());
+        // Slot k of the pairs against slot k + 1: this frame's against last frame's when the
+        // frame's parity is k.
+        let exact_textures = PingPong::like(inputs.surface, |k| {
+            let mut textures = vec![
+                (SURFACE, view(inputs.surface.slot(k))),
+                (SURFACE_PREV, view(inputs.surface.slot(k + 1))),
+                (CHANGED, changed.view().clone()),
+                (SHADOW_PREV, targets::array_view(inputs.shadow_map.slot(k + 1), 0, None)),
+            ];
+            if let Some((f, b)) = inputs.distances {
+                textures.extend([
+                    (FRONT, view(f.slot(k))),
+                    (FRONT_PREV, view(f.slot(k + 1))),
+                    (BACK, view(b.slot(k))),
+                    (BACK_PREV, view(b.slot(k + 1))),
+                ]);
+            }
+            textures
+        });
+        let exact_layout = mask_layout(device, "temporal mask exact layout", &bindings(exact_textures.slot(0)));
+        let exact_group =
+            exact_textures.map(|textures| mask_group(device, "temporal mask exact", &exact_layout, buffers, textures));
+        let hybrid = inputs.distances.is_some();
         let exact_modules = Precision::ALL.map(|p| EXACT[3 * usize::from(hybrid) + p as usize].module(device));
         let exact_groups: &[_] = &[&frame.layout, &exact_layout];
         let exact = exact_modules
@@ -218,135 +324,15 @@ impl TemporalMask {
             .map(|m| pipeline::compute(device, "temporal mask exact", m, Some(exact_groups), "main"));
         let exact_compact =
             pipeline::compute(device, "temporal mask exact compact", &exact_modules[0], Some(exact_groups), "compact");
-        let tile_flags = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("temporal::tile pixel masks"),
-            size: 8 * count,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let buffer_entries = |b| {
-            vec![
-                wgpu::BindGroupEntry { binding: 0, resource: tiles.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: dispatch.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 9, resource: tile_flags.as_entire_binding() },
-            ]
-            .into_iter()
-            .chain(b)
-            .collect::<Vec<_>>()
-        };
-        let all_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("temporal mask all"),
-            layout: &all_layout,
-            entries: &buffer_entries(vec![]),
-        });
 
-        let surface_prev = targets::history_of(device, "temporal::surface prev", inputs.surface);
-        let distances_prev = inputs.distances.map(|(f, b)| {
-            (
-                targets::history_of(device, "temporal::front prev", f),
-                targets::history_of(device, "temporal::back prev", b),
-            )
-        });
-        let shadow_size = inputs.shadow_map.width();
-        let shadow_layers = inputs.shadow_map.depth_or_array_layers();
-        let shadow_prev = targets::history_of(device, "temporal::shadow map prev", inputs.shadow_map);
-        // Level 0 is the shadow map's size rounded up to a power of two, so that every level is
-        // exactly half the one below: texel `i` of a level covers texels `2i` and `2i + 1` of
-        // the level below at every size. With mip sizes rounded down (`size >> level`), an odd
-        // level's last row and column never reached the level above, and a lookup there read
-        // past the level's edge (an empty interval): changed texels went unseen (issue 9).
-        // Texels past the shadow map's edge hold the empty interval.
-        let pyramid_size = shadow_size.next_power_of_two();
-        let levels = pyramid_size.ilog2() + 1;
-        let pyramid = targets::texture(
-            device,
-            "temporal::changed texels",
-            wgpu::Extent3d { width: pyramid_size, height: pyramid_size, depth_or_array_layers: shadow_layers },
-            levels,
-            wgpu::TextureFormat::Rg32Uint,
-            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
-        );
-        let array_view = |t: &wgpu::Texture, base: u32, count: Option<u32>| {
-            t.create_view(&wgpu::TextureViewDescriptor {
-                dimension: Some(wgpu::TextureViewDimension::D2Array),
-                base_mip_level: base,
-                mip_level_count: count,
-                ..Default::default()
-            })
-        };
-        let diff_module = SHADOW_DIFF.module(device);
-        let diff = pipeline::compute(device, "shadow diff", &diff_module, None, "diff");
-        let reduce = pipeline::compute(device, "shadow diff reduce", &diff_module, None, "reduce");
-        let diff_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadow diff"),
-            layout: &diff.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&array_view(inputs.shadow_map, 0, None)),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&array_view(&shadow_prev, 0, None)),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&array_view(&pyramid, 0, Some(1))),
-                },
-            ],
-        });
-        let reduce_groups = (1..levels)
-            .map(|level| {
-                let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("shadow diff reduce"),
-                    layout: &reduce.get_bind_group_layout(0),
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 3,
-                            resource: wgpu::BindingResource::TextureView(&array_view(&pyramid, level - 1, Some(1))),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 4,
-                            resource: wgpu::BindingResource::TextureView(&array_view(&pyramid, level, Some(1))),
-                        },
-                    ],
-                });
-                (group, pyramid_size >> level)
-            })
-            .collect();
-        let view = |t: &wgpu::Texture| t.create_view(&Default::default());
-        let mut exact_entries: Vec<(u32, wgpu::TextureView)> =
-            vec![(2, view(inputs.surface)), (3, view(&surface_prev))];
-        if let (Some((f, b)), Some((fp, bp))) = (inputs.distances, &distances_prev) {
-            exact_entries.extend([(4, view(f)), (5, view(fp)), (6, view(b)), (7, view(bp))]);
-        }
-        exact_entries.push((8, array_view(&pyramid, 0, None)));
-        exact_entries.push((11, array_view(&shadow_prev, 0, None)));
         let thesis = inputs.thesis.map(|view| {
-            let layout = mask_layout(device, "temporal mask thesis layout", &[(10, false)]);
+            let textures = [(THESIS_COVERAGE, view.clone())];
+            let layout = mask_layout(device, "temporal mask thesis layout", &bindings(&textures));
             let module = THESIS.module(device);
             let groups: &[_] = &[&frame.layout, &layout];
             let main = pipeline::compute(device, "temporal mask thesis", &module, Some(groups), "main");
             let compact = pipeline::compute(device, "temporal mask thesis compact", &module, Some(groups), "compact");
-            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("temporal mask thesis"),
-                layout: &layout,
-                entries: &buffer_entries(vec![wgpu::BindGroupEntry {
-                    binding: 10,
-                    resource: wgpu::BindingResource::TextureView(view),
-                }]),
-            });
-            (main, compact, group)
-        });
-        let exact_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("temporal mask exact"),
-            layout: &exact_layout,
-            entries: &buffer_entries(
-                exact_entries
-                    .iter()
-                    .map(|(b, v)| wgpu::BindGroupEntry { binding: *b, resource: wgpu::BindingResource::TextureView(v) })
-                    .collect(),
-            ),
+            (main, compact, mask_group(device, "temporal mask thesis", &layout, buffers, &textures))
         });
         Self {
             grid,
@@ -361,15 +347,7 @@ impl TemporalMask {
             exact_group,
             thesis,
             tile_flags,
-            surface_prev,
-            distances_prev,
-            shadow_prev,
-            diff,
-            diff_group,
-            reduce,
-            reduce_groups,
-            pyramid_size,
-            shadow_layers,
+            changed,
         }
     }
 
@@ -397,18 +375,7 @@ impl TemporalMask {
     ) {
         queue.write_buffer(&self.dispatch, 0, bytemuck::cast_slice(&[0u32, 1, 1]));
         if kind == MaskKind::Exact {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("changed texels"),
-                timestamp_writes: timer.compute("changed texels"),
-            });
-            pass.set_pipeline(&self.diff);
-            pass.set_bind_group(0, &self.diff_group, &[]);
-            pass.dispatch_workgroups(self.pyramid_size.div_ceil(8), self.pyramid_size.div_ceil(8), self.shadow_layers);
-            pass.set_pipeline(&self.reduce);
-            for (group, size) in &self.reduce_groups {
-                pass.set_bind_group(0, group, &[]);
-                pass.dispatch_workgroups(size.div_ceil(8), size.div_ceil(8), self.shadow_layers);
-            }
+            self.changed.record(encoder, frame, timer);
         }
         let tiles = self.grid[0] * self.grid[1];
         if kind != MaskKind::All {
@@ -418,7 +385,7 @@ impl TemporalMask {
             label: Some("mask"),
             timestamp_writes: timer.compute("mask"),
         });
-        pass.set_bind_group(0, &frame.bind_group, &[]);
+        pass.set_bind_group(0, frame.bind_group(), &[]);
         match kind {
             MaskKind::All => {
                 pass.set_pipeline(&self.all);
@@ -426,7 +393,7 @@ impl TemporalMask {
             }
             MaskKind::Exact => {
                 pass.set_pipeline(&self.exact[precision as usize]);
-                pass.set_bind_group(1, &self.exact_group, &[]);
+                pass.set_bind_group(1, self.exact_group.current(frame), &[]);
                 pass.dispatch_workgroups(self.grid[0], self.grid[1], 1);
                 pass.set_pipeline(&self.exact_compact);
             }
@@ -439,24 +406,6 @@ impl TemporalMask {
             }
         }
         pass.dispatch_workgroups(tiles.div_ceil(64), 1, 1);
-    }
-
-    /// Records the copies that make this frame's inputs the next frame's history.
-    pub fn record_history(&self, encoder: &mut wgpu::CommandEncoder, inputs: &MaskInputs<'_>) {
-        encoder.copy_texture_to_texture(
-            inputs.surface.as_image_copy(),
-            self.surface_prev.as_image_copy(),
-            inputs.surface.size(),
-        );
-        if let (Some((f, b)), Some((fp, bp))) = (inputs.distances, &self.distances_prev) {
-            encoder.copy_texture_to_texture(f.as_image_copy(), fp.as_image_copy(), f.size());
-            encoder.copy_texture_to_texture(b.as_image_copy(), bp.as_image_copy(), b.size());
-        }
-        encoder.copy_texture_to_texture(
-            inputs.shadow_map.as_image_copy(),
-            self.shadow_prev.as_image_copy(),
-            inputs.shadow_map.size(),
-        );
     }
 
     /// Records the copy of the tile list for [`Self::read_tiles`].
@@ -476,36 +425,6 @@ impl TemporalMask {
             .map(|t| MaskTile { position: [t[0] & 0xffff, t[0] >> 16], pixels: t[1] as u64 | (t[2] as u64) << 32 })
             .collect())
     }
-}
-
-/// Group 1 of a mask pipeline: the tile list and dispatch (0, 1), then textures
-/// `(binding, is the u32 pyramid)`; binding 11 is last frame's shadow map (depth array).
-fn mask_layout(device: &wgpu::Device, label: &str, textures: &[(u32, bool)]) -> wgpu::BindGroupLayout {
-    let buffer = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: false },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    };
-    let mut entries = vec![buffer(0), buffer(1), buffer(9)];
-    for &(binding, pyramid) in textures {
-        let (sample_type, view_dimension) = match (binding, pyramid) {
-            (11, _) => (wgpu::TextureSampleType::Depth, wgpu::TextureViewDimension::D2Array),
-            (_, true) => (wgpu::TextureSampleType::Uint, wgpu::TextureViewDimension::D2Array),
-            _ => (wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2),
-        };
-        entries.push(wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Texture { sample_type, view_dimension, multisampled: false },
-            count: None,
-        });
-    }
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries })
 }
 
 /// The part of tile `t` inside a `scatter_size` image, as a pixel mask.
@@ -532,6 +451,28 @@ pub fn tile_coverage(tiles: &[MaskTile], scatter_size: [u32; 2]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bindings_match_the_wgsl() {
+        let all = [
+            TILES,
+            DISPATCH,
+            SURFACE,
+            SURFACE_PREV,
+            FRONT,
+            FRONT_PREV,
+            BACK,
+            BACK_PREV,
+            CHANGED,
+            TILE_FLAGS,
+            THESIS_COVERAGE,
+            SHADOW_PREV,
+        ];
+        let named: Vec<(u32, &str)> = all.iter().map(|&(b, name, _)| (b, name)).collect();
+        for shader in SHADERS {
+            crate::gpu::pipeline::assert_bindings(&shader.source(), 1, &named);
+        }
+    }
 
     #[test]
     fn coverage_counts_set_pixels_inside_the_image() {

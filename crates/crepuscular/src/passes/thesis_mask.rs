@@ -110,7 +110,7 @@ impl ThesisMaskPass {
         }
         let color = targets::color(&self.view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
         let mut pass = targets::render_pass(encoder, "thesis mask pass", &[color], None, None);
-        pass.set_bind_group(0, &frame.bind_group, &[]);
+        pass.set_bind_group(0, frame.bind_group(), &[]);
         pass.set_pipeline(&self.objects);
         for objects in poses {
             for (i, _) in &self.moving {

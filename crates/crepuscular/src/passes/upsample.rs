@@ -2,7 +2,7 @@
 //! resolution: bilinear weights times a depth-similarity weight, nearest-depth fallback.
 
 use super::compute::{self, Over};
-use super::frame::FrameResources;
+use super::frame::{FrameResources, PingPong};
 use super::shader::{Shader, PRELUDE};
 use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
@@ -16,7 +16,7 @@ pub const SHADERS: &[Shader] = &[SHADER];
 /// The upsampling pass and its full-resolution `Lsctr` target.
 pub struct UpsamplePass {
     pipeline: wgpu::ComputePipeline,
-    bind_group: wgpu::BindGroup,
+    bind_group: PingPong<wgpu::BindGroup>,
     size: [u32; 2],
     /// Full-resolution `Lsctr`.
     pub texture: wgpu::Texture,
@@ -29,14 +29,15 @@ impl UpsamplePass {
     pub fn new(
         device: &wgpu::Device,
         frame: &FrameResources,
-        surface: &wgpu::TextureView,
+        surface: &PingPong<wgpu::TextureView>,
         low: &wgpu::TextureView,
         size: [u32; 2],
     ) -> Self {
         let format = wgpu::TextureFormat::Rgba32Float;
         let texture = targets::storage_texture(device, "scatter::lsctr full", size, format);
         let view = texture.create_view(&Default::default());
-        let (layout, bind_group) = compute::texture_group(device, "upsample", &[surface, low], &[(&view, format)]);
+        let (layout, bind_group) =
+            compute::texture_groups(device, "upsample", surface, |k| vec![surface.slot(k), low], &[(&view, format)]);
         let groups: &[_] = &[&frame.layout, &layout];
         let pipeline = pipeline::compute(device, "upsample", &SHADER.module(device), Some(groups), "main");
         Self { pipeline, bind_group, size, texture, view }
@@ -44,7 +45,7 @@ impl UpsamplePass {
 
     /// Records the pass.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
-        let groups = [&frame.bind_group, &self.bind_group];
+        let groups = [frame.bind_group(), self.bind_group.current(frame)];
         compute::dispatch(encoder, "upsample", &self.pipeline, groups, Over::Pixels(self.size), timer);
     }
 }
