@@ -19,10 +19,10 @@ use crate::passes::composite::CompositePass;
 use crate::passes::compute;
 use crate::passes::frame::{light_faces, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
-use crate::passes::masked_fragment::MaskedFragmentPass;
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
 use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
+use crate::passes::stencil::StencilPass;
 use crate::passes::surface::SurfacePass;
 use crate::passes::temporal_mask::{coverage, tile_coverage, MaskInputs, MaskKind, MaskTile, Precision, TemporalMask};
 use crate::passes::thesis_mask::ThesisMaskPass;
@@ -131,7 +131,7 @@ impl RenderOptions {
 
 enum Scatter {
     Naive(ScatterPass),
-    Hybrid { volumes: Box<ShadowVolumePass>, pass: ScatterPass, f_table: wgpu::Texture },
+    Hybrid { volumes: Box<ShadowVolumePass>, pass: ScatterPass },
 }
 
 impl Scatter {
@@ -171,7 +171,7 @@ impl StaticSignature {
 
 struct Temporal {
     mask: TemporalMask,
-    fragment: Option<MaskedFragmentPass>,
+    stencil: Option<StencilPass>,
     thesis: Option<ThesisMaskPass>,
     /// Frame index of the history (the thesis mask draws that frame's poses).
     last_index: u32,
@@ -257,7 +257,7 @@ impl Renderer {
             let scatter = match options.method {
                 Method::Naive => {
                     let inputs = ScatterInputs::Naive { surface: &surface.view };
-                    Scatter::Naive(ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size))
+                    Scatter::Naive(ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false))
                 }
                 Method::Hybrid | Method::Adaptive => {
                     let volumes = ShadowVolumePass::new(device, &frame, &geometry, scene, size, history);
@@ -269,14 +269,13 @@ impl Renderer {
                         f_table: &f_table.create_view(&Default::default()),
                     };
                     let inputs = ScatterInputs::Hybrid(inputs);
-                    let pass = ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size);
-                    Scatter::Hybrid { volumes: Box::new(volumes), pass, f_table }
+                    let stencilled = history && options.masked_pass == MaskedPass::Stencil;
+                    let pass = ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled);
+                    Scatter::Hybrid { volumes: Box::new(volumes), pass }
                 }
             };
             let temporal = (options.method == Method::Adaptive).then(|| {
-                let Scatter::Hybrid { volumes, f_table, .. } = &scatter else {
-                    unreachable!("adaptive builds hybrid passes")
-                };
+                let Scatter::Hybrid { volumes, .. } = &scatter else { unreachable!("adaptive builds hybrid passes") };
                 let thesis = (options.mask == MaskKind::Thesis)
                     .then(|| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
                 let inputs = MaskInputs {
@@ -286,18 +285,11 @@ impl Renderer {
                     thesis: thesis.as_ref().map(|t| t.view()),
                 };
                 let mask = TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size);
-                let fragment = (options.masked_pass == MaskedPass::Stencil).then(|| {
-                    let inputs = HybridInputs {
-                        surface: &surface.view,
-                        front: volumes.front_view(),
-                        back: volumes.back_view(),
-                        f_table: &f_table.create_view(&Default::default()),
-                    };
-                    MaskedFragmentPass::new(device, &frame, inputs, mask.tile_flags(), scatter_size)
-                });
+                let stencil = (options.masked_pass == MaskedPass::Stencil)
+                    .then(|| StencilPass::new(device, &frame, mask.tile_flags(), scatter_size));
                 Temporal {
                     mask,
-                    fragment,
+                    stencil,
                     thesis,
                     last_index: 0,
                     history: None,
@@ -399,7 +391,7 @@ impl Renderer {
                                 self.geometry.update_previous(&ctx.queue, scene, t.last_index);
                                 thesis.record(&ctx.queue, &mut encoder, &self.frame, &self.geometry, volumes);
                             }
-                            match (&t.fragment, *arm) {
+                            match (&t.stencil, *arm) {
                                 // A full frame of the compute form is the plain full-screen
                                 // dispatch: the same per-pixel function, so the same bits, with
                                 // no mask or tile list to pay for.
@@ -408,9 +400,10 @@ impl Renderer {
                                     t.mask.record(&ctx.queue, &mut encoder, &self.frame, kind, precision, timer);
                                     pass.record_tiles(&mut encoder, &self.frame, &t.mask.tile_list(), timer)
                                 }
-                                (Some(f), _) => {
+                                (Some(s), _) => {
                                     t.mask.record(&ctx.queue, &mut encoder, &self.frame, kind, precision, timer);
-                                    f.record(&mut encoder, &self.frame, &pass.view, kind == MaskKind::All, timer)
+                                    s.record(&mut encoder, &self.frame, kind == MaskKind::All, timer);
+                                    pass.record_stencilled(&mut encoder, &self.frame, s, timer)
                                 }
                             }
                             if *arm != Arm::Full {

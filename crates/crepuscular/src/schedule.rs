@@ -156,9 +156,9 @@ impl Schedule {
 
     /// Whether the frame after one rendered by `arm` may be masked, so that this frame's inputs
     /// must be kept as history for it: not when `arm` is the full one, the full arm is the
-    /// cheapest, and no masked arm is untried or has its probe due after this frame. (Keeping
-    /// history costs copies of the shadow map and the screen-size inputs every frame, a few
-    /// per cent of a full frame on lavapipe; a wrong "no" only makes the next frame full.)
+    /// cheapest, and no masked arm is untried or has its probe due after this frame. (A "no"
+    /// makes the next frame full. Keeping history once cost copies of the shadow map and the
+    /// screen-size inputs; its targets are now ping-pong pairs, so it costs nothing.)
     pub fn needs_history(&self, arm: Arm) -> bool {
         if arm != Arm::Full {
             return true;

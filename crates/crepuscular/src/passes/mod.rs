@@ -1,29 +1,37 @@
-//! The GPU passes, one module each, in frame order (see [`crate::renderer`] for the sequence):
+//! The GPU passes, one module each, in frame order (see [`crate::renderer`] for the sequence);
+//! each module is named after the profiler scope it records:
 //!
 //! 1. [`shadow_map`]: depth of the shadow casters from the light (spot: one perspective map;
 //!    point: six 90° faces).
 //! 2. [`surface`]: per pixel the distance `ds` to the visible surface and its direct light `Ls`.
-//! 3. [`shadow_volumes`] (hybrid only): front-most and back-most shadow-polygon distances.
-//! 4. [`scatter`]: in-scattered radiance `Lsctr` (Eq. 1), naive (ray marching `[0, ds]`) or
-//!    hybrid (analytically outside the shadow polygons, marching between them); at full or
-//!    reduced resolution, then [`upsample`]d.
-//! 5. [`composite`]: `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding.
+//! 3. [`silhouettes`] and [`shadow_volumes`] (hybrid only): the casters' silhouette edges, then
+//!    the front-most and back-most shadow-polygon distances (Wyman & Ramsey 2008).
+//! 4. (adaptive only) [`changed_texels`] and [`temporal_mask`] ("mask"): which pixels must be
+//!    recomputed, as a tile list (the thesis's mask rasterised by [`thesis_mask`]); with
+//!    `--masked-pass stencil`, [`stencil`] writes them into a stencil.
+//! 5. [`scatter`]: in-scattered radiance `Lsctr` (Eq. 1), naive (ray marching `[0, ds]`) or
+//!    hybrid (analytically outside the shadow polygons, marching between them), over every
+//!    pixel, the tile list or the stencil; at full or reduced resolution, then [`upsample`]d.
+//! 6. [`composite`]: `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding.
 //!
 //! Shared pieces: [`frame`] (the per-frame uniform and its bind group, used by every pass after
-//! the shadow map) and [`geometry`] (the scene's meshes and per-object uniforms on the GPU).
-//! Each pass's WGSL lives in `src/shaders/`; each pass declares its programs once as
-//! [`shader::Shader`]s (`SHADERS`), built from by its constructor and validated by the tests.
+//! the shadow map, and the ping-pong pairs of the targets with history), [`geometry`] (the
+//! scene's meshes and per-object uniforms on the GPU), [`compute`] (recording full-screen compute
+//! passes) and [`shader`]. Each pass's WGSL lives in `src/shaders/`; each pass declares its
+//! programs once as [`shader::Shader`]s (`SHADERS`), built from by its constructor and validated
+//! by the tests. The builders of textures, layouts and pipelines are in [`crate::gpu`].
 
 pub mod changed_texels;
 pub mod composite;
 pub mod compute;
 pub mod frame;
 pub mod geometry;
-pub mod masked_fragment;
 pub mod scatter;
 pub mod shader;
 pub mod shadow_map;
 pub mod shadow_volumes;
+pub mod silhouettes;
+pub mod stencil;
 pub mod surface;
 pub mod temporal_mask;
 pub mod thesis_mask;
@@ -37,9 +45,10 @@ pub fn all_shaders() -> Vec<Shader> {
     [
         shadow_map::SHADERS,
         surface::SHADERS,
+        silhouettes::SHADERS,
         shadow_volumes::SHADERS,
         scatter::SHADERS,
-        masked_fragment::SHADERS,
+        stencil::SHADERS,
         temporal_mask::SHADERS,
         changed_texels::SHADERS,
         thesis_mask::SHADERS,

@@ -16,7 +16,8 @@ use wgpu::util::DeviceExt;
 use super::compute::{self, Over, TileList};
 use super::frame::{FrameResources, PingPong};
 use super::shader::{Shader, COMMON_WGSL, PRELUDE, RAY_PLAN_WGSL};
-use crate::gpu::pipeline;
+use super::stencil::{stencil_test, StencilPass};
+use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::targets;
 use crate::physics::airlight::FTable;
@@ -39,9 +40,9 @@ const NAIVE: [Shader; 2] = [variant("scatter naive", false, &[]), variant("scatt
 /// Hybrid, over every pixel and over a tile list.
 const HYBRID: [Shader; 2] =
     [variant("scatter hybrid", true, &["HYBRID"]), variant("scatter hybrid tiled", true, &["HYBRID", "TILED"])];
-/// The hybrid method as a stencil-tested full-screen fragment pass ([`super::masked_fragment`]).
-pub const FRAGMENT: Shader = variant("masked scatter", true, &["HYBRID", "FRAGMENT"]);
-/// The pass's shaders (and the masked fragment pass's).
+/// The hybrid method as a stencil-tested full-screen fragment pass ([`super::stencil`]).
+const FRAGMENT: Shader = variant("masked scatter", true, &["HYBRID", "FRAGMENT"]);
+/// The pass's shaders.
 pub const SHADERS: &[Shader] = &[NAIVE[0], NAIVE[1], HYBRID[0], HYBRID[1], FRAGMENT];
 
 /// Uploads the `F/w` table as an `R32Float` texture (`u` along x, `w` along y).
@@ -99,6 +100,8 @@ pub struct ScatterPass {
     pipeline: wgpu::ComputePipeline,
     tiled: wgpu::ComputePipeline,
     bind_group: PingPong<wgpu::BindGroup>,
+    /// The stencil-tested fragment form and its groups (hybrid, when asked for).
+    stencilled: Option<(wgpu::RenderPipeline, PingPong<wgpu::BindGroup>)>,
     size: [u32; 2],
     /// In-scattered radiance per pixel (rgb), `ds` of its ray (a).
     pub texture: wgpu::Texture,
@@ -107,13 +110,15 @@ pub struct ScatterPass {
 }
 
 impl ScatterPass {
-    /// Creates the pass reading `inputs` (its method), at `size`.
+    /// Creates the pass reading `inputs` (its method), at `size`; with the stencil-tested
+    /// fragment form too (`stencilled`, hybrid only).
     pub fn new(
         device: &wgpu::Device,
         frame: &FrameResources,
         inputs: &ScatterInputs<'_>,
         tiles_layout: &wgpu::BindGroupLayout,
         size: [u32; 2],
+        stencilled: bool,
     ) -> Self {
         let (method, surface, shaders, usage) = match inputs {
             ScatterInputs::Naive { surface } => ("naive", surface, &NAIVE, targets::STORAGE),
@@ -135,7 +140,27 @@ impl ScatterPass {
         };
         let pipeline = build(&shaders[0], &[&frame.layout, &layout]);
         let tiled = build(&shaders[1], &[&frame.layout, &layout, tiles_layout]);
-        Self { pipeline, tiled, bind_group, size, texture, view }
+        let stencilled = match inputs {
+            ScatterInputs::Hybrid(h) if stencilled => {
+                let fragment = wgpu::ShaderStages::FRAGMENT;
+                let layout = pipeline::layout(device, "masked scatter layout", fragment, &[Slot::Texture; 4]);
+                let groups =
+                    PingPong::like(h.surface, |k| pipeline::bind_views(device, "masked scatter", &layout, &h.views(k)));
+                let stencil = stencil_test(wgpu::CompareFunction::Equal, wgpu::StencilOperation::Keep);
+                let spec = pipeline::RenderSpec {
+                    label: "masked scatter",
+                    module: &FRAGMENT.module(device),
+                    groups: &[&frame.layout, &layout],
+                    vertex: "vs_fullscreen",
+                    buffers: &[],
+                    depth_stencil: Some(stencil),
+                    fragment: Some(("fs_main", &[pipeline::color_target(FORMAT, wgpu::ColorWrites::ALL)])),
+                };
+                Some((pipeline::render(device, &spec), groups))
+            }
+            _ => None,
+        };
+        Self { pipeline, tiled, bind_group, stencilled, size, texture, view }
     }
 
     /// Records the pass.
@@ -154,5 +179,25 @@ impl ScatterPass {
     ) {
         let groups = [frame.bind_group(), self.bind_group.current(frame)];
         compute::dispatch(encoder, "scatter", &self.tiled, groups, Over::Tiles(tiles), timer);
+    }
+
+    /// Records the stencil-tested fragment form: the pixels where `stencil` is 1 are
+    /// recomputed, the others keep their value (the thesis's form; built with `stencilled`).
+    pub fn record_stencilled(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
+        stencil: &StencilPass,
+        timer: &mut PassTimer,
+    ) {
+        let (pipeline, groups) = self.stencilled.as_ref().expect("the stencil-tested form was not built");
+        let color = targets::color(&self.view, wgpu::LoadOp::Load);
+        let stencil = targets::stencil(stencil.view(), wgpu::LoadOp::Load);
+        let mut pass = targets::render_pass(encoder, "masked scatter pass", &[color], stencil, timer.render("scatter"));
+        pass.set_pipeline(pipeline);
+        pass.set_stencil_reference(1);
+        pass.set_bind_group(0, frame.bind_group(), &[]);
+        pass.set_bind_group(1, groups.current(frame), &[]);
+        pass.draw(0..3, 0..1);
     }
 }

@@ -13,7 +13,8 @@
 use super::frame::FrameResources;
 use super::geometry::{SceneGeometry, UNIFORM_STRIDE, VERTEX_LAYOUT};
 use super::shader::{Shader, PRELUDE};
-use super::shadow_volumes::{ShadowVolumePass, SilhouetteSet};
+use super::shadow_volumes::ShadowVolumePass;
+use super::silhouettes::SilhouetteSet;
 use crate::gpu::{pipeline, targets};
 use crate::scene::Scene;
 
@@ -85,9 +86,10 @@ impl ThesisMaskPass {
             .enumerate()
             .filter(|(_, o)| o.motion.is_some())
             .map(|(i, _)| {
-                let sets = volumes
-                    .silhouette_set(device, geometry, i)
-                    .and_then(|a| volumes.silhouette_set(device, geometry, i).map(|b| [a, b]));
+                let silhouettes = &volumes.silhouettes;
+                let sets = silhouettes
+                    .new_set(device, geometry, i)
+                    .and_then(|a| silhouettes.new_set(device, geometry, i).map(|b| [a, b]));
                 (i, sets)
             })
             .collect();
@@ -106,7 +108,7 @@ impl ThesisMaskPass {
         let poses = [&geometry.previous_bind_group, &geometry.object_bind_group];
         for (k, objects) in poses.iter().enumerate() {
             let sets: Vec<&SilhouetteSet> = self.moving.iter().filter_map(|(_, s)| s.as_ref().map(|s| &s[k])).collect();
-            volumes.record_classify(queue, encoder, frame, objects, &sets);
+            volumes.silhouettes.record_at(queue, encoder, frame, objects, &sets);
         }
         let color = targets::color(&self.view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
         let mut pass = targets::render_pass(encoder, "thesis mask pass", &[color], None, None);
@@ -125,7 +127,7 @@ impl ThesisMaskPass {
         for (k, objects) in poses.iter().enumerate() {
             for (_, sets) in &self.moving {
                 if let Some(sets) = sets {
-                    volumes.draw_set(&mut pass, objects, &sets[k]);
+                    sets[k].draw(&mut pass, objects);
                 }
             }
         }

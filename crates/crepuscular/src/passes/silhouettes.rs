@@ -1,0 +1,351 @@
+//! Silhouette edges of the shadow casters, for the shadow volumes (Wyman & Ramsey 2008, after
+//! Crow 1977), profiler scope "silhouettes".
+//!
+//! Edge adjacency is built once per mesh on the CPU ([`build_edges`]) from the welded indices;
+//! each frame a compute pass (`shadow_volumes.wgsl` with `CLASSIFY`, which shares the edge and
+//! vertex declarations with the extrusion) classifies every edge against the light and appends
+//! the silhouettes to the caster's list, with every edge it cannot classify (boundary edges,
+//! edges of three or more faces, inconsistently wound pairs — so open and non-manifold meshes
+//! such as the Stanford dragon stay conservative: extra polygons only widen the marched
+//! interval), and counts them into the indirect draw of the caster's quads
+//! ([`super::shadow_volumes`]).
+
+use std::collections::HashMap;
+
+use wgpu::util::DeviceExt;
+
+use super::frame::FrameResources;
+use super::geometry::{SceneGeometry, UNIFORM_STRIDE};
+use super::shader::{Shader, PRELUDE};
+use crate::gpu::pipeline::{self, Slot};
+use crate::gpu::profiling::PassTimer;
+use crate::scene::{Mesh, Scene};
+
+/// The per-frame classification of the edges (compute `classify`).
+const CLASSIFY: Shader = Shader {
+    label: "shadow volume classify",
+    prelude: PRELUDE,
+    wgsl: include_str!("../shaders/shadow_volumes.wgsl"),
+    defines: &["CLASSIFY"],
+};
+/// The pass's shaders.
+pub const SHADERS: &[Shader] = &[CLASSIFY];
+
+/// Marks an edge that is extruded whatever the light position.
+pub const ALWAYS: u32 = u32::MAX;
+
+/// One edge for the GPU: `(v0, v1, a, b)`; `a`, `b` the third vertices of the faces that hold
+/// the directed edges `v0→v1` and `v1→v0`; `b == ALWAYS` for edges that are always extruded.
+pub type EdgeRecord = [u32; 4];
+
+/// What [`build_edges`] found.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EdgeCounts {
+    /// Edges with exactly two consistently wound faces (classified per frame).
+    pub manifold: usize,
+    /// Edges of one face.
+    pub boundary: usize,
+    /// Edges of three or more faces, or of two faces with the same direction.
+    pub non_manifold: usize,
+}
+
+/// Builds the edge list of a welded mesh.
+pub fn build_edges(mesh: &Mesh) -> (Vec<EdgeRecord>, EdgeCounts) {
+    // Undirected edge → (directed uses as (from, to, third vertex)), in first-seen order.
+    let mut index: HashMap<(u32, u32), usize> = HashMap::with_capacity(mesh.triangles.len() * 3 / 2);
+    let mut uses: Vec<Vec<(u32, u32, u32)>> = Vec::with_capacity(mesh.triangles.len() * 3 / 2);
+    for t in &mesh.triangles {
+        for k in 0..3 {
+            let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+            let key = (a.min(b), a.max(b));
+            let i = *index.entry(key).or_insert_with(|| {
+                uses.push(Vec::with_capacity(2));
+                uses.len() - 1
+            });
+            uses[i].push((a, b, c));
+        }
+    }
+    let mut counts = EdgeCounts::default();
+    let edges = uses
+        .iter()
+        .map(|u| match u.as_slice() {
+            [(a0, b0, c0), (a1, b1, c1)] if a0 == b1 && b0 == a1 => {
+                counts.manifold += 1;
+                [*a0, *b0, *c0, *c1]
+            }
+            [(a0, b0, c0)] => {
+                counts.boundary += 1;
+                [*a0, *b0, *c0, ALWAYS]
+            }
+            more => {
+                counts.non_manifold += 1;
+                let (a0, b0, c0) = more[0];
+                [a0, b0, c0, ALWAYS]
+            }
+        })
+        .collect();
+    (edges, counts)
+}
+
+/// One list of silhouette edges of one caster, filled by the classify pass each frame, and the
+/// indirect draw of its quads.
+pub struct SilhouetteSet {
+    /// The object it belongs to.
+    pub object: usize,
+    edge_count: u32,
+    classify_group: wgpu::BindGroup,
+    draw_group: wgpu::BindGroup,
+    /// `DrawIndirectArgs`, the vertex count filled in by the classify pass.
+    draw_args: wgpu::Buffer,
+}
+
+struct CasterEdges {
+    set: SilhouetteSet,
+    edges: std::sync::Arc<wgpu::Buffer>,
+}
+
+impl SilhouetteSet {
+    /// Records the quads of the set (classified before) into `pass`, whose pipeline uses the
+    /// shadow volumes' vertex stage ([`super::shadow_volumes::ShadowVolumePass::vertex_stage`]),
+    /// with object uniforms `objects` (group 1).
+    pub fn draw<'a>(&'a self, pass: &mut wgpu::RenderPass<'a>, objects: &'a wgpu::BindGroup) {
+        pass.set_bind_group(1, objects, &[(self.object as u64 * UNIFORM_STRIDE) as u32]);
+        pass.set_bind_group(2, &self.draw_group, &[]);
+        pass.draw_indirect(&self.draw_args, 0);
+    }
+}
+
+/// Every caster's edges and silhouette list, and the classification pass.
+pub struct Silhouettes {
+    classify: wgpu::ComputePipeline,
+    casters: Vec<CasterEdges>,
+    classify_layout: wgpu::BindGroupLayout,
+    draw_layout: wgpu::BindGroupLayout,
+    /// Edge counts over all casters.
+    pub counts: EdgeCounts,
+}
+
+impl Silhouettes {
+    /// Builds the edge lists of every shadow caster of `scene`.
+    pub fn new(device: &wgpu::Device, frame: &FrameResources, geometry: &SceneGeometry, scene: &Scene) -> Self {
+        let (read, write) = (Slot::Buffer { read_only: true }, Slot::Buffer { read_only: false });
+        let classify_layout = pipeline::layout(
+            device,
+            "shadow volume classify layout",
+            wgpu::ShaderStages::COMPUTE,
+            &[read, read, write, write],
+        );
+        let draw_layout =
+            pipeline::layout(device, "shadow volume draw layout", wgpu::ShaderStages::VERTEX, &[read, read, read]);
+        let mut counts = EdgeCounts::default();
+        let mut built: Vec<(*const Mesh, std::sync::Arc<wgpu::Buffer>, u32)> = Vec::new();
+        let mut casters = Vec::new();
+        for (i, o) in scene.objects.iter().enumerate() {
+            if !o.casts_shadows {
+                continue;
+            }
+            let key = std::sync::Arc::as_ptr(&o.mesh);
+            let (buffer, n) = match built.iter().find(|(k, _, _)| *k == key) {
+                Some((_, b, n)) => (b.clone(), *n),
+                None => {
+                    let (edges, c) = build_edges(&o.mesh);
+                    counts.manifold += c.manifold;
+                    counts.boundary += c.boundary;
+                    counts.non_manifold += c.non_manifold;
+                    let b = std::sync::Arc::new(device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some(&format!("shadow volume edges ({})", o.name)),
+                        contents: bytemuck::cast_slice(&edges),
+                        usage: wgpu::BufferUsages::STORAGE,
+                    }));
+                    built.push((key, b.clone(), edges.len() as u32));
+                    (b, edges.len() as u32)
+                }
+            };
+            let set = silhouette_set(
+                device,
+                &classify_layout,
+                &draw_layout,
+                &geometry.meshes[i].vertices,
+                &buffer,
+                n,
+                i,
+                &o.name,
+            );
+            casters.push(CasterEdges { set, edges: buffer.clone() });
+        }
+        let classify = pipeline::compute(
+            device,
+            CLASSIFY.label,
+            &CLASSIFY.module(device),
+            Some(&[&frame.layout, &geometry.object_layout, &classify_layout]),
+            "classify",
+        );
+        Self { classify, casters, classify_layout, draw_layout, counts }
+    }
+
+    /// Group 2 of the extrusion's vertex stage: a silhouette list and its caster's edges and
+    /// vertices ([`SilhouetteSet`]'s draw group).
+    pub fn draw_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.draw_layout
+    }
+
+    /// Every caster's silhouette list.
+    pub fn sets(&self) -> Vec<&SilhouetteSet> {
+        self.casters.iter().map(|c| &c.set).collect()
+    }
+
+    /// A new silhouette list of caster `object` (None if it casts no shadow), for drawing its
+    /// shadow volume at another pose (the thesis mask).
+    pub fn new_set(&self, device: &wgpu::Device, geometry: &SceneGeometry, object: usize) -> Option<SilhouetteSet> {
+        let c = self.casters.iter().find(|c| c.set.object == object)?;
+        Some(silhouette_set(
+            device,
+            &self.classify_layout,
+            &self.draw_layout,
+            &geometry.meshes[object].vertices,
+            &c.edges,
+            c.set.edge_count,
+            object,
+            "thesis mask",
+        ))
+    }
+
+    /// Records the classification of every caster at this frame's poses.
+    pub fn record(
+        &self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
+        geometry: &SceneGeometry,
+        timer: &mut PassTimer,
+    ) {
+        let timestamps = timer.compute("silhouettes");
+        let objects = &geometry.object_bind_group;
+        self.classify(queue, encoder, "shadow volume classify", timestamps, frame, objects, &self.sets());
+    }
+
+    /// Records the classification of the casters of `sets` with object uniforms `objects`
+    /// (group 1) at another pose (the thesis mask's), untimed.
+    pub fn record_at(
+        &self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
+        objects: &wgpu::BindGroup,
+        sets: &[&SilhouetteSet],
+    ) {
+        self.classify(queue, encoder, "thesis silhouettes", None, frame, objects, sets);
+    }
+
+    /// Records the classification of `sets`: resets each one's indirect draw (0 vertices,
+    /// 1 instance), then appends its silhouette edges.
+    #[allow(clippy::too_many_arguments)]
+    fn classify(
+        &self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        label: &str,
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+        frame: &FrameResources,
+        objects: &wgpu::BindGroup,
+        sets: &[&SilhouetteSet],
+    ) {
+        for set in sets {
+            queue.write_buffer(&set.draw_args, 0, bytemuck::cast_slice(&[0u32, 1, 0, 0]));
+        }
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: timestamps });
+        pass.set_pipeline(&self.classify);
+        pass.set_bind_group(0, frame.bind_group(), &[]);
+        for set in sets {
+            pass.set_bind_group(1, objects, &[(set.object as u64 * UNIFORM_STRIDE) as u32]);
+            pass.set_bind_group(2, &set.classify_group, &[]);
+            pass.dispatch_workgroups(set.edge_count.div_ceil(64), 1, 1);
+        }
+    }
+}
+
+/// Buffers and bind groups of one silhouette list of a caster (`n` edges in `buffer`).
+#[allow(clippy::too_many_arguments)]
+fn silhouette_set(
+    device: &wgpu::Device,
+    classify_layout: &wgpu::BindGroupLayout,
+    draw_layout: &wgpu::BindGroupLayout,
+    vertices: &wgpu::Buffer,
+    buffer: &wgpu::Buffer,
+    n: u32,
+    object: usize,
+    name: &str,
+) -> SilhouetteSet {
+    let silhouettes = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(&format!("shadow volume silhouettes ({})", name)),
+        size: 4 * n.max(1) as u64,
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
+    let draw_args = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(&format!("shadow volume draw ({})", name)),
+        size: 16,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+        wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() }
+    }
+    let classify_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("shadow volume classify"),
+        layout: classify_layout,
+        entries: &[entry(0, vertices), entry(1, buffer), entry(2, &silhouettes), entry(3, &draw_args)],
+    });
+    let draw_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("shadow volume draw"),
+        layout: draw_layout,
+        entries: &[entry(0, vertices), entry(1, buffer), entry(2, &silhouettes)],
+    });
+    SilhouetteSet { object, edge_count: n, classify_group, draw_group, draw_args }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::shapes::Shape;
+
+    #[test]
+    fn closed_meshes_have_only_manifold_edges() {
+        // A closed 2-manifold has E = 3F/2 edges, each with two opposite directed uses.
+        let m = Shape::Torus { major_radius: 1.0, minor_radius: 0.3, segments: 24, sides: 12 }.mesh();
+        let (edges, c) = build_edges(&m);
+        assert_eq!(c, EdgeCounts { manifold: m.triangles.len() * 3 / 2, boundary: 0, non_manifold: 0 });
+        assert_eq!(edges.len(), c.manifold);
+        assert!(edges.iter().all(|e| e[3] != ALWAYS));
+    }
+
+    #[test]
+    fn open_and_non_manifold_edges_are_always_extruded() {
+        // Two triangles sharing an edge: 1 manifold edge and 4 boundary edges.
+        let mut m = Mesh {
+            positions: vec![glam::Vec3::ZERO, glam::Vec3::X, glam::Vec3::Y, glam::Vec3::new(1.0, 1.0, 0.0)],
+            triangles: vec![[0, 1, 2], [2, 1, 3]],
+        };
+        let (_, c) = build_edges(&m);
+        assert_eq!(c, EdgeCounts { manifold: 1, boundary: 4, non_manifold: 0 });
+        // A third face on the shared edge makes it non-manifold; a flipped face makes its
+        // shared edge inconsistently wound (both uses in the same direction).
+        m.positions.push(glam::Vec3::Z);
+        m.triangles.push([1, 2, 4]);
+        let (edges, c) = build_edges(&m);
+        assert_eq!(c.non_manifold, 1);
+        assert_eq!(edges.iter().filter(|e| e[3] == ALWAYS).count(), c.boundary + c.non_manifold);
+    }
+
+    #[test]
+    fn the_stanford_dragon_has_its_documented_defects() {
+        let path =
+            std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/meshes/dragon_vrip_res3.ply.gz"));
+        let m = crate::scene::loaders::load_mesh(path).unwrap();
+        let (_, c) = build_edges(&m);
+        // assets/CREDITS.md: 2,094 edges on three or more faces. Inconsistent pairs add to ours.
+        assert!(c.non_manifold >= 2094, "{c:?}");
+        assert_eq!(c.manifold + c.boundary + c.non_manifold, build_edges(&m).0.len());
+    }
+}
