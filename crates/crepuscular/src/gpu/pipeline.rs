@@ -10,6 +10,10 @@ pub enum Slot {
     Texture,
     /// A write-only storage texture of this format.
     Storage(wgpu::TextureFormat),
+    /// A sampled `u32` 2D-array texture.
+    UintArray,
+    /// A depth 2D-array texture.
+    DepthArray,
     /// A storage buffer.
     Buffer {
         /// Read-only (`var<storage, read>`).
@@ -30,6 +34,15 @@ impl Slot {
                 access: wgpu::StorageTextureAccess::WriteOnly,
                 format,
                 view_dimension: wgpu::TextureViewDimension::D2,
+            },
+            Slot::UintArray | Slot::DepthArray => wgpu::BindingType::Texture {
+                sample_type: if self == Slot::UintArray {
+                    wgpu::TextureSampleType::Uint
+                } else {
+                    wgpu::TextureSampleType::Depth
+                },
+                view_dimension: wgpu::TextureViewDimension::D2Array,
+                multisampled: false,
             },
             Slot::Buffer { read_only } => wgpu::BindingType::Buffer {
                 ty: wgpu::BufferBindingType::Storage { read_only },

@@ -21,7 +21,7 @@ use super::changed_texels::ChangedTexels;
 use super::compute::TileList;
 use super::frame::{FrameResources, PingPong};
 use super::shader::{Shader, PRELUDE};
-use crate::gpu::pipeline;
+use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::targets;
 
@@ -132,61 +132,30 @@ pub struct MaskInputs<'a> {
     pub thesis: Option<&'a wgpu::TextureView>,
 }
 
-/// What a binding of the masks' group 1 holds.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Holds {
-    /// A read-write storage buffer.
-    Buffer,
-    /// A sampled float texture.
-    Texture,
-    /// The changed-texel pyramid (`texture_2d_array<u32>`).
-    Pyramid,
-    /// A depth 2D array (last frame's shadow map).
-    Depth,
-}
-
 /// A binding of the masks' group 1 (`temporal_mask.wgsl`), declared once: number, WGSL name and
-/// what it holds.
-type Binding = (u32, &'static str, Holds);
+/// kind (storage buffers are read-write).
+type Binding = (u32, &'static str, Slot);
 
-const TILES: Binding = (0, "tiles", Holds::Buffer);
-const DISPATCH: Binding = (1, "dispatch", Holds::Buffer);
-const SURFACE: Binding = (2, "surface", Holds::Texture);
-const SURFACE_PREV: Binding = (3, "surface_prev", Holds::Texture);
-const FRONT: Binding = (4, "d_front_tex", Holds::Texture);
-const FRONT_PREV: Binding = (5, "d_front_prev", Holds::Texture);
-const BACK: Binding = (6, "d_back_tex", Holds::Texture);
-const BACK_PREV: Binding = (7, "d_back_prev", Holds::Texture);
-const CHANGED: Binding = (8, "changed", Holds::Pyramid);
-const TILE_FLAGS: Binding = (9, "tile_flags", Holds::Buffer);
-const THESIS_COVERAGE: Binding = (10, "thesis_mask", Holds::Texture);
-const SHADOW_PREV: Binding = (11, "shadow_prev", Holds::Depth);
+const BUFFER: Slot = Slot::Buffer { read_only: false };
+const TILES: Binding = (0, "tiles", BUFFER);
+const DISPATCH: Binding = (1, "dispatch", BUFFER);
+const SURFACE: Binding = (2, "surface", Slot::Texture);
+const SURFACE_PREV: Binding = (3, "surface_prev", Slot::Texture);
+const FRONT: Binding = (4, "d_front_tex", Slot::Texture);
+const FRONT_PREV: Binding = (5, "d_front_prev", Slot::Texture);
+const BACK: Binding = (6, "d_back_tex", Slot::Texture);
+const BACK_PREV: Binding = (7, "d_back_prev", Slot::Texture);
+const CHANGED: Binding = (8, "changed", Slot::UintArray);
+const TILE_FLAGS: Binding = (9, "tile_flags", BUFFER);
+const THESIS_COVERAGE: Binding = (10, "thesis_mask", Slot::Texture);
+const SHADOW_PREV: Binding = (11, "shadow_prev", Slot::DepthArray);
 
 /// The layout of the masks' buffers ([`TILES`], [`DISPATCH`], [`TILE_FLAGS`]) and `textures`.
 fn mask_layout(device: &wgpu::Device, label: &str, textures: &[Binding]) -> wgpu::BindGroupLayout {
     let entries: Vec<_> = [TILES, DISPATCH, TILE_FLAGS]
         .iter()
         .chain(textures)
-        .map(|&(binding, _, holds)| {
-            let texture = |sample_type, view_dimension| wgpu::BindingType::Texture {
-                sample_type,
-                view_dimension,
-                multisampled: false,
-            };
-            let ty = match holds {
-                Holds::Buffer => wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: false },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                Holds::Texture => {
-                    texture(wgpu::TextureSampleType::Float { filterable: false }, wgpu::TextureViewDimension::D2)
-                }
-                Holds::Pyramid => texture(wgpu::TextureSampleType::Uint, wgpu::TextureViewDimension::D2Array),
-                Holds::Depth => texture(wgpu::TextureSampleType::Depth, wgpu::TextureViewDimension::D2Array),
-            };
-            wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None }
-        })
+        .map(|&(binding, _, slot)| slot.entry(binding, wgpu::ShaderStages::COMPUTE))
         .collect();
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &entries })
 }
