@@ -19,11 +19,10 @@ use crate::passes::composite::CompositePass;
 use crate::passes::compute;
 use crate::passes::frame::{light_faces, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
-use crate::passes::masked_fragment::MaskedFragmentPass;
-use crate::passes::scatter_hybrid::{f_table_texture, HybridInputs, HybridScatterPass};
-use crate::passes::scatter_naive::NaiveScatterPass;
+use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
 use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
+use crate::passes::stencil::StencilPass;
 use crate::passes::surface::SurfacePass;
 use crate::passes::temporal_mask::{coverage, tile_coverage, MaskInputs, MaskKind, MaskTile, Precision, TemporalMask};
 use crate::passes::thesis_mask::ThesisMaskPass;
@@ -131,8 +130,8 @@ impl RenderOptions {
 }
 
 enum Scatter {
-    Naive(NaiveScatterPass),
-    Hybrid { volumes: Box<ShadowVolumePass>, pass: HybridScatterPass, f_table: wgpu::Texture },
+    Naive(ScatterPass),
+    Hybrid { volumes: Box<ShadowVolumePass>, pass: ScatterPass },
 }
 
 impl Scatter {
@@ -172,7 +171,7 @@ impl StaticSignature {
 
 struct Temporal {
     mask: TemporalMask,
-    fragment: Option<MaskedFragmentPass>,
+    stencil: Option<StencilPass>,
     thesis: Option<ThesisMaskPass>,
     /// Frame index of the history (the thesis mask draws that frame's poses).
     last_index: u32,
@@ -249,16 +248,19 @@ impl Renderer {
                 LightKind::Spot { .. } => 1,
                 LightKind::Point => 6,
             };
-            let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size);
+            // The targets the temporal mask compares with last frame's keep that frame's too.
+            let history = options.method == Method::Adaptive;
+            let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size, history);
             let frame = FrameResources::new(device, &shadow_map.array_view);
-            let surface = SurfacePass::new(device, &frame, &geometry, size);
+            let surface = SurfacePass::new(device, &frame, &geometry, size, history);
             let tiles_layout = compute::tiles_layout(device);
             let scatter = match options.method {
                 Method::Naive => {
-                    Scatter::Naive(NaiveScatterPass::new(device, &frame, &surface.view, &tiles_layout, scatter_size))
+                    let inputs = ScatterInputs::Naive { surface: &surface.view };
+                    Scatter::Naive(ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false))
                 }
                 Method::Hybrid | Method::Adaptive => {
-                    let volumes = ShadowVolumePass::new(device, &frame, &geometry, scene, size);
+                    let volumes = ShadowVolumePass::new(device, &frame, &geometry, scene, size, history);
                     let f_table = f_table_texture(device, &ctx.queue);
                     let inputs = HybridInputs {
                         surface: &surface.view,
@@ -266,14 +268,14 @@ impl Renderer {
                         back: volumes.back_view(),
                         f_table: &f_table.create_view(&Default::default()),
                     };
-                    let pass = HybridScatterPass::new(device, &frame, inputs, &tiles_layout, scatter_size);
-                    Scatter::Hybrid { volumes: Box::new(volumes), pass, f_table }
+                    let inputs = ScatterInputs::Hybrid(inputs);
+                    let stencilled = history && options.masked_pass == MaskedPass::Stencil;
+                    let pass = ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled);
+                    Scatter::Hybrid { volumes: Box::new(volumes), pass }
                 }
             };
             let temporal = (options.method == Method::Adaptive).then(|| {
-                let Scatter::Hybrid { volumes, f_table, .. } = &scatter else {
-                    unreachable!("adaptive builds hybrid passes")
-                };
+                let Scatter::Hybrid { volumes, .. } = &scatter else { unreachable!("adaptive builds hybrid passes") };
                 let thesis = (options.mask == MaskKind::Thesis)
                     .then(|| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
                 let inputs = MaskInputs {
@@ -283,18 +285,11 @@ impl Renderer {
                     thesis: thesis.as_ref().map(|t| t.view()),
                 };
                 let mask = TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size);
-                let fragment = (options.masked_pass == MaskedPass::Stencil).then(|| {
-                    let inputs = HybridInputs {
-                        surface: &surface.view,
-                        front: volumes.front_view(),
-                        back: volumes.back_view(),
-                        f_table: &f_table.create_view(&Default::default()),
-                    };
-                    MaskedFragmentPass::new(device, &frame, inputs, mask.tile_flags(), scatter_size)
-                });
+                let stencil = (options.masked_pass == MaskedPass::Stencil)
+                    .then(|| StencilPass::new(device, &frame, mask.tile_flags(), scatter_size));
                 Temporal {
                     mask,
-                    fragment,
+                    stencil,
                     thesis,
                     last_index: 0,
                     history: None,
@@ -406,6 +401,7 @@ impl Renderer {
             self.constants = Some(FrameConstants { key, faces: light_faces(scene).0 });
         }
         let constants = self.constants.as_ref().expect("set above");
+        self.frame.advance();
         ctx.scoped("frame", || -> Result<()> {
             let faces = &constants.faces;
             self.geometry.update(&ctx.queue, scene, index);
@@ -413,7 +409,7 @@ impl Renderer {
             timer.begin_frame();
             let mut encoder =
                 ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-            self.shadow_map.record(&ctx.queue, &mut encoder, &self.geometry, faces, timer);
+            self.shadow_map.record(&ctx.queue, &mut encoder, &self.frame, &self.geometry, faces, timer);
             self.surface.record(&mut encoder, &self.frame, &self.geometry, timer);
             match &self.scatter {
                 Scatter::Naive(pass) => pass.record(&mut encoder, &self.frame, timer),
@@ -427,7 +423,7 @@ impl Renderer {
                         timer,
                     );
                     match (&self.temporal, &plan) {
-                        (Some(t), Some((_, arm, keep_history))) => {
+                        (Some(t), Some((_, arm, _))) => {
                             let (kind, precision) = match *arm {
                                 Arm::Full => (MaskKind::All, Precision::Coarse),
                                 Arm::Exact(p) => (MaskKind::Exact, p),
@@ -437,7 +433,7 @@ impl Renderer {
                                 self.geometry.update_previous(&ctx.queue, scene, t.last_index);
                                 thesis.record(&ctx.queue, &mut encoder, &self.frame, &self.geometry, volumes);
                             }
-                            match (&t.fragment, *arm) {
+                            match (&t.stencil, *arm) {
                                 // A full frame of the compute form is the plain full-screen
                                 // dispatch: the same per-pixel function, so the same bits, with
                                 // no mask or tile list to pay for.
@@ -446,19 +442,11 @@ impl Renderer {
                                     t.mask.record(&ctx.queue, &mut encoder, &self.frame, kind, precision, timer);
                                     pass.record_tiles(&mut encoder, &self.frame, &t.mask.tile_list(), timer)
                                 }
-                                (Some(f), _) => {
+                                (Some(s), _) => {
                                     t.mask.record(&ctx.queue, &mut encoder, &self.frame, kind, precision, timer);
-                                    f.record(&mut encoder, &self.frame, &pass.view, kind == MaskKind::All, timer)
+                                    s.record(&mut encoder, &self.frame, kind == MaskKind::All, timer);
+                                    pass.record_stencilled(&mut encoder, &self.frame, s, timer)
                                 }
-                            }
-                            let inputs = MaskInputs {
-                                surface: &self.surface.texture,
-                                distances: Some((&volumes.front, &volumes.back)),
-                                shadow_map: &self.shadow_map.texture,
-                                thesis: None,
-                            };
-                            if *keep_history {
-                                t.mask.record_history(&mut encoder, &inputs);
                             }
                             if *arm != Arm::Full {
                                 t.mask.record_tile_readback(&mut encoder);
@@ -529,8 +517,8 @@ impl Renderer {
     pub fn read_shadow_distances(&self, ctx: &GpuContext) -> Result<Option<(Vec<f32>, Vec<f32>)>> {
         match &self.scatter {
             Scatter::Hybrid { volumes, .. } => {
-                let f = readback::read_texture(ctx, &volumes.front, 4)?;
-                let b = readback::read_texture(ctx, &volumes.back, 4)?;
+                let f = readback::read_texture(ctx, volumes.front.current(&self.frame), 4)?;
+                let b = readback::read_texture(ctx, volumes.back.current(&self.frame), 4)?;
                 Ok(Some((bytemuck::cast_slice(&f).to_vec(), bytemuck::cast_slice(&b).to_vec())))
             }
             Scatter::Naive(_) => Ok(None),
@@ -539,6 +527,6 @@ impl Renderer {
 
     /// `(Ls.rgb, ds)` of the last frame.
     pub fn read_surface(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>> {
-        readback::read_rgba32f(ctx, &self.surface.texture)
+        readback::read_rgba32f(ctx, self.surface.texture.current(&self.frame))
     }
 }

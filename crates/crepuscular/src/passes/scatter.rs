@@ -1,0 +1,203 @@
+//! Single scattering: in-scattered radiance `Lsctr` per pixel (thesis Eq. 1), by either method
+//! in one pass (`scatter.wgsl`, the method a define), both marching with `march_cells`
+//! (`ray_plan.wgsl`) on the same sample grid with the same fixed per-pixel jitter (the same
+//! every frame, so reuse can be bit-exact):
+//!
+//! - naive: every pixel's camera ray is marched over `[0, ds]` at the scene's sample spacing,
+//!   one shadow-map lookup per sample: the reference the other methods are measured against;
+//! - hybrid (Wyman & Ramsey 2008, the thesis's baseline): analytic airlight (Sun et al. 2005) on
+//!   the parts of each ray that meet no shadow polygon, marching only between the front-most and
+//!   back-most shadow polygons ([`super::shadow_volumes`]). The `F` table of the airlight
+//!   integral is built once on the CPU ([`crate::physics::airlight::FTable`]) and read in
+//!   `airlight.wgsl`.
+
+use wgpu::util::DeviceExt;
+
+use super::compute::{self, Over, TileList};
+use super::frame::{FrameResources, PingPong};
+use super::shader::{Shader, COMMON_WGSL, PRELUDE, RAY_PLAN_WGSL};
+use super::stencil::{stencil_test, StencilPass};
+use crate::gpu::pipeline::{self, Slot};
+use crate::gpu::profiling::PassTimer;
+use crate::gpu::targets;
+use crate::physics::airlight::FTable;
+
+/// Format of `Lsctr`.
+pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
+/// The airlight functions (`airlight.wgsl`); whoever includes them declares `f_table`.
+pub const AIRLIGHT_WGSL: &str = include_str!("../shaders/airlight.wgsl");
+
+const WGSL: &str = include_str!("../shaders/scatter.wgsl");
+const HYBRID_PRELUDE: &[&str] = &[COMMON_WGSL, RAY_PLAN_WGSL, AIRLIGHT_WGSL];
+
+const fn variant(label: &'static str, hybrid: bool, defines: &'static [&'static str]) -> Shader {
+    Shader { label, prelude: if hybrid { HYBRID_PRELUDE } else { PRELUDE }, wgsl: WGSL, defines }
+}
+
+/// Naive, over every pixel and over a tile list.
+const NAIVE: [Shader; 2] = [variant("scatter naive", false, &[]), variant("scatter naive tiled", false, &["TILED"])];
+/// Hybrid, over every pixel and over a tile list.
+const HYBRID: [Shader; 2] =
+    [variant("scatter hybrid", true, &["HYBRID"]), variant("scatter hybrid tiled", true, &["HYBRID", "TILED"])];
+/// The hybrid method as a stencil-tested full-screen fragment pass ([`super::stencil`]).
+const FRAGMENT: Shader = variant("masked scatter", true, &["HYBRID", "FRAGMENT"]);
+/// The pass's shaders.
+pub const SHADERS: &[Shader] = &[NAIVE[0], NAIVE[1], HYBRID[0], HYBRID[1], FRAGMENT];
+
+/// Uploads the `F/w` table as an `R32Float` texture (`u` along x, `w` along y).
+pub fn f_table_texture(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::Texture {
+    let table = FTable::build(FTable::DEFAULT_NU, FTable::DEFAULT_NW, FTable::DEFAULT_U_MAX);
+    device.create_texture_with_data(
+        queue,
+        &wgpu::TextureDescriptor {
+            label: Some("airlight F table"),
+            size: wgpu::Extent3d { width: table.nu, height: table.nw, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::R32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        bytemuck::cast_slice(&table.data),
+    )
+}
+
+/// The textures the hybrid method reads.
+pub struct HybridInputs<'a> {
+    /// `(Ls, ds)`.
+    pub surface: &'a PingPong<wgpu::TextureView>,
+    /// Nearest shadow-polygon distance.
+    pub front: &'a PingPong<wgpu::TextureView>,
+    /// Farthest shadow-polygon distance.
+    pub back: &'a PingPong<wgpu::TextureView>,
+    /// The `F/w` table.
+    pub f_table: &'a wgpu::TextureView,
+}
+
+impl HybridInputs<'_> {
+    /// The views of slot `k` of the pairs in binding order (group 1, bindings 0..4).
+    pub fn views(&self, k: usize) -> [&wgpu::TextureView; 4] {
+        [self.surface.slot(k), self.front.slot(k), self.back.slot(k), self.f_table]
+    }
+}
+
+/// What the pass reads, which selects its method.
+pub enum ScatterInputs<'a> {
+    /// Naive: the surface target `(Ls, ds)` alone.
+    Naive {
+        /// `(Ls, ds)`.
+        surface: &'a PingPong<wgpu::TextureView>,
+    },
+    /// Hybrid: the surface, the shadow-polygon distances and the airlight table.
+    Hybrid(HybridInputs<'a>),
+}
+
+/// The scattering pass and its `Lsctr` target.
+pub struct ScatterPass {
+    pipeline: wgpu::ComputePipeline,
+    tiled: wgpu::ComputePipeline,
+    bind_group: PingPong<wgpu::BindGroup>,
+    /// The stencil-tested fragment form and its groups (hybrid, when asked for).
+    stencilled: Option<(wgpu::RenderPipeline, PingPong<wgpu::BindGroup>)>,
+    size: [u32; 2],
+    /// In-scattered radiance per pixel (rgb), `ds` of its ray (a).
+    pub texture: wgpu::Texture,
+    /// View of [`Self::texture`].
+    pub view: wgpu::TextureView,
+}
+
+impl ScatterPass {
+    /// Creates the pass reading `inputs` (its method), at `size`; with the stencil-tested
+    /// fragment form too (`stencilled`, hybrid only).
+    pub fn new(
+        device: &wgpu::Device,
+        frame: &FrameResources,
+        inputs: &ScatterInputs<'_>,
+        tiles_layout: &wgpu::BindGroupLayout,
+        size: [u32; 2],
+        stencilled: bool,
+    ) -> Self {
+        let (method, surface, shaders, usage) = match inputs {
+            ScatterInputs::Naive { surface } => ("naive", surface, &NAIVE, targets::STORAGE),
+            // Render attachment too: the stencil-tested fragment form writes it.
+            ScatterInputs::Hybrid(h) => {
+                ("hybrid", &h.surface, &HYBRID, targets::STORAGE | wgpu::TextureUsages::RENDER_ATTACHMENT)
+            }
+        };
+        let views = |k| match inputs {
+            ScatterInputs::Naive { surface } => vec![surface.slot(k)],
+            ScatterInputs::Hybrid(h) => h.views(k).to_vec(),
+        };
+        let texture = targets::texture(device, "scatter::lsctr", targets::extent(size), 1, FORMAT, usage);
+        let view = texture.create_view(&Default::default());
+        let (layout, bind_group) =
+            compute::texture_groups(device, &format!("scatter {method}"), surface, views, &[(&view, FORMAT)]);
+        let build = |shader: &Shader, groups: &[&wgpu::BindGroupLayout]| {
+            pipeline::compute(device, shader.label, &shader.module(device), Some(groups), "main")
+        };
+        let pipeline = build(&shaders[0], &[&frame.layout, &layout]);
+        let tiled = build(&shaders[1], &[&frame.layout, &layout, tiles_layout]);
+        let stencilled = match inputs {
+            ScatterInputs::Hybrid(h) if stencilled => {
+                let fragment = wgpu::ShaderStages::FRAGMENT;
+                let layout = pipeline::layout(device, "masked scatter layout", fragment, &[Slot::Texture; 4]);
+                let groups =
+                    PingPong::like(h.surface, |k| pipeline::bind_views(device, "masked scatter", &layout, &h.views(k)));
+                let stencil = stencil_test(wgpu::CompareFunction::Equal, wgpu::StencilOperation::Keep);
+                let spec = pipeline::RenderSpec {
+                    label: "masked scatter",
+                    module: &FRAGMENT.module(device),
+                    groups: &[&frame.layout, &layout],
+                    vertex: "vs_fullscreen",
+                    buffers: &[],
+                    depth_stencil: Some(stencil),
+                    fragment: Some(("fs_main", &[pipeline::color_target(FORMAT, wgpu::ColorWrites::ALL)])),
+                };
+                Some((pipeline::render(device, &spec), groups))
+            }
+            _ => None,
+        };
+        Self { pipeline, tiled, bind_group, stencilled, size, texture, view }
+    }
+
+    /// Records the pass.
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
+        let groups = [frame.bind_group(), self.bind_group.current(frame)];
+        compute::dispatch(encoder, "scatter", &self.pipeline, groups, Over::Pixels(self.size), timer);
+    }
+
+    /// Records the pass over the listed tiles only; the other pixels keep their value.
+    pub fn record_tiles(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
+        tiles: &TileList<'_>,
+        timer: &mut PassTimer,
+    ) {
+        let groups = [frame.bind_group(), self.bind_group.current(frame)];
+        compute::dispatch(encoder, "scatter", &self.tiled, groups, Over::Tiles(tiles), timer);
+    }
+
+    /// Records the stencil-tested fragment form: the pixels where `stencil` is 1 are
+    /// recomputed, the others keep their value (the thesis's form; built with `stencilled`).
+    pub fn record_stencilled(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
+        stencil: &StencilPass,
+        timer: &mut PassTimer,
+    ) {
+        let (pipeline, groups) = self.stencilled.as_ref().expect("the stencil-tested form was not built");
+        let color = targets::color(&self.view, wgpu::LoadOp::Load);
+        let stencil = targets::stencil(stencil.view(), wgpu::LoadOp::Load);
+        let mut pass = targets::render_pass(encoder, "masked scatter pass", &[color], stencil, timer.render("scatter"));
+        pass.set_pipeline(pipeline);
+        pass.set_stencil_reference(1);
+        pass.set_bind_group(0, frame.bind_group(), &[]);
+        pass.set_bind_group(1, groups.current(frame), &[]);
+        pass.draw(0..3, 0..1);
+    }
+}

@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# Renders the same short animations with two builds of `crepuscular` and compares every linear
+# float image (.pfm) byte for byte, and every stats.json without its times (`frame_ms`,
+# `passes_ms` values): a refactor that must not change behaviour passes only if all agree.
+# (The adaptive method's schedule picks arms by measured time; over these few frames it tries
+# them in a fixed order, and every arm gives the same bits anyway.)
+# Env: SIZE (160x90), FRAMES (3), START (40).
+# Usage: scripts/bit-identical.sh BASE_BIN NEW_BIN OUTDIR
+#   e.g. cp target/release/crepuscular /tmp/base; <change>; cargo build --release;
+#        scripts/bit-identical.sh /tmp/base target/release/crepuscular /tmp/bitcheck
+# Covers the spot (dragon) and point (buddha) lights; naive, hybrid and adaptive; scatter scale
+# 2; the adaptive method's thesis mask and stencil masked pass. Exits 1 on any difference.
+set -euo pipefail
+base=${1:?BASE_BIN}; new=${2:?NEW_BIN}; out=${3:?OUTDIR}
+frames=${FRAMES:-3}; start=${START:-40}; size=${SIZE:-160x90}
+configs=(
+  "naive|--method naive"
+  "hybrid|--method hybrid"
+  "hybrid-s2|--method hybrid --scatter-scale 2"
+  "naive-s2|--method naive --scatter-scale 2"
+  "adaptive|--method adaptive"
+  "adaptive-s2|--method adaptive --scatter-scale 2"
+  "adaptive-thesis|--method adaptive --mask thesis"
+  "adaptive-stencil|--method adaptive --masked-pass stencil"
+)
+rm -rf "$out"; mkdir -p "$out/base" "$out/new"
+for scene in dragon buddha; do
+  for c in "${configs[@]}"; do
+    name=${c%%|*}; args=${c#*|}
+    for side in base new; do
+      bin=$base; [ "$side" = new ] && bin=$new
+      # shellcheck disable=SC2086
+      "$bin" render --scene "$scene" $args --frames "$frames" --start "$start" --size "$size" \
+        --hdr --out "$out/$side/$scene-$name" >/dev/null 2>&1
+    done
+  done
+done
+compared=0; differ=0
+while IFS= read -r f; do
+  rel=${f#"$out/base/"}
+  if [ ! -f "$out/new/$rel" ]; then echo "missing: $rel"; differ=$((differ + 1)); continue; fi
+  compared=$((compared + 1))
+  cmp -s "$f" "$out/new/$rel" || { echo "differs: $rel"; differ=$((differ + 1)); }
+done < <(find "$out/base" -name '*.pfm' | sort)
+[ "$compared" -gt 0 ] || { echo "no .pfm written"; exit 1; }
+echo "$compared .pfm compared, $differ differ"
+# stats.json: everything but times must agree (arms, coverage, tiles, the names of the timed passes).
+stats=$(python3 - "$out" <<'PY'
+import glob, json, sys
+def untimed(o):
+    if isinstance(o, dict):
+        return {k: (sorted(v) if k == "passes_ms" else untimed(v)) for k, v in o.items() if not k.startswith("frame_ms")}
+    return [untimed(x) for x in o] if isinstance(o, list) else o
+files = sorted(glob.glob(sys.argv[1] + "/base/*/stats.json"))
+bad = [f for f in files if untimed(json.load(open(f))) != untimed(json.load(open(f.replace("/base/", "/new/", 1))))]
+for f in bad:
+    print("stats differ:", f)
+print(f"{len(files)} stats.json compared (times left out), {len(bad)} differ")
+PY
+)
+echo "$stats"
+[ "$differ" -eq 0 ] && ! grep -q "^stats differ" <<<"$stats"
