@@ -12,9 +12,9 @@ use crepuscular::compare::compare_bits;
 use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::GpuContext;
 use crepuscular::image::{write_atomic, write_pfm, write_png};
-use crepuscular::passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
-use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer};
+use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer, ScatterScale};
 use crepuscular::scene::builtin::DEFAULT_SCENE;
+use crepuscular::{MaskKind, MaskTile, Precision, TILE};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
@@ -102,6 +102,12 @@ pub struct RenderArgs {
     /// Scattering resolution divisor (1, 2 or 4), with depth-aware upsampling.
     #[arg(long, default_value_t = 1, value_parser = parse_scatter_scale)]
     pub scatter_scale: u32,
+    /// Distance between ray-march samples in metres (default: the scene's `[render] march_step`).
+    #[arg(long)]
+    pub march_step: Option<f32>,
+    /// Upper bound on samples per ray, 1 to 65536 (default: the scene's `[render] max_samples`).
+    #[arg(long)]
+    pub max_samples: Option<u32>,
     /// Temporal mask of the adaptive method.
     #[arg(long, value_enum, default_value = "exact")]
     pub mask: MaskArg,
@@ -370,12 +376,14 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let options = RenderOptions {
         size,
         method,
-        scatter_scale,
+        scatter_scale: ScatterScale::from_divisor(scatter_scale)?,
         mask,
-        reuse,
+        reuse: reuse.map_or(Ok(crepuscular::Reuse::Never), crepuscular::Reuse::every)?,
         fallback_coverage: args.fallback,
         precision: args.precision.precision(),
         masked_pass,
+        march_step: args.march_step,
+        max_samples: args.max_samples,
     };
     let out_path =
         args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(crate::scene_arg::dir_name(&scene.name)));
@@ -384,7 +392,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let mut renderer = Renderer::new(&ctx, &scene, options)?;
     // The reference of --check: the same method and path with every tile recomputed every frame.
     let mut reference = if args.check {
-        let full = RenderOptions { reuse: Some(1), ..options };
+        let full = RenderOptions { reuse: crepuscular::Reuse::ALWAYS, ..options };
         Some(Renderer::new(&ctx, &scene, full)?)
     } else {
         None

@@ -11,10 +11,10 @@
 
 use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::GpuContext;
-use crepuscular::passes::temporal_mask::MaskKind;
 use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::resolve_scene;
 use crepuscular::scene::file::parse_scene;
+use crepuscular::{MaskKind, Reuse};
 
 /// A room lit by a spot light through a pillar, a torus knot spinning about a tilted axis and a
 /// ball orbiting through the cone forever (periodic motions: every frame of any run moves
@@ -125,12 +125,12 @@ fn main() -> anyhow::Result<()> {
     };
     let options = RenderOptions {
         mask: MaskKind::Exact,
-        reuse: None,
+        reuse: Reuse::Never,
         fallback_coverage: 2.0,
         ..RenderOptions::new(size, Method::Adaptive)
     };
     let mut adaptive = Renderer::new(&ctx, &scene, options)?;
-    let mut full = Renderer::new(&ctx, &scene, RenderOptions { reuse: Some(1), ..options })?;
+    let mut full = Renderer::new(&ctx, &scene, RenderOptions { reuse: Reuse::ALWAYS, ..options })?;
     println!(
         "soak: {scene_name}, {}x{}, {frames} frames, adaptive exact reuse inf fallback off, on {}",
         size[0], size[1], ctx.adapter.name

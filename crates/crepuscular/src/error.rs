@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 /// Everything the library can fail with.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// An input file (scene or mesh) is unreadable or malformed. `location` is a line number
     /// (`"line 12"`), a field path (`"object[2].transform.scale"`) or a byte offset, whatever
@@ -29,6 +30,13 @@ pub enum Error {
     /// The adapter lacks something we need, or the device could not be created.
     #[error("GPU device: {0}")]
     Device(String),
+    /// A render option out of its range (a scatter scale that is not 1, 2 or 4, a reused
+    /// frame number of 0, a march step out of range, …).
+    #[error("invalid option: {0}")]
+    InvalidOption(String),
+    /// The image does not fit the adapter's limits (found before any GPU object is made).
+    #[error("{0}")]
+    ImageTooBig(String),
     /// A wgpu validation or out-of-memory error caught by an error scope.
     #[error("GPU error in {scope}: {message}")]
     Gpu {

@@ -13,7 +13,11 @@
 //! - [`scene`]: the scene model, TOML scene files, mesh loaders, built-in scenes.
 //! - [`physics`]: the CPU f64 reference integrator (ground truth for tests).
 //! - [`gpu`]: headless wgpu context and read-back helpers.
-//! - [`passes`]: one module per GPU pass.
+//! - `passes` (crate-private): one module per GPU pass; `schedule` (crate-private): how the
+//!   adaptive method picks each frame's way by measured cost.
+//! - [`renderer`]: the frame; the types a caller sets ([`RenderOptions`], [`Method`],
+//!   [`MaskKind`], [`Precision`], [`ScatterScale`], [`Reuse`], [`MaskedPass`]) are re-exported
+//!   here at the crate root.
 //! - [`image`]: PNG and PFM output.
 //! - [`compare`]: bit-exact comparison of two images.
 
@@ -21,10 +25,17 @@ pub mod compare;
 pub mod error;
 pub mod gpu;
 pub mod image;
-pub mod passes;
+pub(crate) mod passes;
 pub mod physics;
 pub mod renderer;
 pub mod scene;
-pub mod schedule;
+pub(crate) mod schedule;
 
 pub use error::{Error, Result};
+pub use gpu::context::ContextOptions;
+pub use gpu::{AdapterSummary, GpuContext};
+pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
+pub use renderer::{
+    FrameTiming, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale, DEFAULT_FALLBACK_COVERAGE,
+};
+pub use schedule::Arm;

@@ -1,18 +1,20 @@
 //! The frame, in order: animate → shadow map → surface → (shadow volumes) → (temporal mask) →
-//! scattering → (upsample) → composite/tone map.
+//! scattering → (upsample) → composite/tone map ([`Renderer::render`] reads that way: it
+//! plans the frame, records it, then books what it measured).
 //!
 //! [`Renderer`] owns every pass and target for one scene at one image size. Each call to
 //! [`Renderer::render`] renders one frame index and waits for the GPU, so its wall time is the
 //! frame's time. `naive` and `hybrid` recompute everything every frame; `adaptive` (the
 //! thesis's method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles
-//! its mask selects (see [`crate::passes::temporal_mask`]), with a full recompute on the first
-//! frame, when the camera, light, medium or a static object changed, and every `reuse` frames;
-//! otherwise the [`Schedule`] picks the frame's way by measured cost: a full recompute (the
+//! its mask selects (see [`MaskKind`]), with a full recompute on the first frame, when the
+//! camera, light, medium or a static object changed, and every `reuse` frames; otherwise the
+//! schedule (`schedule.rs`) picks the frame's way by measured cost: a full recompute (the
 //! automatic fallback) or the exact mask at one of its precisions.
 
+use std::num::NonZeroU32;
 use std::time::Instant;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
 use crate::passes::composite::CompositePass;
@@ -27,12 +29,13 @@ use crate::passes::surface::SurfacePass;
 use crate::passes::temporal_mask::{coverage, tile_coverage, MaskInputs, MaskKind, MaskTile, Precision, TemporalMask};
 use crate::passes::thesis_mask::ThesisMaskPass;
 use crate::passes::upsample::UpsamplePass;
-use crate::scene::{LightKind, Scene};
+use crate::scene::{LightKind, RenderSettings, Scene};
 use crate::schedule::{Arm, Schedule};
 
 /// How in-scattering is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
+#[non_exhaustive]
 pub enum Method {
     /// Ray march every pixel over `[0, ds]` (thesis Eq. 1 by quadrature).
     Naive,
@@ -49,6 +52,80 @@ impl Method {
             Method::Naive => "naive",
             Method::Hybrid => "hybrid",
             Method::Adaptive => "adaptive",
+        }
+    }
+}
+
+/// Resolution of the scattering grid against the image's (Wyman & Ramsey and every engine
+/// compute in-scattering at reduced resolution and upsample it depth-aware).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(into = "u32")]
+pub enum ScatterScale {
+    /// Every pixel.
+    #[default]
+    Full,
+    /// One ray per 2×2 pixels.
+    Half,
+    /// One ray per 4×4 pixels.
+    Quarter,
+}
+
+impl ScatterScale {
+    /// Every scale, finest first.
+    pub const ALL: [ScatterScale; 3] = [ScatterScale::Full, ScatterScale::Half, ScatterScale::Quarter];
+
+    /// Pixels per scattering cell along each axis: 1, 2 or 4.
+    pub fn divisor(self) -> u32 {
+        match self {
+            ScatterScale::Full => 1,
+            ScatterScale::Half => 2,
+            ScatterScale::Quarter => 4,
+        }
+    }
+
+    /// The scale with divisor `n` (1, 2 or 4), or an [`Error::InvalidOption`].
+    pub fn from_divisor(n: u32) -> Result<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|s| s.divisor() == n)
+            .ok_or_else(|| Error::InvalidOption(format!("scatter scale must be 1, 2 or 4, got {n}")))
+    }
+}
+
+impl From<ScatterScale> for u32 {
+    fn from(s: ScatterScale) -> u32 {
+        s.divisor()
+    }
+}
+
+/// The adaptive method's reused frame number `N` (the thesis's §4.3): how often it recomputes
+/// everything whatever its mask says.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reuse {
+    /// A full recompute every `N` frames (`N = 1`: every frame).
+    Every(NonZeroU32),
+    /// Never again after the first frame (the exact mask needs no refresh).
+    Never,
+}
+
+impl Reuse {
+    /// The thesis's default, `N = 3`.
+    pub const THESIS: Reuse = Reuse::Every(NonZeroU32::new(3).expect("3 is not 0"));
+    /// A full recompute every frame: the reference path of `--check`.
+    pub const ALWAYS: Reuse = Reuse::Every(NonZeroU32::MIN);
+
+    /// `Every(n)`, or an [`Error::InvalidOption`] for 0.
+    pub fn every(n: u32) -> Result<Self> {
+        NonZeroU32::new(n)
+            .map(Reuse::Every)
+            .ok_or_else(|| Error::InvalidOption("the reused frame number must be at least 1".into()))
+    }
+
+    /// `N`, or `None` for never.
+    pub fn frames(self) -> Option<u32> {
+        match self {
+            Reuse::Every(n) => Some(n.get()),
+            Reuse::Never => None,
         }
     }
 }
@@ -81,21 +158,24 @@ pub struct RenderOptions {
     pub size: [u32; 2],
     /// Scattering method.
     pub method: Method,
-    /// Scattering resolution divisor: 1, 2 or 4.
-    pub scatter_scale: u32,
+    /// Resolution of the scattering grid.
+    pub scatter_scale: ScatterScale,
     /// Mask of the adaptive method.
     pub mask: MaskKind,
-    /// Reused frame number `N` of the adaptive method: a full recompute every `N` frames
-    /// (`None`: never, after the first).
-    pub reuse: Option<u32>,
+    /// Reused frame number `N` of the adaptive method.
+    pub reuse: Reuse,
     /// Coverage above which the adaptive method skips its mask and recomputes everything
     /// (judged on the last masked frame's coverage); `> 1` disables the fallback, the
-    /// measured-cost one included (see [`Schedule`]).
+    /// measured-cost one included (see the schedule).
     pub fallback_coverage: f64,
-    /// Precision of the exact mask; `None`: the cheapest, measured (see [`Schedule`]).
+    /// Precision of the exact mask; `None`: the cheapest, measured (see the schedule).
     pub precision: Option<Precision>,
     /// How the adaptive method runs its masked scattering.
     pub masked_pass: MaskedPass,
+    /// Distance between ray-march samples (m); `None`: the scene's `[render] march_step`.
+    pub march_step: Option<f32>,
+    /// Upper bound on samples per ray; `None`: the scene's `[render] max_samples`.
+    pub max_samples: Option<u32>,
 }
 
 /// The two forms of the masked scattering (DESIGN §4).
@@ -114,32 +194,52 @@ pub enum MaskedPass {
 pub const DEFAULT_FALLBACK_COVERAGE: f64 = 0.85;
 
 impl RenderOptions {
-    /// Full-resolution `method` at `size`, exact mask, `reuse` 3 (the thesis's default).
+    /// Full-resolution `method` at `size`, exact mask, `reuse` 3 (the thesis's default), the
+    /// scene's march step and sample bound.
     pub fn new(size: [u32; 2], method: Method) -> Self {
         Self {
             size,
             method,
-            scatter_scale: 1,
+            scatter_scale: ScatterScale::Full,
             mask: MaskKind::Exact,
-            reuse: Some(3),
+            reuse: Reuse::THESIS,
             fallback_coverage: DEFAULT_FALLBACK_COVERAGE,
             precision: None,
             masked_pass: MaskedPass::Tiles,
+            march_step: None,
+            max_samples: None,
         }
     }
-}
 
-enum Scatter {
-    Naive(ScatterPass),
-    Hybrid { volumes: Box<ShadowVolumePass>, pass: ScatterPass },
-}
-
-impl Scatter {
-    fn lsctr(&self) -> (&wgpu::Texture, &wgpu::TextureView) {
-        match self {
-            Scatter::Naive(p) => (&p.texture, &p.view),
-            Scatter::Hybrid { pass, .. } => (&pass.texture, &pass.view),
+    /// The scene's render settings with these options' overrides.
+    pub fn render_settings(&self, scene: &Scene) -> RenderSettings {
+        RenderSettings {
+            march_step: self.march_step.unwrap_or(scene.render.march_step),
+            max_samples: self.max_samples.unwrap_or(scene.render.max_samples),
+            ..scene.render
         }
+    }
+
+    /// Checks what the types cannot: the quality overrides' ranges and the fallback.
+    fn validate(&self) -> Result<()> {
+        // The scene file's ranges (scene/file.rs): a positive step (the sample bound caps the
+        // work of a tiny one) and 1..=65536 samples.
+        if let Some(step) = self.march_step {
+            if !(step.is_finite() && step > 0.0) {
+                return Err(Error::InvalidOption(format!(
+                    "march step must be a positive number of metres, got {step}"
+                )));
+            }
+        }
+        if let Some(n) = self.max_samples {
+            if !(1..=65536).contains(&n) {
+                return Err(Error::InvalidOption(format!("max samples must be in [1, 65536], got {n}")));
+            }
+        }
+        if self.fallback_coverage.is_nan() {
+            return Err(Error::InvalidOption("the fallback coverage must be a number".into()));
+        }
+        Ok(())
     }
 }
 
@@ -195,12 +295,21 @@ fn masked_arms(options: &RenderOptions) -> Vec<Arm> {
 }
 
 /// What the frame uniform (written to its buffer) and the shadow-map faces were computed for:
-/// they do not depend on the frame index, and their far planes walk the whole animation, so
-/// they are computed once and again only when the camera, light, medium, render settings or a
-/// static object change.
+/// they do not depend on the frame index, and the light's far plane walks the whole
+/// animation, so they are computed once and again only when the camera, light, medium, render
+/// settings or a static object change.
 struct FrameConstants {
-    key: (StaticSignature, crate::scene::RenderSettings, crate::scene::Timeline),
+    key: (StaticSignature, RenderSettings, crate::scene::Timeline),
     faces: Vec<glam::Mat4>,
+}
+
+/// A frame's decisions, taken before anything is recorded.
+struct FramePlan {
+    /// How the scattering is computed: [`Arm::Full`] for naive, hybrid and full adaptive frames.
+    arm: Arm,
+    /// Adaptive frames: the scene signature the history will belong to, and whether this
+    /// frame keeps its targets as history (a masked frame may follow).
+    adaptive: Option<(StaticSignature, bool)>,
 }
 
 /// Renders frames of one scene.
@@ -212,7 +321,9 @@ pub struct Renderer {
     shadow_map: ShadowMapPass,
     frame: FrameResources,
     surface: SurfacePass,
-    scatter: Scatter,
+    /// Shadow volumes (hybrid and adaptive).
+    volumes: Option<Box<ShadowVolumePass>>,
+    scatter: ScatterPass,
     temporal: Option<Temporal>,
     upsample: Option<UpsamplePass>,
     composite: CompositePass,
@@ -222,24 +333,16 @@ pub struct Renderer {
 impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
-        if ![1, 2, 4].contains(&options.scatter_scale) {
-            return Err(crate::Error::Device(format!(
-                "scatter scale must be 1, 2 or 4, got {}",
-                options.scatter_scale
-            )));
-        }
-        if options.reuse == Some(0) {
-            return Err(crate::Error::Device("the reused frame number must be at least 1".into()));
-        }
+        options.validate()?;
         if options.method != Method::Naive && !ctx.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE) {
-            return Err(crate::Error::Device(format!(
+            return Err(Error::Device(format!(
                 "the {} method needs blendable 32-bit float targets (FLOAT32_BLENDABLE), which {} lacks",
                 options.method.name(),
                 ctx.adapter.name
             )));
         }
         let size = options.size;
-        let s = options.scatter_scale;
+        let s = options.scatter_scale.divisor();
         let scatter_size = [size[0].div_ceil(s), size[1].div_ceil(s)];
         ctx.scoped("renderer creation", || {
             let device = &ctx.device;
@@ -254,28 +357,26 @@ impl Renderer {
             let frame = FrameResources::new(device, &shadow_map.array_view);
             let surface = SurfacePass::new(device, &frame, &geometry, size, history);
             let tiles_layout = compute::tiles_layout(device);
-            let scatter = match options.method {
-                Method::Naive => {
+            let volumes = (options.method != Method::Naive)
+                .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, size, history)));
+            let scatter = match &volumes {
+                None => {
                     let inputs = ScatterInputs::Naive { surface: &surface.view };
-                    Scatter::Naive(ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false))
+                    ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
                 }
-                Method::Hybrid | Method::Adaptive => {
-                    let volumes = ShadowVolumePass::new(device, &frame, &geometry, scene, size, history);
+                Some(volumes) => {
                     let f_table = f_table_texture(device, &ctx.queue);
-                    let inputs = HybridInputs {
+                    let inputs = ScatterInputs::Hybrid(HybridInputs {
                         surface: &surface.view,
                         front: volumes.front_view(),
                         back: volumes.back_view(),
                         f_table: &f_table.create_view(&Default::default()),
-                    };
-                    let inputs = ScatterInputs::Hybrid(inputs);
+                    });
                     let stencilled = history && options.masked_pass == MaskedPass::Stencil;
-                    let pass = ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled);
-                    Scatter::Hybrid { volumes: Box::new(volumes), pass }
+                    ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled)
                 }
             };
-            let temporal = (options.method == Method::Adaptive).then(|| {
-                let Scatter::Hybrid { volumes, .. } = &scatter else { unreachable!("adaptive builds hybrid passes") };
+            let temporal = volumes.as_ref().filter(|_| history).map(|volumes| {
                 let thesis = (options.mask == MaskKind::Thesis)
                     .then(|| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
                 let inputs = MaskInputs {
@@ -297,8 +398,8 @@ impl Renderer {
                     schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
                 }
             });
-            let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, scatter.lsctr().1, size));
-            let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(scatter.lsctr().1);
+            let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, &scatter.view, size));
+            let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(&scatter.view);
             let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
             let timer = PassTimer::new(ctx);
             Self {
@@ -309,6 +410,7 @@ impl Renderer {
                 shadow_map,
                 frame,
                 surface,
+                volumes,
                 scatter,
                 temporal,
                 upsample,
@@ -326,7 +428,7 @@ impl Renderer {
         let limits = ctx.device.limits();
         let [w, h] = size;
         let too_big = |why: String| {
-            Err(crate::Error::Device(format!(
+            Err(Error::ImageTooBig(format!(
                 "a {w}x{h} image is too big for this adapter ({}): {why}",
                 ctx.adapter.name
             )))
@@ -382,113 +484,114 @@ impl Renderer {
         }
     }
 
-    /// Renders frame `index` of `scene` and waits for it.
+    /// Renders frame `index` of `scene` and waits for it: plans the frame, records it into one
+    /// encoder, submits, waits, then books what it measured.
     pub fn render(&mut self, ctx: &GpuContext, scene: &Scene, index: u32) -> Result<FrameTiming> {
         let start = Instant::now();
-        // Adaptive: full or masked, decided before recording.
-        let signature = StaticSignature::of(scene);
-        let plan = self.temporal.as_ref().map(|t| {
-            let signature = signature.clone();
-            let valid = t.history.as_ref() == Some(&signature);
-            let reuse_reached = self.options.reuse.is_some_and(|n| t.frames_since_full + 1 >= n);
-            let arm = if !valid || reuse_reached { Arm::Full } else { t.schedule.next() };
-            (signature, arm, t.schedule.needs_history(arm))
-        });
-        let key = (signature, scene.render, scene.timeline);
-        if self.constants.as_ref().is_none_or(|c| c.key != key) {
-            let uniform = FrameUniform::new(scene, self.options.size, self.options.scatter_scale);
-            self.frame.update(&ctx.queue, &uniform);
-            self.constants = Some(FrameConstants { key, faces: light_faces(scene).0 });
-        }
-        let constants = self.constants.as_ref().expect("set above");
-        self.frame.advance();
+        let plan = self.plan(scene);
+        self.prepare(ctx, scene, index);
         ctx.scoped("frame", || -> Result<()> {
-            let faces = &constants.faces;
-            self.geometry.update(&ctx.queue, scene, index);
-            let timer = &mut self.timer;
-            timer.begin_frame();
             let mut encoder =
                 ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-            self.shadow_map.record(&ctx.queue, &mut encoder, &self.frame, &self.geometry, faces, timer);
-            self.surface.record(&mut encoder, &self.frame, &self.geometry, timer);
-            match &self.scatter {
-                Scatter::Naive(pass) => pass.record(&mut encoder, &self.frame, timer),
-                Scatter::Hybrid { volumes, pass, .. } => {
-                    volumes.record(
-                        &ctx.queue,
-                        &mut encoder,
-                        &self.frame,
-                        &self.geometry,
-                        &self.surface.depth_view,
-                        timer,
-                    );
-                    match (&self.temporal, &plan) {
-                        (Some(t), Some((_, arm, _))) => {
-                            let (kind, precision) = match *arm {
-                                Arm::Full => (MaskKind::All, Precision::Coarse),
-                                Arm::Exact(p) => (MaskKind::Exact, p),
-                                Arm::Thesis => (MaskKind::Thesis, Precision::Coarse),
-                            };
-                            if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, kind) {
-                                self.geometry.update_previous(&ctx.queue, scene, t.last_index);
-                                thesis.record(&ctx.queue, &mut encoder, &self.frame, &self.geometry, volumes);
-                            }
-                            match (&t.stencil, *arm) {
-                                // A full frame of the compute form is the plain full-screen
-                                // dispatch: the same per-pixel function, so the same bits, with
-                                // no mask or tile list to pay for.
-                                (None, Arm::Full) => pass.record(&mut encoder, &self.frame, timer),
-                                (None, _) => {
-                                    t.mask.record(&ctx.queue, &mut encoder, &self.frame, kind, precision, timer);
-                                    pass.record_tiles(&mut encoder, &self.frame, &t.mask.tile_list(), timer)
-                                }
-                                (Some(s), _) => {
-                                    t.mask.record(&ctx.queue, &mut encoder, &self.frame, kind, precision, timer);
-                                    s.record(&mut encoder, &self.frame, kind == MaskKind::All, timer);
-                                    pass.record_stencilled(&mut encoder, &self.frame, s, timer)
-                                }
-                            }
-                            if *arm != Arm::Full {
-                                t.mask.record_tile_readback(&mut encoder);
-                            }
-                        }
-                        _ => pass.record(&mut encoder, &self.frame, timer),
-                    }
-                }
-            }
-            if let Some(u) = &self.upsample {
-                u.record(&mut encoder, &self.frame, timer);
-            }
-            self.composite.record(&mut encoder, &self.frame, timer);
-            timer.resolve(&mut encoder);
+            self.record(&ctx.queue, &mut encoder, scene, plan.arm);
             ctx.queue.submit([encoder.finish()]);
             ctx.wait_idle()
         })??;
         let frame_ms = start.elapsed().as_secs_f64() * 1e3;
+        self.finish(ctx, plan, index, frame_ms)
+    }
+
+    /// Decides the frame: an adaptive frame is a full recompute when its history does not
+    /// belong to this scene state or the reused frame number is reached, otherwise what the
+    /// schedule picks.
+    fn plan(&self, scene: &Scene) -> FramePlan {
+        let Some(t) = &self.temporal else { return FramePlan { arm: Arm::Full, adaptive: None } };
+        let signature = StaticSignature::of(scene);
+        let valid = t.history.as_ref() == Some(&signature);
+        let reuse_reached = self.options.reuse.frames().is_some_and(|n| t.frames_since_full + 1 >= n);
+        let arm = if !valid || reuse_reached { Arm::Full } else { t.schedule.next() };
+        FramePlan { arm, adaptive: Some((signature, t.schedule.needs_history(arm))) }
+    }
+
+    /// Uploads what the frame reads: the frame uniform and shadow-map faces when the scene's
+    /// constant part changed, the objects' poses at `index`; swaps the history pairs.
+    fn prepare(&mut self, ctx: &GpuContext, scene: &Scene, index: u32) {
+        let settings = self.options.render_settings(scene);
+        let key = (StaticSignature::of(scene), settings, scene.timeline);
+        if self.constants.as_ref().is_none_or(|c| c.key != key) {
+            let uniform = FrameUniform::new(scene, &settings, self.options.size, self.options.scatter_scale.divisor());
+            self.frame.update(&ctx.queue, &uniform);
+            self.constants = Some(FrameConstants { key, faces: light_faces(scene).0 });
+        }
+        self.frame.advance();
+        self.geometry.update(&ctx.queue, scene, index);
+    }
+
+    /// Records the frame's passes, in frame order.
+    fn record(&mut self, queue: &wgpu::Queue, encoder: &mut wgpu::CommandEncoder, scene: &Scene, arm: Arm) {
+        let faces = &self.constants.as_ref().expect("prepared").faces;
+        let (frame, geometry, timer) = (&self.frame, &self.geometry, &mut self.timer);
+        timer.begin_frame();
+        self.shadow_map.record(queue, encoder, frame, geometry, faces, timer);
+        self.surface.record(encoder, frame, geometry, timer);
+        if let Some(volumes) = &self.volumes {
+            volumes.record(queue, encoder, frame, geometry, &self.surface.depth_view, timer);
+        }
+        match (&self.temporal, arm) {
+            // Naive, hybrid, and a full adaptive frame of the compute form: the plain
+            // full-screen dispatch (the same per-pixel function, so the same bits, with no mask
+            // or tile list to pay for).
+            (None, _) | (Some(Temporal { stencil: None, .. }), Arm::Full) => self.scatter.record(encoder, frame, timer),
+            (Some(t), arm) => {
+                let (kind, precision) = match arm {
+                    Arm::Full => (MaskKind::All, Precision::Coarse),
+                    Arm::Exact(p) => (MaskKind::Exact, p),
+                    Arm::Thesis => (MaskKind::Thesis, Precision::Coarse),
+                };
+                if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, kind) {
+                    geometry.update_previous(queue, scene, t.last_index);
+                    let volumes = self.volumes.as_ref().expect("adaptive has shadow volumes");
+                    thesis.record(queue, encoder, frame, geometry, volumes);
+                }
+                t.mask.record(queue, encoder, frame, kind, precision, timer);
+                match &t.stencil {
+                    None => self.scatter.record_tiles(encoder, frame, &t.mask.tile_list(), timer),
+                    Some(s) => {
+                        s.record(encoder, frame, kind == MaskKind::All, timer);
+                        self.scatter.record_stencilled(encoder, frame, s, timer)
+                    }
+                }
+                if arm != Arm::Full {
+                    t.mask.record_tile_readback(encoder);
+                }
+            }
+        }
+        if let Some(u) = &self.upsample {
+            u.record(encoder, frame, timer);
+        }
+        self.composite.record(encoder, frame, timer);
+        timer.resolve(encoder);
+    }
+
+    /// Reads the frame's timings and tile list back and books them: the schedule's
+    /// measurement, the history's signature, the frames since the last full one.
+    fn finish(&mut self, ctx: &GpuContext, plan: FramePlan, index: u32, frame_ms: f64) -> Result<FrameTiming> {
         let passes_ms = self.timer.read(ctx)?;
-        let (arm, tiles, coverage_now) = match (&mut self.temporal, plan) {
-            (Some(t), Some((signature, arm, keep_history))) => {
-                let full = arm == Arm::Full;
+        let full = plan.arm == Arm::Full;
+        let (tiles, coverage_now) = match (&mut self.temporal, plan.adaptive) {
+            (Some(t), Some((signature, keep_history))) => {
                 let tiles = if full { Vec::new() } else { t.mask.read_tiles(ctx)? };
                 let covered = if full { 1.0 } else { coverage(&tiles, self.scatter_size) };
-                t.schedule.record(arm, frame_ms, covered);
+                t.schedule.record(plan.arm, frame_ms, covered);
                 t.history = keep_history.then_some(signature);
                 t.last_index = index;
                 t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
-                (arm, tiles, covered)
+                (tiles, covered)
             }
-            _ => (Arm::Full, Vec::new(), 1.0),
+            _ => (Vec::new(), 1.0),
         };
-        let tiles_now = if arm == Arm::Full { 1.0 } else { tile_coverage(&tiles, self.scatter_size) };
-        Ok(FrameTiming {
-            frame_ms,
-            passes_ms,
-            full: arm == Arm::Full,
-            arm,
-            coverage: coverage_now,
-            tile_coverage: tiles_now,
-            tiles,
-        })
+        let tile_coverage = if full { 1.0 } else { tile_coverage(&tiles, self.scatter_size) };
+        Ok(FrameTiming { frame_ms, passes_ms, full, arm: plan.arm, coverage: coverage_now, tile_coverage, tiles })
     }
 
     /// The tone-mapped sRGB image of the last frame.
@@ -504,25 +607,21 @@ impl Renderer {
     /// In-scattered radiance `Lsctr` of the last frame at full resolution (upsampled if the
     /// scattering runs at reduced resolution).
     pub fn read_lsctr(&self, ctx: &GpuContext) -> Result<Vec<[f32; 3]>> {
-        let texture = self.upsample.as_ref().map(|u| &u.texture).unwrap_or(self.scatter.lsctr().0);
+        let texture = self.upsample.as_ref().map(|u| &u.texture).unwrap_or(&self.scatter.texture);
         Ok(readback::read_rgba32f(ctx, texture)?.into_iter().map(|p| [p[0], p[1], p[2]]).collect())
     }
 
     /// `Lsctr` on the scattering grid itself (what temporal reuse keeps), rgb.
     pub fn read_scatter(&self, ctx: &GpuContext) -> Result<Vec<[f32; 3]>> {
-        Ok(readback::read_rgba32f(ctx, self.scatter.lsctr().0)?.into_iter().map(|p| [p[0], p[1], p[2]]).collect())
+        Ok(readback::read_rgba32f(ctx, &self.scatter.texture)?.into_iter().map(|p| [p[0], p[1], p[2]]).collect())
     }
 
     /// `(d_front, d_back)` per pixel of the last frame (hybrid and adaptive only).
     pub fn read_shadow_distances(&self, ctx: &GpuContext) -> Result<Option<(Vec<f32>, Vec<f32>)>> {
-        match &self.scatter {
-            Scatter::Hybrid { volumes, .. } => {
-                let f = readback::read_texture(ctx, volumes.front.current(&self.frame), 4)?;
-                let b = readback::read_texture(ctx, volumes.back.current(&self.frame), 4)?;
-                Ok(Some((bytemuck::cast_slice(&f).to_vec(), bytemuck::cast_slice(&b).to_vec())))
-            }
-            Scatter::Naive(_) => Ok(None),
-        }
+        let Some(volumes) = &self.volumes else { return Ok(None) };
+        let f = readback::read_texture(ctx, volumes.front.current(&self.frame), 4)?;
+        let b = readback::read_texture(ctx, volumes.back.current(&self.frame), 4)?;
+        Ok(Some((bytemuck::cast_slice(&f).to_vec(), bytemuck::cast_slice(&b).to_vec())))
     }
 
     /// `(Ls.rgb, ds)` of the last frame.

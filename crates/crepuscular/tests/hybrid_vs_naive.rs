@@ -7,7 +7,7 @@ mod common;
 
 use std::path::Path;
 
-use crepuscular::renderer::{Method, RenderOptions, Renderer};
+use crepuscular::renderer::{Method, RenderOptions, Renderer, ScatterScale};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
 use crepuscular::scene::file::parse_scene;
 use crepuscular::scene::Scene;
@@ -173,7 +173,10 @@ fn reduced_resolution_scattering_stays_close_to_full_resolution() {
     let scene = resolve_scene("dragon").unwrap();
     for method in [Method::Naive, Method::Hybrid] {
         let lsctr = |scale| {
-            let options = RenderOptions { scatter_scale: scale, ..RenderOptions::new(SIZE, method) };
+            let options = RenderOptions {
+                scatter_scale: ScatterScale::from_divisor(scale).unwrap(),
+                ..RenderOptions::new(SIZE, method)
+            };
             let mut r = Renderer::new(&ctx, &scene, options).unwrap();
             r.render(&ctx, &scene, 45).unwrap();
             r.read_lsctr(&ctx).unwrap()

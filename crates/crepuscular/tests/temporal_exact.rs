@@ -9,18 +9,23 @@ use std::path::Path;
 
 use crepuscular::compare::compare_bits;
 use crepuscular::gpu::GpuContext;
-use crepuscular::passes::temporal_mask::{MaskKind, Precision};
 use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
 use crepuscular::scene::file::parse_scene;
 use crepuscular::scene::Scene;
+use crepuscular::{MaskKind, Precision, Reuse, ScatterScale};
 
 const SIZE: [u32; 2] = [128, 72];
 
 /// Renders `frames` with reuse and with a full recompute; returns (differing pixels over all
 /// frames, mean coverage of the reused frames).
 fn check(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>, scale: u32) -> (usize, f64) {
-    check_with(ctx, scene, frames, RenderOptions { scatter_scale: scale, ..exact_inf() })
+    check_with(
+        ctx,
+        scene,
+        frames,
+        RenderOptions { scatter_scale: ScatterScale::from_divisor(scale).unwrap(), ..exact_inf() },
+    )
 }
 
 /// Exact mask, reuse `inf`, fallback off, precision measured: the schedule tries the coarse
@@ -29,7 +34,7 @@ fn check(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>, scale: u
 fn exact_inf() -> RenderOptions {
     RenderOptions {
         mask: MaskKind::Exact,
-        reuse: None,
+        reuse: Reuse::Never,
         fallback_coverage: 2.0,
         ..RenderOptions::new(SIZE, Method::Adaptive)
     }
@@ -37,7 +42,7 @@ fn exact_inf() -> RenderOptions {
 
 fn check_with(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>, options: RenderOptions) -> (usize, f64) {
     let mut adaptive = Renderer::new(ctx, scene, options).unwrap();
-    let mut full = Renderer::new(ctx, scene, RenderOptions { reuse: Some(1), ..options }).unwrap();
+    let mut full = Renderer::new(ctx, scene, RenderOptions { reuse: Reuse::ALWAYS, ..options }).unwrap();
     let (mut differing, mut coverage, mut reused) = (0, 0.0, 0);
     for k in frames {
         let t = adaptive.render(ctx, scene, k).unwrap();
@@ -87,7 +92,7 @@ fn coverage_and_true_change(
     precision: Precision,
 ) -> (f64, f64) {
     let mut adaptive = Renderer::new(ctx, scene, RenderOptions { precision: Some(precision), ..exact_inf() }).unwrap();
-    let mut full = Renderer::new(ctx, scene, RenderOptions { reuse: Some(1), ..exact_inf() }).unwrap();
+    let mut full = Renderer::new(ctx, scene, RenderOptions { reuse: Reuse::ALWAYS, ..exact_inf() }).unwrap();
     let (mut coverage, mut change, mut reused) = (0.0, 0.0, 0);
     let mut previous: Option<Vec<[f32; 3]>> = None;
     for k in frames {
@@ -262,10 +267,10 @@ fn thesis_mask_misses_are_measured_and_reuse_one_repairs_everything() {
     let ctx = common::gpu();
     for name in ["dragon", "buddha"] {
         let scene = resolve_scene(name).unwrap();
-        for reuse in [Some(1), Some(3), None] {
+        for reuse in [Reuse::ALWAYS, Reuse::THESIS, Reuse::Never] {
             let options = RenderOptions { mask: MaskKind::Thesis, reuse, ..exact_inf() };
             let mut adaptive = Renderer::new(&ctx, &scene, options).unwrap();
-            let mut full = Renderer::new(&ctx, &scene, RenderOptions { reuse: Some(1), ..options }).unwrap();
+            let mut full = Renderer::new(&ctx, &scene, RenderOptions { reuse: Reuse::ALWAYS, ..options }).unwrap();
             let (mut differing, mut max_err) = (0usize, 0.0f64);
             for k in 40..52 {
                 adaptive.render(&ctx, &scene, k).unwrap();
@@ -276,7 +281,7 @@ fn thesis_mask_misses_are_measured_and_reuse_one_repairs_everything() {
                 max_err = max_err.max(diff.max_abs);
             }
             eprintln!("{name}, thesis mask, reuse {reuse:?}: {differing} differing pixels over 12 frames, max error {max_err:.2e}");
-            if reuse == Some(1) {
+            if reuse == Reuse::ALWAYS {
                 // Every frame recomputed: nothing may differ.
                 assert_eq!(differing, 0, "{name}");
             }

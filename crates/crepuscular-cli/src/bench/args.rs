@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use clap::Args;
-use crepuscular::passes::temporal_mask::{MaskKind, Precision};
 use crepuscular::renderer::Method;
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
 use crepuscular::scene::Scene;
+use crepuscular::{MaskKind, Precision};
 
 use crate::render::parse_size;
 

@@ -6,9 +6,9 @@ use std::time::Instant;
 
 use crepuscular::compare::compare_bits;
 use crepuscular::gpu::GpuContext;
-use crepuscular::passes::temporal_mask::MaskKind;
 use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::Scene;
+use crepuscular::{MaskKind, Reuse, ScatterScale};
 use indicatif::ProgressBar;
 
 use crate::console::shown;
@@ -54,7 +54,11 @@ fn render_reference(
     bar: &ProgressBar,
 ) -> anyhow::Result<Reference> {
     bar.set_message(format!("{} / reference (full recompute) / scale {scale}", shown(&scene.name)));
-    let options = RenderOptions { scatter_scale: scale, reuse: Some(1), ..RenderOptions::new(size, Method::Adaptive) };
+    let options = RenderOptions {
+        scatter_scale: ScatterScale::from_divisor(scale)?,
+        reuse: Reuse::ALWAYS,
+        ..RenderOptions::new(size, Method::Adaptive)
+    };
     let mut renderer = Renderer::new(ctx, scene, options)?;
     let mut scatter: Vec<Vec<[f32; 3]>> = Vec::with_capacity(frames as usize);
     let mut true_change = Vec::with_capacity(frames as usize);
@@ -110,6 +114,11 @@ fn run_cell(
     Ok(records)
 }
 
+/// The bench's reused frame number (`None`: never) as the library's type.
+fn reuse_of(n: Option<u32>) -> crepuscular::Result<Reuse> {
+    n.map_or(Ok(Reuse::Never), Reuse::every)
+}
+
 /// A progress line above the bar, or on stderr when the bar is hidden (not a terminal).
 fn say(bar: &ProgressBar, line: String) {
     if bar.is_hidden() {
@@ -160,9 +169,9 @@ pub(super) fn matrix(
         bar.set_message(format!("{} / {} / scale {}", shown(&scene.name), label, cell.scale));
         let t = Instant::now();
         let options = RenderOptions {
-            scatter_scale: cell.scale,
+            scatter_scale: ScatterScale::from_divisor(cell.scale)?,
             mask: cell.spec.mask.and_then(mask_kind).unwrap_or(MaskKind::Exact),
-            reuse: if cell.spec.is_adaptive() { cell.spec.reuse } else { Some(DEFAULT_REUSE) },
+            reuse: reuse_of(if cell.spec.is_adaptive() { cell.spec.reuse } else { Some(DEFAULT_REUSE) })?,
             fallback_coverage: plan.fallback,
             precision: plan.precision,
             ..RenderOptions::new(plan.size, cell.spec.method)
@@ -217,7 +226,7 @@ pub(super) fn figure52(
             bar.set_message(format!("figure 5.2: {} / {} / scale 1", shown(&scene.name), spec.label()));
             let options = RenderOptions {
                 mask: mask_kind(mask).unwrap_or(MaskKind::Exact),
-                reuse,
+                reuse: reuse_of(reuse)?,
                 fallback_coverage: 2.0,
                 ..RenderOptions::new(plan.size, Method::Adaptive)
             };

@@ -21,6 +21,7 @@ use crate::gpu::{pipeline, targets};
 const SHADER: Shader =
     Shader { label: "shadow diff", prelude: &[], wgsl: include_str!("../shaders/shadow_diff.wgsl"), defines: &[] };
 /// The pass's shaders.
+#[cfg(test)]
 pub const SHADERS: &[Shader] = &[SHADER];
 
 // Group 0 of `diff`: this frame's and last frame's shadow map, level 0 (written).

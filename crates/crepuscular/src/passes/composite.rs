@@ -11,6 +11,7 @@ use crate::gpu::targets;
 const SHADER: Shader =
     Shader { label: "composite", prelude: PRELUDE, wgsl: include_str!("../shaders/composite.wgsl"), defines: &[] };
 /// The pass's shaders.
+#[cfg(test)]
 pub const SHADERS: &[Shader] = &[SHADER];
 
 /// The composite pass and its two outputs.

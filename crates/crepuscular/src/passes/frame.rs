@@ -7,7 +7,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
-use crate::scene::{LightKind, Phase, Scene};
+use crate::scene::{LightKind, Phase, RenderSettings, Scene};
 
 /// Mirrored in `common.wgsl` as `FrameUniform`; field comments there.
 #[repr(C)]
@@ -115,7 +115,7 @@ fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
 
 impl FrameUniform {
     /// The uniform at image size `size` (nothing in it depends on the frame index).
-    pub fn new(scene: &Scene, size: [u32; 2], scatter_scale: u32) -> Self {
+    pub fn new(scene: &Scene, render: &RenderSettings, size: [u32; 2], scatter_scale: u32) -> Self {
         let cam = &scene.camera;
         let camera = crate::scene::Camera { size, ..cam.clone() };
         let clip_from_world = camera.clip_from_view(NEAR) * camera.view_from_world();
@@ -149,7 +149,7 @@ impl FrameUniform {
             sigma_t: v4(scene.medium.sigma_t(), 0.0),
             phase,
             size: [size[0] as f32, size[1] as f32, 1.0 / size[0] as f32, 1.0 / size[1] as f32],
-            march: [scene.render.march_step, scene.render.max_samples as f32, scene.render.exposure, light_far],
+            march: [render.march_step, render.max_samples as f32, render.exposure, light_far],
             scatter: [scatter_scale, 0, 0, 0],
             shadow: [faces.len() as f32, light.shadow_map_size as f32, texel_angle, NORMAL_OFFSET_TEXELS],
             light_clip_from_world,
@@ -181,11 +181,6 @@ impl<T> PingPong<T> {
     /// This frame's.
     pub fn current(&self, frame: &FrameResources) -> &T {
         self.slot(frame.parity)
-    }
-
-    /// Last frame's (this frame's where there is no history).
-    pub fn previous(&self, frame: &FrameResources) -> &T {
-        self.slot(frame.parity + 1)
     }
 
     /// Whether it has two slots (last frame's kept).

@@ -37,10 +37,17 @@ pub mod temporal_mask;
 pub mod thesis_mask;
 pub mod upsample;
 
-pub use shader::{Shader, COMMON_WGSL};
+#[cfg(test)]
+mod airlight_table_test;
+
+#[cfg(test)]
+pub use shader::Shader;
+#[cfg(test)]
+pub use shader::COMMON_WGSL;
 
 /// Every shader of the crate: each pass's `SHADERS`, the very declarations its pipelines are
 /// built from (for the naga validation test).
+#[cfg(test)]
 pub fn all_shaders() -> Vec<Shader> {
     [
         shadow_map::SHADERS,

@@ -43,6 +43,7 @@ const HYBRID: [Shader; 2] =
 /// The hybrid method as a stencil-tested full-screen fragment pass ([`super::stencil`]).
 const FRAGMENT: Shader = variant("masked scatter", true, &["HYBRID", "FRAGMENT"]);
 /// The pass's shaders.
+#[cfg(test)]
 pub const SHADERS: &[Shader] = &[NAIVE[0], NAIVE[1], HYBRID[0], HYBRID[1], FRAGMENT];
 
 /// Uploads the `F/w` table as an `R32Float` texture (`u` along x, `w` along y).

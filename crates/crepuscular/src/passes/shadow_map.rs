@@ -19,6 +19,7 @@ use crate::gpu::targets;
 const SHADER: Shader =
     Shader { label: "shadow map", prelude: &[], wgsl: include_str!("../shaders/shadow_map.wgsl"), defines: &[] };
 /// The pass's shaders.
+#[cfg(test)]
 pub const SHADERS: &[Shader] = &[SHADER];
 
 /// Depth format of the shadow map.

@@ -20,6 +20,7 @@ const WGSL: &str = include_str!("../shaders/shadow_volumes.wgsl");
 /// thesis mask, `fs_mask`).
 const DRAW: Shader = Shader { label: "shadow volumes", prelude: PRELUDE, wgsl: WGSL, defines: &[] };
 /// The pass's shaders.
+#[cfg(test)]
 pub const SHADERS: &[Shader] = &[DRAW];
 
 /// Format of the two distance targets.

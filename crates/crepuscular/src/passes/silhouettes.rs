@@ -29,6 +29,7 @@ const CLASSIFY: Shader = Shader {
     defines: &["CLASSIFY"],
 };
 /// The pass's shaders.
+#[cfg(test)]
 pub const SHADERS: &[Shader] = &[CLASSIFY];
 
 /// Marks an edge that is extruded whatever the light position.
@@ -121,8 +122,6 @@ pub struct Silhouettes {
     casters: Vec<CasterEdges>,
     classify_layout: wgpu::BindGroupLayout,
     draw_layout: wgpu::BindGroupLayout,
-    /// Edge counts over all casters.
-    pub counts: EdgeCounts,
 }
 
 impl Silhouettes {
@@ -137,7 +136,6 @@ impl Silhouettes {
         );
         let draw_layout =
             pipeline::layout(device, "shadow volume draw layout", wgpu::ShaderStages::VERTEX, &[read, read, read]);
-        let mut counts = EdgeCounts::default();
         let mut built: Vec<(*const Mesh, std::sync::Arc<wgpu::Buffer>, u32)> = Vec::new();
         let mut casters = Vec::new();
         for (i, o) in scene.objects.iter().enumerate() {
@@ -148,10 +146,7 @@ impl Silhouettes {
             let (buffer, n) = match built.iter().find(|(k, _, _)| *k == key) {
                 Some((_, b, n)) => (b.clone(), *n),
                 None => {
-                    let (edges, c) = build_edges(&o.mesh);
-                    counts.manifold += c.manifold;
-                    counts.boundary += c.boundary;
-                    counts.non_manifold += c.non_manifold;
+                    let (edges, _) = build_edges(&o.mesh);
                     let b = std::sync::Arc::new(device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                         label: Some(&format!("shadow volume edges ({})", o.name)),
                         contents: bytemuck::cast_slice(&edges),
@@ -180,7 +175,7 @@ impl Silhouettes {
             Some(&[&frame.layout, &geometry.object_layout, &classify_layout]),
             "classify",
         );
-        Self { classify, casters, classify_layout, draw_layout, counts }
+        Self { classify, casters, classify_layout, draw_layout }
     }
 
     /// Group 2 of the extrusion's vertex stage: a silhouette list and its caster's edges and

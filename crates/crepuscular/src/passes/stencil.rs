@@ -21,6 +21,7 @@ const SHADER: Shader = Shader {
     defines: &[],
 };
 /// The pass's shaders.
+#[cfg(test)]
 pub const SHADERS: &[Shader] = &[SHADER];
 
 /// A stencil test against the reference with `compare`, `pass_op` where it passes (both faces),

@@ -12,6 +12,7 @@ use crate::gpu::targets;
 const SHADER: Shader =
     Shader { label: "surface", prelude: PRELUDE, wgsl: include_str!("../shaders/surface.wgsl"), defines: &[] };
 /// The pass's shaders.
+#[cfg(test)]
 pub const SHADERS: &[Shader] = &[SHADER];
 
 /// Format of the `(Ls, ds)` target.

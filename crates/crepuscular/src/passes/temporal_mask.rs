@@ -98,6 +98,7 @@ const EXACT: [Shader; 6] = [
     mask("temporal mask exact", &["EXACT", "FINE", "HYBRID"]),
 ];
 /// The masks' shaders.
+#[cfg(test)]
 pub const SHADERS: &[Shader] = &[ALL, THESIS, EXACT[0], EXACT[1], EXACT[2], EXACT[3], EXACT[4], EXACT[5]];
 
 /// Tile edge in scattering pixels.

@@ -28,6 +28,7 @@ const OBJECTS: Shader = Shader {
     defines: &[],
 };
 /// The pass's shaders.
+#[cfg(test)]
 pub const SHADERS: &[Shader] = &[OBJECTS];
 
 /// The thesis mask's rasterisation.
@@ -37,8 +38,8 @@ pub struct ThesisMaskPass {
     /// Moving objects: index, and its silhouette lists at the previous and current poses
     /// (`None` for objects that cast no shadow).
     moving: Vec<(usize, Option<[SilhouetteSet; 2]>)>,
-    /// Coverage target, full resolution.
-    pub texture: wgpu::Texture,
+    /// Coverage target, full resolution (owned here; the mask reads it through `view`).
+    _texture: wgpu::Texture,
     view: wgpu::TextureView,
 }
 
@@ -93,7 +94,7 @@ impl ThesisMaskPass {
                 (i, sets)
             })
             .collect();
-        Self { objects, volumes: volumes_pipeline, moving, texture, view }
+        Self { objects, volumes: volumes_pipeline, moving, _texture: texture, view }
     }
 
     /// Records the mask: `geometry.previous` must hold the previous frame's poses.

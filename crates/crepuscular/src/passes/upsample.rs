@@ -11,6 +11,7 @@ use crate::gpu::targets;
 const SHADER: Shader =
     Shader { label: "upsample", prelude: PRELUDE, wgsl: include_str!("../shaders/upsample.wgsl"), defines: &[] };
 /// The pass's shaders.
+#[cfg(test)]
 pub const SHADERS: &[Shader] = &[SHADER];
 
 /// The upsampling pass and its full-resolution `Lsctr` target.

@@ -1,10 +1,12 @@
 //! The GPU's airlight `F` lookup (`airlight.wgsl`, the table built by `physics::airlight`)
 //! against the exact `F` (adaptive quadrature in f64), evaluated by the shader code itself.
+//! A unit test of the crate (the passes are crate-private), on the GPU: like every GPU test it
+//! fails, never skips, without an adapter.
 
-mod common;
-
-use crepuscular::passes::scatter::{f_table_texture, AIRLIGHT_WGSL};
-use crepuscular::physics::airlight::f_exact;
+use crate::gpu::context::ContextOptions;
+use crate::gpu::GpuContext;
+use crate::passes::scatter::{f_table_texture, AIRLIGHT_WGSL};
+use crate::physics::airlight::f_exact;
 use wgpu::util::DeviceExt;
 
 const PROBE: &str = r#"
@@ -22,7 +24,8 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
 
 #[test]
 fn gpu_f_table_matches_exact_f() {
-    let ctx = common::gpu();
+    let ctx = GpuContext::new(ContextOptions { validation: true })
+        .unwrap_or_else(|e| panic!("GPU tests need an adapter and do not skip: {e}"));
     // The range the scenes use: u = σt·h ≤ 0.26 · 14 m ≈ 3.6 in the built-in scenes, the table
     // goes to 10; w over all of (0, π/2). Off-node points (irrational steps).
     let mut points = Vec::new();
@@ -33,7 +36,7 @@ fn gpu_f_table_matches_exact_f() {
             points.push([u.min(10.0), w]);
         }
     }
-    let source = format!("{}\n{AIRLIGHT_WGSL}\n{PROBE}", crepuscular::passes::COMMON_WGSL);
+    let source = format!("{}\n{AIRLIGHT_WGSL}\n{PROBE}", crate::passes::COMMON_WGSL);
     let device = &ctx.device;
     let values = ctx
         .scoped("airlight probe", || {
