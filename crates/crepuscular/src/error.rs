@@ -38,12 +38,17 @@ pub enum Error {
         message: String,
     },
     /// Writing an output failed.
-    #[error("writing {}: {source}", path.display())]
+    ///
+    /// The I/O error is part of the message and deliberately not a [`std::error::Error::source`]
+    /// (the field is not named `source`): a report that prints the chain, like anyhow's `{:#}`,
+    /// would otherwise print it twice ("writing x: Permission denied: Permission denied").
+    /// No variant has a source; each message is complete.
+    #[error("writing {}: {error}", path.display())]
     Output {
         /// The file being written.
         path: PathBuf,
         /// The I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 
@@ -56,3 +61,24 @@ impl Error {
 
 /// Result with the library's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_cause_is_printed_once_through_the_chain() {
+        let os = std::io::Error::from(std::io::ErrorKind::PermissionDenied);
+        let os_text = os.to_string();
+        let errors = [
+            Error::Output { path: "out/frame.png".into(), error: os },
+            Error::input("m.obj", None, format!("cannot read the mesh file: {os_text}")),
+        ];
+        for e in errors {
+            // anyhow's `{:#}` prints the message and then every `source()`: the OS error must
+            // appear exactly once (it appeared twice while `Output` had a `source` field).
+            let chain = format!("{:#}", anyhow::Error::new(e));
+            assert_eq!(chain.matches(&os_text).count(), 1, "{chain}");
+        }
+    }
+}

@@ -104,6 +104,12 @@ struct RenderFile {
     max_samples: u32,
     #[serde(default = "default_exposure")]
     exposure: f32,
+    /// Triangle budget of the whole scene (every object's mesh, instances included).
+    #[serde(default = "default_max_triangles")]
+    max_triangles: u64,
+}
+fn default_max_triangles() -> u64 {
+    super::loaders::DEFAULT_MAX_TRIANGLES as u64
 }
 fn default_march_step() -> f32 {
     0.05
@@ -116,7 +122,12 @@ fn default_exposure() -> f32 {
 }
 impl Default for RenderFile {
     fn default() -> Self {
-        Self { march_step: default_march_step(), max_samples: default_max_samples(), exposure: default_exposure() }
+        Self {
+            march_step: default_march_step(),
+            max_samples: default_max_samples(),
+            exposure: default_exposure(),
+            max_triangles: default_max_triangles(),
+        }
     }
 }
 
@@ -349,6 +360,13 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         max_samples: c.range_u32("render.max_samples", file.render.max_samples, 1, 65536)?,
         exposure: c.positive("render.exposure", file.render.exposure)?,
     };
+    let ceiling = super::loaders::MAX_TRIANGLES_CEILING as u64;
+    if !(1..=ceiling).contains(&file.render.max_triangles) {
+        return c.fail("render.max_triangles", format!("must be in 1..={ceiling}, got {}", file.render.max_triangles));
+    }
+    // Fits: at most 2^28.
+    let max_triangles = file.render.max_triangles as usize;
+    let mut scene_triangles = 0usize;
 
     if file.objects.is_empty() {
         return c.fail("object", "a scene needs at least one [[object]]");
@@ -364,21 +382,51 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         if albedo.max_element() > 1.0 {
             return c.fail(&f("albedo"), format!("must be in [0, 1] (energy conservation), got {albedo}"));
         }
+        // What is left of the scene's triangle budget is this mesh's budget.
+        let left = max_triangles - scene_triangles;
+        let over_budget = |n: u64| {
+            c.fail::<()>(
+                &f("mesh"),
+                format!(
+                    "{n} triangles, which with the {scene_triangles} of the objects before it exceed the scene's \
+                     triangle budget of {max_triangles} (raise `max_triangles` in [render], up to {ceiling})"
+                ),
+            )
+        };
         let mesh = match o.mesh {
+            MeshFile::Path(p) if p.is_empty() => {
+                return c.fail(
+                    &f("mesh"),
+                    "the mesh path is empty (give a mesh file, or a table like { builtin = \"box\" })",
+                )
+            }
             MeshFile::Path(p) => {
                 let full: PathBuf = base.join(&p);
                 let key = full.to_string_lossy().into_owned();
                 match meshes.get(&key) {
                     Some(m) => m.clone(),
                     None => {
-                        let m = Arc::new(super::loaders::load_mesh(&full)?);
+                        let limits = super::loaders::MeshLimits::with_max_triangles(left);
+                        let m = Arc::new(super::loaders::load_mesh_with_limits(&full, &limits)?);
                         meshes.insert(key, m.clone());
                         m
                     }
                 }
             }
-            MeshFile::Builtin(b) => Arc::new(builtin_shape(&c, &f("mesh"), &b)?.mesh()),
+            MeshFile::Builtin(b) => {
+                let shape = builtin_shape(&c, &f("mesh"), &b)?;
+                // Counted before it is built: a 4096 x 4096 torus is 33M triangles.
+                if shape.triangle_count() > left as u64 {
+                    over_budget(shape.triangle_count())?;
+                }
+                Arc::new(shape.mesh())
+            }
         };
+        // Instances count too: every object has its own vertex and index buffers.
+        if mesh.triangles.len() > left {
+            over_budget(mesh.triangles.len() as u64)?;
+        }
+        scene_triangles += mesh.triangles.len();
         let transform = Transform {
             translate: c.vec3(&f("transform.translate"), o.transform.translate.unwrap_or([0.0; 3]))?,
             rotate_deg: c.vec3(&f("transform.rotate_deg"), o.transform.rotate_deg.unwrap_or([0.0; 3]))?,
@@ -604,6 +652,34 @@ motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0,
         assert!(e.contains("scenes/test.toml") && e.contains("line 6") && e.contains("fov_x_deg"), "{e}");
         let e = err(&GOOD.replace("size = [64, 36]", "size = [64, 36"));
         assert!(e.contains("line "), "{e}");
+    }
+
+    #[test]
+    fn an_empty_mesh_path_says_so() {
+        let e = err(&GOOD.replace("{ builtin = \"sphere\", radius = 0.5 }", "\"\""));
+        // Was "scenes/: unsupported mesh file extension".
+        assert!(e.contains("object[0].mesh") && e.contains("the mesh path is empty"), "{e}");
+    }
+
+    #[test]
+    fn the_triangle_budget_is_scene_wide_and_set_in_render() {
+        // The sphere has 2 x 48 x 23 = 2208 triangles.
+        let e = err(&GOOD.replace("[[object]]", "[render]\nmax_triangles = 2207\n\n[[object]]"));
+        assert!(e.contains("object[0].mesh") && e.contains("2208 triangles") && e.contains("budget of 2207"), "{e}");
+        assert!(e.contains("max_triangles"), "{e}");
+        let fits = GOOD.replace("[[object]]", "[render]\nmax_triangles = 2208\n\n[[object]]");
+        parse_scene(&fits, Path::new("scenes/test.toml")).unwrap();
+        // A second object with the same sphere: 4416 in the scene, over 4415.
+        let second = "\n[[object]]\nname = \"ball2\"\nmesh = { builtin = \"sphere\", radius = 0.5 }\n";
+        let two = format!("{}{second}", GOOD.replace("[[object]]", "[render]\nmax_triangles = 4415\n\n[[object]]"));
+        let e = err(&two);
+        assert!(e.contains("object[1].mesh") && e.contains("with the 2208 of the objects before it"), "{e}");
+        // A builtin is counted before it is built: 4096 x 4096 x 2 = 33.5M triangles.
+        let big = GOOD.replace("radius = 0.5 }", "radius = 0.5, segments = 4096, rings = 4096 }");
+        let e = err(&big);
+        assert!(e.contains("budget of 4194304"), "{e}");
+        let e = err(&GOOD.replace("[[object]]", "[render]\nmax_triangles = 0\n\n[[object]]"));
+        assert!(e.contains("render.max_triangles") && e.contains("1..=268435456"), "{e}");
     }
 
     #[test]

@@ -14,11 +14,25 @@
 //! vertices are taken in order). Sparse accessors and required extensions (Draco, meshopt,
 //! quantization) are reported as unsupported.
 //!
-//! The JSON is deserialised with `gltf::json` but not run through the crate's validation: that
-//! can panic on some bad indices, so every index and byte range is checked here instead.
+//! Amplification is bounded before anything is decoded: a first walk of the node tree adds up
+//! the vertices and triangles every drawn primitive will produce, from the accessors' declared
+//! counts, and fails if that exceeds the [`MeshLimits`]; only then are buffers read and
+//! primitives decoded (once per mesh, however many nodes draw it).
+//!
+//! The `gltf` crate splits GLB containers ([`gltf::Glb`]), deserialises the JSON and says where
+//! each buffer lives ([`gltf::buffer::Source`]). Its validation is not run (it indexes arrays
+//! unchecked and can panic on bad indices), so every index and byte range is checked here. Nor
+//! are its `import` functions used: they read every buffer and image whole, from any path
+//! (absolute or `../` included) and before any count is known. Instead a small resolver of
+//! our own fetches only the buffers the drawn primitives use: base64 `data:` URIs, or files
+//! given by a relative URI inside the glTF file's directory (no absolute paths, no `..`, no
+//! symlink out of it; regular files only), reading at most the buffer's `byteLength` after
+//! checking the file holds that many, and at most [`MeshLimits::max_data_bytes`] in all.
+//! Images are never opened: only geometry is read.
 
 use std::borrow::Cow;
-use std::path::Path;
+use std::io::Read;
+use std::path::{Component, Path, PathBuf};
 
 use ::gltf::json;
 use glam::{DMat4, DQuat, DVec3, Vec3};
@@ -26,18 +40,22 @@ use json::accessor::{ComponentType, Type};
 use json::mesh::{Mode, Semantic};
 use json::validation::Checked;
 
-use super::{is_finite, MAX_ELEMENTS};
+use super::{is_finite, open_regular_file, MeshLimits, RAISE_HINT};
 use crate::error::{Error, Result};
 use crate::scene::mesh::Mesh;
 
+#[cfg(test)]
 const GLB_MAGIC: &[u8; 4] = b"glTF";
+#[cfg(test)]
 const CHUNK_JSON: u32 = 0x4E4F_534A;
+#[cfg(test)]
 const CHUNK_BIN: u32 = 0x004E_4942;
 
 /// Parses glTF bytes. `glb` is what the extension says; the content's magic decides.
-pub(crate) fn parse(path: &Path, bytes: &[u8], glb: bool) -> Result<Mesh> {
-    let (json_bytes, bin) = if bytes.starts_with(GLB_MAGIC) || glb { split_glb(path, bytes)? } else { (bytes, None) };
-    let root = json::Root::from_slice(json_bytes).map_err(|e| {
+pub(crate) fn parse(path: &Path, bytes: &[u8], glb: bool, limits: &MeshLimits) -> Result<Mesh> {
+    let (json_bytes, bin) =
+        if bytes.starts_with(b"glTF") || glb { split_glb(path, bytes)? } else { (Cow::Borrowed(bytes), None) };
+    let root = json::Root::from_slice(&json_bytes).map_err(|e| {
         let location = (e.line() > 0).then(|| format!("JSON line {} column {}", e.line(), e.column()));
         Error::input(path, location, format!("invalid glTF JSON: {e}"))
     })?;
@@ -55,19 +73,39 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], glb: bool) -> Result<Mesh> {
             format!("requires unsupported extensions: {}", root.extensions_required.join(", ")),
         ));
     }
-    let mut loader = Loader { path, root: &root, bin, buffers: vec![None; root.buffers.len()], decoded: Vec::new() };
-    loader.decoded.resize_with(root.meshes.len(), || None);
+    let document = ::gltf::Document::from_json_without_validation(root);
+    let mut loader = Loader {
+        path,
+        document: &document,
+        root: document.as_json(),
+        bin: bin.as_deref(),
+        limits,
+        buffers: vec![None; document.as_json().buffers.len()],
+        external_bytes: 0,
+        decoded: Vec::new(),
+        counts: vec![None; document.as_json().meshes.len()],
+    };
+    loader.decoded.resize_with(document.as_json().meshes.len(), || None);
     loader.load()
 }
 
-/// Splits a GLB container into its JSON chunk and optional BIN chunk.
-fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [u8]>)> {
+/// A GLB chunk (borrowed from the file).
+type GlbChunk<'a> = Cow<'a, [u8]>;
+
+/// What [`Loader::walk`] calls per drawn mesh instance: (loader, mesh, world matrix, node).
+type Visit<'v, 'a> = dyn FnMut(&mut Loader<'a>, usize, DMat4, Option<usize>) -> Result<()> + 'v;
+
+/// Splits a GLB container into its JSON chunk and optional BIN chunk, with [`gltf::Glb`].
+/// The header is checked first: the crate subtracts the 12-byte header from the declared
+/// length unchecked, and splits the chunks of the whole slice rather than of that length.
+fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(Cow<'a, [u8]>, Option<GlbChunk<'a>>)> {
+    use ::gltf::binary::Error as GlbError;
     let err = |at: usize, message: String| Error::input(path, Some(format!("byte {at}")), message);
     let u32_at = |at: usize| bytes.get(at..at + 4).and_then(|b| b.try_into().ok()).map(u32::from_le_bytes);
     if bytes.len() < 12 {
         return Err(err(0, format!("too short for a GLB header ({} bytes, needs 12)", bytes.len())));
     }
-    if !bytes.starts_with(GLB_MAGIC) {
+    if !bytes.starts_with(b"glTF") {
         return Err(err(0, "not a GLB file (it does not start with `glTF`)".into()));
     }
     let version = u32_at(4).unwrap_or(0);
@@ -78,28 +116,27 @@ fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<&'a [
     if length > bytes.len() {
         return Err(err(8, format!("GLB header says {length} bytes but the file has {} (truncated?)", bytes.len())));
     }
-    let bytes = bytes.get(..length).unwrap_or_default();
-    let mut pos = 12usize;
-    let mut json_chunk = None;
-    let mut bin_chunk = None;
-    while pos + 8 <= length {
-        let (chunk_len, kind) = (u32_at(pos).unwrap_or(0) as usize, u32_at(pos + 4).unwrap_or(0));
-        let start = pos + 8;
-        let data = start
-            .checked_add(chunk_len)
-            .and_then(|end| bytes.get(start..end))
-            .ok_or_else(|| err(pos, format!("GLB chunk of {chunk_len} bytes runs past the end of the file")))?;
-        match kind {
-            CHUNK_JSON if json_chunk.is_none() && pos == 12 => json_chunk = Some(data),
-            _ if pos == 12 => return Err(err(pos, "the first GLB chunk is not JSON".into())),
-            CHUNK_BIN if bin_chunk.is_none() => bin_chunk = Some(data),
-            // Unknown chunks are to be ignored (glTF spec).
-            _ => {}
-        }
-        pos = start + chunk_len;
+    if length < 12 + 8 {
+        return Err(err(8, format!("GLB header says {length} bytes: too short to hold a JSON chunk (no JSON chunk)")));
     }
-    let json_chunk = json_chunk.ok_or_else(|| err(12, "GLB file has no JSON chunk".into()))?;
-    Ok((json_chunk, bin_chunk))
+    let glb = ::gltf::Glb::from_slice(bytes.get(..length).unwrap_or_default()).map_err(|e| match e {
+        ::gltf::Error::Binary(GlbError::ChunkLength { ty, length, length_read }) => err(
+            12,
+            format!("GLB {ty:?} chunk of {length} bytes runs past the end of the file ({length_read} bytes left)"),
+        ),
+        ::gltf::Error::Binary(GlbError::ChunkType(::gltf::binary::ChunkType::Bin)) => {
+            err(12, "the first GLB chunk is not JSON".into())
+        }
+        ::gltf::Error::Binary(GlbError::ChunkType(::gltf::binary::ChunkType::Json)) => {
+            err(12, "the second GLB chunk is JSON again (expected BIN)".into())
+        }
+        ::gltf::Error::Binary(GlbError::UnknownChunkType(ty)) => err(
+            12,
+            format!("unknown GLB chunk type {:?} (only JSON and BIN chunks are read)", String::from_utf8_lossy(&ty)),
+        ),
+        other => err(12, format!("malformed GLB container: {other}")),
+    })?;
+    Ok((glb.json, glb.bin))
 }
 
 /// A decoded primitive in mesh space.
@@ -110,12 +147,25 @@ struct Primitive {
 
 struct Loader<'a> {
     path: &'a Path,
+    document: &'a ::gltf::Document,
     root: &'a json::Root,
     bin: Option<&'a [u8]>,
+    limits: &'a MeshLimits,
     /// Buffer contents, loaded on first use.
     buffers: Vec<Option<Cow<'a, [u8]>>>,
+    /// Bytes read from external buffer files so far.
+    external_bytes: u64,
     /// Decoded primitives per mesh, decoded on first use (meshes may be instanced).
     decoded: Vec<Option<std::rc::Rc<Vec<Primitive>>>>,
+    /// (vertices, triangles) per mesh, from the accessors' declared counts.
+    counts: Vec<Option<(u64, u64)>>,
+}
+
+/// The totals of the counting walk.
+#[derive(Default)]
+struct Totals {
+    vertices: u64,
+    triangles: u64,
 }
 
 impl<'a> Loader<'a> {
@@ -123,9 +173,24 @@ impl<'a> Loader<'a> {
         Error::input(self.path, Some(location.into()), message)
     }
 
+    /// Walks the drawn nodes twice: first counting what they produce (nothing is decoded), then,
+    /// within the limits, emitting it.
     fn load(&mut self) -> Result<Mesh> {
+        let mut totals = Totals::default();
+        self.walk(&mut |loader, m, _world, node| loader.count(m, node, &mut totals))?;
+        // Both are within the limits, hence below 2^32.
+        let mut out = Mesh {
+            positions: Vec::with_capacity(totals.vertices as usize),
+            triangles: Vec::with_capacity(totals.triangles as usize),
+        };
+        self.walk(&mut |loader, m, world, _node| loader.emit(m, world, &mut out))?;
+        Ok(out)
+    }
+
+    /// Calls `visit(self, mesh, world matrix, node)` for every drawn mesh instance (`node` is
+    /// `None` when the file has no nodes and meshes are drawn as they are).
+    fn walk(&mut self, visit: &mut Visit<'_, 'a>) -> Result<()> {
         let root = self.root;
-        let mut out = Mesh::default();
         let scene = root.scene.map(|s| s.value()).or(if root.scenes.is_empty() { None } else { Some(0) });
         let roots: Vec<usize> = match scene {
             Some(s) => {
@@ -135,9 +200,9 @@ impl<'a> Loader<'a> {
             None if root.nodes.is_empty() => {
                 // No node tree at all: every mesh, as is.
                 for m in 0..root.meshes.len() {
-                    self.emit(m, DMat4::IDENTITY, &mut out)?;
+                    visit(self, m, DMat4::IDENTITY, None)?;
                 }
-                return Ok(out);
+                return Ok(());
             }
             None => {
                 let mut is_child = vec![false; root.nodes.len()];
@@ -152,26 +217,47 @@ impl<'a> Loader<'a> {
             }
         };
         let mut visited = vec![false; root.nodes.len()];
-        // Depth-first with an explicit stack: a long node chain cannot overflow the call stack.
-        let mut stack: Vec<(usize, DMat4, String)> =
-            roots.into_iter().rev().map(|n| (n, DMat4::IDENTITY, "scene nodes".to_string())).collect();
-        while let Some((n, parent, referrer)) = stack.pop() {
-            let node =
-                root.nodes.get(n).ok_or_else(|| self.err(referrer.clone(), format!("node {n} does not exist")))?;
+        // Depth-first with an explicit stack of (node, its world matrix, next child to visit): a
+        // long node chain cannot overflow the call stack, and a node with a million children
+        // takes one entry, not a million.
+        let mut stack: Vec<(usize, DMat4, usize)> = Vec::new();
+        let mut enter = |loader: &mut Self, n: usize, parent: DMat4, referrer: Option<usize>| -> Result<DMat4> {
+            let referrer = || referrer.map_or("scene nodes".to_string(), |p| format!("node {p} children"));
+            let node = root.nodes.get(n).ok_or_else(|| loader.err(referrer(), format!("node {n} does not exist")))?;
             if std::mem::replace(&mut visited[n], true) {
                 return Err(
-                    self.err(referrer, format!("node {n} is reached twice (the node hierarchy must be a tree)"))
+                    loader.err(referrer(), format!("node {n} is reached twice (the node hierarchy must be a tree)"))
                 );
             }
-            let world = parent * self.local_transform(n, node)?;
+            let world = parent * loader.local_transform(n, node)?;
             if let Some(mesh) = node.mesh {
-                self.emit_from_node(mesh.value(), n, world, &mut out)?;
+                let m = mesh.value();
+                if m >= root.meshes.len() {
+                    return Err(loader.err(format!("node {n}"), format!("mesh {m} does not exist")));
+                }
+                visit(loader, m, world, Some(n))?;
             }
-            for child in node.children.iter().flatten().rev() {
-                stack.push((child.value(), world, format!("node {n} children")));
+            Ok(world)
+        };
+        for r in roots {
+            let world = enter(self, r, DMat4::IDENTITY, None)?;
+            stack.push((r, world, 0));
+            while let Some((n, world, next)) = stack.last_mut() {
+                let (n, world) = (*n, *world);
+                let children = root.nodes.get(n).and_then(|node| node.children.as_deref()).unwrap_or_default();
+                match children.get(*next) {
+                    Some(child) => {
+                        *next += 1;
+                        let child_world = enter(self, child.value(), world, Some(n))?;
+                        stack.push((child.value(), child_world, 0));
+                    }
+                    None => {
+                        stack.pop();
+                    }
+                }
             }
         }
-        Ok(out)
+        Ok(())
     }
 
     fn local_transform(&self, n: usize, node: &json::scene::Node) -> Result<DMat4> {
@@ -194,11 +280,74 @@ impl<'a> Loader<'a> {
         Ok(DMat4::from_scale_rotation_translation(s, r, t))
     }
 
-    fn emit_from_node(&mut self, mesh: usize, node: usize, world: DMat4, out: &mut Mesh) -> Result<()> {
-        if mesh >= self.root.meshes.len() {
-            return Err(self.err(format!("node {node}"), format!("mesh {mesh} does not exist")));
+    /// Adds mesh `m`'s declared vertices and triangles to `totals`; fails past the limits.
+    fn count(&mut self, m: usize, node: Option<usize>, totals: &mut Totals) -> Result<()> {
+        let (vertices, triangles) = match self.counts.get(m).copied().flatten() {
+            Some(c) => c,
+            None => {
+                let c = self.declared_counts(m)?;
+                self.counts[m] = Some(c);
+                c
+            }
+        };
+        totals.vertices = totals.vertices.saturating_add(vertices);
+        totals.triangles = totals.triangles.saturating_add(triangles);
+        let location = || Some(node.map_or(format!("mesh {m}"), |n| format!("node {n} (mesh {m})")));
+        let what = |n: u64, kind: &str| {
+            format!(
+                "the drawn meshes have at least {n} {kind} (counted from the accessors before decoding; \
+                 instances count once per node)"
+            )
+        };
+        if totals.triangles > self.limits.max_triangles as u64 {
+            return Err(self.limits.too_many_triangles(self.path, location(), &what(totals.triangles, "triangles")));
         }
-        self.emit(mesh, world, out)
+        if totals.vertices > self.limits.max_vertices() as u64 {
+            return Err(self.limits.too_many_vertices(self.path, location(), &what(totals.vertices, "vertices")));
+        }
+        Ok(())
+    }
+
+    /// The vertices and triangles mesh `m` declares, without reading any buffer. Also checks
+    /// the primitive modes and that the accessors exist.
+    fn declared_counts(&self, m: usize) -> Result<(u64, u64)> {
+        let mesh = self.root.meshes.get(m).ok_or_else(|| self.err("meshes", format!("mesh {m} does not exist")))?;
+        let (mut vertices, mut triangles) = (0u64, 0u64);
+        for (k, primitive) in mesh.primitives.iter().enumerate() {
+            let at = format!("mesh {m} primitive {k}");
+            let (position, indices) = self.primitive_accessors(&at, primitive)?;
+            let count = |a: usize| {
+                self.root
+                    .accessors
+                    .get(a)
+                    .map(|a| a.count.0)
+                    .ok_or_else(|| self.err(format!("accessor {a}"), format!("accessor {a} does not exist")))
+            };
+            let v = count(position)?;
+            vertices = vertices.saturating_add(v);
+            triangles = triangles.saturating_add(match indices {
+                Some(i) => count(i)? / 3,
+                None => v / 3,
+            });
+        }
+        Ok((vertices, triangles))
+    }
+
+    /// Checks a primitive's mode; returns its POSITION and indices accessors.
+    fn primitive_accessors(&self, at: &str, primitive: &json::mesh::Primitive) -> Result<(usize, Option<usize>)> {
+        match primitive.mode {
+            Checked::Valid(Mode::Triangles) => {}
+            Checked::Valid(mode) => {
+                return Err(self.err(at, format!("primitive mode {mode:?} is not supported (only TRIANGLES)")))
+            }
+            Checked::Invalid => return Err(self.err(at, "unknown primitive mode")),
+        }
+        let position = primitive
+            .attributes
+            .get(&Checked::Valid(Semantic::Positions))
+            .ok_or_else(|| self.err(at, "primitive has no POSITION attribute"))?
+            .value();
+        Ok((position, primitive.indices.map(|i| i.value())))
     }
 
     /// Appends every primitive of mesh `m`, transformed by `world`.
@@ -206,11 +355,15 @@ impl<'a> Loader<'a> {
         let primitives = self.decode(m)?;
         let mirrored = world.determinant() < 0.0;
         for primitive in primitives.iter() {
+            // The counting walk bounded the totals by the limits (below 2^32); this is a
+            // safety net, should decoding produce more than the accessors declared.
             let base = out.positions.len();
-            if base + primitive.positions.len() > MAX_ELEMENTS
-                || out.triangles.len() + primitive.triangles.len() > MAX_ELEMENTS
+            if base + primitive.positions.len() > self.limits.max_vertices()
+                || out.triangles.len() + primitive.triangles.len() > self.limits.max_triangles
             {
-                return Err(self.err(format!("mesh {m}"), format!("more than {MAX_ELEMENTS} vertices or triangles")));
+                return Err(
+                    self.err(format!("mesh {m}"), format!("more vertices or triangles than counted ({RAISE_HINT})"))
+                );
             }
             for &p in &primitive.positions {
                 let q = if world == DMat4::IDENTITY { p } else { world.transform_point3(p.as_dvec3()).as_vec3() };
@@ -219,7 +372,6 @@ impl<'a> Loader<'a> {
                 }
                 out.positions.push(q);
             }
-            // base <= MAX_ELEMENTS < u32::MAX.
             let base = base as u32;
             out.triangles.extend(primitive.triangles.iter().map(|&[a, b, c]| {
                 if mirrored {
@@ -241,28 +393,17 @@ impl<'a> Loader<'a> {
         let mut primitives = Vec::with_capacity(mesh.primitives.len());
         for (k, primitive) in mesh.primitives.iter().enumerate() {
             let at = format!("mesh {m} primitive {k}");
-            match primitive.mode {
-                Checked::Valid(Mode::Triangles) => {}
-                Checked::Valid(mode) => {
-                    return Err(self.err(at, format!("primitive mode {mode:?} is not supported (only TRIANGLES)")))
-                }
-                Checked::Invalid => return Err(self.err(at, "unknown primitive mode")),
-            }
-            let position = primitive
-                .attributes
-                .get(&Checked::Valid(Semantic::Positions))
-                .ok_or_else(|| self.err(at.clone(), "primitive has no POSITION attribute"))?
-                .value();
+            let (position, indices) = self.primitive_accessors(&at, primitive)?;
             let positions = self.read_positions(position)?;
-            let triangles = match primitive.indices {
-                Some(indices) => self.read_triangles(indices.value(), positions.len())?,
+            let triangles = match indices {
+                Some(indices) => self.read_triangles(indices, positions.len())?,
                 None => {
                     if positions.len() % 3 != 0 {
                         return Err(
                             self.err(at, format!("{} vertices without indices: not a multiple of 3", positions.len()))
                         );
                     }
-                    // positions.len() <= MAX_ELEMENTS fits u32.
+                    // positions.len() is within the vertex limit, below 2^32.
                     (0..positions.len() as u32 / 3).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect()
                 }
             };
@@ -342,10 +483,8 @@ impl<'a> Loader<'a> {
         if accessor.sparse.is_some() {
             return Err(self.err(at, "sparse accessors are not supported"));
         }
+        // Not allocated from: the byte range below must hold `count` elements.
         let count = usize::try_from(accessor.count.0).unwrap_or(usize::MAX);
-        if count > MAX_ELEMENTS {
-            return Err(self.err(at, format!("count {count} exceeds {MAX_ELEMENTS}")));
-        }
         let size = component.size() * ty.multiplicity();
         let v = accessor
             .buffer_view
@@ -399,15 +538,15 @@ impl<'a> Loader<'a> {
     fn buffer(&mut self, b: usize) -> Result<&[u8]> {
         let at = format!("buffer {b}");
         let buffer =
-            self.root.buffers.get(b).ok_or_else(|| self.err(at.clone(), format!("buffer {b} does not exist")))?;
+            self.document.buffers().nth(b).ok_or_else(|| self.err(at.clone(), format!("buffer {b} does not exist")))?;
         if self.buffers.get(b).is_some_and(|slot| slot.is_none()) {
-            let data: Cow<'a, [u8]> = match buffer.uri.as_deref() {
-                None => Cow::Borrowed(self.bin.ok_or_else(|| {
+            let length = buffer.length();
+            let data: Cow<'a, [u8]> = match buffer.source() {
+                ::gltf::buffer::Source::Bin => Cow::Borrowed(self.bin.ok_or_else(|| {
                     self.err(at.clone(), "missing buffer: it has no uri and the file has no GLB binary chunk")
                 })?),
-                Some(uri) => Cow::Owned(self.fetch(&at, uri)?),
+                ::gltf::buffer::Source::Uri(uri) => Cow::Owned(self.fetch(&at, uri, length)?),
             };
-            let length = usize::try_from(buffer.byte_length.0).unwrap_or(usize::MAX);
             if data.len() < length {
                 return Err(self.err(
                     at,
@@ -421,28 +560,106 @@ impl<'a> Loader<'a> {
                     Cow::Owned(d)
                 }
             };
-            self.buffers[b] = Some(data);
+            if let Some(slot) = self.buffers.get_mut(b) {
+                *slot = Some(data);
+            }
         }
         Ok(self.buffers.get(b).and_then(|slot| slot.as_deref()).unwrap_or_default())
     }
 
-    /// Reads a buffer URI: a base64 `data:` URI, or a file relative to the glTF file.
-    fn fetch(&self, at: &str, uri: &str) -> Result<Vec<u8>> {
+    /// Reads a buffer URI of `length` (the byteLength) bytes: a base64 `data:` URI, or a file
+    /// inside the glTF file's directory (see [`Loader::buffer_file`]).
+    fn fetch(&mut self, at: &str, uri: &str, length: usize) -> Result<Vec<u8>> {
         if let Some(rest) = uri.strip_prefix("data:") {
             let (header, payload) =
                 rest.split_once(',').ok_or_else(|| self.err(at, "malformed data URI (no comma)"))?;
             if !header.ends_with(";base64") {
                 return Err(self.err(at, "data URI is not base64 (only base64 data URIs are supported)"));
             }
+            // Bounded by the file itself: 3 bytes per 4 characters of the URI.
             return decode_base64(payload).ok_or_else(|| self.err(at, "data URI holds invalid base64"));
         }
-        if uri.contains("://") {
-            return Err(self.err(at, format!("buffer URI `{uri}` is not a relative file path or data URI")));
+        let file = self.buffer_file(at, uri)?;
+        let budget = self.limits.max_data_bytes();
+        let length = length as u64;
+        if self.external_bytes.saturating_add(length) > budget {
+            return Err(self.err(
+                at,
+                format!(
+                    "buffer `{uri}` has a byteLength of {length} bytes; with the buffers read before it, that is \
+                     more than the {budget} bytes of external buffers a mesh within the triangle budget may read \
+                     (128 bytes per triangle plus 1 MiB; {RAISE_HINT})"
+                ),
+            ));
         }
-        let relative =
-            percent_decode(uri).ok_or_else(|| self.err(at, format!("buffer URI `{uri}` is not valid UTF-8")))?;
-        let file = self.path.parent().unwrap_or(Path::new("")).join(relative);
-        std::fs::read(&file).map_err(|e| self.err(at, format!("missing buffer: cannot read `{}`: {e}", file.display())))
+        let path = self.path;
+        let missing = |e: String| {
+            Error::input(path, Some(at.to_string()), format!("missing buffer: cannot read `{}`: {e}", file.display()))
+        };
+        let (handle, size) = open_regular_file(&file).map_err(missing)?;
+        if size < length {
+            return Err(self.err(
+                at,
+                format!(
+                    "buffer file `{}` holds {size} bytes, fewer than its byteLength {length} (truncated?)",
+                    file.display()
+                ),
+            ));
+        }
+        self.external_bytes += length;
+        // At most byteLength bytes, whatever the file's size (it may also grow meanwhile).
+        let mut data = Vec::with_capacity(usize::try_from(length).unwrap_or(0));
+        handle.take(length).read_to_end(&mut data).map_err(|e| missing(e.to_string()))?;
+        Ok(data)
+    }
+
+    /// The file a buffer URI names. Only a relative path inside the glTF file's directory is
+    /// accepted: after percent-decoding, no scheme (`file:`, `http:`), no absolute path or
+    /// drive, no `..` component, and the file, symlinks resolved, must lie inside that
+    /// directory. A `.gltf` from elsewhere must not make us read `/dev/zero`, `/etc/shadow` or
+    /// `../../secret`.
+    fn buffer_file(&self, at: &str, uri: &str) -> Result<PathBuf> {
+        let refuse = |why: &str| {
+            self.err(
+                at,
+                format!(
+                    "buffer URI `{uri}` {why}; only relative paths inside the glTF file's directory (or base64 \
+                     data URIs) are accepted"
+                ),
+            )
+        };
+        let scheme = uri.split_once(':').map(|(s, _)| s).filter(|s| {
+            s.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+                && s.chars().all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))
+        });
+        if scheme.is_some() {
+            return Err(refuse("has a URI scheme or drive letter"));
+        }
+        let relative = percent_decode(uri).ok_or_else(|| refuse("is not valid UTF-8 once percent-decoded"))?;
+        if relative.is_empty() {
+            return Err(refuse("is empty"));
+        }
+        if relative.starts_with(['/', '\\']) || Path::new(&relative).has_root() || Path::new(&relative).is_absolute() {
+            return Err(refuse("is an absolute path"));
+        }
+        if relative.split(['/', '\\']).any(|c| c == "..")
+            || Path::new(&relative).components().any(|c| !matches!(c, Component::Normal(_) | Component::CurDir))
+        {
+            return Err(refuse("has a `..` component"));
+        }
+        let dir = match self.path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let file = dir.join(&relative);
+        // Symlinks: the file must resolve inside the (resolved) directory. A file that does
+        // not exist is reported as missing when it is opened.
+        if let (Ok(real_dir), Ok(real_file)) = (dir.canonicalize(), file.canonicalize()) {
+            if !real_file.starts_with(&real_dir) {
+                return Err(refuse(&format!("resolves to `{}`, outside the directory", real_file.display())));
+            }
+        }
+        Ok(file)
     }
 }
 
@@ -846,6 +1063,168 @@ mod tests {
             let msg = load("c.glb", bytes).unwrap_err().to_string();
             assert!(msg.contains("c.glb") && msg.contains(needle), "`{msg}` lacks `{needle}`");
         }
+    }
+
+    /// A GLB whose `nodes` nodes each draw one mesh of `primitives` primitives, all sharing one
+    /// accessor of `triangles` triangles over the tetrahedron's 4 vertices (u8 indices): small
+    /// files that expand to `nodes * primitives * triangles` triangles.
+    fn amplified_glb(triangles: usize, primitives: usize, nodes: usize) -> Vec<u8> {
+        let mesh = tetrahedron();
+        let mut bin = Vec::new();
+        mesh.positions.iter().for_each(|p| p.to_array().iter().for_each(|c| bin.extend_from_slice(&c.to_le_bytes())));
+        bin.extend((0..triangles).flat_map(|t| mesh.triangles[t % 4]).map(|i| i as u8));
+        let primitive = r#"{"attributes":{"POSITION":0},"indices":1}"#;
+        let primitives = vec![primitive; primitives].join(",");
+        let node_list = vec![r#"{"mesh":0}"#; nodes].join(",");
+        let json = format!(
+            r#"{{"asset":{{"version":"2.0"}},"nodes":[{node_list}],"meshes":[{{"primitives":[{primitives}]}}],
+                "accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3"}},
+                             {{"bufferView":1,"componentType":5121,"count":{},"type":"SCALAR"}}],
+                "bufferViews":[{{"buffer":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":{}}}],
+                "buffers":[{{"byteLength":{}}}]}}"#,
+            3 * triangles,
+            3 * triangles,
+            bin.len()
+        );
+        glb(json.as_bytes(), &bin)
+    }
+
+    #[test]
+    fn amplification_is_counted_before_decoding() {
+        // The issue's files: 200 primitives or 3000 primitives sharing one 100k-triangle
+        // accessor, or 2600 nodes drawing such a mesh: 20M, 300M and 260M triangles from files of
+        // about 300 KB. The old decoder built them (3.1 GB for the first) before any limit
+        // applied; now the counting walk refuses them against the default budget of 4M before a
+        // byte of the buffer is decoded.
+        for (primitives, nodes, total) in [(200, 1, 20_000_000u64), (3000, 1, 300_000_000), (1, 2600, 260_000_000)] {
+            let bytes = amplified_glb(100_000, primitives, nodes);
+            // A few hundred kilobytes (3000 primitives of JSON take the most, 430 KB).
+            assert!(bytes.len() < 500_000, "{}", bytes.len());
+            // 10 s: refusing takes milliseconds; building the meshes took minutes and gigabytes.
+            let msg = within(10, move || load("amp.glb", &bytes)).unwrap_err().to_string();
+            assert!(msg.contains("triangle budget of 4194304") && msg.contains("max_triangles"), "{msg}");
+            // The walk stops at the instance that crosses the budget, naming it.
+            let first_over = (super::super::DEFAULT_MAX_TRIANGLES as u64 / (100_000 * primitives as u64)) as usize;
+            let at = if nodes > 1 { format!("node {first_over} (mesh 0)") } else { "node 0 (mesh 0)".to_string() };
+            assert!(msg.contains(&at), "{msg} lacks {at} ({total} triangles)");
+        }
+        // Within the budget the same file loads: 2 primitives x 3 nodes x 1000 triangles.
+        let m = load("amp.glb", &amplified_glb(1000, 2, 3)).unwrap();
+        // All copies are identical (no transforms), and welding keeps duplicate triangles.
+        assert_eq!(m.triangles.len(), 6000);
+        // A smaller budget through the limits.
+        let limits = MeshLimits::with_max_triangles(5999);
+        let err =
+            super::super::load_mesh_from_bytes_with_limits(Path::new("a.glb"), &amplified_glb(1000, 2, 3), &limits);
+        assert!(err.unwrap_err().to_string().contains("at least 6000 triangles"));
+    }
+
+    /// A .gltf in a fresh directory whose buffer 0 (the tetrahedron, 60 bytes) has URI `uri`, and
+    /// which has an image of URI `image`.
+    fn gltf_with_uri(dir: &Path, uri: &str, image: &str) -> std::path::PathBuf {
+        let text = tetra_gltf(r#""nodes":[{"mesh":0}],"#)
+            .replace(r#""buffers":"#, &format!(r#""images":[{{"uri":"{image}"}}],"buffers":"#));
+        let text = text.replacen(
+            &text[text.find(r#""uri":"data:"#).unwrap()..text.rfind('"').unwrap() + 1],
+            &format!(r#""uri":"{uri}""#),
+            1,
+        );
+        let path = dir.join("model.gltf");
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    /// The tetrahedron's 60-byte buffer, as `tetra_gltf` stores it.
+    fn tetra_bin() -> Vec<u8> {
+        let mesh = tetrahedron();
+        let mut bin = Vec::new();
+        mesh.positions.iter().for_each(|p| p.to_array().iter().for_each(|c| bin.extend_from_slice(&c.to_le_bytes())));
+        mesh.triangles.iter().flatten().for_each(|&i| bin.push(i as u8));
+        bin
+    }
+
+    #[test]
+    fn buffer_uris_stay_inside_the_directory() {
+        let base = temp_dir("gltf-uris");
+        let dir = base.join("model");
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        std::fs::write(base.join("outside.bin"), tetra_bin()).unwrap();
+        std::fs::write(dir.join("sub").join("in side.bin"), tetra_bin()).unwrap();
+        // Relative and inside, percent-encoded: loads.
+        let ok = gltf_with_uri(&dir, "sub/in%20side.bin", "tex.png");
+        assert_eq!(canonical(&super::super::load_mesh(&ok).unwrap()), canonical(&tetrahedron()));
+        let outside = base.join("outside.bin").to_string_lossy().into_owned();
+        let cases = [
+            ("/dev/zero".to_string(), "absolute path"),
+            (outside.clone(), "absolute path"),
+            ("../outside.bin".to_string(), "`..` component"),
+            ("sub/../../outside.bin".to_string(), "`..` component"),
+            // Encoded dots are decoded first.
+            ("%2E%2E/outside.bin".to_string(), "`..` component"),
+            ("%2Fdev%2Fzero".to_string(), "absolute path"),
+            (format!("file://{outside}"), "URI scheme"),
+            ("C:/Windows/win.ini".to_string(), "URI scheme or drive letter"),
+        ];
+        for (uri, why) in cases {
+            let path = gltf_with_uri(&dir, &uri, "tex.png");
+            let msg = super::super::load_mesh(&path).unwrap_err().to_string();
+            assert!(msg.contains("buffer 0") && msg.contains(why), "{uri}: {msg}");
+            assert!(msg.contains("only relative paths inside the glTF file's directory"), "{msg}");
+        }
+        // A symlink inside the directory that points out of it.
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink(base.join("outside.bin"), dir.join("link.bin")).unwrap();
+            let msg = super::super::load_mesh(&gltf_with_uri(&dir, "link.bin", "tex.png")).unwrap_err().to_string();
+            assert!(msg.contains("outside the directory"), "{msg}");
+        }
+        let _ = std::fs::remove_dir_all(&base);
+    }
+
+    #[test]
+    fn buffer_files_are_read_up_to_their_byte_length() {
+        let dir = temp_dir("gltf-buffer-files");
+        // Longer than byteLength (60): only 60 bytes are read, and it loads.
+        let mut long = tetra_bin();
+        long.extend(vec![0xAB; 1 << 20]);
+        std::fs::write(dir.join("long.bin"), long).unwrap();
+        super::super::load_mesh(&gltf_with_uri(&dir, "long.bin", "tex.png")).unwrap();
+        // Shorter: named as truncated, from the file's size.
+        std::fs::write(dir.join("short.bin"), &tetra_bin()[..59]).unwrap();
+        let msg = super::super::load_mesh(&gltf_with_uri(&dir, "short.bin", "tex.png")).unwrap_err().to_string();
+        assert!(msg.contains("holds 59 bytes, fewer than its byteLength 60"), "{msg}");
+        // A byteLength beyond the external-buffer allowance is refused before reading.
+        let path = gltf_with_uri(&dir, "long.bin", "tex.png");
+        let text = std::fs::read_to_string(&path).unwrap().replace(r#""byteLength":60,"#, r#""byteLength":2000000,"#);
+        std::fs::write(&path, text).unwrap();
+        // 4 triangles allow 128 x 4 + 1 MiB = 1049088 bytes of external buffers.
+        let limits = MeshLimits::with_max_triangles(4);
+        let msg = super::super::load_mesh_with_limits(&path, &limits).unwrap_err().to_string();
+        assert!(msg.contains("2000000 bytes") && msg.contains("1049088") && msg.contains("max_triangles"), "{msg}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn special_files_as_buffers_are_refused_and_images_are_never_opened() {
+        let dir = temp_dir("gltf-fifo");
+        let fifo = dir.join("pipe.bin");
+        assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+        std::os::unix::fs::symlink("/dev/zero", dir.join("zero.bin")).unwrap();
+        // The symlink to /dev/zero is caught as leading out of the directory (before it is
+        // opened); a device inside it would be "a character device" like the mesh files' test.
+        for (uri, what) in [("pipe.bin", "is a FIFO"), ("zero.bin", "resolves to `/dev/zero`, outside the directory")] {
+            let path = gltf_with_uri(&dir, uri, "tex.png");
+            // 10 s: opening the FIFO blocked forever, /dev/zero was read until memory ran out.
+            let msg = within(10, move || super::super::load_mesh(&path)).unwrap_err().to_string();
+            assert!(msg.contains("buffer 0") && msg.contains(what), "{msg}");
+        }
+        // An image URI naming the FIFO: images are not read, so this loads (opening it would
+        // block).
+        std::fs::write(dir.join("good.bin"), tetra_bin()).unwrap();
+        let path = gltf_with_uri(&dir, "good.bin", "pipe.bin");
+        within(10, move || super::super::load_mesh(&path)).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

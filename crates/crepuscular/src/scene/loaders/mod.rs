@@ -9,7 +9,17 @@
 //! use (checked arithmetic, no unchecked slicing), so malformed input gives an
 //! [`Error::Input`] naming the file, a location (`line 12`, `byte 84`, `accessor 2`) and
 //! what is wrong, never a panic.
+//!
+//! Resources are bounded before they are spent, by [`MeshLimits`]: a mesh may have at most
+//! `max_triangles` triangles (default [`DEFAULT_MAX_TRIANGLES`]) and `3 × max_triangles`
+//! vertices; the bytes read or inflated to get them are capped in proportion (see
+//! [`MeshLimits::max_file_bytes`] and [`MeshLimits::max_data_bytes`]). Counts declared in a
+//! file (PLY element counts, glTF accessor counts times node instances) are checked against
+//! these limits before anything is allocated. Only regular files are opened (not FIFOs,
+//! devices or directories, which could block or never end), and glTF buffer URIs must stay
+//! inside the glTF file's directory.
 
+use std::io::Read;
 use std::path::Path;
 
 use glam::Vec3;
@@ -27,10 +37,88 @@ pub use obj::write_obj;
 /// The extensions [`load_mesh`] understands, for error messages and help texts.
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[".obj", ".ply", ".ply.gz", ".stl", ".gltf", ".glb"];
 
-/// Upper bound on vertices and triangles of one loaded mesh. Far above anything the renderer
-/// can draw interactively; it stops a small file that instances a mesh many times (glTF) from
-/// exhausting memory, and keeps every vertex index within `u32`.
-pub(crate) const MAX_ELEMENTS: usize = 1 << 28;
+/// Default triangle budget of one mesh and of a whole scene: 2^22 = 4,194,304 triangles.
+///
+/// Measured with `/usr/bin/time -v crepuscular render` (one frame, lavapipe) on tori of 0.5M
+/// and 2.1M triangles, the renderer holds about 76 bytes per triangle with `--method naive`
+/// and 150 bytes with `hybrid` or `adaptive` (mesh, welding, per-object vertex and index
+/// buffers, the shadow-volume edge list and its hash map, silhouette buffers), on top of about
+/// 170 MB that do not depend on the mesh. At 150 bytes a triangle, 4M triangles come to about
+/// 800 MB in all: the largest power of two that keeps a render under 1 GB. Scenes that need
+/// more raise it with `max_triangles` in their `[render]` section (up to
+/// [`MAX_TRIANGLES_CEILING`]).
+pub const DEFAULT_MAX_TRIANGLES: usize = 1 << 22;
+
+/// The largest triangle budget that may be asked for: 2^28. Vertices are bounded by three per
+/// triangle, so every vertex index stays below 3 × 2^28 < 2^32 and fits in a `u32`.
+pub const MAX_TRIANGLES_CEILING: usize = 1 << 28;
+
+/// How the limits are raised, for error messages.
+pub(crate) const RAISE_HINT: &str = "raise `max_triangles` in the scene file's [render] section";
+
+/// Limits on what loading one mesh may produce and read, checked before allocating.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeshLimits {
+    /// The most triangles the mesh may have (counted before welding; instances in glTF count
+    /// once per node that draws them).
+    pub max_triangles: usize,
+}
+
+impl Default for MeshLimits {
+    fn default() -> Self {
+        MeshLimits { max_triangles: DEFAULT_MAX_TRIANGLES }
+    }
+}
+
+impl MeshLimits {
+    /// Limits with a budget of `max_triangles`, capped at [`MAX_TRIANGLES_CEILING`].
+    pub fn with_max_triangles(max_triangles: usize) -> Self {
+        MeshLimits { max_triangles: max_triangles.min(MAX_TRIANGLES_CEILING) }
+    }
+
+    /// The most vertices: three per triangle, what unshared triangles (STL, unindexed glTF)
+    /// need before welding.
+    pub fn max_vertices(&self) -> usize {
+        self.max_triangles.saturating_mul(3)
+    }
+
+    /// The largest mesh file read into memory: 512 bytes per triangle of the budget plus 1 MiB.
+    /// ASCII STL, the most verbose format, takes about 250 bytes a triangle (seven lines per
+    /// facet); twice that leaves room for long numbers and indentation.
+    pub fn max_file_bytes(&self) -> u64 {
+        (self.max_triangles as u64).saturating_mul(512).saturating_add(1 << 20)
+    }
+
+    /// The most data bytes decoded behind the file's back: the inflated size of a `.ply.gz`
+    /// and the total `byteLength` of external glTF buffers. 128 bytes per triangle of the
+    /// budget plus 1 MiB: binary data needs 12 bytes of indices and 6 to 12 bytes of positions
+    /// per triangle, ASCII PLY about 60 with normals and colours; 128 leaves twice that.
+    pub fn max_data_bytes(&self) -> u64 {
+        (self.max_triangles as u64).saturating_mul(128).saturating_add(1 << 20)
+    }
+
+    /// The error for a mesh with more than `max_triangles` triangles.
+    pub(crate) fn too_many_triangles(&self, path: &Path, location: Option<String>, what: &str) -> Error {
+        Error::input(
+            path,
+            location,
+            format!("{what}: more than the triangle budget of {} ({RAISE_HINT})", self.max_triangles),
+        )
+    }
+
+    /// The error for a mesh with more than [`MeshLimits::max_vertices`] vertices.
+    pub(crate) fn too_many_vertices(&self, path: &Path, location: Option<String>, what: &str) -> Error {
+        Error::input(
+            path,
+            location,
+            format!(
+                "{what}: more than the vertex limit of {} (3 per triangle of the budget of {}; {RAISE_HINT})",
+                self.max_vertices(),
+                self.max_triangles
+            ),
+        )
+    }
+}
 
 /// Mesh file formats, chosen by extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -61,32 +149,45 @@ impl Format {
     }
 }
 
-/// Loads a triangle mesh from an OBJ, PLY, gzipped PLY, STL, glTF or GLB file.
+/// Loads a triangle mesh from an OBJ, PLY, gzipped PLY, STL, glTF or GLB file, within the
+/// default [`MeshLimits`].
 ///
 /// The format follows from the extension (case-insensitive). The result is welded by position
 /// and has at least one triangle; any problem with the file is an [`Error::Input`] that names
 /// the file and, where possible, the line, byte or glTF object at fault.
 pub fn load_mesh(path: &Path) -> Result<Mesh> {
+    load_mesh_with_limits(path, &MeshLimits::default())
+}
+
+/// [`load_mesh`] within the given limits.
+pub fn load_mesh_with_limits(path: &Path, limits: &MeshLimits) -> Result<Mesh> {
+    if path.as_os_str().is_empty() {
+        return Err(Error::input(path, None, "the mesh path is empty"));
+    }
     // Check the extension before reading, so a wrong file type is reported as such.
     format_of(path)?;
-    let bytes = std::fs::read(path).map_err(|e| Error::input(path, None, format!("cannot read the file: {e}")))?;
-    load_mesh_from_bytes(path, &bytes)
+    let bytes = read_regular_file(path, limits.max_file_bytes())
+        .map_err(|e| Error::input(path, None, format!("cannot read the mesh file: {e}")))?;
+    load_mesh_from_bytes_with_limits(path, &bytes, limits)
 }
 
 /// Parses a mesh file already in memory. `path` chooses the format (by extension), names the
 /// file in errors and, for `.gltf`, is where external buffers are looked up relative to.
 /// Otherwise identical to [`load_mesh`].
 pub fn load_mesh_from_bytes(path: &Path, bytes: &[u8]) -> Result<Mesh> {
+    load_mesh_from_bytes_with_limits(path, bytes, &MeshLimits::default())
+}
+
+/// [`load_mesh_from_bytes`] within the given limits.
+pub fn load_mesh_from_bytes_with_limits(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Mesh> {
+    let limits = &MeshLimits::with_max_triangles(limits.max_triangles);
     let mut mesh = match format_of(path)? {
-        Format::Obj => obj::parse(path, bytes)?,
-        Format::Ply => ply::parse(path, bytes, false)?,
-        Format::PlyGz => {
-            let bytes = gunzip(path, bytes)?;
-            ply::parse(path, &bytes, true)?
-        }
-        Format::Stl => stl::parse(path, bytes)?,
-        Format::Gltf => gltf::parse(path, bytes, false)?,
-        Format::Glb => gltf::parse(path, bytes, true)?,
+        Format::Obj => obj::parse(path, bytes, limits)?,
+        Format::Ply => ply::parse(path, bytes, limits)?,
+        Format::PlyGz => ply::parse_gz(path, bytes, limits)?,
+        Format::Stl => stl::parse(path, bytes, limits)?,
+        Format::Gltf => gltf::parse(path, bytes, false, limits)?,
+        Format::Glb => gltf::parse(path, bytes, true, limits)?,
     };
     mesh.weld();
     if mesh.triangles.is_empty() {
@@ -109,13 +210,63 @@ fn format_of(path: &Path) -> Result<Format> {
     })
 }
 
-fn gunzip(path: &Path, bytes: &[u8]) -> Result<Vec<u8>> {
-    use std::io::Read;
-    let mut out = Vec::new();
-    flate2::read::GzDecoder::new(bytes)
-        .read_to_end(&mut out)
-        .map_err(|e| Error::input(path, None, format!("cannot decompress gzip data: {e}")))?;
-    Ok(out)
+/// What kind of non-regular file `file_type` is, for "it is a FIFO"-style messages.
+fn describe(file_type: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if file_type.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if file_type.is_char_device() {
+            return "a character device";
+        }
+        if file_type.is_block_device() {
+            return "a block device";
+        }
+        if file_type.is_socket() {
+            return "a socket";
+        }
+    }
+    if file_type.is_dir() {
+        "a directory"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Opens `path` if it is a regular file (after following symlinks) and returns it with its
+/// size. FIFOs, devices and directories are refused before they are opened: opening a FIFO
+/// blocks until a writer appears, and a device like `/dev/zero` never ends. The opened file is
+/// checked again, in case the path changed in between. Errors are phrased to follow "cannot
+/// read …: ".
+pub(crate) fn open_regular_file(path: &Path) -> std::result::Result<(std::fs::File, u64), String> {
+    let not_regular = |t: std::fs::FileType| format!("`{}` is {}, not a regular file", path.display(), describe(t));
+    let metadata = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !metadata.is_file() {
+        return Err(not_regular(metadata.file_type()));
+    }
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let metadata = file.metadata().map_err(|e| e.to_string())?;
+    if !metadata.is_file() {
+        return Err(not_regular(metadata.file_type()));
+    }
+    Ok((file, metadata.len()))
+}
+
+/// Reads a regular file of at most `max` bytes (see [`open_regular_file`]).
+fn read_regular_file(path: &Path, max: u64) -> std::result::Result<Vec<u8>, String> {
+    let (file, len) = open_regular_file(path)?;
+    if len > max {
+        return Err(format!(
+            "the file has {len} bytes, more than the {max} a mesh within the triangle budget can need \
+             (512 bytes per triangle plus 1 MiB; {RAISE_HINT})"
+        ));
+    }
+    // `take`: the file may grow after the size check.
+    let mut bytes = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
+    file.take(len).read_to_end(&mut bytes).map_err(|e| e.to_string())?;
+    Ok(bytes)
 }
 
 /// Whether all three coordinates are finite (neither NaN nor infinite).
@@ -214,6 +365,19 @@ pub(crate) mod test_util {
         dir
     }
 
+    /// Runs `f` on a thread and returns its result, failing the test if it takes more than
+    /// `secs` seconds: a hang (the old PLY zero-size-row loop, opening a FIFO) becomes a test
+    /// failure instead of a stuck test run. The thread is leaked if it hangs.
+    pub fn within<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'static) -> T {
+        let (send, receive) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = send.send(f());
+        });
+        receive
+            .recv_timeout(std::time::Duration::from_secs(secs))
+            .unwrap_or_else(|_| panic!("did not finish within {secs} s: it hangs"))
+    }
+
     /// The shipped meshes folder.
     pub fn assets() -> PathBuf {
         PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/meshes"))
@@ -262,6 +426,50 @@ mod tests {
         let err = load_mesh(Path::new("/nonexistent/dir/mesh.obj")).unwrap_err().to_string();
         // A read failure names the file and says it could not be read.
         assert!(err.contains("/nonexistent/dir/mesh.obj") && err.contains("cannot read"), "{err}");
+    }
+
+    #[test]
+    fn an_empty_path_says_so() {
+        let err = load_mesh(Path::new("")).unwrap_err().to_string();
+        // Not "unsupported mesh file extension": the path is empty.
+        assert!(err.contains("the mesh path is empty"), "{err}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn only_regular_files_are_opened() {
+        let dir = temp_dir("special-files");
+        let fifo = dir.join("pipe.obj");
+        let status = std::process::Command::new("mkfifo").arg(&fifo).status().expect("run mkfifo");
+        assert!(status.success());
+        let zero = dir.join("zero.stl");
+        std::os::unix::fs::symlink("/dev/zero", &zero).unwrap();
+        let sub = dir.join("folder.ply");
+        std::fs::create_dir(&sub).unwrap();
+        let cases = [(fifo, "is a FIFO"), (zero, "is a character device"), (sub, "is a directory")];
+        for (path, what) in cases {
+            // Opening the FIFO would block forever and /dev/zero never ends: both must be refused
+            // before they are opened, within a second or so (10 s leaves room for a loaded
+            // machine; the old code never returned).
+            let shown = path.clone();
+            let err = within(10, move || load_mesh(&path)).unwrap_err().to_string();
+            assert!(err.contains(&*shown.to_string_lossy()) && err.contains(what), "{err}");
+            assert!(err.contains("not a regular file"), "{err}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_file_too_big_for_the_budget_is_refused_unread() {
+        let dir = temp_dir("too-big");
+        let path = dir.join("big.obj");
+        // A sparse 2 GiB file: its size alone exceeds what 1000 triangles can need
+        // (512 B each + 1 MiB); it must be refused from its size, not read.
+        let file = std::fs::File::create(&path).unwrap();
+        file.set_len(2 << 30).unwrap();
+        let err = load_mesh_with_limits(&path, &MeshLimits::with_max_triangles(1000)).unwrap_err().to_string();
+        assert!(err.contains("big.obj") && err.contains("bytes") && err.contains("max_triangles"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

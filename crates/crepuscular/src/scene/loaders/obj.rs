@@ -12,12 +12,12 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::{fan, is_finite, MAX_ELEMENTS};
+use super::{fan, is_finite, MeshLimits};
 use crate::error::{Error, Result};
 use crate::scene::mesh::Mesh;
 
 /// Parses OBJ text (bytes; invalid UTF-8 is tolerated in the statements we ignore).
-pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<Mesh> {
+pub(crate) fn parse(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Mesh> {
     let text = String::from_utf8_lossy(bytes);
     let mut mesh = Mesh::default();
     let mut corners: Vec<u32> = Vec::new();
@@ -38,8 +38,8 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<Mesh> {
                 if !is_finite(p) {
                     return Err(err(format!("vertex coordinate is not finite: {} {} {}", p.x, p.y, p.z)));
                 }
-                if mesh.positions.len() >= MAX_ELEMENTS {
-                    return Err(err(format!("more than {MAX_ELEMENTS} vertices")));
+                if mesh.positions.len() >= limits.max_vertices() {
+                    return Err(limits.too_many_vertices(path, Some(format!("line {}", n + 1)), "vertices"));
                 }
                 mesh.positions.push(p);
             }
@@ -51,8 +51,8 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<Mesh> {
                 if corners.len() < 3 {
                     return Err(err(format!("face has {} vertices, needs at least 3", corners.len())));
                 }
-                if mesh.triangles.len() + corners.len() - 2 > MAX_ELEMENTS {
-                    return Err(err(format!("more than {MAX_ELEMENTS} triangles")));
+                if mesh.triangles.len() + corners.len() - 2 > limits.max_triangles {
+                    return Err(limits.too_many_triangles(path, Some(format!("line {}", n + 1)), "triangles"));
                 }
                 fan(&corners, &mut mesh.triangles);
             }
@@ -81,7 +81,7 @@ fn resolve_index(word: &str, count: usize) -> std::result::Result<u32, String> {
     if resolved < 0 || resolved >= count as i64 {
         return Err(format!("vertex index {i} out of range: {count} vertices defined so far"));
     }
-    // `count` is at most MAX_ELEMENTS, so the index fits in u32.
+    // `count` is at most the vertex limit, below 2^32, so the index fits in u32.
     u32::try_from(resolved).map_err(|_| format!("vertex index {i} too large"))
 }
 
@@ -199,6 +199,30 @@ mod tests {
                 assert!(msg.contains(needle), "{text:?}: `{msg}` lacks `{needle}`");
             }
         }
+    }
+
+    #[test]
+    fn budget_is_checked_before_fanning() {
+        let limits = MeshLimits::with_max_triangles(10);
+        // A 13-gon fans to 11 triangles: over a budget of 10, refused on its line.
+        let mut text = "v 0 0 0\n".repeat(13);
+        text.push('f');
+        for i in 1..=13 {
+            text.push_str(&format!(" {i}"));
+        }
+        let msg = super::super::load_mesh_from_bytes_with_limits(Path::new("t.obj"), text.as_bytes(), &limits)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("line 14") && msg.contains("triangle budget of 10"), "{msg}");
+        // 31 vertices pass the limit of 3 per triangle of the budget (30).
+        let msg = super::super::load_mesh_from_bytes_with_limits(
+            Path::new("t.obj"),
+            "v 0 0 0\n".repeat(31).as_bytes(),
+            &limits,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(msg.contains("line 31") && msg.contains("vertex limit of 30"), "{msg}");
     }
 
     #[test]

@@ -8,16 +8,31 @@
 //! are fan-triangulated. Every other property and element is skipped, which in binary files
 //! needs their sizes, so every property type must be known. ASCII data is one row per line.
 //!
+//! The data is parsed as a stream, row by row, so a `.ply.gz` is inflated as it is read and
+//! never held whole. Before any row is read the header's counts are checked: the vertex and
+//! face counts against the [`MeshLimits`], an element with rows but no properties (rows of
+//! zero bytes) is refused, and in binary files the bytes the rows need at the least must be
+//! there (uncompressed) or fit the inflation cap (`.ply.gz`). The inflated size of a `.ply.gz`
+//! is capped at the most its header can describe (binary: every row at its largest) and at
+//! [`MeshLimits::max_data_bytes`]; the header itself at [`MAX_HEADER_BYTES`].
+//!
 //! Errors name a header line, or the element and row, with the line (ASCII) or byte offset
 //! (binary; in the decompressed data for `.ply.gz`) where the data went wrong.
 
+use std::io::BufRead;
 use std::path::Path;
 
 use glam::Vec3;
 
-use super::{fan, is_finite, MAX_ELEMENTS};
+use super::{fan, is_finite, MeshLimits, RAISE_HINT};
 use crate::error::{Error, Result};
 use crate::scene::mesh::Mesh;
+
+/// The longest header we read (real ones are well under a kilobyte).
+pub(crate) const MAX_HEADER_BYTES: usize = 1 << 20;
+
+/// The longest ASCII value (a number), in bytes.
+const MAX_TOKEN_BYTES: usize = 256;
 
 /// A PLY scalar type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -69,6 +84,14 @@ impl Scalar {
         }
     }
 
+    /// The longest list a count of this type can announce.
+    fn max_list_len(self) -> u64 {
+        match self.int_range() {
+            Some((_, hi)) => hi as u64,
+            None => 0,
+        }
+    }
+
     /// Range of the integer types (for checking ASCII values).
     fn int_range(self) -> Option<(i64, i64)> {
         Some(match self {
@@ -100,6 +123,8 @@ struct Element {
     name: String,
     count: usize,
     properties: Vec<Property>,
+    /// The header line that declares it.
+    line: usize,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -127,30 +152,33 @@ enum Role {
     Skip,
 }
 
-/// Parses PLY bytes. `gzipped` only changes how byte offsets are described in errors.
-pub(crate) fn parse(path: &Path, bytes: &[u8], gzipped: bool) -> Result<Mesh> {
-    let header = parse_header(path, bytes)?;
+/// Parses an uncompressed PLY file.
+pub(crate) fn parse(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Mesh> {
+    parse_stream(path, Input::new(bytes, false, Some(bytes.len() as u64)), limits)
+}
+
+/// Parses a gzipped PLY file, inflating it as it is parsed. `MultiGzDecoder` reads every
+/// member of a multi-member file (RFC 1952 allows concatenated members).
+pub(crate) fn parse_gz(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Mesh> {
+    let inflate = std::io::BufReader::with_capacity(1 << 16, flate2::read::MultiGzDecoder::new(bytes));
+    parse_stream(path, Input::new(inflate, true, None), limits)
+}
+
+fn parse_stream<R: BufRead>(path: &Path, mut input: Input<R>, limits: &MeshLimits) -> Result<Mesh> {
+    let header = parse_header(path, &mut input)?;
+    check_counts(path, &header, &mut input, limits)?;
     let vertex_count = header.elements.iter().find(|e| e.name == "vertex").map_or(0, |e| e.count);
-    if vertex_count > MAX_ELEMENTS {
-        return Err(Error::input(path, Some("header".into()), format!("more than {MAX_ELEMENTS} vertices")));
-    }
     let mut mesh = Mesh::default();
-    let data = bytes.get(header.data_start..).unwrap_or_default();
     let mut reader: Box<dyn Reader + '_> = match header.encoding {
-        Encoding::Ascii => Box::new(AsciiReader::new(data, header.lines)),
-        encoding => Box::new(BinaryReader {
-            data,
-            pos: 0,
-            base: header.data_start,
-            big_endian: encoding == Encoding::BigEndian,
-            gzipped,
-        }),
+        Encoding::Ascii => Box::new(AsciiReader { input: &mut input, line: header.lines + 1 }),
+        encoding => Box::new(BinaryReader { input: &mut input, big_endian: encoding == Encoding::BigEndian }),
     };
     let mut corners: Vec<u32> = Vec::new();
     for element in &header.elements {
         let role = role_of(element);
-        // Don't trust the declared count for allocation: a short file may claim billions.
-        let reserve = element.count.min(data.len() / 4);
+        // The counts are within the limits, but a short file may still claim millions of rows:
+        // reserve what the data can hold at the most, and no more than 2^20 up front.
+        let reserve = element.count.min(1 << 20).min(input_room(&header, reader.remaining()));
         match role {
             Role::Vertex(_) => mesh.positions.reserve(reserve),
             Role::Face(_) => mesh.triangles.reserve(reserve),
@@ -185,17 +213,22 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], gzipped: bool) -> Result<Mesh> {
                         if n < 3 {
                             return Err(at(format!("face has {n} vertices, needs at least 3"), location));
                         }
+                        // Checked before the corners are read: a list may claim 4 billion.
+                        if mesh.triangles.len().saturating_add(n - 2) > limits.max_triangles {
+                            return Err(limits.too_many_triangles(
+                                path,
+                                Some(location),
+                                &format!("element `face` row {} of {}", row + 1, element.count),
+                            ));
+                        }
                         for _ in 0..n {
                             let location = reader.location();
                             let v = reader.scalar(item).map_err(|(m, l)| at(m, l))?;
                             let i = v.as_count().filter(|&i| i < vertex_count).ok_or_else(|| {
                                 at(format!("vertex index {v} out of range: {vertex_count} vertices"), location)
                             })?;
-                            // vertex_count <= MAX_ELEMENTS < u32::MAX.
+                            // vertex_count <= max_vertices < u32::MAX (check_counts).
                             corners.push(i as u32);
-                        }
-                        if mesh.triangles.len() + n - 2 > MAX_ELEMENTS {
-                            return Err(at(format!("more than {MAX_ELEMENTS} triangles"), reader.location()));
                         }
                     }
                     (Kind::List { count, item }, _) => {
@@ -226,6 +259,87 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], gzipped: bool) -> Result<Mesh> {
     Ok(mesh)
 }
 
+/// Rows worth reserving for: the bytes left (when known) over the smallest row, 4 bytes.
+fn input_room(header: &Header, remaining: Option<u64>) -> usize {
+    match (header.encoding, remaining) {
+        (Encoding::Ascii, Some(r)) => usize::try_from(r / 2).unwrap_or(usize::MAX),
+        (_, Some(r)) => usize::try_from(r / 4).unwrap_or(usize::MAX),
+        (_, None) => usize::MAX,
+    }
+}
+
+/// Checks the header's counts against the limits and the data size, and sets the inflation
+/// cap of a gzipped file; all before any row is read.
+fn check_counts<R: BufRead>(path: &Path, header: &Header, input: &mut Input<R>, limits: &MeshLimits) -> Result<()> {
+    let at = |e: &Element| Some(format!("line {}", e.line));
+    let (mut min_bytes, mut max_bytes) = (0u64, 0u64);
+    for e in &header.elements {
+        if e.count > 0 && e.properties.is_empty() {
+            return Err(Error::input(
+                path,
+                at(e),
+                format!("bad header: element `{}` has {} rows but no properties (rows of zero bytes)", e.name, e.count),
+            ));
+        }
+        let what = format!("element `{}` declares {} rows", e.name, e.count);
+        match e.name.as_str() {
+            "vertex" if e.count > limits.max_vertices() => return Err(limits.too_many_vertices(path, at(e), &what)),
+            // Every face is at least one triangle.
+            "face" if e.count > limits.max_triangles => return Err(limits.too_many_triangles(path, at(e), &what)),
+            _ => {}
+        }
+        let (lo, hi) = e.properties.iter().fold((0u64, 0u64), |(lo, hi), p| match p.kind {
+            Kind::Scalar(t) => (lo + t.size() as u64, hi + t.size() as u64),
+            Kind::List { count, item } => (
+                lo + count.size() as u64,
+                hi.saturating_add(count.size() as u64 + count.max_list_len().saturating_mul(item.size() as u64)),
+            ),
+        });
+        let rows = e.count as u64;
+        min_bytes = min_bytes.saturating_add(rows.saturating_mul(lo));
+        max_bytes = max_bytes.saturating_add(rows.saturating_mul(hi));
+    }
+    let start = header.data_start as u64;
+    if header.encoding != Encoding::Ascii {
+        if let Some(total) = input.total {
+            let have = total.saturating_sub(start);
+            if min_bytes > have {
+                return Err(Error::input(
+                    path,
+                    Some(format!("byte {start}")),
+                    format!(
+                        "the header's element counts need at least {min_bytes} bytes of data, the file has {have} \
+                         (truncated, or a count is wrong)"
+                    ),
+                ));
+            }
+        }
+    }
+    if input.gzipped {
+        let budget = limits.max_data_bytes();
+        let (cap, why) = if header.encoding != Encoding::Ascii && max_bytes < budget {
+            (max_bytes, "the most the header's element counts describe".to_string())
+        } else {
+            (
+                budget,
+                format!("128 bytes per triangle of the budget of {} plus 1 MiB; {RAISE_HINT}", limits.max_triangles),
+            )
+        };
+        if header.encoding != Encoding::Ascii && min_bytes > cap {
+            return Err(Error::input(
+                path,
+                Some(format!("byte {start} of the decompressed data")),
+                format!(
+                    "the header's element counts need at least {min_bytes} bytes of data, more than the cap on the \
+                     decompressed data of {cap} bytes ({why})"
+                ),
+            ));
+        }
+        input.limit = Some((start.saturating_add(cap), why));
+    }
+    Ok(())
+}
+
 fn role_of(element: &Element) -> Role {
     let find = |name: &str| element.properties.iter().position(|p| p.name == name);
     match element.name.as_str() {
@@ -239,30 +353,43 @@ fn role_of(element: &Element) -> Role {
     }
 }
 
-fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header> {
+fn parse_header<R: BufRead>(path: &Path, input: &mut Input<R>) -> Result<Header> {
+    let fail = |line: usize, (message, _): Fail| Error::input(path, Some(format!("line {line}")), message);
+    // The magic first, from the first three bytes: a file of zeros (or a gzip bomb of them)
+    // fails here, before a line is looked for.
+    let mut magic = [0u8; 3];
+    let got = input.read_up_to(&mut magic).map_err(|e| fail(1, e))?;
+    if magic.get(..got) != Some(b"ply".as_slice()) {
+        return Err(Error::input(path, Some("line 1".into()), "not a PLY file (it does not start with `ply`)"));
+    }
     let mut encoding = None;
     let mut elements: Vec<Element> = Vec::new();
-    let mut pos = 0usize;
     let mut line_no = 0usize;
+    let mut raw = Vec::new();
     loop {
-        let rest = bytes.get(pos..).unwrap_or_default();
-        let Some(len) = rest.iter().position(|&b| b == b'\n') else {
-            let what = if line_no == 0 && !rest.starts_with(b"ply") {
-                "not a PLY file (it does not start with `ply`)"
-            } else {
-                "header ends without `end_header`"
-            };
-            return Err(Error::input(path, Some(format!("line {}", line_no + 1)), what));
-        };
         line_no += 1;
-        let raw = rest.get(..len).unwrap_or_default();
-        pos += len + 1;
+        raw.clear();
+        let room = MAX_HEADER_BYTES.saturating_sub(usize::try_from(input.pos).unwrap_or(usize::MAX));
+        match input.read_line(&mut raw, room).map_err(|e| fail(line_no, e))? {
+            LineEnd::Newline => {}
+            LineEnd::Eof => {
+                return Err(Error::input(path, Some(format!("line {line_no}")), "header ends without `end_header`"))
+            }
+            LineEnd::TooLong => {
+                return Err(Error::input(
+                    path,
+                    Some(format!("line {line_no}")),
+                    format!("header is longer than {MAX_HEADER_BYTES} bytes (no `end_header`?)"),
+                ))
+            }
+        }
         let err =
             |message: String| Error::input(path, Some(format!("line {line_no}")), format!("bad header: {message}"));
-        let line = std::str::from_utf8(raw).map_err(|_| err("not text".into()))?.trim();
+        let line = std::str::from_utf8(&raw).map_err(|_| err("not text".into()))?.trim();
         let words: Vec<&str> = line.split_ascii_whitespace().collect();
         if line_no == 1 {
-            if line != "ply" {
+            // The rest of the first line, after `ply`.
+            if !line.is_empty() {
                 return Err(Error::input(path, Some("line 1".into()), "not a PLY file (it does not start with `ply`)"));
             }
             continue;
@@ -288,7 +415,7 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header> {
                 if elements.iter().any(|e| e.name == *name) {
                     return Err(err(format!("element `{name}` declared twice")));
                 }
-                elements.push(Element { name: name.to_string(), count, properties: Vec::new() });
+                elements.push(Element { name: name.to_string(), count, properties: Vec::new(), line: line_no });
             }
             ["property", rest @ ..] => {
                 let element = elements.last_mut().ok_or_else(|| err("property before any element".into()))?;
@@ -331,7 +458,8 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header> {
             _ => {}
         }
     }
-    Ok(Header { encoding, elements, data_start: pos, lines: line_no })
+    let data_start = usize::try_from(input.pos).unwrap_or(usize::MAX);
+    Ok(Header { encoding, elements, data_start, lines: line_no })
 }
 
 /// A value read from the data: every PLY scalar fits an `f64` exactly.
@@ -350,19 +478,143 @@ impl Value {
         self.0 as f32
     }
 
-    /// A non-negative integer (list length or vertex index), if it is one.
+    /// A non-negative integer (list length or vertex index) below 2^32, if it is one.
     fn as_count(self) -> Option<usize> {
         let v = self.0;
-        (v >= 0.0 && v.fract() == 0.0 && v <= MAX_ELEMENTS as f64).then_some(v as usize)
+        (v >= 0.0 && v.fract() == 0.0 && v <= f64::from(u32::MAX)).then_some(v as usize)
     }
 }
 
 /// An error from a reader: message and location.
 type Fail = (String, String);
 
+/// "byte N", in the decompressed data for `.ply.gz`.
+fn location_at(pos: u64, gzipped: bool) -> String {
+    if gzipped {
+        format!("byte {pos} of the decompressed data")
+    } else {
+        format!("byte {pos}")
+    }
+}
+
+/// How [`Input::read_line`] stopped.
+enum LineEnd {
+    Newline,
+    Eof,
+    TooLong,
+}
+
+/// The data as a byte stream, with its offset (for locations), the decompression's errors and
+/// a cap on how much may be read.
+struct Input<R> {
+    reader: R,
+    /// Bytes consumed so far.
+    pos: u64,
+    gzipped: bool,
+    /// The total size, when known (uncompressed data in memory).
+    total: Option<u64>,
+    /// The most bytes that may be consumed, and why (for the error).
+    limit: Option<(u64, String)>,
+}
+
+impl<R: BufRead> Input<R> {
+    fn new(reader: R, gzipped: bool, total: Option<u64>) -> Self {
+        Input { reader, pos: 0, gzipped, total, limit: None }
+    }
+
+    fn location(&self) -> String {
+        location_at(self.pos, self.gzipped)
+    }
+
+    /// The buffered bytes (refilled if empty; empty at the end of the data), cut at the limit.
+    fn fill(&mut self) -> std::result::Result<&[u8], Fail> {
+        let (pos, gzipped) = (self.pos, self.gzipped);
+        let buf = match self.reader.fill_buf() {
+            Ok(buf) => buf,
+            Err(e) if gzipped => return Err((format!("cannot decompress gzip data: {e}"), location_at(pos, gzipped))),
+            Err(e) => return Err((format!("cannot read the data: {e}"), location_at(pos, gzipped))),
+        };
+        match &self.limit {
+            Some((limit, why)) if !buf.is_empty() && pos >= *limit => Err((
+                format!("the decompressed data is larger than the cap of {limit} bytes ({why})"),
+                location_at(pos, gzipped),
+            )),
+            Some((limit, _)) => {
+                let room = usize::try_from(limit - pos).unwrap_or(usize::MAX);
+                Ok(buf.get(..buf.len().min(room)).unwrap_or_default())
+            }
+            None => Ok(buf),
+        }
+    }
+
+    fn consume(&mut self, n: usize) {
+        self.reader.consume(n);
+        self.pos += n as u64;
+    }
+
+    /// The next byte, not consumed; `None` at the end.
+    fn peek(&mut self) -> std::result::Result<Option<u8>, Fail> {
+        Ok(self.fill()?.first().copied())
+    }
+
+    /// Fills `out` as far as the data goes; returns how many bytes were read.
+    fn read_up_to(&mut self, out: &mut [u8]) -> std::result::Result<usize, Fail> {
+        let mut done = 0;
+        while done < out.len() {
+            let buf = self.fill()?;
+            if buf.is_empty() {
+                break;
+            }
+            let n = buf.len().min(out.len() - done);
+            out[done..done + n].copy_from_slice(&buf[..n]);
+            self.consume(n);
+            done += n;
+        }
+        Ok(done)
+    }
+
+    /// Skips `n` bytes; returns how many there were.
+    fn skip(&mut self, mut n: u64) -> std::result::Result<u64, Fail> {
+        let wanted = n;
+        while n > 0 {
+            let available = self.fill()?.len();
+            if available == 0 {
+                break;
+            }
+            let k = usize::try_from(n).unwrap_or(usize::MAX).min(available);
+            self.consume(k);
+            n -= k as u64;
+        }
+        Ok(wanted - n)
+    }
+
+    /// Appends the bytes up to the next `\n` (consumed, not appended) to `out`, reading at most
+    /// `max` bytes.
+    fn read_line(&mut self, out: &mut Vec<u8>, max: usize) -> std::result::Result<LineEnd, Fail> {
+        loop {
+            let buf = self.fill()?;
+            if buf.is_empty() {
+                return Ok(LineEnd::Eof);
+            }
+            let (n, newline) = match buf.iter().position(|&b| b == b'\n') {
+                Some(i) => (i, true),
+                None => (buf.len(), false),
+            };
+            if out.len() + n + usize::from(newline) > max {
+                return Ok(LineEnd::TooLong);
+            }
+            out.extend_from_slice(&buf[..n]);
+            self.consume(n + usize::from(newline));
+            if newline {
+                return Ok(LineEnd::Newline);
+            }
+        }
+    }
+}
+
 /// Row-by-row access to the data, ASCII or binary.
 trait Reader {
-    /// Starts a row (ASCII: reads its line).
+    /// Starts a row (ASCII: finds its line).
     fn begin_row(&mut self) -> std::result::Result<(), Fail>;
     /// Reads one scalar of type `t`.
     fn scalar(&mut self, t: Scalar) -> std::result::Result<Value, Fail>;
@@ -372,49 +624,79 @@ trait Reader {
     fn end_row(&mut self) -> std::result::Result<(), Fail>;
     /// Where the next read happens, for error messages.
     fn location(&self) -> String;
+    /// The bytes left, when known.
+    fn remaining(&self) -> Option<u64>;
 }
 
-struct AsciiReader<'a> {
-    lines: std::iter::Peekable<std::iter::Enumerate<std::str::Lines<'a>>>,
-    words: std::str::SplitAsciiWhitespace<'a>,
-    /// Line number of the current row (1-based, counting the header).
+/// ASCII data: one row per line, values separated by blanks.
+struct AsciiReader<'a, R> {
+    input: &'a mut Input<R>,
+    /// The line of the next byte (1-based, counting the header).
     line: usize,
-    header_lines: usize,
 }
 
-impl<'a> AsciiReader<'a> {
-    fn new(data: &'a [u8], header_lines: usize) -> Self {
-        // Non-UTF-8 data can only be garbage in a PLY ASCII body: parse up to it and let the
-        // row reader report the missing rows there.
-        let text = match std::str::from_utf8(data) {
-            Ok(text) => text,
-            Err(e) => std::str::from_utf8(data.get(..e.valid_up_to()).unwrap_or_default()).unwrap_or_default(),
-        };
-        AsciiReader {
-            lines: text.lines().enumerate().peekable(),
-            words: "".split_ascii_whitespace(),
-            line: header_lines,
-            header_lines,
+impl<R: BufRead> AsciiReader<'_, R> {
+    /// Skips blanks other than `\n`; returns the next byte (not consumed), `None` at the end.
+    fn skip_blanks(&mut self) -> std::result::Result<Option<u8>, Fail> {
+        loop {
+            let buf = self.input.fill()?;
+            let n = buf.iter().position(|&b| !b.is_ascii_whitespace() || b == b'\n');
+            match n {
+                Some(n) => {
+                    let next = buf.get(n).copied();
+                    self.input.consume(n);
+                    return Ok(next);
+                }
+                None if buf.is_empty() => return Ok(None),
+                None => {
+                    let n = buf.len();
+                    self.input.consume(n);
+                }
+            }
+        }
+    }
+
+    /// The next value of the current line, `None` at the end of the line (not consumed).
+    fn token(&mut self) -> std::result::Result<Option<String>, Fail> {
+        match self.skip_blanks()? {
+            None | Some(b'\n') => return Ok(None),
+            Some(_) => {}
+        }
+        let mut token = Vec::new();
+        loop {
+            let buf = self.input.fill()?;
+            let n = buf.iter().position(|b| b.is_ascii_whitespace()).unwrap_or(buf.len());
+            if token.len() + n > MAX_TOKEN_BYTES {
+                return Err((format!("value longer than {MAX_TOKEN_BYTES} bytes"), self.location()));
+            }
+            token.extend_from_slice(&buf[..n]);
+            let ended = n < buf.len() || buf.is_empty();
+            self.input.consume(n);
+            if ended {
+                return Ok(Some(String::from_utf8_lossy(&token).into_owned()));
+            }
         }
     }
 }
 
-impl Reader for AsciiReader<'_> {
+impl<R: BufRead> Reader for AsciiReader<'_, R> {
     fn begin_row(&mut self) -> std::result::Result<(), Fail> {
         // Blank lines between rows are tolerated.
-        for (n, line) in self.lines.by_ref() {
-            if !line.trim().is_empty() {
-                self.line = self.header_lines + n + 1;
-                self.words = line.split_ascii_whitespace();
-                return Ok(());
+        loop {
+            match self.skip_blanks()? {
+                None => return Err(("data ends early (missing row)".into(), self.location())),
+                Some(b'\n') => {
+                    self.input.consume(1);
+                    self.line += 1;
+                }
+                Some(_) => return Ok(()),
             }
         }
-        Err(("data ends early (missing row)".into(), format!("line {}", self.line + 1)))
     }
 
     fn scalar(&mut self, t: Scalar) -> std::result::Result<Value, Fail> {
-        let location = format!("line {}", self.line);
-        let word = self.words.next().ok_or_else(|| ("row ends early (missing value)".to_string(), location.clone()))?;
+        let location = self.location();
+        let word = self.token()?.ok_or_else(|| ("row ends early (missing value)".to_string(), location.clone()))?;
         let bad = || (format!("bad {} value `{word}`", t.name()), location.clone());
         match t.int_range() {
             Some((lo, hi)) => {
@@ -438,55 +720,58 @@ impl Reader for AsciiReader<'_> {
     }
 
     fn end_row(&mut self) -> std::result::Result<(), Fail> {
-        match self.words.next() {
-            Some(word) => Err((format!("unexpected extra value `{word}` at the end of the row"), self.location())),
-            None => Ok(()),
+        let location = self.location();
+        match self.token()? {
+            Some(word) => Err((format!("unexpected extra value `{word}` at the end of the row"), location)),
+            None => {
+                if self.input.peek()? == Some(b'\n') {
+                    self.input.consume(1);
+                    self.line += 1;
+                }
+                Ok(())
+            }
         }
     }
 
     fn location(&self) -> String {
         format!("line {}", self.line)
     }
-}
 
-struct BinaryReader<'a> {
-    data: &'a [u8],
-    pos: usize,
-    /// Offset of `data` in the file, for error locations.
-    base: usize,
-    big_endian: bool,
-    gzipped: bool,
-}
-
-impl<'a> BinaryReader<'a> {
-    fn take(&mut self, n: usize) -> std::result::Result<&'a [u8], Fail> {
-        let end = self.pos.checked_add(n).filter(|&end| end <= self.data.len());
-        match end {
-            Some(end) => {
-                let bytes = self.data.get(self.pos..end).unwrap_or_default();
-                self.pos = end;
-                Ok(bytes)
-            }
-            None => Err((
-                format!("data ends early (needs {n} more bytes, {} left)", self.data.len().saturating_sub(self.pos)),
-                self.location(),
-            )),
-        }
+    fn remaining(&self) -> Option<u64> {
+        self.input.total.map(|t| t.saturating_sub(self.input.pos))
     }
 }
 
-impl Reader for BinaryReader<'_> {
+/// Binary data: scalars back to back, little- or big-endian.
+struct BinaryReader<'a, R> {
+    input: &'a mut Input<R>,
+    big_endian: bool,
+}
+
+impl<R: BufRead> BinaryReader<'_, R> {
+    fn data_ends_early(&self, needed: u64, got: u64) -> Fail {
+        (format!("data ends early (needs {needed} more bytes, {got} left)"), self.location())
+    }
+}
+
+impl<R: BufRead> Reader for BinaryReader<'_, R> {
     fn begin_row(&mut self) -> std::result::Result<(), Fail> {
         Ok(())
     }
 
     fn scalar(&mut self, t: Scalar) -> std::result::Result<Value, Fail> {
         let big = self.big_endian;
-        let b = self.take(t.size())?;
+        let location = self.location();
+        let mut b = [0u8; 8];
+        let n = t.size();
+        let got = self.input.read_up_to(&mut b[..n])?;
+        if got < n {
+            return Err(((self.data_ends_early(n as u64, got as u64)).0, location));
+        }
         macro_rules! read {
             ($ty:ty) => {{
                 let mut raw = [0u8; std::mem::size_of::<$ty>()];
-                raw.copy_from_slice(b);
+                raw.copy_from_slice(&b[..std::mem::size_of::<$ty>()]);
                 if big {
                     <$ty>::from_be_bytes(raw)
                 } else {
@@ -507,9 +792,13 @@ impl Reader for BinaryReader<'_> {
     }
 
     fn skip(&mut self, t: Scalar, n: usize) -> std::result::Result<(), Fail> {
-        let bytes =
-            t.size().checked_mul(n).ok_or_else(|| (format!("list of {n} items is too long"), self.location()))?;
-        self.take(bytes).map(|_| ())
+        let location = self.location();
+        let bytes = (t.size() as u64).saturating_mul(n as u64);
+        let got = self.input.skip(bytes)?;
+        if got < bytes {
+            return Err((self.data_ends_early(bytes, got).0, location));
+        }
+        Ok(())
     }
 
     fn end_row(&mut self) -> std::result::Result<(), Fail> {
@@ -517,12 +806,11 @@ impl Reader for BinaryReader<'_> {
     }
 
     fn location(&self) -> String {
-        let at = self.base.saturating_add(self.pos);
-        if self.gzipped {
-            format!("byte {at} of the decompressed data")
-        } else {
-            format!("byte {at}")
-        }
+        self.input.location()
+    }
+
+    fn remaining(&self) -> Option<u64> {
+        self.input.total.map(|t| t.saturating_sub(self.input.pos))
     }
 }
 
@@ -720,6 +1008,125 @@ mod tests {
                 }
             }
         }
+    }
+
+    fn gzip(bytes: &[u8]) -> Vec<u8> {
+        use std::io::Write;
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        gz.write_all(bytes).unwrap();
+        gz.finish().unwrap()
+    }
+
+    #[test]
+    fn rows_of_zero_bytes_are_refused_fast() {
+        // 2^64 - 1 rows of an element without properties: each row takes no bytes, so the old
+        // row loop never ended on this 150-byte file.
+        let text = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
+                    property float z\nelement nothing 18446744073709551615\nend_header\n";
+        let mut bytes = text.as_bytes().to_vec();
+        bytes.extend_from_slice(&[0; 36]);
+        for name in ["z.ply", "z.ply.gz"] {
+            let bytes = if name.ends_with(".gz") { gzip(&bytes) } else { bytes.clone() };
+            // 10 s: a hang is the failure; the check itself is immediate.
+            let msg = within(10, move || load(name, &bytes)).unwrap_err().to_string();
+            assert!(
+                msg.contains("line 7") && msg.contains("element `nothing`") && msg.contains("no properties"),
+                "{msg}"
+            );
+        }
+    }
+
+    #[test]
+    fn counts_beyond_the_limits_fail_at_the_header() {
+        let limits = MeshLimits::with_max_triangles(100);
+        let vertices =
+            "ply\nformat ascii 1.0\nelement vertex 301\nproperty float x\nproperty float y\nproperty float z\n\
+                        end_header\n";
+        let msg = super::super::load_mesh_from_bytes_with_limits(Path::new("v.ply"), vertices.as_bytes(), &limits)
+            .unwrap_err()
+            .to_string();
+        // 301 > 3 x 100: refused from the header, naming the limit and how to raise it.
+        assert!(
+            msg.contains("line 3") && msg.contains("vertex limit of 300") && msg.contains("max_triangles"),
+            "{msg}"
+        );
+        let faces = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+                     element face 101\nproperty list uchar int vertex_indices\nend_header\n";
+        let msg = super::super::load_mesh_from_bytes_with_limits(Path::new("f.ply"), faces.as_bytes(), &limits)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("line 7") && msg.contains("triangle budget of 100"), "{msg}");
+        // One polygon of 200 corners fans to 198 triangles: refused from its list length, before
+        // the corners are read (a list may announce 4 billion).
+        let mut polygon =
+            b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
+                            property float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n"
+                .to_vec();
+        polygon.extend_from_slice(&[0; 36]);
+        polygon.extend_from_slice(&u32::MAX.to_le_bytes());
+        let msg = super::super::load_mesh_from_bytes_with_limits(Path::new("p.ply"), &polygon, &limits)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("element `face` row 1 of 1") && msg.contains("triangle budget"), "{msg}");
+    }
+
+    #[test]
+    fn binary_counts_must_fit_the_data() {
+        // A billion 12-byte vertices promised by a 150-byte file: refused from the header, not
+        // after reading (and reserving for) rows.
+        let text = "ply\nformat binary_big_endian 1.0\nelement vertex 1000000\nproperty float x\nproperty float y\n\
+                    property float z\nend_header\n";
+        let msg = load("short.ply", text.as_bytes()).unwrap_err().to_string();
+        assert!(msg.contains("need at least 12000000 bytes of data, the file has 0"), "{msg}");
+    }
+
+    #[test]
+    fn multi_member_gzip_loads() {
+        let mesh = tetrahedron();
+        for encoding in ["ascii", "binary_little_endian"] {
+            let ply = write_test_ply(&mesh, encoding);
+            // Members split inside the header and inside the data: concatenated gzip members are
+            // one stream (RFC 1952), which `gzip -c a b > c` produces.
+            for cut in [20, ply.len() - 10] {
+                let mut bytes = gzip(&ply[..cut]);
+                bytes.extend(gzip(&ply[cut..]));
+                let loaded = load("multi.ply.gz", &bytes).unwrap_or_else(|e| panic!("{encoding} cut {cut}: {e}"));
+                assert_eq!(canonical(&loaded), canonical(&mesh), "{encoding} cut {cut}");
+            }
+        }
+    }
+
+    #[test]
+    fn gzip_inflation_is_capped_and_streamed() {
+        let limits = MeshLimits::with_max_triangles(1000);
+        // The cap on the inflated data for a budget of 1000 triangles: 128 B each + 1 MiB.
+        let cap = 128 * 1000 + (1 << 20);
+        // ASCII rows of junk (2 bytes each), a thousand times more than the cap: inflation must
+        // stop at the cap, not inflate everything first (the old code inflated 8 MiB, then
+        // parsed and failed on missing rows).
+        let header = "ply\nformat ascii 1.0\nelement junk 1000000000\nproperty uchar a\nend_header\n";
+        let mut ply = header.as_bytes().to_vec();
+        ply.extend(b"0\n".repeat(4 << 20));
+        let msg = super::super::load_mesh_from_bytes_with_limits(Path::new("bomb.ply.gz"), &gzip(&ply), &limits)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains(&format!("larger than the cap of {}", header.len() + cap)), "{msg}");
+        assert!(msg.contains("max_triangles") && msg.contains("decompressed data"), "{msg}");
+        // Binary: the header's rows need 2^30 bytes at the least, past the cap: refused before
+        // inflating any data.
+        let header = "ply\nformat binary_little_endian 1.0\nelement junk 1073741824\nproperty uchar a\nend_header\n";
+        let msg =
+            super::super::load_mesh_from_bytes_with_limits(Path::new("b.ply.gz"), &gzip(header.as_bytes()), &limits)
+                .unwrap_err()
+                .to_string();
+        assert!(
+            msg.contains("need at least 1073741824 bytes")
+                && msg.contains(&format!("cap on the decompressed data of {cap}")),
+            "{msg}"
+        );
+        // Zeros: not PLY, told from the first three bytes.
+        let msg = load("zeros.ply.gz", &gzip(&vec![0; 1 << 20])).unwrap_err().to_string();
+        assert!(msg.contains("not a PLY file"), "{msg}");
     }
 
     #[test]

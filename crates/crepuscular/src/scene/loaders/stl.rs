@@ -15,7 +15,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::{fan, is_finite, Tokens, MAX_ELEMENTS};
+use super::{fan, is_finite, MeshLimits, Tokens};
 use crate::error::{Error, Result};
 use crate::scene::mesh::Mesh;
 
@@ -23,20 +23,20 @@ const HEADER: usize = 84;
 const RECORD: usize = 50;
 
 /// Parses STL bytes, ASCII or binary.
-pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<Mesh> {
+pub(crate) fn parse(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Mesh> {
     if bytes.trim_ascii().is_empty() {
         return Err(Error::input(path, Some("byte 0".into()), "empty file"));
     }
     if binary_size_matches(bytes) {
-        return parse_binary(path, bytes);
+        return parse_binary(path, bytes, limits);
     }
     let head = bytes.get(..bytes.len().min(1024)).unwrap_or_default();
     let starts_solid = bytes.trim_ascii_start().get(..5).is_some_and(|w| w.eq_ignore_ascii_case(b"solid"));
     let textual = head.iter().all(|&b| b >= 0x20 || b == b'\n' || b == b'\r' || b == b'\t');
     if starts_solid && textual {
-        parse_ascii(path, bytes)
+        parse_ascii(path, bytes, limits)
     } else {
-        parse_binary(path, bytes)
+        parse_binary(path, bytes, limits)
     }
 }
 
@@ -49,7 +49,7 @@ fn binary_count(bytes: &[u8]) -> Option<u32> {
     Some(u32::from_le_bytes(raw))
 }
 
-fn parse_binary(path: &Path, bytes: &[u8]) -> Result<Mesh> {
+fn parse_binary(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Mesh> {
     let Some(n) = binary_count(bytes) else {
         return Err(Error::input(
             path,
@@ -73,8 +73,8 @@ fn parse_binary(path: &Path, bytes: &[u8]) -> Result<Mesh> {
         ));
     }
     let n = n as usize;
-    if n > MAX_ELEMENTS {
-        return Err(Error::input(path, Some("byte 80".into()), format!("more than {MAX_ELEMENTS} triangles")));
+    if n > limits.max_triangles {
+        return Err(limits.too_many_triangles(path, Some("byte 80".into()), &format!("the header says {n} triangles")));
     }
     let mut mesh = Mesh { positions: Vec::with_capacity(3 * n), triangles: Vec::with_capacity(n) };
     for (t, record) in bytes.get(HEADER..).unwrap_or_default().chunks_exact(RECORD).enumerate() {
@@ -93,14 +93,14 @@ fn parse_binary(path: &Path, bytes: &[u8]) -> Result<Mesh> {
             }
             mesh.positions.push(p);
         }
-        // 3n <= 3 * MAX_ELEMENTS < u32::MAX.
+        // 3n <= 3 * MAX_TRIANGLES_CEILING < u32::MAX.
         let base = 3 * t as u32;
         mesh.triangles.push([base, base + 1, base + 2]);
     }
     Ok(mesh)
 }
 
-fn parse_ascii(path: &Path, bytes: &[u8]) -> Result<Mesh> {
+fn parse_ascii(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Mesh> {
     let text = String::from_utf8_lossy(bytes);
     let mut tokens = Tokens::new(&text);
     let mut mesh = Mesh::default();
@@ -124,6 +124,10 @@ fn parse_ascii(path: &Path, bytes: &[u8]) -> Result<Mesh> {
             if !word.eq_ignore_ascii_case("facet") {
                 return Err(err(line, format!("expected `facet` or `endsolid`, found `{word}`")));
             }
+            // Every facet is at least one more triangle.
+            if mesh.triangles.len() >= limits.max_triangles {
+                return Err(limits.too_many_triangles(path, Some(format!("line {line}")), "triangles"));
+            }
             expect(&mut tokens, "normal", path)?;
             for _ in 0..3 {
                 // Normals are unused and may legitimately be NaN; they must still be numbers.
@@ -142,12 +146,19 @@ fn parse_ascii(path: &Path, bytes: &[u8]) -> Result<Mesh> {
                 if !word.eq_ignore_ascii_case("vertex") {
                     return Err(err(line, format!("expected `vertex` or `endloop`, found `{word}`")));
                 }
-                let p = Vec3::new(number(&mut tokens, path)?, number(&mut tokens, path)?, number(&mut tokens, path)?);
+                let mut c = [0.0f32; 3];
+                for (k, c) in c.iter_mut().enumerate() {
+                    *c = coordinate(&mut tokens, path, line, k)?;
+                }
+                let p = Vec3::from(c);
                 if !is_finite(p) {
                     return Err(err(line, format!("vertex coordinate is not finite: {} {} {}", p.x, p.y, p.z)));
                 }
-                if mesh.positions.len() >= MAX_ELEMENTS {
-                    return Err(err(line, format!("more than {MAX_ELEMENTS} vertices")));
+                if corners.len() >= 2 && mesh.triangles.len() + corners.len() - 1 > limits.max_triangles {
+                    return Err(limits.too_many_triangles(path, Some(format!("line {line}")), "triangles"));
+                }
+                if mesh.positions.len() >= limits.max_vertices() {
+                    return Err(limits.too_many_vertices(path, Some(format!("line {line}")), "vertices"));
                 }
                 corners.push(mesh.positions.len() as u32);
                 mesh.positions.push(p);
@@ -173,6 +184,19 @@ fn expect(tokens: &mut Tokens<'_>, keyword: &str, path: &Path) -> Result<()> {
             Some(format!("line {}", tokens.line())),
             format!("file ends early (expected `{keyword}`)"),
         )),
+    }
+}
+
+/// Coordinate `k` (0-based) of the `vertex` on line `line`. The three coordinates belong on
+/// that line: a missing one is blamed there, not on the line whose token was read instead.
+fn coordinate(tokens: &mut Tokens<'_>, path: &Path, line: usize, k: usize) -> Result<f32> {
+    let short =
+        || Error::input(path, Some(format!("line {line}")), format!("vertex has {k} coordinates, needs 3 (x y z)"));
+    match tokens.next_token() {
+        Some((word, at)) if at == line => word
+            .parse::<f32>()
+            .map_err(|_| Error::input(path, Some(format!("line {line}")), format!("bad number `{word}`"))),
+        _ => Err(short()),
     }
 }
 
@@ -270,6 +294,10 @@ mod tests {
         assert_err(nan.as_bytes(), &["line 4", "not finite"]);
         assert_err(ascii.replacen("vertex 0 0 0", "vertex 0 zero 0", 1).as_bytes(), &["line 4", "bad number `zero`"]);
         assert_err(ascii.replacen("endloop", "vertex 1 1 1", 1).as_bytes(), &["expected `vertex` or `endloop`"]);
+        // A vertex with two coordinates is blamed on its own line (4), not on line 5, whose
+        // `vertex` keyword would otherwise be read as the missing number.
+        let short = ascii.replacen("vertex 0 0 0", "vertex 0 0", 1);
+        assert_err(short.as_bytes(), &["(line 4)", "vertex has 2 coordinates, needs 3"]);
         let two = "solid\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\nendsolid\n";
         assert_err(two.as_bytes(), &["line 3", "facet has 2 vertices"]);
 
@@ -286,6 +314,23 @@ mod tests {
         let mut empty = binary[..84].to_vec();
         empty[80..84].copy_from_slice(&0u32.to_le_bytes());
         assert_err(&empty, &["no triangles"]);
+    }
+
+    #[test]
+    fn triangle_budget() {
+        let limits = MeshLimits::with_max_triangles(3);
+        let path = Path::new("s.stl");
+        let mesh = tetrahedron();
+        // Four triangles against a budget of three, in both encodings.
+        let binary = super::super::load_mesh_from_bytes_with_limits(path, &write_test_binary(&mesh), &limits);
+        let msg = binary.unwrap_err().to_string();
+        assert!(msg.contains("byte 80") && msg.contains("triangle budget of 3"), "{msg}");
+        let ascii = super::super::load_mesh_from_bytes_with_limits(path, write_test_ascii(&mesh).as_bytes(), &limits);
+        let msg = ascii.unwrap_err().to_string();
+        assert!(msg.contains("triangle budget of 3") && msg.contains("max_triangles"), "{msg}");
+        // Three fit.
+        let three = Mesh { positions: mesh.positions.clone(), triangles: mesh.triangles[..3].to_vec() };
+        super::super::load_mesh_from_bytes_with_limits(path, write_test_ascii(&three).as_bytes(), &limits).unwrap();
     }
 
     #[test]
