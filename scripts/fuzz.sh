@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Runs every fuzz target for SECONDS each, one after the other, on one core.
+#
+#   scripts/fuzz.sh SECONDS [TARGET...]
+#
+# Needs the nightly toolchain and cargo-fuzz (`cargo install cargo-fuzz`). Seeds are made
+# from assets/ by fuzz/make_seeds.py into fuzz/corpus/<target>/ (ignored by git); libFuzzer
+# adds what it finds there. A crash, a run over 1 s (-timeout=1) or over 1 GB of RSS
+# (-rss_limit_mb=1024) stops that target and leaves the input in fuzz/artifacts/<target>/;
+# the script goes on with the next target and exits non-zero at the end if any target failed.
+# Each target's log is fuzz/logs/<target>.log; the last lines give executions and coverage.
+set -u
+cd "$(dirname "$0")/.."
+
+if [ $# -lt 1 ]; then
+    echo "usage: $0 SECONDS [TARGET...]" >&2
+    exit 2
+fi
+seconds=$1
+shift
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then
+    targets=(scene obj ply_ascii ply_binary ply_gz stl gltf glb)
+fi
+
+python3 fuzz/make_seeds.py || exit 1
+cargo +nightly fuzz build --release || exit 1
+mkdir -p fuzz/logs
+failed=()
+for target in "${targets[@]}"; do
+    echo "== $target: $seconds s"
+    start=$(date +%s)
+    cargo +nightly fuzz run --release "$target" "fuzz/corpus/$target" -- \
+        -max_total_time="$seconds" -rss_limit_mb=1024 -timeout=1 -jobs=1 -workers=1 -print_final_stats=1 \
+        >"fuzz/logs/$target.log" 2>&1
+    status=$?
+    end=$(date +%s)
+    execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "fuzz/logs/$target.log" | grep -o '[0-9]*$' | tail -1)
+    echo "   $target: exit $status, $((end - start)) s, ${execs:-?} executions"
+    if [ $status -ne 0 ]; then
+        failed+=("$target")
+        grep -E 'ERROR|SUMMARY|artifact_prefix|Test unit written' "fuzz/logs/$target.log" | head -5
+    fi
+done
+if [ ${#failed[@]} -ne 0 ]; then
+    echo "findings in: ${failed[*]} (inputs in fuzz/artifacts/)"
+    exit 1
+fi
+echo "no findings"
