@@ -163,7 +163,7 @@ fn gzip_bombs_fail_fast() {
     // A PLY header, then the same zeros: 4 billion one-byte rows of junk. The old loader
     // inflated the first member whole (64 MiB) before parsing and then ran out of data; now the
     // rows the header needs (4e9 bytes) are past the cap on inflated data for the default
-    // budget (128 B per triangle + 1 MiB = 513 MiB) and it fails before inflating any of them.
+    // budget (128 B per triangle + 1 MiB = 257 MiB) and it fails before inflating any of them.
     let header = "ply\nformat binary_little_endian 1.0\nelement junk 4000000000\nproperty uchar a\nend_header\n";
     let mut bomb = gzip(header.as_bytes());
     bomb.extend_from_slice(&zeros);
@@ -235,7 +235,7 @@ fn gltf_amplification_is_refused_before_decoding() {
     let dir = tempfile::tempdir().unwrap();
     // The numbers: one 100k-triangle accessor (600 KB of u16 indices here) drawn by 200
     // primitives (20M triangles, 3.1 GB when the old loader built them), by 3000 primitives or
-    // by 2600 nodes (over 4 GB).
+    // by 2600 nodes (over 4 GB). All are far over the default budget of 2^21.
     for (name, primitives, nodes) in [("prims200.glb", 200, 1), ("prims3000.glb", 3000, 1), ("nodes2600.glb", 1, 2600)]
     {
         put(dir.path(), name, &amplified_glb(100_000, primitives, nodes));

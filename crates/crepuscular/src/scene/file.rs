@@ -677,7 +677,7 @@ motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0,
         // A builtin is counted before it is built: 4096 x 4096 x 2 = 33.5M triangles.
         let big = GOOD.replace("radius = 0.5 }", "radius = 0.5, segments = 4096, rings = 4096 }");
         let e = err(&big);
-        assert!(e.contains("budget of 4194304"), "{e}");
+        assert!(e.contains(&format!("budget of {}", crate::scene::loaders::DEFAULT_MAX_TRIANGLES)), "{e}");
         let e = err(&GOOD.replace("[[object]]", "[render]\nmax_triangles = 0\n\n[[object]]"));
         assert!(e.contains("render.max_triangles") && e.contains("1..=268435456"), "{e}");
     }

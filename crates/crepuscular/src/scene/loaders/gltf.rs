@@ -1094,7 +1094,7 @@ mod tests {
         // The files: 200 primitives or 3000 primitives sharing one 100k-triangle
         // accessor, or 2600 nodes drawing such a mesh: 20M, 300M and 260M triangles from files of
         // about 300 KB. The old decoder built them (3.1 GB for the first) before any limit
-        // applied; now the counting walk refuses them against the default budget of 4M before a
+        // applied; now the counting walk refuses them against the default budget (2M) before a
         // byte of the buffer is decoded.
         for (primitives, nodes, total) in [(200, 1, 20_000_000u64), (3000, 1, 300_000_000), (1, 2600, 260_000_000)] {
             let bytes = amplified_glb(100_000, primitives, nodes);
@@ -1102,7 +1102,8 @@ mod tests {
             assert!(bytes.len() < 500_000, "{}", bytes.len());
             // 10 s: refusing takes milliseconds; building the meshes took minutes and gigabytes.
             let msg = within(10, move || load("amp.glb", &bytes)).unwrap_err().to_string();
-            assert!(msg.contains("triangle budget of 4194304") && msg.contains("max_triangles"), "{msg}");
+            let budget = format!("triangle budget of {}", super::super::DEFAULT_MAX_TRIANGLES);
+            assert!(msg.contains(&budget) && msg.contains("max_triangles"), "{msg}");
             // The walk stops at the instance that crosses the budget, naming it.
             let first_over = (super::super::DEFAULT_MAX_TRIANGLES as u64 / (100_000 * primitives as u64)) as usize;
             let at = if nodes > 1 { format!("node {first_over} (mesh 0)") } else { "node 0 (mesh 0)".to_string() };

@@ -37,17 +37,23 @@ pub use obj::write_obj;
 /// The extensions [`load_mesh`] understands, for error messages and help texts.
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[".obj", ".ply", ".ply.gz", ".stl", ".gltf", ".glb"];
 
-/// Default triangle budget of one mesh and of a whole scene: 2^22 = 4,194,304 triangles.
+/// Default triangle budget of one mesh and of a whole scene: 2^21 = 2,097,152 triangles.
 ///
-/// Measured with `/usr/bin/time -v crepuscular render` (one frame, lavapipe) on tori of 0.5M
-/// and 2.1M triangles, the renderer holds about 76 bytes per triangle with `--method naive`
-/// and 150 bytes with `hybrid` or `adaptive` (mesh, welding, per-object vertex and index
-/// buffers, the shadow-volume edge list and its hash map, silhouette buffers), on top of about
-/// 170 MB that do not depend on the mesh. At 150 bytes a triangle, 4M triangles come to about
-/// 800 MB in all: the largest power of two that keeps a render under 1 GB. Scenes that need
-/// more raise it with `max_triangles` in their `[render]` section (up to
-/// [`MAX_TRIANGLES_CEILING`]).
-pub const DEFAULT_MAX_TRIANGLES: usize = 1 << 22;
+/// Chosen from the renderer's memory per triangle, measured with `/usr/bin/time -v
+/// crepuscular render` (lavapipe, so GPU buffers count as host memory) over about 170 MB that
+/// do not depend on the mesh:
+/// - closed meshes (tori of 0.5M and 2.1M triangles): 76 bytes a triangle with `--method
+///   naive`, 150 with `hybrid` or `adaptive` (mesh, per-object vertex and index buffers, the
+///   shadow-volume edge list, its hash map and per-edge lists, silhouette buffers);
+/// - triangle soup (no shared vertices, three boundary edges per triangle; a 3.8 MB `.glb`
+///   drawing a 105k-triangle soup from 20 nodes): about 330 bytes a triangle with `hybrid`.
+///
+/// The soup is the worst a small file can ask for, so the budget is the largest power of two
+/// that keeps it under 1 GB: 2^21 soup triangles peaked at 860 MB, 2^22 at 1.6 GB. It also keeps
+/// every per-mesh storage buffer under wgpu's default 128 MiB binding limit even then: at most
+/// 3 edges of 16 bytes (100 MB) and 3 vertices of 12 bytes (75 MB) per triangle. Bigger scenes
+/// raise it with `max_triangles` in their `[render]` section (up to [`MAX_TRIANGLES_CEILING`]).
+pub const DEFAULT_MAX_TRIANGLES: usize = 1 << 21;
 
 /// The largest triangle budget that may be asked for: 2^28. Vertices are bounded by three per
 /// triangle, so every vertex index stays below 3 × 2^28 < 2^32 and fits in a `u32`.
