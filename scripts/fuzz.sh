@@ -8,7 +8,9 @@
 # adds what it finds there. A crash, a run over 1 s (-timeout=1) or over 1 GB of RSS
 # (-rss_limit_mb=1024) stops that target and leaves the input in fuzz/artifacts/<target>/;
 # the script goes on with the next target and exits non-zero at the end if any target failed.
-# Each target's log is fuzz/logs/<target>.log; the last lines give executions and coverage.
+# Each target's log is $FUZZ_LOGS/<target>.log (default fuzz/logs); its last lines give
+# executions, coverage and peak RSS. With -jobs=1 libFuzzer runs the fuzzing in one child
+# process that logs to fuzz-0.log; that log is appended to the target's log.
 set -u
 cd "$(dirname "$0")/.."
 
@@ -25,21 +27,26 @@ fi
 
 python3 fuzz/make_seeds.py || exit 1
 cargo +nightly fuzz build --release || exit 1
-mkdir -p fuzz/logs
+logs=${FUZZ_LOGS:-fuzz/logs}
+mkdir -p "$logs"
 failed=()
 for target in "${targets[@]}"; do
     echo "== $target: $seconds s"
     start=$(date +%s)
     cargo +nightly fuzz run --release "$target" "fuzz/corpus/$target" -- \
         -max_total_time="$seconds" -rss_limit_mb=1024 -timeout=1 -jobs=1 -workers=1 -print_final_stats=1 \
-        >"fuzz/logs/$target.log" 2>&1
+        >"$logs/$target.log" 2>&1
     status=$?
+    if [ -f fuzz-0.log ]; then
+        { echo "== fuzz-0.log (the job's own output)"; cat fuzz-0.log; } >>"$logs/$target.log"
+        rm -f fuzz-0.log
+    fi
     end=$(date +%s)
-    execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "fuzz/logs/$target.log" | grep -o '[0-9]*$' | tail -1)
+    execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$logs/$target.log" | grep -o '[0-9]*$' | tail -1)
     echo "   $target: exit $status, $((end - start)) s, ${execs:-?} executions"
     if [ $status -ne 0 ]; then
         failed+=("$target")
-        grep -E 'ERROR|SUMMARY|artifact_prefix|Test unit written' "fuzz/logs/$target.log" | head -5
+        grep -E 'ERROR|SUMMARY|artifact_prefix|Test unit written' "$logs/$target.log" | head -5
     fi
 done
 if [ ${#failed[@]} -ne 0 ]; then

@@ -19,15 +19,17 @@
 //! counts, and fails if that exceeds the [`MeshLimits`]; only then are buffers read and
 //! primitives decoded (once per mesh, however many nodes draw it).
 //!
-//! The `gltf` crate splits GLB containers ([`gltf::Glb`]), deserialises the JSON and says where
-//! each buffer lives ([`gltf::buffer::Source`]). Its validation is not run (it indexes arrays
-//! unchecked and can panic on bad indices), so every index and byte range is checked here. Nor
-//! are its `import` functions used: they read every buffer and image whole, from any path
-//! (absolute or `../` included) and before any count is known. Instead a small resolver of
-//! our own fetches only the buffers the drawn primitives use: base64 `data:` URIs, or files
-//! given by a relative URI inside the glTF file's directory (no absolute paths, no `..`, no
-//! symlink out of it; regular files only), reading at most the buffer's `byteLength` after
-//! checking the file holds that many, and at most [`MeshLimits::max_data_bytes`] in all.
+//! The `gltf` crate splits GLB containers ([`Glb`](::gltf::Glb)), deserialises the JSON and
+//! says where each buffer lives ([`Source`](::gltf::buffer::Source)). Its validation is not run
+//! (it indexes arrays unchecked and can panic on bad indices), so every index and byte range is
+//! checked here. Nor are its `import` functions used: they read every buffer and image whole,
+//! from any path (absolute or `../` included) and before any count is known, so limits could
+//! not be enforced before allocation. Instead a small resolver of our own fetches only the
+//! buffers the drawn primitives use: base64 `data:` URIs (decoded here: the crate's decoder is
+//! private to `import`), or files given by a relative URI inside the glTF file's directory (no
+//! absolute paths, no `..`, no symlink out of it; regular files only), reading at most the
+//! buffer's `byteLength` after checking the file holds that many, and at most
+//! [`MeshLimits::max_data_bytes`] in all.
 //! Images are never opened: only geometry is read.
 
 use std::borrow::Cow;
@@ -95,7 +97,7 @@ type GlbChunk<'a> = Cow<'a, [u8]>;
 /// What [`Loader::walk`] calls per drawn mesh instance: (loader, mesh, world matrix, node).
 type Visit<'v, 'a> = dyn FnMut(&mut Loader<'a>, usize, DMat4, Option<usize>) -> Result<()> + 'v;
 
-/// Splits a GLB container into its JSON chunk and optional BIN chunk, with [`gltf::Glb`].
+/// Splits a GLB container into its JSON chunk and optional BIN chunk, with [`::gltf::Glb`].
 /// The header is checked first: the crate subtracts the 12-byte header from the declared
 /// length unchecked, and splits the chunks of the whole slice rather than of that length.
 fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(Cow<'a, [u8]>, Option<GlbChunk<'a>>)> {

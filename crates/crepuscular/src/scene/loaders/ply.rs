@@ -29,7 +29,7 @@ use crate::error::{Error, Result};
 use crate::scene::mesh::Mesh;
 
 /// The longest header we read (real ones are well under a kilobyte).
-pub(crate) const MAX_HEADER_BYTES: usize = 1 << 20;
+const MAX_HEADER_BYTES: usize = 1 << 20;
 
 /// The longest ASCII value (a number), in bytes.
 const MAX_TOKEN_BYTES: usize = 256;
@@ -540,7 +540,7 @@ impl<R: BufRead> Input<R> {
                 location_at(pos, gzipped),
             )),
             Some((limit, _)) => {
-                let room = usize::try_from(limit - pos).unwrap_or(usize::MAX);
+                let room = usize::try_from(limit.saturating_sub(pos)).unwrap_or(usize::MAX);
                 Ok(buf.get(..buf.len().min(room)).unwrap_or_default())
             }
             None => Ok(buf),
