@@ -19,6 +19,7 @@
 //! Errors name a header line, or the element and row, with the line (ASCII) or byte offset
 //! (binary; in the decompressed data for `.ply.gz`) where the data went wrong.
 
+use std::borrow::Cow;
 use std::io::BufRead;
 use std::path::Path;
 
@@ -170,7 +171,7 @@ fn parse_stream<R: BufRead>(path: &Path, mut input: Input<R>, limits: &MeshLimit
     let vertex_count = header.elements.iter().find(|e| e.name == "vertex").map_or(0, |e| e.count);
     let mut mesh = Mesh::default();
     let mut reader: Box<dyn Reader + '_> = match header.encoding {
-        Encoding::Ascii => Box::new(AsciiReader { input: &mut input, line: header.lines + 1 }),
+        Encoding::Ascii => Box::new(AsciiReader { input: &mut input, line: header.lines + 1, token: Vec::new() }),
         encoding => Box::new(BinaryReader { input: &mut input, big_endian: encoding == Encoding::BigEndian }),
     };
     let mut corners: Vec<u32> = Vec::new();
@@ -207,34 +208,44 @@ fn parse_stream<R: BufRead>(path: &Path, mut input: Input<R>, limits: &MeshLimit
                         reader.skip(t, 1).map_err(|(m, l)| at(m, l))?;
                     }
                     (Kind::List { count, item }, Role::Face(list)) if *list == index => {
-                        let location = reader.location();
+                        // Locations are marks, described only for an error: reading a value
+                        // must not allocate.
+                        let mark = reader.mark();
                         let n = reader.scalar(count).map_err(|(m, l)| at(m, l))?;
-                        let n = n.as_count().ok_or_else(|| at(format!("bad list length {n}"), location.clone()))?;
+                        let n =
+                            n.as_count().ok_or_else(|| at(format!("bad list length {n}"), reader.location_at(mark)))?;
                         if n < 3 {
-                            return Err(at(format!("face has {n} vertices, needs at least 3"), location));
+                            return Err(at(
+                                format!("face has {n} vertices, needs at least 3"),
+                                reader.location_at(mark),
+                            ));
                         }
                         // Checked before the corners are read: a list may claim 4 billion.
                         if mesh.triangles.len().saturating_add(n - 2) > limits.max_triangles {
                             return Err(limits.too_many_triangles(
                                 path,
-                                Some(location),
+                                Some(reader.location_at(mark)),
                                 &format!("element `face` row {} of {}", row + 1, element.count),
                             ));
                         }
                         for _ in 0..n {
-                            let location = reader.location();
+                            let mark = reader.mark();
                             let v = reader.scalar(item).map_err(|(m, l)| at(m, l))?;
                             let i = v.as_count().filter(|&i| i < vertex_count).ok_or_else(|| {
-                                at(format!("vertex index {v} out of range: {vertex_count} vertices"), location)
+                                at(
+                                    format!("vertex index {v} out of range: {vertex_count} vertices"),
+                                    reader.location_at(mark),
+                                )
                             })?;
                             // vertex_count <= max_vertices < u32::MAX (check_counts).
                             corners.push(i as u32);
                         }
                     }
                     (Kind::List { count, item }, _) => {
-                        let location = reader.location();
+                        let mark = reader.mark();
                         let n = reader.scalar(count).map_err(|(m, l)| at(m, l))?;
-                        let n = n.as_count().ok_or_else(|| at(format!("bad list length {n}"), location))?;
+                        let n =
+                            n.as_count().ok_or_else(|| at(format!("bad list length {n}"), reader.location_at(mark)))?;
                         reader.skip(item, n).map_err(|(m, l)| at(m, l))?;
                     }
                 }
@@ -522,10 +533,6 @@ impl<R: BufRead> Input<R> {
         Input { reader, pos: 0, gzipped, total, limit: None }
     }
 
-    fn location(&self) -> String {
-        location_at(self.pos, self.gzipped)
-    }
-
     /// The buffered bytes (refilled if empty; empty at the end of the data), cut at the limit.
     fn fill(&mut self) -> std::result::Result<&[u8], Fail> {
         let (pos, gzipped) = (self.pos, self.gzipped);
@@ -623,7 +630,13 @@ trait Reader {
     /// Ends a row (ASCII: checks nothing is left on the line).
     fn end_row(&mut self) -> std::result::Result<(), Fail>;
     /// Where the next read happens, for error messages.
-    fn location(&self) -> String;
+    fn location(&self) -> String {
+        self.location_at(self.mark())
+    }
+    /// Where the next read happens, as a number (a line or a byte offset): cheap to take.
+    fn mark(&self) -> u64;
+    /// A mark, described for an error message.
+    fn location_at(&self, mark: u64) -> String;
     /// The bytes left, when known.
     fn remaining(&self) -> Option<u64>;
 }
@@ -633,6 +646,8 @@ struct AsciiReader<'a, R> {
     input: &'a mut Input<R>,
     /// The line of the next byte (1-based, counting the header).
     line: usize,
+    /// The last value read by `token` (reused, so reading a value allocates nothing).
+    token: Vec<u8>,
 }
 
 impl<R: BufRead> AsciiReader<'_, R> {
@@ -656,26 +671,32 @@ impl<R: BufRead> AsciiReader<'_, R> {
         }
     }
 
-    /// The next value of the current line, `None` at the end of the line (not consumed).
-    fn token(&mut self) -> std::result::Result<Option<String>, Fail> {
+    /// Reads the next value of the current line into `self.token`; `false` at the end of the
+    /// line (the newline is not consumed).
+    fn token(&mut self) -> std::result::Result<bool, Fail> {
         match self.skip_blanks()? {
-            None | Some(b'\n') => return Ok(None),
+            None | Some(b'\n') => return Ok(false),
             Some(_) => {}
         }
-        let mut token = Vec::new();
+        self.token.clear();
         loop {
             let buf = self.input.fill()?;
             let n = buf.iter().position(|b| b.is_ascii_whitespace()).unwrap_or(buf.len());
-            if token.len() + n > MAX_TOKEN_BYTES {
+            if self.token.len() + n > MAX_TOKEN_BYTES {
                 return Err((format!("value longer than {MAX_TOKEN_BYTES} bytes"), self.location()));
             }
-            token.extend_from_slice(&buf[..n]);
+            self.token.extend_from_slice(&buf[..n]);
             let ended = n < buf.len() || buf.is_empty();
             self.input.consume(n);
             if ended {
-                return Ok(Some(String::from_utf8_lossy(&token).into_owned()));
+                return Ok(true);
             }
         }
+    }
+
+    /// The last token, as text for parsing and messages.
+    fn word(&self) -> Cow<'_, str> {
+        String::from_utf8_lossy(&self.token)
     }
 }
 
@@ -695,14 +716,18 @@ impl<R: BufRead> Reader for AsciiReader<'_, R> {
     }
 
     fn scalar(&mut self, t: Scalar) -> std::result::Result<Value, Fail> {
-        let location = self.location();
-        let word = self.token()?.ok_or_else(|| ("row ends early (missing value)".to_string(), location.clone()))?;
-        let bad = || (format!("bad {} value `{word}`", t.name()), location.clone());
+        let line = self.line;
+        let at = move || format!("line {line}");
+        if !self.token()? {
+            return Err(("row ends early (missing value)".to_string(), at()));
+        }
+        let word = self.word();
+        let bad = || (format!("bad {} value `{word}`", t.name()), at());
         match t.int_range() {
             Some((lo, hi)) => {
                 let v: i64 = word.parse().map_err(|_| bad())?;
                 if v < lo || v > hi {
-                    return Err((format!("value {v} out of range for {}", t.name()), location));
+                    return Err((format!("value {v} out of range for {}", t.name()), at()));
                 }
                 Ok(Value(v as f64))
             }
@@ -720,21 +745,23 @@ impl<R: BufRead> Reader for AsciiReader<'_, R> {
     }
 
     fn end_row(&mut self) -> std::result::Result<(), Fail> {
-        let location = self.location();
-        match self.token()? {
-            Some(word) => Err((format!("unexpected extra value `{word}` at the end of the row"), location)),
-            None => {
-                if self.input.peek()? == Some(b'\n') {
-                    self.input.consume(1);
-                    self.line += 1;
-                }
-                Ok(())
+        if self.token()? {
+            Err((format!("unexpected extra value `{}` at the end of the row", self.word()), self.location()))
+        } else {
+            if self.input.peek()? == Some(b'\n') {
+                self.input.consume(1);
+                self.line += 1;
             }
+            Ok(())
         }
     }
 
-    fn location(&self) -> String {
-        format!("line {}", self.line)
+    fn mark(&self) -> u64 {
+        self.line as u64
+    }
+
+    fn location_at(&self, mark: u64) -> String {
+        format!("line {mark}")
     }
 
     fn remaining(&self) -> Option<u64> {
@@ -749,8 +776,8 @@ struct BinaryReader<'a, R> {
 }
 
 impl<R: BufRead> BinaryReader<'_, R> {
-    fn data_ends_early(&self, needed: u64, got: u64) -> Fail {
-        (format!("data ends early (needs {needed} more bytes, {got} left)"), self.location())
+    fn data_ends_early(needed: u64, got: u64) -> String {
+        format!("data ends early (needs {needed} more bytes, {got} left)")
     }
 }
 
@@ -761,12 +788,12 @@ impl<R: BufRead> Reader for BinaryReader<'_, R> {
 
     fn scalar(&mut self, t: Scalar) -> std::result::Result<Value, Fail> {
         let big = self.big_endian;
-        let location = self.location();
+        let mark = self.mark();
         let mut b = [0u8; 8];
         let n = t.size();
         let got = self.input.read_up_to(&mut b[..n])?;
         if got < n {
-            return Err(((self.data_ends_early(n as u64, got as u64)).0, location));
+            return Err((Self::data_ends_early(n as u64, got as u64), self.location_at(mark)));
         }
         macro_rules! read {
             ($ty:ty) => {{
@@ -792,11 +819,11 @@ impl<R: BufRead> Reader for BinaryReader<'_, R> {
     }
 
     fn skip(&mut self, t: Scalar, n: usize) -> std::result::Result<(), Fail> {
-        let location = self.location();
+        let mark = self.mark();
         let bytes = (t.size() as u64).saturating_mul(n as u64);
         let got = self.input.skip(bytes)?;
         if got < bytes {
-            return Err((self.data_ends_early(bytes, got).0, location));
+            return Err((Self::data_ends_early(bytes, got), self.location_at(mark)));
         }
         Ok(())
     }
@@ -805,8 +832,12 @@ impl<R: BufRead> Reader for BinaryReader<'_, R> {
         Ok(())
     }
 
-    fn location(&self) -> String {
-        self.input.location()
+    fn mark(&self) -> u64 {
+        self.input.pos
+    }
+
+    fn location_at(&self, mark: u64) -> String {
+        location_at(mark, self.input.gzipped)
     }
 
     fn remaining(&self) -> Option<u64> {
