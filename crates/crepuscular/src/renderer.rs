@@ -7,7 +7,8 @@
 //! frame's time. `naive` and `hybrid` recompute everything every frame; `adaptive` (the
 //! thesis's method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles
 //! its mask selects (see [`MaskKind`]), with a full recompute on the first frame, when the
-//! camera, light, medium or a static object changed, and every `reuse` frames; otherwise the
+//! camera, light, medium or render settings changed (not when an object moved: any object may
+//! move in any frame), and every `reuse` frames; otherwise the
 //! schedule (`schedule.rs`) picks the frame's way by measured cost: a full recompute (the
 //! automatic fallback) or the exact mask at one of its precisions.
 
@@ -19,7 +20,7 @@ use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
 use crate::passes::composite::CompositePass;
 use crate::passes::compute;
-use crate::passes::frame::{light_faces, FrameResources, FrameUniform};
+use crate::passes::frame::{far_plane, light_faces_to, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
 use crate::passes::shadow_map::ShadowMapPass;
@@ -243,28 +244,58 @@ impl RenderOptions {
     }
 }
 
-/// What decides whether history may be reused at all: everything but the moving objects.
+/// What decides whether history may be reused at all: the camera, the light, the medium, the
+/// render settings and the light's far plane (everything in the frame uniform). Not the
+/// objects: any object may move in any frame (by its motion or by a new `transform`), and the
+/// exact mask compares each pixel's inputs, so it catches every motion; the thesis mask draws
+/// every object whose pose changed.
 #[derive(Clone, Debug, PartialEq)]
-struct StaticSignature {
+struct HistoryKey {
     camera: crate::scene::Camera,
     light: crate::scene::Light,
     medium: crate::scene::Medium,
-    statics: Vec<(usize, [f32; 16])>,
+    settings: RenderSettings,
+    /// Bits of the light's far plane (m).
+    light_far: u32,
 }
 
-impl StaticSignature {
-    fn of(scene: &Scene) -> Self {
+/// What the frame constants are computed from: the history's inputs but the far plane, the
+/// timeline and every object's rest placement and motion (the far plane encloses them all).
+#[derive(Clone, Debug, PartialEq)]
+struct ConstantsKey {
+    camera: crate::scene::Camera,
+    light: crate::scene::Light,
+    medium: crate::scene::Medium,
+    settings: RenderSettings,
+    timeline: crate::scene::Timeline,
+    objects: Vec<([f32; 16], Option<crate::scene::Motion>)>,
+}
+
+impl ConstantsKey {
+    fn of(scene: &Scene, settings: RenderSettings) -> Self {
         Self {
             camera: scene.camera.clone(),
             light: scene.light.clone(),
             medium: scene.medium,
-            statics: scene
-                .objects
-                .iter()
-                .enumerate()
-                .filter(|(_, o)| o.motion.is_none())
-                .map(|(i, o)| (i, o.transform.matrix().to_cols_array()))
-                .collect(),
+            settings,
+            timeline: scene.timeline,
+            objects: scene.objects.iter().map(|o| (o.transform.matrix().to_cols_array(), o.motion.clone())).collect(),
+        }
+    }
+
+    /// Whether only the objects differ from `other`'s.
+    fn same_but_objects(&self, other: &Self) -> bool {
+        (&self.camera, &self.light, &self.medium, &self.settings, &self.timeline)
+            == (&other.camera, &other.light, &other.medium, &other.settings, &other.timeline)
+    }
+
+    fn history(&self, light_far: f32) -> HistoryKey {
+        HistoryKey {
+            camera: self.camera.clone(),
+            light: self.light.clone(),
+            medium: self.medium,
+            settings: self.settings,
+            light_far: light_far.to_bits(),
         }
     }
 }
@@ -273,10 +304,8 @@ struct Temporal {
     mask: TemporalMask,
     stencil: Option<StencilPass>,
     thesis: Option<ThesisMaskPass>,
-    /// Frame index of the history (the thesis mask draws that frame's poses).
-    last_index: u32,
-    /// Signature of the scene the history belongs to (`None`: no history yet).
-    history: Option<StaticSignature>,
+    /// What the history belongs to (`None`: no history yet).
+    history: Option<HistoryKey>,
     frames_since_full: u32,
     schedule: Schedule,
 }
@@ -297,9 +326,12 @@ fn masked_arms(options: &RenderOptions) -> Vec<Arm> {
 /// What the frame uniform (written to its buffer) and the shadow-map faces were computed for:
 /// they do not depend on the frame index, and the light's far plane walks the whole
 /// animation, so they are computed once and again only when the camera, light, medium, render
-/// settings or a static object change.
+/// settings, timeline or an object's placement or motion change. The far plane then stays
+/// where it was while the scene still fits inside it (so that moving an object keeps the
+/// history) and grows when it does not.
 struct FrameConstants {
-    key: (StaticSignature, RenderSettings, crate::scene::Timeline),
+    key: ConstantsKey,
+    light_far: f32,
     faces: Vec<glam::Mat4>,
 }
 
@@ -307,15 +339,17 @@ struct FrameConstants {
 struct FramePlan {
     /// How the scattering is computed: [`Arm::Full`] for naive, hybrid and full adaptive frames.
     arm: Arm,
-    /// Adaptive frames: the scene signature the history will belong to, and whether this
-    /// frame keeps its targets as history (a masked frame may follow).
-    adaptive: Option<(StaticSignature, bool)>,
+    /// Adaptive frames: what the history will belong to, and whether this frame keeps its
+    /// targets as history (a masked frame may follow).
+    adaptive: Option<(HistoryKey, bool)>,
 }
 
 /// Renders frames of one scene.
 pub struct Renderer {
     options: RenderOptions,
     constants: Option<FrameConstants>,
+    /// Every object's `world_from_object` at the last frame prepared, and at the one before.
+    poses: [Vec<glam::Mat4>; 2],
     scatter_size: [u32; 2],
     geometry: SceneGeometry,
     shadow_map: ShadowMapPass,
@@ -392,7 +426,6 @@ impl Renderer {
                     mask,
                     stencil,
                     thesis,
-                    last_index: 0,
                     history: None,
                     frames_since_full: 0,
                     schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
@@ -405,6 +438,7 @@ impl Renderer {
             Self {
                 options,
                 constants: None,
+                poses: Default::default(),
                 scatter_size,
                 geometry,
                 shadow_map,
@@ -486,10 +520,22 @@ impl Renderer {
 
     /// Renders frame `index` of `scene` and waits for it: plans the frame, records it into one
     /// encoder, submits, waits, then books what it measured.
+    ///
+    /// Any object may move between frames, by its motion or by the caller changing its
+    /// `transform` (a [`Scene`] is plain data): the adaptive method keeps its history, and the
+    /// exact mask stays bit-exact. The objects themselves (their number, meshes, shadow
+    /// casting) are those `self` was built with.
     pub fn render(&mut self, ctx: &GpuContext, scene: &Scene, index: u32) -> Result<FrameTiming> {
         let start = Instant::now();
-        let plan = self.plan(scene);
+        if scene.objects.len() != self.geometry.meshes.len() {
+            return Err(Error::InvalidOption(format!(
+                "the renderer was built for {} objects, the scene has {}",
+                self.geometry.meshes.len(),
+                scene.objects.len()
+            )));
+        }
         self.prepare(ctx, scene, index);
+        let plan = self.plan();
         ctx.scoped("frame", || -> Result<()> {
             let mut encoder =
                 ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
@@ -498,33 +544,56 @@ impl Renderer {
             ctx.wait_idle()
         })??;
         let frame_ms = start.elapsed().as_secs_f64() * 1e3;
-        self.finish(ctx, plan, index, frame_ms)
+        self.finish(ctx, plan, frame_ms)
     }
 
     /// Decides the frame: an adaptive frame is a full recompute when its history does not
     /// belong to this scene state or the reused frame number is reached, otherwise what the
     /// schedule picks.
-    fn plan(&self, scene: &Scene) -> FramePlan {
+    fn plan(&self) -> FramePlan {
         let Some(t) = &self.temporal else { return FramePlan { arm: Arm::Full, adaptive: None } };
-        let signature = StaticSignature::of(scene);
-        let valid = t.history.as_ref() == Some(&signature);
+        let c = self.constants.as_ref().expect("prepared");
+        let key = c.key.history(c.light_far);
+        let valid = t.history.as_ref() == Some(&key);
         let reuse_reached = self.options.reuse.frames().is_some_and(|n| t.frames_since_full + 1 >= n);
         let arm = if !valid || reuse_reached { Arm::Full } else { t.schedule.next() };
-        FramePlan { arm, adaptive: Some((signature, t.schedule.needs_history(arm))) }
+        FramePlan { arm, adaptive: Some((key, t.schedule.needs_history(arm))) }
     }
 
     /// Uploads what the frame reads: the frame uniform and shadow-map faces when the scene's
-    /// constant part changed, the objects' poses at `index`; swaps the history pairs.
+    /// constant part changed, the objects' poses at `index` (and the previous frame's, for
+    /// the thesis mask, with the objects whose pose changed); swaps the history pairs.
     fn prepare(&mut self, ctx: &GpuContext, scene: &Scene, index: u32) {
         let settings = self.options.render_settings(scene);
-        let key = (StaticSignature::of(scene), settings, scene.timeline);
+        let key = ConstantsKey::of(scene, settings);
         if self.constants.as_ref().is_none_or(|c| c.key != key) {
-            let uniform = FrameUniform::new(scene, &settings, self.options.size, self.options.scatter_scale.divisor());
+            let needed = far_plane(scene, scene.light.position);
+            let light_far = match &self.constants {
+                Some(c) if c.key.same_but_objects(&key) && needed <= c.light_far => c.light_far,
+                _ => needed,
+            };
+            let uniform =
+                FrameUniform::new(scene, &settings, self.options.size, self.options.scatter_scale.divisor(), light_far);
             self.frame.update(&ctx.queue, &uniform);
-            self.constants = Some(FrameConstants { key, faces: light_faces(scene).0 });
+            self.constants = Some(FrameConstants { key, light_far, faces: light_faces_to(scene, light_far).0 });
         }
         self.frame.advance();
-        self.geometry.update(&ctx.queue, scene, index);
+        let poses: Vec<glam::Mat4> = (0..scene.objects.len()).map(|i| scene.world_from_object(i, index)).collect();
+        self.geometry.update(&ctx.queue, scene, &poses);
+        self.poses.swap(0, 1);
+        self.poses[0] = poses;
+        if let Some(Temporal { thesis: Some(thesis), .. }) = &mut self.temporal {
+            let [now, before] = &self.poses;
+            let moved = |i: usize| {
+                scene.objects[i].motion.is_some()
+                    || before
+                        .get(i)
+                        .is_none_or(|b| b.to_cols_array().map(f32::to_bits) != now[i].to_cols_array().map(f32::to_bits))
+            };
+            let moving = (0..scene.objects.len()).filter(|&i| moved(i)).collect();
+            let volumes = self.volumes.as_ref().expect("adaptive has shadow volumes");
+            thesis.set_moving(&ctx.device, &self.geometry, volumes, moving);
+        }
     }
 
     /// Records the frame's passes, in frame order.
@@ -549,7 +618,7 @@ impl Renderer {
                     Arm::Thesis => (MaskKind::Thesis, Precision::Coarse),
                 };
                 if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, kind) {
-                    geometry.update_previous(queue, scene, t.last_index);
+                    geometry.update_previous(queue, scene, &self.poses[1]);
                     let volumes = self.volumes.as_ref().expect("adaptive has shadow volumes");
                     thesis.record(queue, encoder, frame, geometry, volumes);
                 }
@@ -575,16 +644,15 @@ impl Renderer {
 
     /// Reads the frame's timings and tile list back and books them: the schedule's
     /// measurement, the history's signature, the frames since the last full one.
-    fn finish(&mut self, ctx: &GpuContext, plan: FramePlan, index: u32, frame_ms: f64) -> Result<FrameTiming> {
+    fn finish(&mut self, ctx: &GpuContext, plan: FramePlan, frame_ms: f64) -> Result<FrameTiming> {
         let passes_ms = self.timer.read(ctx)?;
         let full = plan.arm == Arm::Full;
         let (tiles, coverage_now) = match (&mut self.temporal, plan.adaptive) {
-            (Some(t), Some((signature, keep_history))) => {
+            (Some(t), Some((key, keep_history))) => {
                 let tiles = if full { Vec::new() } else { t.mask.read_tiles(ctx)? };
                 let covered = if full { 1.0 } else { coverage(&tiles, self.scatter_size) };
                 t.schedule.record(plan.arm, frame_ms, covered);
-                t.history = keep_history.then_some(signature);
-                t.last_index = index;
+                t.history = keep_history.then_some(key);
                 t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
                 (tiles, covered)
             }

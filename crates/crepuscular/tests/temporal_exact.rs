@@ -321,3 +321,85 @@ motion = { spin = { axis = [0.3, 1.0, 0.2], deg_per_s = 240.0, pivot = [-0.5, 1.
         }
     }
 }
+
+/// Objects with no motion, moved by the caller between frames through their `transform` (a
+/// translated block, a turning knot, a block entering the spot light's cone from outside it).
+const HOST_MOVED: &str = r#"
+[[object]]
+name = "block"
+mesh = { builtin = "box", size = [0.6, 0.6, 0.6] }
+transform = { translate = [-1.5, 1.2, -1.0] }
+
+[[object]]
+name = "knot"
+mesh = { builtin = "torus-knot", radius = 0.6, tube_radius = 0.15, segments = 128, sides = 12 }
+transform = { translate = [0.5, 1.6, -0.8] }
+
+[[object]]
+name = "visitor"
+mesh = { builtin = "box", size = [0.4, 0.8, 0.4] }
+transform = { translate = [-1.0, 1.5, 3.5] }
+"#;
+
+/// Moves `HOST_MOVED`'s objects (indices 2, 3, 4 after the room and the pillar) to frame `k`'s
+/// placement: the block slides, the knot turns 15° a frame about two axes, the visitor walks
+/// from outside the spot cone into it.
+fn move_host_objects(scene: &mut Scene, k: u32) {
+    let k = k as f32;
+    scene.objects[2].transform.translate = glam::Vec3::new(-1.5 + 0.12 * k, 1.2, -1.0);
+    scene.objects[3].transform.rotate_deg = glam::Vec3::new(15.0 * k, 7.0 * k, 0.0);
+    scene.objects[4].transform.translate = glam::Vec3::new(-1.0, 1.5, 3.5 - 0.4 * k);
+}
+
+#[test]
+fn exact_mask_is_bit_exact_and_keeps_history_when_the_host_moves_objects() {
+    let ctx = common::gpu();
+    for light in [SPOT, POINT] {
+        let mut scene = scene(&room(light, CAMERA, HOST_MOVED));
+        assert!(scene.objects.iter().all(|o| o.motion.is_none()));
+        let options = exact_inf();
+        let mut adaptive = Renderer::new(&ctx, &scene, options).unwrap();
+        let mut full = Renderer::new(&ctx, &scene, RenderOptions { reuse: Reuse::ALWAYS, ..options }).unwrap();
+        let (mut differing, mut reused) = (0, 0);
+        let frames = 0..11;
+        for k in frames.clone() {
+            move_host_objects(&mut scene, k);
+            let t = adaptive.render(&ctx, &scene, k).unwrap();
+            let f = full.render(&ctx, &scene, k).unwrap();
+            assert!(f.full && f.coverage == 1.0);
+            eprintln!("frame {k}: full {}, coverage {:.1} %", t.full, t.coverage * 100.0);
+            // The history is kept: every frame after the first reuses it (moving a motionless
+            // object used to throw it away).
+            if k > 0 {
+                assert!(!t.full, "frame {k}: the history was thrown away");
+                assert!(t.coverage > 0.0, "frame {k}: objects moved, yet nothing was recomputed");
+            }
+            if !t.full && t.coverage < 1.0 {
+                reused += 1;
+            }
+            let (a, b) = (adaptive.read_scatter(&ctx).unwrap(), full.read_scatter(&ctx).unwrap());
+            differing += compare_bits(&a, &b).differing;
+        }
+        assert_eq!(differing, 0, "bit-exact against the full recompute");
+        assert!(reused >= (frames.len() - 1) * 3 / 4, "only {reused} frames reused part of the history");
+    }
+}
+
+#[test]
+fn thesis_mask_draws_the_objects_the_host_moved() {
+    let ctx = common::gpu();
+    let mut scene = scene(&room(SPOT, CAMERA, HOST_MOVED));
+    let options = RenderOptions { mask: MaskKind::Thesis, ..exact_inf() };
+    let mut renderer = Renderer::new(&ctx, &scene, options).unwrap();
+    for k in 0..4 {
+        move_host_objects(&mut scene, k);
+        let t = renderer.render(&ctx, &scene, k).unwrap();
+        if k > 0 {
+            assert!(!t.full, "frame {k}: the history was thrown away");
+            assert!(t.coverage > 0.0 && t.coverage < 1.0, "frame {k}: coverage {}", t.coverage);
+        }
+    }
+    // Nothing moved: the thesis mask covers nothing.
+    let t = renderer.render(&ctx, &scene, 4).unwrap();
+    assert!(!t.full && t.coverage == 0.0, "coverage {}", t.coverage);
+}

@@ -82,13 +82,9 @@ fn far_plane_at(scene: &Scene, bounds: &[(Vec3, Vec3)], frame: u32, from: Vec3) 
 }
 
 /// Clip-from-world matrices of the shadow-map faces (1 for a spot light, 6 for a point light)
-/// and the texel angle (tangent units per texel at unit distance).
-pub fn light_faces(scene: &Scene) -> (Vec<Mat4>, f32) {
-    light_faces_to(scene, far_plane(scene, scene.light.position))
-}
-
-/// [`light_faces`] with the light's far plane given.
-fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
+/// and the texel angle (tangent units per texel at unit distance), with the light's far plane
+/// `far` (see [`far_plane`]).
+pub fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
     let light = &scene.light;
     match &light.kind {
         LightKind::Spot { target, cutoff_deg } => {
@@ -114,13 +110,13 @@ fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
 }
 
 impl FrameUniform {
-    /// The uniform at image size `size` (nothing in it depends on the frame index).
-    pub fn new(scene: &Scene, render: &RenderSettings, size: [u32; 2], scatter_scale: u32) -> Self {
+    /// The uniform at image size `size` with the light's far plane `light_far` (see
+    /// [`far_plane`]; nothing in it depends on the frame index).
+    pub fn new(scene: &Scene, render: &RenderSettings, size: [u32; 2], scatter_scale: u32, light_far: f32) -> Self {
         let cam = &scene.camera;
         let camera = crate::scene::Camera { size, ..cam.clone() };
         let clip_from_world = camera.clip_from_view(NEAR) * camera.view_from_world();
         let [right, up, forward] = camera.ray_basis();
-        let light_far = far_plane(scene, scene.light.position);
         let (faces, texel_angle) = light_faces_to(scene, light_far);
         let mut light_clip_from_world = [[[0.0; 4]; 4]; 6];
         for (k, f) in faces.iter().enumerate() {

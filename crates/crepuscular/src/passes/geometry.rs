@@ -4,6 +4,7 @@
 use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
+use glam::Mat4;
 use wgpu::util::DeviceExt;
 
 use crate::scene::{Mesh, Scene};
@@ -135,23 +136,21 @@ impl SceneGeometry {
         }
     }
 
-    /// Writes every object's placement at `frame`.
-    pub fn update(&self, queue: &wgpu::Queue, scene: &Scene, frame: u32) {
-        self.write(queue, &self.objects, scene, frame);
+    /// Writes every object's placement, `poses[i]` its `world_from_object`.
+    pub fn update(&self, queue: &wgpu::Queue, scene: &Scene, poses: &[Mat4]) {
+        self.write(queue, &self.objects, scene, poses);
     }
 
-    /// Writes every object's placement at `frame` into [`Self::previous`].
-    pub fn update_previous(&self, queue: &wgpu::Queue, scene: &Scene, frame: u32) {
-        self.write(queue, &self.previous, scene, frame);
+    /// Writes every object's placement `poses` into [`Self::previous`].
+    pub fn update_previous(&self, queue: &wgpu::Queue, scene: &Scene, poses: &[Mat4]) {
+        self.write(queue, &self.previous, scene, poses);
     }
 
-    fn write(&self, queue: &wgpu::Queue, buffer: &wgpu::Buffer, scene: &Scene, frame: u32) {
+    fn write(&self, queue: &wgpu::Queue, buffer: &wgpu::Buffer, scene: &Scene, poses: &[Mat4]) {
         let mut bytes = vec![0u8; (UNIFORM_STRIDE as usize) * scene.objects.len()];
-        for (i, o) in scene.objects.iter().enumerate() {
-            let u = ObjectUniform {
-                world_from_object: scene.world_from_object(i, frame).to_cols_array_2d(),
-                albedo: o.albedo.extend(0.0).to_array(),
-            };
+        for ((i, o), pose) in scene.objects.iter().enumerate().zip(poses) {
+            let u =
+                ObjectUniform { world_from_object: pose.to_cols_array_2d(), albedo: o.albedo.extend(0.0).to_array() };
             let at = i * UNIFORM_STRIDE as usize;
             bytes[at..at + std::mem::size_of::<ObjectUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
         }

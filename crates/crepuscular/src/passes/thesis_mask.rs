@@ -1,4 +1,5 @@
-//! The thesis's temporal mask (Lin, §4.1–4.2 and §5.1–5.2): the moving objects and their shadow
+//! The thesis's temporal mask (Lin, §4.1–4.2 and §5.1–5.2): the moving objects (those with a
+//! motion and those whose transform changed since the previous frame) and their shadow
 //! volumes, at the previous and at the current pose, rasterised with the depth test off; a pixel
 //! they cover is recomputed, every other pixel keeps last frame's scattering.
 //!
@@ -9,6 +10,8 @@
 //! pixel's scattering also changes where a moved object's shadow-map texels are read by rays
 //! that never meet the drawn volumes (the depth test being off covers much of that). The
 //! reused frame number `N` repairs what it misses; the exact mask does not need it.
+
+use std::collections::BTreeMap;
 
 use super::frame::FrameResources;
 use super::geometry::{SceneGeometry, UNIFORM_STRIDE, VERTEX_LAYOUT};
@@ -35,9 +38,11 @@ pub const SHADERS: &[Shader] = &[OBJECTS];
 pub struct ThesisMaskPass {
     objects: wgpu::RenderPipeline,
     volumes: wgpu::RenderPipeline,
-    /// Moving objects: index, and its silhouette lists at the previous and current poses
-    /// (`None` for objects that cast no shadow).
-    moving: Vec<(usize, Option<[SilhouetteSet; 2]>)>,
+    /// This frame's moving objects, ascending (see [`Self::set_moving`]).
+    moving: Vec<usize>,
+    /// Silhouette lists at the previous and current poses of every object that has moved so
+    /// far, made on first use (`None` for objects that cast no shadow).
+    sets: BTreeMap<usize, Option<[SilhouetteSet; 2]>>,
     /// Coverage target, full resolution (owned here; the mask reads it through `view`).
     _texture: wgpu::Texture,
     view: wgpu::TextureView,
@@ -81,20 +86,39 @@ impl ThesisMaskPass {
                 fragment: Some(("fs_mask", &target)),
             },
         );
-        let moving = scene
-            .objects
-            .iter()
-            .enumerate()
-            .filter(|(_, o)| o.motion.is_some())
-            .map(|(i, _)| {
+        let mut pass = Self {
+            objects,
+            volumes: volumes_pipeline,
+            moving: Vec::new(),
+            sets: BTreeMap::new(),
+            _texture: texture,
+            view,
+        };
+        // The objects with a motion move in (almost) every frame: their lists are made now.
+        let moving: Vec<usize> = (0..scene.objects.len()).filter(|&i| scene.objects[i].motion.is_some()).collect();
+        pass.set_moving(device, geometry, volumes, moving);
+        pass
+    }
+
+    /// Sets the objects drawn at their previous and current poses by the next
+    /// [`Self::record`] (`moving` ascending): the objects with a motion and every object whose
+    /// `world_from_object` changed since the previous frame.
+    pub fn set_moving(
+        &mut self,
+        device: &wgpu::Device,
+        geometry: &SceneGeometry,
+        volumes: &ShadowVolumePass,
+        moving: Vec<usize>,
+    ) {
+        for &i in &moving {
+            self.sets.entry(i).or_insert_with(|| {
                 let silhouettes = &volumes.silhouettes;
-                let sets = silhouettes
+                silhouettes
                     .new_set(device, geometry, i)
-                    .and_then(|a| silhouettes.new_set(device, geometry, i).map(|b| [a, b]));
-                (i, sets)
-            })
-            .collect();
-        Self { objects, volumes: volumes_pipeline, moving, _texture: texture, view }
+                    .and_then(|a| silhouettes.new_set(device, geometry, i).map(|b| [a, b]))
+            });
+        }
+        self.moving = moving;
     }
 
     /// Records the mask: `geometry.previous` must hold the previous frame's poses.
@@ -108,7 +132,7 @@ impl ThesisMaskPass {
     ) {
         let poses = [&geometry.previous_bind_group, &geometry.object_bind_group];
         for (k, objects) in poses.iter().enumerate() {
-            let sets: Vec<&SilhouetteSet> = self.moving.iter().filter_map(|(_, s)| s.as_ref().map(|s| &s[k])).collect();
+            let sets: Vec<&SilhouetteSet> = self.moving_sets().map(|s| &s[k]).collect();
             volumes.silhouettes.record_at(queue, encoder, frame, objects, &sets);
         }
         let color = targets::color(&self.view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
@@ -116,7 +140,7 @@ impl ThesisMaskPass {
         pass.set_bind_group(0, frame.bind_group(), &[]);
         pass.set_pipeline(&self.objects);
         for objects in poses {
-            for (i, _) in &self.moving {
+            for i in &self.moving {
                 let mesh = &geometry.meshes[*i];
                 pass.set_bind_group(1, objects, &[(*i as u64 * UNIFORM_STRIDE) as u32]);
                 pass.set_vertex_buffer(0, mesh.vertices.slice(..));
@@ -126,12 +150,15 @@ impl ThesisMaskPass {
         }
         pass.set_pipeline(&self.volumes);
         for (k, objects) in poses.iter().enumerate() {
-            for (_, sets) in &self.moving {
-                if let Some(sets) = sets {
-                    sets[k].draw(&mut pass, objects);
-                }
+            for sets in self.moving_sets() {
+                sets[k].draw(&mut pass, objects);
             }
         }
+    }
+
+    /// The silhouette lists of this frame's moving shadow casters, in object order.
+    fn moving_sets(&self) -> impl Iterator<Item = &[SilhouetteSet; 2]> {
+        self.moving.iter().filter_map(|i| self.sets.get(i).and_then(|s| s.as_ref()))
     }
 
     /// View of the coverage target.
