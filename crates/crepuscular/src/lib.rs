@@ -27,6 +27,7 @@ pub mod gpu;
 pub mod image;
 pub(crate) mod passes;
 pub mod physics;
+pub(crate) mod readbacks;
 pub mod renderer;
 pub mod scene;
 pub(crate) mod schedule;
@@ -36,6 +37,7 @@ pub use gpu::context::ContextOptions;
 pub use gpu::{AdapterSummary, GpuContext};
 pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 pub use renderer::{
-    FrameTiming, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale, DEFAULT_FALLBACK_COVERAGE,
+    FrameStats, FrameTicket, FrameTiming, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,
+    DEFAULT_FALLBACK_COVERAGE,
 };
 pub use schedule::Arm;

@@ -27,9 +27,12 @@ use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
 use crate::passes::stencil::StencilPass;
 use crate::passes::surface::SurfacePass;
-use crate::passes::temporal_mask::{coverage, tile_coverage, MaskInputs, MaskKind, MaskTile, Precision, TemporalMask};
+use crate::passes::temporal_mask::{
+    coverage, parse_tiles, tile_coverage, MaskInputs, MaskKind, MaskTile, Precision, TemporalMask,
+};
 use crate::passes::thesis_mask::ThesisMaskPass;
 use crate::passes::upsample::UpsamplePass;
+use crate::readbacks::{Readbacks, Recorded};
 use crate::scene::{LightKind, RenderSettings, Scene};
 use crate::schedule::{Arm, Schedule};
 
@@ -149,6 +152,38 @@ pub struct FrameTiming {
     pub tile_coverage: f64,
     /// The dispatched 8×8 tiles of scattering pixels and their recomputed pixels (masked
     /// adaptive frames only; empty for full ones).
+    pub tiles: Vec<MaskTile>,
+}
+
+/// A frame recorded by [`Renderer::record`]: what was decided when it was recorded; its
+/// statistics come later from [`Renderer::collect`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrameTicket {
+    /// Sequence number of the recording (0 for the renderer's first frame).
+    pub frame: u64,
+    /// The frame index it rendered.
+    pub index: u32,
+    /// How the frame was rendered (`Full` for naive and hybrid).
+    pub arm: Arm,
+    /// Whether every pixel was recomputed.
+    pub full: bool,
+    /// Whether its statistics will be read back (`false` when every read-back slot was in
+    /// flight: the host collects too rarely or the GPU is several frames behind).
+    pub stats: bool,
+}
+
+/// A recorded frame's statistics, read back without stalling (see [`Renderer::collect`]).
+#[derive(Clone, Debug)]
+pub struct FrameStats {
+    /// The frame.
+    pub ticket: FrameTicket,
+    /// GPU time per pass (ms), in frame order; empty without timestamp queries.
+    pub passes_ms: Vec<(&'static str, f64)>,
+    /// Fraction of scattering pixels recomputed.
+    pub coverage: f64,
+    /// Fraction of scattering pixels inside the dispatched 8×8 tiles (≥ `coverage`).
+    pub tile_coverage: f64,
+    /// The dispatched tiles (masked adaptive frames only).
     pub tiles: Vec<MaskTile>,
 }
 
@@ -362,6 +397,10 @@ pub struct Renderer {
     upsample: Option<UpsamplePass>,
     composite: CompositePass,
     timer: PassTimer,
+    /// The ring of statistics read-backs.
+    readbacks: Readbacks<FrameTicket>,
+    /// Frames recorded so far.
+    frames: u64,
 }
 
 impl Renderer {
@@ -434,7 +473,8 @@ impl Renderer {
             let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, &scatter.view, size));
             let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(&scatter.view);
             let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
-            let timer = PassTimer::new(ctx);
+            let timer = PassTimer::new(device, &ctx.queue);
+            let readbacks = Readbacks::new(device, &timer, temporal.as_ref().map(|t| t.mask.readback_size()));
             Self {
                 options,
                 constants: None,
@@ -450,6 +490,8 @@ impl Renderer {
                 upsample,
                 composite,
                 timer,
+                readbacks,
+                frames: 0,
             }
         })
     }
@@ -518,8 +560,10 @@ impl Renderer {
         }
     }
 
-    /// Renders frame `index` of `scene` and waits for it: plans the frame, records it into one
-    /// encoder, submits, waits, then books what it measured.
+    /// Renders frame `index` of `scene` and waits for it: [`Self::record`] into one encoder
+    /// (inside the context's error scopes), submit, wait, then take the frame's statistics
+    /// at once (so that the schedule learns from each frame before the next, with the frame's
+    /// wall time as its cost). The CLI's path.
     ///
     /// Any object may move between frames, by its motion or by the caller changing its
     /// `transform` (a [`Scene`] is plain data): the adaptive method keeps its history, and the
@@ -527,6 +571,44 @@ impl Renderer {
     /// casting) are those `self` was built with.
     pub fn render(&mut self, ctx: &GpuContext, scene: &Scene, index: u32) -> Result<FrameTiming> {
         let start = Instant::now();
+        let ticket = ctx.scoped("frame", || -> Result<FrameTicket> {
+            let mut encoder =
+                ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+            let ticket = self.record(&ctx.device, &ctx.queue, &mut encoder, scene, index)?;
+            ctx.queue.submit([encoder.finish()]);
+            ctx.wait_idle()?;
+            Ok(ticket)
+        })??;
+        let frame_ms = start.elapsed().as_secs_f64() * 1e3;
+        let stats = self.collect_with(&ctx.device, Some((ticket.frame, frame_ms)))?;
+        let stats = stats.into_iter().find(|s| s.ticket.frame == ticket.frame);
+        let FrameStats { passes_ms, coverage, tile_coverage, tiles, .. } = stats.unwrap_or_else(|| FrameStats {
+            // No read-back slot was free (frames recorded by `record` and not collected).
+            ticket,
+            passes_ms: Vec::new(),
+            coverage: if ticket.full { 1.0 } else { f64::NAN },
+            tile_coverage: if ticket.full { 1.0 } else { f64::NAN },
+            tiles: Vec::new(),
+        });
+        Ok(FrameTiming { frame_ms, passes_ms, full: ticket.full, arm: ticket.arm, coverage, tile_coverage, tiles })
+    }
+
+    /// Records frame `index` of `scene` into the host's `encoder`: uploads what the frame reads
+    /// (through `queue`), plans it, records its passes and the copies of its statistics. It
+    /// neither submits nor waits: the host submits `encoder` when it likes, then calls
+    /// [`Self::collect`], which hands back the statistics of earlier frames as they arrive.
+    /// The history (what the adaptive method reuses) is booked here, so frames may be recorded
+    /// back to back.
+    ///
+    /// Any object may move between frames (see [`Self::render`]).
+    pub fn record(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        index: u32,
+    ) -> Result<FrameTicket> {
         if scene.objects.len() != self.geometry.meshes.len() {
             return Err(Error::InvalidOption(format!(
                 "the renderer was built for {} objects, the scene has {}",
@@ -534,17 +616,77 @@ impl Renderer {
                 scene.objects.len()
             )));
         }
-        self.prepare(ctx, scene, index);
+        self.prepare(device, queue, scene, index);
         let plan = self.plan();
-        ctx.scoped("frame", || -> Result<()> {
-            let mut encoder =
-                ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-            self.record(&ctx.queue, &mut encoder, scene, plan.arm);
-            ctx.queue.submit([encoder.finish()]);
-            ctx.wait_idle()
-        })??;
-        let frame_ms = start.elapsed().as_secs_f64() * 1e3;
-        self.finish(ctx, plan, frame_ms)
+        let slot = self.readbacks.free();
+        let labels = self.record_passes(queue, encoder, scene, plan.arm, slot);
+        let full = plan.arm == Arm::Full;
+        let ticket = FrameTicket { frame: self.frames, index, arm: plan.arm, full, stats: slot.is_some() };
+        self.frames += 1;
+        if let Some(k) = slot {
+            let tiles = self.temporal.is_some() && !full;
+            self.readbacks.recorded(k, Recorded { frame: ticket, labels, tiles });
+        }
+        if let (Some(t), Some((key, keep_history))) = (&mut self.temporal, plan.adaptive) {
+            t.history = keep_history.then_some(key);
+            t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
+        }
+        Ok(ticket)
+    }
+
+    /// The statistics of the frames recorded so far that have arrived, oldest first, without
+    /// waiting: starts the read-back of the frames recorded since the last call (call it after
+    /// submitting them), polls the device without blocking, and takes what is ready (usually a
+    /// frame or more late). The schedule learns from them: a frame's cost is its GPU time
+    /// (the sum of its passes' times) or, without timestamp queries, the fraction of the
+    /// scattering grid dispatched.
+    pub fn collect(&mut self, device: &wgpu::Device) -> Result<Vec<FrameStats>> {
+        self.readbacks.start();
+        device.poll(wgpu::PollType::Poll).map_err(|e| Error::Device(format!("polling the GPU: {e}")))?;
+        self.take_stats(None)
+    }
+
+    /// [`Self::collect`] after waiting for the GPU to finish everything submitted: every
+    /// submitted frame's statistics. For the end of a run or a test, not for the per-frame path.
+    pub fn collect_all(&mut self, device: &wgpu::Device) -> Result<Vec<FrameStats>> {
+        self.collect_with(device, None)
+    }
+
+    /// [`Self::collect_all`], frame `wall.0`'s cost for the schedule being the wall time `wall.1`.
+    fn collect_with(&mut self, device: &wgpu::Device, wall: Option<(u64, f64)>) -> Result<Vec<FrameStats>> {
+        self.readbacks.start();
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Device(format!("waiting for the GPU: {e}")))?;
+        self.take_stats(wall)
+    }
+
+    /// Turns the arrived read-backs into statistics, oldest first, and gives the schedule its
+    /// measurements (frame `wall.0`'s cost is the wall time `wall.1` when given).
+    fn take_stats(&mut self, wall: Option<(u64, f64)>) -> Result<Vec<FrameStats>> {
+        let mut arrived = self.readbacks.take_ready()?;
+        arrived.sort_by_key(|a| a.frame.frame);
+        let mut out = Vec::with_capacity(arrived.len());
+        for a in arrived {
+            let ticket = a.frame;
+            let passes_ms = if a.ticks.is_empty() { Vec::new() } else { self.timer.times(&a.labels, &a.ticks) };
+            let tiles = a.tiles.map(|w| parse_tiles(&w)).unwrap_or_default();
+            let (covered, tiles_covered) = if ticket.full {
+                (1.0, 1.0)
+            } else {
+                (coverage(&tiles, self.scatter_size), tile_coverage(&tiles, self.scatter_size))
+            };
+            if let Some(t) = &mut self.temporal {
+                let cost = match wall {
+                    Some((frame, ms)) if frame == ticket.frame => ms,
+                    _ if !passes_ms.is_empty() => passes_ms.iter().map(|(_, ms)| ms).sum(),
+                    _ => tiles_covered,
+                };
+                t.schedule.record(ticket.arm, cost, covered);
+            }
+            out.push(FrameStats { ticket, passes_ms, coverage: covered, tile_coverage: tiles_covered, tiles });
+        }
+        Ok(out)
     }
 
     /// Decides the frame: an adaptive frame is a full recompute when its history does not
@@ -563,7 +705,7 @@ impl Renderer {
     /// Uploads what the frame reads: the frame uniform and shadow-map faces when the scene's
     /// constant part changed, the objects' poses at `index` (and the previous frame's, for
     /// the thesis mask, with the objects whose pose changed); swaps the history pairs.
-    fn prepare(&mut self, ctx: &GpuContext, scene: &Scene, index: u32) {
+    fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, index: u32) {
         let settings = self.options.render_settings(scene);
         let key = ConstantsKey::of(scene, settings);
         if self.constants.as_ref().is_none_or(|c| c.key != key) {
@@ -574,12 +716,12 @@ impl Renderer {
             };
             let uniform =
                 FrameUniform::new(scene, &settings, self.options.size, self.options.scatter_scale.divisor(), light_far);
-            self.frame.update(&ctx.queue, &uniform);
+            self.frame.update(queue, &uniform);
             self.constants = Some(FrameConstants { key, light_far, faces: light_faces_to(scene, light_far).0 });
         }
         self.frame.advance();
         let poses: Vec<glam::Mat4> = (0..scene.objects.len()).map(|i| scene.world_from_object(i, index)).collect();
-        self.geometry.update(&ctx.queue, scene, &poses);
+        self.geometry.update(queue, scene, &poses);
         self.poses.swap(0, 1);
         self.poses[0] = poses;
         if let Some(Temporal { thesis: Some(thesis), .. }) = &mut self.temporal {
@@ -592,12 +734,20 @@ impl Renderer {
             };
             let moving = (0..scene.objects.len()).filter(|&i| moved(i)).collect();
             let volumes = self.volumes.as_ref().expect("adaptive has shadow volumes");
-            thesis.set_moving(&ctx.device, &self.geometry, volumes, moving);
+            thesis.set_moving(device, &self.geometry, volumes, moving);
         }
     }
 
-    /// Records the frame's passes, in frame order.
-    fn record(&mut self, queue: &wgpu::Queue, encoder: &mut wgpu::CommandEncoder, scene: &Scene, arm: Arm) {
+    /// Records the frame's passes, in frame order, and the copies of its statistics into
+    /// read-back slot `slot` (if any); returns the timestamp labels copied.
+    fn record_passes(
+        &mut self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        arm: Arm,
+        slot: Option<usize>,
+    ) -> Vec<&'static str> {
         let faces = &self.constants.as_ref().expect("prepared").faces;
         let (frame, geometry, timer) = (&self.frame, &self.geometry, &mut self.timer);
         timer.begin_frame();
@@ -630,8 +780,8 @@ impl Renderer {
                         self.scatter.record_stencilled(encoder, frame, s, timer)
                     }
                 }
-                if arm != Arm::Full {
-                    t.mask.record_tile_readback(encoder);
+                if let (false, Some(buffer)) = (arm == Arm::Full, slot.and_then(|k| self.readbacks.tiles(k))) {
+                    t.mask.record_tile_readback(encoder, buffer);
                 }
             }
         }
@@ -639,27 +789,15 @@ impl Renderer {
             u.record(encoder, frame, timer);
         }
         self.composite.record(encoder, frame, timer);
-        timer.resolve(encoder);
+        timer.resolve(encoder, slot.and_then(|k| self.readbacks.timestamps(k)))
     }
 
-    /// Reads the frame's timings and tile list back and books them: the schedule's
-    /// measurement, the history's signature, the frames since the last full one.
-    fn finish(&mut self, ctx: &GpuContext, plan: FramePlan, frame_ms: f64) -> Result<FrameTiming> {
-        let passes_ms = self.timer.read(ctx)?;
-        let full = plan.arm == Arm::Full;
-        let (tiles, coverage_now) = match (&mut self.temporal, plan.adaptive) {
-            (Some(t), Some((key, keep_history))) => {
-                let tiles = if full { Vec::new() } else { t.mask.read_tiles(ctx)? };
-                let covered = if full { 1.0 } else { coverage(&tiles, self.scatter_size) };
-                t.schedule.record(plan.arm, frame_ms, covered);
-                t.history = keep_history.then_some(key);
-                t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
-                (tiles, covered)
-            }
-            _ => (Vec::new(), 1.0),
-        };
-        let tile_coverage = if full { 1.0 } else { tile_coverage(&tiles, self.scatter_size) };
-        Ok(FrameTiming { frame_ms, passes_ms, full, arm: plan.arm, coverage: coverage_now, tile_coverage, tiles })
+    /// The in-scattered radiance `Lsctr` (`Rgba32Float`, rgb) of the last frame recorded, on
+    /// the scattering grid (what the adaptive method reuses; [`Self::scatter_size`]), for
+    /// hosts that composite it themselves or copy it (`COPY_SRC`). Valid once the frame's
+    /// encoder was submitted, until the next frame is recorded.
+    pub fn scatter_texture(&self) -> &wgpu::Texture {
+        &self.scatter.texture
     }
 
     /// The tone-mapped sRGB image of the last frame.

@@ -2,50 +2,45 @@
 //!
 //! A small replacement for `wgpu-profiler` (one dependency fewer, and our frame is a flat list
 //! of passes, no nesting): each pass asks for its begin/end timestamp writes under a label; after
-//! the frame the queries are resolved, read back, and summed per label (the six shadow-map faces
-//! of a point light are six passes under one label). Without `TIMESTAMP_QUERY` every request
-//! returns `None` and [`PassTimer::read`] returns no times.
-
-use crate::error::Result;
-use crate::gpu::GpuContext;
+//! the frame the queries are resolved and copied into a read-back buffer of the caller's (one per
+//! frame in flight, so that reading them never stalls the next frames), and
+//! [`PassTimer::times`] sums the ticks per label (the six shadow-map faces of a point light are
+//! six passes under one label). Without `TIMESTAMP_QUERY` every request returns `None` and
+//! there are no times.
 
 /// Most timestamped passes per frame.
 const CAPACITY: u32 = 32;
 
 /// Timestamp queries of one frame's passes.
 pub struct PassTimer {
-    queries: Option<(wgpu::QuerySet, wgpu::Buffer, wgpu::Buffer)>,
+    queries: Option<(wgpu::QuerySet, wgpu::Buffer)>,
     labels: Vec<&'static str>,
     period_ns: f64,
 }
 
 impl PassTimer {
     /// Creates the query set when the device has timestamp queries.
-    pub fn new(ctx: &GpuContext) -> Self {
-        let queries = ctx.device.features().contains(wgpu::Features::TIMESTAMP_QUERY).then(|| {
-            let size = CAPACITY as u64 * 2 * 8;
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Self {
+        let queries = device.features().contains(wgpu::Features::TIMESTAMP_QUERY).then(|| {
             (
-                ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+                device.create_query_set(&wgpu::QuerySetDescriptor {
                     label: Some("pass timestamps"),
                     ty: wgpu::QueryType::Timestamp,
                     count: CAPACITY * 2,
                 }),
-                ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("pass timestamps resolve"),
-                    size,
+                    size: Self::BYTES,
                     usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                    mapped_at_creation: false,
-                }),
-                ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("pass timestamps readback"),
-                    size,
-                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
                     mapped_at_creation: false,
                 }),
             )
         });
-        Self { queries, labels: Vec::new(), period_ns: ctx.queue.get_timestamp_period() as f64 }
+        Self { queries, labels: Vec::new(), period_ns: queue.get_timestamp_period() as f64 }
     }
+
+    /// Size of a read-back buffer for [`Self::resolve`] (`COPY_DST | MAP_READ`).
+    pub const BYTES: u64 = CAPACITY as u64 * 2 * 8;
 
     /// Whether times will be measured.
     pub fn enabled(&self) -> bool {
@@ -58,7 +53,7 @@ impl PassTimer {
     }
 
     fn slot(&mut self, label: &'static str) -> Option<(&wgpu::QuerySet, u32)> {
-        let (set, _, _) = self.queries.as_ref()?;
+        let (set, _) = self.queries.as_ref()?;
         if self.labels.len() as u32 >= CAPACITY {
             return None;
         }
@@ -84,35 +79,30 @@ impl PassTimer {
         })
     }
 
-    /// Records the resolve of this frame's queries (call after the last pass).
-    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        if let Some((set, resolve, readback)) = &self.queries {
-            let n = self.labels.len() as u32 * 2;
-            if n > 0 {
-                encoder.resolve_query_set(set, 0..n, resolve, 0);
-                encoder.copy_buffer_to_buffer(resolve, 0, readback, 0, n as u64 * 8);
-            }
+    /// Records the resolve of this frame's queries and their copy into `readback` (call after
+    /// the last pass; `None`: the frame's times are not read). Returns the labels, in recorded
+    /// order, that [`Self::times`] needs with the ticks read from `readback`.
+    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder, readback: Option<&wgpu::Buffer>) -> Vec<&'static str> {
+        let (Some((set, resolve)), Some(readback)) = (&self.queries, readback) else { return Vec::new() };
+        let n = self.labels.len() as u32 * 2;
+        if n > 0 {
+            encoder.resolve_query_set(set, 0..n, resolve, 0);
+            encoder.copy_buffer_to_buffer(resolve, 0, readback, 0, n as u64 * 8);
         }
+        self.labels.clone()
     }
 
-    /// Milliseconds per label, in first-recorded order (after the frame's submission finished).
-    pub fn read(&self, ctx: &GpuContext) -> Result<Vec<(&'static str, f64)>> {
-        let Some((_, _, readback)) = &self.queries else { return Ok(Vec::new()) };
-        let n = self.labels.len() as u64 * 2;
-        if n == 0 {
-            return Ok(Vec::new());
-        }
-        let ticks: Vec<u64> = super::readback::map_read(ctx, readback.slice(..n * 8), "timestamps", |data| {
-            bytemuck::cast_slice(data).to_vec()
-        })?;
+    /// Milliseconds per label, in first-recorded order, from the `ticks` (two per label, begin
+    /// and end) read back for the frame that recorded `labels`.
+    pub fn times(&self, labels: &[&'static str], ticks: &[u64]) -> Vec<(&'static str, f64)> {
         let mut out: Vec<(&'static str, f64)> = Vec::new();
-        for (k, label) in self.labels.iter().enumerate() {
+        for (k, label) in labels.iter().enumerate() {
             let ms = ticks[2 * k + 1].saturating_sub(ticks[2 * k]) as f64 * self.period_ns * 1e-6;
             match out.iter_mut().find(|(l, _)| l == label) {
                 Some((_, t)) => *t += ms,
                 None => out.push((label, ms)),
             }
         }
-        Ok(out)
+        out
     }
 }

@@ -1,6 +1,7 @@
-//! Copying GPU results back to the CPU: [`map_read`], the one map-and-wait every read-back goes
-//! through (textures here, timestamps, the temporal mask's tile list), and whole textures with
-//! the 256-byte row alignment wgpu requires.
+//! Copying GPU results back to the CPU: [`map_read`], the one map-and-wait every blocking
+//! read-back goes through (whole textures here, with the 256-byte row alignment wgpu
+//! requires), and [`start_map`], the mapping without a wait that the per-frame statistics use
+//! (timestamps, the temporal mask's tile list: see `Renderer::collect`).
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
@@ -68,4 +69,28 @@ pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture, texel_bytes: u32)
         }
         out
     })
+}
+
+/// A mapping for reading started by [`start_map`], finished by the device's polls (which the
+/// caller makes, blocking or not): [`PendingMap::result`] tells whether it is done.
+pub struct PendingMap {
+    done: std::sync::Arc<std::sync::Mutex<Option<std::result::Result<(), wgpu::BufferAsyncError>>>>,
+}
+
+impl PendingMap {
+    /// `None` while the mapping is pending, then its outcome.
+    pub fn result(&self) -> Option<std::result::Result<(), wgpu::BufferAsyncError>> {
+        self.done.lock().unwrap_or_else(|p| p.into_inner()).clone()
+    }
+}
+
+/// Starts mapping `slice` (of a `MAP_READ` buffer whose copies were submitted) for reading,
+/// without waiting.
+pub fn start_map(slice: wgpu::BufferSlice<'_>) -> PendingMap {
+    let done = std::sync::Arc::new(std::sync::Mutex::new(None));
+    let sink = done.clone();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        *sink.lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
+    });
+    PendingMap { done }
 }

@@ -193,7 +193,6 @@ pub struct TemporalMask {
     grid: [u32; 2],
     tiles: wgpu::Buffer,
     dispatch: wgpu::Buffer,
-    readback: wgpu::Buffer,
     tiles_group: wgpu::BindGroup,
     all: wgpu::ComputePipeline,
     all_group: wgpu::BindGroup,
@@ -231,12 +230,6 @@ impl TemporalMask {
                 | wgpu::BufferUsages::INDIRECT
                 | wgpu::BufferUsages::COPY_DST
                 | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("temporal::tiles readback"),
-            size: 12 + 12 * count,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
         let tiles_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -308,7 +301,6 @@ impl TemporalMask {
             grid,
             tiles,
             dispatch,
-            readback,
             tiles_group,
             all,
             all_group,
@@ -378,23 +370,26 @@ impl TemporalMask {
         pass.dispatch_workgroups(tiles.div_ceil(64), 1, 1);
     }
 
-    /// Records the copy of the tile list for [`Self::read_tiles`].
-    pub fn record_tile_readback(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.copy_buffer_to_buffer(&self.dispatch, 0, &self.readback, 0, 12);
-        encoder.copy_buffer_to_buffer(&self.tiles, 0, &self.readback, 12, self.tiles.size());
+    /// Size of a read-back buffer for [`Self::record_tile_readback`] (`COPY_DST | MAP_READ`).
+    pub fn readback_size(&self) -> u64 {
+        12 + self.tiles.size()
     }
 
-    /// The tiles listed in the last frame with their recomputed pixels, after the frame finished.
-    pub fn read_tiles(&self, ctx: &crate::gpu::GpuContext) -> crate::Result<Vec<MaskTile>> {
-        let words: Vec<u32> = crate::gpu::readback::map_read(ctx, self.readback.slice(..), "the tile list", |data| {
-            bytemuck::cast_slice(data).to_vec()
-        })?;
-        let n = (words[0] as usize).min((words.len() - 3) / 3);
-        Ok(words[3..3 + 3 * n]
-            .chunks_exact(3)
-            .map(|t| MaskTile { position: [t[0] & 0xffff, t[0] >> 16], pixels: t[1] as u64 | (t[2] as u64) << 32 })
-            .collect())
+    /// Records the copy of the tile list into `readback` (see [`parse_tiles`]).
+    pub fn record_tile_readback(&self, encoder: &mut wgpu::CommandEncoder, readback: &wgpu::Buffer) {
+        encoder.copy_buffer_to_buffer(&self.dispatch, 0, readback, 0, 12);
+        encoder.copy_buffer_to_buffer(&self.tiles, 0, readback, 12, self.tiles.size());
     }
+}
+
+/// The tiles listed in a frame with their recomputed pixels, from the `words` of its tile-list
+/// read-back (after the frame finished).
+pub fn parse_tiles(words: &[u32]) -> Vec<MaskTile> {
+    let n = (words[0] as usize).min((words.len() - 3) / 3);
+    words[3..3 + 3 * n]
+        .chunks_exact(3)
+        .map(|t| MaskTile { position: [t[0] & 0xffff, t[0] >> 16], pixels: t[1] as u64 | (t[2] as u64) << 32 })
+        .collect()
 }
 
 /// The part of tile `t` inside a `scatter_size` image, as a pixel mask.

@@ -1,0 +1,147 @@
+//! The per-frame statistics read back without stalling: a ring of [`SLOTS`] pairs of
+//! read-back buffers (the pass timestamps, the temporal mask's tile list). A frame takes a free
+//! slot when it is recorded and copies its statistics into it; after the host submitted it,
+//! [`Readbacks::start`] maps the slot; the device's polls (non-blocking in the per-frame path)
+//! finish the mapping, and [`Readbacks::take_ready`] hands back what arrived, a frame or more
+//! late, and frees the slot. A frame that finds no free slot (the host collects too rarely, or
+//! the GPU is more than [`SLOTS`] frames behind) is rendered all the same, without statistics.
+
+use crate::error::{Error, Result};
+use crate::gpu::profiling::PassTimer;
+use crate::gpu::readback::{start_map, PendingMap};
+
+/// Frames whose statistics may be in flight at once.
+pub const SLOTS: usize = 3;
+
+/// What a frame recorded into its slot.
+pub struct Recorded<T> {
+    /// The caller's description of the frame.
+    pub frame: T,
+    /// The timestamp labels, in recorded order (empty: no times).
+    pub labels: Vec<&'static str>,
+    /// Whether the tile list was copied.
+    pub tiles: bool,
+}
+
+/// What came back for one frame.
+pub struct Arrived<T> {
+    /// The caller's description of the frame.
+    pub frame: T,
+    /// The timestamp labels, in recorded order.
+    pub labels: Vec<&'static str>,
+    /// Begin and end ticks of each label's pass.
+    pub ticks: Vec<u64>,
+    /// The tile list's words, when it was copied.
+    pub tiles: Option<Vec<u32>>,
+}
+
+struct Slot<T> {
+    timestamps: Option<wgpu::Buffer>,
+    tiles: Option<wgpu::Buffer>,
+    frame: Option<(Recorded<T>, Option<Vec<PendingMap>>)>,
+}
+
+/// The ring.
+pub struct Readbacks<T> {
+    slots: Vec<Slot<T>>,
+}
+
+fn buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    })
+}
+
+/// The first `n` bytes of mapped `buffer` as `W`s; unmaps it.
+fn read<W: bytemuck::Pod>(buffer: &wgpu::Buffer, n: u64, what: &str) -> Result<Vec<W>> {
+    let slice = buffer.slice(..n);
+    let out = slice.get_mapped_range().map(|data| bytemuck::cast_slice(&data).to_vec());
+    buffer.unmap();
+    out.map_err(|e| Error::Device(format!("reading {what}: {e:?}")))
+}
+
+impl<T> Readbacks<T> {
+    /// Timestamp buffers when `timer` measures, tile-list buffers of `tile_bytes` when given.
+    pub fn new(device: &wgpu::Device, timer: &PassTimer, tile_bytes: Option<u64>) -> Self {
+        let slots = (0..SLOTS)
+            .map(|_| Slot {
+                timestamps: timer.enabled().then(|| buffer(device, "pass timestamps readback", PassTimer::BYTES)),
+                tiles: tile_bytes.map(|size| buffer(device, "temporal::tiles readback", size)),
+                frame: None,
+            })
+            .collect();
+        Self { slots }
+    }
+
+    /// A free slot, if any.
+    pub fn free(&self) -> Option<usize> {
+        self.slots.iter().position(|s| s.frame.is_none())
+    }
+
+    /// Slot `k`'s timestamp buffer.
+    pub fn timestamps(&self, k: usize) -> Option<&wgpu::Buffer> {
+        self.slots[k].timestamps.as_ref()
+    }
+
+    /// Slot `k`'s tile-list buffer.
+    pub fn tiles(&self, k: usize) -> Option<&wgpu::Buffer> {
+        self.slots[k].tiles.as_ref()
+    }
+
+    /// Marks slot `k` as holding `recorded`, to be mapped once submitted.
+    pub fn recorded(&mut self, k: usize, recorded: Recorded<T>) {
+        self.slots[k].frame = Some((recorded, None));
+    }
+
+    /// Starts mapping every recorded slot (their frames must have been submitted).
+    pub fn start(&mut self) {
+        for slot in &mut self.slots {
+            let Some((r, maps @ None)) = &mut slot.frame else { continue };
+            let mut started = Vec::new();
+            if let (Some(b), n @ 1..) = (&slot.timestamps, r.labels.len() as u64 * 16) {
+                started.push(start_map(b.slice(..n)));
+            }
+            if let (Some(b), true) = (&slot.tiles, r.tiles) {
+                started.push(start_map(b.slice(..)));
+            }
+            *maps = Some(started);
+        }
+    }
+
+    /// The frames whose mappings finished (in slot order; the caller orders them), their slots
+    /// freed. A failed mapping frees its slot and is reported after the others are taken.
+    pub fn take_ready(&mut self) -> Result<Vec<Arrived<T>>> {
+        let mut out = Vec::new();
+        let mut failed = None;
+        for slot in &mut self.slots {
+            let Some((_, Some(maps))) = &slot.frame else { continue };
+            let results: Option<Vec<_>> = maps.iter().map(PendingMap::result).collect();
+            let Some(results) = results else { continue };
+            let (r, _) = slot.frame.take().expect("checked");
+            if let Some(e) = results.into_iter().find_map(|r| r.err()) {
+                for b in [&slot.timestamps, &slot.tiles].into_iter().flatten() {
+                    b.unmap();
+                }
+                failed = Some(Error::Device(format!("mapping the frame statistics: {e}")));
+                continue;
+            }
+            let n = r.labels.len() as u64 * 16;
+            let ticks = match (&slot.timestamps, n) {
+                (Some(b), 1..) => read(b, n, "timestamps")?,
+                _ => Vec::new(),
+            };
+            let tiles = match (&slot.tiles, r.tiles) {
+                (Some(b), true) => Some(read(b, b.size(), "the tile list")?),
+                _ => None,
+            };
+            out.push(Arrived { frame: r.frame, labels: r.labels, ticks, tiles });
+        }
+        match failed {
+            Some(e) => Err(e),
+            None => Ok(out),
+        }
+    }
+}
