@@ -7,7 +7,8 @@
 //! frame's time. `naive` and `hybrid` recompute everything every frame; `adaptive` (the
 //! thesis's method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles
 //! its mask selects (see [`MaskKind`]), with a full recompute on the first frame, when the
-//! camera, light, medium or a static object changed, and every `reuse` frames; otherwise the
+//! camera, light, medium or render settings changed (not when an object moved: any object may
+//! move in any frame), and every `reuse` frames; otherwise the
 //! schedule (`schedule.rs`) picks the frame's way by measured cost: a full recompute (the
 //! automatic fallback) or the exact mask at one of its precisions.
 
@@ -19,16 +20,19 @@ use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
 use crate::passes::composite::CompositePass;
 use crate::passes::compute;
-use crate::passes::frame::{light_faces, FrameResources, FrameUniform};
+use crate::passes::frame::{far_plane, light_faces_to, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
 use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
 use crate::passes::stencil::StencilPass;
 use crate::passes::surface::SurfacePass;
-use crate::passes::temporal_mask::{coverage, tile_coverage, MaskInputs, MaskKind, MaskTile, Precision, TemporalMask};
+use crate::passes::temporal_mask::{
+    coverage, parse_tiles, tile_coverage, MaskInputs, MaskKind, MaskTile, Precision, TemporalMask,
+};
 use crate::passes::thesis_mask::ThesisMaskPass;
 use crate::passes::upsample::UpsamplePass;
+use crate::readbacks::{Readbacks, Recorded};
 use crate::scene::{LightKind, RenderSettings, Scene};
 use crate::schedule::{Arm, Schedule};
 
@@ -151,6 +155,38 @@ pub struct FrameTiming {
     pub tiles: Vec<MaskTile>,
 }
 
+/// A frame recorded by [`Renderer::record`]: what was decided when it was recorded; its
+/// statistics come later from [`Renderer::collect`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrameTicket {
+    /// Sequence number of the recording (0 for the renderer's first frame).
+    pub frame: u64,
+    /// The frame index it rendered.
+    pub index: u32,
+    /// How the frame was rendered (`Full` for naive and hybrid).
+    pub arm: Arm,
+    /// Whether every pixel was recomputed.
+    pub full: bool,
+    /// Whether its statistics will be read back (`false` when every read-back slot was in
+    /// flight: the host collects too rarely or the GPU is several frames behind).
+    pub stats: bool,
+}
+
+/// A recorded frame's statistics, read back without stalling (see [`Renderer::collect`]).
+#[derive(Clone, Debug)]
+pub struct FrameStats {
+    /// The frame.
+    pub ticket: FrameTicket,
+    /// GPU time per pass (ms), in frame order; empty without timestamp queries.
+    pub passes_ms: Vec<(&'static str, f64)>,
+    /// Fraction of scattering pixels recomputed.
+    pub coverage: f64,
+    /// Fraction of scattering pixels inside the dispatched 8×8 tiles (≥ `coverage`).
+    pub tile_coverage: f64,
+    /// The dispatched tiles (masked adaptive frames only).
+    pub tiles: Vec<MaskTile>,
+}
+
 /// How to render.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderOptions {
@@ -243,28 +279,58 @@ impl RenderOptions {
     }
 }
 
-/// What decides whether history may be reused at all: everything but the moving objects.
+/// What decides whether history may be reused at all: the camera, the light, the medium, the
+/// render settings and the light's far plane (everything in the frame uniform). Not the
+/// objects: any object may move in any frame (by its motion or by a new `transform`), and the
+/// exact mask compares each pixel's inputs, so it catches every motion; the thesis mask draws
+/// every object whose pose changed.
 #[derive(Clone, Debug, PartialEq)]
-struct StaticSignature {
+struct HistoryKey {
     camera: crate::scene::Camera,
     light: crate::scene::Light,
     medium: crate::scene::Medium,
-    statics: Vec<(usize, [f32; 16])>,
+    settings: RenderSettings,
+    /// Bits of the light's far plane (m).
+    light_far: u32,
 }
 
-impl StaticSignature {
-    fn of(scene: &Scene) -> Self {
+/// What the frame constants are computed from: the history's inputs but the far plane, the
+/// timeline and every object's rest placement and motion (the far plane encloses them all).
+#[derive(Clone, Debug, PartialEq)]
+struct ConstantsKey {
+    camera: crate::scene::Camera,
+    light: crate::scene::Light,
+    medium: crate::scene::Medium,
+    settings: RenderSettings,
+    timeline: crate::scene::Timeline,
+    objects: Vec<([f32; 16], Option<crate::scene::Motion>)>,
+}
+
+impl ConstantsKey {
+    fn of(scene: &Scene, settings: RenderSettings) -> Self {
         Self {
             camera: scene.camera.clone(),
             light: scene.light.clone(),
             medium: scene.medium,
-            statics: scene
-                .objects
-                .iter()
-                .enumerate()
-                .filter(|(_, o)| o.motion.is_none())
-                .map(|(i, o)| (i, o.transform.matrix().to_cols_array()))
-                .collect(),
+            settings,
+            timeline: scene.timeline,
+            objects: scene.objects.iter().map(|o| (o.transform.matrix().to_cols_array(), o.motion.clone())).collect(),
+        }
+    }
+
+    /// Whether only the objects differ from `other`'s.
+    fn same_but_objects(&self, other: &Self) -> bool {
+        (&self.camera, &self.light, &self.medium, &self.settings, &self.timeline)
+            == (&other.camera, &other.light, &other.medium, &other.settings, &other.timeline)
+    }
+
+    fn history(&self, light_far: f32) -> HistoryKey {
+        HistoryKey {
+            camera: self.camera.clone(),
+            light: self.light.clone(),
+            medium: self.medium,
+            settings: self.settings,
+            light_far: light_far.to_bits(),
         }
     }
 }
@@ -273,10 +339,8 @@ struct Temporal {
     mask: TemporalMask,
     stencil: Option<StencilPass>,
     thesis: Option<ThesisMaskPass>,
-    /// Frame index of the history (the thesis mask draws that frame's poses).
-    last_index: u32,
-    /// Signature of the scene the history belongs to (`None`: no history yet).
-    history: Option<StaticSignature>,
+    /// What the history belongs to (`None`: no history yet).
+    history: Option<HistoryKey>,
     frames_since_full: u32,
     schedule: Schedule,
 }
@@ -297,9 +361,12 @@ fn masked_arms(options: &RenderOptions) -> Vec<Arm> {
 /// What the frame uniform (written to its buffer) and the shadow-map faces were computed for:
 /// they do not depend on the frame index, and the light's far plane walks the whole
 /// animation, so they are computed once and again only when the camera, light, medium, render
-/// settings or a static object change.
+/// settings, timeline or an object's placement or motion change. The far plane then stays
+/// where it was while the scene still fits inside it (so that moving an object keeps the
+/// history) and grows when it does not.
 struct FrameConstants {
-    key: (StaticSignature, RenderSettings, crate::scene::Timeline),
+    key: ConstantsKey,
+    light_far: f32,
     faces: Vec<glam::Mat4>,
 }
 
@@ -307,15 +374,17 @@ struct FrameConstants {
 struct FramePlan {
     /// How the scattering is computed: [`Arm::Full`] for naive, hybrid and full adaptive frames.
     arm: Arm,
-    /// Adaptive frames: the scene signature the history will belong to, and whether this
-    /// frame keeps its targets as history (a masked frame may follow).
-    adaptive: Option<(StaticSignature, bool)>,
+    /// Adaptive frames: what the history will belong to, and whether this frame keeps its
+    /// targets as history (a masked frame may follow).
+    adaptive: Option<(HistoryKey, bool)>,
 }
 
 /// Renders frames of one scene.
 pub struct Renderer {
     options: RenderOptions,
     constants: Option<FrameConstants>,
+    /// Every object's `world_from_object` at the last frame prepared, and at the one before.
+    poses: [Vec<glam::Mat4>; 2],
     scatter_size: [u32; 2],
     geometry: SceneGeometry,
     shadow_map: ShadowMapPass,
@@ -328,6 +397,10 @@ pub struct Renderer {
     upsample: Option<UpsamplePass>,
     composite: CompositePass,
     timer: PassTimer,
+    /// The ring of statistics read-backs.
+    readbacks: Readbacks<FrameTicket>,
+    /// Frames recorded so far.
+    frames: u64,
 }
 
 impl Renderer {
@@ -392,7 +465,6 @@ impl Renderer {
                     mask,
                     stencil,
                     thesis,
-                    last_index: 0,
                     history: None,
                     frames_since_full: 0,
                     schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
@@ -401,10 +473,12 @@ impl Renderer {
             let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, &scatter.view, size));
             let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(&scatter.view);
             let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
-            let timer = PassTimer::new(ctx);
+            let timer = PassTimer::new(device, &ctx.queue);
+            let readbacks = Readbacks::new(device, &timer, temporal.as_ref().map(|t| t.mask.readback_size()));
             Self {
                 options,
                 constants: None,
+                poses: Default::default(),
                 scatter_size,
                 geometry,
                 shadow_map,
@@ -416,6 +490,8 @@ impl Renderer {
                 upsample,
                 composite,
                 timer,
+                readbacks,
+                frames: 0,
             }
         })
     }
@@ -484,51 +560,194 @@ impl Renderer {
         }
     }
 
-    /// Renders frame `index` of `scene` and waits for it: plans the frame, records it into one
-    /// encoder, submits, waits, then books what it measured.
+    /// Renders frame `index` of `scene` and waits for it: [`Self::record`] into one encoder
+    /// (inside the context's error scopes), submit, wait, then take the frame's statistics
+    /// at once (so that the schedule learns from each frame before the next, with the frame's
+    /// wall time as its cost). The CLI's path.
+    ///
+    /// Any object may move between frames, by its motion or by the caller changing its
+    /// `transform` (a [`Scene`] is plain data): the adaptive method keeps its history, and the
+    /// exact mask stays bit-exact. The objects themselves (their number, meshes, shadow
+    /// casting) are those `self` was built with.
     pub fn render(&mut self, ctx: &GpuContext, scene: &Scene, index: u32) -> Result<FrameTiming> {
         let start = Instant::now();
-        let plan = self.plan(scene);
-        self.prepare(ctx, scene, index);
-        ctx.scoped("frame", || -> Result<()> {
+        let ticket = ctx.scoped("frame", || -> Result<FrameTicket> {
             let mut encoder =
                 ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-            self.record(&ctx.queue, &mut encoder, scene, plan.arm);
+            let ticket = self.record(&ctx.device, &ctx.queue, &mut encoder, scene, index)?;
             ctx.queue.submit([encoder.finish()]);
-            ctx.wait_idle()
+            ctx.wait_idle()?;
+            Ok(ticket)
         })??;
         let frame_ms = start.elapsed().as_secs_f64() * 1e3;
-        self.finish(ctx, plan, index, frame_ms)
+        let stats = self.collect_with(&ctx.device, Some((ticket.frame, frame_ms)))?;
+        let stats = stats.into_iter().find(|s| s.ticket.frame == ticket.frame);
+        let FrameStats { passes_ms, coverage, tile_coverage, tiles, .. } = stats.unwrap_or_else(|| FrameStats {
+            // No read-back slot was free (frames recorded by `record` and not collected).
+            ticket,
+            passes_ms: Vec::new(),
+            coverage: if ticket.full { 1.0 } else { f64::NAN },
+            tile_coverage: if ticket.full { 1.0 } else { f64::NAN },
+            tiles: Vec::new(),
+        });
+        Ok(FrameTiming { frame_ms, passes_ms, full: ticket.full, arm: ticket.arm, coverage, tile_coverage, tiles })
+    }
+
+    /// Records frame `index` of `scene` into the host's `encoder`: uploads what the frame reads
+    /// (through `queue`), plans it, records its passes and the copies of its statistics. It
+    /// neither submits nor waits: the host submits `encoder` when it likes, then calls
+    /// [`Self::collect`], which hands back the statistics of earlier frames as they arrive.
+    /// The history (what the adaptive method reuses) is booked here, so frames may be recorded
+    /// back to back.
+    ///
+    /// Any object may move between frames (see [`Self::render`]).
+    pub fn record(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        index: u32,
+    ) -> Result<FrameTicket> {
+        if scene.objects.len() != self.geometry.meshes.len() {
+            return Err(Error::InvalidOption(format!(
+                "the renderer was built for {} objects, the scene has {}",
+                self.geometry.meshes.len(),
+                scene.objects.len()
+            )));
+        }
+        self.prepare(device, queue, scene, index);
+        let plan = self.plan();
+        let slot = self.readbacks.free();
+        let labels = self.record_passes(queue, encoder, scene, plan.arm, slot);
+        let full = plan.arm == Arm::Full;
+        let ticket = FrameTicket { frame: self.frames, index, arm: plan.arm, full, stats: slot.is_some() };
+        self.frames += 1;
+        if let Some(k) = slot {
+            let tiles = self.temporal.is_some() && !full;
+            self.readbacks.recorded(k, Recorded { frame: ticket, labels, tiles });
+        }
+        if let (Some(t), Some((key, keep_history))) = (&mut self.temporal, plan.adaptive) {
+            t.history = keep_history.then_some(key);
+            t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
+        }
+        Ok(ticket)
+    }
+
+    /// The statistics of the frames recorded so far that have arrived, oldest first, without
+    /// waiting: starts the read-back of the frames recorded since the last call (call it after
+    /// submitting them), polls the device without blocking, and takes what is ready (usually a
+    /// frame or more late). The schedule learns from them: a frame's cost is its GPU time
+    /// (the sum of its passes' times) or, without timestamp queries, the fraction of the
+    /// scattering grid dispatched.
+    pub fn collect(&mut self, device: &wgpu::Device) -> Result<Vec<FrameStats>> {
+        self.readbacks.start();
+        device.poll(wgpu::PollType::Poll).map_err(|e| Error::Device(format!("polling the GPU: {e}")))?;
+        self.take_stats(None)
+    }
+
+    /// [`Self::collect`] after waiting for the GPU to finish everything submitted: every
+    /// submitted frame's statistics. For the end of a run or a test, not for the per-frame path.
+    pub fn collect_all(&mut self, device: &wgpu::Device) -> Result<Vec<FrameStats>> {
+        self.collect_with(device, None)
+    }
+
+    /// [`Self::collect_all`], frame `wall.0`'s cost for the schedule being the wall time `wall.1`.
+    fn collect_with(&mut self, device: &wgpu::Device, wall: Option<(u64, f64)>) -> Result<Vec<FrameStats>> {
+        self.readbacks.start();
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Device(format!("waiting for the GPU: {e}")))?;
+        self.take_stats(wall)
+    }
+
+    /// Turns the arrived read-backs into statistics, oldest first, and gives the schedule its
+    /// measurements (frame `wall.0`'s cost is the wall time `wall.1` when given).
+    fn take_stats(&mut self, wall: Option<(u64, f64)>) -> Result<Vec<FrameStats>> {
+        let mut arrived = self.readbacks.take_ready()?;
+        arrived.sort_by_key(|a| a.frame.frame);
+        let mut out = Vec::with_capacity(arrived.len());
+        for a in arrived {
+            let ticket = a.frame;
+            let passes_ms = if a.ticks.is_empty() { Vec::new() } else { self.timer.times(&a.labels, &a.ticks) };
+            let tiles = a.tiles.map(|w| parse_tiles(&w)).unwrap_or_default();
+            let (covered, tiles_covered) = if ticket.full {
+                (1.0, 1.0)
+            } else {
+                (coverage(&tiles, self.scatter_size), tile_coverage(&tiles, self.scatter_size))
+            };
+            if let Some(t) = &mut self.temporal {
+                let cost = match wall {
+                    Some((frame, ms)) if frame == ticket.frame => ms,
+                    _ if !passes_ms.is_empty() => passes_ms.iter().map(|(_, ms)| ms).sum(),
+                    _ => tiles_covered,
+                };
+                t.schedule.record(ticket.arm, cost, covered);
+            }
+            out.push(FrameStats { ticket, passes_ms, coverage: covered, tile_coverage: tiles_covered, tiles });
+        }
+        Ok(out)
     }
 
     /// Decides the frame: an adaptive frame is a full recompute when its history does not
     /// belong to this scene state or the reused frame number is reached, otherwise what the
     /// schedule picks.
-    fn plan(&self, scene: &Scene) -> FramePlan {
+    fn plan(&self) -> FramePlan {
         let Some(t) = &self.temporal else { return FramePlan { arm: Arm::Full, adaptive: None } };
-        let signature = StaticSignature::of(scene);
-        let valid = t.history.as_ref() == Some(&signature);
+        let c = self.constants.as_ref().expect("prepared");
+        let key = c.key.history(c.light_far);
+        let valid = t.history.as_ref() == Some(&key);
         let reuse_reached = self.options.reuse.frames().is_some_and(|n| t.frames_since_full + 1 >= n);
         let arm = if !valid || reuse_reached { Arm::Full } else { t.schedule.next() };
-        FramePlan { arm, adaptive: Some((signature, t.schedule.needs_history(arm))) }
+        FramePlan { arm, adaptive: Some((key, t.schedule.needs_history(arm))) }
     }
 
     /// Uploads what the frame reads: the frame uniform and shadow-map faces when the scene's
-    /// constant part changed, the objects' poses at `index`; swaps the history pairs.
-    fn prepare(&mut self, ctx: &GpuContext, scene: &Scene, index: u32) {
+    /// constant part changed, the objects' poses at `index` (and the previous frame's, for
+    /// the thesis mask, with the objects whose pose changed); swaps the history pairs.
+    fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, index: u32) {
         let settings = self.options.render_settings(scene);
-        let key = (StaticSignature::of(scene), settings, scene.timeline);
+        let key = ConstantsKey::of(scene, settings);
         if self.constants.as_ref().is_none_or(|c| c.key != key) {
-            let uniform = FrameUniform::new(scene, &settings, self.options.size, self.options.scatter_scale.divisor());
-            self.frame.update(&ctx.queue, &uniform);
-            self.constants = Some(FrameConstants { key, faces: light_faces(scene).0 });
+            let needed = far_plane(scene, scene.light.position);
+            let light_far = match &self.constants {
+                Some(c) if c.key.same_but_objects(&key) && needed <= c.light_far => c.light_far,
+                _ => needed,
+            };
+            let uniform =
+                FrameUniform::new(scene, &settings, self.options.size, self.options.scatter_scale.divisor(), light_far);
+            self.frame.update(queue, &uniform);
+            self.constants = Some(FrameConstants { key, light_far, faces: light_faces_to(scene, light_far).0 });
         }
         self.frame.advance();
-        self.geometry.update(&ctx.queue, scene, index);
+        let poses: Vec<glam::Mat4> = (0..scene.objects.len()).map(|i| scene.world_from_object(i, index)).collect();
+        self.geometry.update(queue, scene, &poses);
+        self.poses.swap(0, 1);
+        self.poses[0] = poses;
+        if let Some(Temporal { thesis: Some(thesis), .. }) = &mut self.temporal {
+            let [now, before] = &self.poses;
+            let moved = |i: usize| {
+                scene.objects[i].motion.is_some()
+                    || before
+                        .get(i)
+                        .is_none_or(|b| b.to_cols_array().map(f32::to_bits) != now[i].to_cols_array().map(f32::to_bits))
+            };
+            let moving = (0..scene.objects.len()).filter(|&i| moved(i)).collect();
+            let volumes = self.volumes.as_ref().expect("adaptive has shadow volumes");
+            thesis.set_moving(device, &self.geometry, volumes, moving);
+        }
     }
 
-    /// Records the frame's passes, in frame order.
-    fn record(&mut self, queue: &wgpu::Queue, encoder: &mut wgpu::CommandEncoder, scene: &Scene, arm: Arm) {
+    /// Records the frame's passes, in frame order, and the copies of its statistics into
+    /// read-back slot `slot` (if any); returns the timestamp labels copied.
+    fn record_passes(
+        &mut self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        arm: Arm,
+        slot: Option<usize>,
+    ) -> Vec<&'static str> {
         let faces = &self.constants.as_ref().expect("prepared").faces;
         let (frame, geometry, timer) = (&self.frame, &self.geometry, &mut self.timer);
         timer.begin_frame();
@@ -549,7 +768,7 @@ impl Renderer {
                     Arm::Thesis => (MaskKind::Thesis, Precision::Coarse),
                 };
                 if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, kind) {
-                    geometry.update_previous(queue, scene, t.last_index);
+                    geometry.update_previous(queue, scene, &self.poses[1]);
                     let volumes = self.volumes.as_ref().expect("adaptive has shadow volumes");
                     thesis.record(queue, encoder, frame, geometry, volumes);
                 }
@@ -561,8 +780,8 @@ impl Renderer {
                         self.scatter.record_stencilled(encoder, frame, s, timer)
                     }
                 }
-                if arm != Arm::Full {
-                    t.mask.record_tile_readback(encoder);
+                if let (false, Some(buffer)) = (arm == Arm::Full, slot.and_then(|k| self.readbacks.tiles(k))) {
+                    t.mask.record_tile_readback(encoder, buffer);
                 }
             }
         }
@@ -570,28 +789,15 @@ impl Renderer {
             u.record(encoder, frame, timer);
         }
         self.composite.record(encoder, frame, timer);
-        timer.resolve(encoder);
+        timer.resolve(encoder, slot.and_then(|k| self.readbacks.timestamps(k)))
     }
 
-    /// Reads the frame's timings and tile list back and books them: the schedule's
-    /// measurement, the history's signature, the frames since the last full one.
-    fn finish(&mut self, ctx: &GpuContext, plan: FramePlan, index: u32, frame_ms: f64) -> Result<FrameTiming> {
-        let passes_ms = self.timer.read(ctx)?;
-        let full = plan.arm == Arm::Full;
-        let (tiles, coverage_now) = match (&mut self.temporal, plan.adaptive) {
-            (Some(t), Some((signature, keep_history))) => {
-                let tiles = if full { Vec::new() } else { t.mask.read_tiles(ctx)? };
-                let covered = if full { 1.0 } else { coverage(&tiles, self.scatter_size) };
-                t.schedule.record(plan.arm, frame_ms, covered);
-                t.history = keep_history.then_some(signature);
-                t.last_index = index;
-                t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
-                (tiles, covered)
-            }
-            _ => (Vec::new(), 1.0),
-        };
-        let tile_coverage = if full { 1.0 } else { tile_coverage(&tiles, self.scatter_size) };
-        Ok(FrameTiming { frame_ms, passes_ms, full, arm: plan.arm, coverage: coverage_now, tile_coverage, tiles })
+    /// The in-scattered radiance `Lsctr` (`Rgba32Float`, rgb) of the last frame recorded, on
+    /// the scattering grid (what the adaptive method reuses; [`Self::scatter_size`]), for
+    /// hosts that composite it themselves or copy it (`COPY_SRC`). Valid once the frame's
+    /// encoder was submitted, until the next frame is recorded.
+    pub fn scatter_texture(&self) -> &wgpu::Texture {
+        &self.scatter.texture
     }
 
     /// The tone-mapped sRGB image of the last frame.
