@@ -8,6 +8,9 @@
 # adds what it finds there. A crash, a run over 1 s (-timeout=1) or over 1 GB of RSS
 # (-rss_limit_mb=1024) stops that target and leaves the input in fuzz/artifacts/<target>/;
 # the script goes on with the next target and exits non-zero at the end if any target failed.
+# The 1 s timeout is wall-clock time: on a busy machine, a low priority (`nice`) can starve the
+# fuzzer long enough for a spurious timeout; rerun such an input alone (`cargo +nightly fuzz run
+# TARGET fuzz/artifacts/TARGET/timeout-...`) before taking it for a hang.
 # Each target's log is $FUZZ_LOGS/<target>.log (default fuzz/logs); its last lines give
 # executions, coverage and peak RSS. With -jobs=1 libFuzzer runs the fuzzing in one child
 # process that logs to fuzz-0.log; that log is appended to the target's log.

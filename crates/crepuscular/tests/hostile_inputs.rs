@@ -308,3 +308,18 @@ fn os_errors_are_printed_once() {
     assert!(chain.contains("missing.obj") && chain.contains("cannot read the mesh file"), "{chain}");
     assert_eq!(chain.matches(&os).count(), 1, "{chain}");
 }
+
+#[test]
+fn fuzz_finding_ply_gz_corrupt_second_member() {
+    // Found by the ply_gz fuzz target (1118 bytes): a good first member holding the start of a
+    // header, then a corrupted second member that inflates to 1676 more bytes (the rest of the
+    // header and 25 vertex rows) before its checksum fails. libFuzzer reported a 48 s timeout on
+    // a loaded machine while the target ran at low priority; run alone the input takes a few
+    // milliseconds. It must fail at the checksum, naming the row it was reading.
+    let bytes = include_bytes!("data/fuzz-ply-gz-corrupt-member.ply.gz").to_vec();
+    let dir = tempfile::tempdir().unwrap();
+    let path = put(dir.path(), "fuzz.ply.gz", &bytes);
+    let e = within(move || load_mesh(&path)).unwrap_err().to_string();
+    assert!(e.contains("byte 1716 of the decompressed data") && e.contains("element `vertex` row 26 of 49"), "{e}");
+    assert!(e.contains("cannot decompress gzip data"), "{e}");
+}
