@@ -9,6 +9,7 @@ mod output;
 mod render;
 mod scene_arg;
 mod scenes;
+mod view;
 
 use clap::{Parser, Subcommand};
 
@@ -30,6 +31,8 @@ enum Command {
     Scenes,
     /// Write one frame's geometry as world-space OBJ files plus scene.json.
     Export(export::ExportArgs),
+    /// Open an interactive window on a scene: camera, time, settings, views, numbers.
+    View(view::ViewArgs),
 }
 
 fn main() {
@@ -39,6 +42,7 @@ fn main() {
         Command::Bench(args) => bench::run(args),
         Command::Scenes => scenes::run(),
         Command::Export(args) => export::run(args),
+        Command::View(args) => view::run(args),
     };
     if let Err(e) = result {
         // The reader of stdout stopped reading (`crepuscular scenes | head -1`): not a failure.

@@ -295,7 +295,7 @@ impl Default for Reuse {
     }
 }
 
-fn parse_reuse(s: &str) -> Result<Reuse, String> {
+pub fn parse_reuse(s: &str) -> Result<Reuse, String> {
     match s {
         "inf" => Ok(Reuse(None)),
         _ => match s.parse::<u32>() {
@@ -305,7 +305,7 @@ fn parse_reuse(s: &str) -> Result<Reuse, String> {
     }
 }
 
-fn parse_scatter_scale(s: &str) -> Result<u32, String> {
+pub fn parse_scatter_scale(s: &str) -> Result<u32, String> {
     match s {
         "1" => Ok(1),
         "2" => Ok(2),
@@ -523,7 +523,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
 
 /// The frame with its recomputed pixels tinted red (the whole frame when it was a full
 /// recompute; at scatter scale s each scattering pixel is an s×s block).
-fn mask_overlay(ldr: &[[u8; 4]], size: [u32; 2], scale: u32, tiles: &[MaskTile], full: bool) -> Vec<[u8; 4]> {
+pub fn mask_overlay(ldr: &[[u8; 4]], size: [u32; 2], scale: u32, tiles: &[MaskTile], full: bool) -> Vec<[u8; 4]> {
     let mut hit = vec![full; ldr.len()];
     if !full {
         for t in tiles {

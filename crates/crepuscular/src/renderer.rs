@@ -537,6 +537,20 @@ impl Renderer {
         }
     }
 
+    /// The first face of the light's shadow map of the last frame (depth per texel in [0, 1],
+    /// 1 where no caster is; row-major) and its side in texels. A spot light has one face; a
+    /// point light's cube has six.
+    pub fn read_shadow_map(&self, ctx: &GpuContext) -> Result<(u32, Vec<f32>)> {
+        let bytes = readback::read_texture(ctx, &self.shadow_map.texture, 4)?;
+        Ok((self.shadow_map.texture.width(), bytemuck::cast_slice(&bytes).to_vec()))
+    }
+
+    /// The tone-mapped sRGB target (`Rgba8Unorm`, copyable) of the last frame, so that a viewer
+    /// can copy it into its own frame on the GPU instead of reading it back.
+    pub fn ldr_texture(&self) -> &wgpu::Texture {
+        &self.composite.ldr
+    }
+
     /// `(Ls.rgb, ds)` of the last frame.
     pub fn read_surface(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>> {
         readback::read_rgba32f(ctx, &self.surface.texture)

@@ -45,6 +45,30 @@ pub struct ContextOptions {
     pub validation: bool,
 }
 
+/// The device features the renderer uses where `adapter` has them: timestamp queries (per-pass
+/// GPU times) and blendable 32-bit float targets (needed by the hybrid and adaptive methods).
+pub fn required_features(adapter: &wgpu::Adapter) -> wgpu::Features {
+    let mut features = wgpu::Features::empty();
+    if adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+        features |= wgpu::Features::TIMESTAMP_QUERY;
+    }
+    // MIN/MAX blending of R32Float gives the shadow volumes' front and back distances in one
+    // pass (lavapipe and desktop GPUs have it); the hybrid method reports its absence.
+    features | (adapter.features() & wgpu::Features::FLOAT32_BLENDABLE)
+}
+
+/// The device limits the renderer asks for: wgpu's defaults with `adapter`'s largest textures
+/// (up to 16384), storage bindings and buffers.
+pub fn required_limits(adapter: &wgpu::Adapter) -> wgpu::Limits {
+    let adapter_limits = adapter.limits();
+    wgpu::Limits {
+        max_texture_dimension_2d: adapter_limits.max_texture_dimension_2d.min(16384),
+        max_storage_buffer_binding_size: adapter_limits.max_storage_buffer_binding_size,
+        max_buffer_size: adapter_limits.max_buffer_size,
+        ..wgpu::Limits::default()
+    }
+}
+
 impl GpuContext {
     /// Creates a device on the first adapter wgpu offers (honouring `WGPU_BACKEND`,
     /// `WGPU_ADAPTER_NAME`), or fails with an [`Error::NoAdapter`] that says what to install.
@@ -67,39 +91,33 @@ impl GpuContext {
             })
             .await
             .map_err(|e| Error::NoAdapter(e.to_string()))?;
-        let info = adapter.get_info();
-        let has_timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        let mut required_features = wgpu::Features::empty();
-        if has_timestamps {
-            required_features |= wgpu::Features::TIMESTAMP_QUERY;
-        }
-        // MIN/MAX blending of R32Float gives the shadow volumes' front and back distances in one
-        // pass (lavapipe and desktop GPUs have it); the hybrid method reports its absence.
-        required_features |= adapter.features() & wgpu::Features::FLOAT32_BLENDABLE;
-        let adapter_limits = adapter.limits();
-        let required_limits = wgpu::Limits {
-            max_texture_dimension_2d: adapter_limits.max_texture_dimension_2d.min(16384),
-            max_storage_buffer_binding_size: adapter_limits.max_storage_buffer_binding_size,
-            max_buffer_size: adapter_limits.max_buffer_size,
-            ..wgpu::Limits::default()
-        };
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("crepuscular device"),
-                required_features,
-                required_limits,
+                required_features: required_features(&adapter),
+                required_limits: required_limits(&adapter),
                 experimental_features: wgpu::ExperimentalFeatures::disabled(),
                 memory_hints: wgpu::MemoryHints::Performance,
                 trace: wgpu::Trace::Off,
             })
             .await
             .map_err(|e| Error::Device(e.to_string()))?;
+        Ok(Self::from_device(device, queue, &adapter))
+    }
+
+    /// Wraps a device that the caller created (e.g. on an adapter compatible with a window's
+    /// surface), ideally with [`required_features`] and [`required_limits`] of its adapter:
+    /// the adapter summary is filled in, timestamp queries are used when the device has them,
+    /// and errors outside any scope are collected as with [`GpuContext::new`].
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter: &wgpu::Adapter) -> Self {
+        let info = adapter.get_info();
+        let has_timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let uncaptured = Arc::new(Mutex::new(Vec::new()));
         let sink = uncaptured.clone();
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
             sink.lock().unwrap_or_else(|p| p.into_inner()).push(e.to_string());
         }));
-        Ok(Self {
+        Self {
             device,
             queue,
             adapter: AdapterSummary {
@@ -111,7 +129,7 @@ impl GpuContext {
             },
             has_timestamps,
             uncaptured,
-        })
+        }
     }
 
     /// Runs `f` inside validation and out-of-memory error scopes; any error becomes

@@ -1,0 +1,225 @@
+//! Scripted runs (for tests and figures): a list of steps the viewer carries out one displayed
+//! frame at a time. While a script runs the frame index advances by exactly one per displayed
+//! frame (not by wall time), so a run is deterministic and can be compared with
+//! `crepuscular render` of the same frames.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+
+use super::View;
+
+pub const HELP: &str = "\
+Script lines (one per line; `#` starts a comment):
+  frames N            display N frames, the frame index advancing by one per frame (while playing)
+  play | pause        start or stop the frame index advancing
+  toggle overlay      turn the mask overlay on or off
+  overlay on|off      set the mask overlay
+  view NAME           final, scattering, d-front, d-back or shadow-map
+  help on|off         show or hide the keyboard help overlay
+  screenshot PATH     write a PNG of the whole window as last displayed
+  hdr PATH            write the last frame's linear radiance as PFM
+  open PATH           load another scene file (as if dropped on the window)
+  reload              reload the scene file now
+  wait-for PATH       keep displaying the same frame until PATH exists (at most 60 s)
+  exit                close the window (exit status 0 unless a step failed)
+The window reports each screenshot on stderr with where the 3D view is in it.";
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Step {
+    Frames(u32),
+    Play(bool),
+    ToggleOverlay,
+    Overlay(bool),
+    View(View),
+    Help(bool),
+    Screenshot(PathBuf),
+    Hdr(PathBuf),
+    Open(PathBuf),
+    Reload,
+    WaitFor(PathBuf),
+    Exit,
+}
+
+fn on_off(word: &str, line: usize) -> Result<bool, String> {
+    match word {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        _ => Err(format!("line {line}: expected `on` or `off`, got `{word}`")),
+    }
+}
+
+/// Parses a script; relative paths are joined to `base` (the viewer passes the working directory).
+pub fn parse(text: &str, base: &Path) -> Result<Vec<Step>, String> {
+    let mut steps = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let n = i + 1;
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let (word, rest) = line.split_once(char::is_whitespace).map(|(a, b)| (a, b.trim())).unwrap_or((line, ""));
+        let path = |what: &str| -> Result<PathBuf, String> {
+            if rest.is_empty() {
+                return Err(format!("line {n}: `{what}` needs a path"));
+            }
+            Ok(base.join(rest))
+        };
+        let step = match word {
+            "frames" => match rest.parse::<u32>() {
+                Ok(k) if k >= 1 => Step::Frames(k),
+                _ => return Err(format!("line {n}: `frames` needs a whole number ≥ 1, got `{rest}`")),
+            },
+            "play" => Step::Play(true),
+            "pause" => Step::Play(false),
+            "toggle" if rest == "overlay" => Step::ToggleOverlay,
+            "overlay" => Step::Overlay(on_off(rest, n)?),
+            "help" => Step::Help(on_off(rest, n)?),
+            "view" => Step::View(View::parse(rest).ok_or_else(|| {
+                let names: Vec<_> = View::ALL.iter().map(|v| v.name()).collect();
+                format!("line {n}: unknown view `{rest}` (one of {})", names.join(", "))
+            })?),
+            "screenshot" => Step::Screenshot(path("screenshot")?),
+            "hdr" => Step::Hdr(path("hdr")?),
+            "open" => Step::Open(path("open")?),
+            "reload" => Step::Reload,
+            "wait-for" => Step::WaitFor(path("wait-for")?),
+            "exit" => Step::Exit,
+            _ => return Err(format!("line {n}: unknown step `{line}` (see `crepuscular view --help-script`)")),
+        };
+        steps.push(step);
+    }
+    Ok(steps)
+}
+
+/// The script of `--frames N [--overlay-at K] [--screenshot PATH] [--exit]`.
+pub fn from_flags(frames: u32, overlay_at: Option<u32>, screenshot: Option<&Path>, exit: bool) -> Vec<Step> {
+    let mut steps = Vec::new();
+    match overlay_at {
+        Some(k) if k < frames => {
+            if k > 0 {
+                steps.push(Step::Frames(k));
+            }
+            steps.push(Step::ToggleOverlay);
+            steps.push(Step::Frames(frames - k));
+        }
+        _ => steps.push(Step::Frames(frames)),
+    }
+    if let Some(p) = screenshot {
+        steps.push(Step::Screenshot(p.to_path_buf()));
+    }
+    if exit {
+        steps.push(Step::Exit);
+    }
+    steps
+}
+
+/// A script being carried out.
+pub struct Script {
+    steps: VecDeque<Step>,
+    /// Frames still to display for the current `frames` step.
+    frames_left: u32,
+    /// When the current `wait-for` began.
+    waiting_since: Option<std::time::Instant>,
+}
+
+/// What the viewer must do before displaying the next frame.
+pub enum Next {
+    /// Carry out this step, then ask again.
+    Do(Step),
+    /// Display one frame (advancing the index if `advance`).
+    Display { advance: bool },
+    /// The script is over: back to interactive use.
+    Done,
+}
+
+/// Longest `wait-for`.
+pub const WAIT_LIMIT: std::time::Duration = std::time::Duration::from_secs(60);
+
+impl Script {
+    pub fn new(steps: Vec<Step>) -> Self {
+        Self { steps: steps.into(), frames_left: 0, waiting_since: None }
+    }
+
+    /// The next thing to do; `Err` when a `wait-for` timed out.
+    pub fn next(&mut self) -> Result<Next, String> {
+        if self.frames_left > 0 {
+            self.frames_left -= 1;
+            return Ok(Next::Display { advance: true });
+        }
+        match self.steps.front() {
+            None => Ok(Next::Done),
+            Some(Step::Frames(n)) => {
+                self.frames_left = n - 1;
+                self.steps.pop_front();
+                Ok(Next::Display { advance: true })
+            }
+            Some(Step::WaitFor(p)) => {
+                if p.exists() {
+                    self.waiting_since = None;
+                    self.steps.pop_front();
+                    return self.next();
+                }
+                let since = *self.waiting_since.get_or_insert_with(std::time::Instant::now);
+                if since.elapsed() > WAIT_LIMIT {
+                    return Err(format!("script: `wait-for {}` waited over {} s", p.display(), WAIT_LIMIT.as_secs()));
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+                Ok(Next::Display { advance: false })
+            }
+            Some(_) => Ok(Next::Do(self.steps.pop_front().expect("front exists"))),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scripts_parse_with_line_numbers_in_errors() {
+        let base = Path::new("/tmp/x");
+        let steps =
+            parse("# a test\nframes 5\ntoggle overlay\nview d-front\nscreenshot out.png # here\nreload\nexit\n", base)
+                .unwrap();
+        assert_eq!(
+            steps,
+            vec![
+                Step::Frames(5),
+                Step::ToggleOverlay,
+                Step::View(View::DFront),
+                Step::Screenshot(base.join("out.png")),
+                Step::Reload,
+                Step::Exit
+            ]
+        );
+        assert!(parse("frames 0", base).unwrap_err().contains("line 1"));
+        assert!(parse("\nfly away", base).unwrap_err().contains("line 2"));
+        assert!(parse("view sideways", base).unwrap_err().contains("shadow-map"));
+        assert!(parse("screenshot", base).unwrap_err().contains("needs a path"));
+    }
+
+    #[test]
+    fn flags_become_a_script_that_displays_exactly_n_frames() {
+        let steps = from_flags(6, Some(4), Some(Path::new("s.png")), true);
+        assert_eq!(
+            steps,
+            vec![Step::Frames(4), Step::ToggleOverlay, Step::Frames(2), Step::Screenshot("s.png".into()), Step::Exit]
+        );
+        let mut s = Script::new(steps);
+        let mut displayed = 0;
+        let mut overlay_after = None;
+        loop {
+            match s.next().unwrap() {
+                Next::Display { advance } => {
+                    assert!(advance);
+                    displayed += 1
+                }
+                Next::Do(Step::ToggleOverlay) => overlay_after = Some(displayed),
+                Next::Do(Step::Exit) => break,
+                Next::Do(_) => {}
+                Next::Done => panic!("exit comes first"),
+            }
+        }
+        assert_eq!((displayed, overlay_after), (6, Some(4)));
+    }
+}

@@ -1,0 +1,163 @@
+//! The settings panel's values: render options and the scene values the panel overrides
+//! (medium, light, exposure, march step), and how they turn into what the renderer takes.
+
+use crepuscular::passes::temporal_mask::{MaskKind, Precision};
+use crepuscular::renderer::{MaskedPass, Method, RenderOptions};
+use crepuscular::scene::{LightKind, Phase, Scene};
+use glam::Vec3;
+
+/// Render options chosen in the panel (a change rebuilds the renderer).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    pub method: Method,
+    pub mask: MaskKind,
+    /// `None`: never a periodic full recompute.
+    pub reuse: Option<u32>,
+    pub scatter_scale: u32,
+    pub precision: Option<Precision>,
+    pub masked_pass: MaskedPass,
+    pub fallback: f64,
+}
+
+impl Options {
+    pub fn render_options(&self, size: [u32; 2]) -> RenderOptions {
+        RenderOptions {
+            size,
+            method: self.method,
+            scatter_scale: self.scatter_scale,
+            mask: self.mask,
+            reuse: self.reuse,
+            fallback_coverage: self.fallback,
+            precision: self.precision,
+            masked_pass: self.masked_pass,
+        }
+    }
+
+    /// What is wrong with these options, before the renderer is asked (it checks too).
+    pub fn check(&self) -> Result<(), String> {
+        if ![1, 2, 4].contains(&self.scatter_scale) {
+            return Err(format!("scatter scale must be 1, 2 or 4, not {}", self.scatter_scale));
+        }
+        if self.reuse == Some(0) {
+            return Err("the reused frame number must be at least 1".into());
+        }
+        if !(0.0..=2.0).contains(&self.fallback) {
+            return Err(format!("the fallback coverage must be in [0, 2], not {}", self.fallback));
+        }
+        Ok(())
+    }
+}
+
+/// Scene values the panel overrides; set from the scene when it is (re)loaded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneValues {
+    pub sigma_a: Vec3,
+    pub sigma_s: Vec3,
+    /// Henyey–Greenstein asymmetry; `None` while the scene's isotropic phase is untouched.
+    pub phase_g: Option<f32>,
+    pub intensity: Vec3,
+    pub light_position: Vec3,
+    /// Cone half-angle of a spot light.
+    pub cone_deg: Option<f32>,
+    pub exposure: f32,
+    pub march_step: f32,
+}
+
+/// Smallest march step the panel allows (m): finer steps make a frame take seconds.
+pub const MIN_MARCH_STEP: f32 = 0.005;
+
+impl SceneValues {
+    pub fn of(scene: &Scene) -> Self {
+        Self {
+            sigma_a: scene.medium.sigma_a,
+            sigma_s: scene.medium.sigma_s,
+            phase_g: match scene.medium.phase {
+                Phase::Isotropic => None,
+                Phase::HenyeyGreenstein(g) => Some(g),
+            },
+            intensity: scene.light.intensity,
+            light_position: scene.light.position,
+            cone_deg: match scene.light.kind {
+                LightKind::Spot { cutoff_deg, .. } => Some(cutoff_deg),
+                LightKind::Point => None,
+            },
+            exposure: scene.render.exposure,
+            march_step: scene.render.march_step,
+        }
+    }
+
+    /// `base` with these values, clamped to the ranges a scene file accepts (so that no
+    /// setting can make the renderer produce NaN).
+    pub fn apply(&self, base: &Scene) -> Scene {
+        use crepuscular::scene::{MAX_COORDINATE, MAX_EXPOSURE, MAX_INTENSITY, MAX_SIGMA, MIN_EXPOSURE};
+        let mut s = base.clone();
+        let sigma = |v: Vec3| v.clamp(Vec3::ZERO, Vec3::splat(MAX_SIGMA));
+        s.medium.sigma_a = sigma(self.sigma_a);
+        s.medium.sigma_s = sigma(self.sigma_s);
+        if let Some(g) = self.phase_g {
+            s.medium.phase = Phase::HenyeyGreenstein(g.clamp(-0.99, 0.99));
+        }
+        s.light.intensity = self.intensity.clamp(Vec3::ZERO, Vec3::splat(MAX_INTENSITY));
+        s.light.position = self.light_position.clamp(Vec3::splat(-MAX_COORDINATE), Vec3::splat(MAX_COORDINATE));
+        if let (LightKind::Spot { cutoff_deg, target }, Some(c)) = (&mut s.light.kind, self.cone_deg) {
+            *cutoff_deg = c.clamp(1.0, 89.0);
+            // A spot light on its own target has no axis: keep the old position then.
+            if (*target - s.light.position).length() < 1e-4 {
+                s.light.position = base.light.position;
+            }
+        }
+        s.render.exposure = self.exposure.clamp(MIN_EXPOSURE, MAX_EXPOSURE);
+        s.render.march_step = self.march_step.clamp(MIN_MARCH_STEP, 10.0);
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene() -> Scene {
+        crepuscular::scene::builtin::resolve_scene("dragon").unwrap()
+    }
+
+    #[test]
+    fn untouched_values_give_the_scene_back() {
+        let s = scene();
+        let applied = SceneValues::of(&s).apply(&s);
+        assert_eq!(applied.medium, s.medium);
+        assert_eq!(applied.light, s.light);
+        assert_eq!(applied.render, s.render);
+    }
+
+    #[test]
+    fn values_are_clamped_to_what_a_scene_file_accepts() {
+        let s = scene();
+        let mut v = SceneValues::of(&s);
+        v.sigma_s = Vec3::new(-1.0, 1e30, 0.1);
+        v.phase_g = Some(1.5);
+        v.exposure = 0.0;
+        v.march_step = 0.0;
+        v.cone_deg = Some(120.0);
+        let a = v.apply(&s);
+        assert_eq!(a.medium.sigma_s, Vec3::new(0.0, crepuscular::scene::MAX_SIGMA, 0.1));
+        assert_eq!(a.medium.phase, Phase::HenyeyGreenstein(0.99));
+        assert!(a.render.exposure > 0.0 && a.render.march_step >= MIN_MARCH_STEP);
+        assert!(matches!(a.light.kind, LightKind::Spot { cutoff_deg, .. } if cutoff_deg == 89.0));
+    }
+
+    #[test]
+    fn impossible_options_are_named() {
+        let o = Options {
+            method: Method::Adaptive,
+            mask: MaskKind::Exact,
+            reuse: Some(0),
+            scatter_scale: 3,
+            precision: None,
+            masked_pass: MaskedPass::Tiles,
+            fallback: 0.85,
+        };
+        assert!(o.check().unwrap_err().contains("scatter scale"));
+        assert!(Options { scatter_scale: 2, ..o }.check().unwrap_err().contains("at least 1"));
+        assert!(Options { scatter_scale: 2, reuse: None, ..o }.check().is_ok());
+    }
+}
