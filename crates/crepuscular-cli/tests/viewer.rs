@@ -47,7 +47,7 @@ fn shot(stderr: &str, path: &Path) -> Shot {
     let nums = |after: &str, sep: char| -> Vec<u32> {
         let rest = &line[line.find(after).unwrap_or_else(|| panic!("{after} in {line}")) + after.len()..];
         let field: String = rest.chars().take_while(|c| c.is_ascii_digit() || *c == sep).collect();
-        field.split(sep).map(|v| v.parse().unwrap()).collect()
+        field.trim_end_matches(sep).split(sep).map(|v| v.parse().unwrap()).collect()
     };
     let w = nums(": window ", 'x');
     let v = nums("3d-view ", ',');
@@ -134,6 +134,7 @@ fn the_window_shows_what_render_renders_and_a_drawn_ui() {
     assert_eq!([w, h], a.window);
     let (_, _, frame) = png(&reference.join("frame_0004.png"));
     let d = mean_abs_diff(&crop(&window, w, a.view), &frame);
+    eprintln!("3D view vs render frame 4: mean abs diff {d:.4} levels per channel (bound {VIEW_TOLERANCE})");
     assert!(d <= VIEW_TOLERANCE, "3D view differs from render's frame 4 by {d:.3} levels per channel");
 
     // The overlay shot is frame 5 with its recomputed pixels in red, as render --overlay draws it.
@@ -144,6 +145,7 @@ fn the_window_shows_what_render_renders_and_a_drawn_ui() {
     let (_, _, frame5) = png(&reference.join("frame_0005.png"));
     let view_b = crop(&window_b, w, b.view);
     let d = mean_abs_diff(&view_b, &mask);
+    eprintln!("overlay view vs render --overlay mask 5: mean abs diff {d:.4}");
     assert!(d <= VIEW_TOLERANCE, "overlay view differs from render's mask_0005.png by {d:.3}");
     assert!(mean_abs_diff(&view_b, &frame5) > 0.5, "the overlay shot shows no overlay");
 

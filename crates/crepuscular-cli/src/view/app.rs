@@ -34,6 +34,9 @@ use crate::render::{MaskArg, MaskedPassArg, MethodArg};
 /// Frames kept for the numbers panel and its plot.
 pub const HISTORY: usize = 300;
 
+/// How often the numbers panel is refreshed outside scripts.
+const NUMBERS_EVERY: Duration = Duration::from_millis(250);
+
 /// Play position.
 pub struct Time {
     /// Fractional frame (playback advances by wall time outside scripts).
@@ -76,6 +79,7 @@ impl Time {
 }
 
 /// One displayed frame, for the numbers panel.
+#[derive(Clone)]
 pub struct Sample {
     pub index: u32,
     /// Time since the previous displayed frame began (ms).
@@ -88,7 +92,7 @@ pub struct Sample {
     pub tile_coverage: f64,
 }
 
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct Stats {
     samples: VecDeque<Sample>,
     /// Every pass seen, in order of first appearance (plot colours).
@@ -141,6 +145,10 @@ pub struct Model {
     pub overlay: bool,
     pub help: bool,
     pub stats: Stats,
+    /// What the numbers panel shows: `stats` as of its last refresh (4 times a second, every
+    /// frame in a script), so that the numbers can be read and an unchanged UI is not redrawn.
+    pub numbers: Stats,
+    numbers_at: Instant,
     /// A scene or settings error, shown until dismissed or fixed.
     pub error: Option<String>,
     /// Why the current view shows nothing (e.g. d_front with the naive method).
@@ -212,6 +220,8 @@ struct App {
     repaint_at: Instant,
     /// Top-left pixel of the 3D view in the last displayed frame.
     view_origin: [u32; 2],
+    /// What egui drew into the frame last (its shapes, the view's origin, the frame's size).
+    last_ui: Option<(Vec<egui::epaint::ClippedShape>, [u32; 2], [u32; 2])>,
     /// Index of the last displayed frame.
     shown_index: u32,
     /// Wall times (the whole displayed frame) and render times of the frames the script
@@ -291,6 +301,8 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         overlay: false,
         help: false,
         stats: Stats::default(),
+        numbers: Stats::default(),
+        numbers_at: Instant::now(),
         error: None,
         view_note: None,
         last_note: None,
@@ -318,6 +330,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         busy: true,
         repaint_at: Instant::now(),
         view_origin: [0, 0],
+        last_ui: None,
         shown_index: args.start,
         script_times: Vec::new(),
         screenshot_dir: args.screenshot_dir.clone(),
@@ -689,6 +702,10 @@ impl App {
             self.last_key = Some(key);
         }
 
+        if scripted || m.numbers_at.elapsed() >= NUMBERS_EVERY {
+            m.numbers = m.stats.clone();
+            m.numbers_at = Instant::now();
+        }
         // UI: shows this frame's numbers; what it changes applies from the next frame on.
         let raw = open.egui_state.take_egui_input(&open.window);
         let image_size = open.engine.size().unwrap_or(m.size);
@@ -717,7 +734,20 @@ impl App {
         let gpu = &open.gpu;
         let mut encoder =
             gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewer frame") });
-        open.presenter.clear(&mut encoder, ui::BACKGROUND);
+        // The frame persists: when egui draws exactly what it drew last time and nothing of it
+        // lies over the 3D view, only the view is copied in again (no clear, no UI pass).
+        let view_rect = ui_out.view_rect;
+        let ui_unchanged = self.last_ui.as_ref().is_some_and(|(shapes, origin, size)| {
+            *shapes == full.shapes && *origin == ui_out.view_origin && *size == open.presenter.size()
+        }) && full.textures_delta.set.is_empty();
+        let over_view = full
+            .shapes
+            .iter()
+            .any(|s| s.clip_rect.intersects(view_rect) && s.shape.visual_bounding_rect().intersects(view_rect));
+        let redraw_ui = !ui_unchanged || over_view || m.view_note.is_some();
+        if redraw_ui {
+            open.presenter.clear(&mut encoder, ui::BACKGROUND);
+        }
         m.view_note = open
             .engine
             .draw(m.view, m.overlay, &mut encoder, &open.presenter.frame, ui_out.view_origin)
@@ -729,9 +759,11 @@ impl App {
                 open.egui_renderer.update_texture(&gpu.device, &gpu.queue, *id, delta);
             }
         }
-        let jobs = ctx.tessellate(full.shapes, ppp);
-        let extra = open.egui_renderer.update_buffers(&gpu.device, &gpu.queue, &mut encoder, &jobs, &screen);
-        {
+        let mut extra = Vec::new();
+        if redraw_ui {
+            self.last_ui = Some((full.shapes.clone(), ui_out.view_origin, open.presenter.size()));
+            let jobs = ctx.tessellate(full.shapes, ppp);
+            extra = open.egui_renderer.update_buffers(&gpu.device, &gpu.queue, &mut encoder, &jobs, &screen);
             let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("viewer ui"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {

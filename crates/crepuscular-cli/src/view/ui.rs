@@ -25,14 +25,17 @@ pub enum Action {
 pub struct UiOut {
     /// Top-left pixel of the 3D view in the window.
     pub view_origin: [u32; 2],
+    /// The 3D view's rectangle (points).
+    pub view_rect: egui::Rect,
     pub actions: Vec<Action>,
 }
 
 /// Width of each side panel (points).
 pub const PANEL_WIDTH: f32 = 260.0;
 
-/// Background of the window around the 3D view (sRGB bytes).
-pub const BACKGROUND: [u8; 3] = [18, 18, 22];
+/// Background of the window: the panels and around the 3D view (sRGB bytes; egui's dark
+/// panel colour).
+pub const BACKGROUND: [u8; 3] = [27, 27, 27];
 
 pub const KEYS: &[(&str, &str)] = &[
     ("Left drag", "orbit around the target (turn the view in fly mode)"),
@@ -68,7 +71,12 @@ pub fn install_fonts(ctx: &egui::Context) {
     fonts.families.insert(FontFamily::Proportional, family(&["Ubuntu-Light", "egui-icons"]));
     fonts.families.insert(FontFamily::Monospace, family(&["Hack", "Ubuntu-Light", "egui-icons"]));
     ctx.set_fonts(fonts);
-    ctx.set_visuals(egui::Visuals::dark());
+    // The panels are not filled by egui: the frame is cleared to their colour first, so that
+    // egui only draws widgets and text (on a software rasteriser such as lavapipe, filling the
+    // panels every frame cost more than the rest of the display together).
+    let mut visuals = egui::Visuals::dark();
+    visuals.panel_fill = Color32::TRANSPARENT;
+    ctx.set_visuals(visuals);
 }
 
 /// One frame of UI.
@@ -96,6 +104,7 @@ pub fn draw(ui: &mut egui::Ui, m: &mut Model, image_size: [u32; 2]) -> UiOut {
     });
     let ppp = ctx.pixels_per_point();
     let mut view_origin = [0, 0];
+    let mut view_rect = egui::Rect::NOTHING;
     egui::CentralPanel::no_frame().show(ui, |ui| {
         let avail = ui.available_rect_before_wrap();
         // The 3D view at 1:1 pixels, centred, its corner on a whole pixel.
@@ -104,6 +113,7 @@ pub fn draw(ui: &mut egui::Ui, m: &mut Model, image_size: [u32; 2]) -> UiOut {
         let y = (avail.min.y * ppp + ((avail.height() * ppp - h) / 2.0).max(0.0)).round().max(0.0);
         view_origin = [x as u32, y as u32];
         let rect = egui::Rect::from_min_size(egui::pos2(x / ppp, y / ppp), Vec2::new(w / ppp, h / ppp));
+        view_rect = rect;
         let response = ui.allocate_rect(rect.intersect(avail), Sense::click_and_drag());
         camera_input(ui, m, &response, h);
         if let Some(note) = &m.view_note {
@@ -129,7 +139,7 @@ pub fn draw(ui: &mut egui::Ui, m: &mut Model, image_size: [u32; 2]) -> UiOut {
         });
         m.help = open;
     }
-    UiOut { view_origin, actions }
+    UiOut { view_origin, view_rect, actions }
 }
 
 fn keys(ctx: &egui::Context, m: &mut Model, actions: &mut Vec<Action>) {
@@ -400,7 +410,7 @@ fn pass_colour(k: usize) -> Color32 {
 
 fn numbers_panel(ui: &mut egui::Ui, m: &mut Model) {
     ui.heading("Numbers");
-    let s = &m.stats;
+    let s = &m.numbers;
     egui::Grid::new("numbers").num_columns(2).show(ui, |ui| {
         let mut row = |k: &str, v: String| {
             ui.label(k);
@@ -442,7 +452,7 @@ fn numbers_panel(ui: &mut egui::Ui, m: &mut Model) {
         sorted.get((sorted.len() as f64 * 0.95) as usize).or(sorted.last()).copied().unwrap_or(0.0).max(1e-3) * 1.2;
     let n = super::app::HISTORY as f32;
     let column = rect.width() / n;
-    let names = &m.stats.pass_names;
+    let names = &s.pass_names;
     for (i, sample) in s.samples().enumerate() {
         let x0 = rect.right() - (s.len() - i) as f32 * column;
         let mut y = rect.bottom();
