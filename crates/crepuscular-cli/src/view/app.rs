@@ -97,6 +97,8 @@ pub struct Stats {
     samples: VecDeque<Sample>,
     /// Every pass seen, in order of first appearance (plot colours).
     pub pass_names: Vec<&'static str>,
+    /// Wall time of the last displayed frame after its render: UI, copy, egui, blit, present (ms).
+    pub display_ms: f64,
 }
 
 impl Stats {
@@ -608,9 +610,12 @@ impl App {
         let n = t.len() as f64;
         let frame = t.iter().map(|x| x.0).sum::<f64>() / n;
         let render = t.iter().map(|x| x.1).sum::<f64>() / n;
+        let (frame_median, _) = crate::render::median_p95(&t.iter().map(|x| x.0).collect::<Vec<_>>());
+        let (render_median, _) = crate::render::median_p95(&t.iter().map(|x| x.1).collect::<Vec<_>>());
         note!(
             "view: script displayed {} frames; frames after the first: mean frame time {frame:.2} ms ({:.1} fps), \
-             of which render {render:.2} ms and display + UI {:.2} ms",
+             of which render {render:.2} ms and display + UI {:.2} ms; median frame time {frame_median:.2} ms, \
+             median render {render_median:.2} ms",
             self.script_times.len(),
             1000.0 / frame,
             frame - render
@@ -648,8 +653,9 @@ impl App {
     }
 
     fn frame(&mut self, event_loop: &ActiveEventLoop) {
-        let start = Instant::now();
         let Some(advance) = self.run_script(event_loop) else { return };
+        // After the script's steps (screenshots are not the frame's time).
+        let start = Instant::now();
         if self.open.is_none() {
             return;
         }
@@ -706,6 +712,7 @@ impl App {
             m.numbers = m.stats.clone();
             m.numbers_at = Instant::now();
         }
+        let rendered = Instant::now();
         // UI: shows this frame's numbers; what it changes applies from the next frame on.
         let raw = open.egui_state.take_egui_input(&open.window);
         let image_size = open.engine.size().unwrap_or(m.size);
@@ -801,6 +808,7 @@ impl App {
         }
         open.engine.take_uncaptured().map_err(|e| anyhow!("GPU error in the viewer: {e}"))?;
 
+        m.stats.display_ms = rendered.elapsed().as_secs_f64() * 1e3;
         self.last_start = Some(start);
         self.view_origin = ui_out.view_origin;
         self.shown_index = index;

@@ -423,7 +423,7 @@ fn numbers_panel(ui: &mut egui::Ui, m: &mut Model) {
         }
         if let Some(last) = s.last() {
             row("render", format!("{:.2} ms", last.render_ms));
-            row("display + UI", format!("{:.2} ms", (last.period_ms - last.render_ms).max(0.0)));
+            row("display + UI", format!("{:.2} ms", s.display_ms));
             row("frame", format!("{}", last.index));
             row("arm", last.arm.to_string());
             row("coverage", format!("{:.1} %", last.coverage * 100.0));
