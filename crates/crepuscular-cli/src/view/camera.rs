@@ -11,6 +11,12 @@ use glam::Vec3;
 const TURN_PER_PIXEL: f32 = 0.005;
 /// Steepest pitch (radians from the horizon): +Y is up, the view must never be vertical.
 const MAX_PITCH: f32 = 1.55;
+/// Nearest and farthest the eye may be from the target when zooming (m).
+const MIN_DISTANCE: f32 = 0.05;
+const MAX_DISTANCE: f32 = 1e4;
+/// How far from the origin eye and target may go (m): well inside the coordinates a scene may
+/// use (`crepuscular::scene::MAX_COORDINATE`).
+const MAX_REACH: f32 = crepuscular::scene::MAX_COORDINATE / 2.0;
 
 pub struct CameraControl {
     scene_camera: Camera,
@@ -92,13 +98,26 @@ impl CameraControl {
         let shift = (-dx * right + dy * up) * per_pixel;
         self.camera.position += shift;
         self.camera.target += shift;
+        self.bound();
     }
 
-    /// Wheel `steps` (positive: closer); never through the target.
+    /// Wheel `steps` (positive: closer); never through the target, never out of reach.
     pub fn zoom(&mut self, steps: f32) {
-        let d = (self.distance() * 0.9f32.powf(steps)).max(0.05);
+        let d = (self.distance() * 0.9f32.powf(steps.clamp(-100.0, 100.0))).clamp(MIN_DISTANCE, MAX_DISTANCE);
         let back = (self.camera.position - self.camera.target).normalize();
         self.camera.position = self.camera.target + back * d;
+        self.bound();
+    }
+
+    /// Keeps eye and target inside [`MAX_REACH`] (moving both, so the view stays).
+    fn bound(&mut self) {
+        for p in [self.camera.position, self.camera.target] {
+            let over = p.abs().max_element() - MAX_REACH;
+            if over > 0.0 || !p.is_finite() {
+                self.camera = self.scene_camera.clone();
+                return;
+            }
+        }
     }
 
     /// Flies by `(right, up, forward)` metres: eye and target together.
@@ -107,6 +126,7 @@ impl CameraControl {
         let shift = right * m.x + Vec3::Y * m.y + forward * m.z;
         self.camera.position += shift;
         self.camera.target += shift;
+        self.bound();
     }
 
     /// A flying speed (m/s) fitting the scene: its camera's distance to its target per second.
@@ -155,8 +175,12 @@ mod tests {
         c.zoom(1.0);
         assert!(((c.camera.position - c.camera.target).length() - 4.5).abs() < 1e-4);
         c.zoom(-1000.0);
+        assert!((c.camera.position - c.camera.target).length() <= MAX_DISTANCE * 1.001);
         c.zoom(1e6);
-        assert!((c.camera.position - c.camera.target).length() >= 0.05 - 1e-6);
+        assert!((c.camera.position - c.camera.target).length() >= MIN_DISTANCE * 0.999);
+        // Flying out of reach puts the scene's camera back rather than leave the valid range.
+        c.fly_by(Vec3::new(0.0, 0.0, 1e9));
+        assert!(!c.is_moved());
         let mut c = control();
         c.pan(10.0, 0.0, 100.0);
         // Dragging right moves the scene right: the camera moves left (-X here).
