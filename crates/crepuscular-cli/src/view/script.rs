@@ -15,7 +15,8 @@ Script lines (one per line; `#` starts a comment):
   toggle overlay      turn the mask overlay on or off
   overlay on|off      set the mask overlay
   view NAME           final, scattering, d-front, d-back or shadow-map
-  help on|off         show or hide the keyboard help overlay
+  help on|off         show or hide the keyboard help overlay (it fades in: visible from the
+                      second frame displayed after `help on`)
   screenshot PATH     write a PNG of the whole window as last displayed
   hdr PATH            write the last frame's linear radiance as PFM
   open PATH           load another scene file (as if dropped on the window)
