@@ -44,6 +44,9 @@ pub struct Time {
     pub playing: bool,
     pub speed: f32,
     pub looping: bool,
+    /// Advance by one frame per displayed frame instead of by wall time (every frame shown,
+    /// however slow the renderer).
+    pub every_frame: bool,
 }
 
 impl Time {
@@ -298,7 +301,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         scene_id: 0,
         options,
         good_options: options,
-        time: Time { frame: args.start as f64, playing: true, speed: 1.0, looping: !scripted },
+        time: Time { frame: args.start as f64, playing: true, speed: 1.0, looping: !scripted, every_frame: false },
         view: args.view,
         overlay: false,
         help: false,
@@ -672,11 +675,14 @@ impl App {
             return Err(anyhow!(e));
         }
         let scripted = self.script.is_some();
-        // Interactive playback follows the wall clock.
+        // Interactive playback follows the wall clock (a stall of over a second counts as one
+        // second), or shows every frame.
         let dt = self.last_start.map(|t| start.duration_since(t).as_secs_f64()).unwrap_or(0.0);
-        if !scripted && self.model.time.playing {
-            let by = dt.min(0.25) * self.model.base.timeline.fps as f64 * self.model.time.speed as f64;
-            self.model.time.advance(by, self.model.frames());
+        let t = &mut self.model.time;
+        if !scripted && t.playing && self.last_start.is_some() {
+            let by =
+                if t.every_frame { 1.0 } else { dt.min(1.0) * self.model.base.timeline.fps as f64 * t.speed as f64 };
+            t.advance(by, self.model.base.timeline.frames);
         }
 
         // Render (unless nothing changed while paused), with what the last frame's UI set.
@@ -886,5 +892,38 @@ impl ApplicationHandler for App {
         } else {
             event_loop.set_control_flow(ControlFlow::WaitUntil(self.repaint_at.min(now + POLL_EVERY)));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Time;
+
+    fn time(looping: bool) -> Time {
+        Time { frame: 0.0, playing: true, speed: 1.0, looping, every_frame: false }
+    }
+
+    #[test]
+    fn time_loops_or_stops_at_the_end() {
+        let mut t = time(true);
+        t.advance(12.5, 10);
+        assert_eq!(t.index(), 2);
+        assert!(t.playing);
+        let mut t = time(false);
+        t.advance(12.5, 10);
+        assert_eq!((t.index(), t.playing), (9, false));
+    }
+
+    #[test]
+    fn stepping_pauses_and_wraps_only_when_looping() {
+        let mut t = time(true);
+        t.step(-1, 10);
+        assert_eq!((t.index(), t.playing), (9, false));
+        let mut t = time(false);
+        t.step(-1, 10);
+        assert_eq!(t.index(), 0);
+        t.seek(9);
+        t.step(1, 10);
+        assert_eq!(t.index(), 9);
     }
 }

@@ -248,7 +248,12 @@ fn time_panel(ui: &mut egui::Ui, m: &mut Model) {
         if ui.add(slider).changed() {
             m.time.seek(index);
         }
-        ui.add(egui::Slider::new(&mut m.time.speed, 0.05..=8.0).logarithmic(true).text("speed"));
+        ui.add_enabled(
+            !m.time.every_frame,
+            egui::Slider::new(&mut m.time.speed, 0.05..=8.0).logarithmic(true).text("speed"),
+        );
+        ui.checkbox(&mut m.time.every_frame, "every frame")
+            .on_hover_text("one frame per displayed frame instead of following the clock");
         ui.checkbox(&mut m.time.looping, "loop");
         if m.script_running {
             ui.label(RichText::new("script").color(Color32::YELLOW));
