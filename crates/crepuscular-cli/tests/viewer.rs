@@ -165,7 +165,7 @@ fn the_window_shows_what_render_renders_and_a_drawn_ui() {
 }
 
 #[test]
-fn a_broken_reload_keeps_the_last_good_scene_running() {
+fn a_broken_reload_a_missing_file_and_an_impossible_setting_keep_the_last_good_scene() {
     let _turn = XVFB.lock().unwrap_or_else(|p| p.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let scene = tiny_scene(dir.path(), "boxes.toml", "boxes", &["floor", "shelf"]);
@@ -174,7 +174,7 @@ fn a_broken_reload_keeps_the_last_good_scene_running() {
     let s = script(
         dir.path(),
         &format!(
-            "frames 3\nscreenshot {}\nopen {}\nwait-for {}\nreload\nframes 2\nscreenshot {}\nexit\n",
+            "frames 3\nscreenshot {}\nopen {}\nset scatter-scale 3\nwait-for {}\nreload\nframes 2\nscreenshot {}\nexit\n",
             before.display(),
             dir.path().join("missing.toml").display(),
             go.display(),
@@ -209,6 +209,10 @@ fn a_broken_reload_keeps_the_last_good_scene_running() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "a bad scene must not end the viewer:\n{stderr}");
     assert!(stderr.contains("missing.toml") && stderr.contains("failed"), "no message for the missing file:\n{stderr}");
+    assert!(
+        stderr.contains("settings not applied") && stderr.contains("scatter scale must be 1, 2 or 4"),
+        "no message for the impossible setting:\n{stderr}"
+    );
     assert!(
         stderr.contains("reload of") && stderr.contains("medium.sigma_s[1]") && stderr.contains("last good scene"),
         "no message for the broken reload:\n{stderr}"

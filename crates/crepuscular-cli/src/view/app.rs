@@ -23,7 +23,7 @@ use winit::window::{Window, WindowId};
 use super::camera::CameraControl;
 use super::engine::Engine;
 use super::present::{Presenter, FRAME_FORMAT};
-use super::script::{self, Next, Script, Step};
+use super::script::{self, Next, Script, Setting, Step};
 use super::settings::{Options, SceneValues};
 use super::ui::{self, Action};
 use super::watch::{Watcher, POLL_EVERY};
@@ -577,6 +577,21 @@ impl App {
                         }
                         Step::Help(on) => {
                             self.model.help = on;
+                            Ok(())
+                        }
+                        Step::Set(setting) => {
+                            let (o, v) = (&mut self.model.options, &mut self.model.values);
+                            match setting {
+                                Setting::Method(x) => o.method = x,
+                                Setting::Mask(x) => o.mask = x,
+                                Setting::Reuse(x) => o.reuse = x,
+                                Setting::ScatterScale(x) => o.scatter_scale = x,
+                                Setting::Precision(x) => o.precision = x,
+                                Setting::MaskedPass(x) => o.masked_pass = x,
+                                Setting::Fallback(x) => o.fallback = x,
+                                Setting::Exposure(x) => v.exposure = x,
+                                Setting::MarchStep(x) => v.march_step = x,
+                            }
                             Ok(())
                         }
                         Step::Screenshot(p) => self.screenshot(Some(p), None),

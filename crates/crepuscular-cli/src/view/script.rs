@@ -6,6 +6,9 @@
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 
+use crepuscular::passes::temporal_mask::{MaskKind, Precision};
+use crepuscular::renderer::{MaskedPass, Method};
+
 use super::View;
 
 pub const HELP: &str = "\
@@ -20,13 +23,66 @@ Script lines (one per line; `#` starts a comment):
   screenshot PATH     write a PNG of the whole window as last displayed
   hdr PATH            write the last frame's linear radiance as PFM
   open PATH           load another scene file (as if dropped on the window)
+  set NAME VALUE      a setting, as in the panel: method naive|hybrid|adaptive, mask exact|thesis,
+                      reuse N|inf, scatter-scale N, precision auto|coarse|runs|fine,
+                      masked-pass tiles|stencil, fallback C, exposure X, march-step M (one the
+                      renderer refuses is reported and the previous one kept)
   reload              reload the scene file now
   wait-for PATH       keep displaying the same frame until PATH exists (at most 60 s)
   exit                close the window (exit status 0 unless a step failed)
 The window reports each screenshot on stderr with where the 3D view is in it.";
 
+/// A setting a script changes (applied from the next frame, checked as the panel's are).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Setting {
+    Method(Method),
+    Mask(MaskKind),
+    Reuse(Option<u32>),
+    ScatterScale(u32),
+    Precision(Option<Precision>),
+    MaskedPass(MaskedPass),
+    Fallback(f64),
+    Exposure(f32),
+    MarchStep(f32),
+}
+
+fn setting(rest: &str, line: usize) -> Result<Setting, String> {
+    let (name, value) = rest.split_once(char::is_whitespace).map(|(a, b)| (a, b.trim())).unwrap_or((rest, ""));
+    let bad = || format!("line {line}: bad value `{value}` for `set {name}`");
+    let number = |v: &str| v.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(bad);
+    Ok(match name {
+        "method" => Setting::Method(match value {
+            "naive" => Method::Naive,
+            "hybrid" => Method::Hybrid,
+            "adaptive" => Method::Adaptive,
+            _ => return Err(bad()),
+        }),
+        "mask" => Setting::Mask(match value {
+            "exact" => MaskKind::Exact,
+            "thesis" => MaskKind::Thesis,
+            _ => return Err(bad()),
+        }),
+        "reuse" => Setting::Reuse(if value == "inf" { None } else { Some(value.parse().map_err(|_| bad())?) }),
+        "scatter-scale" => Setting::ScatterScale(value.parse().map_err(|_| bad())?),
+        "precision" => Setting::Precision(match value {
+            "auto" => None,
+            _ => Some(Precision::ALL.into_iter().find(|p| p.name() == value).ok_or_else(bad)?),
+        }),
+        "masked-pass" => Setting::MaskedPass(match value {
+            "tiles" => MaskedPass::Tiles,
+            "stencil" => MaskedPass::Stencil,
+            _ => return Err(bad()),
+        }),
+        "fallback" => Setting::Fallback(number(value)?),
+        "exposure" => Setting::Exposure(number(value)? as f32),
+        "march-step" => Setting::MarchStep(number(value)? as f32),
+        _ => return Err(format!("line {line}: unknown setting `{name}`")),
+    })
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub enum Step {
+    Set(Setting),
     Frames(u32),
     Play(bool),
     ToggleOverlay,
@@ -82,6 +138,7 @@ pub fn parse(text: &str, base: &Path) -> Result<Vec<Step>, String> {
             "screenshot" => Step::Screenshot(path("screenshot")?),
             "hdr" => Step::Hdr(path("hdr")?),
             "open" => Step::Open(path("open")?),
+            "set" => Step::Set(setting(rest, n)?),
             "reload" => Step::Reload,
             "wait-for" => Step::WaitFor(path("wait-for")?),
             "exit" => Step::Exit,
@@ -197,6 +254,18 @@ mod tests {
         assert!(parse("\nfly away", base).unwrap_err().contains("line 2"));
         assert!(parse("view sideways", base).unwrap_err().contains("shadow-map"));
         assert!(parse("screenshot", base).unwrap_err().contains("needs a path"));
+        assert_eq!(
+            parse("set method hybrid\nset reuse inf\nset scatter-scale 3\nset precision runs", base).unwrap(),
+            vec![
+                Step::Set(Setting::Method(Method::Hybrid)),
+                Step::Set(Setting::Reuse(None)),
+                // Not refused here: the viewer checks it as it would the panel's value.
+                Step::Set(Setting::ScatterScale(3)),
+                Step::Set(Setting::Precision(Some(Precision::Runs))),
+            ]
+        );
+        assert!(parse("set exposure lots", base).unwrap_err().contains("bad value"));
+        assert!(parse("set colour red", base).unwrap_err().contains("unknown setting"));
     }
 
     #[test]
