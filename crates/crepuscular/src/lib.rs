@@ -35,6 +35,7 @@ pub(crate) mod schedule;
 pub use error::{Error, Result};
 pub use gpu::context::ContextOptions;
 pub use gpu::{AdapterSummary, GpuContext};
+pub use passes::shadow_volumes::NONE_FRONT;
 pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 pub use renderer::{
     FrameStats, FrameTicket, FrameTiming, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,

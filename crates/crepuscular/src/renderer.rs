@@ -830,6 +830,21 @@ impl Renderer {
         Ok(Some((bytemuck::cast_slice(&f).to_vec(), bytemuck::cast_slice(&b).to_vec())))
     }
 
+    /// The first face of the light's shadow map of the last frame (depth per texel in [0, 1],
+    /// 1 where no caster is; row-major) and its side in texels. A spot light has one face; a
+    /// point light's cube has six.
+    pub fn read_shadow_map(&self, ctx: &GpuContext) -> Result<(u32, Vec<f32>)> {
+        let texture = self.shadow_map.texture.current(&self.frame);
+        let bytes = readback::read_texture(ctx, texture, 4)?;
+        Ok((texture.width(), bytemuck::cast_slice(&bytes).to_vec()))
+    }
+
+    /// The tone-mapped sRGB target (`Rgba8Unorm`, copyable) of the last frame, so that a viewer
+    /// can copy it into its own frame on the GPU instead of reading it back.
+    pub fn ldr_texture(&self) -> &wgpu::Texture {
+        &self.composite.ldr
+    }
+
     /// `(Ls.rgb, ds)` of the last frame.
     pub fn read_surface(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>> {
         readback::read_rgba32f(ctx, self.surface.texture.current(&self.frame))
