@@ -37,7 +37,7 @@ pub use gpu::context::ContextOptions;
 pub use gpu::{AdapterSummary, GpuContext};
 pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 pub use renderer::{
-    FrameStats, FrameTicket, FrameTiming, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,
+    FrameStats, FrameTicket, FrameTiming, HostDepth, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,
     DEFAULT_FALLBACK_COVERAGE,
 };
 pub use schedule::Arm;

@@ -22,6 +22,7 @@ use crate::passes::composite::CompositePass;
 use crate::passes::compute;
 use crate::passes::frame::{far_plane, light_faces_to, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
+use crate::passes::host::{HostCompositePass, HostDepthPass};
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
 use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
@@ -185,6 +186,23 @@ pub struct FrameStats {
     pub tile_coverage: f64,
     /// The dispatched tiles (masked adaptive frames only).
     pub tiles: Vec<MaskTile>,
+}
+
+/// Near plane of the camera's projection (m): [`Renderer::depth_view`] holds the depths of
+/// `Camera::clip_from_view(CAMERA_NEAR)`.
+pub const CAMERA_NEAR: f32 = crate::passes::frame::NEAR;
+
+/// The host's depth buffer for [`Renderer::record_with_depth`]: `ds` is reconstructed from it
+/// instead of rasterising the scene.
+#[derive(Clone, Copy, Debug)]
+pub struct HostDepth<'a> {
+    /// A depth view (`texture_depth_2d`, e.g. `Depth32Float`) of the image's size, written by
+    /// the host's draws of the frame.
+    pub view: &'a wgpu::TextureView,
+    /// The projection the host drew it with (standard or reversed Z, finite or infinite far
+    /// plane: told apart from the matrix). Its view must be the scene camera's (same eye and
+    /// orientation; host view matrices are not taken yet).
+    pub clip_from_view: glam::Mat4,
 }
 
 /// How to render.
@@ -401,6 +419,10 @@ pub struct Renderer {
     readbacks: Readbacks<FrameTicket>,
     /// Frames recorded so far.
     frames: u64,
+    /// The host's depth reconstruction (made on first use).
+    host_depth: Option<HostDepthPass>,
+    /// The composite into the host's target (made on first use, again when its format changes).
+    host_composite: Option<HostCompositePass>,
 }
 
 impl Renderer {
@@ -492,6 +514,8 @@ impl Renderer {
                 timer,
                 readbacks,
                 frames: 0,
+                host_depth: None,
+                host_composite: None,
             }
         })
     }
@@ -609,6 +633,64 @@ impl Renderer {
         scene: &Scene,
         index: u32,
     ) -> Result<FrameTicket> {
+        self.record_frame(device, queue, encoder, scene, index, None)
+    }
+
+    /// [`Self::record`] with `ds` reconstructed from the host's depth buffer instead of our
+    /// surface pass (whose `Ls` is then 0: the host has its colour, see
+    /// [`Self::composite_into`]). The exact mask stays bit-exact on this path.
+    pub fn record_with_depth(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        index: u32,
+        depth: &HostDepth<'_>,
+    ) -> Result<FrameTicket> {
+        self.record_frame(device, queue, encoder, scene, index, Some(depth))
+    }
+
+    /// Composites the frame last recorded into the host's HDR `target` (of the image's size
+    /// and `format`, blendable): `L = colour·e^{−σt·ds} + Lsctr`, two blended full-screen
+    /// draws, after the host drew its colour into `target`.
+    pub fn composite_into(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+    ) {
+        if self.host_composite.as_ref().is_none_or(|c| c.format() != format) {
+            let lsctr = self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.scatter.view);
+            self.host_composite = Some(HostCompositePass::new(device, &self.frame, format, &self.surface.view, lsctr));
+        }
+        let composite = self.host_composite.as_ref().expect("made above");
+        composite.record(encoder, &self.frame, target);
+    }
+
+    /// In-scattered radiance `Lsctr` (`Rgba32Float`, rgb) of the frame last recorded at full
+    /// resolution, for hosts that composite themselves.
+    pub fn lsctr_view(&self) -> &wgpu::TextureView {
+        self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.scatter.view)
+    }
+
+    /// Our surface pass's depth buffer (`Depth32Float`, reversed Z, the camera's
+    /// `clip_from_view(NEAR)`), sampled-capable: what a host with no depth of its own (or a
+    /// test) may feed to [`Self::record_with_depth`].
+    pub fn depth_view(&self) -> &wgpu::TextureView {
+        &self.surface.depth_view
+    }
+
+    fn record_frame(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        index: u32,
+        host: Option<&HostDepth<'_>>,
+    ) -> Result<FrameTicket> {
         if scene.objects.len() != self.geometry.meshes.len() {
             return Err(Error::InvalidOption(format!(
                 "the renderer was built for {} objects, the scene has {}",
@@ -619,7 +701,10 @@ impl Renderer {
         self.prepare(device, queue, scene, index);
         let plan = self.plan();
         let slot = self.readbacks.free();
-        let labels = self.record_passes(queue, encoder, scene, plan.arm, slot);
+        if host.is_some() && self.host_depth.is_none() {
+            self.host_depth = Some(HostDepthPass::new(device, &self.frame));
+        }
+        let labels = self.record_passes(device, queue, encoder, scene, plan.arm, slot, host);
         let full = plan.arm == Arm::Full;
         let ticket = FrameTicket { frame: self.frames, index, arm: plan.arm, full, stats: slot.is_some() };
         self.frames += 1;
@@ -740,19 +825,31 @@ impl Renderer {
 
     /// Records the frame's passes, in frame order, and the copies of its statistics into
     /// read-back slot `slot` (if any); returns the timestamp labels copied.
+    #[allow(clippy::too_many_arguments)]
     fn record_passes(
         &mut self,
+        device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         scene: &Scene,
         arm: Arm,
         slot: Option<usize>,
+        host: Option<&HostDepth<'_>>,
     ) -> Vec<&'static str> {
         let faces = &self.constants.as_ref().expect("prepared").faces;
         let (frame, geometry, timer) = (&self.frame, &self.geometry, &mut self.timer);
         timer.begin_frame();
         self.shadow_map.record(queue, encoder, frame, geometry, faces, timer);
-        self.surface.record(encoder, frame, geometry, timer);
+        match (host, &self.host_depth) {
+            (Some(h), Some(pass)) => {
+                let camera = crate::scene::Camera { size: self.options.size, ..scene.camera.clone() };
+                let ours = camera.clip_from_view(crate::passes::frame::NEAR);
+                let surface = self.surface.view.current(frame);
+                let depth = &self.surface.depth_view;
+                pass.record(device, queue, encoder, frame, h.view, h.clip_from_view, ours, surface, depth, timer);
+            }
+            _ => self.surface.record(encoder, frame, geometry, timer),
+        }
         if let Some(volumes) = &self.volumes {
             volumes.record(queue, encoder, frame, geometry, &self.surface.depth_view, timer);
         }

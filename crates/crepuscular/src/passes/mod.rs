@@ -26,6 +26,7 @@ pub mod composite;
 pub mod compute;
 pub mod frame;
 pub mod geometry;
+pub mod host;
 pub mod scatter;
 pub mod shader;
 pub mod shadow_map;
@@ -52,6 +53,7 @@ pub fn all_shaders() -> Vec<Shader> {
     [
         shadow_map::SHADERS,
         surface::SHADERS,
+        host::SHADERS,
         silhouettes::SHADERS,
         shadow_volumes::SHADERS,
         scatter::SHADERS,

@@ -41,7 +41,9 @@ impl SurfacePass {
         history: bool,
     ) -> Self {
         let texture = PingPong::new(history, |_| targets::render_target(device, "surface (Ls, ds)", size, FORMAT));
-        let depth = targets::depth_target(device, "surface depth", size, DEPTH_FORMAT);
+        // Sampled too: a host of the library may read it as its depth buffer (the tests do).
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+        let depth = targets::texture(device, "surface depth", targets::extent(size), 1, DEPTH_FORMAT, usage);
         let pipeline = pipeline::render(
             device,
             &pipeline::RenderSpec {
