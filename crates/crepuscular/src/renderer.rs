@@ -436,88 +436,125 @@ impl Renderer {
                 ctx.adapter.name
             )));
         }
+        ctx.scoped("renderer creation", || Self::build(&ctx.device, &ctx.queue, scene, options))
+    }
+
+    /// The device features the `method` needs (hybrid and adaptive: blendable 32-bit float
+    /// targets, `FLOAT32_BLENDABLE`, for the shadow volumes' MIN/MAX distances). A host
+    /// requests them, and what its adapter has of [`Self::optional_features`], when it creates
+    /// its device.
+    pub fn required_features(method: Method) -> wgpu::Features {
+        match method {
+            Method::Naive => wgpu::Features::empty(),
+            _ => wgpu::Features::FLOAT32_BLENDABLE,
+        }
+    }
+
+    /// Features used when present: timestamp queries (per-pass GPU times in the statistics).
+    pub fn optional_features() -> wgpu::Features {
+        wgpu::Features::TIMESTAMP_QUERY
+    }
+
+    /// Builds the passes for `scene` on the host's `device` and `queue`: no instance, adapter,
+    /// error scope or error handler of ours, and nothing waits. Errors of wgpu go to the
+    /// host's handlers.
+    pub fn from_device(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        options: RenderOptions,
+    ) -> Result<Self> {
+        options.validate()?;
+        let missing = Self::required_features(options.method) - device.features();
+        if !missing.is_empty() {
+            return Err(Error::Device(format!(
+                "the {} method needs the device features {missing:?}, which the device lacks",
+                options.method.name()
+            )));
+        }
+        Ok(Self::build(device, queue, scene, options))
+    }
+
+    fn build(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, options: RenderOptions) -> Self {
         let size = options.size;
         let s = options.scatter_scale.divisor();
         let scatter_size = [size[0].div_ceil(s), size[1].div_ceil(s)];
-        ctx.scoped("renderer creation", || {
-            let device = &ctx.device;
-            let geometry = SceneGeometry::new(device, scene);
-            let faces = match scene.light.kind {
-                LightKind::Spot { .. } => 1,
-                LightKind::Point => 6,
-            };
-            // The targets the temporal mask compares with last frame's keep that frame's too.
-            let history = options.method == Method::Adaptive;
-            let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size, history);
-            let frame = FrameResources::new(device, &shadow_map.array_view);
-            let surface = SurfacePass::new(device, &frame, &geometry, size, history);
-            let tiles_layout = compute::tiles_layout(device);
-            let volumes = (options.method != Method::Naive)
-                .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, size, history)));
-            let scatter = match &volumes {
-                None => {
-                    let inputs = ScatterInputs::Naive { surface: &surface.view };
-                    ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
-                }
-                Some(volumes) => {
-                    let f_table = f_table_texture(device, &ctx.queue);
-                    let inputs = ScatterInputs::Hybrid(HybridInputs {
-                        surface: &surface.view,
-                        front: volumes.front_view(),
-                        back: volumes.back_view(),
-                        f_table: &f_table.create_view(&Default::default()),
-                    });
-                    let stencilled = history && options.masked_pass == MaskedPass::Stencil;
-                    ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled)
-                }
-            };
-            let temporal = volumes.as_ref().filter(|_| history).map(|volumes| {
-                let thesis = (options.mask == MaskKind::Thesis)
-                    .then(|| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
-                let inputs = MaskInputs {
-                    surface: &surface.texture,
-                    distances: Some((&volumes.front, &volumes.back)),
-                    shadow_map: &shadow_map.texture,
-                    thesis: thesis.as_ref().map(|t| t.view()),
-                };
-                let mask = TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size);
-                let stencil = (options.masked_pass == MaskedPass::Stencil)
-                    .then(|| StencilPass::new(device, &frame, mask.tile_flags(), scatter_size));
-                Temporal {
-                    mask,
-                    stencil,
-                    thesis,
-                    history: None,
-                    frames_since_full: 0,
-                    schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
-                }
-            });
-            let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, &scatter.view, size));
-            let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(&scatter.view);
-            let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
-            let timer = PassTimer::new(device, &ctx.queue);
-            let readbacks = Readbacks::new(device, &timer, temporal.as_ref().map(|t| t.mask.readback_size()));
-            Self {
-                options,
-                constants: None,
-                poses: Default::default(),
-                scatter_size,
-                geometry,
-                shadow_map,
-                frame,
-                surface,
-                volumes,
-                scatter,
-                temporal,
-                upsample,
-                composite,
-                timer,
-                readbacks,
-                frames: 0,
-                host_depth: None,
-                host_composite: None,
+        let geometry = SceneGeometry::new(device, scene);
+        let faces = match scene.light.kind {
+            LightKind::Spot { .. } => 1,
+            LightKind::Point => 6,
+        };
+        // The targets the temporal mask compares with last frame's keep that frame's too.
+        let history = options.method == Method::Adaptive;
+        let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size, history);
+        let frame = FrameResources::new(device, &shadow_map.array_view);
+        let surface = SurfacePass::new(device, &frame, &geometry, size, history);
+        let tiles_layout = compute::tiles_layout(device);
+        let volumes = (options.method != Method::Naive)
+            .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, size, history)));
+        let scatter = match &volumes {
+            None => {
+                let inputs = ScatterInputs::Naive { surface: &surface.view };
+                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
             }
-        })
+            Some(volumes) => {
+                let f_table = f_table_texture(device, queue);
+                let inputs = ScatterInputs::Hybrid(HybridInputs {
+                    surface: &surface.view,
+                    front: volumes.front_view(),
+                    back: volumes.back_view(),
+                    f_table: &f_table.create_view(&Default::default()),
+                });
+                let stencilled = history && options.masked_pass == MaskedPass::Stencil;
+                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled)
+            }
+        };
+        let temporal = volumes.as_ref().filter(|_| history).map(|volumes| {
+            let thesis = (options.mask == MaskKind::Thesis)
+                .then(|| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
+            let inputs = MaskInputs {
+                surface: &surface.texture,
+                distances: Some((&volumes.front, &volumes.back)),
+                shadow_map: &shadow_map.texture,
+                thesis: thesis.as_ref().map(|t| t.view()),
+            };
+            let mask = TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size);
+            let stencil = (options.masked_pass == MaskedPass::Stencil)
+                .then(|| StencilPass::new(device, &frame, mask.tile_flags(), scatter_size));
+            Temporal {
+                mask,
+                stencil,
+                thesis,
+                history: None,
+                frames_since_full: 0,
+                schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
+            }
+        });
+        let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, &scatter.view, size));
+        let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(&scatter.view);
+        let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
+        let timer = PassTimer::new(device, queue);
+        let readbacks = Readbacks::new(device, &timer, temporal.as_ref().map(|t| t.mask.readback_size()));
+        Self {
+            options,
+            constants: None,
+            poses: Default::default(),
+            scatter_size,
+            geometry,
+            shadow_map,
+            frame,
+            surface,
+            volumes,
+            scatter,
+            temporal,
+            upsample,
+            composite,
+            timer,
+            readbacks,
+            frames: 0,
+            host_depth: None,
+            host_composite: None,
+        }
     }
 
     /// Checks that a `size` image fits `ctx`'s device, before anything is created: each side

@@ -62,7 +62,8 @@ fn recorded_frames_submitted_without_waiting_equal_the_render_path_and_stats_arr
         let reuse = if mask == MaskKind::Thesis { Reuse::THESIS } else { Reuse::Never };
         let options = RenderOptions { mask, reuse, fallback_coverage: 2.0, ..RenderOptions::new(SIZE, method) };
         let mut waited = Renderer::new(&ctx, &scene, options).unwrap();
-        let mut recorded = Renderer::new(&ctx, &scene, options).unwrap();
+        // Built as a host builds it: from its device and queue, no error scope of ours.
+        let mut recorded = Renderer::from_device(device, queue, &scene, options).unwrap();
         let frames = 30..40;
         let mut tickets = Vec::new();
         let mut copies = Vec::new();
