@@ -1,16 +1,20 @@
-//! The frame, in order: animate → shadow map → surface → (shadow volumes) → (temporal mask) →
-//! scattering → (upsample) → composite/tone map ([`Renderer::render`] reads that way: it
-//! plans the frame, records it, then books what it measured).
+//! The frame, in order: animate → shadow map → surface (or the host's depth) → (shadow
+//! volumes) → (temporal mask) → scattering → (upsample) → composite/tone map (and, for a
+//! host, the composite into its HDR target).
 //!
-//! [`Renderer`] owns every pass and target for one scene at one image size. Each call to
-//! [`Renderer::render`] renders one frame index and waits for the GPU, so its wall time is the
-//! frame's time. `naive` and `hybrid` recompute everything every frame; `adaptive` (the
-//! thesis's method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles
-//! its mask selects (see [`MaskKind`]), with a full recompute on the first frame, when the
-//! camera, light, medium or render settings changed (not when an object moved: any object may
-//! move in any frame), and every `reuse` frames; otherwise the
-//! schedule (`schedule.rs`) picks the frame's way by measured cost: a full recompute (the
-//! automatic fallback) or the exact mask at one of its precisions.
+//! [`Renderer`] owns every pass and target for one scene at one image size. The core is
+//! [`Renderer::record`] (or [`Renderer::record_with_depth`], `ds` from the host's depth
+//! buffer): it plans the frame, uploads what it reads and records its passes into the host's
+//! encoder, with no submit and no wait; [`Renderer::collect`] hands the frames' statistics
+//! back a frame or more late, without stalling. [`Renderer::render`] is the harness over it
+//! (the CLI's path): record, submit, wait, collect at once, so its wall time is the frame's
+//! time. `naive` and `hybrid` recompute everything every frame; `adaptive` (the thesis's
+//! method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles its
+//! mask selects (see [`MaskKind`]), with a full recompute on the first frame, when the camera,
+//! light, medium or render settings changed (not when an object moved: any object may move in
+//! any frame), and every `reuse` frames; otherwise the schedule (`schedule.rs`) picks the
+//! frame's way by measured cost: a full recompute (the automatic fallback) or the exact mask at
+//! one of its precisions.
 
 use std::num::NonZeroU32;
 use std::time::Instant;
