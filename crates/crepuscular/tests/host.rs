@@ -131,3 +131,48 @@ fn composite_into_blends_transmittance_and_inscatter_into_the_host_target() {
     eprintln!("composite: worst relative error {worst:e}");
     assert!(worst < 1e-5, "{worst}");
 }
+
+#[test]
+fn objects_moved_by_the_host_on_the_host_depth_path_stay_bit_exact() {
+    let ctx = common::gpu();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let mut scene = resolve_scene("bunny").unwrap();
+    let camera = crepuscular::scene::Camera { size: SIZE, ..scene.camera.clone() };
+    let clip_from_view = camera.clip_from_view(CAMERA_NEAR);
+    // The motionless shadow casters, moved by the host every frame (the bunny keeps its motion).
+    let moved: Vec<usize> = (0..scene.objects.len())
+        .filter(|&i| scene.objects[i].motion.is_none() && scene.objects[i].casts_shadows)
+        .collect();
+    assert!(!moved.is_empty());
+    let rest: Vec<_> = moved.iter().map(|&i| scene.objects[i].transform.translate).collect();
+    let mut host = Renderer::new(&ctx, &scene, RenderOptions::new(SIZE, Method::Hybrid)).unwrap();
+    let exact = RenderOptions {
+        mask: MaskKind::Exact,
+        reuse: Reuse::Never,
+        fallback_coverage: 2.0,
+        ..RenderOptions::new(SIZE, Method::Adaptive)
+    };
+    let mut adaptive = Renderer::from_device(device, queue, &scene, exact).unwrap();
+    let mut full =
+        Renderer::from_device(device, queue, &scene, RenderOptions { reuse: Reuse::ALWAYS, ..exact }).unwrap();
+    let (mut differing, mut masked) = (0, 0);
+    for k in 30..36 {
+        for (&i, r) in moved.iter().zip(&rest) {
+            scene.objects[i].transform.translate = *r + glam::Vec3::new(0.04, 0.0, -0.03) * (k - 30) as f32;
+        }
+        host.render(&ctx, &scene, k).unwrap();
+        let depth = HostDepth { view: host.depth_view(), clip_from_view };
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let t = adaptive.record_with_depth(device, queue, &mut encoder, &scene, k, &depth).unwrap();
+        full.record_with_depth(device, queue, &mut encoder, &scene, k, &depth).unwrap();
+        queue.submit([encoder.finish()]);
+        adaptive.collect(device).unwrap();
+        full.collect(device).unwrap();
+        masked += usize::from(!t.full);
+        differing += compare_bits(&adaptive.read_scatter(&ctx).unwrap(), &full.read_scatter(&ctx).unwrap()).differing;
+    }
+    ctx.take_uncaptured().unwrap();
+    eprintln!("host-moved objects, host depth: {differing} differing over {masked} masked frames");
+    assert_eq!(differing, 0);
+    assert_eq!(masked, 5, "the history was thrown away");
+}
