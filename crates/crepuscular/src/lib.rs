@@ -38,7 +38,7 @@ pub use gpu::{AdapterSummary, GpuContext};
 pub use passes::shadow_volumes::NONE_FRONT;
 pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 pub use renderer::{
-    FrameStats, FrameTicket, FrameTiming, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,
+    FrameStats, FrameTicket, FrameTiming, HostDepth, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,
     DEFAULT_FALLBACK_COVERAGE,
 };
 pub use schedule::Arm;

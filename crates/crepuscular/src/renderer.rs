@@ -1,16 +1,20 @@
-//! The frame, in order: animate → shadow map → surface → (shadow volumes) → (temporal mask) →
-//! scattering → (upsample) → composite/tone map ([`Renderer::render`] reads that way: it
-//! plans the frame, records it, then books what it measured).
+//! The frame, in order: animate → shadow map → surface (or the host's depth) → (shadow
+//! volumes) → (temporal mask) → scattering → (upsample) → composite/tone map (and, for a
+//! host, the composite into its HDR target).
 //!
-//! [`Renderer`] owns every pass and target for one scene at one image size. Each call to
-//! [`Renderer::render`] renders one frame index and waits for the GPU, so its wall time is the
-//! frame's time. `naive` and `hybrid` recompute everything every frame; `adaptive` (the
-//! thesis's method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles
-//! its mask selects (see [`MaskKind`]), with a full recompute on the first frame, when the
-//! camera, light, medium or render settings changed (not when an object moved: any object may
-//! move in any frame), and every `reuse` frames; otherwise the
-//! schedule (`schedule.rs`) picks the frame's way by measured cost: a full recompute (the
-//! automatic fallback) or the exact mask at one of its precisions.
+//! [`Renderer`] owns every pass and target for one scene at one image size. The core is
+//! [`Renderer::record`] (or [`Renderer::record_with_depth`], `ds` from the host's depth
+//! buffer): it plans the frame, uploads what it reads and records its passes into the host's
+//! encoder, with no submit and no wait; [`Renderer::collect`] hands the frames' statistics
+//! back a frame or more late, without stalling. [`Renderer::render`] is the harness over it
+//! (the CLI's path): record, submit, wait, collect at once, so its wall time is the frame's
+//! time. `naive` and `hybrid` recompute everything every frame; `adaptive` (the thesis's
+//! method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles its
+//! mask selects (see [`MaskKind`]), with a full recompute on the first frame, when the camera,
+//! light, medium or render settings changed (not when an object moved: any object may move in
+//! any frame), and every `reuse` frames; otherwise the schedule (`schedule.rs`) picks the
+//! frame's way by measured cost: a full recompute (the automatic fallback) or the exact mask at
+//! one of its precisions.
 
 use std::num::NonZeroU32;
 use std::time::Instant;
@@ -22,6 +26,7 @@ use crate::passes::composite::CompositePass;
 use crate::passes::compute;
 use crate::passes::frame::{far_plane, light_faces_to, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
+use crate::passes::host::{HostCompositePass, HostDepthPass};
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
 use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
@@ -185,6 +190,23 @@ pub struct FrameStats {
     pub tile_coverage: f64,
     /// The dispatched tiles (masked adaptive frames only).
     pub tiles: Vec<MaskTile>,
+}
+
+/// Near plane of the camera's projection (m): [`Renderer::depth_view`] holds the depths of
+/// `Camera::clip_from_view(CAMERA_NEAR)`.
+pub const CAMERA_NEAR: f32 = crate::passes::frame::NEAR;
+
+/// The host's depth buffer for [`Renderer::record_with_depth`]: `ds` is reconstructed from it
+/// instead of rasterising the scene.
+#[derive(Clone, Copy, Debug)]
+pub struct HostDepth<'a> {
+    /// A depth view (`texture_depth_2d`, e.g. `Depth32Float`) of the image's size, written by
+    /// the host's draws of the frame.
+    pub view: &'a wgpu::TextureView,
+    /// The projection the host drew it with (standard or reversed Z, finite or infinite far
+    /// plane: told apart from the matrix). Its view must be the scene camera's (same eye and
+    /// orientation; host view matrices are not taken yet).
+    pub clip_from_view: glam::Mat4,
 }
 
 /// How to render.
@@ -401,6 +423,10 @@ pub struct Renderer {
     readbacks: Readbacks<FrameTicket>,
     /// Frames recorded so far.
     frames: u64,
+    /// The host's depth reconstruction (made on first use).
+    host_depth: Option<HostDepthPass>,
+    /// The composite into the host's target (made on first use, again when its format changes).
+    host_composite: Option<HostCompositePass>,
 }
 
 impl Renderer {
@@ -414,86 +440,125 @@ impl Renderer {
                 ctx.adapter.name
             )));
         }
+        ctx.scoped("renderer creation", || Self::build(&ctx.device, &ctx.queue, scene, options))
+    }
+
+    /// The device features the `method` needs (hybrid and adaptive: blendable 32-bit float
+    /// targets, `FLOAT32_BLENDABLE`, for the shadow volumes' MIN/MAX distances). A host
+    /// requests them, and what its adapter has of [`Self::optional_features`], when it creates
+    /// its device.
+    pub fn required_features(method: Method) -> wgpu::Features {
+        match method {
+            Method::Naive => wgpu::Features::empty(),
+            _ => wgpu::Features::FLOAT32_BLENDABLE,
+        }
+    }
+
+    /// Features used when present: timestamp queries (per-pass GPU times in the statistics).
+    pub fn optional_features() -> wgpu::Features {
+        wgpu::Features::TIMESTAMP_QUERY
+    }
+
+    /// Builds the passes for `scene` on the host's `device` and `queue`: no instance, adapter,
+    /// error scope or error handler of ours, and nothing waits. Errors of wgpu go to the
+    /// host's handlers.
+    pub fn from_device(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        options: RenderOptions,
+    ) -> Result<Self> {
+        options.validate()?;
+        let missing = Self::required_features(options.method) - device.features();
+        if !missing.is_empty() {
+            return Err(Error::Device(format!(
+                "the {} method needs the device features {missing:?}, which the device lacks",
+                options.method.name()
+            )));
+        }
+        Ok(Self::build(device, queue, scene, options))
+    }
+
+    fn build(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, options: RenderOptions) -> Self {
         let size = options.size;
         let s = options.scatter_scale.divisor();
         let scatter_size = [size[0].div_ceil(s), size[1].div_ceil(s)];
-        ctx.scoped("renderer creation", || {
-            let device = &ctx.device;
-            let geometry = SceneGeometry::new(device, scene);
-            let faces = match scene.light.kind {
-                LightKind::Spot { .. } => 1,
-                LightKind::Point => 6,
-            };
-            // The targets the temporal mask compares with last frame's keep that frame's too.
-            let history = options.method == Method::Adaptive;
-            let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size, history);
-            let frame = FrameResources::new(device, &shadow_map.array_view);
-            let surface = SurfacePass::new(device, &frame, &geometry, size, history);
-            let tiles_layout = compute::tiles_layout(device);
-            let volumes = (options.method != Method::Naive)
-                .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, size, history)));
-            let scatter = match &volumes {
-                None => {
-                    let inputs = ScatterInputs::Naive { surface: &surface.view };
-                    ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
-                }
-                Some(volumes) => {
-                    let f_table = f_table_texture(device, &ctx.queue);
-                    let inputs = ScatterInputs::Hybrid(HybridInputs {
-                        surface: &surface.view,
-                        front: volumes.front_view(),
-                        back: volumes.back_view(),
-                        f_table: &f_table.create_view(&Default::default()),
-                    });
-                    let stencilled = history && options.masked_pass == MaskedPass::Stencil;
-                    ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled)
-                }
-            };
-            let temporal = volumes.as_ref().filter(|_| history).map(|volumes| {
-                let thesis = (options.mask == MaskKind::Thesis)
-                    .then(|| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
-                let inputs = MaskInputs {
-                    surface: &surface.texture,
-                    distances: Some((&volumes.front, &volumes.back)),
-                    shadow_map: &shadow_map.texture,
-                    thesis: thesis.as_ref().map(|t| t.view()),
-                };
-                let mask = TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size);
-                let stencil = (options.masked_pass == MaskedPass::Stencil)
-                    .then(|| StencilPass::new(device, &frame, mask.tile_flags(), scatter_size));
-                Temporal {
-                    mask,
-                    stencil,
-                    thesis,
-                    history: None,
-                    frames_since_full: 0,
-                    schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
-                }
-            });
-            let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, &scatter.view, size));
-            let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(&scatter.view);
-            let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
-            let timer = PassTimer::new(device, &ctx.queue);
-            let readbacks = Readbacks::new(device, &timer, temporal.as_ref().map(|t| t.mask.readback_size()));
-            Self {
-                options,
-                constants: None,
-                poses: Default::default(),
-                scatter_size,
-                geometry,
-                shadow_map,
-                frame,
-                surface,
-                volumes,
-                scatter,
-                temporal,
-                upsample,
-                composite,
-                timer,
-                readbacks,
-                frames: 0,
+        let geometry = SceneGeometry::new(device, scene);
+        let faces = match scene.light.kind {
+            LightKind::Spot { .. } => 1,
+            LightKind::Point => 6,
+        };
+        // The targets the temporal mask compares with last frame's keep that frame's too.
+        let history = options.method == Method::Adaptive;
+        let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size, history);
+        let frame = FrameResources::new(device, &shadow_map.array_view);
+        let surface = SurfacePass::new(device, &frame, &geometry, size, history);
+        let tiles_layout = compute::tiles_layout(device);
+        let volumes = (options.method != Method::Naive)
+            .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, size, history)));
+        let scatter = match &volumes {
+            None => {
+                let inputs = ScatterInputs::Naive { surface: &surface.view };
+                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
             }
-        })
+            Some(volumes) => {
+                let f_table = f_table_texture(device, queue);
+                let inputs = ScatterInputs::Hybrid(HybridInputs {
+                    surface: &surface.view,
+                    front: volumes.front_view(),
+                    back: volumes.back_view(),
+                    f_table: &f_table.create_view(&Default::default()),
+                });
+                let stencilled = history && options.masked_pass == MaskedPass::Stencil;
+                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled)
+            }
+        };
+        let temporal = volumes.as_ref().filter(|_| history).map(|volumes| {
+            let thesis = (options.mask == MaskKind::Thesis)
+                .then(|| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
+            let inputs = MaskInputs {
+                surface: &surface.texture,
+                distances: Some((&volumes.front, &volumes.back)),
+                shadow_map: &shadow_map.texture,
+                thesis: thesis.as_ref().map(|t| t.view()),
+            };
+            let mask = TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size);
+            let stencil = (options.masked_pass == MaskedPass::Stencil)
+                .then(|| StencilPass::new(device, &frame, mask.tile_flags(), scatter_size));
+            Temporal {
+                mask,
+                stencil,
+                thesis,
+                history: None,
+                frames_since_full: 0,
+                schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
+            }
+        });
+        let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, &scatter.view, size));
+        let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(&scatter.view);
+        let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
+        let timer = PassTimer::new(device, queue);
+        let readbacks = Readbacks::new(device, &timer, temporal.as_ref().map(|t| t.mask.readback_size()));
+        Self {
+            options,
+            constants: None,
+            poses: Default::default(),
+            scatter_size,
+            geometry,
+            shadow_map,
+            frame,
+            surface,
+            volumes,
+            scatter,
+            temporal,
+            upsample,
+            composite,
+            timer,
+            readbacks,
+            frames: 0,
+            host_depth: None,
+            host_composite: None,
+        }
     }
 
     /// Checks that a `size` image fits `ctx`'s device, before anything is created: each side
@@ -609,6 +674,64 @@ impl Renderer {
         scene: &Scene,
         index: u32,
     ) -> Result<FrameTicket> {
+        self.record_frame(device, queue, encoder, scene, index, None)
+    }
+
+    /// [`Self::record`] with `ds` reconstructed from the host's depth buffer instead of our
+    /// surface pass (whose `Ls` is then 0: the host has its colour, see
+    /// [`Self::composite_into`]). The exact mask stays bit-exact on this path.
+    pub fn record_with_depth(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        index: u32,
+        depth: &HostDepth<'_>,
+    ) -> Result<FrameTicket> {
+        self.record_frame(device, queue, encoder, scene, index, Some(depth))
+    }
+
+    /// Composites the frame last recorded into the host's HDR `target` (of the image's size
+    /// and `format`, blendable): `L = colour·e^{−σt·ds} + Lsctr`, two blended full-screen
+    /// draws, after the host drew its colour into `target`.
+    pub fn composite_into(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+    ) {
+        if self.host_composite.as_ref().is_none_or(|c| c.format() != format) {
+            let lsctr = self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.scatter.view);
+            self.host_composite = Some(HostCompositePass::new(device, &self.frame, format, &self.surface.view, lsctr));
+        }
+        let composite = self.host_composite.as_ref().expect("made above");
+        composite.record(encoder, &self.frame, target);
+    }
+
+    /// In-scattered radiance `Lsctr` (`Rgba32Float`, rgb) of the frame last recorded at full
+    /// resolution, for hosts that composite themselves.
+    pub fn lsctr_view(&self) -> &wgpu::TextureView {
+        self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.scatter.view)
+    }
+
+    /// Our surface pass's depth buffer (`Depth32Float`, reversed Z, the camera's
+    /// `clip_from_view(NEAR)`), sampled-capable: what a host with no depth of its own (or a
+    /// test) may feed to [`Self::record_with_depth`].
+    pub fn depth_view(&self) -> &wgpu::TextureView {
+        &self.surface.depth_view
+    }
+
+    fn record_frame(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        index: u32,
+        host: Option<&HostDepth<'_>>,
+    ) -> Result<FrameTicket> {
         if scene.objects.len() != self.geometry.meshes.len() {
             return Err(Error::InvalidOption(format!(
                 "the renderer was built for {} objects, the scene has {}",
@@ -619,7 +742,10 @@ impl Renderer {
         self.prepare(device, queue, scene, index);
         let plan = self.plan();
         let slot = self.readbacks.free();
-        let labels = self.record_passes(queue, encoder, scene, plan.arm, slot);
+        if host.is_some() && self.host_depth.is_none() {
+            self.host_depth = Some(HostDepthPass::new(device, &self.frame));
+        }
+        let labels = self.record_passes(device, queue, encoder, scene, plan.arm, slot, host);
         let full = plan.arm == Arm::Full;
         let ticket = FrameTicket { frame: self.frames, index, arm: plan.arm, full, stats: slot.is_some() };
         self.frames += 1;
@@ -740,19 +866,31 @@ impl Renderer {
 
     /// Records the frame's passes, in frame order, and the copies of its statistics into
     /// read-back slot `slot` (if any); returns the timestamp labels copied.
+    #[allow(clippy::too_many_arguments)]
     fn record_passes(
         &mut self,
+        device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         scene: &Scene,
         arm: Arm,
         slot: Option<usize>,
+        host: Option<&HostDepth<'_>>,
     ) -> Vec<&'static str> {
         let faces = &self.constants.as_ref().expect("prepared").faces;
         let (frame, geometry, timer) = (&self.frame, &self.geometry, &mut self.timer);
         timer.begin_frame();
         self.shadow_map.record(queue, encoder, frame, geometry, faces, timer);
-        self.surface.record(encoder, frame, geometry, timer);
+        match (host, &self.host_depth) {
+            (Some(h), Some(pass)) => {
+                let camera = crate::scene::Camera { size: self.options.size, ..scene.camera.clone() };
+                let ours = camera.clip_from_view(crate::passes::frame::NEAR);
+                let surface = self.surface.view.current(frame);
+                let depth = &self.surface.depth_view;
+                pass.record(device, queue, encoder, frame, h.view, h.clip_from_view, ours, surface, depth, timer);
+            }
+            _ => self.surface.record(encoder, frame, geometry, timer),
+        }
         if let Some(volumes) = &self.volumes {
             volumes.record(queue, encoder, frame, geometry, &self.surface.depth_view, timer);
         }
