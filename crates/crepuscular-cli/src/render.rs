@@ -34,6 +34,8 @@ pub enum MethodArg {
     Hybrid,
     /// Hybrid on the pixels a temporal mask selects, last frame's scattering elsewhere (the thesis).
     Adaptive,
+    /// Exact over the shadow map (hard visibility): texels walked, transitions solved, no march step.
+    Analytic,
 }
 
 #[derive(Clone, Copy, ValueEnum, Default)]
@@ -360,6 +362,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         MethodArg::Naive => Method::Naive,
         MethodArg::Hybrid => Method::Hybrid,
         MethodArg::Adaptive => Method::Adaptive,
+        MethodArg::Analytic => Method::Analytic,
     };
     let mask = match args.mask {
         MaskArg::Exact => MaskKind::Exact,

@@ -22,8 +22,10 @@ use std::time::Instant;
 use crate::error::{Error, Result};
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
+use crate::passes::analytic::AnalyticInputs;
 use crate::passes::composite::CompositePass;
 use crate::passes::compute;
+use crate::passes::depth_bounds::DepthBounds;
 use crate::passes::frame::{far_plane, light_faces_to, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::host::{HostCompositePass, HostDepthPass};
@@ -52,6 +54,10 @@ pub enum Method {
     Hybrid,
     /// `hybrid` on the pixels a temporal mask selects; last frame's `Lsctr` elsewhere (the thesis).
     Adaptive,
+    /// Exact over the shadow map's hard visibility, no march step: the view ray's texels walked
+    /// (2D DDA, skipped by a min/max depth hierarchy), each transition solved inside its texel,
+    /// each lit run by the analytic airlight (`passes/analytic.rs`).
+    Analytic,
 }
 
 impl Method {
@@ -61,6 +67,7 @@ impl Method {
             Method::Naive => "naive",
             Method::Hybrid => "hybrid",
             Method::Adaptive => "adaptive",
+            Method::Analytic => "analytic",
         }
     }
 }
@@ -414,6 +421,8 @@ pub struct Renderer {
     surface: SurfacePass,
     /// Shadow volumes (hybrid and adaptive).
     volumes: Option<Box<ShadowVolumePass>>,
+    /// The shadow map's min/max depth hierarchy (analytic).
+    depth_bounds: Option<DepthBounds>,
     scatter: ScatterPass,
     temporal: Option<Temporal>,
     upsample: Option<UpsamplePass>,
@@ -433,7 +442,9 @@ impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
         options.validate()?;
-        if options.method != Method::Naive && !ctx.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE) {
+        if !Self::required_features(options.method).is_empty()
+            && !ctx.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE)
+        {
             return Err(Error::Device(format!(
                 "the {} method needs blendable 32-bit float targets (FLOAT32_BLENDABLE), which {} lacks",
                 options.method.name(),
@@ -449,8 +460,8 @@ impl Renderer {
     /// its device.
     pub fn required_features(method: Method) -> wgpu::Features {
         match method {
-            Method::Naive => wgpu::Features::empty(),
-            _ => wgpu::Features::FLOAT32_BLENDABLE,
+            Method::Naive | Method::Analytic => wgpu::Features::empty(),
+            Method::Hybrid | Method::Adaptive => wgpu::Features::FLOAT32_BLENDABLE,
         }
     }
 
@@ -494,14 +505,24 @@ impl Renderer {
         let frame = FrameResources::new(device, &shadow_map.array_view);
         let surface = SurfacePass::new(device, &frame, &geometry, size, history);
         let tiles_layout = compute::tiles_layout(device);
-        let volumes = (options.method != Method::Naive)
+        let volumes = matches!(options.method, Method::Hybrid | Method::Adaptive)
             .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, size, history)));
-        let scatter = match &volumes {
-            None => {
+        let depth_bounds = (options.method == Method::Analytic).then(|| DepthBounds::new(device, &shadow_map.texture));
+        let scatter = match (&volumes, &depth_bounds) {
+            (_, Some(bounds)) => {
+                let f_table = f_table_texture(device, queue);
+                let inputs = ScatterInputs::Analytic(AnalyticInputs {
+                    surface: &surface.view,
+                    f_table: &f_table.create_view(&Default::default()),
+                    depth_bounds: bounds.view(),
+                });
+                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
+            }
+            (None, None) => {
                 let inputs = ScatterInputs::Naive { surface: &surface.view };
                 ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
             }
-            Some(volumes) => {
+            (Some(volumes), None) => {
                 let f_table = f_table_texture(device, queue);
                 let inputs = ScatterInputs::Hybrid(HybridInputs {
                     surface: &surface.view,
@@ -549,6 +570,7 @@ impl Renderer {
             frame,
             surface,
             volumes,
+            depth_bounds,
             scatter,
             temporal,
             upsample,
@@ -881,6 +903,9 @@ impl Renderer {
         let (frame, geometry, timer) = (&self.frame, &self.geometry, &mut self.timer);
         timer.begin_frame();
         self.shadow_map.record(queue, encoder, frame, geometry, faces, timer);
+        if let Some(bounds) = &self.depth_bounds {
+            bounds.record(encoder, frame, timer);
+        }
         match (host, &self.host_depth) {
             (Some(h), Some(pass)) => {
                 let camera = crate::scene::Camera { size: self.options.size, ..scene.camera.clone() };
@@ -975,6 +1000,21 @@ impl Renderer {
         let texture = self.shadow_map.texture.current(&self.frame);
         let bytes = readback::read_texture(ctx, texture, 4)?;
         Ok((texture.width(), bytemuck::cast_slice(&bytes).to_vec()))
+    }
+
+    /// Every face of the light's shadow map of the last frame with the matrices it was drawn
+    /// with: the CPU reference's shadow-map visibility
+    /// ([`crate::physics::reference::ReferenceWorld::with_shadow_map`]).
+    pub fn read_shadow_map_visibility(
+        &self,
+        ctx: &GpuContext,
+    ) -> Result<crate::physics::reference::ShadowMapVisibility> {
+        let texture = self.shadow_map.texture.current(&self.frame);
+        let depth = (0..texture.depth_or_array_layers())
+            .map(|k| Ok(bytemuck::pod_collect_to_vec(&readback::read_texture_layer(ctx, texture, k, 4)?)))
+            .collect::<Result<_>>()?;
+        let clip_from_world = self.constants.as_ref().map(|c| c.faces.clone()).unwrap_or_default();
+        Ok(crate::physics::reference::ShadowMapVisibility { size: texture.width(), clip_from_world, depth })
     }
 
     /// The tone-mapped sRGB target (`Rgba8Unorm`, copyable) of the last frame, so that a viewer

@@ -256,6 +256,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
             MethodArg::Naive => Method::Naive,
             MethodArg::Hybrid => Method::Hybrid,
             MethodArg::Adaptive => Method::Adaptive,
+            MethodArg::Analytic => Method::Analytic,
         },
         mask: match args.mask {
             MaskArg::Exact => MaskKind::Exact,

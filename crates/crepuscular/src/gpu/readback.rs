@@ -42,6 +42,12 @@ pub fn read_rgba8(ctx: &GpuContext, texture: &wgpu::Texture) -> Result<Vec<[u8; 
 
 /// Reads layer 0, mip 0 of `texture` whose texels are `texel_bytes` wide; returns tightly packed rows.
 pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture, texel_bytes: u32) -> Result<Vec<u8>> {
+    read_texture_layer(ctx, texture, 0, texel_bytes)
+}
+
+/// Reads layer `layer`, mip 0 of `texture` whose texels are `texel_bytes` wide; returns tightly
+/// packed rows.
+pub fn read_texture_layer(ctx: &GpuContext, texture: &wgpu::Texture, layer: u32, texel_bytes: u32) -> Result<Vec<u8>> {
     let (w, h) = (texture.width(), texture.height());
     let row = w * texel_bytes;
     let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
@@ -53,7 +59,7 @@ pub fn read_texture(ctx: &GpuContext, texture: &wgpu::Texture, texel_bytes: u32)
     });
     let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
     encoder.copy_texture_to_buffer(
-        texture.as_image_copy(),
+        wgpu::TexelCopyTextureInfo { origin: wgpu::Origin3d { x: 0, y: 0, z: layer }, ..texture.as_image_copy() },
         wgpu::TexelCopyBufferInfo {
             buffer: &buffer,
             layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(h) },

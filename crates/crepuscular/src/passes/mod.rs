@@ -21,9 +21,11 @@
 //! programs once as [`shader::Shader`]s (`SHADERS`), built from by its constructor and validated
 //! by the tests. The builders of textures, layouts and pipelines are in [`crate::gpu`].
 
+pub mod analytic;
 pub mod changed_texels;
 pub mod composite;
 pub mod compute;
+pub mod depth_bounds;
 pub mod frame;
 pub mod geometry;
 pub mod host;
@@ -57,6 +59,8 @@ pub fn all_shaders() -> Vec<Shader> {
         silhouettes::SHADERS,
         shadow_volumes::SHADERS,
         scatter::SHADERS,
+        analytic::SHADERS,
+        depth_bounds::SHADERS,
         stencil::SHADERS,
         temporal_mask::SHADERS,
         changed_texels::SHADERS,

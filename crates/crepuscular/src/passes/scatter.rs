@@ -13,6 +13,7 @@
 
 use wgpu::util::DeviceExt;
 
+use super::analytic::{self, AnalyticInputs};
 use super::compute::{self, Over, TileList};
 use super::frame::{FrameResources, PingPong};
 use super::shader::{Shader, COMMON_WGSL, PRELUDE, RAY_PLAN_WGSL};
@@ -94,6 +95,9 @@ pub enum ScatterInputs<'a> {
     },
     /// Hybrid: the surface, the shadow-polygon distances and the airlight table.
     Hybrid(HybridInputs<'a>),
+    /// Analytic ([`super::analytic`]): the surface, the airlight table and the shadow map's
+    /// min/max depth hierarchy.
+    Analytic(AnalyticInputs<'a>),
 }
 
 /// The scattering pass and its `Lsctr` target.
@@ -127,15 +131,28 @@ impl ScatterPass {
             ScatterInputs::Hybrid(h) => {
                 ("hybrid", &h.surface, &HYBRID, targets::STORAGE | wgpu::TextureUsages::RENDER_ATTACHMENT)
             }
+            ScatterInputs::Analytic(a) => ("analytic", &a.surface, &analytic::SCATTER, targets::STORAGE),
         };
         let views = |k| match inputs {
             ScatterInputs::Naive { surface } => vec![surface.slot(k)],
             ScatterInputs::Hybrid(h) => h.views(k).to_vec(),
+            ScatterInputs::Analytic(a) => a.views(k).to_vec(),
         };
         let texture = targets::texture(device, "scatter::lsctr", targets::extent(size), 1, FORMAT, usage);
         let view = texture.create_view(&Default::default());
-        let (layout, bind_group) =
-            compute::texture_groups(device, &format!("scatter {method}"), surface, views, &[(&view, FORMAT)]);
+        let (layout, bind_group) = match inputs {
+            // The hierarchy is a u32 2D array, not a plain float texture.
+            ScatterInputs::Analytic(a) => {
+                let slots = [Slot::Texture, Slot::Texture, Slot::UintArray, Slot::Storage(FORMAT)];
+                let layout = pipeline::layout(device, "scatter analytic layout", wgpu::ShaderStages::COMPUTE, &slots);
+                let groups = PingPong::like(a.surface, |k| {
+                    let [s, f, d] = a.views(k);
+                    pipeline::bind_views(device, "scatter analytic", &layout, &[s, f, d, &view])
+                });
+                (layout, groups)
+            }
+            _ => compute::texture_groups(device, &format!("scatter {method}"), surface, views, &[(&view, FORMAT)]),
+        };
         let build = |shader: &Shader, groups: &[&wgpu::BindGroupLayout]| {
             pipeline::compute(device, shader.label, &shader.module(device), Some(groups), "main")
         };

@@ -46,6 +46,17 @@
 //! into a bounded, smooth integrand (`dx/d² = dβ/h`), and is accurate however close the ray
 //! passes (the case `h = 0` falls back to plain `x`).
 //!
+//! # Shadow-map visibility
+//!
+//! [`ReferenceWorld::with_shadow_map`] replaces the ray-cast `V(p)` by the GPU renderer's own
+//! shadow map, read back ([`ShadowMapVisibility`]): `p` projected by the face's `f32`
+//! clip-from-world matrix (taken in `f64`; the face by the major axis of `p − light` for a
+//! point light), `V = 1` when `ndc.z ≤` the depth stored in texel `floor(uv·size)` (the hard
+//! comparison, with the rasteriser's depth bias already in the stored depth), also past the
+//! map's edge or far plane, `V = 0` behind the light's plane. Integrating it is unchanged, so
+//! a method exact over the shadow map (`analytic`) can be checked against it without the
+//! shadow map's own discretisation in the difference.
+//!
 //! # Shadow-boundary mask
 //!
 //! [`ReferenceImage::near_shadow_boundary`] marks the pixels whose surface point's `V·cone`
@@ -230,6 +241,57 @@ pub struct ReferenceWorld {
     /// First triangle of each object in `all`.
     first_triangle: Vec<usize>,
     albedo: Vec<[f64; 3]>,
+    /// Visibility from a read-back shadow map instead of ray casts.
+    shadow_map: Option<ShadowMapVisibility>,
+}
+
+/// A shadow map as the GPU renderer drew it, read back: `V(p)` by the hard depth comparison
+/// of its lookup (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShadowMapVisibility {
+    /// Texels per side.
+    pub size: u32,
+    /// Clip from world of each face (one for a spot light; six for a point light, in the order
+    /// +X −X +Y −Y +Z −Z), the `f32` matrices the renderer drew and looked up with.
+    pub clip_from_world: Vec<glam::Mat4>,
+    /// Stored depth of each face, row-major from the top-left (texel row 0 is `uv.y = 0`).
+    pub depth: Vec<Vec<f32>>,
+}
+
+impl ShadowMapVisibility {
+    /// `V(p)` for a light at `light`.
+    pub fn visible(&self, light: DVec3, p: DVec3) -> bool {
+        let face = if self.clip_from_world.len() == 1 { 0 } else { cube_face(p - light) };
+        let c = self.clip_from_world[face].as_dmat4() * DVec4::from((p, 1.0));
+        if c.w <= 0.0 {
+            return false;
+        }
+        let ndc = c.truncate() / c.w;
+        let (u, v) = (ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
+        if !(0.0..=1.0).contains(&u) || !(0.0..=1.0).contains(&v) || ndc.z > 1.0 {
+            return true;
+        }
+        let n = self.size as f64;
+        let texel = |x: f64| ((x * n).floor() as usize).min(self.size as usize - 1);
+        ndc.z <= self.depth[face][texel(v) * self.size as usize + texel(u)] as f64
+    }
+}
+
+/// The cube face (+X −X +Y −Y +Z −Z) whose 90° frustum holds direction `v`: its major axis,
+/// ties to x before y before z (as `common.wgsl`'s `cube_face`).
+fn cube_face(v: DVec3) -> usize {
+    let a = v.abs();
+    if a.x >= a.y && a.x >= a.z {
+        return if v.x > 0.0 { 0 } else { 1 };
+    }
+    if a.y >= a.z {
+        return if v.y > 0.0 { 2 } else { 3 };
+    }
+    if v.z > 0.0 {
+        4
+    } else {
+        5
+    }
 }
 
 impl ReferenceWorld {
@@ -285,7 +347,13 @@ impl ReferenceWorld {
             casters,
             first_triangle,
             albedo: scene.objects.iter().map(|o| o.albedo.as_dvec3().to_array()).collect(),
+            shadow_map: None,
         }
+    }
+
+    /// The same world with `V(p)` from `map` (see the module docs on shadow-map visibility).
+    pub fn with_shadow_map(self, map: ShadowMapVisibility) -> Self {
+        Self { shadow_map: Some(map), ..self }
     }
 
     /// The eye (camera position).
@@ -381,8 +449,12 @@ impl ReferenceWorld {
         image
     }
 
-    /// `V(p)`: whether the segment from `p` to the light is free of shadow casters.
+    /// `V(p)`: whether the segment from `p` to the light is free of shadow casters (or, with
+    /// [`Self::with_shadow_map`], whether the shadow map says so).
     pub fn visible(&self, p: DVec3) -> bool {
+        if let Some(map) = &self.shadow_map {
+            return map.visible(self.light, p);
+        }
         let v = self.light - p;
         let r = v.length();
         let eps = 1e-6 * (1.0 + p.length());
