@@ -96,3 +96,35 @@ fn analytic_matches_the_shadow_map_reference_on_every_builtin_scene() {
         }
     }
 }
+
+/// Against `naive` as its march step shrinks: naive's quadrature error falls with the step, so
+/// its gap to analytic (which has no step) must fall too, toward what is left between them at
+/// any step: naive's 2×2 PCF lookup against the hard comparison at shaft edges.
+#[test]
+fn naive_approaches_analytic_as_its_step_shrinks() {
+    let ctx = common::gpu();
+    let scene = resolve_scene("dragon").unwrap();
+    let lsctr = |method, step: Option<f32>| {
+        let options = RenderOptions { march_step: step, max_samples: Some(65536), ..RenderOptions::new(SIZE, method) };
+        let mut r = Renderer::new(&ctx, &scene, options).unwrap();
+        r.render(&ctx, &scene, 0).unwrap();
+        r.read_lsctr(&ctx).unwrap()
+    };
+    let analytic = lsctr(Method::Analytic, None);
+    let as_f64 = |v: &[[f32; 3]]| -> Vec<[f64; 3]> { v.iter().map(|p| p.map(f64::from)).collect() };
+    let reference = as_f64(&analytic);
+    let steps = [0.32, 0.08, 0.02, 0.005];
+    let gaps: Vec<f64> = steps.iter().map(|&s| relative_l1(&lsctr(Method::Naive, Some(s)), &reference)).collect();
+    for (s, g) in steps.iter().zip(&gaps) {
+        eprintln!("naive at {s} m: {:.3} % from analytic", g * 100.0);
+    }
+    // Each fourfold refinement must at least halve the gap (measured 3.3-5.3× on this image:
+    // the jittered march's error falls with the step, the PCF floor below it does not).
+    for k in 1..gaps.len() {
+        assert!(gaps[k] < 0.5 * gaps[k - 1], "the gap went from {} to {} at step {}", gaps[k - 1], gaps[k], steps[k]);
+    }
+    // The floor: naive's 2×2 PCF against the hard comparison on the shaft edges of a 64×36
+    // image, measured 0.067 % at 5 mm; 0.2 % leaves room for f32 rounding on other adapters.
+    const FLOOR: f64 = 0.002;
+    assert!(gaps[gaps.len() - 1] < FLOOR, "naive at the finest step is {} from analytic", gaps[gaps.len() - 1]);
+}

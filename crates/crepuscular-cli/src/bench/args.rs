@@ -37,7 +37,7 @@ pub struct BenchArgs {
     /// Comma-separated built-in scene names or scene files (default: all six built-in scenes).
     #[arg(long)]
     pub scenes: Option<String>,
-    /// Comma-separated methods: naive, hybrid, adaptive-<mask>[-N|-inf] with mask thesis or exact
+    /// Comma-separated methods: naive, hybrid, analytic, adaptive-<mask>[-N|-inf] with mask thesis or exact
     /// and N the reused frame number (default 3); `adaptive` alone is adaptive-exact.
     #[arg(long, default_value = DEFAULT_METHODS)]
     pub methods: String,
@@ -116,7 +116,7 @@ impl MethodSpec {
 
 fn valid_methods() -> String {
     format!(
-        "naive, hybrid, adaptive, {} (each adaptive one optionally with -N or -inf, the reused frame number, default {DEFAULT_REUSE}; e.g. adaptive-exact-inf)",
+        "naive, hybrid, analytic, adaptive, {} (each adaptive one optionally with -N or -inf, the reused frame number, default {DEFAULT_REUSE}; e.g. adaptive-exact-inf)",
         MASK_NAMES.map(|m| format!("adaptive-{m}")).join(", ")
     )
 }
@@ -127,6 +127,7 @@ fn parse_method(s: &str) -> anyhow::Result<MethodSpec> {
     match s {
         "naive" => return Ok(MethodSpec { method: Method::Naive, mask: None, reuse: None }),
         "hybrid" => return Ok(MethodSpec { method: Method::Hybrid, mask: None, reuse: None }),
+        "analytic" => return Ok(MethodSpec { method: Method::Analytic, mask: None, reuse: None }),
         "adaptive" => {
             return Ok(MethodSpec { method: Method::Adaptive, mask: Some("exact"), reuse: Some(DEFAULT_REUSE) })
         }

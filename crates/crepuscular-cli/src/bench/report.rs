@@ -142,6 +142,38 @@ pub(super) fn bench_markdown(info: &RunInfo<'_>, rows: &[Row], figure: Option<&[
     }
     let _ = writeln!(md);
 
+    let _ = writeln!(md, "## Analytic against hybrid and naive\n");
+    let _ = writeln!(
+        md,
+        "Speedup = hybrid (naive) median frame time / analytic median frame time: frame-time ratios in one run on one \
+         adapter; naive and hybrid at the scene's sample spacing, analytic has none. Scatter = the median scatter \
+         pass (GPU ms; analytic's min/max hierarchy is its own \"depth bounds\" pass).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scene | scale | hybrid fps | analytic fps | vs hybrid | naive fps | vs naive | hybrid scatter ms | analytic scatter ms |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    for (scene, scale) in &keys {
+        let Some(a) = find(scene, *scale, "analytic") else { continue };
+        let (n, h) = (find(scene, *scale, "naive"), find(scene, *scale, "hybrid"));
+        let ratio = |r: Option<&Row>| r.map(|r| r.frame_ms_median / a.frame_ms_median);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.2} | {} | {} | {} | {} | {} |",
+            scene,
+            scale,
+            fmt_opt(h.map(|r| r.fps), |v| format!("{v:.2}")),
+            a.fps,
+            fmt_opt(ratio(h), |v| format!("{v:.2}×")),
+            fmt_opt(n.map(|r| r.fps), |v| format!("{v:.2}")),
+            fmt_opt(ratio(n), |v| format!("{v:.2}×")),
+            fmt_opt(h.and_then(|r| r.passes_ms.get("scatter")), |v| format!("{v:.1}")),
+            fmt_opt(a.passes_ms.get("scatter"), |v| format!("{v:.1}")),
+        );
+    }
+    let _ = writeln!(md);
+
     let mut pass_names: Vec<&str> = Vec::new();
     for r in rows {
         for (k, _) in &r.passes_ms.0 {

@@ -144,6 +144,38 @@ fn close_run(runs: ptr<function, Runs>, end: f32) {
     }
 }
 
+// Appends [t0, t1] at visibility v0, then [t1, t2] at v1 (in ray order): at most one run
+// closes, so one write of the pending list.
+fn pieces(runs: ptr<function, Runs>, t0: f32, t1: f32, t2: f32, v0: bool, v1: bool) {
+    var open = (*runs).open;
+    var start = (*runs).start;
+    var closed = vec2<f32>(0.0, -1.0);
+    if t0 < t1 {
+        if v0 && !open {
+            open = true;
+            start = t0;
+        } else if !v0 && open {
+            closed = vec2<f32>(start, t0);
+            open = false;
+        }
+    }
+    if t1 < t2 {
+        if v1 && !open {
+            open = true;
+            start = t1;
+        } else if !v1 && open {
+            closed = vec2<f32>(start, t1);
+            open = false;
+        }
+    }
+    (*runs).open = open;
+    (*runs).start = start;
+    if closed.y > closed.x {
+        (*runs).pending[(*runs).count] = closed;
+        (*runs).count = (*runs).count + 1u;
+    }
+}
+
 // Appends [t0, t1] at visibility `lit` (in ray order).
 fn piece(runs: ptr<function, Runs>, t0: f32, t1: f32, lit: bool) {
     if t1 <= t0 {
@@ -225,11 +257,9 @@ fn walk(runs: ptr<function, Runs>, ray: AirlightRay, r: FaceRay, w: ptr<function
         let bounds = cell_bounds(r.face, cell, level);
         let z0 = depth_at(r, t);
         let z1 = depth_at(r, t_exit);
-        if max(z0, z1) <= bounds.x {
-            piece(runs, t, t_exit, true);
-        } else if min(z0, z1) > bounds.y {
-            piece(runs, t, t_exit, false);
-        } else if level > 0u {
+        let lit = max(z0, z1) <= bounds.x;
+        let dark = min(z0, z1) > bounds.y;
+        if !lit && !dark && level > 0u {
             // Descend to the child the ray is in at t: past the cell's middle boundary in x
             // (y) when it has crossed it by t, decided by the same crossing roots as the
             // exits (not by the projected position, whose rounding may disagree with them and
@@ -248,12 +278,20 @@ fn walk(runs: ptr<function, Runs>, ray: AirlightRay, r: FaceRay, w: ptr<function
             }
             cell = cell * 2 + vec2<i32>(select(0, 1, far.x), select(0, 1, far.y));
             continue;
-        } else {
-            let ts = texel_split(r, bounds.x, t, t_exit);
-            let rising = z1 > z0;
-            piece(runs, t, ts, !rising);
-            piece(runs, ts, t_exit, rising);
         }
+        // The cell's part of the ray: visibility v0 on [t, ts], v1 on [ts, t_exit] (a uniform
+        // cell has ts = t_exit; a level-0 texel splits at its transition). One update per step
+        // (each piece() is costly on lavapipe, which runs every branch).
+        let rising = z1 > z0;
+        var ts = t_exit;
+        var v0 = lit;
+        var v1 = lit;
+        if !lit && !dark {
+            ts = texel_split(r, bounds.x, t, t_exit);
+            v0 = !rising;
+            v1 = rising;
+        }
+        pieces(runs, t, ts, t_exit, v0, v1);
         t = t_exit;
         if t >= b {
             break;
