@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes small seed corpora for the fuzz targets into fuzz/corpus/<target>/, cut from assets/.
+"""Writes small seed corpora for the fuzz targets into fuzz/corpus/<target>/, cut from crates/crepuscular/assets/.
 
 A small piece of a shipped mesh (the first FACES faces of bunny_3k.obj and the vertices they
 use) is written in every format and variant the loaders read; the scene seeds are the shipped
@@ -19,7 +19,7 @@ import struct
 
 FACES = 40
 HERE = pathlib.Path(__file__).resolve().parent
-ASSETS = HERE.parent / "assets"
+ASSETS = HERE.parent / "crates" / "crepuscular" / "assets"
 CORPUS = HERE / "corpus"
 
 

@@ -4,7 +4,7 @@
 #   scripts/fuzz.sh SECONDS [TARGET...]
 #
 # Needs the nightly toolchain and cargo-fuzz (`cargo install cargo-fuzz`). Seeds are made
-# from assets/ by fuzz/make_seeds.py into fuzz/corpus/<target>/ (ignored by git); libFuzzer
+# from crates/crepuscular/assets/ by fuzz/make_seeds.py into fuzz/corpus/<target>/ (ignored by git); libFuzzer
 # adds what it finds there. A crash, a run over 1 s (-timeout=1) or over 1 GB of RSS
 # (-rss_limit_mb=1024) stops that target and leaves the input in fuzz/artifacts/<target>/;
 # the script goes on with the next target and exits non-zero at the end if any target failed.

@@ -21,6 +21,8 @@
 //! - [`image`]: PNG and PFM output.
 //! - [`compare`]: bit-exact comparison of two images.
 
+#![deny(missing_docs)]
+
 pub mod compare;
 pub mod error;
 pub mod gpu;

@@ -15,7 +15,7 @@ use crepuscular::scene::Scene;
 const SIZE: [u32; 2] = [96, 54];
 
 fn dragon_with(extra: &str) -> Scene {
-    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/scenes"));
+    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes"));
     let text = std::fs::read_to_string(dir.join("dragon.toml")).unwrap() + extra;
     parse_scene(&text, &dir.join("dragon.toml")).unwrap()
 }

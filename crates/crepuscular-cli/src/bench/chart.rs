@@ -1,5 +1,5 @@
 //! The bench's charts, drawn with `plotters` on its bitmap backend, text in DejaVu Sans
-//! (`assets/fonts/`, embedded in the binary):
+//! (`crates/crepuscular-cli/assets/fonts/`, embedded in the binary):
 //!
 //! - `bench.png`: frame rate per scene and method, and below it each adaptive method's frame-rate
 //!   ratio to hybrid beside the thesis's Table 6.1 ratio (H.-Y. Lin, *Temporally Adaptive
@@ -20,8 +20,8 @@ use plotters::style::{register_font, FontStyle, RGBColor, TextStyle};
 use super::rows::{Figure52Row, Row, RunInfo};
 use super::thesis_ratio;
 
-/// DejaVu Sans 2.37 (Bitstream Vera licence; assets/CREDITS.md).
-static FONT: &[u8] = include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/fonts/DejaVuSans.ttf"));
+/// DejaVu Sans 2.37 (Bitstream Vera licence; crates/crepuscular-cli/assets/CREDITS.md).
+static FONT: &[u8] = include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/fonts/DejaVuSans.ttf"));
 /// The family name the font is registered under.
 const FAMILY: &str = "sans-serif";
 

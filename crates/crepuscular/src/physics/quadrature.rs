@@ -118,7 +118,7 @@ impl Ord for Piece {
 /// Globally adaptive G7K15 of `f` over the consecutive intervals of the sorted `breaks` (empty
 /// and reversed intervals skipped): bisects the piece with the largest error estimate until the
 /// summed estimate is within `rel_tol` of the summed value (or pieces cannot be split further,
-/// or there are [`MAX_PIECES`] of them).
+/// or there are 100,000 of them).
 pub fn integrate(f: impl Fn(f64) -> f64, breaks: &[f64], rel_tol: f64) -> f64 {
     let mut heap: BinaryHeap<Piece> =
         breaks.windows(2).filter(|ab| ab[1] > ab[0]).map(|ab| Piece::new(&f, ab[0], ab[1])).collect();

@@ -1,8 +1,9 @@
-//! The built-in scenes: the thesis's six scenes (its Table 6.1), as TOML files in `assets/scenes/`.
+//! The built-in scenes: the thesis's six scenes (its Table 6.1), as TOML files in this crate's
+//! `assets/scenes/`, their meshes in `assets/meshes/`.
 //!
 //! Each is an ordinary scene file a user can copy and edit. They are found in the directory named
-//! by `CREPUSCULAR_ASSETS` if set, else in the `assets/` folder of the source tree this crate was
-//! built from.
+//! by `CREPUSCULAR_ASSETS` if set, else in this crate's own `assets/` folder (part of the
+//! packaged crate, so a build from crates.io finds them in its registry source).
 
 use std::path::PathBuf;
 
@@ -26,7 +27,7 @@ pub const DEFAULT_SCENE: &str = "dragon";
 pub fn assets_dir() -> PathBuf {
     match std::env::var_os("CREPUSCULAR_ASSETS") {
         Some(p) => PathBuf::from(p),
-        None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets")),
+        None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/assets")),
     }
 }
 

@@ -1,6 +1,6 @@
 //! The scene model: camera, one light, a homogeneous medium, objects with rigid motions.
 //!
-//! A [`Scene`] is what a TOML scene file (see [`file`]) or a built-in scene ([`builtin`])
+//! A [`Scene`] is what a TOML scene file (see [`mod@file`]) or a built-in scene ([`builtin`])
 //! describes, already validated and with meshes loaded. Everything time-dependent is a pure
 //! function of the frame index ([`Scene::world_from_object`]), so any frame can be rendered
 //! alone and every run is deterministic.

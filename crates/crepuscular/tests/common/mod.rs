@@ -19,7 +19,7 @@ pub fn gpu() -> GpuContext {
 
 /// Directory of reviewed reference images.
 pub fn reference_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/reference"))
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference"))
 }
 
 /// FLIP `(mean, p99)` of `actual` against the existing reference `name.png`.

@@ -386,7 +386,7 @@ pub(crate) mod test_util {
 
     /// The shipped meshes folder.
     pub fn assets() -> PathBuf {
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/meshes"))
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/meshes"))
     }
 
     /// A unit tetrahedron, outward CCW, for small format tests.
