@@ -7,6 +7,7 @@ mod bench;
 mod export;
 mod output;
 mod render;
+mod render_options;
 mod scene_arg;
 mod scenes;
 mod view;
@@ -36,8 +37,9 @@ enum Command {
 }
 
 fn main() {
-    let cli = Cli::parse();
-    let result = match cli.command.unwrap_or(Command::Render(render::RenderArgs::default())) {
+    // No subcommand: `render` with its defaults.
+    let command = Cli::parse().command.or_else(|| Cli::parse_from(["crepuscular", "render"]).command);
+    let result = match command.expect("`render` parses with its defaults") {
         Command::Render(args) => render::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Scenes => scenes::run(),

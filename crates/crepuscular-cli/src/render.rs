@@ -7,83 +7,30 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use crepuscular::compare::compare_bits;
 use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::GpuContext;
 use crepuscular::image::{write_atomic, write_pfm, write_png};
-use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer, ScatterScale};
+use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::DEFAULT_SCENE;
-use crepuscular::{MaskKind, MaskTile, Precision, TILE};
+use crepuscular::{MaskKind, MaskTile, TILE};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use crate::console::{shown, shown_path};
 use crate::output::{numbered, OutputDir};
+use crate::render_options::{MethodArg, RenderOptionArgs};
 
 /// Default image size: keeps the default run (dragon, all frames) under a minute on lavapipe
 /// with two cores.
 pub const DEFAULT_SIZE: [u32; 2] = [480, 270];
 
-#[derive(Clone, Copy, ValueEnum, Default)]
-pub enum MethodArg {
-    /// Ray march every pixel over [0, ds].
-    #[default]
-    Naive,
-    /// Shadow volumes bound the marched interval; analytic airlight elsewhere (Wyman & Ramsey 2008).
-    Hybrid,
-    /// Hybrid on the pixels a temporal mask selects, last frame's scattering elsewhere (the thesis).
-    Adaptive,
-}
-
-#[derive(Clone, Copy, ValueEnum, Default)]
-pub enum MaskedPassArg {
-    /// Compute pass over a compacted list of 8×8 tiles, indirect dispatch.
-    #[default]
-    Tiles,
-    /// Stencil-tested full-screen fragment pass (the thesis's form).
-    Stencil,
-}
-
-#[derive(Clone, Copy, ValueEnum, Default)]
-pub enum MaskArg {
-    /// Recompute exactly the pixels whose inputs changed: bit-exact reuse.
-    #[default]
-    Exact,
-    /// The thesis's: moving objects and their shadow volumes at both poses, depth test off.
-    Thesis,
-}
-
-#[derive(Clone, Copy, ValueEnum, Default)]
-pub enum PrecisionArg {
-    /// Measure the three and use the cheapest, re-measuring now and then.
-    #[default]
-    Auto,
-    /// Depth, shadow-polygon distances and the whole ray's light-space footprint.
-    Coarse,
-    /// And the planning lookups and 8 runs of marched samples.
-    Runs,
-    /// And every sample of a flagged run: the tightest.
-    Fine,
-}
-
-impl PrecisionArg {
-    /// The renderer's option (`None`: measured).
-    pub fn precision(self) -> Option<Precision> {
-        match self {
-            PrecisionArg::Auto => None,
-            PrecisionArg::Coarse => Some(Precision::Coarse),
-            PrecisionArg::Runs => Some(Precision::Runs),
-            PrecisionArg::Fine => Some(Precision::Fine),
-        }
-    }
-}
-
-#[derive(Args, Default)]
+#[derive(Args)]
 pub struct RenderArgs {
     /// Built-in scene name (see `crepuscular scenes`) or path to a scene TOML file.
     #[arg(long, default_value = DEFAULT_SCENE)]
-    pub scene: Option<String>,
+    pub scene: String,
     /// How in-scattering is computed.
     #[arg(long, value_enum, default_value = "naive")]
     pub method: MethodArg,
@@ -99,34 +46,14 @@ pub struct RenderArgs {
     /// Output directory (default ./out/<scene name>, the name made safe as a directory name).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Scattering resolution divisor (1, 2 or 4), with depth-aware upsampling.
-    #[arg(long, default_value_t = 1, value_parser = parse_scatter_scale)]
-    pub scatter_scale: u32,
+    #[command(flatten)]
+    pub options: RenderOptionArgs,
     /// Distance between ray-march samples in metres (default: the scene's `[render] march_step`).
     #[arg(long)]
     pub march_step: Option<f32>,
     /// Upper bound on samples per ray, 1 to 65536 (default: the scene's `[render] max_samples`).
     #[arg(long)]
     pub max_samples: Option<u32>,
-    /// Temporal mask of the adaptive method.
-    #[arg(long, value_enum, default_value = "exact")]
-    pub mask: MaskArg,
-    /// Reused frame number N of the adaptive method: a full recompute every N frames, or `inf`.
-    #[arg(long, default_value = "3", value_parser = parse_reuse)]
-    pub reuse: Reuse,
-    /// Form of the adaptive method's masked scattering.
-    #[arg(long, value_enum, default_value = "tiles")]
-    pub masked_pass: MaskedPassArg,
-    /// Coverage above which the adaptive method recomputes everything instead (judged on the
-    /// last masked frame; above 1 disables the fallback, the measured-cost rule included).
-    /// A fraction in [0, 2].
-    #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE,
-          value_parser = parse_fallback, allow_negative_numbers = true)]
-    pub fallback: f64,
-    /// Precision of the exact mask: each reuses bit-exactly, a tighter one recomputes fewer
-    /// pixels but costs more to test.
-    #[arg(long, value_enum, default_value = "auto")]
-    pub precision: PrecisionArg,
     /// Also render the full recompute of every frame (the same path, all tiles) and record the
     /// differences in stats.json (`differing_pixels`, `max_abs_diff`, `true_change`); writes the
     /// mask overlays too.
@@ -281,46 +208,6 @@ pub fn frame_range(start: u32, frames: u32) -> anyhow::Result<std::ops::RangeInc
     }
 }
 
-/// `--fallback`: a coverage fraction in [0, 2] (above 1 turns the fallback off; anything
-/// larger is most likely a percentage typed by mistake).
-pub fn parse_fallback(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && (0.0..=2.0).contains(&v) => Ok(v),
-        _ => Err(format!(
-            "must be a coverage fraction in [0, 2] (0.85 means 85 %; above 1 turns the fallback off), got `{s}`"
-        )),
-    }
-}
-
-/// `--reuse`: a frame count, or `None` for `inf`.
-#[derive(Clone, Copy, Debug)]
-pub struct Reuse(pub Option<u32>);
-
-impl Default for Reuse {
-    fn default() -> Self {
-        Reuse(Some(3))
-    }
-}
-
-pub fn parse_reuse(s: &str) -> Result<Reuse, String> {
-    match s {
-        "inf" => Ok(Reuse(None)),
-        _ => match s.parse::<u32>() {
-            Ok(n) if n >= 1 => Ok(Reuse(Some(n))),
-            _ => Err(format!("must be a whole number ≥ 1 or `inf`, got `{s}`")),
-        },
-    }
-}
-
-pub fn parse_scatter_scale(s: &str) -> Result<u32, String> {
-    match s {
-        "1" => Ok(1),
-        "2" => Ok(2),
-        "4" => Ok(4),
-        _ => Err(format!("must be 1, 2 or 4, got `{s}`")),
-    }
-}
-
 /// Parses `WxH`.
 pub fn parse_size(s: &str) -> anyhow::Result<[u32; 2]> {
     let (w, h) = s.split_once(['x', 'X']).with_context(|| format!("--size must look like 640x360, got `{s}`"))?;
@@ -344,8 +231,7 @@ pub fn median_p95(values: &[f64]) -> (f64, f64) {
 }
 
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
-    let scene_name = args.scene.clone().unwrap_or_else(|| DEFAULT_SCENE.to_string());
-    let scene = crate::scene_arg::resolve(&scene_name)?;
+    let scene = crate::scene_arg::resolve(&args.scene)?;
     let size = match args.size.as_deref() {
         None => DEFAULT_SIZE,
         Some("scene") => scene.camera.size,
@@ -356,35 +242,15 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         bail!("--frames must be at least 1 (the scene has {} frames; --start {})", scene.timeline.frames, args.start);
     }
     let indices = frame_range(args.start, frames)?;
-    let method = match args.method {
-        MethodArg::Naive => Method::Naive,
-        MethodArg::Hybrid => Method::Hybrid,
-        MethodArg::Adaptive => Method::Adaptive,
-    };
-    let mask = match args.mask {
-        MaskArg::Exact => MaskKind::Exact,
-        MaskArg::Thesis => MaskKind::Thesis,
-    };
+    let method = args.method.method();
     let ctx = GpuContext::new(ContextOptions::default())?;
     Renderer::check_size(&ctx, size)?;
-    let scatter_scale = if args.scatter_scale == 0 { 1 } else { args.scatter_scale };
-    let reuse = args.reuse.0;
-    let masked_pass = match args.masked_pass {
-        MaskedPassArg::Tiles => MaskedPass::Tiles,
-        MaskedPassArg::Stencil => MaskedPass::Stencil,
-    };
     let options = RenderOptions {
-        size,
-        method,
-        scatter_scale: ScatterScale::from_divisor(scatter_scale)?,
-        mask,
-        reuse: reuse.map_or(Ok(crepuscular::Reuse::Never), crepuscular::Reuse::every)?,
-        fallback_coverage: args.fallback,
-        precision: args.precision.precision(),
-        masked_pass,
         march_step: args.march_step,
         max_samples: args.max_samples,
+        ..args.options.to_options(size, method)
     };
+    let scatter_scale = options.scatter_scale.divisor();
     let out_path =
         args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(crate::scene_arg::dir_name(&scene.name)));
     // Locked from here on; removed again (if created) when the run fails before its first frame.
@@ -402,8 +268,8 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let head = Head {
         scene: &scene.name,
         method,
-        mask,
-        reuse,
+        mask: options.mask,
+        reuse: options.reuse.frames(),
         scatter_scale,
         size,
         adapter: &ctx.adapter,

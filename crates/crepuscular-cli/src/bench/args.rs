@@ -57,11 +57,11 @@ pub struct BenchArgs {
     /// as in `render --fallback` (above 1 disables it, the measured-cost rule included).
     /// Figure 5.2 always runs without it, as the thesis did. A fraction in [0, 2].
     #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE,
-          value_parser = crate::render::parse_fallback, allow_negative_numbers = true)]
+          value_parser = crate::render_options::parse_fallback, allow_negative_numbers = true)]
     pub fallback: f64,
     /// Precision of the exact mask in the adaptive-exact cells, as in `render --precision`.
     #[arg(long, value_enum, default_value = "auto")]
-    pub precision: crate::render::PrecisionArg,
+    pub precision: crate::render_options::PrecisionArg,
     /// Image size WIDTHxHEIGHT.
     #[arg(long, default_value = DEFAULT_SIZE)]
     pub size: String,

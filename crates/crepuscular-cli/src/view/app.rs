@@ -11,10 +11,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Context as _};
-use crepuscular::renderer::Method;
 use crepuscular::scene::builtin::builtin_path;
 use crepuscular::scene::Scene;
-use crepuscular::MaskKind;
 use winit::application::ApplicationHandler;
 use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
@@ -29,7 +27,6 @@ use super::ui::{self, Action};
 use super::watch::{Watcher, POLL_EVERY};
 use super::{View, ViewArgs};
 use crate::console::{error_message, shown, shown_path};
-use crate::render::{MaskArg, MaskedPassArg, MethodArg};
 
 /// Frames kept for the numbers panel and its plot.
 pub const HISTORY: usize = 300;
@@ -251,25 +248,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         Some("scene") => base.camera.size,
         Some(s) => crate::render::parse_size(s)?,
     };
-    let options = Options {
-        method: match args.method {
-            MethodArg::Naive => Method::Naive,
-            MethodArg::Hybrid => Method::Hybrid,
-            MethodArg::Adaptive => Method::Adaptive,
-        },
-        mask: match args.mask {
-            MaskArg::Exact => MaskKind::Exact,
-            MaskArg::Thesis => MaskKind::Thesis,
-        },
-        reuse: args.reuse.0,
-        scatter_scale: args.scatter_scale,
-        precision: args.precision.precision(),
-        masked_pass: match args.masked_pass {
-            MaskedPassArg::Tiles => crepuscular::renderer::MaskedPass::Tiles,
-            MaskedPassArg::Stencil => crepuscular::renderer::MaskedPass::Stencil,
-        },
-        fallback: args.fallback,
-    };
+    let options = Options::of(&args.options.to_options(size, args.method.method()));
     let steps = match (&args.script, args.frames) {
         (Some(path), _) => {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading script {}", shown_path(path)))?;

@@ -28,9 +28,7 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 use crepuscular::scene::builtin::DEFAULT_SCENE;
 
-use crate::render::{
-    parse_fallback, parse_reuse, parse_scatter_scale, MaskArg, MaskedPassArg, MethodArg, PrecisionArg, Reuse,
-};
+use crate::render_options::{MethodArg, RenderOptionArgs};
 
 /// Default size of the 3D view: the render command's default.
 pub const DEFAULT_VIEW_SIZE: [u32; 2] = crate::render::DEFAULT_SIZE;
@@ -92,25 +90,8 @@ pub struct ViewArgs {
     /// Size of the 3D view WIDTHxHEIGHT (default 480x270; the scene's own size with `scene`).
     #[arg(long)]
     pub size: Option<String>,
-    /// Scattering resolution divisor (1, 2 or 4).
-    #[arg(long, default_value_t = 1, value_parser = parse_scatter_scale)]
-    pub scatter_scale: u32,
-    /// Temporal mask of the adaptive method.
-    #[arg(long, value_enum, default_value = "exact")]
-    pub mask: MaskArg,
-    /// Reused frame number N of the adaptive method: a full recompute every N frames, or `inf`.
-    #[arg(long, default_value = "3", value_parser = parse_reuse)]
-    pub reuse: Reuse,
-    /// Form of the adaptive method's masked scattering.
-    #[arg(long, value_enum, default_value = "tiles")]
-    pub masked_pass: MaskedPassArg,
-    /// Coverage above which the adaptive method recomputes everything instead (above 1: never).
-    #[arg(long, default_value_t = crepuscular::renderer::DEFAULT_FALLBACK_COVERAGE,
-          value_parser = parse_fallback, allow_negative_numbers = true)]
-    pub fallback: f64,
-    /// Precision of the exact mask.
-    #[arg(long, value_enum, default_value = "auto")]
-    pub precision: PrecisionArg,
+    #[command(flatten)]
+    pub options: RenderOptionArgs,
     /// First frame index shown.
     #[arg(long, default_value_t = 0)]
     pub start: u32,

@@ -20,6 +20,19 @@ pub struct Options {
 }
 
 impl Options {
+    /// The panel's values for `options` (the quality settings are scene values here).
+    pub fn of(options: &RenderOptions) -> Self {
+        Self {
+            method: options.method,
+            mask: options.mask,
+            reuse: options.reuse.frames(),
+            scatter_scale: options.scatter_scale.divisor(),
+            precision: options.precision,
+            masked_pass: options.masked_pass,
+            fallback: options.fallback_coverage,
+        }
+    }
+
     pub fn render_options(&self, size: [u32; 2]) -> RenderOptions {
         RenderOptions {
             size,

@@ -335,8 +335,7 @@ mod tests {
 
     #[test]
     fn the_stanford_dragon_has_its_documented_defects() {
-        let path =
-            std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/meshes/dragon_vrip_res3.ply.gz"));
+        let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/meshes/dragon_vrip_res3.ply.gz"));
         let m = crate::scene::loaders::load_mesh(path).unwrap();
         let (_, c) = build_edges(&m);
         // assets/CREDITS.md (this crate): 2,094 edges on three or more faces. Inconsistent pairs add to ours.

@@ -1,0 +1,163 @@
+//! The render options `render` and `view` share: one clap group ([`RenderOptionArgs`], flattened
+//! into both commands so that their flags, defaults, help and messages are written once), the
+//! value enums and parsers behind them (`bench` uses the parsers too), and how they become the
+//! library's [`RenderOptions`].
+
+use clap::{Args, ValueEnum};
+use crepuscular::{MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale};
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum MethodArg {
+    /// Ray march every pixel over [0, ds].
+    Naive,
+    /// Shadow volumes bound the marched interval; analytic airlight elsewhere (Wyman & Ramsey 2008).
+    Hybrid,
+    /// Hybrid on the pixels a temporal mask selects, last frame's scattering elsewhere (the thesis).
+    Adaptive,
+}
+
+impl MethodArg {
+    /// The renderer's method.
+    pub fn method(self) -> Method {
+        match self {
+            MethodArg::Naive => Method::Naive,
+            MethodArg::Hybrid => Method::Hybrid,
+            MethodArg::Adaptive => Method::Adaptive,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum MaskedPassArg {
+    /// Compute pass over a compacted list of 8×8 tiles, indirect dispatch.
+    Tiles,
+    /// Stencil-tested full-screen fragment pass (the thesis's form).
+    Stencil,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum MaskArg {
+    /// Recompute exactly the pixels whose inputs changed: bit-exact reuse.
+    Exact,
+    /// The thesis's: moving objects and their shadow volumes at both poses, depth test off.
+    Thesis,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum PrecisionArg {
+    /// Measure the three and use the cheapest, re-measuring now and then.
+    Auto,
+    /// Depth, shadow-polygon distances and the whole ray's light-space footprint.
+    Coarse,
+    /// And the planning lookups and 8 runs of marched samples.
+    Runs,
+    /// And every sample of a flagged run: the tightest.
+    Fine,
+}
+
+impl PrecisionArg {
+    /// The renderer's option (`None`: measured).
+    pub fn precision(self) -> Option<Precision> {
+        match self {
+            PrecisionArg::Auto => None,
+            PrecisionArg::Coarse => Some(Precision::Coarse),
+            PrecisionArg::Runs => Some(Precision::Runs),
+            PrecisionArg::Fine => Some(Precision::Fine),
+        }
+    }
+}
+
+/// The render options of `render` and `view` (`--method` is each command's own: their
+/// defaults differ).
+#[derive(Args, Clone, Copy)]
+pub struct RenderOptionArgs {
+    /// Scattering resolution divisor (1, 2 or 4), with depth-aware upsampling.
+    #[arg(long, default_value = "1", value_parser = parse_scatter_scale)]
+    pub scatter_scale: ScatterScale,
+    /// Temporal mask of the adaptive method.
+    #[arg(long, value_enum, default_value = "exact")]
+    pub mask: MaskArg,
+    /// Reused frame number N of the adaptive method: a full recompute every N frames, or `inf`.
+    #[arg(long, default_value = "3", value_parser = parse_reuse)]
+    pub reuse: Reuse,
+    /// Form of the adaptive method's masked scattering.
+    #[arg(long, value_enum, default_value = "tiles")]
+    pub masked_pass: MaskedPassArg,
+    /// Coverage above which the adaptive method recomputes everything instead (judged on the
+    /// last masked frame; above 1 disables the fallback, the measured-cost rule included).
+    /// A fraction in [0, 2].
+    #[arg(long, default_value_t = crepuscular::DEFAULT_FALLBACK_COVERAGE,
+          value_parser = parse_fallback, allow_negative_numbers = true)]
+    pub fallback: f64,
+    /// Precision of the exact mask: each reuses bit-exactly, a tighter one recomputes fewer
+    /// pixels but costs more to test.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub precision: PrecisionArg,
+}
+
+impl RenderOptionArgs {
+    /// The temporal mask.
+    pub fn mask_kind(self) -> MaskKind {
+        match self.mask {
+            MaskArg::Exact => MaskKind::Exact,
+            MaskArg::Thesis => MaskKind::Thesis,
+        }
+    }
+
+    /// The masked pass's form.
+    pub fn masked_pass(self) -> MaskedPass {
+        match self.masked_pass {
+            MaskedPassArg::Tiles => MaskedPass::Tiles,
+            MaskedPassArg::Stencil => MaskedPass::Stencil,
+        }
+    }
+
+    /// The renderer's options for an image of `size` (the scene's quality settings kept:
+    /// `render` sets `march_step` and `max_samples` from its own flags).
+    pub fn to_options(self, size: [u32; 2], method: Method) -> RenderOptions {
+        RenderOptions {
+            size,
+            method,
+            scatter_scale: self.scatter_scale,
+            mask: self.mask_kind(),
+            reuse: self.reuse,
+            fallback_coverage: self.fallback,
+            precision: self.precision.precision(),
+            masked_pass: self.masked_pass(),
+            march_step: None,
+            max_samples: None,
+        }
+    }
+}
+
+/// `--fallback`: a coverage fraction in [0, 2] (above 1 turns the fallback off; anything
+/// larger is most likely a percentage typed by mistake).
+pub fn parse_fallback(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.0..=2.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "must be a coverage fraction in [0, 2] (0.85 means 85 %; above 1 turns the fallback off), got `{s}`"
+        )),
+    }
+}
+
+/// `--reuse`: a frame count ≥ 1, or `inf`.
+pub fn parse_reuse(s: &str) -> Result<Reuse, String> {
+    match s {
+        "inf" => Ok(Reuse::Never),
+        _ => match s.parse::<u32>() {
+            Ok(n) if n >= 1 => Ok(Reuse::every(n).map_err(|e| e.to_string())?),
+            _ => Err(format!("must be a whole number ≥ 1 or `inf`, got `{s}`")),
+        },
+    }
+}
+
+/// `--scatter-scale`: 1, 2 or 4.
+pub fn parse_scatter_scale(s: &str) -> Result<ScatterScale, String> {
+    match s {
+        "1" => Ok(ScatterScale::Full),
+        "2" => Ok(ScatterScale::Half),
+        "4" => Ok(ScatterScale::Quarter),
+        _ => Err(format!("must be 1, 2 or 4, got `{s}`")),
+    }
+}
