@@ -9,6 +9,9 @@
 //! code never returned (hangs) or ran out of memory on these files, and a loaded CI machine
 //! must not make the tests flaky.
 
+#[macro_use]
+mod common;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -19,24 +22,7 @@ use crepuscular::scene::loaders::{load_mesh, DEFAULT_MAX_TRIANGLES};
 /// The time any of these refusals may take before it counts as a hang (see the module docs).
 const HANG: Duration = Duration::from_secs(10);
 
-const SCENE_HEAD: &str = r#"
-[camera]
-position = [0.0, 1.0, 5.0]
-target = [0.0, 1.0, 0.0]
-fov_y_deg = 50.0
-size = [64, 36]
-
-[light]
-kind = "spot"
-position = [-2.0, 3.0, 0.0]
-target = [0.0, 0.0, 0.0]
-cutoff_deg = 30.0
-intensity = [10.0, 10.0, 10.0]
-
-[medium]
-sigma_a = [0.01, 0.01, 0.01]
-sigma_s = [0.1, 0.1, 0.1]
-"#;
+const SCENE_HEAD: &str = scene_head!();
 
 /// A scene drawing `meshes` (paths relative to the scene), with `render` lines in [render].
 fn scene_text(meshes: &[&str], render: &str) -> String {

@@ -5,12 +5,11 @@
 
 mod common;
 
-use std::path::Path;
-
 use crepuscular::renderer::{Method, RenderOptions, Renderer, ScatterScale};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
-use crepuscular::scene::file::parse_scene;
-use crepuscular::scene::Scene;
+use crepuscular::scene::shapes::Shape;
+use crepuscular::scene::{Camera, Light, Medium, Mesh, Object, Scene, Transform};
+use glam::Vec3;
 
 const SIZE: [u32; 2] = [192, 108];
 /// Sample spacing for both methods (the scenes use 0.08 m): fine enough that the naive march's
@@ -68,79 +67,52 @@ fn hybrid_matches_naive_on_every_builtin_scene() {
     }
 }
 
-fn test_scene(dir: &Path, light: &str, camera: &str) -> Scene {
+fn test_scene(light: Light, camera: (Vec3, Vec3)) -> Scene {
     // An open box (two faces missing) and a bowl (a sphere without its top cap): both have
     // boundary edges, which must be extruded for the shafts through their holes to be right.
-    let mut obj = String::new();
-    let box_v = [
-        [-0.5, -0.5, -0.5],
-        [0.5, -0.5, -0.5],
-        [0.5, 0.5, -0.5],
-        [-0.5, 0.5, -0.5],
-        [-0.5, -0.5, 0.5],
-        [0.5, -0.5, 0.5],
-        [0.5, 0.5, 0.5],
-        [-0.5, 0.5, 0.5],
-    ];
-    for v in box_v {
-        obj += &format!("v {} {} {}\n", v[0], v[1], v[2]);
-    }
-    // Bottom, back, left, right faces; top and front are open.
-    for f in [[1, 2, 6, 5], [1, 4, 3, 2], [1, 5, 8, 4], [2, 3, 7, 6]] {
-        obj += &format!("f {} {} {} {}\n", f[0], f[1], f[2], f[3]);
-    }
-    std::fs::write(dir.join("open_box.obj"), obj).unwrap();
-    let sphere = crepuscular::scene::shapes::Shape::Sphere { radius: 0.45, segments: 32, rings: 16 }.mesh();
+    let corners = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]];
+    // Bottom, back, left, right faces as quads (fan-triangulated); top and front are open.
+    let quads = [[0, 1, 5, 4], [0, 3, 2, 1], [0, 4, 7, 3], [1, 2, 6, 5]];
+    let open_box = Mesh {
+        positions: corners.iter().map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32) - 0.5).collect(),
+        triangles: quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect(),
+    };
+    let sphere = Shape::Sphere { radius: 0.45, segments: 32, rings: 16 }.mesh();
     let mut bowl = sphere.clone();
     bowl.triangles.retain(|t| t.iter().map(|&i| sphere.positions[i as usize].y).fold(f32::MIN, f32::max) < 0.3);
-    let mut bytes = Vec::new();
-    crepuscular::scene::loaders::write_obj(&bowl, &mut bytes).unwrap();
-    std::fs::write(dir.join("bowl.obj"), bytes).unwrap();
-    let text = format!(
-        r#"
-{camera}
-fov_y_deg = 60.0
-size = [192, 108]
-
-{light}
-
-[medium]
-sigma_a = [0.02, 0.02, 0.02]
-sigma_s = [0.2, 0.2, 0.2]
-
-[[object]]
-name = "room"
-mesh = {{ builtin = "box", size = [8.0, 4.0, 10.0] }}
-albedo = [0.6, 0.6, 0.6]
-transform = {{ translate = [0.0, 2.0, 0.0] }}
-casts_shadows = false
-
-[[object]]
-name = "open-box"
-mesh = "open_box.obj"
-albedo = [0.7, 0.5, 0.4]
-transform = {{ translate = [-1.2, 2.0, -0.5], rotate_deg = [20.0, 30.0, 0.0], scale = 0.9 }}
-
-[[object]]
-name = "bowl"
-mesh = "bowl.obj"
-albedo = [0.4, 0.6, 0.7]
-transform = {{ translate = [0.8, 1.6, -0.3], rotate_deg = [0.0, 0.0, 60.0] }}
-"#
-    );
-    parse_scene(&text, &dir.join("open.toml")).unwrap()
+    let camera = Camera::look_at(camera.0, camera.1, 60.0, SIZE);
+    let medium = Medium::isotropic(Vec3::splat(0.02), Vec3::splat(0.2));
+    Scene::new("open", camera, light, medium)
+        .with_object(common::walls(Vec3::new(8.0, 4.0, 10.0)))
+        .with_object(
+            Object::new("open-box", open_box).with_albedo(Vec3::new(0.7, 0.5, 0.4)).with_transform(Transform::new(
+                Vec3::new(-1.2, 2.0, -0.5),
+                Vec3::new(20.0, 30.0, 0.0),
+                0.9,
+            )),
+        )
+        .with_object(Object::new("bowl", bowl).with_albedo(Vec3::new(0.4, 0.6, 0.7)).with_transform(Transform::new(
+            Vec3::new(0.8, 1.6, -0.3),
+            Vec3::new(0.0, 0.0, 60.0),
+            1.0,
+        )))
 }
 
-const CAMERA: &str = "[camera]\nposition = [0.0, 1.6, 4.5]\ntarget = [0.0, 1.4, 0.0]";
-const SPOT: &str = "[light]\nkind = \"spot\"\nposition = [-2.5, 3.5, 1.0]\ntarget = [0.5, 0.8, -1.0]\ncutoff_deg = 45.0\nintensity = [30.0, 30.0, 30.0]";
-const POINT: &str = "[light]\nkind = \"point\"\nposition = [-0.2, 3.2, 0.4]\nintensity = [25.0, 25.0, 25.0]";
+const CAMERA: (Vec3, Vec3) = (Vec3::new(0.0, 1.6, 4.5), Vec3::new(0.0, 1.4, 0.0));
+
+fn spot() -> Light {
+    Light::spot(Vec3::new(-2.5, 3.5, 1.0), Vec3::new(0.5, 0.8, -1.0), 45.0, Vec3::splat(30.0))
+}
+
+fn point() -> Light {
+    Light::point(Vec3::new(-0.2, 3.2, 0.4), Vec3::splat(25.0))
+}
 
 #[test]
 fn hybrid_matches_naive_on_open_meshes() {
     let ctx = common::gpu();
-    let dir = tempfile_dir("open");
-    for (label, light) in [("open meshes, spot", SPOT), ("open meshes, point", POINT)] {
-        let scene = test_scene(&dir, light, CAMERA);
+    for (label, light) in [("open meshes, spot", spot()), ("open meshes, point", point())] {
+        let scene = test_scene(light, CAMERA);
         assert_close(label, &compare(&ctx, &scene, 0));
     }
 }
@@ -148,10 +120,8 @@ fn hybrid_matches_naive_on_open_meshes() {
 #[test]
 fn hybrid_matches_naive_with_the_eye_inside_a_shadow_volume() {
     let ctx = common::gpu();
-    let dir = tempfile_dir("eye");
     // The eye sits right under the bowl, in its shadow from the point light above.
-    let camera = "[camera]\nposition = [0.8, 0.9, -0.2]\ntarget = [-1.0, 1.2, -3.0]";
-    let scene = test_scene(&dir, POINT, camera);
+    let scene = test_scene(point(), (Vec3::new(0.8, 0.9, -0.2), Vec3::new(-1.0, 1.2, -3.0)));
     let ctx_scene = scene.clone();
     let world = crepuscular::physics::reference::ReferenceWorld::new(&ctx_scene, 0);
     assert!(
@@ -159,12 +129,6 @@ fn hybrid_matches_naive_with_the_eye_inside_a_shadow_volume() {
         "the eye must be in shadow for this test to mean anything"
     );
     assert_close("eye in shadow", &compare(&ctx, &scene, 0));
-}
-
-fn tempfile_dir(tag: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("crepuscular-hybrid-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 #[test]

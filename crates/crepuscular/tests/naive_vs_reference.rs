@@ -3,55 +3,33 @@
 
 mod common;
 
-use std::path::Path;
-
 use crepuscular::physics::reference::{render_reference, ReferenceOptions};
 use crepuscular::renderer::{Method, RenderOptions, Renderer};
-use crepuscular::scene::file::parse_scene;
-use crepuscular::scene::Scene;
+use crepuscular::scene::shapes::Shape;
+use crepuscular::scene::{Camera, Light, Medium, Object, Scene, Transform};
+use glam::Vec3;
 
 const SIZE: [u32; 2] = [96, 54];
 
-fn scene(light: &str, sphere: &str) -> Scene {
-    let text = format!(
-        r#"
-[camera]
-position = [0.0, 1.5, 4.5]
-target = [0.0, 1.0, 0.0]
-fov_y_deg = 60.0
-size = [96, 54]
-
-{light}
-
-[medium]
-sigma_a = [0.02, 0.03, 0.04]
-sigma_s = [0.10, 0.12, 0.15]
-
-[render]
-# Fine steps: the quadrature error of the jittered march is then far below the bound.
-march_step = 0.01
-
-[[object]]
-name = "room"
-mesh = {{ builtin = "box", size = [8.0, 4.0, 10.0] }}
-albedo = [0.6, 0.6, 0.6]
-transform = {{ translate = [0.0, 2.0, 0.0] }}
-casts_shadows = false
-
-[[object]]
-name = "sphere"
-mesh = {{ builtin = "sphere", radius = 0.5, segments = 64, rings = 32 }}
-albedo = [0.8, 0.4, 0.3]
-transform = {{ translate = {sphere} }}
-
-[[object]]
-name = "box"
-mesh = {{ builtin = "box", size = [0.6, 1.2, 0.6] }}
-albedo = [0.3, 0.6, 0.8]
-transform = {{ translate = [0.9, 0.6, -0.8], rotate_deg = [0.0, 30.0, 0.0] }}
-"#
-    );
-    parse_scene(&text, Path::new("test-scene.toml")).unwrap()
+/// An 8 × 4 × 10 m room (its walls cast no shadows) with a sphere at `sphere` and a box.
+fn scene(light: Light, sphere: Vec3) -> Scene {
+    let camera = Camera::look_at(Vec3::new(0.0, 1.5, 4.5), Vec3::new(0.0, 1.0, 0.0), 60.0, SIZE);
+    let medium = Medium::isotropic(Vec3::new(0.02, 0.03, 0.04), Vec3::new(0.10, 0.12, 0.15));
+    let turned = Transform::new(Vec3::new(0.9, 0.6, -0.8), Vec3::new(0.0, 30.0, 0.0), 1.0);
+    Scene::new("test-scene", camera, light, medium)
+        // Fine steps: the quadrature error of the jittered march is then far below the bound.
+        .with_march_step(0.01)
+        .with_object(common::walls(Vec3::new(8.0, 4.0, 10.0)))
+        .with_object(
+            Object::new("sphere", Shape::Sphere { radius: 0.5, segments: 64, rings: 32 })
+                .with_albedo(Vec3::new(0.8, 0.4, 0.3))
+                .at(sphere),
+        )
+        .with_object(
+            Object::new("box", Shape::Box { size: Vec3::new(0.6, 1.2, 0.6) })
+                .with_albedo(Vec3::new(0.3, 0.6, 0.8))
+                .with_transform(turned),
+        )
 }
 
 /// Relative L1 error Σ|gpu − ref| / Σ|ref| over the pixels kept and all three channels.
@@ -68,7 +46,7 @@ fn relative_l1(gpu: &[[f32; 3]], reference: &[[f64; 3]], keep: &[bool]) -> f64 {
     err / sum
 }
 
-fn check(light: &str, sphere: &str, label: &str) {
+fn check(light: Light, sphere: Vec3, label: &str) {
     let ctx = common::gpu();
     let scene = scene(light, sphere);
     let mut renderer = Renderer::new(&ctx, &scene, RenderOptions::new(SIZE, Method::Naive)).unwrap();
@@ -116,26 +94,11 @@ fn check(light: &str, sphere: &str, label: &str) {
 
 #[test]
 fn naive_matches_cpu_reference_spot_light() {
-    check(
-        r#"[light]
-kind = "spot"
-position = [-2.6, 3.0, 0.6]
-target = [0.0, 0.6, -0.4]
-cutoff_deg = 40.0
-intensity = [30.0, 30.0, 30.0]"#,
-        "[-1.7, 2.3, 0.2]",
-        "spot",
-    );
+    let light = Light::spot(Vec3::new(-2.6, 3.0, 0.6), Vec3::new(0.0, 0.6, -0.4), 40.0, Vec3::splat(30.0));
+    check(light, Vec3::new(-1.7, 2.3, 0.2), "spot");
 }
 
 #[test]
 fn naive_matches_cpu_reference_point_light() {
-    check(
-        r#"[light]
-kind = "point"
-position = [-0.2, 2.2, 0.0]
-intensity = [20.0, 20.0, 20.0]"#,
-        "[-0.9, 1.8, 0.3]",
-        "point",
-    );
+    check(Light::point(Vec3::new(-0.2, 2.2, 0.0), Vec3::splat(20.0)), Vec3::new(-0.9, 1.8, 0.3), "point");
 }

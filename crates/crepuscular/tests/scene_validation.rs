@@ -2,6 +2,9 @@
 //! the file, the line, the field, the value and the accepted range; none reaches the renderer.
 //! No GPU needed.
 
+#[macro_use]
+mod common;
+
 use std::path::Path;
 
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
@@ -10,24 +13,9 @@ use crepuscular::scene::{Motion, Scene, MAX_COORDINATE};
 
 /// A valid scene. It starts with a newline, so the first key is on line 2; the lines that the
 /// tests below point at are noted on the right.
-const GOOD: &str = r#"
-[camera]
-position = [0.0, 1.0, 5.0]
-target = [0.0, 1.0, 0.0]
-fov_y_deg = 50.0
-size = [64, 36]
-
-[light]
-kind = "spot"
-position = [-2.0, 3.0, 0.0]
-target = [0.0, 0.0, 0.0]
-cutoff_deg = 30.0
-intensity = [10.0, 10.0, 10.0]
-
-[medium]
-sigma_a = [0.01, 0.01, 0.01]
-sigma_s = [0.1, 0.1, 0.1]
-
+const GOOD: &str = concat!(
+    scene_head!(),
+    r#"
 [timeline]
 fps = 30
 frames = 90
@@ -44,7 +32,8 @@ transform = { translate = [0.0, 1.0, 0.0], scale = 2 }
 name = "dragon"
 mesh = { builtin = "box", size = [1.0, 2.0, 3.0] }
 motion = { linear = { velocity = [1.0, 0.0, 0.0], duration_s = 2.0 } }
-"#;
+"#
+);
 // Lines of GOOD: 3 camera.position, 4 camera.target, 10 light.position, 13 light.intensity,
 // 16 sigma_a, 17 sigma_s, 20 fps, 21 frames, 24 exposure, 28 ball's mesh, 29 ball's transform,
 // 33 dragon's mesh, 34 dragon's motion.

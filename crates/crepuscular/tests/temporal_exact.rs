@@ -5,15 +5,15 @@
 
 mod common;
 
-use std::path::Path;
-
 use crepuscular::compare::compare_bits;
 use crepuscular::gpu::GpuContext;
 use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
-use crepuscular::scene::file::parse_scene;
-use crepuscular::scene::Scene;
+use crepuscular::scene::motion::Keyframe;
+use crepuscular::scene::shapes::Shape;
+use crepuscular::scene::{Camera, Light, Medium, Motion, Object, Scene};
 use crepuscular::{MaskKind, Precision, Reuse, ScatterScale};
+use glam::Vec3;
 
 const SIZE: [u32; 2] = [128, 72];
 
@@ -138,59 +138,54 @@ fn exact_mask_is_bit_exact_at_reduced_scattering_resolution() {
     assert_eq!(differing, 0);
 }
 
-fn scene(text: &str) -> Scene {
-    parse_scene(text, Path::new("temporal-test.toml")).unwrap()
+/// A 10 × 5 × 12 m room (its walls cast no shadows) with a pillar beside the light, and
+/// `objects`.
+fn room(light: Light, camera: Camera, objects: impl IntoIterator<Item = Object>) -> Scene {
+    let medium = Medium::isotropic(Vec3::splat(0.02), Vec3::splat(0.2));
+    let mut scene = Scene::new("temporal-test", camera, light, medium)
+        .with_march_step(0.08)
+        .with_object(common::walls(Vec3::new(10.0, 5.0, 12.0)))
+        .with_object(
+            Object::new("pillar", Shape::Box { size: Vec3::new(0.3, 5.0, 0.3) }).at(Vec3::new(-2.5, 2.5, -1.0)),
+        );
+    scene.objects.extend(objects);
+    scene
 }
 
-fn room(light: &str, camera: &str, objects: &str) -> String {
-    format!(
-        r#"
-{camera}
-fov_y_deg = 60.0
-size = [128, 72]
-
-{light}
-
-[medium]
-sigma_a = [0.02, 0.02, 0.02]
-sigma_s = [0.2, 0.2, 0.2]
-
-[render]
-march_step = 0.08
-
-[[object]]
-name = "room"
-mesh = {{ builtin = "box", size = [10.0, 5.0, 12.0] }}
-albedo = [0.6, 0.6, 0.6]
-transform = {{ translate = [0.0, 2.5, 0.0] }}
-casts_shadows = false
-
-[[object]]
-name = "pillar"
-mesh = {{ builtin = "box", size = [0.3, 5.0, 0.3] }}
-transform = {{ translate = [-2.5, 2.5, -1.0] }}
-{objects}
-"#
-    )
+fn camera(position: Vec3, target: Vec3) -> Camera {
+    Camera::look_at(position, target, 60.0, SIZE)
 }
 
-const CAMERA: &str = "[camera]\nposition = [0.0, 1.8, 5.0]\ntarget = [0.0, 1.4, 0.0]";
-const SPOT: &str = "[light]\nkind = \"spot\"\nposition = [-4.5, 2.5, -1.0]\ntarget = [1.0, 1.2, -0.5]\ncutoff_deg = 35.0\nintensity = [60.0, 60.0, 60.0]";
-const POINT: &str = "[light]\nkind = \"point\"\nposition = [-1.0, 3.8, -0.5]\nintensity = [40.0, 40.0, 40.0]";
+fn default_camera() -> Camera {
+    camera(Vec3::new(0.0, 1.8, 5.0), Vec3::new(0.0, 1.4, 0.0))
+}
+
+fn spot() -> Light {
+    Light::spot(Vec3::new(-4.5, 2.5, -1.0), Vec3::new(1.0, 1.2, -0.5), 35.0, Vec3::splat(60.0))
+}
+
+fn point() -> Light {
+    Light::point(Vec3::new(-1.0, 3.8, -0.5), Vec3::splat(40.0))
+}
+
+/// A torus knot with `segments` × `sides` spinning at `deg_per_s` about a tilted axis.
+fn spinning_knot(segments: u32, sides: u32, deg_per_s: f32) -> Object {
+    let centre = Vec3::new(-0.5, 1.5, -0.5);
+    let shape = Shape::TorusKnot { p: 2, q: 3, radius: 0.8, tube_radius: 0.2, segments, sides };
+    Object::new("knot", shape).at(centre).moving(Motion::Spin {
+        axis: Vec3::new(0.3, 1.0, 0.2).normalize(),
+        deg_per_s,
+        pivot: centre,
+    })
+}
 
 #[test]
 fn exact_mask_is_bit_exact_under_fast_rotation() {
     let ctx = common::gpu();
     // A torus knot turning 720°/s about a tilted axis: 24° a frame, the thesis's worst case.
-    let objects = r#"
-[[object]]
-name = "knot"
-mesh = { builtin = "torus-knot", radius = 0.8, tube_radius = 0.2, segments = 256, sides = 16 }
-transform = { translate = [-0.5, 1.5, -0.5] }
-motion = { spin = { axis = [0.3, 1.0, 0.2], deg_per_s = 720.0, pivot = [-0.5, 1.5, -0.5] } }
-"#;
-    for light in [SPOT, POINT] {
-        let (differing, coverage) = check(&ctx, &scene(&room(light, CAMERA, objects)), 0..12, 1);
+    for light in [spot(), point()] {
+        let (differing, coverage) =
+            check(&ctx, &room(light, default_camera(), [spinning_knot(256, 16, 720.0)]), 0..12, 1);
         eprintln!("fast rotation: {differing} differing, coverage {:.1} %", coverage * 100.0);
         assert_eq!(differing, 0);
     }
@@ -201,21 +196,21 @@ fn exact_mask_is_bit_exact_for_objects_entering_and_leaving_view_and_light() {
     let ctx = common::gpu();
     // A sphere sweeping 4 m/s across the whole room: it leaves the spot cone and the view and
     // comes back; a box dropping through the top of the view.
-    let objects = r#"
-[[object]]
-name = "ball"
-mesh = { builtin = "sphere", radius = 0.5, segments = 32, rings = 16 }
-transform = { translate = [-4.0, 1.5, -0.5] }
-motion = { linear = { velocity = [4.0, 0.0, 0.0], duration_s = 2.0 } }
-
-[[object]]
-name = "crate"
-mesh = { builtin = "box", size = [0.6, 0.6, 0.6] }
-transform = { translate = [1.0, 6.0, 0.0] }
-motion = { keyframes = [ { time_s = 0.0, translate = [1.0, 6.0, 0.0] }, { time_s = 0.5, translate = [1.0, 0.3, 0.0], rotate_deg = [0.0, 90.0, 0.0] } ] }
-"#;
-    for light in [SPOT, POINT] {
-        let (differing, _) = check(&ctx, &scene(&room(light, CAMERA, objects)), 0..30, 1);
+    let objects = || {
+        let ball = Object::new("ball", Shape::Sphere { radius: 0.5, segments: 32, rings: 16 })
+            .at(Vec3::new(-4.0, 1.5, -0.5))
+            .moving(Motion::Linear { velocity: Vec3::new(4.0, 0.0, 0.0), duration_s: 2.0 });
+        let keys = [
+            Keyframe { time_s: 0.0, translate: Vec3::new(1.0, 6.0, 0.0), rotate_deg: Vec3::ZERO },
+            Keyframe { time_s: 0.5, translate: Vec3::new(1.0, 0.3, 0.0), rotate_deg: Vec3::new(0.0, 90.0, 0.0) },
+        ];
+        let crate_ = Object::new("crate", Shape::Box { size: Vec3::splat(0.6) })
+            .at(Vec3::new(1.0, 6.0, 0.0))
+            .moving(Motion::Keyframes(keys.to_vec()));
+        [ball, crate_]
+    };
+    for light in [spot(), point()] {
+        let (differing, _) = check(&ctx, &room(light, default_camera(), objects()), 0..30, 1);
         assert_eq!(differing, 0);
     }
 }
@@ -224,16 +219,12 @@ motion = { keyframes = [ { time_s = 0.0, translate = [1.0, 6.0, 0.0] }, { time_s
 fn exact_mask_is_bit_exact_with_the_eye_in_a_moving_shadow_volume() {
     let ctx = common::gpu();
     // A slab passes between the spot light and the camera, putting the eye in its shadow.
-    let camera = "[camera]\nposition = [-2.0, 2.0, 3.0]\ntarget = [1.0, 1.2, -1.0]";
-    let objects = r#"
-[[object]]
-name = "slab"
-mesh = { builtin = "box", size = [0.2, 2.0, 2.0] }
-transform = { translate = [-3.5, 2.0, -1.0] }
-motion = { linear = { velocity = [0.0, 0.0, 3.0], duration_s = 1.5 } }
-"#;
-    let light = "[light]\nkind = \"spot\"\nposition = [-4.5, 2.2, 1.0]\ntarget = [1.0, 1.5, 2.0]\ncutoff_deg = 40.0\nintensity = [60.0, 60.0, 60.0]";
-    let s = scene(&room(light, camera, objects));
+    let camera = camera(Vec3::new(-2.0, 2.0, 3.0), Vec3::new(1.0, 1.2, -1.0));
+    let slab = Object::new("slab", Shape::Box { size: Vec3::new(0.2, 2.0, 2.0) })
+        .at(Vec3::new(-3.5, 2.0, -1.0))
+        .moving(Motion::Linear { velocity: Vec3::new(0.0, 0.0, 3.0), duration_s: 1.5 });
+    let light = Light::spot(Vec3::new(-4.5, 2.2, 1.0), Vec3::new(1.0, 1.5, 2.0), 40.0, Vec3::splat(60.0));
+    let s = room(light, camera, [slab]);
     // Some frame has the eye in shadow, some not (else the test would not cover the case).
     let lit: Vec<bool> = (0..45)
         .map(|k| crepuscular::physics::reference::ReferenceWorld::new(&s, k).lit(s.camera.position.as_dvec3()))
@@ -298,14 +289,7 @@ fn exact_mask_is_bit_exact_for_every_shadow_map_size() {
     // and 3-101 pixels per frame differed at 255, 1000, 1023). Masked frames are forced
     // (fallback off) and every precision is checked, fine included (the tightest test).
     let mut spot = resolve_scene("dragon").unwrap();
-    let objects = r#"
-[[object]]
-name = "knot"
-mesh = { builtin = "torus-knot", radius = 0.8, tube_radius = 0.2, segments = 128, sides = 12 }
-transform = { translate = [-0.5, 1.5, -0.5] }
-motion = { spin = { axis = [0.3, 1.0, 0.2], deg_per_s = 240.0, pivot = [-0.5, 1.5, -0.5] } }
-"#;
-    let mut point = scene(&room(POINT, CAMERA, objects));
+    let mut point = room(point(), default_camera(), [spinning_knot(128, 12, 240.0)]);
     for (light, sizes) in [("spot", &[255u32, 1000, 1023, 17][..]), ("point", &[600, 255, 129][..])] {
         let s = if light == "spot" { &mut spot } else { &mut point };
         let frames = if light == "spot" { 40..46 } else { 0..6 };
@@ -324,24 +308,16 @@ motion = { spin = { axis = [0.3, 1.0, 0.2], deg_per_s = 240.0, pivot = [-0.5, 1.
 
 /// Objects with no motion, moved by the caller between frames through their `transform` (a
 /// translated block, a turning knot, a block entering the spot light's cone from outside it).
-const HOST_MOVED: &str = r#"
-[[object]]
-name = "block"
-mesh = { builtin = "box", size = [0.6, 0.6, 0.6] }
-transform = { translate = [-1.5, 1.2, -1.0] }
+fn host_moved() -> [Object; 3] {
+    let knot = Shape::TorusKnot { p: 2, q: 3, radius: 0.6, tube_radius: 0.15, segments: 128, sides: 12 };
+    [
+        Object::new("block", Shape::Box { size: Vec3::splat(0.6) }).at(Vec3::new(-1.5, 1.2, -1.0)),
+        Object::new("knot", knot).at(Vec3::new(0.5, 1.6, -0.8)),
+        Object::new("visitor", Shape::Box { size: Vec3::new(0.4, 0.8, 0.4) }).at(Vec3::new(-1.0, 1.5, 3.5)),
+    ]
+}
 
-[[object]]
-name = "knot"
-mesh = { builtin = "torus-knot", radius = 0.6, tube_radius = 0.15, segments = 128, sides = 12 }
-transform = { translate = [0.5, 1.6, -0.8] }
-
-[[object]]
-name = "visitor"
-mesh = { builtin = "box", size = [0.4, 0.8, 0.4] }
-transform = { translate = [-1.0, 1.5, 3.5] }
-"#;
-
-/// Moves `HOST_MOVED`'s objects (indices 2, 3, 4 after the room and the pillar) to frame `k`'s
+/// Moves `host_moved()`'s objects (indices 2, 3, 4 after the room and the pillar) to frame `k`'s
 /// placement: the block slides, the knot turns 15° a frame about two axes, the visitor walks
 /// from outside the spot cone into it.
 fn move_host_objects(scene: &mut Scene, k: u32) {
@@ -354,8 +330,8 @@ fn move_host_objects(scene: &mut Scene, k: u32) {
 #[test]
 fn exact_mask_is_bit_exact_and_keeps_history_when_the_host_moves_objects() {
     let ctx = common::gpu();
-    for light in [SPOT, POINT] {
-        let mut scene = scene(&room(light, CAMERA, HOST_MOVED));
+    for light in [spot(), point()] {
+        let mut scene = room(light, default_camera(), host_moved());
         assert!(scene.objects.iter().all(|o| o.motion.is_none()));
         let options = exact_inf();
         let mut adaptive = Renderer::new(&ctx, &scene, options).unwrap();
@@ -388,7 +364,7 @@ fn exact_mask_is_bit_exact_and_keeps_history_when_the_host_moves_objects() {
 #[test]
 fn thesis_mask_draws_the_objects_the_host_moved() {
     let ctx = common::gpu();
-    let mut scene = scene(&room(SPOT, CAMERA, HOST_MOVED));
+    let mut scene = room(spot(), default_camera(), host_moved());
     let options = RenderOptions { mask: MaskKind::Thesis, ..exact_inf() };
     let mut renderer = Renderer::new(&ctx, &scene, options).unwrap();
     for k in 0..4 {

@@ -62,7 +62,7 @@ struct LightFile {
     shadow_map_size: u32,
 }
 fn default_shadow_map_size() -> u32 {
-    1024
+    super::DEFAULT_SHADOW_MAP_SIZE
 }
 
 #[derive(Deserialize)]
@@ -91,10 +91,10 @@ struct TimelineFile {
     frames: u32,
 }
 fn default_fps() -> f32 {
-    30.0
+    Timeline::default().fps
 }
 fn default_frames() -> u32 {
-    90
+    Timeline::default().frames
 }
 impl Default for TimelineFile {
     fn default() -> Self {
@@ -119,13 +119,13 @@ fn default_max_triangles() -> u64 {
     super::loaders::DEFAULT_MAX_TRIANGLES as u64
 }
 fn default_march_step() -> f32 {
-    0.05
+    RenderSettings::default().march_step
 }
 fn default_max_samples() -> u32 {
-    1024
+    RenderSettings::default().max_samples
 }
 fn default_exposure() -> f32 {
-    1.0
+    RenderSettings::default().exposure
 }
 impl Default for RenderFile {
     fn default() -> Self {
@@ -153,7 +153,7 @@ struct ObjectFile {
     casts_shadows: bool,
 }
 fn default_albedo() -> [f32; 3] {
-    [0.8, 0.8, 0.8]
+    super::DEFAULT_ALBEDO.to_array()
 }
 fn default_true() -> bool {
     true
@@ -634,6 +634,13 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
             rotate_deg: c.angles(&f("transform.rotate_deg"), o.transform.rotate_deg.unwrap_or([0.0; 3]))?,
             scale: scale(&c, &f("transform.scale"), o.transform.scale.as_ref())?,
         };
+        // A spin's or an orbit's axis, angular speed and point on the axis.
+        let turning = |kind: &str, point_name: &str, axis, deg_per_s, point| -> Result<(Vec3, f32, Vec3)> {
+            let g = |n: &str| f(&format!("motion.{kind}.{n}"));
+            let axis = c.axis(&g("axis"), axis)?;
+            let speed = c.range(&g("deg_per_s"), deg_per_s, -MAX_DEG_PER_S, MAX_DEG_PER_S, "°/s", WHY_DEG_PER_S)?;
+            Ok((axis, speed, c.point(&g(point_name), point)?))
+        };
         let motion = match o.motion {
             None => None,
             Some(MotionFile::Linear { velocity, duration_s }) => Some(Motion::Linear {
@@ -647,30 +654,14 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
                     WHY_TIME,
                 )?,
             }),
-            Some(MotionFile::Spin { axis, deg_per_s, pivot }) => Some(Motion::Spin {
-                axis: c.axis(&f("motion.spin.axis"), axis)?,
-                deg_per_s: c.range(
-                    &f("motion.spin.deg_per_s"),
-                    deg_per_s,
-                    -MAX_DEG_PER_S,
-                    MAX_DEG_PER_S,
-                    "°/s",
-                    WHY_DEG_PER_S,
-                )?,
-                pivot: c.point(&f("motion.spin.pivot"), pivot)?,
-            }),
-            Some(MotionFile::Orbit { axis, deg_per_s, center }) => Some(Motion::Orbit {
-                axis: c.axis(&f("motion.orbit.axis"), axis)?,
-                deg_per_s: c.range(
-                    &f("motion.orbit.deg_per_s"),
-                    deg_per_s,
-                    -MAX_DEG_PER_S,
-                    MAX_DEG_PER_S,
-                    "°/s",
-                    WHY_DEG_PER_S,
-                )?,
-                center: c.point(&f("motion.orbit.center"), center)?,
-            }),
+            Some(MotionFile::Spin { axis, deg_per_s, pivot }) => {
+                let (axis, deg_per_s, pivot) = turning("spin", "pivot", axis, deg_per_s, pivot)?;
+                Some(Motion::Spin { axis, deg_per_s, pivot })
+            }
+            Some(MotionFile::Orbit { axis, deg_per_s, center }) => {
+                let (axis, deg_per_s, center) = turning("orbit", "center", axis, deg_per_s, center)?;
+                Some(Motion::Orbit { axis, deg_per_s, center })
+            }
             Some(MotionFile::Keyframes(keys)) => {
                 if keys.is_empty() {
                     return c.fail(&f("motion.keyframes"), "needs at least one keyframe");

@@ -25,6 +25,7 @@
 //!
 //! Scenes built in code (not from a file) are not checked; they should respect the same ranges.
 
+pub mod builder;
 pub mod builtin;
 pub mod file;
 pub mod loaders;
@@ -36,6 +37,7 @@ use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 
+pub use builder::{DEFAULT_ALBEDO, DEFAULT_SHADOW_MAP_SIZE};
 pub use mesh::Mesh;
 pub use motion::Motion;
 

@@ -26,7 +26,8 @@
 //! from any path (absolute or `../` included) and before any count is known, so limits could
 //! not be enforced before allocation. Instead a small resolver of our own fetches only the
 //! buffers the drawn primitives use: base64 `data:` URIs (decoded here: the crate's decoder is
-//! private to `import`), or files given by a relative URI inside the glTF file's directory (no
+//! private to `import`), or files given by a relative URI (percent-decoded by the
+//! `percent-encoding` crate) inside the glTF file's directory (no
 //! absolute paths, no `..`, no symlink out of it; regular files only), reading at most the
 //! buffer's `byteLength` after checking the file holds that many, and at most
 //! [`MeshLimits::max_data_bytes`] in all.
@@ -637,7 +638,10 @@ impl<'a> Loader<'a> {
         if scheme.is_some() {
             return Err(refuse("has a URI scheme or drive letter"));
         }
-        let relative = percent_decode(uri).ok_or_else(|| refuse("is not valid UTF-8 once percent-decoded"))?;
+        let relative = percent_encoding::percent_decode_str(uri)
+            .decode_utf8()
+            .map_err(|_| refuse("is not valid UTF-8 once percent-decoded"))?
+            .into_owned();
         if relative.is_empty() {
             return Err(refuse("is empty"));
         }
@@ -705,28 +709,6 @@ fn decode_base64(s: &str) -> Option<Vec<u8>> {
     }
     // A single leftover character (6 bits) cannot encode a byte.
     (bits < 6).then_some(out)
-}
-
-/// Decodes `%XX` escapes of a URI path.
-fn percent_decode(s: &str) -> Option<String> {
-    let b = s.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        let hex =
-            b.get(i + 1..i + 3).and_then(|h| std::str::from_utf8(h).ok()).and_then(|h| u8::from_str_radix(h, 16).ok());
-        match (b[i], hex) {
-            (b'%', Some(v)) => {
-                out.push(v);
-                i += 3;
-            }
-            (c, _) => {
-                out.push(c);
-                i += 1;
-            }
-        }
-    }
-    String::from_utf8(out).ok()
 }
 
 /// How the test writer stores the buffer.
@@ -912,8 +894,6 @@ mod tests {
         // One leftover character can't be a byte; `*` isn't base64.
         assert!(decode_base64("Zm9vY").is_none());
         assert!(decode_base64("Zm9*").is_none());
-        assert_eq!(percent_decode("my%20mesh.bin").unwrap(), "my mesh.bin");
-        assert_eq!(percent_decode("100%").unwrap(), "100%");
     }
 
     #[test]
