@@ -6,6 +6,8 @@
 //! diagnostics beside the real outputs (files), so a failure to write them is ignored and the
 //! work goes on. Control characters (ANSI escapes, carriage returns) and bidirectional
 //! overrides in anything shown are escaped, so a scene name or path cannot forge output.
+//!
+//! No paper: command-line plumbing.
 
 use std::fmt;
 use std::io::{self, Write};

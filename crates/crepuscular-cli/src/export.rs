@@ -1,6 +1,8 @@
 //! `crepuscular export`: one frame's geometry in world space, one OBJ per object, plus a
 //! `scene.json` with camera, light, medium and the object list (for other renderers, e.g. a
 //! Mitsuba comparison).
+//!
+//! No paper: command-line plumbing.
 
 use std::path::PathBuf;
 

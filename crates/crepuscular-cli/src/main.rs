@@ -1,5 +1,7 @@
 //! `crepuscular`: headless renderer of volumetric shadows. Parses the command line and hands
 //! over to one module per subcommand.
+//!
+//! No paper: command-line plumbing.
 
 #[macro_use]
 mod console;

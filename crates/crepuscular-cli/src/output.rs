@@ -7,6 +7,8 @@
 //! fails before it wrote anything worth keeping, removes what it wrote and the directories it
 //! created. `export` builds its directory beside the target under a temporary name and renames
 //! it into place only when complete ([`Staging`]).
+//!
+//! No paper: command-line plumbing.
 
 use std::fs::{self, File, OpenOptions, TryLockError};
 use std::io::{Read, Write};

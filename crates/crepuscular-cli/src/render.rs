@@ -2,6 +2,8 @@
 //! `stats.json` (keys of DESIGN §6: a `frames` array with `index`, `full`, `coverage`,
 //! `frame_ms`, plus `true_change`, the fraction of pixels whose `Lsctr` changed since the
 //! previous frame).
+//!
+//! No paper: command-line plumbing.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};

@@ -2,6 +2,8 @@
 //! into both commands so that their flags, defaults, help and messages are written once), the
 //! value enums and parsers behind them (`bench` uses the parsers too), and how they become the
 //! library's [`RenderOptions`].
+//!
+//! No paper: command-line plumbing.
 
 use clap::{Args, ValueEnum};
 use crepuscular::{MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale};

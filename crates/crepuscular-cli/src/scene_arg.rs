@@ -1,5 +1,7 @@
 //! The `--scene` argument: a built-in name or a scene file, with errors that say what is
 //! actually wrong with a path; and the directory name a scene's outputs go to by default.
+//!
+//! No paper: command-line plumbing.
 
 use anyhow::bail;
 use crepuscular::scene::builtin::{builtin_path, resolve_scene};

@@ -1,4 +1,6 @@
 //! `crepuscular scenes`: the built-in scenes and where their files are.
+//!
+//! No paper: command-line plumbing.
 
 use crepuscular::scene::builtin::{builtin_path, BUILTIN_SCENES, DEFAULT_SCENE};
 

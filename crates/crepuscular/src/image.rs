@@ -2,6 +2,8 @@
 //!
 //! Every file is written to a temporary name beside its destination and renamed into place, so an
 //! interrupted run never leaves a half-written image.
+//!
+//! No paper: file formats (PNG through the `png` crate; PFM, the portable float map).
 
 use std::io::Write;
 use std::path::Path;

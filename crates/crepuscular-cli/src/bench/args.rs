@@ -1,6 +1,8 @@
 //! `crepuscular bench`'s command line and what it asks for: [`BenchArgs`], the `--methods` and
 //! `--scales` grammars, the scenes, and the [`Plan`] of cells they make, all checked before the
 //! GPU is touched.
+//!
+//! No paper: command-line plumbing.
 
 use std::path::{Path, PathBuf};
 

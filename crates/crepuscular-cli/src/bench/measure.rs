@@ -1,6 +1,8 @@
 //! Measuring: the full-recompute references, and the timed cells of the matrix and of Figure 5.2,
 //! each with its own [`Renderer`] (warm-up, history reset, timed frames `0..frames`, every
 //! adaptive frame compared bit-wise with the reference, [`compare_bits`]).
+//!
+//! No paper: command-line plumbing.
 
 use std::time::Instant;
 

@@ -1,5 +1,7 @@
 //! `bench.json`: one [`Row`] per measured cell (the keys of DESIGN §6), the points of Figure 5.2,
 //! the run's [`RunInfo`], and the limit of DESIGN §8 ([`fill_ideal`]).
+//!
+//! No paper: command-line plumbing.
 
 use crepuscular::gpu::AdapterSummary;
 use serde::Serialize;

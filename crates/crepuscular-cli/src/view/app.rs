@@ -4,6 +4,8 @@
 //!
 //! The window renders continuously while playing, while a script runs and while anything
 //! changes; otherwise it waits for input (waking every half second to look at the scene file).
+//!
+//! No paper: command-line plumbing.
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};

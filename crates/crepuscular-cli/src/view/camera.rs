@@ -3,6 +3,8 @@
 //!
 //! The controller edits a copy of the scene's camera and nothing else: untouched, it is the
 //! scene's camera bit for bit (the scripted test compares against `crepuscular render`).
+//!
+//! No paper: the usual orbit/pan/zoom/fly controls of 3D viewers.
 
 use crepuscular::scene::Camera;
 use glam::Vec3;

@@ -8,6 +8,8 @@
 //! Today: `Renderer::render` waits for the GPU; the final image is copied texture to texture
 //! into the frame; the other views (and the mask overlay) are read back, made on the CPU and
 //! uploaded.
+//!
+//! No paper: command-line plumbing.
 
 use crepuscular::gpu::context::{required_features, required_limits};
 use crepuscular::gpu::{readback, GpuContext};

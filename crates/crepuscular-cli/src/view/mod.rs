@@ -12,6 +12,8 @@
 //! - [`script`]: scripted runs for tests (`--frames N --screenshot PATH --exit`, `--script FILE`).
 //! - [`screenshot`]: PNG (and PFM) files of what is shown.
 //! - [`watch`]: polling the scene file's modification time.
+//!
+//! No paper: command-line plumbing.
 
 mod app;
 mod camera;

@@ -1,6 +1,8 @@
 //! The window's frame: everything (3D view and UI) is drawn into one offscreen `Rgba8Unorm`
 //! texture, which is then copied pixel for pixel onto the swapchain image by a full-screen
 //! triangle. A screenshot reads the offscreen texture back, so it is exactly what is shown.
+//!
+//! No paper: command-line plumbing.
 
 /// Format of the offscreen frame (the renderer's tone-mapped images are `Rgba8Unorm` with
 /// sRGB-encoded values: they are copied in unchanged).

@@ -1,5 +1,7 @@
 //! Screenshots: the whole window as shown (the offscreen frame read back) as PNG, and with
 //! Shift the last frame's linear radiance as PFM.
+//!
+//! No paper: command-line plumbing.
 
 use std::path::{Path, PathBuf};
 

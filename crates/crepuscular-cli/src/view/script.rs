@@ -2,6 +2,8 @@
 //! frame at a time. While a script runs the frame index advances by exactly one per displayed
 //! frame (not by wall time), so a run is deterministic and can be compared with
 //! `crepuscular render` of the same frames.
+//!
+//! No paper: command-line plumbing.
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};

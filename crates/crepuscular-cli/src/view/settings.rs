@@ -1,5 +1,7 @@
 //! The settings panel's values: render options and the scene values the panel overrides
 //! (medium, light, exposure, march step), and how they turn into what the renderer takes.
+//!
+//! No paper: command-line plumbing.
 
 use crepuscular::renderer::{MaskedPass, Method, RenderOptions};
 use crepuscular::scene::{LightKind, Phase, Scene};

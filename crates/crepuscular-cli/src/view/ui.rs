@@ -2,6 +2,8 @@
 //! errors (top, only when there is one), the keyboard help overlay, and the keys themselves.
 //! The 3D view is not drawn by egui: the central panel only reserves its rectangle (and takes
 //! the camera's drags and wheel there); the image is copied into that rectangle of the frame.
+//!
+//! No paper: command-line plumbing.
 
 use std::path::PathBuf;
 

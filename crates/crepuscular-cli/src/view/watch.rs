@@ -1,5 +1,7 @@
 //! Watching the scene file: its modification time and length, polled every half second (no
 //! file-notification dependency; a scene file is small and polling is one `stat`).
+//!
+//! No paper: command-line plumbing.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime};

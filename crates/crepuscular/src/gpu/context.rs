@@ -3,6 +3,9 @@
 //! Validation errors are never lost: every frame runs inside an error scope
 //! ([`GpuContext::scoped`]), and errors outside any scope are collected by an uncaptured-error
 //! handler and reported by [`GpuContext::take_uncaptured`].
+//!
+//! No paper: device plumbing; errors caught with wgpu's error scopes, as gfx-rs/wgpu's own tests
+//! do.
 
 use std::sync::{Arc, Mutex};
 

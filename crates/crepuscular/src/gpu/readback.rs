@@ -2,6 +2,8 @@
 //! read-back goes through (whole textures here, with the 256-byte row alignment wgpu
 //! requires), and [`start_map`], the mapping without a wait that the per-frame statistics use
 //! (timestamps, the temporal mask's tile list: see `Renderer::collect`).
+//!
+//! No paper: wgpu's `map_async` read-back, as in gfx-rs/wgpu `tests/src/image.rs`.
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;

@@ -1,6 +1,8 @@
 //! The passes' textures, built from their few shapes instead of spelled out per pass: every
 //! target is 2D (array), single-sampled, without view formats; what differs is its size, format
 //! and what it is used as (the usage sets below).
+//!
+//! No paper: plumbing, after rend3's layout builders.
 
 /// Usage of a render target that later passes sample and tests read back.
 pub const RENDER: wgpu::TextureUsages = wgpu::TextureUsages::RENDER_ATTACHMENT

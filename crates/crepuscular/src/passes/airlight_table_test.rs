@@ -2,6 +2,8 @@
 //! against the exact `F` (adaptive quadrature in f64), evaluated by the shader code itself.
 //! A unit test of the crate (the passes are crate-private), on the GPU: like every GPU test it
 //! fails, never skips, without an adapter.
+//!
+//! Follows Sun et al. 2005 (the `F` table of their analytic airlight).
 
 use crate::gpu::context::ContextOptions;
 use crate::gpu::GpuContext;

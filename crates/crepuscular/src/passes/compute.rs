@@ -1,5 +1,7 @@
 //! Recording the full-screen compute passes: one invocation per pixel in 8×8 workgroups, or one
 //! workgroup per listed 8×8 tile of the temporal mask's tile list (indirect dispatch).
+//!
+//! No paper: the dispatch plumbing of the thesis's per-pixel passes (its tiles are ours).
 
 use super::frame::PingPong;
 use crate::gpu::pipeline::{self, Slot};

@@ -5,6 +5,9 @@
 //! `L = colour·e^{−σt·ds} + Lsctr` into the host's HDR target by two blended full-screen draws
 //! (multiply by the transmittance, `dst_factor = Src`; then add `Lsctr`), so the host's target
 //! is read by the blender only, never copied.
+//!
+//! No paper: the embedding conventions of bevy's volumetric fog (the host's depth read, the host's
+//! target drawn onto with `LoadOp::Load`).
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec4};

@@ -1,6 +1,8 @@
 //! Surface pass: rasterises the scene from the camera; per pixel `(Ls.rgb, ds)` in one
 //! `Rgba32Float` target — the direct light of the visible surface (Lambertian, two-sided,
 //! shadowed through the shadow map) and its distance from the eye along the ray.
+//!
+//! Follows the thesis (Lin): the surface term `Ls` of its Eq. 1 with shadow-map visibility.
 
 use super::frame::{FrameResources, PingPong};
 use super::geometry::{SceneGeometry, VERTEX_LAYOUT};

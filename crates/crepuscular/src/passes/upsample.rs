@@ -1,5 +1,9 @@
 //! Depth-aware upsampling of reduced-resolution scattering (`--scatter-scale 2|4`) to full
 //! resolution: bilinear weights times a depth-similarity weight, nearest-depth fallback.
+//!
+//! Follows Wyman & Ramsey 2008 (scattering at reduced resolution, upsampled depth-aware), the
+//! weights those of joint bilateral upsampling (Kopf, Cohen, Lischinski, Uyttendaele, SIGGRAPH
+//! 2007) with depth as the guide.
 
 use super::compute::{self, Over};
 use super::frame::{FrameResources, PingPong};

@@ -12,6 +12,10 @@
 //!
 //! Node boxes are padded by a relative `1e-9` so that rounding in the slab test can never cull
 //! a box whose triangle Möller–Trumbore would report as hit.
+//!
+//! Follows I. Wald, *On fast Construction of SAH-based Bounding Volume Hierarchies* (IEEE RT 2007)
+//! for the binned build and T. Möller, B. Trumbore, *Fast, Minimum Storage Ray/Triangle
+//! Intersection* (JGT 1997) for the triangle test.
 
 use glam::DVec3;
 

@@ -7,6 +7,8 @@
 //! [`super`] ("Representable ranges"). Every error names the file, the line, the field's path
 //! (and the object's name), the value and what is accepted. Mesh paths are relative to the
 //! scene file.
+//!
+//! No paper: the scene format is ours (README, "Scene format").
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

@@ -10,6 +10,9 @@
 //! distance from the origin, 3, becomes `radius`. The tube is swept along a rotation-minimizing
 //! frame (double reflection), with the small leftover twist at the end spread evenly over the
 //! curve so the last ring joins the first without a twist seam.
+//!
+//! The knot's frame follows W. Wang, B. Jüttler, D. Zheng, Y. Liu, *Computation of Rotation
+//! Minimizing Frames* (ACM TOG 2008); the rest is no paper.
 
 use std::f64::consts::TAU;
 
