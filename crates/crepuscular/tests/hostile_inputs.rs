@@ -9,9 +9,6 @@
 //! code never returned (hangs) or ran out of memory on these files, and a loaded CI machine
 //! must not make the tests flaky.
 
-#[macro_use]
-mod common;
-
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -22,7 +19,8 @@ use crepuscular::scene::loaders::{load_mesh, DEFAULT_MAX_TRIANGLES};
 /// The time any of these refusals may take before it counts as a hang (see the module docs).
 const HANG: Duration = Duration::from_secs(10);
 
-const SCENE_HEAD: &str = scene_head!();
+/// Camera, spot light and medium of a small valid scene (shared with the scene-file tests).
+const SCENE_HEAD: &str = include_str!("data/scene-head.toml");
 
 /// A scene drawing `meshes` (paths relative to the scene), with `render` lines in [render].
 fn scene_text(meshes: &[&str], render: &str) -> String {

@@ -2,9 +2,6 @@
 //! the file, the line, the field, the value and the accepted range; none reaches the renderer.
 //! No GPU needed.
 
-#[macro_use]
-mod common;
-
 use std::path::Path;
 
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
@@ -14,7 +11,7 @@ use crepuscular::scene::{Motion, Scene, MAX_COORDINATE};
 /// A valid scene. It starts with a newline, so the first key is on line 2; the lines that the
 /// tests below point at are noted on the right.
 const GOOD: &str = concat!(
-    scene_head!(),
+    include_str!("data/scene-head.toml"),
     r#"
 [timeline]
 fps = 30

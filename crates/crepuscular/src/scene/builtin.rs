@@ -47,3 +47,40 @@ pub fn resolve_scene(name_or_path: &str) -> Result<Scene> {
     }
     Err(Error::UnknownScene(name_or_path.to_string()))
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+
+    /// The packaged crate must carry everything the built-in scenes read (`cargo package`
+    /// includes `assets/`): every mesh file a built-in scene names resolves inside this crate's
+    /// `assets/` folder, and exists.
+    #[test]
+    fn builtin_scenes_read_only_files_inside_the_crate() {
+        let crate_assets = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets")).canonicalize().unwrap();
+        let mut meshes = 0;
+        for (name, _) in BUILTIN_SCENES {
+            let path = builtin_path(name).unwrap();
+            let text = std::fs::read_to_string(&path).unwrap();
+            let table: toml::Table = toml::from_str(&text).unwrap();
+            for object in table["object"].as_array().unwrap() {
+                if let Some(file) = object["mesh"].as_str() {
+                    let full =
+                        path.parent().unwrap().join(file).canonicalize().unwrap_or_else(|e| panic!("{file}: {e}"));
+                    assert!(
+                        full.starts_with(&crate_assets),
+                        "{name}: {} is outside {}",
+                        full.display(),
+                        crate_assets.display()
+                    );
+                    meshes += 1;
+                }
+            }
+        }
+        // One mesh file each in dragon, bunny, buddha, donuts-dragon and big-scene (yeah-right's
+        // knot and everything else are built-in shapes): the test must have looked at them.
+        assert_eq!(meshes, 5, "mesh files named by the built-in scenes");
+    }
+}

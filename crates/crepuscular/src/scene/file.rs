@@ -906,29 +906,15 @@ fn check_reach(c: &Check, f: &dyn Fn(&str) -> String, o: &Object, last_time: f64
 mod tests {
     use super::*;
 
-    const GOOD: &str = r#"
-[camera]
-position = [0.0, 1.0, 5.0]
-target = [0.0, 1.0, 0.0]
-fov_y_deg = 50.0
-size = [64, 36]
-
-[light]
-kind = "spot"
-position = [-2.0, 3.0, 0.0]
-target = [0.0, 0.0, 0.0]
-cutoff_deg = 30.0
-intensity = [10.0, 10.0, 10.0]
-
-[medium]
-sigma_a = [0.01, 0.01, 0.01]
-sigma_s = [0.1, 0.1, 0.1]
-
+    const GOOD: &str = concat!(
+        include_str!("../../tests/data/scene-head.toml"),
+        r#"
 [[object]]
 name = "ball"
 mesh = { builtin = "sphere", radius = 0.5 }
 motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0, 0.0] } }
-"#;
+"#
+    );
 
     fn err(text: &str) -> String {
         match parse_scene(text, Path::new("scenes/test.toml")) {

@@ -1,6 +1,6 @@
 //! Shared by the integration tests: a validating context (never skipped: no adapter is a
-//! failure with the install hint), FLIP image comparison against reviewed references, the
-//! walls of the test rooms built in code, and the head of the scene-file tests' TOML.
+//! failure with the install hint), FLIP image comparison against reviewed references and the
+//! walls of the test rooms built in code. (The scene-file tests share `data/scene-head.toml`.)
 
 #![allow(dead_code)]
 
@@ -11,33 +11,6 @@ use crepuscular::gpu::GpuContext;
 use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::Object;
 use glam::Vec3;
-
-/// The head of a small valid scene file (camera, spot light, medium; starts with a newline,
-/// so `[camera]` is on line 2), for the tests of scene files. A macro so that `concat!` can
-/// extend it into constants whose line numbers the tests name.
-#[allow(unused_macros)]
-macro_rules! scene_head {
-    () => {
-        r#"
-[camera]
-position = [0.0, 1.0, 5.0]
-target = [0.0, 1.0, 0.0]
-fov_y_deg = 50.0
-size = [64, 36]
-
-[light]
-kind = "spot"
-position = [-2.0, 3.0, 0.0]
-target = [0.0, 0.0, 0.0]
-cutoff_deg = 30.0
-intensity = [10.0, 10.0, 10.0]
-
-[medium]
-sigma_a = [0.01, 0.01, 0.01]
-sigma_s = [0.1, 0.1, 0.1]
-"#
-    };
-}
 
 /// A test room's walls: a box of `size` standing on y = 0, albedo 0.6, casting no shadows
 /// (the light is inside it).

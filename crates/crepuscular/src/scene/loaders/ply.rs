@@ -48,41 +48,29 @@ enum Scalar {
     F64,
 }
 
+/// Every scalar type: its names (the classic one first, then the sized alias) and byte size.
+const SCALARS: [(Scalar, &str, &str, usize); 8] = [
+    (Scalar::I8, "char", "int8", 1),
+    (Scalar::U8, "uchar", "uint8", 1),
+    (Scalar::I16, "short", "int16", 2),
+    (Scalar::U16, "ushort", "uint16", 2),
+    (Scalar::I32, "int", "int32", 4),
+    (Scalar::U32, "uint", "uint32", 4),
+    (Scalar::F32, "float", "float32", 4),
+    (Scalar::F64, "double", "float64", 8),
+];
+
 impl Scalar {
     fn from_name(name: &str) -> Option<Scalar> {
-        Some(match name {
-            "char" | "int8" => Scalar::I8,
-            "uchar" | "uint8" => Scalar::U8,
-            "short" | "int16" => Scalar::I16,
-            "ushort" | "uint16" => Scalar::U16,
-            "int" | "int32" => Scalar::I32,
-            "uint" | "uint32" => Scalar::U32,
-            "float" | "float32" => Scalar::F32,
-            "double" | "float64" => Scalar::F64,
-            _ => return None,
-        })
+        SCALARS.iter().find(|s| s.1 == name || s.2 == name).map(|s| s.0)
     }
 
     fn name(self) -> &'static str {
-        match self {
-            Scalar::I8 => "char",
-            Scalar::U8 => "uchar",
-            Scalar::I16 => "short",
-            Scalar::U16 => "ushort",
-            Scalar::I32 => "int",
-            Scalar::U32 => "uint",
-            Scalar::F32 => "float",
-            Scalar::F64 => "double",
-        }
+        SCALARS[self as usize].1
     }
 
     fn size(self) -> usize {
-        match self {
-            Scalar::I8 | Scalar::U8 => 1,
-            Scalar::I16 | Scalar::U16 => 2,
-            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
-            Scalar::F64 => 8,
-        }
+        SCALARS[self as usize].3
     }
 
     /// The longest list a count of this type can announce.
@@ -929,6 +917,16 @@ mod tests {
     const HEAD: &str =
         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
                         element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+
+    #[test]
+    fn the_scalar_table_is_in_declaration_order() {
+        // `name` and `size` index SCALARS by the enum's discriminant.
+        for (i, (scalar, name, alias, _)) in SCALARS.iter().enumerate() {
+            assert_eq!(*scalar as usize, i);
+            assert_eq!((Scalar::from_name(name), Scalar::from_name(alias)), (Some(*scalar), Some(*scalar)));
+        }
+        assert_eq!((Scalar::F64.size(), Scalar::U16.name()), (8, "ushort"));
+    }
 
     #[test]
     fn ascii_polygon_fans() {
