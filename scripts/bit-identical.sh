@@ -2,6 +2,7 @@
 # Renders the same short animations with two builds of `crepuscular` and compares every linear
 # float image (.pfm) byte for byte, and every stats.json without its times (`frame_ms`,
 # `passes_ms` values): a refactor that must not change behaviour passes only if all agree.
+# Keys of stats.json that only the new build writes are listed, not compared (new outputs).
 # (The adaptive method's schedule picks arms by measured time; over these few frames it tries
 # them in a fixed order, and every arm gives the same bits anyway.)
 # Env: SIZE (160x90), FRAMES (3), START (40).
@@ -51,11 +52,25 @@ def untimed(o):
     if isinstance(o, dict):
         return {k: (sorted(v) if k == "passes_ms" else untimed(v)) for k, v in o.items() if not k.startswith("frame_ms")}
     return [untimed(x) for x in o] if isinstance(o, list) else o
+def restrict(new, base, added, path=""):
+    """`new` with only the keys `base` has (keys added since are new outputs, not changes)."""
+    if isinstance(new, dict) and isinstance(base, dict):
+        added.update(path + k for k in new if k not in base)
+        return {k: restrict(v, base[k], added, path + k + ".") for k, v in new.items() if k in base}
+    if isinstance(new, list) and isinstance(base, list) and len(new) == len(base):
+        return [restrict(n, b, added, path) for n, b in zip(new, base)]
+    return new
 files = sorted(glob.glob(sys.argv[1] + "/base/*/stats.json"))
-bad = [f for f in files if untimed(json.load(open(f))) != untimed(json.load(open(f.replace("/base/", "/new/", 1))))]
+added, bad = set(), []
+for f in files:
+    base = untimed(json.load(open(f)))
+    if restrict(untimed(json.load(open(f.replace("/base/", "/new/", 1)))), base, added) != base:
+        bad.append(f)
 for f in bad:
     print("stats differ:", f)
 print(f"{len(files)} stats.json compared (times left out), {len(bad)} differ")
+if added:
+    print("keys only the new build writes (not compared):", ", ".join(sorted(added)))
 PY
 )
 echo "$stats"
