@@ -1,5 +1,7 @@
 //! The settings panel's values: render options and the scene values the panel overrides
 //! (medium, light, exposure, march step), and how they turn into what the renderer takes.
+//!
+//! No paper: command-line plumbing.
 
 use crepuscular::renderer::{MaskedPass, Method, RenderOptions};
 use crepuscular::scene::{LightKind, Phase, Scene};
@@ -20,6 +22,19 @@ pub struct Options {
 }
 
 impl Options {
+    /// The panel's values for `options` (the quality settings are scene values here).
+    pub fn of(options: &RenderOptions) -> Self {
+        Self {
+            method: options.method,
+            mask: options.mask,
+            reuse: options.reuse.frames(),
+            scatter_scale: options.scatter_scale.divisor(),
+            precision: options.precision,
+            masked_pass: options.masked_pass,
+            fallback: options.fallback_coverage,
+        }
+    }
+
     pub fn render_options(&self, size: [u32; 2]) -> RenderOptions {
         RenderOptions {
             size,

@@ -1,6 +1,6 @@
 //! The scene model: camera, one light, a homogeneous medium, objects with rigid motions.
 //!
-//! A [`Scene`] is what a TOML scene file (see [`file`]) or a built-in scene ([`builtin`])
+//! A [`Scene`] is what a TOML scene file (see [`mod@file`]) or a built-in scene ([`builtin`])
 //! describes, already validated and with meshes loaded. Everything time-dependent is a pure
 //! function of the frame index ([`Scene::world_from_object`]), so any frame can be rendered
 //! alone and every run is deterministic.
@@ -25,6 +25,7 @@
 //!
 //! Scenes built in code (not from a file) are not checked; they should respect the same ranges.
 
+pub mod builder;
 pub mod builtin;
 pub mod file;
 pub mod loaders;
@@ -36,6 +37,7 @@ use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 
+pub use builder::{DEFAULT_ALBEDO, DEFAULT_SHADOW_MAP_SIZE};
 pub use mesh::Mesh;
 pub use motion::Motion;
 
