@@ -57,3 +57,29 @@ fn main() {
         std::process::exit(1);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `crepuscular` alone is `render` with its defaults, and those are the library's
+    /// (`RenderOptions::new`): one set of defaults for both.
+    #[test]
+    fn render_without_arguments_takes_the_library_defaults() {
+        let Some(Command::Render(args)) = Cli::parse_from(["crepuscular", "render"]).command else {
+            panic!("`render` did not parse as render");
+        };
+        assert_eq!((args.scene.as_str(), args.start, args.frames), ("dragon", 0, None));
+        let method = args.method.method();
+        assert_eq!(method, crepuscular::Method::Naive);
+        let size = render::DEFAULT_SIZE;
+        assert_eq!(args.options.to_options(size, method), crepuscular::RenderOptions::new(size, method));
+        // And `view` shares the flags, with its own method default.
+        let Some(Command::View(view)) = Cli::parse_from(["crepuscular", "view"]).command else {
+            panic!("`view` did not parse as view");
+        };
+        assert_eq!(view.method.method(), crepuscular::Method::Adaptive);
+        let options = view.options.to_options(size, crepuscular::Method::Adaptive);
+        assert_eq!(options, crepuscular::RenderOptions::new(size, crepuscular::Method::Adaptive));
+    }
+}
