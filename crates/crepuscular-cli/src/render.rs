@@ -16,7 +16,7 @@ use crepuscular::gpu::GpuContext;
 use crepuscular::image::{write_atomic, write_pfm, write_png};
 use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::DEFAULT_SCENE;
-use crepuscular::{MaskKind, MaskTile, TILE};
+use crepuscular::{MaskTile, TILE};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
@@ -87,15 +87,20 @@ struct FrameStats {
 }
 
 /// The parts of `stats.json` that do not depend on the frames.
+#[derive(Serialize)]
 struct Head<'a> {
     scene: &'a str,
-    method: Method,
-    mask: MaskKind,
-    reuse: Option<u32>,
+    method: &'static str,
+    /// Adaptive only, as `reuse` (a number or `inf`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mask: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reuse: Option<String>,
     scatter_scale: u32,
     size: [u32; 2],
     adapter: &'a crepuscular::gpu::AdapterSummary,
     triangles: usize,
+    /// First frame index and frames asked for (`frames` holds those written so far).
     start: u32,
     frames_requested: u32,
 }
@@ -107,19 +112,8 @@ struct Stats<'a> {
     /// Why a failed run stopped.
     #[serde(skip_serializing_if = "Option::is_none")]
     error: Option<&'a str>,
-    scene: &'a str,
-    method: &'a str,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    mask: Option<&'a str>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    reuse: Option<String>,
-    scatter_scale: u32,
-    size: [u32; 2],
-    adapter: &'a crepuscular::gpu::AdapterSummary,
-    triangles: usize,
-    /// First frame index and frames asked for (`frames` holds those written so far).
-    start: u32,
-    frames_requested: u32,
+    #[serde(flatten)]
+    head: &'a Head<'a>,
     frame_ms_median: f64,
     frame_ms_p95: f64,
     /// `null` while no frame is written.
@@ -156,24 +150,14 @@ fn stats_json(
         let v: Vec<f64> = stats.iter().filter_map(|f| f.passes_ms.get(name).and_then(|x| x.as_f64())).collect();
         passes_ms.insert(name.clone(), serde_json::json!(median_p95(&v).0));
     }
-    let adaptive = head.method == Method::Adaptive;
     let summary = Stats {
         complete,
         error,
-        scene: head.scene,
-        method: head.method.name(),
-        mask: adaptive.then_some(head.mask.name()),
-        reuse: adaptive.then(|| head.reuse.map(|n| n.to_string()).unwrap_or_else(|| "inf".into())),
+        head,
         coverage_mean: mean(stats.iter().map(|f| f.coverage)),
         tile_coverage_mean: mean(stats.iter().map(|f| f.tile_coverage)),
         differing_pixels_max: stats.iter().filter_map(|f| f.differing_pixels).max(),
         max_abs_diff: stats.iter().filter_map(|f| f.max_abs_diff).reduce(f64::max),
-        scatter_scale: head.scatter_scale,
-        size: head.size,
-        adapter: head.adapter,
-        triangles: head.triangles,
-        start: head.start,
-        frames_requested: head.frames_requested,
         frame_ms_median,
         frame_ms_p95,
         passes_ms,
@@ -267,11 +251,12 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     };
     out.clean()?;
     let dir = out.path().to_path_buf();
+    let adaptive = method == Method::Adaptive;
     let head = Head {
         scene: &scene.name,
-        method,
-        mask: options.mask,
-        reuse: options.reuse.frames(),
+        method: method.name(),
+        mask: adaptive.then_some(options.mask.name()),
+        reuse: adaptive.then(|| options.reuse.frames().map_or("inf".into(), |n| n.to_string())),
         scatter_scale,
         size,
         adapter: &ctx.adapter,
@@ -367,7 +352,6 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     bar.finish();
     write_atomic(&stats_path, stats_json(&head, &stats, true, None)?.as_bytes())?;
     let (frame_ms_median, _) = median_p95(&stats.iter().map(|f| f.frame_ms).collect::<Vec<_>>());
-    let adaptive = method == Method::Adaptive;
     note!(
         "wrote {} frames to {} (median {:.1} ms/frame{}{}{})",
         stats.len(),
