@@ -2,11 +2,9 @@
 //! bench.md with the Table 6.1 layout, a decodable chart; an unknown method fails and writes
 //! nothing.
 
-use std::process::Command;
+mod common;
 
-fn crepuscular() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_crepuscular"))
-}
+use common::crepuscular;
 
 #[test]
 fn bench_writes_json_table_and_chart() {
