@@ -11,8 +11,12 @@
 #        scripts/bit-identical.sh /tmp/base target/release/crepuscular /tmp/bitcheck
 # Covers the spot (dragon) and point (buddha) lights; naive, hybrid and adaptive; scatter scale
 # 2; the adaptive method's thesis mask and stencil masked pass. Exits 1 on any difference.
+# Both builds read the built-in scenes from this checkout's crates/crepuscular/assets (unless
+# CREPUSCULAR_ASSETS says otherwise): a build from before they moved there (the top-level
+# assets/ of older commits) finds them too.
 set -euo pipefail
 base=${1:?BASE_BIN}; new=${2:?NEW_BIN}; out=${3:?OUTDIR}
+export CREPUSCULAR_ASSETS=${CREPUSCULAR_ASSETS:-$(cd "$(dirname "$0")/.." && pwd)/crates/crepuscular/assets}
 frames=${FRAMES:-3}; start=${START:-40}; size=${SIZE:-160x90}
 configs=(
   "naive|--method naive"
