@@ -192,12 +192,52 @@ impl Bvh {
 
     /// [`Bvh::closest_hit`] restricted to `t_min < t < t_max`.
     pub fn closest_hit_in(&self, origin: DVec3, dir: DVec3, t_min: f64, t_max: f64) -> Option<Hit> {
-        if self.nodes.is_empty() {
-            return None;
-        }
-        let inv = dir.recip();
         let mut best_t = t_max;
         let mut best: Option<(u32, usize)> = None; // (original id, reordered index)
+        self.traverse(origin, dir, t_min, &mut best_t, |k, t, best_t| {
+            if t > t_min && t <= *best_t {
+                let id = self.ids[k];
+                let better = match best {
+                    None => t < t_max,
+                    Some((bid, _)) => t < *best_t || id < bid,
+                };
+                if better {
+                    *best_t = t;
+                    best = Some((id, k));
+                }
+            }
+            false
+        });
+        best.map(|(id, k)| {
+            let [_, e1, e2] = self.tris[k];
+            Hit { t: best_t, triangle: id as usize, normal: e1.cross(e2).normalize() }
+        })
+    }
+
+    /// Whether any triangle is hit with `t_min < t < t_max` (shadow rays).
+    pub fn any_hit(&self, origin: DVec3, dir: DVec3, t_min: f64, t_max: f64) -> bool {
+        let mut t_far = t_max;
+        self.traverse(origin, dir, t_min, &mut t_far, |_, t, _| t > t_min && t < t_max)
+    }
+
+    /// Iterative depth-first traversal of the nodes the ray enters within `[t_min, t_far]`,
+    /// nearer child first, with a fixed stack: `hit(k, t, t_far)` is called for every triangle
+    /// `k` (reordered index) the ray hits at `t` in a visited leaf, and may shrink `t_far` (the
+    /// closest hit does, so that farther nodes are culled). Returns `true` as soon as `hit`
+    /// does (the any-hit query stops there), `false` once every node is visited.
+    #[inline(always)]
+    fn traverse(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        t_min: f64,
+        t_far: &mut f64,
+        mut hit: impl FnMut(usize, f64, &mut f64) -> bool,
+    ) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let inv = dir.recip();
         let mut stack = [0u32; STACK];
         let mut sp = 0usize;
         let mut node = 0usize;
@@ -208,23 +248,15 @@ impl Bvh {
                 for k in first..first + n.count as usize {
                     let [a, e1, e2] = self.tris[k];
                     if let Some(t) = moller_trumbore(origin, dir, a, e1, e2) {
-                        if t > t_min && t <= best_t {
-                            let id = self.ids[k];
-                            let better = match best {
-                                None => t < t_max,
-                                Some((bid, _)) => t < best_t || id < bid,
-                            };
-                            if better {
-                                best_t = t;
-                                best = Some((id, k));
-                            }
+                        if hit(k, t, t_far) {
+                            return true;
                         }
                     }
                 }
             } else {
                 let (l, r) = (node + 1, n.first as usize);
-                let tl = slab(&self.nodes[l], origin, inv, t_min, best_t);
-                let tr = slab(&self.nodes[r], origin, inv, t_min, best_t);
+                let tl = slab(&self.nodes[l], origin, inv, t_min, *t_far);
+                let tr = slab(&self.nodes[r], origin, inv, t_min, *t_far);
                 match (tl, tr) {
                     (Some(a), Some(b)) => {
                         let (near, far) = if a <= b { (l, r) } else { (r, l) };
@@ -247,69 +279,15 @@ impl Bvh {
             // Pop the next node still worth visiting.
             loop {
                 if sp == 0 {
-                    return best.map(|(id, k)| {
-                        let [_, e1, e2] = self.tris[k];
-                        Hit { t: best_t, triangle: id as usize, normal: e1.cross(e2).normalize() }
-                    });
+                    return false;
                 }
                 sp -= 1;
                 let c = stack[sp] as usize;
-                if slab(&self.nodes[c], origin, inv, t_min, best_t).is_some() {
+                if slab(&self.nodes[c], origin, inv, t_min, *t_far).is_some() {
                     node = c;
                     break;
                 }
             }
-        }
-    }
-
-    /// Whether any triangle is hit with `t_min < t < t_max` (shadow rays).
-    pub fn any_hit(&self, origin: DVec3, dir: DVec3, t_min: f64, t_max: f64) -> bool {
-        if self.nodes.is_empty() {
-            return false;
-        }
-        let inv = dir.recip();
-        let mut stack = [0u32; STACK];
-        let mut sp = 0usize;
-        let mut node = 0usize;
-        loop {
-            let n = &self.nodes[node];
-            if n.count > 0 {
-                let first = n.first as usize;
-                for k in first..first + n.count as usize {
-                    let [a, e1, e2] = self.tris[k];
-                    if let Some(t) = moller_trumbore(origin, dir, a, e1, e2) {
-                        if t > t_min && t < t_max {
-                            return true;
-                        }
-                    }
-                }
-            } else {
-                let (l, r) = (node + 1, n.first as usize);
-                let hl = slab(&self.nodes[l], origin, inv, t_min, t_max).is_some();
-                let hr = slab(&self.nodes[r], origin, inv, t_min, t_max).is_some();
-                match (hl, hr) {
-                    (true, true) => {
-                        stack[sp] = r as u32;
-                        sp += 1;
-                        node = l;
-                        continue;
-                    }
-                    (true, false) => {
-                        node = l;
-                        continue;
-                    }
-                    (false, true) => {
-                        node = r;
-                        continue;
-                    }
-                    (false, false) => {}
-                }
-            }
-            if sp == 0 {
-                return false;
-            }
-            sp -= 1;
-            node = stack[sp] as usize;
         }
     }
 }
