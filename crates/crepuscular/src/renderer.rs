@@ -1,5 +1,5 @@
-//! The frame, in order: animate → shadow map → surface (or the host's depth) → (shadow
-//! volumes) → (temporal mask) → scattering → (upsample) → composite/tone map (and, for a
+//! The frame, in order: animate → shadow map → (its min/max depth hierarchy, analytic) →
+//! surface (or the host's depth) → (shadow volumes) → (temporal mask) → scattering → (upsample) → composite/tone map (and, for a
 //! host, the composite into its HDR target).
 //!
 //! [`Renderer`] owns every pass and target for one scene at one image size. The core is
@@ -8,7 +8,7 @@
 //! encoder, with no submit and no wait; [`Renderer::collect`] hands the frames' statistics
 //! back a frame or more late, without stalling. [`Renderer::render`] is the harness over it
 //! (the CLI's path): record, submit, wait, collect at once, so its wall time is the frame's
-//! time. `naive` and `hybrid` recompute everything every frame; `adaptive` (the thesis's
+//! time. `naive`, `hybrid` and `analytic` recompute everything every frame; `adaptive` (the thesis's
 //! method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles its
 //! mask selects (see [`MaskKind`]), with a full recompute on the first frame, when the camera,
 //! light, medium or render settings changed (not when an object moved: any object may move in

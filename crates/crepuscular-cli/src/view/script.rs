@@ -25,7 +25,7 @@ Script lines (one per line; `#` starts a comment):
   screenshot PATH     write a PNG of the whole window as last displayed
   hdr PATH            write the last frame's linear radiance as PFM
   open PATH           load another scene file (as if dropped on the window)
-  set NAME VALUE      a setting, as in the panel: method naive|hybrid|adaptive, mask exact|thesis,
+  set NAME VALUE      a setting, as in the panel: method naive|hybrid|adaptive|analytic, mask exact|thesis,
                       reuse N|inf, scatter-scale N, precision auto|coarse|runs|fine,
                       masked-pass tiles|stencil, fallback C, exposure X, march-step M (one the
                       renderer refuses is reported and the previous one kept)
@@ -57,6 +57,7 @@ fn setting(rest: &str, line: usize) -> Result<Setting, String> {
             "naive" => Method::Naive,
             "hybrid" => Method::Hybrid,
             "adaptive" => Method::Adaptive,
+            "analytic" => Method::Analytic,
             _ => return Err(bad()),
         }),
         "mask" => Setting::Mask(match value {

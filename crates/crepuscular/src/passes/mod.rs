@@ -9,9 +9,11 @@
 //! 4. (adaptive only) [`changed_texels`] and [`temporal_mask`] ("mask"): which pixels must be
 //!    recomputed, as a tile list (the thesis's mask rasterised by [`thesis_mask`]); with
 //!    `--masked-pass stencil`, [`stencil`] writes them into a stencil.
-//! 5. [`scatter`]: in-scattered radiance `Lsctr` (Eq. 1), naive (ray marching `[0, ds]`) or
-//!    hybrid (analytically outside the shadow polygons, marching between them), over every
-//!    pixel, the tile list or the stencil; at full or reduced resolution, then [`upsample`]d.
+//! 5. [`scatter`]: in-scattered radiance `Lsctr` (Eq. 1), naive (ray marching `[0, ds]`),
+//!    hybrid (analytically outside the shadow polygons, marching between them) or
+//!    [`analytic`] (exact over the shadow map, skipping texels with the [`depth_bounds`]
+//!    hierarchy built after the shadow map), over every pixel, the tile list or the stencil;
+//!    at full or reduced resolution, then [`upsample`]d.
 //! 6. [`composite`]: `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding.
 //!
 //! Shared pieces: [`frame`] (the per-frame uniform and its bind group, used by every pass after
