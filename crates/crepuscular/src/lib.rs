@@ -31,6 +31,8 @@ pub(crate) mod readbacks;
 pub mod renderer;
 pub mod scene;
 pub(crate) mod schedule;
+pub(crate) mod view;
+pub mod volumetrics;
 
 pub use error::{Error, Result};
 pub use gpu::context::ContextOptions;
@@ -38,7 +40,8 @@ pub use gpu::{AdapterSummary, GpuContext};
 pub use passes::shadow_volumes::NONE_FRONT;
 pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 pub use renderer::{
-    FrameStats, FrameTicket, FrameTiming, HostDepth, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,
-    DEFAULT_FALLBACK_COVERAGE,
+    FrameStats, FrameTicket, FrameTiming, HostDepth, HostView, MaskedPass, Method, RenderOptions, Renderer, Reuse,
+    ScatterScale, DEFAULT_FALLBACK_COVERAGE,
 };
 pub use schedule::Arm;
+pub use volumetrics::{MeshId, ObjectFlags, ObjectId, Settings, Volumetrics};

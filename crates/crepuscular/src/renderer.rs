@@ -24,12 +24,13 @@ use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
 use crate::passes::composite::CompositePass;
 use crate::passes::compute;
-use crate::passes::frame::{far_plane, light_faces_to, FrameResources, FrameUniform};
+use crate::passes::frame::{animated_reach, far_plane, light_faces_to, static_reach, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::host::{HostCompositePass, HostDepthPass};
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
 use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
+use crate::passes::silhouettes::Silhouettes;
 use crate::passes::stencil::StencilPass;
 use crate::passes::surface::SurfacePass;
 use crate::passes::temporal_mask::{
@@ -40,6 +41,7 @@ use crate::passes::upsample::UpsamplePass;
 use crate::readbacks::{Readbacks, Recorded};
 use crate::scene::{LightKind, RenderSettings, Scene};
 use crate::schedule::{Arm, Schedule};
+use crate::view::View;
 
 /// How in-scattering is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -205,8 +207,29 @@ pub struct HostDepth<'a> {
     pub view: &'a wgpu::TextureView,
     /// The projection the host drew it with (standard or reversed Z, finite or infinite far
     /// plane: told apart from the matrix). Its view must be the scene camera's (same eye and
-    /// orientation; host view matrices are not taken yet).
+    /// orientation); a host with view matrices of its own gives a [`HostView`].
     pub clip_from_view: glam::Mat4,
+}
+
+/// A host's frame for [`Renderer::record_view`] (and [`crate::Volumetrics::record`]): its
+/// view matrices, its depth buffer and its HDR colour target, all of the image's size.
+#[derive(Clone, Copy, Debug)]
+pub struct HostView<'a> {
+    /// World to the host's view space (right-handed, looking down −Z; any up vector).
+    pub view_from_world: glam::Mat4,
+    /// The host's perspective projection to wgpu clip space: standard or reversed Z, finite or
+    /// infinite far plane, symmetric or off-centre (told apart from the matrix). Orthographic
+    /// projections are refused.
+    pub clip_from_view: glam::Mat4,
+    /// Viewport size in pixels `[width, height]`: the size of `depth` and `target`.
+    pub size: [u32; 2],
+    /// The host's depth buffer of the frame (`texture_depth_2d`, e.g. `Depth32Float`, with
+    /// `TEXTURE_BINDING`), drawn with `clip_from_view · view_from_world`: `ds` is reconstructed
+    /// from it.
+    pub depth: &'a wgpu::TextureView,
+    /// The host's HDR colour target (blendable, `RENDER_ATTACHMENT`), holding its shaded
+    /// surfaces: `L = colour·e^{−σt·ds} + Lsctr` is blended into it.
+    pub target: &'a wgpu::TextureView,
 }
 
 /// How to render.
@@ -308,7 +331,7 @@ impl RenderOptions {
 /// every object whose pose changed.
 #[derive(Clone, Debug, PartialEq)]
 struct HistoryKey {
-    camera: crate::scene::Camera,
+    view: ViewKey,
     light: crate::scene::Light,
     medium: crate::scene::Medium,
     settings: RenderSettings,
@@ -316,44 +339,73 @@ struct HistoryKey {
     light_far: u32,
 }
 
-/// What the frame constants are computed from: the history's inputs but the far plane, the
-/// timeline and every object's rest placement and motion (the far plane encloses them all).
+/// Whose view the frame is seen from: the scene camera's (the harness) or a host's matrices
+/// (their bits).
+#[derive(Clone, Debug, PartialEq)]
+enum ViewKey {
+    Camera(crate::scene::Camera),
+    Host([u32; 32]),
+}
+
+impl ViewKey {
+    fn host(view_from_world: glam::Mat4, clip_from_view: glam::Mat4) -> Self {
+        let mut bits = [0; 32];
+        for (b, v) in
+            bits.iter_mut().zip(view_from_world.to_cols_array().into_iter().chain(clip_from_view.to_cols_array()))
+        {
+            *b = v.to_bits();
+        }
+        ViewKey::Host(bits)
+    }
+}
+
+/// What the frame constants are computed from: the history's inputs but the far plane, and
+/// the timeline. Not the objects: the light's far plane must enclose them, and grows when one
+/// leaves it (see [`Renderer::prepare`]), but an object's move leaves the constants alone.
 #[derive(Clone, Debug, PartialEq)]
 struct ConstantsKey {
-    camera: crate::scene::Camera,
+    view: ViewKey,
     light: crate::scene::Light,
     medium: crate::scene::Medium,
     settings: RenderSettings,
     timeline: crate::scene::Timeline,
-    objects: Vec<([f32; 16], Option<crate::scene::Motion>)>,
 }
 
 impl ConstantsKey {
-    fn of(scene: &Scene, settings: RenderSettings) -> Self {
-        Self {
-            camera: scene.camera.clone(),
-            light: scene.light.clone(),
-            medium: scene.medium,
-            settings,
-            timeline: scene.timeline,
-            objects: scene.objects.iter().map(|o| (o.transform.matrix().to_cols_array(), o.motion.clone())).collect(),
-        }
-    }
-
-    /// Whether only the objects differ from `other`'s.
-    fn same_but_objects(&self, other: &Self) -> bool {
-        (&self.camera, &self.light, &self.medium, &self.settings, &self.timeline)
-            == (&other.camera, &other.light, &other.medium, &other.settings, &other.timeline)
+    fn of(scene: &Scene, view: ViewKey, settings: RenderSettings) -> Self {
+        Self { view, light: scene.light.clone(), medium: scene.medium, settings, timeline: scene.timeline }
     }
 
     fn history(&self, light_far: f32) -> HistoryKey {
         HistoryKey {
-            camera: self.camera.clone(),
+            view: self.view.clone(),
             light: self.light.clone(),
             medium: self.medium,
             settings: self.settings,
             light_far: light_far.to_bits(),
         }
+    }
+}
+
+/// What the animated objects' reach over the timeline ([`animated_reach`], a walk over the
+/// whole animation) was computed for: the light's position, the timeline, and each animated
+/// object's rest placement and motion.
+#[derive(Clone, Debug, PartialEq)]
+struct ReachKey {
+    from: [u32; 3],
+    timeline: crate::scene::Timeline,
+    animated: Vec<(usize, [f32; 16], crate::scene::Motion)>,
+}
+
+impl ReachKey {
+    fn of(scene: &Scene) -> Self {
+        let animated = scene
+            .objects
+            .iter()
+            .enumerate()
+            .filter_map(|(i, o)| o.motion.clone().map(|m| (i, o.transform.matrix().to_cols_array(), m)))
+            .collect();
+        Self { from: scene.light.position.to_array().map(f32::to_bits), timeline: scene.timeline, animated }
     }
 }
 
@@ -381,15 +433,34 @@ fn masked_arms(options: &RenderOptions) -> Vec<Arm> {
 }
 
 /// What the frame uniform (written to its buffer) and the shadow-map faces were computed for:
-/// they do not depend on the frame index, and the light's far plane walks the whole
-/// animation, so they are computed once and again only when the camera, light, medium, render
-/// settings, timeline or an object's placement or motion change. The far plane then stays
-/// where it was while the scene still fits inside it (so that moving an object keeps the
-/// history) and grows when it does not.
+/// they do not depend on the frame index, so they are computed once and again only when the
+/// view, light, medium, render settings or timeline change, or when the light's far plane
+/// must grow. The far plane stays where it was while the scene still fits inside it (so that
+/// moving an object keeps the history) and grows when it does not.
 struct FrameConstants {
     key: ConstantsKey,
     light_far: f32,
     faces: Vec<glam::Mat4>,
+    view: View,
+}
+
+/// Where a frame's objects are.
+#[derive(Clone, Copy)]
+enum Poses<'a> {
+    /// At frame `index` of the scene's timeline (their transforms and motions).
+    At(u32),
+    /// At the host's placements, one per object.
+    Given(&'a [glam::Mat4]),
+}
+
+/// The host's part of a frame on the host path.
+struct HostInput<'a> {
+    /// Its depth buffer.
+    depth: &'a wgpu::TextureView,
+    /// Its projection.
+    clip_from_view: glam::Mat4,
+    /// Its view matrix (`None`: the scene camera's, [`Renderer::record_with_depth`]).
+    view_from_world: Option<glam::Mat4>,
 }
 
 /// A frame's decisions, taken before anything is recorded.
@@ -427,6 +498,27 @@ pub struct Renderer {
     host_depth: Option<HostDepthPass>,
     /// The composite into the host's target (made on first use, again when its format changes).
     host_composite: Option<HostCompositePass>,
+    /// Object-space bounds of each object's mesh (the light's far plane encloses them).
+    bounds: Vec<(glam::Vec3, glam::Vec3)>,
+    /// The animated objects' reach over the timeline, and what it was computed for.
+    reach: Option<(ReachKey, f32)>,
+    /// The airlight F table (hybrid and adaptive), built once and kept by [`Self::reconfigured`].
+    f_table: Option<wgpu::Texture>,
+}
+
+/// What [`Renderer::build`] may take from an earlier renderer instead of creating it: what does
+/// not depend on the image size or the method.
+#[derive(Default)]
+struct Kept {
+    /// The scene's mesh buffers and object uniforms (same objects).
+    geometry: Option<SceneGeometry>,
+    /// The shadow map, the frame uniform bound to it, and the casters' silhouette edges bound to
+    /// both (same light faces, map size and history).
+    light: Option<(ShadowMapPass, FrameResources, Option<Silhouettes>)>,
+    f_table: Option<wgpu::Texture>,
+    timer: Option<PassTimer>,
+    /// Frames recorded so far (tickets keep counting).
+    frames: u64,
 }
 
 impl Renderer {
@@ -440,7 +532,7 @@ impl Renderer {
                 ctx.adapter.name
             )));
         }
-        ctx.scoped("renderer creation", || Self::build(&ctx.device, &ctx.queue, scene, options))
+        ctx.scoped("renderer creation", || Self::build(&ctx.device, &ctx.queue, scene, options, Kept::default()))
     }
 
     /// The device features the `method` needs (hybrid and adaptive: blendable 32-bit float
@@ -476,33 +568,122 @@ impl Renderer {
                 options.method.name()
             )));
         }
-        Ok(Self::build(device, queue, scene, options))
+        Ok(Self::build(device, queue, scene, options, Kept::default()))
     }
 
-    fn build(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, options: RenderOptions) -> Self {
+    /// This renderer with new `options`, rebuilding only what they change: a change of the
+    /// reuse, fallback coverage, precision, march step or sample bound is made in place (the
+    /// history stays valid but for a march step or sample bound change, which the next frame
+    /// notices); a new image size, method, mask, masked pass or scatter scale rebuilds the
+    /// passes that depend on them and keeps the mesh buffers, the silhouette edges, the shadow
+    /// map (when the method keeps the same history), the F table and the timer. `scene` must
+    /// have the objects `self` was built with. Statistics of frames still in flight are lost
+    /// on a rebuild.
+    pub fn reconfigured(
+        mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        options: RenderOptions,
+    ) -> Result<Self> {
+        options.validate()?;
+        let missing = Self::required_features(options.method) - device.features();
+        if !missing.is_empty() {
+            return Err(Error::Device(format!(
+                "the {} method needs the device features {missing:?}, which the device lacks",
+                options.method.name()
+            )));
+        }
+        if scene.objects.len() != self.geometry.meshes.len() {
+            return Err(Error::InvalidOption(format!(
+                "the renderer was built for {} objects, the scene has {}",
+                self.geometry.meshes.len(),
+                scene.objects.len()
+            )));
+        }
+        let faces = match scene.light.kind {
+            LightKind::Spot { .. } => 1,
+            LightKind::Point => 6,
+        };
+        let map = self.shadow_map.texture.slot(0);
+        let history = options.method == Method::Adaptive;
+        let keeps_light = self.shadow_map.texture.has_history() == history
+            && (map.width(), map.depth_or_array_layers()) == (scene.light.shadow_map_size, faces);
+        let old = self.options;
+        let tuning = |o: RenderOptions| RenderOptions {
+            reuse: old.reuse,
+            fallback_coverage: old.fallback_coverage,
+            precision: old.precision,
+            march_step: old.march_step,
+            max_samples: old.max_samples,
+            ..o
+        };
+        if tuning(options) == old && keeps_light {
+            self.options = options;
+            if (options.fallback_coverage, options.precision) != (old.fallback_coverage, old.precision) {
+                if let Some(t) = &mut self.temporal {
+                    t.schedule = Schedule::new(&masked_arms(&options), options.fallback_coverage);
+                }
+            }
+            return Ok(self);
+        }
+        let silhouettes = self.volumes.take().map(|v| v.silhouettes);
+        let kept = Kept {
+            geometry: Some(self.geometry),
+            light: keeps_light.then_some((self.shadow_map, self.frame, silhouettes)),
+            f_table: self.f_table,
+            timer: Some(self.timer),
+            frames: self.frames,
+        };
+        Ok(Self::build(device, queue, scene, options, kept))
+    }
+
+    /// A renderer for `scene`'s objects (added or removed since `self` was built) with
+    /// `options`, keeping the F table, the timer and the frame count.
+    pub(crate) fn with_objects(
+        self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        options: RenderOptions,
+    ) -> Result<Self> {
+        options.validate()?;
+        let kept = Kept { f_table: self.f_table, timer: Some(self.timer), frames: self.frames, ..Kept::default() };
+        Ok(Self::build(device, queue, scene, options, kept))
+    }
+
+    fn build(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, options: RenderOptions, kept: Kept) -> Self {
         let size = options.size;
         let s = options.scatter_scale.divisor();
         let scatter_size = [size[0].div_ceil(s), size[1].div_ceil(s)];
-        let geometry = SceneGeometry::new(device, scene);
+        let geometry = kept.geometry.unwrap_or_else(|| SceneGeometry::new(device, scene));
         let faces = match scene.light.kind {
             LightKind::Spot { .. } => 1,
             LightKind::Point => 6,
         };
         // The targets the temporal mask compares with last frame's keep that frame's too.
         let history = options.method == Method::Adaptive;
-        let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size, history);
-        let frame = FrameResources::new(device, &shadow_map.array_view);
+        let (shadow_map, frame, silhouettes) = kept.light.unwrap_or_else(|| {
+            let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size, history);
+            let frame = FrameResources::new(device, &shadow_map.array_view);
+            (shadow_map, frame, None)
+        });
         let surface = SurfacePass::new(device, &frame, &geometry, size, history);
         let tiles_layout = compute::tiles_layout(device);
         let volumes = (options.method != Method::Naive)
-            .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, size, history)));
+            .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, silhouettes, size, history)));
+        let f_table = match (&volumes, kept.f_table) {
+            (None, kept) => kept,
+            (Some(_), Some(t)) => Some(t),
+            (Some(_), None) => Some(f_table_texture(device, queue)),
+        };
         let scatter = match &volumes {
             None => {
                 let inputs = ScatterInputs::Naive { surface: &surface.view };
                 ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
             }
             Some(volumes) => {
-                let f_table = f_table_texture(device, queue);
+                let f_table = f_table.as_ref().expect("made with the volumes");
                 let inputs = ScatterInputs::Hybrid(HybridInputs {
                     surface: &surface.view,
                     front: volumes.front_view(),
@@ -537,7 +718,7 @@ impl Renderer {
         let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, &scatter.view, size));
         let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(&scatter.view);
         let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
-        let timer = PassTimer::new(device, queue);
+        let timer = kept.timer.unwrap_or_else(|| PassTimer::new(device, queue));
         let readbacks = Readbacks::new(device, &timer, temporal.as_ref().map(|t| t.mask.readback_size()));
         Self {
             options,
@@ -555,9 +736,12 @@ impl Renderer {
             composite,
             timer,
             readbacks,
-            frames: 0,
+            frames: kept.frames,
             host_depth: None,
             host_composite: None,
+            bounds: scene.objects.iter().map(|o| o.mesh.bounds()).collect(),
+            reach: None,
+            f_table,
         }
     }
 
@@ -674,7 +858,7 @@ impl Renderer {
         scene: &Scene,
         index: u32,
     ) -> Result<FrameTicket> {
-        self.record_frame(device, queue, encoder, scene, index, None)
+        self.record_frame(device, queue, encoder, scene, Poses::At(index), None)
     }
 
     /// [`Self::record`] with `ds` reconstructed from the host's depth buffer instead of our
@@ -689,7 +873,74 @@ impl Renderer {
         index: u32,
         depth: &HostDepth<'_>,
     ) -> Result<FrameTicket> {
-        self.record_frame(device, queue, encoder, scene, index, Some(depth))
+        let host = HostInput { depth: depth.view, clip_from_view: depth.clip_from_view, view_from_world: None };
+        self.record_frame(device, queue, encoder, scene, Poses::At(index), Some(host))
+    }
+
+    /// Records frame `index` of `scene` seen from the host's `view` into the host's `encoder`
+    /// ([`Self::record`]'s contract: no submit, no wait) and composites it into the host's
+    /// target (`view.target`, of `format`): `ds` from the host's depth buffer, the rays from
+    /// its matrices (not the scene camera), `L = colour·e^{−σt·ds} + Lsctr` blended into its
+    /// colour. The harness's tone map is not recorded. `view.size` must be the image size
+    /// (see [`Self::reconfigured`] to resize). The exact mask stays bit-exact on this path.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_view(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        index: u32,
+        view: &HostView<'_>,
+        format: wgpu::TextureFormat,
+    ) -> Result<FrameTicket> {
+        self.record_view_with(device, queue, encoder, scene, Poses::At(index), view, format)
+    }
+
+    /// [`Self::record_view`] with every object of `scene` at `poses` (its `world_from_object`,
+    /// the host's placement, in place of its transform and motion).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn record_posed(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        poses: &[glam::Mat4],
+        view: &HostView<'_>,
+        format: wgpu::TextureFormat,
+    ) -> Result<FrameTicket> {
+        if poses.len() != scene.objects.len() {
+            return Err(Error::InvalidOption(format!("{} poses for {} objects", poses.len(), scene.objects.len())));
+        }
+        self.record_view_with(device, queue, encoder, scene, Poses::Given(poses), view, format)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn record_view_with(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        poses: Poses<'_>,
+        view: &HostView<'_>,
+        format: wgpu::TextureFormat,
+    ) -> Result<FrameTicket> {
+        if view.size != self.options.size {
+            return Err(Error::InvalidOption(format!(
+                "the host's viewport is {}x{}, the renderer's image {}x{} (resize it first)",
+                view.size[0], view.size[1], self.options.size[0], self.options.size[1]
+            )));
+        }
+        let host = HostInput {
+            depth: view.depth,
+            clip_from_view: view.clip_from_view,
+            view_from_world: Some(view.view_from_world),
+        };
+        let ticket = self.record_frame(device, queue, encoder, scene, poses, Some(host))?;
+        self.composite_into(device, encoder, view.target, format);
+        Ok(ticket)
     }
 
     /// Composites the frame last recorded into the host's HDR `target` (of the image's size
@@ -716,6 +967,11 @@ impl Renderer {
         self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.scatter.view)
     }
 
+    /// The texture behind [`Self::lsctr_view`] (`COPY_SRC`).
+    pub fn lsctr_texture(&self) -> &wgpu::Texture {
+        self.upsample.as_ref().map(|u| &u.texture).unwrap_or(&self.scatter.texture)
+    }
+
     /// Our surface pass's depth buffer (`Depth32Float`, reversed Z, the camera's
     /// `clip_from_view(NEAR)`), sampled-capable: what a host with no depth of its own (or a
     /// test) may feed to [`Self::record_with_depth`].
@@ -729,8 +985,8 @@ impl Renderer {
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         scene: &Scene,
-        index: u32,
-        host: Option<&HostDepth<'_>>,
+        poses: Poses<'_>,
+        host: Option<HostInput<'_>>,
     ) -> Result<FrameTicket> {
         if scene.objects.len() != self.geometry.meshes.len() {
             return Err(Error::InvalidOption(format!(
@@ -739,14 +995,19 @@ impl Renderer {
                 scene.objects.len()
             )));
         }
-        self.prepare(device, queue, scene, index);
+        let host_view = host.as_ref().and_then(|h| h.view_from_world.map(|v| (v, h.clip_from_view)));
+        self.prepare(device, queue, scene, poses, host_view)?;
         let plan = self.plan();
         let slot = self.readbacks.free();
         if host.is_some() && self.host_depth.is_none() {
             self.host_depth = Some(HostDepthPass::new(device, &self.frame));
         }
-        let labels = self.record_passes(device, queue, encoder, scene, plan.arm, slot, host);
+        let labels = self.record_passes(device, queue, encoder, scene, plan.arm, slot, host.as_ref());
         let full = plan.arm == Arm::Full;
+        let index = match poses {
+            Poses::At(index) => index,
+            Poses::Given(_) => 0,
+        };
         let ticket = FrameTicket { frame: self.frames, index, arm: plan.arm, full, stats: slot.is_some() };
         self.frames += 1;
         if let Some(k) = slot {
@@ -829,24 +1090,60 @@ impl Renderer {
     }
 
     /// Uploads what the frame reads: the frame uniform and shadow-map faces when the scene's
-    /// constant part changed, the objects' poses at `index` (and the previous frame's, for
-    /// the thesis mask, with the objects whose pose changed); swaps the history pairs.
-    fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, index: u32) {
+    /// constant part changed or the light's far plane must grow, the objects' poses at `index`
+    /// (and the previous frame's, for the thesis mask, with the objects whose pose changed);
+    /// swaps the history pairs. `host_view`: the host's `(view_from_world, clip_from_view)`
+    /// (`None`: the scene camera).
+    ///
+    /// The far plane encloses every object: the animated ones over the whole timeline (a walk
+    /// redone only when a motion, the timeline or the light changes) and the static ones at
+    /// their current poses (eight corners each, every frame: a host may move any of them). It
+    /// only grows while the rest of the constants stay, so that objects moving inside it keep
+    /// the history.
+    fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        poses: Poses<'_>,
+        host_view: Option<(glam::Mat4, glam::Mat4)>,
+    ) -> Result<()> {
         let settings = self.options.render_settings(scene);
-        let key = ConstantsKey::of(scene, settings);
-        if self.constants.as_ref().is_none_or(|c| c.key != key) {
-            let needed = far_plane(scene, scene.light.position);
-            let light_far = match &self.constants {
-                Some(c) if c.key.same_but_objects(&key) && needed <= c.light_far => c.light_far,
-                _ => needed,
+        let view_key = match host_view {
+            None => ViewKey::Camera(scene.camera.clone()),
+            Some((v, p)) => ViewKey::host(v, p),
+        };
+        let key = ConstantsKey::of(scene, view_key, settings);
+        let poses: Vec<glam::Mat4> = match poses {
+            Poses::At(index) => (0..scene.objects.len()).map(|i| scene.world_from_object(i, index)).collect(),
+            Poses::Given(p) => p.to_vec(),
+        };
+        let from = scene.light.position;
+        let reach_key = ReachKey::of(scene);
+        let animated = match &self.reach {
+            Some((k, reach)) if *k == reach_key => *reach,
+            _ => {
+                let reach = animated_reach(scene, &self.bounds, from);
+                self.reach = Some((reach_key, reach));
+                reach
+            }
+        };
+        let needed = far_plane(animated.max(static_reach(scene, &self.bounds, &poses, from)));
+        let light_far = match &self.constants {
+            Some(c) if c.key == key && needed <= c.light_far => c.light_far,
+            _ => needed,
+        };
+        if self.constants.as_ref().is_none_or(|c| c.key != key || c.light_far != light_far) {
+            let view = match host_view {
+                None => View::of_camera(&scene.camera, self.options.size),
+                Some((v, p)) => View::from_host(v, p)?,
             };
-            let uniform =
-                FrameUniform::new(scene, &settings, self.options.size, self.options.scatter_scale.divisor(), light_far);
+            let (size, scale) = (self.options.size, self.options.scatter_scale.divisor());
+            let uniform = FrameUniform::new(scene, &view, &settings, size, scale, light_far);
             self.frame.update(queue, &uniform);
-            self.constants = Some(FrameConstants { key, light_far, faces: light_faces_to(scene, light_far).0 });
+            self.constants = Some(FrameConstants { key, light_far, faces: light_faces_to(scene, light_far).0, view });
         }
         self.frame.advance();
-        let poses: Vec<glam::Mat4> = (0..scene.objects.len()).map(|i| scene.world_from_object(i, index)).collect();
         self.geometry.update(queue, scene, &poses);
         self.poses.swap(0, 1);
         self.poses[0] = poses;
@@ -862,6 +1159,7 @@ impl Renderer {
             let volumes = self.volumes.as_ref().expect("adaptive has shadow volumes");
             thesis.set_moving(device, &self.geometry, volumes, moving);
         }
+        Ok(())
     }
 
     /// Records the frame's passes, in frame order, and the copies of its statistics into
@@ -875,19 +1173,19 @@ impl Renderer {
         scene: &Scene,
         arm: Arm,
         slot: Option<usize>,
-        host: Option<&HostDepth<'_>>,
+        host: Option<&HostInput<'_>>,
     ) -> Vec<&'static str> {
-        let faces = &self.constants.as_ref().expect("prepared").faces;
+        let constants = self.constants.as_ref().expect("prepared");
+        let faces = &constants.faces;
         let (frame, geometry, timer) = (&self.frame, &self.geometry, &mut self.timer);
         timer.begin_frame();
         self.shadow_map.record(queue, encoder, frame, geometry, faces, timer);
         match (host, &self.host_depth) {
             (Some(h), Some(pass)) => {
-                let camera = crate::scene::Camera { size: self.options.size, ..scene.camera.clone() };
-                let ours = camera.clip_from_view(crate::passes::frame::NEAR);
+                let ours = constants.view.clip_from_view;
                 let surface = self.surface.view.current(frame);
                 let depth = &self.surface.depth_view;
-                pass.record(device, queue, encoder, frame, h.view, h.clip_from_view, ours, surface, depth, timer);
+                pass.record(device, queue, encoder, frame, h.depth, h.clip_from_view, ours, surface, depth, timer);
             }
             _ => self.surface.record(encoder, frame, geometry, timer),
         }
@@ -926,7 +1224,10 @@ impl Renderer {
         if let Some(u) = &self.upsample {
             u.record(encoder, frame, timer);
         }
-        self.composite.record(encoder, frame, timer);
+        // The harness's tone map (a host with its own view composites into its own target).
+        if host.is_none_or(|h| h.view_from_world.is_none()) {
+            self.composite.record(encoder, frame, timer);
+        }
         timer.resolve(encoder, slot.and_then(|k| self.readbacks.timestamps(k)))
     }
 

@@ -8,6 +8,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::scene::{LightKind, Phase, RenderSettings, Scene};
+use crate::view::View;
 
 /// Mirrored in `common.wgsl` as `FrameUniform`; field comments there.
 #[repr(C)]
@@ -49,34 +50,56 @@ pub const NEAR: f32 = 0.02;
 /// Surface normal offset of the shadow lookup, in shadow-map texels (against acne).
 pub const NORMAL_OFFSET_TEXELS: f32 = 1.5;
 
-/// Far plane that encloses the whole scene seen from `from`, over the whole animation (sampled
-/// at up to 257 frames, plus a 5 % margin), so that projections do not change from frame to
-/// frame: temporal reuse needs a pixel's inputs to change only when the scene does.
-pub fn far_plane(scene: &Scene, from: Vec3) -> f32 {
+/// The light's far plane from the scene's reach (the farthest object corner from the light,
+/// see [`animated_reach`] and [`static_reach`]): a 5 % margin and 1 m more, so that projections
+/// do not change from frame to frame: temporal reuse needs a pixel's inputs to change only when
+/// the scene does.
+pub fn far_plane(reach: f32) -> f32 {
+    reach.max(1.0) * 1.05 + 1.0
+}
+
+/// The farthest corner from `from` of the object-space `bounds` of the objects with a motion
+/// over the whole animation (sampled at up to 257 frames), at least 1 m. A walk over the
+/// timeline: computed again only when the timeline, the light or a motion changes.
+pub fn animated_reach(scene: &Scene, bounds: &[(Vec3, Vec3)], from: Vec3) -> f32 {
     let last = scene.timeline.frames.saturating_sub(1);
     let stride = (last / 256).max(1);
     let frames = (0..=last).step_by(stride as usize).chain(std::iter::once(last));
-    let bounds: Vec<(Vec3, Vec3)> = scene.objects.iter().map(|o| o.mesh.bounds()).collect();
+    let animated: Vec<usize> = (0..scene.objects.len()).filter(|&i| scene.objects[i].motion.is_some()).collect();
     let mut far: f32 = 1.0;
-    for frame in frames {
-        far = far.max(far_plane_at(scene, &bounds, frame, from));
+    if animated.is_empty() {
+        return far;
     }
-    far * 1.05 + 1.0
+    for frame in frames {
+        for &i in &animated {
+            far = far.max(corner_reach(scene.world_from_object(i, frame), bounds[i], from));
+        }
+    }
+    far
 }
 
-/// The farthest corner from `from` of the objects' `bounds` (object space) at `frame`.
-fn far_plane_at(scene: &Scene, bounds: &[(Vec3, Vec3)], frame: u32, from: Vec3) -> f32 {
+/// The farthest corner from `from` of the static objects' `bounds` at their `poses` (this
+/// frame's: a host may move any of them in any frame), at least 1 m: eight corners an object.
+pub fn static_reach(scene: &Scene, bounds: &[(Vec3, Vec3)], poses: &[Mat4], from: Vec3) -> f32 {
     let mut far: f32 = 1.0;
-    for (i, &(lo, hi)) in bounds.iter().enumerate() {
-        let m = scene.world_from_object(i, frame);
-        for k in 0..8 {
-            let c = Vec3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            );
-            far = far.max(m.transform_point3(c).distance(from));
+    for (i, o) in scene.objects.iter().enumerate() {
+        if o.motion.is_none() {
+            far = far.max(corner_reach(poses[i], bounds[i], from));
         }
+    }
+    far
+}
+
+/// The farthest corner from `from` of the box `(lo, hi)` placed by `m`.
+fn corner_reach(m: Mat4, (lo, hi): (Vec3, Vec3), from: Vec3) -> f32 {
+    let mut far: f32 = 0.0;
+    for k in 0..8 {
+        let c = Vec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        );
+        far = far.max(m.transform_point3(c).distance(from));
     }
     far
 }
@@ -110,13 +133,18 @@ pub fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
 }
 
 impl FrameUniform {
-    /// The uniform at image size `size` with the light's far plane `light_far` (see
-    /// [`far_plane`]; nothing in it depends on the frame index).
-    pub fn new(scene: &Scene, render: &RenderSettings, size: [u32; 2], scatter_scale: u32, light_far: f32) -> Self {
-        let cam = &scene.camera;
-        let camera = crate::scene::Camera { size, ..cam.clone() };
-        let clip_from_world = camera.clip_from_view(NEAR) * camera.view_from_world();
-        let [right, up, forward] = camera.ray_basis();
+    /// The uniform seen from `view` at image size `size` with the light's far plane
+    /// `light_far` (see [`far_plane`]; nothing in it depends on the frame index).
+    pub fn new(
+        scene: &Scene,
+        view: &View,
+        render: &RenderSettings,
+        size: [u32; 2],
+        scatter_scale: u32,
+        light_far: f32,
+    ) -> Self {
+        let clip_from_world = view.clip_from_world;
+        let [right, up, forward] = view.ray_basis;
         let (faces, texel_angle) = light_faces_to(scene, light_far);
         let mut light_clip_from_world = [[[0.0; 4]; 4]; 6];
         for (k, f) in faces.iter().enumerate() {
@@ -137,7 +165,7 @@ impl FrameUniform {
         Self {
             clip_from_world: clip_from_world.to_cols_array_2d(),
             ray_basis: [v4(right, 0.0), v4(up, 0.0), v4(forward, 0.0), [0.0; 4]],
-            eye: v4(cam.position, 1.0),
+            eye: v4(view.eye, 1.0),
             light_position: v4(light.position, kind),
             light_intensity: v4(light.intensity, 0.0),
             spot_axis: v4(axis, cos_cutoff),

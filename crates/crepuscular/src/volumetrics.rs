@@ -1,0 +1,397 @@
+//! The engine-facing core (the conventions of rend3 and Bevy): [`Volumetrics`] adds
+//! volumetric shadows to a wgpu application's own frame. Meshes and objects by handle, the
+//! light and the medium set at any time, settings changed without rebuilding what they do not
+//! touch, and per frame the host's view matrices, depth buffer and HDR colour target
+//! ([`HostView`]): the passes are recorded into the host's encoder (no submit, no wait) and
+//! `L = colour·e^{−σt·ds} + Lsctr` is blended into its target. The passes are the
+//! [`Renderer`]'s, through its host path ([`Renderer::record_view`]): the harness (TOML scenes,
+//! the surface pass, the tone map, `--check`) and this core record the same passes.
+//!
+//! Objects are placed by the host (`world_from_object`, any matrix, any frame): the adaptive
+//! method keeps its history when they move, and its exact mask stays bit-exact.
+
+use std::sync::Arc;
+
+use glam::{Mat4, Vec3};
+
+use crate::error::{Error, Result};
+use crate::passes::temporal_mask::{MaskKind, Precision};
+use crate::renderer::{
+    FrameStats, FrameTicket, HostView, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,
+    DEFAULT_FALLBACK_COVERAGE,
+};
+use crate::scene::{Camera, Light, Medium, Mesh, Object, RenderSettings, Scene, Timeline, Transform};
+
+/// A mesh added by [`Volumetrics::add_mesh`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MeshId(u32);
+
+/// An object added by [`Volumetrics::add_object`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ObjectId(u32);
+
+/// How an object takes part.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ObjectFlags {
+    /// Whether it occludes the light (shadow map and shadow volumes). An object that casts no
+    /// shadow still ends the rays that hit it (through the host's depth buffer).
+    pub casts_shadows: bool,
+}
+
+impl ObjectFlags {
+    /// Casts shadows.
+    pub const CASTS_SHADOWS: ObjectFlags = ObjectFlags { casts_shadows: true };
+    /// Casts none.
+    pub const NONE: ObjectFlags = ObjectFlags { casts_shadows: false };
+}
+
+impl Default for ObjectFlags {
+    fn default() -> Self {
+        Self::CASTS_SHADOWS
+    }
+}
+
+/// How the in-scattering is computed (the [`RenderOptions`] a host sets; the image size comes
+/// from the host's view).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Scattering method.
+    pub method: Method,
+    /// Resolution of the scattering grid.
+    pub scatter_scale: ScatterScale,
+    /// Mask of the adaptive method.
+    pub mask: MaskKind,
+    /// Reused frame number `N` of the adaptive method.
+    pub reuse: Reuse,
+    /// Coverage above which the adaptive method recomputes everything (see
+    /// [`RenderOptions::fallback_coverage`]).
+    pub fallback_coverage: f64,
+    /// Precision of the exact mask; `None`: the cheapest, measured.
+    pub precision: Option<Precision>,
+    /// How the adaptive method runs its masked scattering.
+    pub masked_pass: MaskedPass,
+    /// Distance between ray-march samples (m).
+    pub march_step: f32,
+    /// Upper bound on samples per ray.
+    pub max_samples: u32,
+}
+
+impl Default for Settings {
+    /// The adaptive method (the thesis's) with the exact mask, `N = 3`, full resolution, a
+    /// 5 cm march step, at most 1024 samples (a scene file's defaults).
+    fn default() -> Self {
+        Self {
+            method: Method::Adaptive,
+            scatter_scale: ScatterScale::Full,
+            mask: MaskKind::Exact,
+            reuse: Reuse::THESIS,
+            fallback_coverage: DEFAULT_FALLBACK_COVERAGE,
+            precision: None,
+            masked_pass: MaskedPass::Tiles,
+            march_step: 0.05,
+            max_samples: 1024,
+        }
+    }
+}
+
+impl Settings {
+    fn options(&self, size: [u32; 2]) -> RenderOptions {
+        RenderOptions {
+            size,
+            method: self.method,
+            scatter_scale: self.scatter_scale,
+            mask: self.mask,
+            reuse: self.reuse,
+            fallback_coverage: self.fallback_coverage,
+            precision: self.precision,
+            masked_pass: self.masked_pass,
+            march_step: Some(self.march_step),
+            max_samples: Some(self.max_samples),
+        }
+    }
+}
+
+/// Volumetric shadows for a host's frames: see the [module documentation](self) and the
+/// crate-level guide.
+pub struct Volumetrics {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    target_format: wgpu::TextureFormat,
+    settings: Settings,
+    meshes: Vec<Option<Arc<Mesh>>>,
+    /// The objects' handles, in the order of `scene.objects` and `poses`.
+    ids: Vec<ObjectId>,
+    poses: Vec<Mat4>,
+    next_object: u32,
+    /// The light, the medium and the objects (their placement is `poses`, not their
+    /// `transform`); its camera is never used (the host's view is).
+    scene: Scene,
+    /// The passes, built at the first frame, again when the objects change.
+    renderer: Option<Renderer>,
+    /// Whether the objects changed since the passes were built.
+    objects_changed: bool,
+}
+
+impl Volumetrics {
+    /// The device features `method` needs: request them (and what the adapter has of
+    /// [`Self::optional_features`]) when creating the device.
+    pub fn required_features(method: Method) -> wgpu::Features {
+        Renderer::required_features(method)
+    }
+
+    /// Features used when present (timestamp queries: per-pass GPU times in the statistics).
+    pub fn optional_features() -> wgpu::Features {
+        Renderer::optional_features()
+    }
+
+    /// The device limits needed: wgpu's defaults (a mesh's vertex and index buffers are bound
+    /// as storage buffers, so each must fit `max_storage_buffer_binding_size`, 128 MiB).
+    pub fn required_limits() -> wgpu::Limits {
+        wgpu::Limits::default()
+    }
+
+    /// The core on the host's `device` and `queue` (kept: they are reference-counted handles),
+    /// compositing into host targets of `target_format` (blendable, e.g. `Rgba16Float`), with
+    /// no object, a white spot light at the origin pointing down −Y and a light haze. No
+    /// instance, adapter or error handler of ours; nothing is created on the GPU before the
+    /// first frame.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target_format: wgpu::TextureFormat,
+        settings: Settings,
+    ) -> Result<Self> {
+        let missing = Renderer::required_features(settings.method) - device.features();
+        if !missing.is_empty() {
+            return Err(Error::Device(format!(
+                "the {} method needs the device features {missing:?}, which the device lacks",
+                settings.method.name()
+            )));
+        }
+        let scene = Scene {
+            name: "host".into(),
+            camera: Camera { position: Vec3::Z, target: Vec3::ZERO, fov_y_deg: 60.0, size: [1, 1] },
+            light: Light {
+                kind: crate::scene::LightKind::Spot { target: Vec3::NEG_Y, cutoff_deg: 30.0 },
+                position: Vec3::ZERO,
+                intensity: Vec3::splat(10.0),
+                shadow_map_size: 1024,
+            },
+            medium: Medium {
+                sigma_a: Vec3::splat(0.01),
+                sigma_s: Vec3::splat(0.05),
+                phase: crate::scene::Phase::Isotropic,
+            },
+            timeline: Timeline { fps: 1.0, frames: 1 },
+            render: RenderSettings {
+                march_step: settings.march_step,
+                max_samples: settings.max_samples,
+                exposure: 1.0,
+            },
+            objects: Vec::new(),
+        };
+        Ok(Self {
+            device: device.clone(),
+            queue: queue.clone(),
+            target_format,
+            settings,
+            meshes: Vec::new(),
+            ids: Vec::new(),
+            poses: Vec::new(),
+            next_object: 0,
+            scene,
+            renderer: None,
+            objects_changed: false,
+        })
+    }
+
+    /// Adds a mesh (object space, counter-clockwise triangles seen from outside; welded by
+    /// position for the shadow volumes' edge adjacency).
+    pub fn add_mesh(&mut self, mut mesh: Mesh) -> MeshId {
+        mesh.weld();
+        self.meshes.push(Some(Arc::new(mesh)));
+        MeshId(self.meshes.len() as u32 - 1)
+    }
+
+    /// Removes a mesh; objects using it keep it until they are removed.
+    pub fn remove_mesh(&mut self, mesh: MeshId) -> Result<()> {
+        let slot = self.meshes.get_mut(mesh.0 as usize).ok_or_else(|| unknown("mesh", mesh.0))?;
+        slot.take().map(drop).ok_or_else(|| unknown("mesh", mesh.0))
+    }
+
+    /// Adds an instance of `mesh` placed by `world_from_object`. Adding or removing objects
+    /// rebuilds the passes that draw them at the next frame (mesh buffers, silhouette edges:
+    /// a load-time cost; the F table and the timer are kept), whose scattering is then a full
+    /// recompute.
+    pub fn add_object(&mut self, mesh: MeshId, world_from_object: Mat4, flags: ObjectFlags) -> Result<ObjectId> {
+        let m = self.meshes.get(mesh.0 as usize).and_then(Clone::clone).ok_or_else(|| unknown("mesh", mesh.0))?;
+        check_matrix(&world_from_object)?;
+        let id = ObjectId(self.next_object);
+        self.next_object += 1;
+        self.scene.objects.push(Object {
+            name: format!("object {}", id.0),
+            mesh: m,
+            albedo: Vec3::ONE,
+            transform: Transform::default(),
+            motion: None,
+            casts_shadows: flags.casts_shadows,
+        });
+        self.ids.push(id);
+        self.poses.push(world_from_object);
+        self.objects_changed = true;
+        Ok(id)
+    }
+
+    /// Moves an object: any object, any frame. The adaptive method keeps its history (the
+    /// exact mask sees the move in every pixel it affects; the light's far plane grows if the
+    /// object leaves it, which is a full recompute).
+    pub fn set_object_transform(&mut self, object: ObjectId, world_from_object: Mat4) -> Result<()> {
+        check_matrix(&world_from_object)?;
+        let i = self.index(object)?;
+        self.poses[i] = world_from_object;
+        Ok(())
+    }
+
+    /// Removes an object.
+    pub fn remove_object(&mut self, object: ObjectId) -> Result<()> {
+        let i = self.index(object)?;
+        self.ids.remove(i);
+        self.poses.remove(i);
+        self.scene.objects.remove(i);
+        self.objects_changed = true;
+        Ok(())
+    }
+
+    /// Sets the light (its position, cone, intensity: the next frame is a full recompute; a new
+    /// kind or shadow-map size also rebuilds the shadow map).
+    pub fn set_light(&mut self, light: Light) -> Result<()> {
+        self.scene.light = light;
+        self.reconfigure(self.settings)
+    }
+
+    /// Sets the medium (the next frame is a full recompute; nothing is rebuilt).
+    pub fn set_medium(&mut self, medium: Medium) {
+        self.scene.medium = medium;
+    }
+
+    /// Changes the settings, rebuilding only what they change: reuse, fallback, precision,
+    /// march step and sample bound in place; a new method, mask, masked pass or scatter scale
+    /// rebuilds the passes that depend on them, keeping the mesh buffers, silhouette edges,
+    /// shadow map (when it can), F table and timer.
+    pub fn set_settings(&mut self, settings: Settings) -> Result<()> {
+        let missing = Renderer::required_features(settings.method) - self.device.features();
+        if !missing.is_empty() {
+            return Err(Error::Device(format!("the {} method needs {missing:?}", settings.method.name())));
+        }
+        self.reconfigure(settings)?;
+        self.settings = settings;
+        self.scene.render.march_step = settings.march_step;
+        self.scene.render.max_samples = settings.max_samples;
+        Ok(())
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> Settings {
+        self.settings
+    }
+
+    /// Resizes the viewport: the size-dependent targets (and the passes that bind them) are
+    /// made again; mesh buffers, silhouette edges, shadow map, F table and timer are kept.
+    /// [`Self::record`] resizes by itself when the host's viewport changed.
+    pub fn resize(&mut self, size: [u32; 2]) -> Result<()> {
+        if size[0] == 0 || size[1] == 0 {
+            return Err(Error::InvalidOption(format!("a viewport of {}x{} pixels", size[0], size[1])));
+        }
+        match self.renderer.take() {
+            Some(r) if r.size() != size => {
+                let options = self.settings.options(size);
+                self.renderer = Some(r.reconfigured(&self.device, &self.queue, &self.scene, options)?);
+            }
+            r => self.renderer = r,
+        }
+        Ok(())
+    }
+
+    /// Records the frame seen from the host's `view` into the host's `encoder`: the shadow map,
+    /// `ds` from the host's depth buffer, the shadow volumes, the (masked) scattering, and the
+    /// composite `L = colour·e^{−σt·ds} + Lsctr` into `view.target`. No submit and no wait:
+    /// submit `encoder` when you like, then call [`Self::collect`] for the statistics.
+    pub fn record(&mut self, encoder: &mut wgpu::CommandEncoder, view: &HostView<'_>) -> Result<FrameTicket> {
+        self.ensure_built(view.size)?;
+        let renderer = self.renderer.as_mut().expect("built above");
+        let (device, queue, scene) = (&self.device, &self.queue, &self.scene);
+        renderer.record_posed(device, queue, encoder, scene, &self.poses, view, self.target_format)
+    }
+
+    /// `Lsctr` (`Rgba32Float`, rgb, full resolution) of the last frame recorded, for hosts
+    /// that composite themselves; `None` before the first frame.
+    pub fn lsctr_view(&self) -> Option<&wgpu::TextureView> {
+        self.renderer.as_ref().map(Renderer::lsctr_view)
+    }
+
+    /// The texture behind [`Self::lsctr_view`] (`COPY_SRC`).
+    pub fn lsctr_texture(&self) -> Option<&wgpu::Texture> {
+        self.renderer.as_ref().map(Renderer::lsctr_texture)
+    }
+
+    /// The statistics of earlier frames that have arrived (per-pass GPU times, coverage, the
+    /// dispatched tiles), without waiting: call it after submitting. See [`Renderer::collect`].
+    pub fn collect(&mut self) -> Result<Vec<FrameStats>> {
+        match &mut self.renderer {
+            Some(r) => r.collect(&self.device),
+            None => Ok(Vec::new()),
+        }
+    }
+
+    /// [`Self::collect`] after waiting for the GPU: for the end of a run or a test.
+    pub fn collect_all(&mut self) -> Result<Vec<FrameStats>> {
+        match &mut self.renderer {
+            Some(r) => r.collect_all(&self.device),
+            None => Ok(Vec::new()),
+        }
+    }
+
+    /// Forgets the temporal history: the next adaptive frame is a full recompute.
+    pub fn reset_history(&mut self) {
+        if let Some(r) = &mut self.renderer {
+            r.reset_history();
+        }
+    }
+
+    fn index(&self, object: ObjectId) -> Result<usize> {
+        self.ids.iter().position(|&id| id == object).ok_or_else(|| unknown("object", object.0))
+    }
+
+    fn reconfigure(&mut self, settings: Settings) -> Result<()> {
+        if let Some(r) = self.renderer.take() {
+            let options = settings.options(r.size());
+            self.renderer = Some(r.reconfigured(&self.device, &self.queue, &self.scene, options)?);
+        }
+        Ok(())
+    }
+
+    fn ensure_built(&mut self, size: [u32; 2]) -> Result<()> {
+        let options = self.settings.options(size);
+        match self.renderer.take() {
+            Some(r) if self.objects_changed => {
+                self.renderer = Some(r.with_objects(&self.device, &self.queue, &self.scene, options)?)
+            }
+            Some(r) => self.renderer = Some(r),
+            None => self.renderer = Some(Renderer::from_device(&self.device, &self.queue, &self.scene, options)?),
+        }
+        self.objects_changed = false;
+        self.resize(size)
+    }
+}
+
+fn unknown(what: &str, id: u32) -> Error {
+    Error::InvalidOption(format!("no {what} {id}"))
+}
+
+fn check_matrix(m: &Mat4) -> Result<()> {
+    if m.to_cols_array().iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::InvalidOption("world_from_object must be finite".into()))
+    }
+}
