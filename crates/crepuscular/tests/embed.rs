@@ -1,0 +1,227 @@
+//! The embed example's host (`examples/embed/host.rs`, the same code the program runs) through
+//! the handle API ([`crepuscular::Volumetrics`]): its frames match the harness's render of the
+//! same scene (the only difference is who shaded the surfaces, so `Lsctr` is compared, and the
+//! composite against `colour·e^{−σt·ds} + Lsctr` from the host's own colour and depth); with the
+//! exact mask they are bit-exact against the full recompute over an animation whose objects
+//! are moved by `set_object_transform`, with an object added and one removed midway; a resize
+//! and a settings change keep what they should.
+
+mod common;
+
+#[path = "../examples/embed/host.rs"]
+mod host;
+
+use crepuscular::compare::compare_bits;
+use crepuscular::renderer::{Method, RenderOptions, Renderer};
+use crepuscular::scene::shapes::Shape;
+use crepuscular::scene::{Object, Transform};
+use crepuscular::{MaskKind, Reuse, Settings};
+use glam::{DVec3, DVec4, Vec3};
+use host::{copy_out, read_copy, Host};
+
+const SIZE: [u32; 2] = [128, 72];
+const HDR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
+fn rgba32(bytes: &[u8]) -> Vec<[f32; 4]> {
+    bytemuck::cast_slice(bytes).to_vec()
+}
+
+fn rgb(v: &[[f32; 4]]) -> Vec<[f32; 3]> {
+    v.iter().map(|p| [p[0], p[1], p[2]]).collect()
+}
+
+#[test]
+fn example_frames_match_the_harness_render_of_the_same_scene() {
+    let ctx = common::gpu();
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let scene = host::scene(SIZE);
+    let mut harness = Renderer::new(&ctx, &scene, RenderOptions::new(SIZE, Method::Hybrid)).unwrap();
+    let settings = host::settings(&scene, Method::Hybrid);
+    let mut host = Host::new(device, queue, scene.clone(), SIZE, HDR, settings).unwrap();
+    let (_, clip_from_view) = host.view();
+    let view_from_clip = clip_from_view.as_dmat4().inverse();
+    let sigma_t = scene.medium.sigma_t().as_dvec3();
+    let (mut worst_lsctr, mut off_lsctr, mut worst_composite, mut lit) = (0f32, 0usize, 0f64, 0usize);
+    let mut sum_lsctr = 0f64;
+    let mut min_transmittance = 1f64;
+    let frames = [0, 25, 50, 75];
+    for k in frames {
+        harness.render(&ctx, &scene, k).unwrap();
+        let mut encoder = device.create_command_encoder(&Default::default());
+        host.draw(&mut encoder, k).unwrap();
+        let (colour, cp) = copy_out(device, &mut encoder, &host.hdr, 16);
+        let (depth, dp) = copy_out(device, &mut encoder, &host.depth, 4);
+        host.add_shafts(&mut encoder).unwrap();
+        let (lsctr, lp) = copy_out(device, &mut encoder, host.volumetrics.lsctr_texture().unwrap(), 16);
+        let (out, op) = copy_out(device, &mut encoder, &host.hdr, 16);
+        queue.submit([encoder.finish()]);
+        host.volumetrics.collect_all().unwrap();
+        ctx.take_uncaptured().unwrap();
+        let row = SIZE[0] * 16;
+        let (colour, lsctr, out) = (
+            rgba32(&read_copy(device, &colour, cp, row)),
+            rgba32(&read_copy(device, &lsctr, lp, row)),
+            rgba32(&read_copy(device, &out, op, row)),
+        );
+        let depth: Vec<f32> = bytemuck::cast_slice(&read_copy(device, &depth, dp, SIZE[0] * 4)).to_vec();
+        // Lsctr against the harness's (which shaded its own surfaces and rasterised ds),
+        // relative to the image's brightest value (a pixel's own may be ~0).
+        let want = harness.read_lsctr(&ctx).unwrap();
+        let peak = want.iter().flatten().fold(0f32, |m, v| m.max(*v));
+        assert!(peak > 0.0);
+        for (a, b) in want.iter().zip(&rgb(&lsctr)) {
+            let e = (0..3).map(|c| (a[c] - b[c]).abs() / peak).fold(0f32, f32::max);
+            sum_lsctr += e as f64;
+            worst_lsctr = worst_lsctr.max(e);
+            off_lsctr += usize::from(e > 1e-4);
+            lit += usize::from(a[0] > 0.01 * peak);
+        }
+        // The composite against colour·e^{−σt·ds} + Lsctr, ds from the host's depth in f64.
+        for (i, ((c, l), o)) in colour.iter().zip(&lsctr).zip(&out).enumerate() {
+            let d = depth[i] as f64;
+            let ds = if d >= 1.0 {
+                0.0
+            } else {
+                let (x, y) = ((i as u32 % SIZE[0]) as f64 + 0.5, (i as u32 / SIZE[0]) as f64 + 0.5);
+                let ndc = DVec4::new(x / SIZE[0] as f64 * 2.0 - 1.0, 1.0 - y / SIZE[1] as f64 * 2.0, d, 1.0);
+                let v = view_from_clip * ndc;
+                (v.truncate() / v.w).length()
+            };
+            let t = (-sigma_t * ds).exp();
+            min_transmittance = min_transmittance.min(t.x);
+            let expected = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * t
+                + DVec3::new(l[0] as f64, l[1] as f64, l[2] as f64);
+            for ch in 0..3 {
+                let e = (o[ch] as f64 - expected[ch]).abs() / expected[ch].abs().max(1e-3);
+                worst_composite = worst_composite.max(e);
+            }
+        }
+    }
+    let pixels = (SIZE[0] * SIZE[1]) as usize * frames.len();
+    eprintln!(
+        "Lsctr: mean error {:e}, worst {worst_lsctr:e} of the peak, {:.3} % of pixels over 1e-4 ({:.0} % of pixels lit over 1 % of the peak); composite: worst relative error {worst_composite:e}, lowest transmittance {min_transmittance:.3}",
+        sum_lsctr / pixels as f64,
+        off_lsctr as f64 / pixels as f64 * 100.0,
+        lit as f64 / pixels as f64 * 100.0
+    );
+    // The shafts must be there and the medium must attenuate, or the comparison says nothing.
+    assert!(lit as f64 > 0.2 * pixels as f64, "only {lit} lit pixels");
+    assert!(min_transmittance < 0.5);
+    // Who shaded the surfaces does not enter Lsctr; what differs is ds (reconstructed from
+    // the host's standard-Z depth, not rasterised: 1e-4 relative at most, tests/host.rs) and
+    // the rays (from the host's projection, which glam builds from cos/sin where our camera
+    // uses 1/tan: a few ulps). Such perturbations are amplified only at discontinuities (a
+    // shadow volume's depth test where the volume meets a surface, a march sample on a shadow
+    // map edge): measured, 3 to 4 static pixels of 9216 a frame differ by more than 1e-4 of
+    // the peak, the worst by 1.9e-3 (at the pillars' shadow edges on the floor), and the mean
+    // error is 6.5e-7 of the peak. Bounds: under 0.1 % of pixels over 1e-4 (as tests/host.rs),
+    // none over 1 % of the peak, and a mean under 1e-5 of the peak (a systematic error, e.g.
+    // a wrong ray basis or depth convention, moves every lit pixel and fails it).
+    assert!((off_lsctr as f64) < 0.001 * pixels as f64, "{off_lsctr} pixels off");
+    assert!(worst_lsctr < 1e-2, "Lsctr off by {worst_lsctr} of the peak");
+    assert!(sum_lsctr / (pixels as f64) < 1e-5, "Lsctr off by {} of the peak on average", sum_lsctr / pixels as f64);
+    // The blend is two f32 draws; ds on the GPU from the f32 depth with f32 matrices against
+    // f64 here: 1e-5 relative (the host-depth test measured 4.3e-7).
+    assert!(worst_composite < 1e-5, "composite off by {worst_composite}");
+}
+
+/// The host's Lsctr and HDR output of frame `k` (after submitting and waiting).
+fn frame(ctx: &crepuscular::GpuContext, host: &mut Host, k: u32) -> (Vec<[f32; 3]>, Vec<u8>, crepuscular::FrameTicket) {
+    let device = &ctx.device;
+    let mut encoder = device.create_command_encoder(&Default::default());
+    let ticket = host.frame(&mut encoder, k).unwrap();
+    let (lsctr, lp) = copy_out(device, &mut encoder, host.volumetrics.lsctr_texture().unwrap(), 16);
+    let (out, op) = copy_out(device, &mut encoder, &host.hdr, 16);
+    ctx.queue.submit([encoder.finish()]);
+    let [w, _] = host.size();
+    (rgb(&rgba32(&read_copy(device, &lsctr, lp, w * 16))), read_copy(device, &out, op, w * 16), ticket)
+}
+
+#[test]
+fn exact_mask_is_bit_exact_through_the_handle_api_with_objects_moved_by_the_host() {
+    let ctx = common::gpu();
+    let scene = host::scene(SIZE);
+    let exact = Settings {
+        mask: MaskKind::Exact,
+        reuse: Reuse::Never,
+        fallback_coverage: 2.0,
+        ..host::settings(&scene, Method::Adaptive)
+    };
+    let full = Settings { reuse: Reuse::ALWAYS, ..exact };
+    let mut a = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, exact).unwrap();
+    let mut b = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, full).unwrap();
+    let ball = Object {
+        name: "ball".into(),
+        mesh: std::sync::Arc::new(Shape::Sphere { radius: 0.3, segments: 24, rings: 12 }.mesh()),
+        albedo: Vec3::splat(0.9),
+        transform: Transform { translate: Vec3::new(-0.8, 2.2, -0.4), ..Transform::default() },
+        motion: Some(crepuscular::scene::Motion::Linear { velocity: Vec3::new(0.6, 0.0, 0.3), duration_s: 2.0 }),
+        casts_shadows: true,
+    };
+    let (mut differing, mut masked, mut covered) = (0usize, 0usize, Vec::new());
+    for k in 0..16 {
+        if k == 5 {
+            a.add_object(ball.clone()).unwrap();
+            b.add_object(ball.clone()).unwrap();
+        }
+        if k == 10 {
+            // A pillar goes.
+            a.remove_object(2).unwrap();
+            b.remove_object(2).unwrap();
+        }
+        let (la, oa, ta) = frame(&ctx, &mut a, k);
+        let (lb, ob, tb) = frame(&ctx, &mut b, k);
+        assert!(tb.full);
+        masked += usize::from(!ta.full);
+        for s in a.volumetrics.collect_all().unwrap() {
+            if !s.ticket.full {
+                covered.push(s.coverage);
+            }
+        }
+        b.volumetrics.collect_all().unwrap();
+        ctx.take_uncaptured().unwrap();
+        let d = compare_bits(&la, &lb).differing;
+        assert_eq!(oa, ob, "frame {k}: the composites differ");
+        differing += d;
+        // Frames 0, 5 (an object added) and 10 (one removed) rebuild the passes: full.
+        assert_eq!(ta.full, [0, 5, 10].contains(&k), "frame {k}");
+    }
+    eprintln!(
+        "exact mask through the handle API: {differing} differing over {masked} masked frames, coverage {covered:.3?}"
+    );
+    assert_eq!(differing, 0);
+    assert_eq!(masked, 13);
+    // The host's moves (the spinning knot, the sliding ball) are seen: every masked frame
+    // recomputes something, and far from everything.
+    assert!(covered.iter().all(|&c| c > 0.0 && c < 0.5), "{covered:?}");
+}
+
+#[test]
+fn resize_and_settings_changes_keep_what_they_should() {
+    let ctx = common::gpu();
+    let scene = host::scene(SIZE);
+    let settings = Settings { reuse: Reuse::Never, fallback_coverage: 2.0, ..host::settings(&scene, Method::Adaptive) };
+    let mut host = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
+    assert!(frame(&ctx, &mut host, 0).2.full);
+    assert!(!frame(&ctx, &mut host, 1).2.full);
+    // A reuse change is made in place: the history stays, the next frame is masked.
+    host.volumetrics.set_settings(Settings { reuse: Reuse::every(8).unwrap(), ..settings }).unwrap();
+    assert!(!frame(&ctx, &mut host, 2).2.full);
+    // A march step change keeps the passes but not the history.
+    host.volumetrics.set_settings(Settings { march_step: 0.04, ..settings }).unwrap();
+    assert!(frame(&ctx, &mut host, 3).2.full);
+    // Resized: the same bits as a host built at that size.
+    let small = [96, 54];
+    host.resize(small).unwrap();
+    let mut fresh =
+        Host::new(&ctx.device, &ctx.queue, host::scene(small), small, HDR, Settings { march_step: 0.04, ..settings })
+            .unwrap();
+    let (resized, _, t) = frame(&ctx, &mut host, 4);
+    let (built, _, _) = frame(&ctx, &mut fresh, 4);
+    assert!(t.full);
+    assert_eq!(compare_bits(&resized, &built).differing, 0);
+    assert!(resized.iter().flatten().any(|&v| v > 0.0));
+    host.volumetrics.collect_all().unwrap();
+    fresh.volumetrics.collect_all().unwrap();
+    ctx.take_uncaptured().unwrap();
+}
