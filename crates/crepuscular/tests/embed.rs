@@ -89,17 +89,24 @@ fn example_frames_match_the_harness_render_of_the_same_scene() {
             };
             let t = (-sigma_t * ds).exp();
             min_transmittance = min_transmittance.min(t.x);
-            let expected = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * t
-                + DVec3::new(l[0] as f64, l[1] as f64, l[2] as f64);
+            // What the GPU's f32 arithmetic allows: its ds comes from the standard-Z depth
+            // through an f32 inverse projection, whose w is `F − d` (F = far/(far − near))
+            // rounded near 0 for far surfaces: ds is off by about ε/(F − d) relative, so the
+            // transmittance by σt·ds times that; the blends round each term by a few ε.
+            let eps = f32::EPSILON as f64;
+            let big_f = (host::FAR / (host::FAR - host::NEAR)) as f64;
+            let ds_rel = if d >= 1.0 { 0.0 } else { 8.0 * eps / (big_f - d) };
             for ch in 0..3 {
-                let e = (o[ch] as f64 - expected[ch]).abs() / expected[ch].abs().max(1e-3);
-                worst_composite = worst_composite.max(e);
+                let transmitted = c[ch] as f64 * t[ch];
+                let expected = transmitted + l[ch] as f64;
+                let bound = transmitted * sigma_t[ch] * ds * ds_rel + expected.abs() * 8.0 * eps + 1e-9;
+                worst_composite = worst_composite.max((o[ch] as f64 - expected).abs() / bound);
             }
         }
     }
     let pixels = (SIZE[0] * SIZE[1]) as usize * frames.len();
     eprintln!(
-        "Lsctr: mean error {:e}, worst {worst_lsctr:e} of the peak, {:.3} % of pixels over 1e-4 ({:.0} % of pixels lit over 1 % of the peak); composite: worst relative error {worst_composite:e}, lowest transmittance {min_transmittance:.3}",
+        "Lsctr: mean error {:e}, worst {worst_lsctr:e} of the peak, {:.3} % of pixels over 1e-4 ({:.0} % of pixels lit over 1 % of the peak); composite: worst error {worst_composite:.3} of its f32 bound, lowest transmittance {min_transmittance:.3}",
         sum_lsctr / pixels as f64,
         off_lsctr as f64 / pixels as f64 * 100.0,
         lit as f64 / pixels as f64 * 100.0
@@ -112,17 +119,17 @@ fn example_frames_match_the_harness_render_of_the_same_scene() {
     // the rays (from the host's projection, which glam builds from cos/sin where our camera
     // uses 1/tan: a few ulps). Such perturbations are amplified only at discontinuities (a
     // shadow volume's depth test where the volume meets a surface, a march sample on a shadow
-    // map edge): measured, 3 to 4 static pixels of 9216 a frame differ by more than 1e-4 of
-    // the peak, the worst by 1.9e-3 (at the pillars' shadow edges on the floor), and the mean
-    // error is 6.5e-7 of the peak. Bounds: under 0.1 % of pixels over 1e-4 (as tests/host.rs),
-    // none over 1 % of the peak, and a mean under 1e-5 of the peak (a systematic error, e.g.
-    // a wrong ray basis or depth convention, moves every lit pixel and fails it).
+    // map edge): measured, 2 static pixels of 9216 a frame differ by more than 1e-4 of the
+    // peak, the worst by 3.3e-4, and the mean error is 1.9e-7 of the peak. Bounds (those of
+    // tests/host.rs): under 0.1 % of pixels over 1e-4, none over 1e-3 of the peak; and a mean
+    // under 1e-5 of the peak (a systematic error, e.g. a wrong ray basis or depth convention,
+    // moves every lit pixel and fails it).
     assert!((off_lsctr as f64) < 0.001 * pixels as f64, "{off_lsctr} pixels off");
-    assert!(worst_lsctr < 1e-2, "Lsctr off by {worst_lsctr} of the peak");
+    assert!(worst_lsctr < 1e-3, "Lsctr off by {worst_lsctr} of the peak");
     assert!(sum_lsctr / (pixels as f64) < 1e-5, "Lsctr off by {} of the peak on average", sum_lsctr / pixels as f64);
-    // The blend is two f32 draws; ds on the GPU from the f32 depth with f32 matrices against
-    // f64 here: 1e-5 relative (the host-depth test measured 4.3e-7).
-    assert!(worst_composite < 1e-5, "composite off by {worst_composite}");
+    // The composite within the f32 bound above (a wrong transmittance or a missing Lsctr is
+    // off by orders of magnitude more).
+    assert!(worst_composite <= 1.0, "composite off by {worst_composite} of its bound");
 }
 
 /// The host's Lsctr and HDR output of frame `k` (after submitting and waiting).

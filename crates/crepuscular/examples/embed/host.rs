@@ -122,8 +122,8 @@ const OBJECT_STRIDE: u64 = 256;
 const MAX_OBJECTS: u64 = 64;
 
 /// The example's scene, as a description both the host and crepuscular's harness can render
-/// (the test renders it both ways): camera, spot light, haze, a floor, three pillars and a
-/// torus knot spinning in the beam. 120 frames at 30 frames/s.
+/// (the test renders it both ways): camera, spot light, haze, a floor and a back wall, three
+/// pillars and a torus knot spinning in the beam. 120 frames at 30 frames/s.
 pub fn scene(size: [u32; 2]) -> Scene {
     let object = |name: &str, shape: Shape, albedo: Vec3, translate: Vec3, motion: Option<Motion>| Object {
         name: name.into(),
@@ -148,20 +148,27 @@ pub fn scene(size: [u32; 2]) -> Scene {
         Vec3::new(0.0, -0.05, 0.0),
         None,
     )];
+    objects.push(object(
+        "back wall",
+        Shape::Box { size: Vec3::new(12.0, 7.0, 0.1) },
+        Vec3::splat(0.5),
+        Vec3::new(0.0, 3.5, -6.0),
+        None,
+    ));
     objects.extend((0..3).map(pillar));
     objects.push(object("knot", knot, Vec3::new(0.8, 0.4, 0.2), Vec3::new(0.2, 1.3, 0.4), Some(spin)));
     Scene {
         name: "embed".into(),
         camera: Camera { position: Vec3::new(0.5, 1.7, 5.5), target: Vec3::new(0.0, 1.2, -0.5), fov_y_deg: 55.0, size },
         light: Light {
-            kind: LightKind::Spot { target: Vec3::new(0.8, 0.0, 0.6), cutoff_deg: 32.0 },
-            position: Vec3::new(-2.5, 5.0, -4.0),
-            intensity: Vec3::new(90.0, 85.0, 75.0),
+            kind: LightKind::Spot { target: Vec3::new(1.5, 0.0, -0.6), cutoff_deg: 35.0 },
+            position: Vec3::new(-5.5, 4.5, -1.4),
+            intensity: Vec3::new(260.0, 245.0, 215.0),
             shadow_map_size: 512,
         },
-        medium: Medium { sigma_a: Vec3::splat(0.02), sigma_s: Vec3::splat(0.12), phase: Phase::HenyeyGreenstein(0.3) },
+        medium: Medium { sigma_a: Vec3::splat(0.02), sigma_s: Vec3::splat(0.2), phase: Phase::HenyeyGreenstein(0.4) },
         timeline: Timeline { fps: 30.0, frames: 120 },
-        render: RenderSettings { march_step: 0.05, max_samples: 1024, exposure: 1.0 },
+        render: RenderSettings { march_step: 0.05, max_samples: 1024, exposure: 0.8 },
         objects,
     }
 }
