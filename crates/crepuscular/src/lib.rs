@@ -18,8 +18,65 @@
 //! - [`renderer`]: the frame; the types a caller sets ([`RenderOptions`], [`Method`],
 //!   [`MaskKind`], [`Precision`], [`ScatterScale`], [`Reuse`], [`MaskedPass`]) are re-exported
 //!   here at the crate root.
+//! - [`volumetrics`]: the engine-facing core, [`Volumetrics`] (below).
 //! - [`image`]: PNG and PFM output.
 //! - [`compare`]: bit-exact comparison of two images.
+//!
+//! # Use as a library: shafts in your own wgpu frame
+//!
+//! [`Volumetrics`] works on your `wgpu::Device` and `Queue` (create the device with
+//! [`Volumetrics::required_features`], and what your adapter has of
+//! [`Volumetrics::optional_features`]). You keep your renderer: you draw your surfaces into
+//! your HDR target and depth buffer (any depth convention: standard or reversed Z, finite or
+//! infinite far plane), then [`Volumetrics::record`] records the shadow map, `ds` from your
+//! depth, the shadow volumes and the (temporally reused) scattering into your encoder and
+//! blends `L = colour·e^{−σt·ds} + Lsctr` into your target ([`Volumetrics::lsctr_view`] if you
+//! composite yourself). It never submits or waits; statistics come back a frame or more late
+//! from [`Volumetrics::collect`]. Meshes and objects are handles; move any object in any frame.
+//! `examples/embed/` is the whole program (window and offscreen), this is its core:
+//!
+//! ```no_run
+//! use crepuscular::scene::{shapes::Shape, Light, LightKind, Medium, Phase};
+//! use crepuscular::{HostView, ObjectFlags, Settings, Volumetrics};
+//! use glam::{Mat4, Vec3};
+//!
+//! fn run(
+//!     device: &wgpu::Device, // created with Volumetrics::required_features(method)
+//!     queue: &wgpu::Queue,
+//!     hdr: &wgpu::TextureView,   // your HDR target (Rgba16Float), your surfaces drawn into it
+//!     depth: &wgpu::TextureView, // your depth buffer (Depth32Float, TEXTURE_BINDING)
+//!     size: [u32; 2],
+//! ) -> crepuscular::Result<()> {
+//!     let format = wgpu::TextureFormat::Rgba16Float;
+//!     let mut shafts = Volumetrics::new(device, queue, format, Settings::default())?;
+//!     let kind = LightKind::Spot { target: Vec3::ZERO, cutoff_deg: 35.0 };
+//!     let position = Vec3::new(-5.0, 4.5, -1.0);
+//!     shafts.set_light(Light { kind, position, intensity: Vec3::splat(250.0), shadow_map_size: 1024 })?;
+//!     let haze = Medium { sigma_a: Vec3::splat(0.02), sigma_s: Vec3::splat(0.2), phase: Phase::Isotropic };
+//!     shafts.set_medium(haze);
+//!     let pillar = shafts.add_mesh(Shape::Box { size: Vec3::new(0.4, 3.0, 0.4) }.mesh());
+//!     let at = |t: f32| Mat4::from_rotation_y(t) * Mat4::from_translation(Vec3::new(1.0, 1.5, 0.0));
+//!     let object = shafts.add_object(pillar, at(0.0), ObjectFlags::CASTS_SHADOWS)?;
+//!     let view_from_world = Mat4::look_at_rh(Vec3::new(0.0, 1.7, 6.0), Vec3::Y, Vec3::Y);
+//!     let clip_from_view = Mat4::perspective_rh(1.0, size[0] as f32 / size[1] as f32, 0.1, 100.0);
+//!     for frame in 0..100 {
+//!         let mut encoder = device.create_command_encoder(&Default::default());
+//!         // ... your passes draw the frame into `hdr` and `depth` ...
+//!         shafts.set_object_transform(object, at(frame as f32 * 0.02))?;
+//!         let view = HostView { view_from_world, clip_from_view, size, depth, target: hdr };
+//!         shafts.record(&mut encoder, &view)?;
+//!         // ... your tone map and UI read `hdr` ...
+//!         queue.submit([encoder.finish()]);
+//!         for stats in shafts.collect()? {
+//!             println!("frame {}: {:.0} % recomputed", stats.ticket.frame, stats.coverage * 100.0);
+//!         }
+//!     }
+//!     Ok(())
+//! }
+//! ```
+//!
+//! The CLI's [`Renderer`] (TOML scenes, its own surface pass and tone map, `--check`) is the
+//! harness over the same passes.
 
 pub mod compare;
 pub mod error;
