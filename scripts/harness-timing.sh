@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Frame time of the CLI's harness path (`Renderer::render`) with two builds of `crepuscular`,
 # old and new runs interleaved (the machine is shared: load moves between rounds, not within
-# one pair): the median `frame_ms` of each `render` run, for each scene and method, ROUNDS
+# one pair), which goes first alternating from round to round (the first of a pair was seen to
+# be faster): the median `frame_ms` of each `render` run, for each scene and method, ROUNDS
 # rounds. Issue 11's check that the harness over the embedding core costs what it did.
 # Usage: scripts/harness-timing.sh OLD_BIN NEW_BIN [ROUNDS] [SIZE] [FRAMES]
 set -euo pipefail
@@ -12,7 +13,8 @@ echo "scene method round old_ms new_ms new/old"
 for scene in dragon big-scene; do
   for method in hybrid adaptive; do
     for r in $(seq "$rounds"); do
-      for side in old new; do
+      order="old new"; [ $((r % 2)) = 0 ] && order="new old"
+      for side in $order; do
         bin=$old; [ "$side" = new ] && bin=$new
         "$bin" render --scene "$scene" --method "$method" --size "$size" --frames "$frames" --start 30 \
           --out "$out/$side" >/dev/null 2>&1

@@ -78,6 +78,8 @@
 //! The CLI's [`Renderer`] (TOML scenes, its own surface pass and tone map, `--check`) is the
 //! harness over the same passes.
 
+#![deny(missing_docs)]
+
 pub mod compare;
 pub mod error;
 pub mod gpu;

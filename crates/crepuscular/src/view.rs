@@ -5,6 +5,8 @@
 //! `view_from_world` and `clip_from_view` (any up vector, standard or reversed Z, finite or
 //! infinite far plane, off-centre frusta): the rays are derived from the host's projection, and
 //! our projection shares its `x`, `y` and `w` rows so that our pixels are the host's.
+//!
+//! No paper: projective geometry (the ray through a pixel from the projection's rows).
 
 use glam::{Mat4, Vec3, Vec4};
 

@@ -9,6 +9,10 @@
 //!
 //! Objects are placed by the host (`world_from_object`, any matrix, any frame): the adaptive
 //! method keeps its history when they move, and its exact mask stays bit-exact.
+//!
+//! No paper: the API follows rend3's and Bevy's conventions (the host's device, handles,
+//! recording into the host's encoder); the passes behind it follow the thesis (see
+//! [`crate::renderer`]).
 
 use std::sync::Arc;
 

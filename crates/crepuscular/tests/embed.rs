@@ -232,3 +232,19 @@ fn resize_and_settings_changes_keep_what_they_should() {
     fresh.volumetrics.collect_all().unwrap();
     ctx.take_uncaptured().unwrap();
 }
+
+#[test]
+fn a_host_with_no_objects_gets_no_in_scattering_and_no_error() {
+    // Nothing drawn: the host's depth stays at its clear value (no surface), so every ray has
+    // ds = 0 and Lsctr is exactly 0; the passes run with no object, caster or silhouette.
+    let ctx = common::gpu();
+    let scene = crepuscular::scene::Scene { objects: Vec::new(), ..host::scene(SIZE) };
+    let settings = host::settings(&scene, Method::Adaptive);
+    let mut host = Host::new(&ctx.device, &ctx.queue, scene, SIZE, HDR, settings).unwrap();
+    for k in 0..3 {
+        let (lsctr, _, _) = frame(&ctx, &mut host, k);
+        assert!(lsctr.iter().flatten().all(|&v| v == 0.0), "frame {k}");
+    }
+    host.volumetrics.collect_all().unwrap();
+    ctx.take_uncaptured().unwrap();
+}

@@ -1,5 +1,6 @@
-//! Shared by the GPU integration tests: a validating context (never skipped: no adapter is a
-//! failure with the install hint), FLIP image comparison against reviewed references.
+//! Shared by the integration tests: a validating context (never skipped: no adapter is a
+//! failure with the install hint), FLIP image comparison against reviewed references and the
+//! walls of the test rooms built in code. (The scene-file tests share `data/scene-head.toml`.)
 
 #![allow(dead_code)]
 
@@ -7,6 +8,18 @@ use std::path::PathBuf;
 
 use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::GpuContext;
+use crepuscular::scene::shapes::Shape;
+use crepuscular::scene::Object;
+use glam::Vec3;
+
+/// A test room's walls: a box of `size` standing on y = 0, albedo 0.6, casting no shadows
+/// (the light is inside it).
+pub fn walls(size: Vec3) -> Object {
+    Object::new("room", Shape::Box { size })
+        .with_albedo(Vec3::splat(0.6))
+        .at(Vec3::new(0.0, size.y / 2.0, 0.0))
+        .without_shadows()
+}
 
 /// A GPU context with validation on. Panics (fails the test) when no adapter exists: GPU tests
 /// must never pass vacuously. CI installs lavapipe (`mesa-vulkan-drivers`).
@@ -19,7 +32,7 @@ pub fn gpu() -> GpuContext {
 
 /// Directory of reviewed reference images.
 pub fn reference_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/reference"))
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference"))
 }
 
 /// FLIP `(mean, p99)` of `actual` against the existing reference `name.png`.
