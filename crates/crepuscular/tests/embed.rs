@@ -16,7 +16,7 @@ use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::{Object, Transform};
 use crepuscular::{MaskKind, Reuse, Settings};
-use glam::{DVec3, DVec4, Vec3};
+use glam::{DVec4, Vec3};
 use host::{copy_out, read_copy, Host};
 
 const SIZE: [u32; 2] = [128, 72];
