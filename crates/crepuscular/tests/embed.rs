@@ -4,7 +4,8 @@
 //! composite against `colour·e^{−σt·ds} + Lsctr` from the host's own colour and depth); with the
 //! exact mask they are bit-exact against the full recompute over an animation whose objects
 //! are moved by `set_object_transform`, with an object added and one removed midway; a resize
-//! and a settings change keep what they should.
+//! and a settings change keep what they should; and the program's window mode (under Xvfb)
+//! presents what its offscreen mode writes.
 
 mod common;
 
@@ -247,4 +248,44 @@ fn a_host_with_no_objects_gets_no_in_scattering_and_no_error() {
     }
     host.volumetrics.collect_all().unwrap();
     ctx.take_uncaptured().unwrap();
+}
+
+/// The example program itself (built by `cargo test` with the tests): its window mode under
+/// Xvfb presents what its offscreen mode writes, bit for bit (the same host code, device kind
+/// and frames; the window's screenshot is its third frame tone-mapped again into a texture).
+/// Without `xvfb-run` this test FAILS: install `xvfb` and `xauth` (CI's `.ci/run` does).
+#[test]
+fn the_window_mode_draws_what_the_offscreen_mode_writes() {
+    use std::process::Command;
+    let exe = std::env::current_exe().unwrap();
+    let example = exe.parent().and_then(|deps| deps.parent()).unwrap().join("examples").join("embed");
+    assert!(example.is_file(), "{} missing: `cargo test` builds the examples", example.display());
+    let found = Command::new("sh").args(["-c", "command -v xvfb-run && command -v xauth"]).output();
+    assert!(
+        found.map(|o| o.status.success()).unwrap_or(false),
+        "xvfb-run (and xauth) are needed: apt-get install xvfb xauth"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let args = ["--size", "320x180", "--frames", "3"];
+    let offscreen = Command::new(&example).args(args).arg("--offscreen").arg(dir.path()).output().unwrap();
+    assert!(offscreen.status.success(), "{}", String::from_utf8_lossy(&offscreen.stderr));
+    let shot = dir.path().join("window.png");
+    let window = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(&example)
+        .args(args)
+        .arg("--screenshot")
+        .arg(&shot)
+        .output()
+        .unwrap();
+    assert!(window.status.success(), "{}", String::from_utf8_lossy(&window.stderr));
+    let (w, h, from_window) = crepuscular::image::read_png(&shot).unwrap();
+    let (_, _, written) = crepuscular::image::read_png(&dir.path().join("frame_0002.png")).unwrap();
+    assert_eq!((w, h), (320, 180));
+    let differing = from_window.iter().zip(&written).filter(|(a, b)| a != b).count();
+    assert_eq!(differing, 0, "{differing} pixels differ between the window and the offscreen frame");
+    // Not a blank frame (a cleared or failed frame has one colour, flat surfaces without haze
+    // a few dozen): the haze's gradients give hundreds (measured: 928 at 320×180).
+    let distinct: std::collections::BTreeSet<_> = written.iter().collect();
+    assert!(distinct.len() > 256, "{} colours", distinct.len());
 }
