@@ -235,6 +235,8 @@ fn walk(runs: ptr<function, Runs>, ray: AirlightRay, r: FaceRay, w: ptr<function
     var t = (*w).t;
     let b = (*w).b;
     (*w).done = true;
+    // The ray's depth at t, carried from step to step (one division per step).
+    var z0 = depth_at(r, t);
     for (var step = 0u; step < MAX_STEPS; step = step + 1u) {
         // A step closes at most one run: pause while none can be kept.
         if (*runs).count == PENDING {
@@ -255,7 +257,6 @@ fn walk(runs: ptr<function, Runs>, ray: AirlightRay, r: FaceRay, w: ptr<function
         }
         let t_exit = max(min(min(tx, ty), b), t);
         let bounds = cell_bounds(r.face, cell, level);
-        let z0 = depth_at(r, t);
         let z1 = depth_at(r, t_exit);
         let lit = max(z0, z1) <= bounds.x;
         let dark = min(z0, z1) > bounds.y;
@@ -293,6 +294,7 @@ fn walk(runs: ptr<function, Runs>, ray: AirlightRay, r: FaceRay, w: ptr<function
         }
         pieces(runs, t, ts, t_exit, v0, v1);
         t = t_exit;
+        z0 = z1;
         if t >= b {
             break;
         }
