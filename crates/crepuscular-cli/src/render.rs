@@ -34,6 +34,23 @@ pub enum MethodArg {
     Hybrid,
     /// Hybrid on the pixels a temporal mask selects, last frame's scattering elsewhere (the thesis).
     Adaptive,
+    /// Bevy's volumetric fog: a fixed number of samples per ray (--raymarch-steps), per-pixel jitter.
+    Raymarch,
+    /// The engines' froxel grid (Wronski 2014, Hillaire 2015): --froxel-tile, --froxel-slices, --froxel-history.
+    Froxel,
+}
+
+impl MethodArg {
+    /// The library's method.
+    pub fn method(self) -> Method {
+        match self {
+            MethodArg::Naive => Method::Naive,
+            MethodArg::Hybrid => Method::Hybrid,
+            MethodArg::Adaptive => Method::Adaptive,
+            MethodArg::Raymarch => Method::Raymarch,
+            MethodArg::Froxel => Method::Froxel,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum, Default)]
@@ -108,6 +125,23 @@ pub struct RenderArgs {
     /// Upper bound on samples per ray, 1 to 65536 (default: the scene's `[render] max_samples`).
     #[arg(long)]
     pub max_samples: Option<u32>,
+    /// Samples per ray of the raymarch method, whatever the ray's length (1 to 65536).
+    #[arg(long, default_value_t = crepuscular::DEFAULT_RAYMARCH_STEPS)]
+    pub raymarch_steps: u32,
+    /// Image pixels per froxel along x and y (froxel method, 1 to 64).
+    #[arg(long, default_value_t = 8)]
+    pub froxel_tile: u32,
+    /// Depth slices of the froxel grid (1 to 1024).
+    #[arg(long, default_value_t = 64)]
+    pub froxel_slices: u32,
+    /// View depth c (m) of the froxel slices' distribution ln(1 + z/c): even below, exponential
+    /// beyond (default: the scene's farthest distance from the eye / 16).
+    #[arg(long)]
+    pub froxel_depth_scale: Option<f32>,
+    /// Weight of last frame's froxel grid, in [0, 1) (0: none; engines use about 0.9); with
+    /// history the jitter changes every frame.
+    #[arg(long, default_value_t = 0.0)]
+    pub froxel_history: f32,
     /// Temporal mask of the adaptive method.
     #[arg(long, value_enum, default_value = "exact")]
     pub mask: MaskArg,
@@ -254,6 +288,18 @@ fn stats_json(
     serde_json::to_string_pretty(&summary)
 }
 
+impl RenderArgs {
+    /// The froxel grid the flags ask for.
+    pub fn froxel(&self) -> crepuscular::FroxelOptions {
+        crepuscular::FroxelOptions {
+            tile: self.froxel_tile,
+            slices: self.froxel_slices,
+            depth_scale: self.froxel_depth_scale,
+            history: self.froxel_history,
+        }
+    }
+}
+
 /// How often an unfinished run rewrites `stats.json` with the frames so far.
 const STATS_EVERY: Duration = Duration::from_secs(2);
 
@@ -356,11 +402,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         bail!("--frames must be at least 1 (the scene has {} frames; --start {})", scene.timeline.frames, args.start);
     }
     let indices = frame_range(args.start, frames)?;
-    let method = match args.method {
-        MethodArg::Naive => Method::Naive,
-        MethodArg::Hybrid => Method::Hybrid,
-        MethodArg::Adaptive => Method::Adaptive,
-    };
+    let method = args.method.method();
     let mask = match args.mask {
         MaskArg::Exact => MaskKind::Exact,
         MaskArg::Thesis => MaskKind::Thesis,
@@ -384,6 +426,8 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         masked_pass,
         march_step: args.march_step,
         max_samples: args.max_samples,
+        raymarch_steps: args.raymarch_steps,
+        froxel: args.froxel(),
     };
     let out_path =
         args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(crate::scene_arg::dir_name(&scene.name)));

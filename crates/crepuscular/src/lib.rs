@@ -16,7 +16,7 @@
 //! - `passes` (crate-private): one module per GPU pass; `schedule` (crate-private): how the
 //!   adaptive method picks each frame's way by measured cost.
 //! - [`renderer`]: the frame; the types a caller sets ([`RenderOptions`], [`Method`],
-//!   [`MaskKind`], [`Precision`], [`ScatterScale`], [`Reuse`], [`MaskedPass`]) are re-exported
+//!   [`MaskKind`], [`Precision`], [`ScatterScale`], [`Reuse`], [`MaskedPass`], [`FroxelOptions`]) are re-exported
 //!   here at the crate root.
 //! - [`image`]: PNG and PFM output.
 //! - [`compare`]: bit-exact comparison of two images.
@@ -38,7 +38,7 @@ pub use gpu::{AdapterSummary, GpuContext};
 pub use passes::shadow_volumes::NONE_FRONT;
 pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 pub use renderer::{
-    FrameStats, FrameTicket, FrameTiming, HostDepth, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,
-    DEFAULT_FALLBACK_COVERAGE,
+    FrameStats, FrameTicket, FrameTiming, FroxelOptions, HostDepth, MaskedPass, Method, RenderOptions, Renderer, Reuse,
+    ScatterScale, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS,
 };
 pub use schedule::Arm;

@@ -25,6 +25,8 @@ use crate::gpu::{readback, GpuContext};
 use crate::passes::composite::CompositePass;
 use crate::passes::compute;
 use crate::passes::frame::{far_plane, light_faces_to, FrameResources, FrameUniform};
+pub use crate::passes::froxel::FroxelOptions;
+use crate::passes::froxel::FroxelPass;
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::host::{HostCompositePass, HostDepthPass};
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
@@ -52,6 +54,14 @@ pub enum Method {
     Hybrid,
     /// `hybrid` on the pixels a temporal mask selects; last frame's `Lsctr` elsewhere (the thesis).
     Adaptive,
+    /// Bevy's volumetric fog: a fixed number of samples per ray
+    /// ([`RenderOptions::raymarch_steps`]) over `[0, ds]`, per-pixel jitter, no shadow volumes,
+    /// no airlight (the naive pass's `RAYMARCH` variant).
+    Raymarch,
+    /// The engines' frustum-aligned voxel grid (Wronski 2014; Hillaire 2015): in-scattering
+    /// injected per froxel, integrated front to back, looked up at each pixel's depth
+    /// (`passes/froxel.rs`, [`FroxelOptions`]).
+    Froxel,
 }
 
 impl Method {
@@ -61,6 +71,8 @@ impl Method {
             Method::Naive => "naive",
             Method::Hybrid => "hybrid",
             Method::Adaptive => "adaptive",
+            Method::Raymarch => "raymarch",
+            Method::Froxel => "froxel",
         }
     }
 }
@@ -234,7 +246,15 @@ pub struct RenderOptions {
     pub march_step: Option<f32>,
     /// Upper bound on samples per ray; `None`: the scene's `[render] max_samples`.
     pub max_samples: Option<u32>,
+    /// Samples per ray of [`Method::Raymarch`], whatever the ray's length (1–65536; default
+    /// [`DEFAULT_RAYMARCH_STEPS`], Bevy's).
+    pub raymarch_steps: u32,
+    /// The grid of [`Method::Froxel`].
+    pub froxel: FroxelOptions,
 }
+
+/// Default [`RenderOptions::raymarch_steps`]: Bevy's `VolumetricFog::step_count`.
+pub const DEFAULT_RAYMARCH_STEPS: u32 = 64;
 
 /// The two forms of the masked scattering (DESIGN §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -266,16 +286,19 @@ impl RenderOptions {
             masked_pass: MaskedPass::Tiles,
             march_step: None,
             max_samples: None,
+            raymarch_steps: DEFAULT_RAYMARCH_STEPS,
+            froxel: FroxelOptions::default(),
         }
     }
 
-    /// The scene's render settings with these options' overrides.
+    /// The scene's render settings with these options' overrides. For [`Method::Raymarch`]
+    /// the sample bound is the fixed step count (its shader marches exactly that many).
     pub fn render_settings(&self, scene: &Scene) -> RenderSettings {
-        RenderSettings {
-            march_step: self.march_step.unwrap_or(scene.render.march_step),
-            max_samples: self.max_samples.unwrap_or(scene.render.max_samples),
-            ..scene.render
-        }
+        let max_samples = match self.method {
+            Method::Raymarch => self.raymarch_steps,
+            _ => self.max_samples.unwrap_or(scene.render.max_samples),
+        };
+        RenderSettings { march_step: self.march_step.unwrap_or(scene.render.march_step), max_samples, ..scene.render }
     }
 
     /// Checks what the types cannot: the quality overrides' ranges and the fallback.
@@ -294,6 +317,13 @@ impl RenderOptions {
                 return Err(Error::InvalidOption(format!("max samples must be in [1, 65536], got {n}")));
             }
         }
+        if !(1..=65536).contains(&self.raymarch_steps) {
+            return Err(Error::InvalidOption(format!(
+                "raymarch steps must be in [1, 65536], got {}",
+                self.raymarch_steps
+            )));
+        }
+        self.froxel.validate()?;
         if self.fallback_coverage.is_nan() {
             return Err(Error::InvalidOption("the fallback coverage must be a number".into()));
         }
@@ -367,6 +397,13 @@ struct Temporal {
     schedule: Schedule,
 }
 
+/// The froxel passes and what their history belongs to (`None`: no history yet), with the view
+/// depth the grid reaches (the scene's farthest point from the eye over the animation).
+struct Froxel {
+    pass: FroxelPass,
+    history: Option<(HistoryKey, f32)>,
+}
+
 /// The masked arms `options` allow: the exact mask at its precision (all three, coarsest
 /// first, when it is left to measurement) or the thesis mask.
 fn masked_arms(options: &RenderOptions) -> Vec<Arm> {
@@ -416,6 +453,8 @@ pub struct Renderer {
     volumes: Option<Box<ShadowVolumePass>>,
     scatter: ScatterPass,
     temporal: Option<Temporal>,
+    /// The froxel method's passes.
+    froxel: Option<Froxel>,
     upsample: Option<UpsamplePass>,
     composite: CompositePass,
     timer: PassTimer,
@@ -433,7 +472,8 @@ impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
         options.validate()?;
-        if options.method != Method::Naive && !ctx.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE) {
+        let blendable = wgpu::Features::FLOAT32_BLENDABLE;
+        if Self::required_features(options.method).contains(blendable) && !ctx.device.features().contains(blendable) {
             return Err(Error::Device(format!(
                 "the {} method needs blendable 32-bit float targets (FLOAT32_BLENDABLE), which {} lacks",
                 options.method.name(),
@@ -449,8 +489,8 @@ impl Renderer {
     /// its device.
     pub fn required_features(method: Method) -> wgpu::Features {
         match method {
-            Method::Naive => wgpu::Features::empty(),
-            _ => wgpu::Features::FLOAT32_BLENDABLE,
+            Method::Naive | Method::Raymarch | Method::Froxel => wgpu::Features::empty(),
+            Method::Hybrid | Method::Adaptive => wgpu::Features::FLOAT32_BLENDABLE,
         }
     }
 
@@ -494,11 +534,16 @@ impl Renderer {
         let frame = FrameResources::new(device, &shadow_map.array_view);
         let surface = SurfacePass::new(device, &frame, &geometry, size, history);
         let tiles_layout = compute::tiles_layout(device);
-        let volumes = (options.method != Method::Naive)
+        let volumes = matches!(options.method, Method::Hybrid | Method::Adaptive)
             .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, size, history)));
         let scatter = match &volumes {
-            None => {
+            // The froxel method writes the naive pass's target (its own passes do the work).
+            None if options.method != Method::Raymarch => {
                 let inputs = ScatterInputs::Naive { surface: &surface.view };
+                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
+            }
+            None => {
+                let inputs = ScatterInputs::Raymarch { surface: &surface.view };
                 ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
             }
             Some(volumes) => {
@@ -534,6 +579,10 @@ impl Renderer {
                 schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
             }
         });
+        let froxel = (options.method == Method::Froxel).then(|| Froxel {
+            pass: FroxelPass::new(device, &frame, &surface.view, &scatter.view, size, scatter_size, options.froxel),
+            history: None,
+        });
         let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, &scatter.view, size));
         let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(&scatter.view);
         let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
@@ -551,6 +600,7 @@ impl Renderer {
             volumes,
             scatter,
             temporal,
+            froxel,
             upsample,
             composite,
             timer,
@@ -622,6 +672,9 @@ impl Renderer {
     pub fn reset_history(&mut self) {
         if let Some(t) = &mut self.temporal {
             t.history = None;
+        }
+        if let Some(f) = &mut self.froxel {
+            f.history = None;
         }
     }
 
@@ -894,7 +947,16 @@ impl Renderer {
         if let Some(volumes) = &self.volumes {
             volumes.record(queue, encoder, frame, geometry, &self.surface.depth_view, timer);
         }
+        if let Some(froxel) = &mut self.froxel {
+            let c = self.constants.as_ref().expect("prepared");
+            let key = c.key.history(c.light_far);
+            let kept = froxel.history.as_ref().filter(|(k, _)| *k == key).map(|(_, far)| *far);
+            let far = kept.unwrap_or_else(|| far_plane(scene, scene.camera.position));
+            froxel.pass.record(queue, encoder, frame, far, kept.is_some(), self.frames, timer);
+            froxel.history = Some((key, far));
+        }
         match (&self.temporal, arm) {
+            _ if self.froxel.is_some() => {}
             // Naive, hybrid, and a full adaptive frame of the compute form: the plain
             // full-screen dispatch (the same per-pixel function, so the same bits, with no mask
             // or tile list to pay for).

@@ -11,7 +11,6 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Context as _};
-use crepuscular::renderer::Method;
 use crepuscular::scene::builtin::builtin_path;
 use crepuscular::scene::Scene;
 use crepuscular::MaskKind;
@@ -29,7 +28,7 @@ use super::ui::{self, Action};
 use super::watch::{Watcher, POLL_EVERY};
 use super::{View, ViewArgs};
 use crate::console::{error_message, shown, shown_path};
-use crate::render::{MaskArg, MaskedPassArg, MethodArg};
+use crate::render::{MaskArg, MaskedPassArg};
 
 /// Frames kept for the numbers panel and its plot.
 pub const HISTORY: usize = 300;
@@ -252,11 +251,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         Some(s) => crate::render::parse_size(s)?,
     };
     let options = Options {
-        method: match args.method {
-            MethodArg::Naive => Method::Naive,
-            MethodArg::Hybrid => Method::Hybrid,
-            MethodArg::Adaptive => Method::Adaptive,
-        },
+        method: args.method.method(),
         mask: match args.mask {
             MaskArg::Exact => MaskKind::Exact,
             MaskArg::Thesis => MaskKind::Thesis,

@@ -55,6 +55,8 @@ fn setting(rest: &str, line: usize) -> Result<Setting, String> {
             "naive" => Method::Naive,
             "hybrid" => Method::Hybrid,
             "adaptive" => Method::Adaptive,
+            "raymarch" => Method::Raymarch,
+            "froxel" => Method::Froxel,
             _ => return Err(bad()),
         }),
         "mask" => Setting::Mask(match value {

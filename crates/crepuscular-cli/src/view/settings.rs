@@ -34,6 +34,8 @@ impl Options {
             // The panel's march step is a scene value (SceneValues), applied to the scene.
             march_step: None,
             max_samples: None,
+            // The peers' knobs at their defaults (`render` sets them).
+            ..RenderOptions::new(size, self.method)
         }
     }
 

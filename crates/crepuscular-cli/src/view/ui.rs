@@ -276,7 +276,7 @@ fn settings_panel(ui: &mut egui::Ui, m: &mut Model, actions: &mut Vec<Action>) {
     egui::Grid::new("render settings").num_columns(2).show(ui, |ui| {
         ui.label("method");
         egui::ComboBox::from_id_salt("method").selected_text(o.method.name()).show_ui(ui, |ui| {
-            for v in [Method::Naive, Method::Hybrid, Method::Adaptive] {
+            for v in [Method::Naive, Method::Hybrid, Method::Adaptive, Method::Raymarch, Method::Froxel] {
                 ui.selectable_value(&mut o.method, v, v.name());
             }
         });

@@ -14,6 +14,8 @@ pub enum Slot {
     UintArray,
     /// A depth 2D-array texture.
     DepthArray,
+    /// A uniform buffer.
+    Uniform,
     /// A storage buffer.
     Buffer {
         /// Read-only (`var<storage, read>`).
@@ -43,6 +45,11 @@ impl Slot {
                 },
                 view_dimension: wgpu::TextureViewDimension::D2Array,
                 multisampled: false,
+            },
+            Slot::Uniform => wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
             },
             Slot::Buffer { read_only } => wgpu::BindingType::Buffer {
                 ty: wgpu::BufferBindingType::Storage { read_only },

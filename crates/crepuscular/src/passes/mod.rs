@@ -11,7 +11,8 @@
 //!    `--masked-pass stencil`, [`stencil`] writes them into a stencil.
 //! 5. [`scatter`]: in-scattered radiance `Lsctr` (Eq. 1), naive (ray marching `[0, ds]`) or
 //!    hybrid (analytically outside the shadow polygons, marching between them), over every
-//!    pixel, the tile list or the stencil; at full or reduced resolution, then [`upsample`]d.
+//!    pixel, the tile list or the stencil; at full or reduced resolution, then [`upsample`]d;
+//!    or the engines' froxel grid ([`froxel`]: inject, integrate, look up) into the same target.
 //! 6. [`composite`]: `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding.
 //!
 //! Shared pieces: [`frame`] (the per-frame uniform and its bind group, used by every pass after
@@ -25,6 +26,7 @@ pub mod changed_texels;
 pub mod composite;
 pub mod compute;
 pub mod frame;
+pub mod froxel;
 pub mod geometry;
 pub mod host;
 pub mod scatter;
@@ -57,6 +59,7 @@ pub fn all_shaders() -> Vec<Shader> {
         silhouettes::SHADERS,
         shadow_volumes::SHADERS,
         scatter::SHADERS,
+        froxel::SHADERS,
         stencil::SHADERS,
         temporal_mask::SHADERS,
         changed_texels::SHADERS,

@@ -5,6 +5,8 @@
 //!
 //! - naive: every pixel's camera ray is marched over `[0, ds]` at the scene's sample spacing,
 //!   one shadow-map lookup per sample: the reference the other methods are measured against;
+//! - raymarch (Bevy's volumetric fog, the naive pass's `RAYMARCH` variant): the same march with
+//!   a fixed number of samples per ray whatever its length, instead of a fixed spacing;
 //! - hybrid (Wyman & Ramsey 2008, the thesis's baseline): analytic airlight (Sun et al. 2005) on
 //!   the parts of each ray that meet no shadow polygon, marching only between the front-most and
 //!   back-most shadow polygons ([`super::shadow_volumes`]). The `F` table of the airlight
@@ -37,6 +39,11 @@ const fn variant(label: &'static str, hybrid: bool, defines: &'static [&'static 
 
 /// Naive, over every pixel and over a tile list.
 const NAIVE: [Shader; 2] = [variant("scatter naive", false, &[]), variant("scatter naive tiled", false, &["TILED"])];
+/// Raymarch (naive with a fixed sample count), over every pixel and over a tile list.
+const RAYMARCH: [Shader; 2] = [
+    variant("scatter raymarch", false, &["RAYMARCH"]),
+    variant("scatter raymarch tiled", false, &["RAYMARCH", "TILED"]),
+];
 /// Hybrid, over every pixel and over a tile list.
 const HYBRID: [Shader; 2] =
     [variant("scatter hybrid", true, &["HYBRID"]), variant("scatter hybrid tiled", true, &["HYBRID", "TILED"])];
@@ -44,7 +51,7 @@ const HYBRID: [Shader; 2] =
 const FRAGMENT: Shader = variant("masked scatter", true, &["HYBRID", "FRAGMENT"]);
 /// The pass's shaders.
 #[cfg(test)]
-pub const SHADERS: &[Shader] = &[NAIVE[0], NAIVE[1], HYBRID[0], HYBRID[1], FRAGMENT];
+pub const SHADERS: &[Shader] = &[NAIVE[0], NAIVE[1], RAYMARCH[0], RAYMARCH[1], HYBRID[0], HYBRID[1], FRAGMENT];
 
 /// Uploads the `F/w` table as an `R32Float` texture (`u` along x, `w` along y).
 pub fn f_table_texture(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::Texture {
@@ -92,6 +99,11 @@ pub enum ScatterInputs<'a> {
         /// `(Ls, ds)`.
         surface: &'a PingPong<wgpu::TextureView>,
     },
+    /// Raymarch: the surface target alone, a fixed sample count per ray.
+    Raymarch {
+        /// `(Ls, ds)`.
+        surface: &'a PingPong<wgpu::TextureView>,
+    },
     /// Hybrid: the surface, the shadow-polygon distances and the airlight table.
     Hybrid(HybridInputs<'a>),
 }
@@ -123,13 +135,14 @@ impl ScatterPass {
     ) -> Self {
         let (method, surface, shaders, usage) = match inputs {
             ScatterInputs::Naive { surface } => ("naive", surface, &NAIVE, targets::STORAGE),
+            ScatterInputs::Raymarch { surface } => ("raymarch", surface, &RAYMARCH, targets::STORAGE),
             // Render attachment too: the stencil-tested fragment form writes it.
             ScatterInputs::Hybrid(h) => {
                 ("hybrid", &h.surface, &HYBRID, targets::STORAGE | wgpu::TextureUsages::RENDER_ATTACHMENT)
             }
         };
         let views = |k| match inputs {
-            ScatterInputs::Naive { surface } => vec![surface.slot(k)],
+            ScatterInputs::Naive { surface } | ScatterInputs::Raymarch { surface } => vec![surface.slot(k)],
             ScatterInputs::Hybrid(h) => h.views(k).to_vec(),
         };
         let texture = targets::texture(device, "scatter::lsctr", targets::extent(size), 1, FORMAT, usage);

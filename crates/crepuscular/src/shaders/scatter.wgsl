@@ -2,6 +2,8 @@
 // `march_cells` (ray_plan.wgsl), on the same sample grid for both (cells of ds/n, the same
 // fixed per-pixel jitter).
 // Naive (no define): march every pixel's ray over [0, ds], one shadow-map lookup per sample.
+// RAYMARCH (Bevy's volumetric fog): the same, with a fixed number of samples per ray whatever
+// its length (the uniform's sample bound holds the step count for this method).
 // HYBRID (Wyman & Ramsey 2008): the ray is split at the shadow polygons' front-most and
 // back-most distances (plan_hybrid). Outside [d_front, d_back] no shadow boundary is crossed, so
 // visibility is constant there and the in-scattering is analytic (airlight.wgsl, Sun et al.
@@ -20,6 +22,17 @@
 #endif
 #else
 @group(1) @binding(1) var lsctr_out: texture_storage_2d<rgba32float, write>;
+#endif
+
+#ifdef RAYMARCH
+// Every ray gets exactly frame.march.y cells, spread evenly over [0, ds].
+fn plan_fixed(ds: f32) -> RayPlan {
+    var plan = plan_naive(ds);
+    plan.n = u32(max(frame.march.y, 1.0));
+    plan.dx = ds / f32(plan.n);
+    plan.k1 = plan.n;
+    return plan;
+}
 #endif
 
 #ifdef HYBRID
@@ -56,7 +69,11 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     }
     return vec4<f32>(lsctr, ds);
 #else
+#ifdef RAYMARCH
+    let plan = plan_fixed(ds);
+#else
     let plan = plan_naive(ds);
+#endif
     return vec4<f32>(march_cells(eye, dir, 0u, plan.n, plan.dx, jitter), ds);
 #endif
 }
