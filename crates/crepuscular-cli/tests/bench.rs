@@ -147,3 +147,57 @@ fn unknown_method_or_scene_fails_and_writes_nothing() {
     assert!(stderr.contains("no-such-scene") && stderr.contains("donuts-dragon"), "{stderr}");
     assert!(!out.exists());
 }
+
+/// `bench --pareto` end to end at a tiny size: every configuration of the sweep measured
+/// against the reference, a Pareto front that is a real front, the table and the chart.
+#[test]
+fn pareto_writes_rows_front_table_and_chart() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pareto");
+    let output = crepuscular()
+        .args(["bench", "--pareto", "--scenes", "buddha", "--size", "48x27", "--frames", "2", "--warmup", "0", "--out"])
+        .arg(&out)
+        .output()
+        .expect("running crepuscular");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
+    let convergence = json["references"][0]["convergence"].as_f64().unwrap();
+    // The reference's own step/8 error: small, but a real comparison (not the reference itself).
+    assert!(convergence > 0.0 && convergence < 0.01, "{convergence}");
+    let rows = json["results"].as_array().unwrap();
+    let families: std::collections::BTreeSet<&str> = rows.iter().map(|r| r["family"].as_str().unwrap()).collect();
+    for f in ["naive", "hybrid", "adaptive-exact-inf", "raymarch", "froxel", "froxel history 0.9"] {
+        assert!(families.contains(f), "{f} missing: {families:?}");
+    }
+    let point =
+        |r: &serde_json::Value| (r["frame_ms_median"].as_f64().unwrap(), r["lsctr_error_mean"].as_f64().unwrap());
+    for r in rows {
+        let (ms, e) = point(r);
+        assert!(ms > 0.0 && e > 0.0 && e < 1.0, "{r}");
+        // Pareto: marked exactly when no other row is both faster and more accurate.
+        let beaten = rows.iter().any(|o| {
+            let (om, oe) = point(o);
+            om <= ms && oe <= e && (om < ms || oe < e)
+        });
+        assert_eq!(r["pareto"].as_bool().unwrap(), !beaten, "{r}");
+    }
+    // The knob matters: the coarsest froxel grid is far worse than the finest raymarch.
+    let error = |family: &str, knob: &str| {
+        rows.iter().find(|r| r["family"] == family && r["knob"] == knob).map(|r| point(r).1).unwrap()
+    };
+    assert!(error("froxel", "16 px, 32 slices") > 2.0 * error("raymarch", "256 steps"));
+    let md = std::fs::read_to_string(out.join("pareto.md")).unwrap();
+    assert!(md.contains("### buddha") && md.contains("★") && md.contains("Temporal artefacts"), "{md}");
+    let (w, h, px) = crepuscular::image::read_png(&out.join("pareto-buddha.png")).unwrap();
+    assert!(w >= 800 && h >= 600, "{w}x{h}");
+    let mut colours = px;
+    colours.sort();
+    colours.dedup();
+    assert!(colours.len() > 6, "a blank chart");
+    let mut names: Vec<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(names, ["pareto-buddha.png", "pareto.json", "pareto.md"]);
+}

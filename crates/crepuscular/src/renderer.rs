@@ -472,6 +472,9 @@ impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
         options.validate()?;
+        if options.method == Method::Froxel {
+            options.froxel.check_fits(options.size, &ctx.device.limits())?;
+        }
         let blendable = wgpu::Features::FLOAT32_BLENDABLE;
         if Self::required_features(options.method).contains(blendable) && !ctx.device.features().contains(blendable) {
             return Err(Error::Device(format!(
@@ -509,6 +512,9 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self> {
         options.validate()?;
+        if options.method == Method::Froxel {
+            options.froxel.check_fits(options.size, &device.limits())?;
+        }
         let missing = Self::required_features(options.method) - device.features();
         if !missing.is_empty() {
             return Err(Error::Device(format!(

@@ -52,7 +52,14 @@ fn assert_converges(label: &str, errors: &[(String, f64)], slack: f64, bound: f6
         eprintln!("{label} {knob}: Lsctr relative L1 {:.3} %", e * 100.0);
     }
     for w in errors.windows(2) {
-        assert!(w[1].1 <= w[0].1 * slack, "{label}: error rose from {} ({}) to {} ({})", w[0].1, w[0].0, w[1].1, w[1].0);
+        assert!(
+            w[1].1 <= w[0].1 * slack,
+            "{label}: error rose from {} ({}) to {} ({})",
+            w[0].1,
+            w[0].0,
+            w[1].1,
+            w[1].0
+        );
     }
     let (first, last) = (errors[0].1, errors[errors.len() - 1].1);
     assert!(last < bound, "{label}: final error {last} above {bound}");

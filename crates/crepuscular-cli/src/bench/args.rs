@@ -76,6 +76,12 @@ pub struct BenchArgs {
     /// Skip the full-recompute reference: no differing pixels, no true change.
     #[arg(long)]
     pub no_check: bool,
+    /// Instead of the matrix: error against frame time of our methods and the field's peers
+    /// (raymarch, froxel), each method's quality knob swept, against naive at the scene's
+    /// march step / 16 (pareto.json, pareto.md, pareto-<scene>.png); uses --scenes, --size,
+    /// --frames, --warmup and --out only.
+    #[arg(long)]
+    pub pareto: bool,
 }
 
 /// One benchmarked method: a [`Method`] and, for `adaptive`, its mask and reused frame number.
@@ -116,7 +122,7 @@ impl MethodSpec {
 
 fn valid_methods() -> String {
     format!(
-        "naive, hybrid, adaptive, {} (each adaptive one optionally with -N or -inf, the reused frame number, default {DEFAULT_REUSE}; e.g. adaptive-exact-inf)",
+        "naive, hybrid, raymarch, froxel, adaptive, {} (each adaptive one optionally with -N or -inf, the reused frame number, default {DEFAULT_REUSE}; e.g. adaptive-exact-inf)",
         MASK_NAMES.map(|m| format!("adaptive-{m}")).join(", ")
     )
 }
@@ -127,6 +133,8 @@ fn parse_method(s: &str) -> anyhow::Result<MethodSpec> {
     match s {
         "naive" => return Ok(MethodSpec { method: Method::Naive, mask: None, reuse: None }),
         "hybrid" => return Ok(MethodSpec { method: Method::Hybrid, mask: None, reuse: None }),
+        "raymarch" => return Ok(MethodSpec { method: Method::Raymarch, mask: None, reuse: None }),
+        "froxel" => return Ok(MethodSpec { method: Method::Froxel, mask: None, reuse: None }),
         "adaptive" => {
             return Ok(MethodSpec { method: Method::Adaptive, mask: Some("exact"), reuse: Some(DEFAULT_REUSE) })
         }
@@ -179,7 +187,7 @@ fn parse_scales(s: &str) -> anyhow::Result<Vec<u32>> {
 }
 
 /// Resolves `--scenes` (all built-in scenes by default), before anything is rendered or written.
-fn resolve_scenes(arg: Option<&str>) -> anyhow::Result<Vec<Scene>> {
+pub(super) fn resolve_scenes(arg: Option<&str>) -> anyhow::Result<Vec<Scene>> {
     let names: Vec<String> = match arg {
         None => BUILTIN_SCENES.iter().map(|(n, _)| n.to_string()).collect(),
         Some(s) => s.split(',').map(str::trim).filter(|p| !p.is_empty()).map(String::from).collect(),

@@ -32,17 +32,17 @@ pub(super) struct Image {
     pub(super) px: Vec<[u8; 4]>,
 }
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+pub(super) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
-const BLACK_TEXT: RGBColor = RGBColor(20, 20, 20);
-const GREY: RGBColor = RGBColor(100, 100, 100);
-const GRID: RGBColor = RGBColor(225, 225, 225);
+pub(super) const BLACK_TEXT: RGBColor = RGBColor(20, 20, 20);
+pub(super) const GREY: RGBColor = RGBColor(100, 100, 100);
+pub(super) const GRID: RGBColor = RGBColor(225, 225, 225);
 /// The thesis's bars.
 const THESIS: RGBColor = RGBColor(45, 45, 45);
 /// The dashed line of a bar panel (visible on every bar colour).
 const LINE: RGBColor = RGBColor(215, 25, 28);
 /// Method colours, in the default list's order, then cycled for others.
-const PALETTE: [RGBColor; 8] = [
+pub(super) const PALETTE: [RGBColor; 8] = [
     RGBColor(150, 150, 150),
     RGBColor(52, 101, 164),
     RGBColor(230, 140, 30),
@@ -64,12 +64,12 @@ fn method_colour(label: &str, index: usize) -> RGBColor {
     }
 }
 
-fn font(size: u32) -> TextStyle<'static> {
+pub(super) fn font(size: u32) -> TextStyle<'static> {
     (FAMILY, size).into_font().color(&BLACK_TEXT)
 }
 
 /// Draws on a white `w`×`h` bitmap (registering the font on first use) and returns it as RGBA.
-fn draw(w: u32, h: u32, paint: impl FnOnce(&Area<'_>) -> anyhow::Result<()>) -> anyhow::Result<Image> {
+pub(super) fn draw(w: u32, h: u32, paint: impl FnOnce(&Area<'_>) -> anyhow::Result<()>) -> anyhow::Result<Image> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     if !*REGISTERED.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT).is_ok()) {
         return Err(anyhow!("the embedded chart font does not parse"));
@@ -93,7 +93,7 @@ fn subtitle(info: &RunInfo<'_>) -> String {
 }
 
 /// Draws a title and a grey subtitle at the top of `area`; returns the area below them.
-fn titled<'a>(area: &Area<'a>, title: &str, sub: &str) -> anyhow::Result<Area<'a>> {
+pub(super) fn titled<'a>(area: &Area<'a>, title: &str, sub: &str) -> anyhow::Result<Area<'a>> {
     let w = area.dim_in_pixel().0 as i32;
     area.draw(&Text::new(title.to_string(), (w / 2, 10), font(22).pos(Pos::new(HPos::Center, VPos::Top))))?;
     area.draw(&Text::new(sub.to_string(), (w / 2, 40), font(15).color(&GREY).pos(Pos::new(HPos::Center, VPos::Top))))?;
@@ -101,14 +101,14 @@ fn titled<'a>(area: &Area<'a>, title: &str, sub: &str) -> anyhow::Result<Area<'a
 }
 
 /// One legend entry: a filled swatch, or a dashed line.
-struct Entry {
-    label: String,
-    colour: RGBColor,
-    dashed: bool,
+pub(super) struct Entry {
+    pub(super) label: String,
+    pub(super) colour: RGBColor,
+    pub(super) dashed: bool,
 }
 
 /// Lays the legend out in rows across `area` from `left`, draws it, and returns the area below.
-fn legend<'a>(area: &Area<'a>, left: i32, entries: &[Entry]) -> anyhow::Result<Area<'a>> {
+pub(super) fn legend<'a>(area: &Area<'a>, left: i32, entries: &[Entry]) -> anyhow::Result<Area<'a>> {
     let style = font(16);
     let width = area.dim_in_pixel().0 as i32;
     let (mut x, mut y) = (left, 4);

@@ -19,6 +19,8 @@
 mod args;
 mod chart;
 mod measure;
+mod pareto;
+mod pareto_chart;
 mod report;
 mod rows;
 
@@ -60,7 +62,68 @@ fn owns(name: &str) -> bool {
     matches!(name, "bench.json" | "bench.md" | "bench.png" | "figure52.png" | PARTIAL)
 }
 
+/// The names `bench --pareto` writes.
+fn pareto_owns(name: &str) -> bool {
+    matches!(name, "pareto.json" | "pareto.md" | PARETO_PARTIAL)
+        || name.strip_prefix("pareto-").is_some_and(|n| n.ends_with(".png"))
+}
+
+/// Rows measured so far by `bench --pareto`.
+const PARETO_PARTIAL: &str = "pareto.partial.json";
+
+/// `bench --pareto` (see [`pareto`]).
+fn run_pareto(args: BenchArgs) -> anyhow::Result<()> {
+    let size = crate::render::parse_size(&args.size)?;
+    let scenes = args::resolve_scenes(args.scenes.as_deref())?;
+    if args.frames == 0 {
+        anyhow::bail!("--frames must be at least 1");
+    }
+    let ctx = GpuContext::new(ContextOptions::default())?;
+    Renderer::check_size(&ctx, size)?;
+    let mut out = OutputDir::open(&args.out, pareto_owns)?;
+    out.clean()?;
+    let configs = scenes.first().map(|s| pareto::sweep(s, size).len()).unwrap_or(0);
+    note!(
+        "bench --pareto: {} scenes × {} configurations at {}x{}, {} frames each after {} warm-up, on {} ({})",
+        scenes.len(),
+        configs,
+        size[0],
+        size[1],
+        args.frames,
+        args.warmup,
+        ctx.adapter.name,
+        ctx.adapter.backend
+    );
+    let per_scene = pareto::frames_per_scene(configs, args.warmup, args.frames);
+    let bar = ProgressBar::new(per_scene * scenes.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} frames  {elapsed_precise} (eta {eta})  {msg}")
+            .expect("static progress template"),
+    );
+    let dir = out.path().to_path_buf();
+    let run = pareto::run(&ctx, &scenes, size, args.warmup, args.frames, &bar, |references, rows| {
+        let partial = serde_json::json!({ "complete": false, "references": references, "results": rows });
+        write_atomic(&dir.join(PARETO_PARTIAL), serde_json::to_string_pretty(&partial)?.as_bytes())?;
+        Ok(())
+    })?;
+    out.keep();
+    bar.finish_and_clear();
+    write_atomic(&dir.join("pareto.json"), serde_json::to_string_pretty(&run)?.as_bytes())?;
+    write_atomic(&dir.join("pareto.md"), pareto::markdown(&run).as_bytes())?;
+    for r in &run.references {
+        let image = pareto_chart::pareto_chart(&run, &r.scene)?;
+        let name = format!("pareto-{}.png", crate::scene_arg::dir_name(&r.scene));
+        write_png(&dir.join(name), image.w, image.h, &image.px)?;
+    }
+    let _ = std::fs::remove_file(dir.join(PARETO_PARTIAL));
+    note!("bench --pareto: {:.1} s; wrote pareto.json, pareto.md, pareto-*.png to {}", run.wall_s, shown_path(&dir));
+    Ok(())
+}
+
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+    if args.pareto {
+        return run_pareto(args);
+    }
     let plan = Plan::new(&args)?;
     let ctx = GpuContext::new(ContextOptions::default())?;
     Renderer::check_size(&ctx, plan.size)?;

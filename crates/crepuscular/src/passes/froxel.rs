@@ -82,6 +82,20 @@ impl FroxelOptions {
         Ok(())
     }
 
+    /// Checks that the grid for an image of `size` fits one storage buffer of the device
+    /// (16 bytes per froxel within `max_storage_buffer_binding_size` and `max_buffer_size`).
+    pub fn check_fits(&self, size: [u32; 2], limits: &wgpu::Limits) -> Result<()> {
+        let [gx, gy, gz] = self.grid(size);
+        let bytes = gx as u64 * gy as u64 * gz as u64 * 16;
+        let max = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        if bytes > max {
+            return Err(Error::InvalidOption(format!(
+                "a froxel grid of {gx}x{gy}x{gz} takes {bytes} bytes, over the device's {max}-byte storage buffers: use larger tiles or fewer slices"
+            )));
+        }
+        Ok(())
+    }
+
     /// Froxels along x, y and z for an image of `size`.
     pub fn grid(&self, size: [u32; 2]) -> [u32; 3] {
         [size[0].div_ceil(self.tile), size[1].div_ceil(self.tile), self.slices]

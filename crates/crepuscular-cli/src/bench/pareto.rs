@@ -1,0 +1,569 @@
+//! `crepuscular bench --pareto`: our methods and the field's peers (`raymarch`, Bevy's fog;
+//! `froxel`, the engines' grid after Wronski 2014 and Hillaire 2015) on one error-against-time
+//! chart per scene, in the same harness, scenes, adapter and size.
+//!
+//! - Reference: `naive` at the scene's march step / 16 (no sample bound in the way), frame by
+//!   frame; its convergence is stated: `naive` at step / 8 against it on the first frame.
+//! - Error per frame: the mean relative L1 of `Lsctr` (Σ|L − L_ref| / Σ L_ref over pixels and
+//!   channels) and FLIP (`nv-flip`, mean over pixels) of the tone-mapped image; over the frames
+//!   the mean and the worst.
+//! - Flicker: mean |ΔLsctr| between consecutive frames over the pixels whose reference is
+//!   bit-for-bit unchanged, relative to their mean reference `Lsctr` (0 for a method that is a
+//!   deterministic function of the scene state). Ghosting: the relative L1 error over the pixels
+//!   whose reference changed, during motion (history blending shows here).
+//! - Cost: median frame time (wall, GPU finished) and median GPU time per pass.
+//! - The sweep: each method's quality knob (march step for naive, hybrid and adaptive; steps for
+//!   raymarch; grid and slices for froxel, and its history; scatter scale for hybrid).
+//!
+//! Writes `pareto.json`, `pareto.md` (a table per scene, the Pareto-optimal configurations
+//! marked, and the closing comparison) and `pareto-<scene>.png` ([`super::pareto_chart`]).
+
+use std::time::Instant;
+
+use anyhow::Context;
+use crepuscular::gpu::GpuContext;
+use crepuscular::renderer::{Method, RenderOptions, Renderer};
+use crepuscular::scene::Scene;
+use crepuscular::{FroxelOptions, MaskKind, Reuse, ScatterScale};
+use indicatif::ProgressBar;
+use serde::Serialize;
+
+use crate::render::median_p95;
+
+/// Whose a configuration is: ours (this project's) or a peer's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum Side {
+    Ours,
+    Peer,
+}
+
+/// One point of the sweep.
+#[derive(Clone, Debug)]
+pub(super) struct Config {
+    /// The family drawn as one line (`naive`, `hybrid ×2`, `froxel history 0.9`, …).
+    pub(super) family: String,
+    /// The knob's value, as the table shows it.
+    pub(super) knob: String,
+    pub(super) side: Side,
+    pub(super) options: RenderOptions,
+}
+
+/// The sweep for `scene` at `size`: step = the scene's march step.
+pub(super) fn sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
+    let step = scene.render.march_step;
+    let mut out = Vec::new();
+    let mut push = |family: &str, knob: String, side: Side, options: RenderOptions| {
+        out.push(Config { family: family.to_string(), knob, side, options })
+    };
+    let stepped = |method: Method, m: f32| RenderOptions {
+        march_step: Some(step * m),
+        max_samples: Some(65536),
+        ..RenderOptions::new(size, method)
+    };
+    for m in [0.5, 1.0, 2.0] {
+        push("naive", format!("step {:.3} m", step * m), Side::Ours, stepped(Method::Naive, m));
+    }
+    for m in [0.5, 1.0, 2.0] {
+        push("hybrid", format!("step {:.3} m", step * m), Side::Ours, stepped(Method::Hybrid, m));
+    }
+    for m in [1.0, 2.0, 4.0] {
+        let options = RenderOptions { scatter_scale: ScatterScale::Half, ..stepped(Method::Hybrid, m) };
+        push("hybrid ×2", format!("step {:.3} m, scale 2", step * m), Side::Ours, options);
+    }
+    for m in [1.0, 2.0] {
+        let options = RenderOptions { scatter_scale: ScatterScale::Quarter, ..stepped(Method::Hybrid, m) };
+        push("hybrid ×4", format!("step {:.3} m, scale 4", step * m), Side::Ours, options);
+    }
+    for m in [0.5, 1.0] {
+        // The exact mask, never a forced full frame: bit-exact reuse of hybrid.
+        let options = RenderOptions { mask: MaskKind::Exact, reuse: Reuse::Never, ..stepped(Method::Adaptive, m) };
+        push("adaptive-exact-inf", format!("step {:.3} m", step * m), Side::Ours, options);
+    }
+    for steps in [32, 64, 128, 256] {
+        let options = RenderOptions { raymarch_steps: steps, ..RenderOptions::new(size, Method::Raymarch) };
+        push("raymarch", format!("{steps} steps"), Side::Peer, options);
+    }
+    for (tile, slices) in [(16, 32), (8, 64), (4, 128), (4, 256), (4, 512)] {
+        let froxel = FroxelOptions { tile, slices, ..FroxelOptions::default() };
+        let options = RenderOptions { froxel, ..RenderOptions::new(size, Method::Froxel) };
+        push("froxel", format!("{tile} px, {slices} slices"), Side::Peer, options);
+    }
+    for (tile, slices) in [(8, 64), (4, 128)] {
+        let froxel = FroxelOptions { tile, slices, history: 0.9, ..FroxelOptions::default() };
+        let options = RenderOptions { froxel, ..RenderOptions::new(size, Method::Froxel) };
+        push("froxel history 0.9", format!("{tile} px, {slices} slices"), Side::Peer, options);
+    }
+    out
+}
+
+/// The reference's frames: `Lsctr` and the tone-mapped image.
+struct Reference {
+    lsctr: Vec<Vec<[f32; 3]>>,
+    ldr: Vec<Vec<[u8; 4]>>,
+}
+
+/// Σ|a − r| / Σ|r| over the pixels `keep` selects (all: `None`) and the three channels.
+pub(super) fn relative_l1(a: &[[f32; 3]], r: &[[f32; 3]], keep: Option<&[bool]>) -> f64 {
+    let (mut err, mut sum) = (0.0, 0.0);
+    for (i, (a, r)) in a.iter().zip(r).enumerate() {
+        if keep.is_none_or(|k| k[i]) {
+            for c in 0..3 {
+                err += (a[c] as f64 - r[c] as f64).abs();
+                sum += (r[c] as f64).abs();
+            }
+        }
+    }
+    if sum > 0.0 {
+        err / sum
+    } else {
+        0.0
+    }
+}
+
+/// Mean FLIP error of `test` against `reference` (sRGB, RGBA8) at the default viewing distance.
+fn flip_mean(size: [u32; 2], reference: &[[u8; 4]], test: &[[u8; 4]]) -> f64 {
+    let rgb = |px: &[[u8; 4]]| -> Vec<u8> { px.iter().flat_map(|p| [p[0], p[1], p[2]]).collect() };
+    let r = nv_flip::FlipImageRgb8::with_data(size[0], size[1], &rgb(reference));
+    let t = nv_flip::FlipImageRgb8::with_data(size[0], size[1], &rgb(test));
+    let error = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    nv_flip::FlipPool::from_image(&error).mean() as f64
+}
+
+/// Bit-wise change of the reference between two frames, per pixel.
+fn changed(a: &[[f32; 3]], b: &[[f32; 3]]) -> Vec<bool> {
+    a.iter().zip(b).map(|(a, b)| a.map(f32::to_bits) != b.map(f32::to_bits)).collect()
+}
+
+/// One measured configuration.
+#[derive(Serialize, Clone)]
+pub(super) struct ParetoRow {
+    pub(super) scene: String,
+    pub(super) family: String,
+    pub(super) knob: String,
+    pub(super) side: Side,
+    pub(super) method: &'static str,
+    pub(super) frame_ms_median: f64,
+    /// Median GPU time per pass (ms), in frame order.
+    pub(super) passes_ms: Vec<(String, f64)>,
+    pub(super) lsctr_error_mean: f64,
+    pub(super) lsctr_error_worst: f64,
+    pub(super) flip_mean: f64,
+    pub(super) flip_worst: f64,
+    /// `None` with fewer than two frames or no unchanged pixel.
+    pub(super) flicker: Option<f64>,
+    /// `None` with fewer than two frames or no changed pixel.
+    pub(super) ghosting: Option<f64>,
+    /// No other configuration of the scene is both faster and more accurate (`Lsctr` error).
+    pub(super) pareto: bool,
+}
+
+/// A scene's reference and its convergence figure.
+#[derive(Serialize, Clone)]
+pub(super) struct SceneReference {
+    pub(super) scene: String,
+    pub(super) step_m: f32,
+    /// `naive` at step / 8 against step / 16 on the first frame (relative L1 of `Lsctr`).
+    pub(super) convergence: f64,
+    pub(super) frame_ms_median: f64,
+}
+
+fn render_reference(
+    ctx: &GpuContext,
+    scene: &Scene,
+    size: [u32; 2],
+    frames: u32,
+    bar: &ProgressBar,
+) -> anyhow::Result<(Reference, SceneReference)> {
+    let step = scene.render.march_step;
+    let at = |divisor: f32| RenderOptions {
+        march_step: Some(step / divisor),
+        max_samples: Some(65536),
+        ..RenderOptions::new(size, Method::Naive)
+    };
+    let mut r = Renderer::new(ctx, scene, at(16.0))?;
+    let (mut lsctr, mut ldr, mut times) = (Vec::new(), Vec::new(), Vec::new());
+    for index in 0..frames {
+        bar.set_message(format!("{} reference frame {index}", scene.name));
+        times.push(r.render(ctx, scene, index)?.frame_ms);
+        lsctr.push(r.read_lsctr(ctx)?);
+        ldr.push(r.read_ldr(ctx)?);
+        bar.inc(1);
+    }
+    let mut eighth = Renderer::new(ctx, scene, at(8.0))?;
+    eighth.render(ctx, scene, 0)?;
+    let convergence = relative_l1(&eighth.read_lsctr(ctx)?, &lsctr[0], None);
+    bar.inc(1);
+    let summary = SceneReference {
+        scene: scene.name.clone(),
+        step_m: step / 16.0,
+        convergence,
+        frame_ms_median: median_p95(&times).0,
+    };
+    Ok((Reference { lsctr, ldr }, summary))
+}
+
+/// Renders `config` (warm-up frames, history reset, then frames `0..frames`) and measures it
+/// against `reference`.
+#[allow(clippy::too_many_arguments)]
+fn measure(
+    ctx: &GpuContext,
+    scene: &Scene,
+    config: &Config,
+    reference: &Reference,
+    size: [u32; 2],
+    warmup: u32,
+    frames: u32,
+    bar: &ProgressBar,
+) -> anyhow::Result<ParetoRow> {
+    let mut r = Renderer::new(ctx, scene, config.options)
+        .with_context(|| format!("{} {} {}", scene.name, config.family, config.knob))?;
+    for index in 0..warmup {
+        r.render(ctx, scene, index)?;
+        bar.inc(1);
+    }
+    r.reset_history();
+    let (mut times, mut passes, mut errors, mut flips) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut flicker, mut flicker_sum) = (0.0, 0.0);
+    let (mut ghost_err, mut ghost_sum) = (0.0, 0.0);
+    let mut previous: Option<Vec<[f32; 3]>> = None;
+    for index in 0..frames as usize {
+        let t = r.render(ctx, scene, index as u32)?;
+        times.push(t.frame_ms);
+        passes.push(t.passes_ms);
+        let lsctr = r.read_lsctr(ctx)?;
+        let ldr = r.read_ldr(ctx)?;
+        let truth = &reference.lsctr[index];
+        errors.push(relative_l1(&lsctr, truth, None));
+        flips.push(flip_mean(size, &reference.ldr[index], &ldr));
+        if let Some(prev) = &previous {
+            let moved = changed(&reference.lsctr[index - 1], truth);
+            for (i, m) in moved.iter().enumerate() {
+                for c in 0..3 {
+                    if *m {
+                        ghost_err += (lsctr[i][c] as f64 - truth[i][c] as f64).abs();
+                        ghost_sum += truth[i][c] as f64;
+                    } else {
+                        flicker += (lsctr[i][c] as f64 - prev[i][c] as f64).abs();
+                        flicker_sum += truth[i][c] as f64;
+                    }
+                }
+            }
+        }
+        previous = Some(lsctr);
+        bar.inc(1);
+    }
+    let names: Vec<&'static str> = passes.iter().flatten().map(|(n, _)| *n).fold(Vec::new(), |mut v, n| {
+        if !v.contains(&n) {
+            v.push(n);
+        }
+        v
+    });
+    let passes_ms = names
+        .iter()
+        .map(|n| {
+            let v: Vec<f64> = passes.iter().filter_map(|p| p.iter().find(|(m, _)| m == n).map(|(_, t)| *t)).collect();
+            (n.to_string(), median_p95(&v).0)
+        })
+        .collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let worst = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+    Ok(ParetoRow {
+        scene: scene.name.clone(),
+        family: config.family.clone(),
+        knob: config.knob.clone(),
+        side: config.side,
+        method: config.options.method.name(),
+        frame_ms_median: median_p95(&times).0,
+        passes_ms,
+        lsctr_error_mean: mean(&errors),
+        lsctr_error_worst: worst(&errors),
+        flip_mean: mean(&flips),
+        flip_worst: worst(&flips),
+        flicker: (flicker_sum > 0.0).then(|| flicker / flicker_sum),
+        ghosting: (ghost_sum > 0.0).then(|| ghost_err / ghost_sum),
+        pareto: false,
+    })
+}
+
+/// Marks the rows no other row beats on both frame time and `Lsctr` error (ties kept).
+pub(super) fn mark_pareto(rows: &mut [ParetoRow]) {
+    let points: Vec<(f64, f64)> = rows.iter().map(|r| (r.frame_ms_median, r.lsctr_error_mean)).collect();
+    for (i, row) in rows.iter_mut().enumerate() {
+        let (t, e) = points[i];
+        row.pareto =
+            !points.iter().enumerate().any(|(j, &(tj, ej))| j != i && tj <= t && ej <= e && (tj < t || ej < e));
+    }
+}
+
+/// Frames rendered per scene (for the progress bar).
+pub(super) fn frames_per_scene(configs: usize, warmup: u32, frames: u32) -> u64 {
+    frames as u64 + 1 + configs as u64 * (warmup + frames) as u64
+}
+
+/// What the whole run measured.
+#[derive(Serialize)]
+pub(super) struct ParetoRun {
+    pub(super) adapter: crepuscular::gpu::AdapterSummary,
+    pub(super) size: [u32; 2],
+    pub(super) frames: u32,
+    pub(super) warmup: u32,
+    pub(super) wall_s: f64,
+    pub(super) references: Vec<SceneReference>,
+    pub(super) results: Vec<ParetoRow>,
+}
+
+/// Measures every scene: reference, then the sweep; `after_scene` gets the rows so far.
+pub(super) fn run(
+    ctx: &GpuContext,
+    scenes: &[Scene],
+    size: [u32; 2],
+    warmup: u32,
+    frames: u32,
+    bar: &ProgressBar,
+    mut after_scene: impl FnMut(&[SceneReference], &[ParetoRow]) -> anyhow::Result<()>,
+) -> anyhow::Result<ParetoRun> {
+    let started = Instant::now();
+    let (mut references, mut results) = (Vec::new(), Vec::new());
+    for scene in scenes {
+        let frames = frames.min(scene.timeline.frames).max(1);
+        let t = Instant::now();
+        let (reference, summary) = render_reference(ctx, scene, size, frames, bar)?;
+        note!(
+            "{}: reference (naive, step {:.4} m) {:.1} s; step/8 against it {:.4} %",
+            scene.name,
+            summary.step_m,
+            t.elapsed().as_secs_f64(),
+            summary.convergence * 100.0
+        );
+        references.push(summary);
+        let mut rows = Vec::new();
+        for config in sweep(scene, size) {
+            bar.set_message(format!("{} {} {}", scene.name, config.family, config.knob));
+            let row = measure(ctx, scene, &config, &reference, size, warmup, frames, bar)?;
+            note!(
+                "{} {} {}: {:.1} ms, Lsctr error {:.3} % (worst {:.3} %), FLIP {:.4}",
+                row.scene,
+                row.family,
+                row.knob,
+                row.frame_ms_median,
+                row.lsctr_error_mean * 100.0,
+                row.lsctr_error_worst * 100.0,
+                row.flip_mean
+            );
+            rows.push(row);
+        }
+        mark_pareto(&mut rows);
+        results.extend(rows);
+        after_scene(&references, &results)?;
+    }
+    Ok(ParetoRun {
+        adapter: ctx.adapter.clone(),
+        size,
+        frames,
+        warmup,
+        wall_s: started.elapsed().as_secs_f64(),
+        references,
+        results,
+    })
+}
+
+fn pct(v: f64) -> String {
+    let p = v * 100.0;
+    if p.abs() >= 0.01 || p == 0.0 {
+        format!("{p:.3} %")
+    } else {
+        format!("{p:.2e} %")
+    }
+}
+
+fn opt_pct(v: Option<f64>) -> String {
+    v.map(pct).unwrap_or_else(|| "–".into())
+}
+
+/// Where peers stand on the Pareto front below `limit` error, per scene, in words.
+pub(super) fn closing_note(run: &ParetoRun, limit: f64) -> Vec<String> {
+    let mut lines = Vec::new();
+    for reference in &run.references {
+        let rows: Vec<&ParetoRow> = run.results.iter().filter(|r| r.scene == reference.scene).collect();
+        let peers_on_front: Vec<&&ParetoRow> =
+            rows.iter().filter(|r| r.pareto && r.side == Side::Peer && r.lsctr_error_mean < limit).collect();
+        if peers_on_front.is_empty() {
+            lines.push(format!("**{}**: below {} error the Pareto front is ours alone.", reference.scene, pct(limit)));
+            continue;
+        }
+        let mut parts = Vec::new();
+        for p in peers_on_front {
+            // Our cheapest configuration at least as accurate as the peer's.
+            let ours = rows
+                .iter()
+                .filter(|r| r.side == Side::Ours && r.lsctr_error_mean <= p.lsctr_error_mean)
+                .min_by(|a, b| a.frame_ms_median.total_cmp(&b.frame_ms_median));
+            parts.push(match ours {
+                Some(o) => format!(
+                    "{} ({}) reaches {} in {:.0} ms, where ours needs {} ({}) at {:.0} ms: the peer is {:.2}× faster there",
+                    p.family,
+                    p.knob,
+                    pct(p.lsctr_error_mean),
+                    p.frame_ms_median,
+                    o.family,
+                    o.knob,
+                    o.frame_ms_median,
+                    o.frame_ms_median / p.frame_ms_median
+                ),
+                None => format!(
+                    "{} ({}) reaches {} in {:.0} ms, which none of our configurations reaches",
+                    p.family,
+                    p.knob,
+                    pct(p.lsctr_error_mean),
+                    p.frame_ms_median
+                ),
+            });
+        }
+        lines.push(format!("**{}**: a peer beats us below {}: {}.", reference.scene, pct(limit), parts.join("; ")));
+    }
+    lines
+}
+
+/// The configuration that differs from a temporal one only by its reuse of last frame: hybrid
+/// for the adaptive method (whose full recompute it is), froxel without history for froxel
+/// with history.
+fn twin(family: &str) -> Option<&'static str> {
+    match family {
+        "adaptive-exact-inf" => Some("hybrid"),
+        "froxel history 0.9" => Some("froxel"),
+        _ => None,
+    }
+}
+
+/// Flicker and ghosting of the temporal configurations beside their twins': what reusing last
+/// frame adds.
+fn temporal_table(run: &ParetoRun) -> String {
+    let mut s = String::from("Temporal artefacts: each temporal configuration beside the same configuration recomputed every frame (its twin), over the scene's first frames; added = its ghosting − the twin's.\n\n| scene | configuration | knob | flicker | twin's flicker | ghosting | twin's ghosting | added ghosting |\n|---|---|---|---|---|---|---|---|\n");
+    for r in &run.results {
+        let Some(t) = twin(&r.family) else { continue };
+        let Some(other) = run.results.iter().find(|o| o.scene == r.scene && o.family == t && o.knob == r.knob) else {
+            continue;
+        };
+        let added = r.ghosting.zip(other.ghosting).map(|(a, b)| a - b);
+        s.push_str(&format!(
+            "| {} | {} (twin: {}) | {} | {} | {} | {} | {} | {} |\n",
+            r.scene,
+            r.family,
+            t,
+            r.knob,
+            opt_pct(r.flicker),
+            opt_pct(other.flicker),
+            opt_pct(r.ghosting),
+            opt_pct(other.ghosting),
+            added.map(|a| if a == 0.0 { "0 (bit-exact)".to_string() } else { pct(a) }).unwrap_or_else(|| "–".into())
+        ));
+    }
+    s.push('\n');
+    s
+}
+
+/// `pareto.md`: the run, the references' convergence, a table per scene, the closing note.
+pub(super) fn markdown(run: &ParetoRun) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "- adapter: {} ({}, {:?}, {})\n- size: {}x{}\n- frames: {} per configuration (frames 0–{} of each scene), after {} warm-up frame(s) and a history reset\n- run time: {:.0} s ({:.1} min)\n\n",
+        run.adapter.name,
+        run.adapter.backend,
+        run.adapter.device_type,
+        run.adapter.driver_info,
+        run.size[0],
+        run.size[1],
+        run.frames,
+        run.frames.saturating_sub(1),
+        run.warmup,
+        run.wall_s,
+        run.wall_s / 60.0
+    ));
+    s.push_str("Reference convergence (`naive` at step/8 against step/16, first frame, relative L1 of Lsctr):\n\n| scene | reference step | step/8 vs step/16 | reference ms/frame |\n|---|---|---|---|\n");
+    for r in &run.references {
+        s.push_str(&format!(
+            "| {} | {:.4} m | {} | {:.0} |\n",
+            r.scene,
+            r.step_m,
+            pct(r.convergence),
+            r.frame_ms_median
+        ));
+    }
+    for reference in &run.references {
+        s.push_str(&format!(
+            "\n### {}\n\n![error against frame time, {}](images/pareto-{}.png)\n\n",
+            reference.scene, reference.scene, reference.scene
+        ));
+        s.push_str("| | family | knob | ms/frame (median) | GPU ms per pass (median) | Lsctr error mean | worst | FLIP mean | worst | flicker | ghosting |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+        let mut rows: Vec<&ParetoRow> = run.results.iter().filter(|r| r.scene == reference.scene).collect();
+        rows.sort_by(|a, b| a.frame_ms_median.total_cmp(&b.frame_ms_median));
+        for r in rows {
+            let passes: Vec<String> = r.passes_ms.iter().map(|(n, t)| format!("{n} {t:.1}")).collect();
+            s.push_str(&format!(
+                "| {} | {}{} | {} | {:.0} | {} | {} | {} | {:.4} | {:.4} | {} | {} |\n",
+                if r.pareto { "★" } else { "" },
+                r.family,
+                if r.side == Side::Peer { " (peer)" } else { "" },
+                r.knob,
+                r.frame_ms_median,
+                passes.join(", "),
+                pct(r.lsctr_error_mean),
+                pct(r.lsctr_error_worst),
+                r.flip_mean,
+                r.flip_worst,
+                opt_pct(r.flicker),
+                opt_pct(r.ghosting)
+            ));
+        }
+    }
+    s.push_str(
+        "\n★: Pareto-optimal (no other configuration of the scene is both faster and lower in mean Lsctr error).\n\n",
+    );
+    s.push_str(&temporal_table(run));
+    for line in closing_note(run, 0.02) {
+        s.push_str(&format!("- {line}\n"));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(ms: f64, error: f64) -> ParetoRow {
+        ParetoRow {
+            scene: "s".into(),
+            family: "f".into(),
+            knob: "k".into(),
+            side: Side::Ours,
+            method: "naive",
+            frame_ms_median: ms,
+            passes_ms: Vec::new(),
+            lsctr_error_mean: error,
+            lsctr_error_worst: error,
+            flip_mean: 0.0,
+            flip_worst: 0.0,
+            flicker: None,
+            ghosting: None,
+            pareto: false,
+        }
+    }
+
+    #[test]
+    fn pareto_front_keeps_only_the_unbeaten() {
+        let mut rows = vec![row(10.0, 0.05), row(20.0, 0.01), row(15.0, 0.06), row(30.0, 0.01), row(5.0, 0.2)];
+        mark_pareto(&mut rows);
+        let front: Vec<bool> = rows.iter().map(|r| r.pareto).collect();
+        // 15 ms at 6 % is beaten by 10 ms at 5 %; 30 ms at 1 % by 20 ms at 1 %.
+        assert_eq!(front, [true, true, false, false, true]);
+    }
+
+    #[test]
+    fn relative_l1_over_selected_pixels() {
+        let r = [[1.0, 1.0, 1.0], [2.0, 2.0, 2.0]];
+        let a = [[1.5, 1.0, 1.0], [2.0, 2.0, 2.0]];
+        assert!((relative_l1(&a, &r, None) - 0.5 / 9.0).abs() < 1e-12);
+        assert_eq!(relative_l1(&a, &r, Some(&[false, true])), 0.0);
+    }
+}
