@@ -175,7 +175,9 @@ fn pareto_writes_rows_front_table_and_chart() {
         |r: &serde_json::Value| (r["frame_ms_median"].as_f64().unwrap(), r["lsctr_error_mean"].as_f64().unwrap());
     for r in rows {
         let (ms, e) = point(r);
-        assert!(ms > 0.0 && e > 0.0 && e < 1.0, "{r}");
+        // Finite and non-zero (at 48x27 the coarsest froxel grid, 3x2 columns, is off by more
+        // than 100 %, so no tighter bound holds for every configuration).
+        assert!(ms > 0.0 && e > 0.0 && e.is_finite(), "{r}");
         // Pareto: marked exactly when no other row is both faster and more accurate.
         let beaten = rows.iter().any(|o| {
             let (om, oe) = point(o);

@@ -26,7 +26,7 @@ use crate::passes::composite::CompositePass;
 use crate::passes::compute;
 use crate::passes::frame::{far_plane, light_faces_to, FrameResources, FrameUniform};
 pub use crate::passes::froxel::FroxelOptions;
-use crate::passes::froxel::FroxelPass;
+use crate::passes::froxel::{FroxelPass, GridFrame};
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::host::{HostCompositePass, HostDepthPass};
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
@@ -958,7 +958,8 @@ impl Renderer {
             let key = c.key.history(c.light_far);
             let kept = froxel.history.as_ref().filter(|(k, _)| *k == key).map(|(_, far)| *far);
             let far = kept.unwrap_or_else(|| far_plane(scene, scene.camera.position));
-            froxel.pass.record(queue, encoder, frame, far, kept.is_some(), self.frames, timer);
+            let grid = GridFrame { far, history: kept.is_some(), sequence: self.frames };
+            froxel.pass.record(queue, encoder, frame, grid, timer);
             froxel.history = Some((key, far));
         }
         match (&self.temporal, arm) {

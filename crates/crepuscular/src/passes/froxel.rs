@@ -87,7 +87,7 @@ impl FroxelOptions {
     pub fn check_fits(&self, size: [u32; 2], limits: &wgpu::Limits) -> Result<()> {
         let [gx, gy, gz] = self.grid(size);
         let bytes = gx as u64 * gy as u64 * gz as u64 * 16;
-        let max = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         if bytes > max {
             return Err(Error::InvalidOption(format!(
                 "a froxel grid of {gx}x{gy}x{gz} takes {bytes} bytes, over the device's {max}-byte storage buffers: use larger tiles or fewer slices"
@@ -100,6 +100,18 @@ impl FroxelOptions {
     pub fn grid(&self, size: [u32; 2]) -> [u32; 3] {
         [size[0].div_ceil(self.tile), size[1].div_ceil(self.tile), self.slices]
     }
+}
+
+/// What a frame's grid depends on besides the options.
+#[derive(Clone, Copy, Debug)]
+pub struct GridFrame {
+    /// The view depth the grid reaches (m).
+    pub far: f32,
+    /// Whether last frame's grid belongs to this camera, light, medium and settings (blended in
+    /// only then, with the options' weight).
+    pub history: bool,
+    /// The renderer's frame sequence number: seeds the jitter when there is history.
+    pub sequence: u64,
 }
 
 /// Mirrored in `froxel.wgsl` as `FroxelParams`.
@@ -223,19 +235,16 @@ impl FroxelPass {
         }
     }
 
-    /// Records the three passes. `far` (m) is the view depth the grid reaches; `history` tells
-    /// whether last frame's grid belongs to this camera, light, medium and settings (blended in
-    /// only then, with the options' weight); `sequence` seeds the jitter when there is history.
+    /// Records the three passes for `grid_frame`.
     pub fn record(
         &self,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         frame: &FrameResources,
-        far: f32,
-        history: bool,
-        sequence: u64,
+        grid_frame: GridFrame,
         timer: &mut PassTimer,
     ) {
+        let GridFrame { far, history, sequence } = grid_frame;
         let c = self.options.depth_scale.unwrap_or(far / 16.0);
         let temporal = self.options.history > 0.0;
         let weight = if temporal && history { self.options.history } else { 0.0 };
