@@ -389,7 +389,11 @@ pub(super) fn closing_note(run: &ParetoRun, limit: f64) -> Vec<String> {
         let peers_on_front: Vec<&&ParetoRow> =
             rows.iter().filter(|r| r.pareto && r.side == Side::Peer && r.lsctr_error_mean < limit).collect();
         if peers_on_front.is_empty() {
-            lines.push(format!("**{}**: below {} error the Pareto front is ours alone.", reference.scene, pct(limit)));
+            lines.push(format!(
+                "**{}**: below {:.0} % error the Pareto front is ours alone.",
+                reference.scene,
+                limit * 100.0
+            ));
             continue;
         }
         let mut parts = Vec::new();
@@ -420,7 +424,12 @@ pub(super) fn closing_note(run: &ParetoRun, limit: f64) -> Vec<String> {
                 ),
             });
         }
-        lines.push(format!("**{}**: a peer beats us below {}: {}.", reference.scene, pct(limit), parts.join("; ")));
+        lines.push(format!(
+            "**{}**: a peer beats us below {:.0} % error: {}.",
+            reference.scene,
+            limit * 100.0,
+            parts.join("; ")
+        ));
     }
     lines
 }
