@@ -1,5 +1,7 @@
 //! The settings panel's values: render options and the scene values the panel overrides
 //! (medium, light, exposure, march step), and how they turn into what the renderer takes.
+//!
+//! No paper: command-line plumbing.
 
 use crepuscular::renderer::{MaskedPass, Method, RenderOptions};
 use crepuscular::scene::{LightKind, Phase, Scene};
@@ -17,9 +19,27 @@ pub struct Options {
     pub precision: Option<Precision>,
     pub masked_pass: MaskedPass,
     pub fallback: f64,
+    /// The peers' knobs (command line only; the panel leaves them as given).
+    pub raymarch_steps: u32,
+    pub froxel: crepuscular::FroxelOptions,
 }
 
 impl Options {
+    /// The panel's values for `options` (the quality settings are scene values here).
+    pub fn of(options: &RenderOptions) -> Self {
+        Self {
+            method: options.method,
+            mask: options.mask,
+            reuse: options.reuse.frames(),
+            scatter_scale: options.scatter_scale.divisor(),
+            precision: options.precision,
+            masked_pass: options.masked_pass,
+            fallback: options.fallback_coverage,
+            raymarch_steps: options.raymarch_steps,
+            froxel: options.froxel,
+        }
+    }
+
     pub fn render_options(&self, size: [u32; 2]) -> RenderOptions {
         RenderOptions {
             size,
@@ -34,8 +54,8 @@ impl Options {
             // The panel's march step is a scene value (SceneValues), applied to the scene.
             march_step: None,
             max_samples: None,
-            // The peers' knobs at their defaults (`render` sets them).
-            ..RenderOptions::new(size, self.method)
+            raymarch_steps: self.raymarch_steps,
+            froxel: self.froxel,
         }
     }
 
