@@ -181,6 +181,8 @@ mod tests {
             precision: None,
             masked_pass: MaskedPass::Tiles,
             fallback: 0.85,
+            raymarch_steps: 64,
+            froxel: crepuscular::FroxelOptions::default(),
         };
         assert!(o.check().unwrap_err().contains("scatter scale"));
         assert!(Options { scatter_scale: 2, ..o }.check().unwrap_err().contains("at least 1"));
