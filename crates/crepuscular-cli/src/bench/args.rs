@@ -84,6 +84,10 @@ pub struct BenchArgs {
     /// --frames, --warmup and --out only.
     #[arg(long)]
     pub pareto: bool,
+    /// With --pareto: only the temporal configurations and their twins (adaptive-exact-inf and
+    /// hybrid at the scene's step; froxel with and without history), for long animations.
+    #[arg(long)]
+    pub temporal_only: bool,
 }
 
 /// One benchmarked method: a [`Method`] and, for `adaptive`, its mask and reused frame number.

@@ -82,7 +82,7 @@ fn run_pareto(args: BenchArgs) -> anyhow::Result<()> {
     Renderer::check_size(&ctx, size)?;
     let mut out = OutputDir::open(&args.out, pareto_owns)?;
     out.clean()?;
-    let configs = scenes.first().map(|s| pareto::sweep(s, size).len()).unwrap_or(0);
+    let configs = scenes.first().map(|s| pareto::sweep(s, size, args.temporal_only).len()).unwrap_or(0);
     note!(
         "bench --pareto: {} scenes × {} configurations at {}x{}, {} frames each after {} warm-up, on {} ({})",
         scenes.len(),
@@ -101,11 +101,12 @@ fn run_pareto(args: BenchArgs) -> anyhow::Result<()> {
             .expect("static progress template"),
     );
     let dir = out.path().to_path_buf();
-    let run = pareto::run(&ctx, &scenes, size, args.warmup, args.frames, &bar, |references, rows| {
-        let partial = serde_json::json!({ "complete": false, "references": references, "results": rows });
-        write_atomic(&dir.join(PARETO_PARTIAL), serde_json::to_string_pretty(&partial)?.as_bytes())?;
-        Ok(())
-    })?;
+    let run =
+        pareto::run(&ctx, &scenes, size, args.temporal_only, args.warmup, args.frames, &bar, |references, rows| {
+            let partial = serde_json::json!({ "complete": false, "references": references, "results": rows });
+            write_atomic(&dir.join(PARETO_PARTIAL), serde_json::to_string_pretty(&partial)?.as_bytes())?;
+            Ok(())
+        })?;
     out.keep();
     bar.finish_and_clear();
     write_atomic(&dir.join("pareto.json"), serde_json::to_string_pretty(&run)?.as_bytes())?;

@@ -49,8 +49,23 @@ pub(super) struct Config {
     pub(super) options: RenderOptions,
 }
 
-/// The sweep for `scene` at `size`: step = the scene's march step.
-pub(super) fn sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
+/// The sweep for `scene` at `size` (step = the scene's march step); `temporal_only`: the
+/// temporal configurations and their twins alone.
+pub(super) fn sweep(scene: &Scene, size: [u32; 2], temporal_only: bool) -> Vec<Config> {
+    let mut all = full_sweep(scene, size);
+    if temporal_only {
+        let step = format!("step {:.3} m", scene.render.march_step);
+        all.retain(|c| match c.family.as_str() {
+            "hybrid" | "adaptive-exact-inf" => c.knob == step,
+            "froxel" => c.knob == "8 px, 64 slices" || c.knob == "4 px, 128 slices",
+            "froxel history 0.9" => true,
+            _ => false,
+        });
+    }
+    all
+}
+
+fn full_sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
     let step = scene.render.march_step;
     let mut out = Vec::new();
     let mut push = |family: &str, knob: String, side: Side, options: RenderOptions| {
@@ -314,10 +329,12 @@ pub(super) struct ParetoRun {
 }
 
 /// Measures every scene: reference, then the sweep; `after_scene` gets the rows so far.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn run(
     ctx: &GpuContext,
     scenes: &[Scene],
     size: [u32; 2],
+    temporal_only: bool,
     warmup: u32,
     frames: u32,
     bar: &ProgressBar,
@@ -338,7 +355,7 @@ pub(super) fn run(
         );
         references.push(summary);
         let mut rows = Vec::new();
-        for config in sweep(scene, size) {
+        for config in sweep(scene, size, temporal_only) {
             bar.set_message(format!("{} {} {}", scene.name, config.family, config.knob));
             let row = measure(ctx, scene, &config, &reference, size, warmup, frames, bar)?;
             note!(
