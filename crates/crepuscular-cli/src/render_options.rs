@@ -16,6 +16,10 @@ pub enum MethodArg {
     Hybrid,
     /// Hybrid on the pixels a temporal mask selects, last frame's scattering elsewhere (the thesis).
     Adaptive,
+    /// Bevy's volumetric fog: a fixed number of samples per ray (--raymarch-steps), per-pixel jitter.
+    Raymarch,
+    /// The engines' froxel grid (Wronski 2014, Hillaire 2015): --froxel-tile, --froxel-slices, --froxel-history.
+    Froxel,
     /// Exact over the shadow map (hard visibility): texels walked, transitions solved, no march step.
     Analytic,
 }
@@ -27,6 +31,8 @@ impl MethodArg {
             MethodArg::Naive => Method::Naive,
             MethodArg::Hybrid => Method::Hybrid,
             MethodArg::Adaptive => Method::Adaptive,
+            MethodArg::Raymarch => Method::Raymarch,
+            MethodArg::Froxel => Method::Froxel,
             MethodArg::Analytic => Method::Analytic,
         }
     }
@@ -98,6 +104,23 @@ pub struct RenderOptionArgs {
     /// pixels but costs more to test.
     #[arg(long, value_enum, default_value = "auto")]
     pub precision: PrecisionArg,
+    /// Samples per ray of the raymarch method, whatever the ray's length (1 to 65536).
+    #[arg(long, default_value_t = crepuscular::DEFAULT_RAYMARCH_STEPS)]
+    pub raymarch_steps: u32,
+    /// Image pixels per froxel along x and y (froxel method, 1 to 64).
+    #[arg(long, default_value_t = 8)]
+    pub froxel_tile: u32,
+    /// Depth slices of the froxel grid (1 to 1024).
+    #[arg(long, default_value_t = 64)]
+    pub froxel_slices: u32,
+    /// View depth c (m) of the froxel slices' distribution ln(1 + z/c): even below, exponential
+    /// beyond (default: the scene's farthest distance from the eye / 16).
+    #[arg(long)]
+    pub froxel_depth_scale: Option<f32>,
+    /// Weight of last frame's froxel grid, in [0, 1) (0: none; engines use about 0.9); with
+    /// history the jitter changes every frame.
+    #[arg(long, default_value_t = 0.0)]
+    pub froxel_history: f32,
 }
 
 impl RenderOptionArgs {
@@ -131,6 +154,13 @@ impl RenderOptionArgs {
             masked_pass: self.masked_pass(),
             march_step: None,
             max_samples: None,
+            raymarch_steps: self.raymarch_steps,
+            froxel: crepuscular::FroxelOptions {
+                tile: self.froxel_tile,
+                slices: self.froxel_slices,
+                depth_scale: self.froxel_depth_scale,
+                history: self.froxel_history,
+            },
         }
     }
 }

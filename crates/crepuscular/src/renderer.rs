@@ -27,6 +27,8 @@ use crate::passes::composite::CompositePass;
 use crate::passes::compute;
 use crate::passes::depth_bounds::DepthBounds;
 use crate::passes::frame::{animated_reach, far_plane, light_faces_to, static_reach, FrameResources, FrameUniform};
+pub use crate::passes::froxel::FroxelOptions;
+use crate::passes::froxel::{FroxelPass, GridFrame};
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::host::{HostCompositePass, HostDepthPass};
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
@@ -56,6 +58,14 @@ pub enum Method {
     Hybrid,
     /// `hybrid` on the pixels a temporal mask selects; last frame's `Lsctr` elsewhere (the thesis).
     Adaptive,
+    /// Bevy's volumetric fog: a fixed number of samples per ray
+    /// ([`RenderOptions::raymarch_steps`]) over `[0, ds]`, per-pixel jitter, no shadow volumes,
+    /// no airlight (the naive pass's `RAYMARCH` variant).
+    Raymarch,
+    /// The engines' frustum-aligned voxel grid (Wronski 2014; Hillaire 2015): in-scattering
+    /// injected per froxel, integrated front to back, looked up at each pixel's depth
+    /// (`passes/froxel.rs`, [`FroxelOptions`]).
+    Froxel,
     /// Exact over the shadow map's hard visibility, no march step: the view ray's texels walked
     /// (2D DDA, skipped by a min/max depth hierarchy), each transition solved inside its texel,
     /// each lit run by the analytic airlight (`passes/analytic.rs`).
@@ -69,6 +79,8 @@ impl Method {
             Method::Naive => "naive",
             Method::Hybrid => "hybrid",
             Method::Adaptive => "adaptive",
+            Method::Raymarch => "raymarch",
+            Method::Froxel => "froxel",
             Method::Analytic => "analytic",
         }
     }
@@ -264,7 +276,15 @@ pub struct RenderOptions {
     pub march_step: Option<f32>,
     /// Upper bound on samples per ray; `None`: the scene's `[render] max_samples`.
     pub max_samples: Option<u32>,
+    /// Samples per ray of [`Method::Raymarch`], whatever the ray's length (1–65536; default
+    /// [`DEFAULT_RAYMARCH_STEPS`], Bevy's).
+    pub raymarch_steps: u32,
+    /// The grid of [`Method::Froxel`].
+    pub froxel: FroxelOptions,
 }
+
+/// Default [`RenderOptions::raymarch_steps`]: Bevy's `VolumetricFog::step_count`.
+pub const DEFAULT_RAYMARCH_STEPS: u32 = 64;
 
 /// The two forms of the masked scattering (DESIGN §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -296,16 +316,19 @@ impl RenderOptions {
             masked_pass: MaskedPass::Tiles,
             march_step: None,
             max_samples: None,
+            raymarch_steps: DEFAULT_RAYMARCH_STEPS,
+            froxel: FroxelOptions::default(),
         }
     }
 
-    /// The scene's render settings with these options' overrides.
+    /// The scene's render settings with these options' overrides. For [`Method::Raymarch`]
+    /// the sample bound is the fixed step count (its shader marches exactly that many).
     pub fn render_settings(&self, scene: &Scene) -> RenderSettings {
-        RenderSettings {
-            march_step: self.march_step.unwrap_or(scene.render.march_step),
-            max_samples: self.max_samples.unwrap_or(scene.render.max_samples),
-            ..scene.render
-        }
+        let max_samples = match self.method {
+            Method::Raymarch => self.raymarch_steps,
+            _ => self.max_samples.unwrap_or(scene.render.max_samples),
+        };
+        RenderSettings { march_step: self.march_step.unwrap_or(scene.render.march_step), max_samples, ..scene.render }
     }
 
     /// Checks what the types cannot: the quality overrides' ranges and the fallback.
@@ -324,6 +347,13 @@ impl RenderOptions {
                 return Err(Error::InvalidOption(format!("max samples must be in [1, 65536], got {n}")));
             }
         }
+        if !(1..=65536).contains(&self.raymarch_steps) {
+            return Err(Error::InvalidOption(format!(
+                "raymarch steps must be in [1, 65536], got {}",
+                self.raymarch_steps
+            )));
+        }
+        self.froxel.validate()?;
         if self.fallback_coverage.is_nan() {
             return Err(Error::InvalidOption("the fallback coverage must be a number".into()));
         }
@@ -426,6 +456,13 @@ struct Temporal {
     schedule: Schedule,
 }
 
+/// The froxel passes and what their history belongs to (`None`: no history yet), with the view
+/// depth the grid reaches (the scene's farthest point from the eye over the animation).
+struct Froxel {
+    pass: FroxelPass,
+    history: Option<(HistoryKey, f32)>,
+}
+
 /// The masked arms `options` allow: the exact mask at its precision (all three, coarsest
 /// first, when it is left to measurement) or the thesis mask.
 fn masked_arms(options: &RenderOptions) -> Vec<Arm> {
@@ -496,6 +533,8 @@ pub struct Renderer {
     depth_bounds: Option<DepthBounds>,
     scatter: ScatterPass,
     temporal: Option<Temporal>,
+    /// The froxel method's passes.
+    froxel: Option<Froxel>,
     upsample: Option<UpsamplePass>,
     composite: CompositePass,
     timer: PassTimer,
@@ -534,9 +573,11 @@ impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
         options.validate()?;
-        if !Self::required_features(options.method).is_empty()
-            && !ctx.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE)
-        {
+        if options.method == Method::Froxel {
+            options.froxel.check_fits(options.size, &ctx.device.limits())?;
+        }
+        let blendable = wgpu::Features::FLOAT32_BLENDABLE;
+        if Self::required_features(options.method).contains(blendable) && !ctx.device.features().contains(blendable) {
             return Err(Error::Device(format!(
                 "the {} method needs blendable 32-bit float targets (FLOAT32_BLENDABLE), which {} lacks",
                 options.method.name(),
@@ -552,7 +593,7 @@ impl Renderer {
     /// its device.
     pub fn required_features(method: Method) -> wgpu::Features {
         match method {
-            Method::Naive | Method::Analytic => wgpu::Features::empty(),
+            Method::Naive | Method::Raymarch | Method::Froxel | Method::Analytic => wgpu::Features::empty(),
             Method::Hybrid | Method::Adaptive => wgpu::Features::FLOAT32_BLENDABLE,
         }
     }
@@ -572,6 +613,9 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self> {
         options.validate()?;
+        if options.method == Method::Froxel {
+            options.froxel.check_fits(options.size, &device.limits())?;
+        }
         let missing = Self::required_features(options.method) - device.features();
         if !missing.is_empty() {
             return Err(Error::Device(format!(
@@ -699,8 +743,13 @@ impl Renderer {
                 });
                 ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
             }
-            (None, None) => {
+            // The froxel method writes the naive pass's target (its own passes do the work).
+            (None, None) if options.method != Method::Raymarch => {
                 let inputs = ScatterInputs::Naive { surface: &surface.view };
+                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
+            }
+            (None, None) => {
+                let inputs = ScatterInputs::Raymarch { surface: &surface.view };
                 ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
             }
             (Some(volumes), None) => {
@@ -736,6 +785,10 @@ impl Renderer {
                 schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
             }
         });
+        let froxel = (options.method == Method::Froxel).then(|| Froxel {
+            pass: FroxelPass::new(device, &frame, &surface.view, &scatter.view, size, scatter_size, options.froxel),
+            history: None,
+        });
         let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, &scatter.view, size));
         let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(&scatter.view);
         let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
@@ -754,6 +807,7 @@ impl Renderer {
             depth_bounds,
             scatter,
             temporal,
+            froxel,
             upsample,
             composite,
             timer,
@@ -828,6 +882,9 @@ impl Renderer {
     pub fn reset_history(&mut self) {
         if let Some(t) = &mut self.temporal {
             t.history = None;
+        }
+        if let Some(f) = &mut self.froxel {
+            f.history = None;
         }
     }
 
@@ -1217,7 +1274,26 @@ impl Renderer {
         if let Some(volumes) = &self.volumes {
             volumes.record(queue, encoder, frame, geometry, &self.surface.depth_view, timer);
         }
+        if let Some(froxel) = &mut self.froxel {
+            let c = self.constants.as_ref().expect("prepared");
+            let key = c.key.history(c.light_far);
+            let kept = froxel.history.as_ref().filter(|(k, _)| *k == key).map(|(_, far)| *far);
+            // The grid reaches the scene's farthest point from the eye over the animation.
+            let eye = c.view.eye;
+            let far = kept.unwrap_or_else(|| {
+                far_plane(animated_reach(scene, &self.bounds, eye).max(static_reach(
+                    scene,
+                    &self.bounds,
+                    &self.poses[0],
+                    eye,
+                )))
+            });
+            let grid = GridFrame { far, history: kept.is_some(), sequence: self.frames };
+            froxel.pass.record(queue, encoder, frame, grid, timer);
+            froxel.history = Some((key, far));
+        }
         match (&self.temporal, arm) {
+            _ if self.froxel.is_some() => {}
             // Naive, hybrid, and a full adaptive frame of the compute form: the plain
             // full-screen dispatch (the same per-pixel function, so the same bits, with no mask
             // or tile list to pay for).

@@ -111,6 +111,8 @@ impl Settings {
             masked_pass: self.masked_pass,
             march_step: Some(self.march_step),
             max_samples: Some(self.max_samples),
+            // The peers' knobs (raymarch steps, the froxel grid) at their defaults.
+            ..RenderOptions::new(size, self.method)
         }
     }
 }

@@ -19,6 +19,9 @@ pub struct Options {
     pub precision: Option<Precision>,
     pub masked_pass: MaskedPass,
     pub fallback: f64,
+    /// The peers' knobs (command line only; the panel leaves them as given).
+    pub raymarch_steps: u32,
+    pub froxel: crepuscular::FroxelOptions,
 }
 
 impl Options {
@@ -32,6 +35,8 @@ impl Options {
             precision: options.precision,
             masked_pass: options.masked_pass,
             fallback: options.fallback_coverage,
+            raymarch_steps: options.raymarch_steps,
+            froxel: options.froxel,
         }
     }
 
@@ -49,6 +54,8 @@ impl Options {
             // The panel's march step is a scene value (SceneValues), applied to the scene.
             march_step: None,
             max_samples: None,
+            raymarch_steps: self.raymarch_steps,
+            froxel: self.froxel,
         }
     }
 
@@ -174,6 +181,8 @@ mod tests {
             precision: None,
             masked_pass: MaskedPass::Tiles,
             fallback: 0.85,
+            raymarch_steps: 64,
+            froxel: crepuscular::FroxelOptions::default(),
         };
         assert!(o.check().unwrap_err().contains("scatter scale"));
         assert!(Options { scatter_scale: 2, ..o }.check().unwrap_err().contains("at least 1"));

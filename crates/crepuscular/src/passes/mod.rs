@@ -13,7 +13,8 @@
 //!    hybrid (analytically outside the shadow polygons, marching between them) or
 //!    [`analytic`] (exact over the shadow map, skipping texels with the [`depth_bounds`]
 //!    hierarchy built after the shadow map), over every pixel, the tile list or the stencil;
-//!    at full or reduced resolution, then [`upsample`]d.
+//!    at full or reduced resolution, then [`upsample`]d; or the engines' froxel grid
+//!    ([`froxel`]: inject, integrate, look up) into the same target.
 //! 6. [`composite`]: `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding.
 //!
 //! Shared pieces: [`frame`] (the per-frame uniform and its bind group, used by every pass after
@@ -29,6 +30,7 @@ pub mod composite;
 pub mod compute;
 pub mod depth_bounds;
 pub mod frame;
+pub mod froxel;
 pub mod geometry;
 pub mod host;
 pub mod scatter;
@@ -63,6 +65,7 @@ pub fn all_shaders() -> Vec<Shader> {
         scatter::SHADERS,
         analytic::SHADERS,
         depth_bounds::SHADERS,
+        froxel::SHADERS,
         stencil::SHADERS,
         temporal_mask::SHADERS,
         changed_texels::SHADERS,
