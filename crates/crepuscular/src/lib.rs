@@ -36,6 +36,7 @@ pub use error::{Error, Result};
 pub use gpu::context::ContextOptions;
 pub use gpu::{AdapterSummary, GpuContext};
 pub use passes::shadow_volumes::NONE_FRONT;
+pub use passes::surface::NO_SURFACE_DS;
 pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 pub use renderer::{
     FrameStats, FrameTicket, FrameTiming, HostDepth, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,

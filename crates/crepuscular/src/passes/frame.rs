@@ -42,6 +42,10 @@ pub struct FrameUniform {
     pub shadow: [f32; 4],
     /// Clip from world of each shadow-map face.
     pub light_clip_from_world: [[[f32; 4]; 4]; 6],
+    /// Fog box lowest corner; w: 1 bounded, 0 the medium fills all space.
+    pub medium_min: [f32; 4],
+    /// Fog box highest corner.
+    pub medium_max: [f32; 4],
 }
 
 /// Near plane of the camera and of the light's shadow-map projections (m).
@@ -149,6 +153,8 @@ impl FrameUniform {
             scatter: [scatter_scale, 0, 0, 0],
             shadow: [faces.len() as f32, light.shadow_map_size as f32, texel_angle, NORMAL_OFFSET_TEXELS],
             light_clip_from_world,
+            medium_min: scene.medium.bounds.map_or([0.0; 4], |b| v4(b.min, 1.0)),
+            medium_max: scene.medium.bounds.map_or([0.0; 4], |b| v4(b.max, 0.0)),
         }
     }
 }

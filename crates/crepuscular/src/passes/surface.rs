@@ -1,6 +1,7 @@
 //! Surface pass: rasterises the scene from the camera; per pixel `(Ls.rgb, ds)` in one
 //! `Rgba32Float` target — the direct light of the visible surface (Lambertian, two-sided,
-//! shadowed through the shadow map) and its distance from the eye along the ray.
+//! shadowed through the shadow map) and its distance from the eye along the ray
+//! ([`NO_SURFACE_DS`] where the ray hits nothing: open scenes have a sky).
 
 use super::frame::{FrameResources, PingPong};
 use super::geometry::{SceneGeometry, VERTEX_LAYOUT};
@@ -14,6 +15,11 @@ const SHADER: Shader =
 /// The pass's shaders.
 #[cfg(test)]
 pub const SHADERS: &[Shader] = &[SHADER];
+
+/// `ds` of a pixel whose ray hits no geometry (`NO_SURFACE_DS` in `common.wgsl`; any `ds` of
+/// 1e38 or more is read as "no surface"): the ray is integrated through the medium to the fog
+/// box's far side, or to infinity when the medium fills all space.
+pub const NO_SURFACE_DS: f32 = 3.0e38;
 
 /// Format of the `(Ls, ds)` target.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
@@ -69,8 +75,9 @@ impl SurfacePass {
         geometry: &SceneGeometry,
         timer: &mut PassTimer,
     ) {
-        // No surface: no light, and ds = 0 so nothing is marched (scenes are closed).
-        let color = targets::color(self.view.current(frame), wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
+        // No surface: no light, and ds = NO_SURFACE_DS: the ray goes on through the medium.
+        let clear = wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: NO_SURFACE_DS as f64 };
+        let color = targets::color(self.view.current(frame), wgpu::LoadOp::Clear(clear));
         let depth = targets::depth(&self.depth_view, wgpu::LoadOp::Clear(0.0));
         let mut pass = targets::render_pass(encoder, "surface pass", &[color], depth, timer.render("surface"));
         pass.set_pipeline(&self.pipeline);

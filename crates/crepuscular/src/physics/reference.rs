@@ -65,7 +65,7 @@ use glam::{DVec3, DVec4};
 
 use super::bvh::Bvh;
 use super::quadrature::integrate_segments;
-use crate::scene::{LightKind, Phase, Scene};
+use crate::scene::{FogBox, LightKind, Phase, Scene};
 
 /// Relative tolerance of the `Lsctr` quadrature.
 const REL_TOL: f64 = 1e-9;
@@ -73,6 +73,10 @@ const REL_TOL: f64 = 1e-9;
 const TRANSITION_TOLERANCE: f64 = 1e-10;
 /// Cap on adaptive subdivisions per ray (never reached by smooth integrands; a guard).
 const MAX_SEGMENTS: usize = 4000;
+/// Optical depth (`σt·x`, least positive `σt`) out to which an unbounded sky ray's visibility is
+/// sampled; past it the ray is taken as lit, to infinity: what it could miss is below
+/// `e^{−18.4} = 1e-8` of the light reaching that far.
+const SKY_OPTICAL_DEPTH: f64 = 18.4;
 
 /// Sampling parameters of the reference renderer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -223,6 +227,8 @@ pub struct ReferenceWorld {
     sigma_t: [f64; 3],
     /// Henyey–Greenstein `g`; `None` for isotropic.
     hg: Option<f64>,
+    /// The fog box; `None`: the medium fills all space.
+    bounds: Option<FogBox>,
     /// All triangles (camera rays).
     all: Bvh,
     /// The shadow casters' triangles; `None` when every object casts shadows (use `all`).
@@ -281,6 +287,7 @@ impl ReferenceWorld {
                 Phase::Isotropic => None,
                 Phase::HenyeyGreenstein(g) => Some(g as f64),
             },
+            bounds: m.bounds,
             all,
             casters,
             first_triangle,
@@ -317,7 +324,9 @@ impl ReferenceWorld {
     pub fn trace(&self, dir: DVec3, options: &ReferenceOptions) -> PixelSample {
         let dir = dir.normalize();
         let Some(hit) = self.all.closest_hit(self.eye, dir, f64::INFINITY) else {
-            return PixelSample::MISS;
+            // The sky: in-scattering out to the fog box's far side or to infinity.
+            let lsctr = self.in_scattering(self.eye, dir, f64::INFINITY, options);
+            return PixelSample { lsctr, radiance: lsctr, ..PixelSample::MISS };
         };
         let ds = hit.t;
         let p = self.eye + ds * dir;
@@ -325,7 +334,8 @@ impl ReferenceWorld {
         let object = self.first_triangle.partition_point(|&f| f <= hit.triangle) - 1;
         let surface = self.surface_radiance(p, n, self.albedo[object]);
         let lsctr = self.in_scattering(self.eye, dir, ds, options);
-        let radiance = std::array::from_fn(|c| surface[c] * (-self.sigma_t[c] * ds).exp() + lsctr[c]);
+        let eye_path = self.bounds.map_or(ds, |b| b.overlap(self.eye, dir, 0.0, ds));
+        let radiance = std::array::from_fn(|c| surface[c] * (-self.sigma_t[c] * eye_path).exp() + lsctr[c]);
         PixelSample {
             lsctr,
             surface,
@@ -417,9 +427,33 @@ impl ReferenceWorld {
         if cos.is_nan() || cos <= 0.0 || !self.lit(p) {
             return [0.0; 3];
         }
+        let path = self.light_path(p);
         std::array::from_fn(|c| {
-            albedo[c] / std::f64::consts::PI * self.intensity[c] / (r * r) * cos * (-self.sigma_t[c] * r).exp()
+            albedo[c] / std::f64::consts::PI * self.intensity[c] / (r * r) * cos * (-self.sigma_t[c] * path).exp()
         })
+    }
+
+    /// Length of the light's path to `p` inside the medium (all of it without a fog box).
+    pub fn light_path(&self, p: DVec3) -> f64 {
+        let v = p - self.light;
+        let d = v.length();
+        match &self.bounds {
+            None => d,
+            Some(b) if d > 0.0 => b.overlap(self.light, v / d, 0.0, d),
+            Some(_) => 0.0,
+        }
+    }
+
+    /// The stretch `[a, b]` of the ray from `origin` along `dir` (unit) within `[0, t_end]`
+    /// that lies in the medium (`t_end` infinite for a ray that hits nothing); `a > b` if none.
+    pub fn medium_stretch(&self, origin: DVec3, dir: DVec3, t_end: f64) -> (f64, f64) {
+        match &self.bounds {
+            None => (0.0, t_end),
+            Some(b) => {
+                let (t0, t1) = b.span(origin, dir);
+                (t0.max(0.0), t1.min(t_end))
+            }
+        }
     }
 
     /// The phase function at `cosθ`.
@@ -431,29 +465,62 @@ impl ReferenceWorld {
         }
     }
 
-    /// `Lsctr` along the ray from `origin` along `dir` (normalised here) over `[0, t_end]`.
+    /// `Lsctr` along the ray from `origin` along `dir` (normalised here) over `[0, t_end]`
+    /// (its part inside the fog box, if any; `t_end` may be infinite: a ray into the sky).
     pub fn in_scattering(&self, origin: DVec3, dir: DVec3, t_end: f64, options: &ReferenceOptions) -> [f64; 3] {
         let dir = dir.normalize();
-        let lit = self.lit_intervals(origin, dir, t_end, options.visibility_samples);
-        self.integrate_in_scattering(origin, dir, &lit)
+        let (a, b) = self.medium_stretch(origin, dir, t_end);
+        if !(b > a) {
+            return [0.0; 3];
+        }
+        let lit = if b.is_finite() {
+            self.lit_intervals_in(origin, dir, a, b, options.visibility_samples)
+        } else {
+            // An unbounded sky ray: visibility sampled out to SKY_OPTICAL_DEPTH, lit past it.
+            let least = self.sigma_t.iter().copied().filter(|s| *s > 0.0).fold(f64::INFINITY, f64::min);
+            if !least.is_finite() {
+                return [0.0; 3];
+            }
+            let reach = a + SKY_OPTICAL_DEPTH / least;
+            let mut lit = self.lit_intervals_in(origin, dir, a, reach, options.visibility_samples);
+            match lit.last_mut() {
+                Some(last) if last.1 >= reach => last.1 = f64::INFINITY,
+                _ => lit.push((reach, f64::INFINITY)),
+            }
+            lit
+        };
+        self.integrate_from(origin, dir, &lit, a)
     }
 
     /// The lit sub-intervals (`V·cone = 1`) of `[0, t_end]` along the ray from `origin` along
     /// `dir` (normalised here), found with `samples` evenly spaced samples and bisection (see
     /// the module docs). Sorted and disjoint.
     pub fn lit_intervals(&self, origin: DVec3, dir: DVec3, t_end: f64, samples: u32) -> Vec<(f64, f64)> {
-        if t_end.is_nan() || t_end <= 0.0 || !t_end.is_finite() {
+        self.lit_intervals_in(origin, dir, 0.0, t_end, samples)
+    }
+
+    /// [`Self::lit_intervals`] over `[t_start, t_end]`.
+    pub fn lit_intervals_in(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        t_start: f64,
+        t_end: f64,
+        samples: u32,
+    ) -> Vec<(f64, f64)> {
+        if t_end.is_nan() || t_start.is_nan() || t_end <= t_start || !t_end.is_finite() {
             return Vec::new();
         }
         let dir = dir.normalize();
         let n = samples.max(2) as usize;
-        let mut xs: Vec<f64> = (0..n).map(|i| t_end * i as f64 / (n - 1) as f64).collect();
-        xs.extend(self.cone_hints(origin, dir, t_end));
+        let len = t_end - t_start;
+        let mut xs: Vec<f64> = (0..n).map(|i| t_start + len * i as f64 / (n - 1) as f64).collect();
+        xs.extend(self.cone_hints(origin, dir, t_end).into_iter().filter(|x| *x > t_start));
         xs.sort_by(f64::total_cmp);
         xs.dedup();
         let f = |x: f64| self.lit(origin + x * dir);
         let vals: Vec<bool> = xs.iter().map(|&x| f(x)).collect();
-        let tol = TRANSITION_TOLERANCE * t_end;
+        let tol = TRANSITION_TOLERANCE * t_end.max(len);
         let mut out = Vec::new();
         let mut open = vals[0].then_some(xs[0]);
         for i in 0..xs.len() - 1 {
@@ -530,6 +597,13 @@ impl ReferenceWorld {
     /// `dir` (normalised here), with `V·cone` taken as 1 on them: the unshadowed in-scattering
     /// over those intervals. Infinite when an interval contains the light itself.
     pub fn integrate_in_scattering(&self, origin: DVec3, dir: DVec3, intervals: &[(f64, f64)]) -> [f64; 3] {
+        self.integrate_from(origin, dir, intervals, 0.0)
+    }
+
+    /// [`Self::integrate_in_scattering`] for a ray that enters the medium at `entry` (its path
+    /// to the eye inside the medium is `x − entry`; the light's is [`Self::light_path`]). With
+    /// a fog box the intervals must lie inside it.
+    fn integrate_from(&self, origin: DVec3, dir: DVec3, intervals: &[(f64, f64)], entry: f64) -> [f64; 3] {
         let dir = dir.normalize();
         let w = origin - self.light;
         let ts = -w.dot(dir);
@@ -555,7 +629,9 @@ impl ReferenceWorld {
                 if x0 <= ts && ts <= x1 {
                     return [f64::INFINITY; 3];
                 }
-                segs.push((Var::Plain, x0, x1));
+                // A ray straight away from the light into the sky: the integrand falls as
+                // e^{−2σt·x}/x²; 1e6 m is past any scene (MAX_COORDINATE).
+                segs.push((Var::Plain, x0, x1.min(x0 + 1e6)));
             }
         }
         let integrand = |var: Var, s: f64| -> [f64; 3] {
@@ -572,6 +648,18 @@ impl ReferenceWorld {
                 Var::Plain => {
                     let u = s - ts;
                     (-u.signum(), u.abs() + s, 1.0 / (u * u))
+                }
+            };
+            let path = match &self.bounds {
+                None => path,
+                Some(_) => {
+                    // The ray point from the substitution: x = t* ∓ h·cot, or x itself.
+                    let x = match var {
+                        Var::Before => ts - h * s.cos() / s.sin(),
+                        Var::After => ts + h * s.cos() / s.sin(),
+                        Var::Plain => s,
+                    };
+                    self.light_path(origin + x * dir) + (x - entry)
                 }
             };
             let base = self.phase(cos_theta) * scale;
@@ -685,7 +773,7 @@ mod tests {
     }
 
     fn medium(sigma_a: Vec3, sigma_s: Vec3, phase: Phase) -> Medium {
-        Medium { sigma_a, sigma_s, phase }
+        Medium { sigma_a, sigma_s, phase, bounds: None }
     }
 
     /// Independent brute force: midpoint rule in `x` with `n` steps over `[x0, x1]` of the

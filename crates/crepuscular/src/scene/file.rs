@@ -20,7 +20,7 @@ use toml::Spanned;
 use super::motion::Keyframe;
 use super::shapes::{Shape, MAX_COUNT};
 use super::{
-    Camera, Light, LightKind, Medium, Mesh, Motion, Object, Phase, RenderSettings, Scene, Timeline, Transform,
+    Camera, FogBox, Light, LightKind, Medium, Mesh, Motion, Object, Phase, RenderSettings, Scene, Timeline, Transform,
     MAX_ANGLE_DEG, MAX_COORDINATE, MAX_DEG_PER_S, MAX_EXPOSURE, MAX_FPS, MAX_FRAMES, MAX_INTENSITY, MAX_SCALE,
     MAX_SIGMA, MAX_SPEED, MAX_TIME_S, MIN_EXPOSURE, MIN_FPS, MIN_SCALE,
 };
@@ -72,6 +72,14 @@ struct MediumFile {
     sigma_s: [f32; 3],
     #[serde(default)]
     phase: PhaseFile,
+    bounds: Option<BoundsFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BoundsFile {
+    min: [f32; 3],
+    max: [f32; 3],
 }
 
 #[derive(Deserialize, Default)]
@@ -541,6 +549,22 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         sigma_a: c.range3("medium.sigma_a", file.medium.sigma_a, 0.0, MAX_SIGMA, " 1/m", WHY_SIGMA)?,
         sigma_s: c.range3("medium.sigma_s", file.medium.sigma_s, 0.0, MAX_SIGMA, " 1/m", WHY_SIGMA)?,
         phase,
+        bounds: match &file.medium.bounds {
+            None => None,
+            Some(b) => {
+                let min = c.point("medium.bounds.min", b.min)?;
+                let max = c.point("medium.bounds.max", b.max)?;
+                for k in 0..3 {
+                    if min[k] >= max[k] {
+                        return c.fail(
+                            &format!("medium.bounds.max[{k}]"),
+                            format!("must be greater than medium.bounds.min[{k}] = {}, got {}", num(min[k]), num(max[k])),
+                        );
+                    }
+                }
+                Some(FogBox { min, max })
+            }
+        },
     };
 
     let timeline = Timeline {
@@ -971,6 +995,24 @@ motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0,
         assert!(e.contains("object[0].motion.spin.axis"), "{e}");
         let e = err(&GOOD.replace("kind = \"spot\"", "kind = \"area\""));
         assert!(e.contains("light.kind") && e.contains("area"), "{e}");
+    }
+
+    #[test]
+    fn fog_box_bounds_parse_and_are_checked() {
+        let with = |b: &str| GOOD.replace("sigma_s = [0.1, 0.1, 0.1]", &format!("sigma_s = [0.1, 0.1, 0.1]\nbounds = {b}"));
+        let s = parse_scene(&with("{ min = [-1.0, 0.0, -2.0], max = [1.0, 3.0, 2.0] }"), Path::new("t.toml")).unwrap();
+        assert_eq!(s.medium.bounds, Some(FogBox { min: Vec3::new(-1.0, 0.0, -2.0), max: Vec3::new(1.0, 3.0, 2.0) }));
+        assert_eq!(parse_scene(GOOD, Path::new("t.toml")).unwrap().medium.bounds, None);
+        let e = err(&with("{ min = [-1.0, 0.0, -2.0], max = [1.0, 0.0, 2.0] }"));
+        assert!(e.contains("medium.bounds.max[1]") && e.contains("greater than") && e.contains("line 18"), "{e}");
+        let e = err(&with("{ min = [-1.0, 0.0, -2e7], max = [1.0, 3.0, 2.0] }"));
+        assert!(e.contains("medium.bounds.min[2]") && e.contains("[-1e6, 1e6]"), "{e}");
+        let e = err(&with("{ min = [-1.0, nan, -2.0], max = [1.0, 3.0, 2.0] }"));
+        assert!(e.contains("medium.bounds.min[1]") && e.contains("finite"), "{e}");
+        let e = err(&with("{ min = [-1.0, 0.0, -2.0] }"));
+        assert!(e.contains("max"), "{e}");
+        let e = err(&with("{ min = [-1.0, 0.0, -2.0], max = [1.0, 3.0, 2.0], centre = [0.0, 0.0, 0.0] }"));
+        assert!(e.contains("centre"), "{e}");
     }
 
     #[test]

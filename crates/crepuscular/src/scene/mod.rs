@@ -202,7 +202,50 @@ pub enum Phase {
     HenyeyGreenstein(f32),
 }
 
-/// A homogeneous participating medium filling all space.
+/// An axis-aligned box (world space, m) that bounds the medium: a fog volume.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FogBox {
+    /// Lowest corner.
+    pub min: Vec3,
+    /// Highest corner (every component greater than `min`'s).
+    pub max: Vec3,
+}
+
+impl FogBox {
+    /// The interval `[t0, t1]` of ray parameters where `origin + t·dir` is inside the box (slab
+    /// test; `t0 > t1` when the line misses it). `f64`, for the CPU reference.
+    pub fn span(&self, origin: glam::DVec3, dir: glam::DVec3) -> (f64, f64) {
+        let (lo, hi) = (self.min.as_dvec3(), self.max.as_dvec3());
+        let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+        for k in 0..3 {
+            if dir[k] == 0.0 {
+                if origin[k] < lo[k] || origin[k] > hi[k] {
+                    return (f64::INFINITY, f64::NEG_INFINITY);
+                }
+                continue;
+            }
+            let a = (lo[k] - origin[k]) / dir[k];
+            let b = (hi[k] - origin[k]) / dir[k];
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+        }
+        (t0, t1)
+    }
+
+    /// Length of the part of the segment `origin + t·dir`, `t ∈ [a, b]` (`|dir| = 1`), inside
+    /// the box.
+    pub fn overlap(&self, origin: glam::DVec3, dir: glam::DVec3, a: f64, b: f64) -> f64 {
+        let (t0, t1) = self.span(origin, dir);
+        (b.min(t1) - a.max(t0)).max(0.0)
+    }
+
+    /// Whether `p` is inside the box (boundary included).
+    pub fn contains(&self, p: Vec3) -> bool {
+        p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+}
+
+/// A homogeneous participating medium, filling all space or a [`FogBox`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Medium {
     /// Absorption coefficient `σa` (1/m), RGB.
@@ -211,6 +254,9 @@ pub struct Medium {
     pub sigma_s: Vec3,
     /// Phase function.
     pub phase: Phase,
+    /// Where the medium is: `None` fills all space; a box confines scattering and extinction
+    /// (of the light's path and the eye's) to its inside.
+    pub bounds: Option<FogBox>,
 }
 
 impl Medium {

@@ -26,13 +26,16 @@ struct AirlightRay {
     h: f32,
     // The part of the ray inside the spot cone (everything for a point light).
     cone: vec2<f32>,
+    // Where the ray enters the medium (0 when it fills all space): the eye's path inside it
+    // to x is x − entry (the light's is all of d: analytic_allowed in ray_plan.wgsl).
+    entry: f32,
 };
 
-fn airlight_ray(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> AirlightRay {
+fn airlight_ray(eye: vec3<f32>, dir: vec3<f32>, entry: f32) -> AirlightRay {
     let to_light = frame.light_position.xyz - eye;
     let c = dot(to_light, dir);
     let h = length(to_light - c * dir);
-    return AirlightRay(eye, dir, c, h, cone_interval(eye, dir));
+    return AirlightRay(eye, dir, c, h, cone_interval(eye, dir), entry);
 }
 
 // G = F/w from the table, bilinear at full precision.
@@ -76,7 +79,7 @@ fn airlight_quadrature(ray: AirlightRay, x0: f32, x1: f32) -> vec3<f32> {
             let p = ray.eye + ray.dir * x;
             let to_p = p - frame.light_position.xyz;
             let d = length(to_p);
-            sum = sum + GL_W[i] * phase(to_p / d, ray.dir) * exp(-frame.sigma_t.rgb * (d + x));
+            sum = sum + GL_W[i] * phase(to_p / d, ray.dir) * exp(-frame.sigma_t.rgb * (d + x - ray.entry));
         }
     }
     return sum * half / ray.h;
@@ -94,7 +97,7 @@ fn airlight(ray: AirlightRay, x0: f32, x1: f32) -> vec3<f32> {
     for (var k = 0; k < 3; k = k + 1) {
         let st = frame.sigma_t[k];
         let u = st * ray.h;
-        let exponent = -st * ray.c;
+        let exponent = -st * (ray.c - ray.entry);
         let f1 = table_f(u, xi1);
         let f0 = table_f(u, xi0);
         let diff = f1 - f0;

@@ -30,6 +30,10 @@ struct FrameUniform {
     // texel at unit distance); w: surface normal offset in texels.
     shadow: vec4<f32>,
     light_clip_from_world: array<mat4x4<f32>, 6>,
+    // xyz: fog box lowest corner; w: 1 bounded, 0 the medium fills all space.
+    medium_min: vec4<f32>,
+    // xyz: fog box highest corner.
+    medium_max: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: FrameUniform;
@@ -80,10 +84,110 @@ fn visibility_in(map: texture_depth_2d_array, p: vec3<f32>) -> f32 {
     }
     let ndc = c.xyz / c.w;
     let uv = ndc.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5, 0.5);
-    if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || ndc.z > 1.0 {
+    if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) {
         return cone;
     }
-    return textureSampleCompareLevel(map, shadow_sampler, uv, face, ndc.z);
+    // Beyond the far plane (open scenes: a ray past every object) a point is behind every
+    // caster: compared at depth 1 it is lit exactly where the texel holds no caster.
+    return textureSampleCompareLevel(map, shadow_sampler, uv, face, min(ndc.z, 1.0));
+}
+
+// ds of a pixel whose ray hits no geometry: the surface pass's clear value (and
+// passes/shadow_volumes.rs's NONE_FRONT). Such a ray goes on through the medium to the fog box's
+// far side, or to infinity.
+const NO_SURFACE_DS: f32 = 3.0e38;
+fn is_sky(ds: f32) -> bool {
+    return ds >= 1.0e38;
+}
+
+// A ray parameter standing for infinity.
+const FAR: f32 = 1.0e30;
+// Optical depth after which an unbounded sky ray's march stops: the rest is attenuated by
+// e^{−9.21} = 1e-4 or more (the analytic parts go on to infinity).
+const SKY_OPTICAL_DEPTH: f32 = 9.21;
+
+fn medium_bounded() -> bool {
+    return frame.medium_min.w > 0.5;
+}
+
+// Ray parameters [t0, t1] where origin + t·dir lies in the medium: the fog box's slab interval,
+// or (−FAR, FAR) when the medium fills all space. Empty (t0 > t1) where the line misses the box.
+fn medium_span(origin: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
+    if !medium_bounded() {
+        return vec2<f32>(-FAR, FAR);
+    }
+    var t0 = -FAR;
+    var t1 = FAR;
+    for (var k = 0; k < 3; k = k + 1) {
+        if abs(dir[k]) < 1e-20 {
+            if origin[k] < frame.medium_min[k] || origin[k] > frame.medium_max[k] {
+                return vec2<f32>(FAR, -FAR);
+            }
+        } else {
+            let a = (frame.medium_min[k] - origin[k]) / dir[k];
+            let b = (frame.medium_max[k] - origin[k]) / dir[k];
+            t0 = max(t0, min(a, b));
+            t1 = min(t1, max(a, b));
+        }
+    }
+    return vec2<f32>(t0, t1);
+}
+
+// The stretch of the eye ray (eye + x·dir, surface at ds) that in-scattering is integrated
+// over: x: where it enters the medium; y: where marching ends (the surface, the box's far side,
+// or, for an unbounded sky ray, SKY_OPTICAL_DEPTH); z: where analytic integration ends (the
+// same, but FAR for an unbounded sky ray). Empty (y < x) where the ray misses the box.
+fn eye_extent(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> vec3<f32> {
+    let span = medium_span(eye, dir);
+    let entry = max(span.x, 0.0);
+    if !is_sky(ds) {
+        let end = min(ds, span.y);
+        return vec3<f32>(entry, end, end);
+    }
+    if medium_bounded() {
+        return vec3<f32>(entry, span.y, span.y);
+    }
+    // The least positive extinction decides; channels with σt = 0 have σs = 0 (nothing to add).
+    let st = frame.sigma_t.rgb;
+    let least = min(min(select(FAR, st.r, st.r > 0.0), select(FAR, st.g, st.g > 0.0)), select(FAR, st.b, st.b > 0.0));
+    if least >= FAR {
+        return vec3<f32>(0.0, -1.0, -1.0);
+    }
+    return vec3<f32>(0.0, SKY_OPTICAL_DEPTH / least, FAR);
+}
+
+// Length of the light's path to p inside the medium, for a point or spot light at distance d
+// from p (d > 0): all of d when the medium fills all space.
+fn light_path(p: vec3<f32>, d: f32) -> f32 {
+    if !medium_bounded() {
+        return d;
+    }
+    let l = frame.light_position.xyz;
+    let span = medium_span(l, (p - l) / d);
+    return max(min(d, span.y) - max(span.x, 0.0), 0.0);
+}
+
+// Length over which light scattered at p towards the eye is attenuated: its path from the
+// light (distance d) and its path to the eye (x along a ray that entered the medium at `entry`;
+// p must lie on the ray's stretch inside the medium).
+fn scatter_path(p: vec3<f32>, d: f32, x: f32, entry: f32) -> f32 {
+    if !medium_bounded() {
+        return d + x;
+    }
+    return light_path(p, d) + (x - entry);
+}
+
+// Transmittance e^{−σt·ℓ} of the eye ray's part inside the medium up to the surface at ds (the
+// composite's attenuation of the surface's light; 0 for an unbounded sky ray).
+fn eye_transmittance(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> vec3<f32> {
+    if !medium_bounded() {
+        if is_sky(ds) {
+            return select(vec3<f32>(0.0), vec3<f32>(1.0), frame.sigma_t.rgb <= vec3<f32>(0.0));
+        }
+        return exp(-frame.sigma_t.rgb * ds);
+    }
+    let span = medium_span(eye, dir);
+    return exp(-frame.sigma_t.rgb * max(min(ds, span.y) - max(span.x, 0.0), 0.0));
 }
 
 // Phase function ρ for light travelling along `light_dir` scattered towards the eye, i.e. into

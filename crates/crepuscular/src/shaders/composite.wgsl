@@ -1,4 +1,4 @@
-// Composite L = Ls·e^{−σt·ds} + Lsctr, then tone map (exposure, ACES fit of Narkowicz 2015)
+// Composite L = Ls·e^{−σt·ds} + Lsctr (the attenuation over the ray's part in the medium), then tone map (exposure, ACES fit of Narkowicz 2015)
 // and encode sRGB.
 
 @group(1) @binding(0) var surface: texture_2d<f32>;
@@ -28,7 +28,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let s = textureLoad(surface, vec2<i32>(id.xy), 0);
     let scatter = textureLoad(lsctr, vec2<i32>(id.xy), 0).rgb;
-    let l = s.rgb * exp(-frame.sigma_t.rgb * s.w) + scatter;
+    let dir = camera_ray(vec2<f32>(id.xy) + vec2<f32>(0.5));
+    let l = s.rgb * eye_transmittance(frame.eye.xyz, dir, s.w) + scatter;
     textureStore(hdr_out, vec2<i32>(id.xy), vec4<f32>(l, 1.0));
     textureStore(ldr_out, vec2<i32>(id.xy), vec4<f32>(srgb_encode(aces(l * frame.march.z)), 1.0));
 }

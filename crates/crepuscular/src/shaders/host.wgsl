@@ -34,8 +34,8 @@ struct DepthOut {
 fn fs_depth(@builtin(position) p: vec4<f32>) -> DepthOut {
     let d = textureLoad(host_depth, vec2<i32>(p.xy), 0);
     var out: DepthOut;
-    // No surface: ds = 0 (as the surface pass), our depth at infinity.
-    out.surface = vec4<f32>(0.0);
+    // No surface: ds = NO_SURFACE_DS (as the surface pass), our depth at infinity.
+    out.surface = vec4<f32>(0.0, 0.0, 0.0, NO_SURFACE_DS);
     out.depth = 0.0;
     if d != host.background.x {
         let ndc = vec4<f32>(p.x * frame.size.z * 2.0 - 1.0, 1.0 - p.y * frame.size.w * 2.0, d, 1.0);
@@ -52,7 +52,7 @@ fn fs_depth(@builtin(position) p: vec4<f32>) -> DepthOut {
 @fragment
 fn fs_transmittance(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
     let ds = textureLoad(surface, vec2<i32>(p.xy), 0).w;
-    return vec4<f32>(exp(-frame.sigma_t.rgb * ds), 1.0);
+    return vec4<f32>(eye_transmittance(frame.eye.xyz, camera_ray(p.xy), ds), 1.0);
 }
 
 @fragment

@@ -6,6 +6,11 @@
 // [d_front, d_back] are marched; two shadow-map lookups decide the constant visibilities.
 
 struct RayPlan {
+    // The ray's stretch in the medium (eye_extent): the march covers [t0, t1] in n cells of dx,
+    // analytic parts may go on to `far`.
+    t0: f32,
+    t1: f32,
+    far: f32,
     n: u32,
     dx: f32,
     // Marched cells [k0, k1).
@@ -24,27 +29,60 @@ struct RayPlan {
     cone: vec2<f32>,
 };
 
-fn plan_naive(ds: f32) -> RayPlan {
-    let n = u32(clamp(ceil(ds / frame.march.x), 1.0, frame.march.y));
-    return RayPlan(n, ds / f32(n), 0u, n, false, false, -1.0, -1.0, 0.0, 0.0, vec2<f32>(-1.0e30, 1.0e30));
+// Ray parameter of marched sample i (cell i of the plan, at the pixel's fixed jitter).
+fn sample_x(plan: RayPlan, i: u32, jitter: f32) -> f32 {
+    return plan.t0 + (f32(i) + jitter) * plan.dx;
+}
+
+fn plan_naive(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> RayPlan {
+    let extent = eye_extent(eye, dir, ds);
+    let len = extent.y - extent.x;
+    var n = 0u;
+    var dx = 0.0;
+    if len >= 0.0 {
+        n = u32(clamp(ceil(len / frame.march.x), 1.0, frame.march.y));
+        dx = len / f32(n);
+    }
+    return RayPlan(extent.x, extent.y, extent.z, n, dx, 0u, n, false, false, -1.0, -1.0, 0.0, 0.0, vec2<f32>(-1.0e30, 1.0e30));
+}
+
+// Whether lit segments may be integrated analytically (airlight.wgsl): the light's whole path
+// to every point of the ray's stretch must lie in the medium, which for a fog box means a light
+// inside it (the box is convex); otherwise the hybrid method marches the whole stretch.
+fn analytic_allowed() -> bool {
+    if !medium_bounded() {
+        return true;
+    }
+    let l = frame.light_position.xyz;
+    return all(l >= frame.medium_min.xyz) && all(l <= frame.medium_max.xyz);
 }
 
 fn plan_hybrid(eye: vec3<f32>, dir: vec3<f32>, ds: f32, front_in: f32, back_in: f32) -> RayPlan {
-    var plan = plan_naive(ds);
+    var plan = plan_naive(eye, dir, ds);
     plan.cone = cone_interval(eye, dir);
+    if plan.n == 0u {
+        // The ray misses the medium: nothing to integrate.
+        plan.all_analytic = true;
+        return plan;
+    }
+    if !analytic_allowed() {
+        // March every cell, as the naive method does.
+        return plan;
+    }
+    let end = plan.t1;
     var front = front_in;
     var back = back_in;
-    var no_polygon = front > ds;
+    var no_polygon = front > end;
     // The eye side: visibility where the ray first enters the lit cone. If it is not fully lit
     // (the eye inside a shadow volume, or a partial PCF value), march from there on.
-    let start = max(plan.cone.x, 0.0);
-    if start < ds {
+    let start = max(plan.cone.x, plan.t0);
+    if start < end {
         plan.start_lookup = start + 1e-3;
         plan.start_visibility = light_visibility(eye + dir * plan.start_lookup);
         if plan.start_visibility < 1.0 {
             front = start;
             if no_polygon {
-                back = ds;
+                back = end;
             }
             no_polygon = false;
         }
@@ -59,7 +97,7 @@ fn plan_hybrid(eye: vec3<f32>, dir: vec3<f32>, ds: f32, front_in: f32, back_in: 
     // part; a partial (PCF) value extends the march to the surface.
     plan.tail_lit = true;
     let lo = max(back, plan.cone.x);
-    let hi = min(ds, plan.cone.y);
+    let hi = min(end, plan.cone.y);
     if hi > lo {
         plan.back_lookup = 0.5 * (lo + hi);
         let v = light_visibility(eye + dir * plan.back_lookup);
@@ -67,30 +105,30 @@ fn plan_hybrid(eye: vec3<f32>, dir: vec3<f32>, ds: f32, front_in: f32, back_in: 
         if v < 1.0 {
             plan.tail_lit = false;
             if v > 0.0 {
-                back = ds;
+                back = end;
             }
         }
     }
-    plan.k0 = min(u32(floor(max(front, 0.0) / plan.dx)), plan.n);
-    plan.k1 = clamp(u32(ceil(back / plan.dx)), plan.k0, plan.n);
+    plan.k0 = min(u32(floor((max(front, plan.t0) - plan.t0) / plan.dx)), plan.n);
+    plan.k1 = clamp(u32(ceil((back - plan.t0) / plan.dx)), plan.k0, plan.n);
     return plan;
 }
 
 // In-scattering of the marched cells [k0, k1) of width dx (thesis Eq. 1 by quadrature): one
 // shadow-map lookup per sample at the fixed per-pixel `jitter` within its cell, so a pixel's
 // samples are the same every frame and with both methods.
-fn march_cells(eye: vec3<f32>, dir: vec3<f32>, k0: u32, k1: u32, dx: f32, jitter: f32) -> vec3<f32> {
+fn march_cells(eye: vec3<f32>, dir: vec3<f32>, plan: RayPlan, jitter: f32) -> vec3<f32> {
     var sum = vec3<f32>(0.0);
-    for (var i = k0; i < k1; i = i + 1u) {
-        let x = (f32(i) + jitter) * dx;
+    for (var i = plan.k0; i < plan.k1; i = i + 1u) {
+        let x = sample_x(plan, i, jitter);
         let p = eye + dir * x;
         let to_p = p - frame.light_position.xyz;
         let d2 = dot(to_p, to_p);
         let d = sqrt(d2);
         let v = light_visibility(p);
         if v > 0.0 {
-            sum = sum + v * phase(to_p / d, dir) / d2 * exp(-frame.sigma_t.rgb * (d + x));
+            sum = sum + v * phase(to_p / d, dir) / d2 * exp(-frame.sigma_t.rgb * scatter_path(p, d, x, plan.t0));
         }
     }
-    return sum * frame.sigma_s.rgb * frame.light_intensity.rgb * dx;
+    return sum * frame.sigma_s.rgb * frame.light_intensity.rgb * plan.dx;
 }

@@ -1,6 +1,7 @@
 // Single scattering, Lsctr per pixel (thesis Eq. 1), one pass for both methods; the march is
-// `march_cells` (ray_plan.wgsl), on the same sample grid for both (cells of ds/n, the same
-// fixed per-pixel jitter).
+// `march_cells` (ray_plan.wgsl), on the same sample grid for both (cells of the ray's stretch
+// in the medium, [0, ds] unless a fog box clips it or the ray hits no geometry; the same fixed
+// per-pixel jitter).
 // Naive (no define): march every pixel's ray over [0, ds], one shadow-map lookup per sample.
 // HYBRID (Wyman & Ramsey 2008): the ray is split at the shadow polygons' front-most and
 // back-most distances (plan_hybrid). Outside [d_front, d_back] no shadow boundary is crossed, so
@@ -25,7 +26,7 @@
 #ifdef HYBRID
 // In-scattering over [a, b] at constant visibility 1, clipped to the spot cone.
 fn lit_segment(ray: AirlightRay, a: f32, b: f32) -> vec3<f32> {
-    let lo = max(a, ray.cone.x);
+    let lo = max(max(a, ray.cone.x), ray.entry);
     let hi = min(b, ray.cone.y);
     if hi <= lo {
         return vec3<f32>(0.0);
@@ -43,21 +44,21 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     let eye = frame.eye.xyz;
     let jitter = pixel_jitter(full);
 #ifdef HYBRID
-    let ray = airlight_ray(eye, dir, ds);
     let plan = plan_hybrid(eye, dir, ds, textureLoad(d_front_tex, pixel, 0).x, textureLoad(d_back_tex, pixel, 0).x);
+    let ray = airlight_ray(eye, dir, plan.t0);
     var lsctr = vec3<f32>(0.0);
     if plan.all_analytic {
-        lsctr = lit_segment(ray, 0.0, ds);
+        lsctr = lit_segment(ray, plan.t0, plan.far);
     } else {
-        lsctr = lit_segment(ray, 0.0, f32(plan.k0) * plan.dx) + march_cells(eye, dir, plan.k0, plan.k1, plan.dx, jitter);
+        lsctr = lit_segment(ray, plan.t0, plan.t0 + f32(plan.k0) * plan.dx) + march_cells(eye, dir, plan, jitter);
         if plan.tail_lit {
-            lsctr = lsctr + lit_segment(ray, f32(plan.k1) * plan.dx, ds);
+            lsctr = lsctr + lit_segment(ray, plan.t0 + f32(plan.k1) * plan.dx, plan.far);
         }
     }
     return vec4<f32>(lsctr, ds);
 #else
-    let plan = plan_naive(ds);
-    return vec4<f32>(march_cells(eye, dir, 0u, plan.n, plan.dx, jitter), ds);
+    let plan = plan_naive(eye, dir, ds);
+    return vec4<f32>(march_cells(eye, dir, plan, jitter), ds);
 #endif
 }
 

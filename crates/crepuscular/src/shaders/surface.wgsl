@@ -1,5 +1,6 @@
 // Surface pass: for each pixel the distance ds to the visible surface and its direct light
-// Ls = albedo/π · I0/r² · cosθ · V · e^{−σt r} (Lambertian, two-sided).
+// Ls = albedo/π · I0/r² · cosθ · V · e^{−σt ℓ} (Lambertian, two-sided; ℓ the light's path inside
+// the medium: r unless a fog box bounds it).
 
 struct ObjectUniform {
     world_from_object: mat4x4<f32>,
@@ -40,7 +41,7 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         // Normal offset against shadow acne: a few texels' footprint at this distance.
         let offset = n * (frame.shadow.z * r * frame.shadow.w);
         let v = light_visibility(in.world + offset);
-        ls = object.albedo.rgb / PI * frame.light_intensity.rgb / (r * r) * cos_theta * v * exp(-frame.sigma_t.rgb * r);
+        ls = object.albedo.rgb / PI * frame.light_intensity.rgb / (r * r) * cos_theta * v * exp(-frame.sigma_t.rgb * light_path(in.world, r));
     }
     return vec4<f32>(ls, length(to_eye));
 }

@@ -63,7 +63,8 @@ struct LightPoint {
 fn light_point(c: vec4<f32>) -> LightPoint {
     let w = max(c.w, 1e-20);
     let uv = (c.xy / w) * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5);
-    return LightPoint(uv * frame.shadow.y - vec2<f32>(0.5), c.z / w);
+    // Depth clamped at 1 as visibility_in clamps it (points past the far plane).
+    return LightPoint(uv * frame.shadow.y - vec2<f32>(0.5), min(c.z / w, 1.0));
 }
 
 // Whether a lookup on the segment [a, b] (one face) may compare differently: it reads a changed
@@ -223,14 +224,14 @@ fn samples_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>, jitter: f32) -
     for (var r = 0u; r < runs; r = r + 1u) {
         let i0 = plan.k0 + count * r / runs;
         let i1 = plan.k0 + count * (r + 1u) / runs;
-        let x0 = (f32(i0) + jitter) * plan.dx;
-        let x1 = (f32(i1 - 1u) + jitter) * plan.dx;
+        let x0 = sample_x(plan, i0, jitter);
+        let x1 = sample_x(plan, i1 - 1u, jitter);
         if (bins_of(x0, x1) & flagged_bins) == 0u || !segment_changed(x0, x1, false) {
             continue;
         }
 #ifdef FINE
         for (var i = i0; i < i1; i = i + 1u) {
-            if lookup_changed(eye + dir * ((f32(i) + jitter) * plan.dx)) {
+            if lookup_changed(eye + dir * sample_x(plan, i, jitter)) {
                 return true;
             }
         }
@@ -250,11 +251,13 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
     var plan: RayPlan;
     let eye = frame.eye.xyz;
     let dir = camera_ray(vec2<f32>(full) + vec2<f32>(0.5));
-    // Every lookup of the pixel lies on [0, ds] inside the cone: if that whole stretch misses
-    // the changed texels' depths, only the distances can still matter.
+    // Every lookup of the pixel lies on its marched stretch in the medium (eye_extent) inside the
+    // cone: if that whole stretch misses the changed texels' depths, only the distances can
+    // still matter.
     let cone = cone_interval(eye, dir);
-    let ray_lo = max(cone.x, 0.0);
-    let ray_hi = min(cone.y, ds);
+    let extent = eye_extent(eye, dir, ds);
+    let ray_lo = max(cone.x, extent.x);
+    let ray_hi = min(cone.y, extent.y);
     // Every sample and planning lookup lies inside [ray_lo, ray_hi]; 0.01 of margin.
     let stretch = vec2<f32>(max(ray_lo - 0.01, 0.0), ray_hi + 0.01);
     set_ray(eye, dir, stretch.x, stretch.y);
@@ -297,7 +300,7 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
 #ifdef COARSE
     return true;
 #else
-    plan = plan_naive(ds);
+    plan = plan_naive(eye, dir, ds);
     plan.cone = cone;
 #endif
 #endif
