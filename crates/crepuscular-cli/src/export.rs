@@ -69,7 +69,11 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
             "kind": "spot", "position": light.position.to_array(), "target": target.to_array(),
             "cutoff_deg": cutoff_deg, "intensity": light.intensity.to_array(),
         }),
+        LightKind::Directional { direction } => json!({
+            "kind": "directional", "direction": direction.to_array(), "irradiance": light.intensity.to_array(),
+        }),
     };
+    let bounds = scene.medium.bounds.map(|b| json!({"min": b.min.to_array(), "max": b.max.to_array()}));
     let phase = match scene.medium.phase {
         Phase::Isotropic => json!("isotropic"),
         Phase::HenyeyGreenstein(g) => json!({"henyey_greenstein": g}),
@@ -79,7 +83,8 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
         "camera": {"position": scene.camera.position.to_array(), "target": scene.camera.target.to_array(),
                    "up": [0.0, 1.0, 0.0], "fov_y_deg": scene.camera.fov_y_deg, "size": scene.camera.size},
         "light": light_json,
-        "medium": {"sigma_a": scene.medium.sigma_a.to_array(), "sigma_s": scene.medium.sigma_s.to_array(), "phase": phase},
+        "medium": {"sigma_a": scene.medium.sigma_a.to_array(), "sigma_s": scene.medium.sigma_s.to_array(), "phase": phase,
+                   "bounds": bounds},
         "objects": objects,
     });
     write_atomic(&dir.join("scene.json"), serde_json::to_string_pretty(&doc)?.as_bytes())?;

@@ -24,7 +24,7 @@ use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
 use crate::passes::composite::CompositePass;
 use crate::passes::compute;
-use crate::passes::frame::{far_plane, light_faces_to, FrameResources, FrameUniform};
+use crate::passes::frame::{light_far, light_faces_to, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::host::{HostCompositePass, HostDepthPass};
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
@@ -433,6 +433,7 @@ impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
         options.validate()?;
+        Self::supports(scene, options.method)?;
         if options.method != Method::Naive && !ctx.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE) {
             return Err(Error::Device(format!(
                 "the {} method needs blendable 32-bit float targets (FLOAT32_BLENDABLE), which {} lacks",
@@ -454,6 +455,27 @@ impl Renderer {
         }
     }
 
+    /// Whether `method` can render `scene`'s light and medium: a directional light needs a fog
+    /// box (scene files are checked on load; scenes built in code here).
+    pub fn supports(scene: &Scene, method: Method) -> Result<()> {
+        if let LightKind::Directional { .. } = scene.light.kind {
+            if scene.medium.bounds.is_none() {
+                return Err(Error::InvalidOption(
+                    "a directional light needs a bounded medium (medium.bounds): through a medium filling all \
+                     space its path would be infinitely long"
+                        .into(),
+                ));
+            }
+            if method != Method::Naive {
+                return Err(Error::InvalidOption(format!(
+                    "the {} method does not support directional lights yet; use naive",
+                    method.name()
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// Features used when present: timestamp queries (per-pass GPU times in the statistics).
     pub fn optional_features() -> wgpu::Features {
         wgpu::Features::TIMESTAMP_QUERY
@@ -469,6 +491,7 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self> {
         options.validate()?;
+        Self::supports(scene, options.method)?;
         let missing = Self::required_features(options.method) - device.features();
         if !missing.is_empty() {
             return Err(Error::Device(format!(
@@ -485,7 +508,7 @@ impl Renderer {
         let scatter_size = [size[0].div_ceil(s), size[1].div_ceil(s)];
         let geometry = SceneGeometry::new(device, scene);
         let faces = match scene.light.kind {
-            LightKind::Spot { .. } => 1,
+            LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
             LightKind::Point => 6,
         };
         // The targets the temporal mask compares with last frame's keep that frame's too.
@@ -835,7 +858,7 @@ impl Renderer {
         let settings = self.options.render_settings(scene);
         let key = ConstantsKey::of(scene, settings);
         if self.constants.as_ref().is_none_or(|c| c.key != key) {
-            let needed = far_plane(scene, scene.light.position);
+            let needed = light_far(scene);
             let light_far = match &self.constants {
                 Some(c) if c.key.same_but_objects(&key) && needed <= c.light_far => c.light_far,
                 _ => needed,

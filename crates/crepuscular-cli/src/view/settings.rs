@@ -83,7 +83,7 @@ impl SceneValues {
             light_position: scene.light.position,
             cone_deg: match scene.light.kind {
                 LightKind::Spot { cutoff_deg, .. } => Some(cutoff_deg),
-                LightKind::Point => None,
+                LightKind::Point | LightKind::Directional { .. } => None,
             },
             exposure: scene.render.exposure,
             march_step: scene.render.march_step,

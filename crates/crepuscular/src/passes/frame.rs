@@ -57,15 +57,68 @@ pub const NORMAL_OFFSET_TEXELS: f32 = 1.5;
 /// at up to 257 frames, plus a 5 % margin), so that projections do not change from frame to
 /// frame: temporal reuse needs a pixel's inputs to change only when the scene does.
 pub fn far_plane(scene: &Scene, from: Vec3) -> f32 {
-    let last = scene.timeline.frames.saturating_sub(1);
-    let stride = (last / 256).max(1);
-    let frames = (0..=last).step_by(stride as usize).chain(std::iter::once(last));
     let bounds: Vec<(Vec3, Vec3)> = scene.objects.iter().map(|o| o.mesh.bounds()).collect();
     let mut far: f32 = 1.0;
-    for frame in frames {
+    for frame in sampled_frames(scene) {
         far = far.max(far_plane_at(scene, &bounds, frame, from));
     }
     far * 1.05 + 1.0
+}
+
+/// Up to 257 frames spread over the timeline, the last included.
+fn sampled_frames(scene: &Scene) -> impl Iterator<Item = u32> {
+    let last = scene.timeline.frames.saturating_sub(1);
+    let stride = (last / 256).max(1);
+    (0..=last).step_by(stride as usize).chain(std::iter::once(last))
+}
+
+/// The light's depth range (m): the far plane of a point or spot light's projections
+/// ([`far_plane`] from its position), the depth extent of a directional light's orthographic
+/// map ([`directional_fit`]). It is also how far shadow volumes are extruded.
+pub fn light_far(scene: &Scene) -> f32 {
+    match &scene.light.kind {
+        LightKind::Directional { direction } => directional_fit(scene, *direction).2,
+        LightKind::Point | LightKind::Spot { .. } => far_plane(scene, scene.light.position),
+    }
+}
+
+/// The orthographic shadow map of a directional light: `(light_clip_from_world, texel size (m),
+/// depth extent (m))`. Its square covers the fog box seen along the light (only what lies over
+/// the box can shadow the medium; surfaces outside that square are unshadowed), and its depth
+/// range every object over the whole animation (sampled as for [`far_plane`]) and the box, with
+/// a 1 % + 0.1 m margin: it depends on the scene alone, not on the frame, so temporal reuse sees
+/// unchanged inputs while the light does not move.
+pub fn directional_fit(scene: &Scene, direction: Vec3) -> (Mat4, f32, f32) {
+    let b = scene.medium.bounds.expect("a directional light needs a fog box (checked on load)");
+    let centre = 0.5 * (b.min + b.max);
+    let up = if direction.cross(Vec3::Y).length() < 1e-3 { Vec3::Z } else { Vec3::Y };
+    let basis = Mat4::look_at_rh(centre, centre + direction, up);
+    let corner = |lo: Vec3, hi: Vec3, k: usize| {
+        Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1])
+    };
+    // View space looks down −Z: depth along the light is −z.
+    let (mut half, mut near, mut far) = (0.0f32, f32::MAX, f32::MIN);
+    for k in 0..8 {
+        let v = basis.transform_point3(corner(b.min, b.max, k));
+        half = half.max(v.x.abs()).max(v.y.abs());
+        near = near.min(-v.z);
+        far = far.max(-v.z);
+    }
+    let bounds: Vec<(Vec3, Vec3)> = scene.objects.iter().map(|o| o.mesh.bounds()).collect();
+    for frame in sampled_frames(scene) {
+        for (i, &(lo, hi)) in bounds.iter().enumerate() {
+            let m = scene.world_from_object(i, frame);
+            for k in 0..8 {
+                let z = -basis.transform_point3(m.transform_point3(corner(lo, hi, k))).z;
+                near = near.min(z);
+                far = far.max(z);
+            }
+        }
+    }
+    let margin = 0.01 * (far - near) + 0.1;
+    let (half, near, far) = (half * 1.01 + 0.01, near - margin, far + margin);
+    let proj = Mat4::orthographic_rh(-half, half, -half, half, near, far);
+    (proj * basis, 2.0 * half / scene.light.shadow_map_size as f32, far - near)
 }
 
 /// The farthest corner from `from` of the objects' `bounds` (object space) at `frame`.
@@ -87,7 +140,8 @@ fn far_plane_at(scene: &Scene, bounds: &[(Vec3, Vec3)], frame: u32, from: Vec3) 
 
 /// Clip-from-world matrices of the shadow-map faces (1 for a spot light, 6 for a point light)
 /// and the texel angle (tangent units per texel at unit distance), with the light's far plane
-/// `far` (see [`far_plane`]).
+/// `far` (see [`far_plane`]); for a directional light its one orthographic map
+/// ([`directional_fit`], `far` unused) and its texel size (m).
 pub fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
     let light = &scene.light;
     match &light.kind {
@@ -109,6 +163,10 @@ pub fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
                 })
                 .collect();
             (faces, 2.0 / light.shadow_map_size as f32)
+        }
+        LightKind::Directional { direction } => {
+            let (m, texel, _) = directional_fit(scene, *direction);
+            (vec![m], texel)
         }
     }
 }
@@ -132,6 +190,7 @@ impl FrameUniform {
             LightKind::Spot { target, cutoff_deg } => {
                 (1.0, (*target - light.position).normalize(), cutoff_deg.to_radians().cos())
             }
+            LightKind::Directional { direction } => (2.0, *direction, -1.0),
         };
         let phase = match scene.medium.phase {
             Phase::Isotropic => [0.0, 0.0, 0.0, 0.0],

@@ -1,8 +1,9 @@
 //! CPU physics: the f64 reference integrator of Eq. (1) with exact ray-cast visibility, the
-//! BVH it casts rays against, the analytic airlight model, and the Gauss–Kronrod quadrature
-//! both integrate with.
+//! BVH it casts rays against, the analytic airlight model, sunlight in a fog box in closed form,
+//! and the Gauss–Kronrod quadrature they integrate with.
 
 pub mod airlight;
 pub mod bvh;
 pub mod quadrature;
 pub mod reference;
+pub mod sunlight;

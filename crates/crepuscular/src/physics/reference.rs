@@ -229,6 +229,11 @@ pub struct ReferenceWorld {
     hg: Option<f64>,
     /// The fog box; `None`: the medium fills all space.
     bounds: Option<FogBox>,
+    /// A directional light's unit direction of travel (then `light` is unused and `intensity`
+    /// is the irradiance `E`).
+    sun: Option<DVec3>,
+    /// A directional light's shadow-map texel size (m; the renderer's orthographic fit).
+    sun_texel: f64,
     /// All triangles (camera rays).
     all: Bvh,
     /// The shadow casters' triangles; `None` when every object casts shadows (use `all`).
@@ -262,7 +267,7 @@ impl ReferenceWorld {
         let up = right.cross(forward);
         let light = scene.light.position.as_dvec3();
         let spot = match &scene.light.kind {
-            LightKind::Point => None,
+            LightKind::Point | LightKind::Directional { .. } => None,
             LightKind::Spot { target, cutoff_deg } => {
                 let c = (*cutoff_deg as f64).to_radians();
                 Some(Spot { axis: (target.as_dvec3() - light).normalize(), cos_cutoff: c.cos(), tan_cutoff: c.tan() })
@@ -288,6 +293,11 @@ impl ReferenceWorld {
                 Phase::HenyeyGreenstein(g) => Some(g as f64),
             },
             bounds: m.bounds,
+            sun: scene.light.direction().map(|d| d.as_dvec3().normalize()),
+            sun_texel: match scene.light.kind {
+                LightKind::Directional { direction } => crate::passes::frame::directional_fit(scene, direction).1 as f64,
+                _ => 0.0,
+            },
             all,
             casters,
             first_triangle,
@@ -393,6 +403,10 @@ impl ReferenceWorld {
 
     /// `V(p)`: whether the segment from `p` to the light is free of shadow casters.
     pub fn visible(&self, p: DVec3) -> bool {
+        if let Some(sun) = self.sun {
+            let eps = 1e-6 * (1.0 + p.length());
+            return !self.casters.as_ref().unwrap_or(&self.all).any_hit(p, -sun, eps, f64::INFINITY);
+        }
         let v = self.light - p;
         let r = v.length();
         let eps = 1e-6 * (1.0 + p.length());
@@ -421,6 +435,16 @@ impl ReferenceWorld {
 
     /// `Ls` of a surface point `p` with unit normal `n` (facing the viewer) and albedo `albedo`.
     pub fn surface_radiance(&self, p: DVec3, n: DVec3, albedo: [f64; 3]) -> [f64; 3] {
+        if let Some(sun) = self.sun {
+            let cos = n.dot(-sun).max(0.0);
+            if cos.is_nan() || cos <= 0.0 || !self.lit(p) {
+                return [0.0; 3];
+            }
+            let path = self.light_path(p);
+            return std::array::from_fn(|c| {
+                albedo[c] / std::f64::consts::PI * self.intensity[c] * cos * (-self.sigma_t[c] * path).exp()
+            });
+        }
         let v = self.light - p;
         let r = v.length();
         let cos = n.dot(v / r).max(0.0);
@@ -435,6 +459,9 @@ impl ReferenceWorld {
 
     /// Length of the light's path to `p` inside the medium (all of it without a fog box).
     pub fn light_path(&self, p: DVec3) -> f64 {
+        if let (Some(sun), Some(b)) = (self.sun, &self.bounds) {
+            return super::sunlight::light_path(b, sun, p);
+        }
         let v = p - self.light;
         let d = v.length();
         match &self.bounds {
@@ -605,6 +632,18 @@ impl ReferenceWorld {
     /// a fog box the intervals must lie inside it.
     fn integrate_from(&self, origin: DVec3, dir: DVec3, intervals: &[(f64, f64)], entry: f64) -> [f64; 3] {
         let dir = dir.normalize();
+        if let Some(sun) = self.sun {
+            // Parallel light: no falloff, ρ the same along the ray; the integrand in plain x
+            // (the light's path has kinks where it changes faces: adaptive bisection finds them).
+            let rho = self.phase(sun.dot(-dir));
+            let segs: Vec<((), f64, f64)> = intervals.iter().filter(|(a, b)| b > a).map(|&(a, b)| ((), a, b)).collect();
+            let integrand = |(), x: f64| -> [f64; 3] {
+                let path = self.light_path(origin + x * dir) + (x - entry);
+                std::array::from_fn(|c| (-self.sigma_t[c] * path).exp())
+            };
+            let sum = integrate_segments(integrand, &segs, REL_TOL, MAX_SEGMENTS);
+            return std::array::from_fn(|c| self.sigma_s[c] * self.intensity[c] * rho * sum[c]);
+        }
         let w = origin - self.light;
         let ts = -w.dot(dir);
         let h = w.cross(dir).length();
@@ -671,6 +710,22 @@ impl ReferenceWorld {
 
     /// Whether the surface point `p` (unit normal `n`) is near a shadow or cone boundary.
     fn near_shadow_boundary(&self, p: DVec3, n: DVec3, options: &ReferenceOptions) -> bool {
+        if let Some(sun) = self.sun {
+            // Parallel light: displaced perpendicular to it, slid along it onto the tangent plane.
+            let delta = options.boundary_texels * self.sun_texel;
+            let here = self.lit(p);
+            let (e1, e2) = sun.any_orthonormal_pair();
+            let along = sun.dot(n);
+            return (0..8).any(|k| {
+                let (sn, cs) = (k as f64 * std::f64::consts::FRAC_PI_4).sin_cos();
+                let q = p + delta * (cs * e1 + sn * e2);
+                let s = -(q - p).dot(n) / along;
+                if !s.is_finite() {
+                    return true;
+                }
+                self.lit(q + s * sun) != here
+            });
+        }
         let v = self.light - p;
         let r = v.length();
         let size = self.shadow_map_size.max(1) as f64;

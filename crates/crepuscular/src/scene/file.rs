@@ -54,10 +54,12 @@ struct CameraFile {
 #[serde(deny_unknown_fields)]
 struct LightFile {
     kind: String,
-    position: [f32; 3],
+    position: Option<[f32; 3]>,
     target: Option<[f32; 3]>,
     cutoff_deg: Option<f32>,
-    intensity: [f32; 3],
+    intensity: Option<[f32; 3]>,
+    direction: Option<[f32; 3]>,
+    irradiance: Option<[f32; 3]>,
     #[serde(default = "default_shadow_map_size")]
     shadow_map_size: u32,
 }
@@ -198,6 +200,7 @@ struct KeyframeFile {
 const WHY_COORDINATE: &str = "scene::MAX_COORDINATE: f32 resolves about 0.1 m there";
 const WHY_SIGMA: &str = "scene::MAX_SIGMA: a mean free path of 0.1 mm; more overflows σt·distance in f32";
 const WHY_INTENSITY: &str = "scene::MAX_INTENSITY: more overflows σs·I0 in f32";
+const WHY_IRRADIANCE: &str = "scene::MAX_INTENSITY: more overflows σs·E in f32";
 const WHY_FPS: &str = "scene::MIN_FPS..MAX_FPS: frame times k / fps must stay representable";
 const WHY_TIME: &str = "scene::MAX_TIME_S: no timeline is longer";
 const WHY_SPEED: &str = "scene::MAX_SPEED";
@@ -499,7 +502,29 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         return c.fail("camera.target", "the view direction must not be vertical (+Y is up)");
     }
 
-    let position = c.point("light.position", file.light.position)?;
+    let l = &file.light;
+    let kind_name = l.kind.as_str();
+    if kind_name == "directional" {
+        for (given, name) in [(l.position.is_some(), "position"), (l.target.is_some(), "target"), (l.cutoff_deg.is_some(), "cutoff_deg"), (l.intensity.is_some(), "intensity")] {
+            if given {
+                return c.fail(
+                    &format!("light.{name}"),
+                    "is not for a directional light (it has `direction` and `irradiance`)",
+                );
+            }
+        }
+    } else if matches!(kind_name, "point" | "spot") {
+        for (given, name) in [(l.direction.is_some(), "direction"), (l.irradiance.is_some(), "irradiance")] {
+            if given {
+                return c.fail(&format!("light.{name}"), format!("is for directional lights only; this light is `{kind_name}`"));
+            }
+        }
+    }
+    let position = match (kind_name, l.position) {
+        ("directional", _) => Vec3::ZERO,
+        (_, Some(p)) => c.point("light.position", p)?,
+        (_, None) => return c.fail("light", format!("missing field `position` (a {kind_name} light needs one)")),
+    };
     let kind = match file.light.kind.as_str() {
         "point" => {
             if file.light.target.is_some() || file.light.cutoff_deg.is_some() {
@@ -526,12 +551,30 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
             }
             LightKind::Spot { target, cutoff_deg: cutoff }
         }
-        other => return c.fail("light.kind", format!("must be \"spot\" or \"point\", got \"{other}\"")),
+        "directional" => {
+            let Some(direction) = l.direction else {
+                return c.fail("light", "missing field `direction` (where a directional light travels)");
+            };
+            LightKind::Directional { direction: c.axis("light.direction", direction)? }
+        }
+        other => {
+            return c.fail("light.kind", format!("must be \"spot\", \"point\" or \"directional\", got \"{other}\""))
+        }
+    };
+    let intensity = match (&kind, l.intensity, l.irradiance) {
+        (LightKind::Directional { .. }, _, Some(e)) => {
+            c.range3("light.irradiance", e, 0.0, MAX_INTENSITY, " W/m²", WHY_IRRADIANCE)?
+        }
+        (LightKind::Directional { .. }, _, None) => {
+            return c.fail("light", "missing field `irradiance` (W/m², RGB, of a directional light)")
+        }
+        (_, Some(i), _) => c.range3("light.intensity", i, 0.0, MAX_INTENSITY, " W/sr", WHY_INTENSITY)?,
+        (_, None, _) => return c.fail("light", "missing field `intensity`"),
     };
     let light = Light {
         kind,
         position,
-        intensity: c.range3("light.intensity", file.light.intensity, 0.0, MAX_INTENSITY, " W/sr", WHY_INTENSITY)?,
+        intensity,
         shadow_map_size: c.range_u32("light.shadow_map_size", file.light.shadow_map_size, 16, 8192)?,
     };
 
@@ -566,6 +609,13 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
             }
         },
     };
+    if matches!(light.kind, LightKind::Directional { .. }) && medium.bounds.is_none() {
+        return c.fail(
+            "light.kind",
+            "a directional light needs a bounded medium: give `[medium] bounds = { min = [..], max = [..] }` \
+             (sunlight through a medium filling all space would cross infinitely much of it)",
+        );
+    }
 
     let timeline = Timeline {
         fps: c.range("timeline.fps", file.timeline.fps, MIN_FPS, MAX_FPS, " frames/s", WHY_FPS)?,
@@ -1013,6 +1063,37 @@ motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0,
         assert!(e.contains("max"), "{e}");
         let e = err(&with("{ min = [-1.0, 0.0, -2.0], max = [1.0, 3.0, 2.0], centre = [0.0, 0.0, 0.0] }"));
         assert!(e.contains("centre"), "{e}");
+    }
+
+    #[test]
+    fn directional_lights_parse_and_need_a_fog_box() {
+        let sun = GOOD.replace(
+            "kind = \"spot\"\nposition = [-2.0, 3.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\ncutoff_deg = 30.0\nintensity = [10.0, 10.0, 10.0]",
+            "kind = \"directional\"\ndirection = [2.0, -1.0, 0.0]\nirradiance = [3.0, 2.0, 1.0]",
+        );
+        assert_ne!(sun, GOOD);
+        let boxed = sun.replace(
+            "sigma_s = [0.1, 0.1, 0.1]",
+            "sigma_s = [0.1, 0.1, 0.1]\nbounds = { min = [-1.0, 0.0, -2.0], max = [1.0, 3.0, 2.0] }",
+        );
+        let s = parse_scene(&boxed, Path::new("t.toml")).unwrap();
+        let d = Vec3::new(2.0, -1.0, 0.0).normalize();
+        assert!(matches!(s.light.kind, LightKind::Directional { direction } if (direction - d).length() < 1e-6));
+        assert_eq!(s.light.intensity, Vec3::new(3.0, 2.0, 1.0));
+        let e = err(&sun);
+        assert!(e.contains("light.kind") && e.contains("bounded medium"), "{e}");
+        let e = err(&boxed.replace("irradiance = [3.0, 2.0, 1.0]", "irradiance = [3.0, 2.0, 1.0]\nposition = [0.0, 1.0, 0.0]"));
+        assert!(e.contains("light.position") && e.contains("not for a directional light"), "{e}");
+        let e = err(&boxed.replace("irradiance = [3.0, 2.0, 1.0]", "intensity = [3.0, 2.0, 1.0]"));
+        assert!(e.contains("light.intensity") && e.contains("not for a directional light"), "{e}");
+        let e = err(&boxed.replace("direction = [2.0, -1.0, 0.0]", "direction = [0.0, 0.0, 0.0]"));
+        assert!(e.contains("light.direction") && e.contains("non-zero"), "{e}");
+        let e = err(&boxed.replace("irradiance = [3.0, 2.0, 1.0]", "irradiance = [3.0, -2.0, 1.0]"));
+        assert!(e.contains("light.irradiance[1]") && e.contains("W/m²"), "{e}");
+        let e = err(&boxed.replace("direction = [2.0, -1.0, 0.0]\n", ""));
+        assert!(e.contains("missing field `direction`"), "{e}");
+        let e = err(&GOOD.replace("intensity = [10.0, 10.0, 10.0]", "intensity = [10.0, 10.0, 10.0]\ndirection = [0.0, -1.0, 0.0]"));
+        assert!(e.contains("light.direction") && e.contains("directional lights only"), "{e}");
     }
 
     #[test]

@@ -168,16 +168,24 @@ pub enum LightKind {
         /// Cone half-angle (degrees), in (0, 90).
         cutoff_deg: f32,
     },
+    /// Parallel light, the sun (one orthographic shadow map fitted to the fog box, which it
+    /// requires: its path through a medium filling all space would be infinitely long).
+    /// [`Light::intensity`] is then its irradiance `E` (W/m², on a surface facing it) and
+    /// [`Light::position`] is not used.
+    Directional {
+        /// Unit direction the light travels in (from the sun towards the scene).
+        direction: Vec3,
+    },
 }
 
 /// The single light of a scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Light {
-    /// Point or spot.
+    /// Point, spot or directional.
     pub kind: LightKind,
-    /// Position (m).
+    /// Position (m); not used by a directional light.
     pub position: Vec3,
-    /// Radiant intensity `I0` (W/sr), RGB.
+    /// Radiant intensity `I0` (W/sr), RGB; for a directional light its irradiance `E` (W/m²).
     pub intensity: Vec3,
     /// Shadow-map resolution per face (texels).
     pub shadow_map_size: u32,
@@ -188,7 +196,15 @@ impl Light {
     pub fn spot_axis(&self) -> Option<Vec3> {
         match &self.kind {
             LightKind::Spot { target, .. } => Some((*target - self.position).normalize()),
-            LightKind::Point => None,
+            LightKind::Point | LightKind::Directional { .. } => None,
+        }
+    }
+
+    /// Unit direction of a directional light's travel.
+    pub fn direction(&self) -> Option<Vec3> {
+        match &self.kind {
+            LightKind::Directional { direction } => Some(*direction),
+            LightKind::Point | LightKind::Spot { .. } => None,
         }
     }
 }

@@ -10,11 +10,11 @@ struct FrameUniform {
     ray_basis: mat4x4<f32>,
     // xyz: eye position (world).
     eye: vec4<f32>,
-    // xyz: light position; w: 0 = point, 1 = spot.
+    // xyz: light position; w: 0 = point, 1 = spot, 2 = directional.
     light_position: vec4<f32>,
-    // rgb: radiant intensity I0 (W/sr).
+    // rgb: radiant intensity I0 (W/sr); directional: irradiance E (W/m²).
     light_intensity: vec4<f32>,
-    // xyz: spot axis (unit); w: cos(cutoff).
+    // xyz: spot axis (unit), or the directional light's direction of travel; w: cos(cutoff).
     spot_axis: vec4<f32>,
     sigma_s: vec4<f32>,
     sigma_t: vec4<f32>,
@@ -26,8 +26,9 @@ struct FrameUniform {
     march: vec4<f32>,
     // x: scattering resolution divisor (1, 2 or 4).
     scatter: vec4<u32>,
-    // x: shadow-map faces (1 spot, 6 point); y: texels per side; z: texel angle (tan units per
-    // texel at unit distance); w: surface normal offset in texels.
+    // x: shadow-map faces (1 spot or directional, 6 point); y: texels per side; z: texel angle
+    // (tan units per texel at unit distance; directional: texel size in m); w: surface normal
+    // offset in texels.
     shadow: vec4<f32>,
     light_clip_from_world: array<mat4x4<f32>, 6>,
     // xyz: fog box lowest corner; w: 1 bounded, 0 the medium fills all space.
@@ -52,9 +53,18 @@ fn cube_face(v: vec3<f32>) -> u32 {
     return select(5u, 4u, v.z > 0.0);
 }
 
-// 1 inside the spot cone (always for a point light), 0 outside.
+fn light_is_spot() -> bool {
+    return frame.light_position.w > 0.5 && frame.light_position.w < 1.5;
+}
+
+// Parallel light (the sun): no position, no falloff, an orthographic shadow map.
+fn light_is_directional() -> bool {
+    return frame.light_position.w > 1.5;
+}
+
+// 1 inside the spot cone (always for point and directional lights), 0 outside.
 fn in_cone(p: vec3<f32>) -> f32 {
-    if frame.light_position.w < 0.5 {
+    if !light_is_spot() {
         return 1.0;
     }
     let l = normalize(p - frame.light_position.xyz);
@@ -157,8 +167,13 @@ fn eye_extent(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> vec3<f32> {
 }
 
 // Length of the light's path to p inside the medium, for a point or spot light at distance d
-// from p (d > 0): all of d when the medium fills all space.
+// from p (d > 0): all of d when the medium fills all space. A directional light's (d unused):
+// from where the line from p towards the sun leaves the fog box.
 fn light_path(p: vec3<f32>, d: f32) -> f32 {
+    if light_is_directional() {
+        let span = medium_span(p, -frame.spot_axis.xyz);
+        return max(span.y - max(span.x, 0.0), 0.0);
+    }
     if !medium_bounded() {
         return d;
     }
@@ -188,6 +203,87 @@ fn eye_transmittance(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> vec3<f32> {
     }
     let span = medium_span(eye, dir);
     return exp(-frame.sigma_t.rgb * max(min(ds, span.y) - max(span.x, 0.0), 0.0));
+}
+
+// ∫_{x0}^{x1} e^{−σt(A + B·x)} dx per channel, started from the end with the larger integrand
+// (|σt·B·(x1 − x0)| small: the series of (1 − e^{−z})/z).
+fn exp_segment(a: f32, b: f32, x0: f32, x1: f32) -> vec3<f32> {
+    let st = frame.sigma_t.rgb;
+    let len = x1 - x0;
+    let z = st * (b * len);
+    let start = select(exp(-st * (a + b * x1)), exp(-st * (a + b * x0)), z >= vec3<f32>(0.0));
+    let az = abs(z);
+    let phi = select((vec3<f32>(1.0) - exp(-az)) / max(az, vec3<f32>(1e-30)), 1.0 - az * 0.5 + az * az / 6.0, az < vec3<f32>(1e-3));
+    return start * len * phi;
+}
+
+// In-scattering of a directional light over [x0, x1] of the eye ray eye + x·dir at visibility
+// 1, per unit σs·E: ∫ ρ·e^{−σt(ℓ(x) + x − entry)} dx, [x0, x1] inside the fog box, which the ray
+// entered at `entry`. ℓ(x), the light's path in the box to p(x), is the distance from p(x)
+// towards the sun to the first face plane it leaves through: the least of three linear functions
+// of x (one per axis), so piecewise linear with at most three breaks, and on each piece the
+// integral is exp_segment's closed form (docs/ALGORITHM.md). ρ is constant along the ray.
+fn sunlight_segment(eye: vec3<f32>, dir: vec3<f32>, x0: f32, x1: f32, entry: f32) -> vec3<f32> {
+    let l = -frame.spot_axis.xyz;
+    var alpha = array<f32, 3>(FAR, FAR, FAR);
+    var beta = array<f32, 3>(0.0, 0.0, 0.0);
+    for (var k = 0; k < 3; k = k + 1) {
+        if abs(l[k]) > 1e-20 {
+            let face = select(frame.medium_min[k], frame.medium_max[k], l[k] > 0.0);
+            alpha[k] = (face - eye[k]) / l[k];
+            beta[k] = -dir[k] / l[k];
+        }
+    }
+    // Breaks inside (x0, x1), sorted.
+    var cuts = array<f32, 5>(x0, x1, x1, x1, x1);
+    var count = 1u;
+    for (var i = 0; i < 2; i = i + 1) {
+        for (var j = i + 1; j < 3; j = j + 1) {
+            if beta[i] != beta[j] {
+                let x = (alpha[j] - alpha[i]) / (beta[i] - beta[j]);
+                if x > x0 && x < x1 {
+                    var at = count;
+                    while at > 1u && cuts[at - 1u] > x {
+                        cuts[at] = cuts[at - 1u];
+                        at = at - 1u;
+                    }
+                    cuts[at] = x;
+                    count = count + 1u;
+                }
+            }
+        }
+    }
+    cuts[count] = x1;
+    var sum = vec3<f32>(0.0);
+    for (var piece = 0u; piece < count; piece = piece + 1u) {
+        let a = cuts[piece];
+        let b = cuts[piece + 1u];
+        let mid = 0.5 * (a + b);
+        var k = 0;
+        for (var m = 1; m < 3; m = m + 1) {
+            if alpha[m] + beta[m] * mid < alpha[k] + beta[k] * mid {
+                k = m;
+            }
+        }
+        sum = sum + exp_segment(alpha[k] - entry, beta[k] + 1.0, a, b);
+    }
+    return phase(frame.spot_axis.xyz, dir) * sum;
+}
+
+// Unit direction from p towards the light (unnormalised for point and spot lights: light − p).
+fn towards_light(p: vec3<f32>) -> vec3<f32> {
+    if light_is_directional() {
+        return -frame.spot_axis.xyz;
+    }
+    return frame.light_position.xyz - p;
+}
+
+// Unit direction the light travels in at p (shadow-volume extrusion).
+fn light_travel(p: vec3<f32>) -> vec3<f32> {
+    if light_is_directional() {
+        return frame.spot_axis.xyz;
+    }
+    return normalize(p - frame.light_position.xyz);
 }
 
 // Phase function ρ for light travelling along `light_dir` scattered towards the eye, i.e. into
@@ -238,7 +334,7 @@ fn camera_ray(pixel: vec2<f32>) -> vec3<f32> {
 // (dot(w + t·v, A))² = cos²·|w + t·v|² that lie on the forward nappe.
 fn cone_interval(eye: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
     let big = 1.0e30;
-    if frame.light_position.w < 0.5 {
+    if !light_is_spot() {
         return vec2<f32>(-big, big);
     }
     let axis = frame.spot_axis.xyz;

@@ -50,7 +50,7 @@ fn plan_naive(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> RayPlan {
 // to every point of the ray's stretch must lie in the medium, which for a fog box means a light
 // inside it (the box is convex); otherwise the hybrid method marches the whole stretch.
 fn analytic_allowed() -> bool {
-    if !medium_bounded() {
+    if !medium_bounded() || light_is_directional() {
         return true;
     }
     let l = frame.light_position.xyz;
@@ -119,6 +119,19 @@ fn plan_hybrid(eye: vec3<f32>, dir: vec3<f32>, ds: f32, front_in: f32, back_in: 
 // samples are the same every frame and with both methods.
 fn march_cells(eye: vec3<f32>, dir: vec3<f32>, plan: RayPlan, jitter: f32) -> vec3<f32> {
     var sum = vec3<f32>(0.0);
+    if light_is_directional() {
+        // Parallel light: no falloff, and the phase function is the same at every sample.
+        let rho = phase(frame.spot_axis.xyz, dir);
+        for (var i = plan.k0; i < plan.k1; i = i + 1u) {
+            let x = sample_x(plan, i, jitter);
+            let p = eye + dir * x;
+            let v = light_visibility(p);
+            if v > 0.0 {
+                sum = sum + v * exp(-frame.sigma_t.rgb * (light_path(p, 0.0) + (x - plan.t0)));
+            }
+        }
+        return rho * sum * frame.sigma_s.rgb * frame.light_intensity.rgb * plan.dx;
+    }
     for (var i = plan.k0; i < plan.k1; i = i + 1u) {
         let x = sample_x(plan, i, jitter);
         let p = eye + dir * x;

@@ -31,6 +31,9 @@ fn lit_segment(ray: AirlightRay, a: f32, b: f32) -> vec3<f32> {
     if hi <= lo {
         return vec3<f32>(0.0);
     }
+    if light_is_directional() {
+        return sunlight_segment(ray.eye, ray.dir, lo, hi, ray.entry) * frame.sigma_s.rgb * frame.light_intensity.rgb;
+    }
     return airlight(ray, lo, hi) * frame.sigma_s.rgb * frame.light_intensity.rgb;
 }
 #endif

@@ -45,11 +45,10 @@ fn classify(@builtin(global_invocation_id) id: vec3<u32>) {
     let e = edges[id.x];
     var silhouette = e.w == ALWAYS;
     if !silhouette {
-        let light = frame.light_position.xyz;
         let p0 = world_position(e.x);
         let p1 = world_position(e.y);
-        let faces_a = dot(cross(p1 - p0, world_position(e.z) - p0), light - p0) > 0.0;
-        let faces_b = dot(cross(p0 - p1, world_position(e.w) - p1), light - p1) > 0.0;
+        let faces_a = dot(cross(p1 - p0, world_position(e.z) - p0), towards_light(p0)) > 0.0;
+        let faces_b = dot(cross(p0 - p1, world_position(e.w) - p1), towards_light(p1)) > 0.0;
         silhouette = faces_a != faces_b;
     }
     if silhouette {
@@ -68,14 +67,13 @@ struct VertexOut {
 @vertex
 fn vs_main(@builtin(vertex_index) vertex: u32) -> VertexOut {
     let e = edges[silhouettes[vertex / 6u]];
-    let light = frame.light_position.xyz;
     // Quad corners 0: p0, 1: p1, 2: p1 extruded, 3: p0 extruded; triangles (0 1 2) (0 2 3).
     let extrude = frame.march.w;
     var p: vec3<f32>;
     switch vertex % 6u {
         case 1u: { p = world_position(e.y); }
-        case 2u, 4u: { let p1 = world_position(e.y); p = p1 + normalize(p1 - light) * extrude; }
-        case 5u: { let p0 = world_position(e.x); p = p0 + normalize(p0 - light) * extrude; }
+        case 2u, 4u: { let p1 = world_position(e.y); p = p1 + light_travel(p1) * extrude; }
+        case 5u: { let p0 = world_position(e.x); p = p0 + light_travel(p0) * extrude; }
         default: { p = world_position(e.x); }
     }
     var out: VertexOut;

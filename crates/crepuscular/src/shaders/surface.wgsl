@@ -32,6 +32,18 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     if dot(n, to_eye) < 0.0 {
         n = -n;
     }
+    if light_is_directional() {
+        // Parallel light of irradiance E: no falloff; the normal offset is a few texels of the
+        // orthographic map (frame.shadow.z: its texel size in metres).
+        let l = -frame.spot_axis.xyz;
+        let cos_sun = max(dot(n, l), 0.0);
+        var sun = vec3<f32>(0.0);
+        if cos_sun > 0.0 {
+            let v = light_visibility(in.world + n * (frame.shadow.z * frame.shadow.w));
+            sun = object.albedo.rgb / PI * frame.light_intensity.rgb * cos_sun * v * exp(-frame.sigma_t.rgb * light_path(in.world, 0.0));
+        }
+        return vec4<f32>(sun, length(to_eye));
+    }
     let to_light = frame.light_position.xyz - in.world;
     let r = length(to_light);
     let l = to_light / r;
