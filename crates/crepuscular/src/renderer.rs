@@ -433,7 +433,7 @@ impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
         options.validate()?;
-        Self::supports(scene, options.method)?;
+        Self::supports(scene)?;
         if options.method != Method::Naive && !ctx.device.features().contains(wgpu::Features::FLOAT32_BLENDABLE) {
             return Err(Error::Device(format!(
                 "the {} method needs blendable 32-bit float targets (FLOAT32_BLENDABLE), which {} lacks",
@@ -455,9 +455,10 @@ impl Renderer {
         }
     }
 
-    /// Whether `method` can render `scene`'s light and medium: a directional light needs a fog
-    /// box (scene files are checked on load; scenes built in code here).
-    pub fn supports(scene: &Scene, method: Method) -> Result<()> {
+    /// Whether `scene`'s light and medium can be rendered: a directional light needs a fog box
+    /// (scene files are checked on load; scenes built in code here). Every method supports
+    /// every light and medium.
+    pub fn supports(scene: &Scene) -> Result<()> {
         if let LightKind::Directional { .. } = scene.light.kind {
             if scene.medium.bounds.is_none() {
                 return Err(Error::InvalidOption(
@@ -465,12 +466,6 @@ impl Renderer {
                      space its path would be infinitely long"
                         .into(),
                 ));
-            }
-            if method != Method::Naive {
-                return Err(Error::InvalidOption(format!(
-                    "the {} method does not support directional lights yet; use naive",
-                    method.name()
-                )));
             }
         }
         Ok(())
@@ -491,7 +486,7 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self> {
         options.validate()?;
-        Self::supports(scene, options.method)?;
+        Self::supports(scene)?;
         let missing = Self::required_features(options.method) - device.features();
         if !missing.is_empty() {
             return Err(Error::Device(format!(

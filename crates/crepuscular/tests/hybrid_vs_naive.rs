@@ -1,5 +1,6 @@
 //! The hybrid method (shadow volumes + analytic airlight) against the naive ray march with many
-//! samples, same shadow map, on every built-in scene and on the hard cases: an open mesh (a
+//! samples, same shadow map, on every built-in scene (`sun-hall`: a directional light, its lit
+//! segments in closed form), in fog boxes, and on the hard cases: an open mesh (a
 //! mesh with holes), the non-manifold Stanford dragon (inside the built-in scenes), and the eye
 //! inside a shadow volume.
 
@@ -66,6 +67,71 @@ fn hybrid_matches_naive_on_every_builtin_scene() {
         let scene = resolve_scene(name).unwrap();
         assert_close(name, &compare(&ctx, &scene, 45));
     }
+}
+
+#[test]
+fn hybrid_matches_naive_in_fog_boxes() {
+    let ctx = common::gpu();
+    // Boxes around the lights (so the lit ends are analytic) that cut the camera rays: the spot
+    // light of dragon, the point light of buddha.
+    for (name, min, max) in
+        [("dragon", [-6.8, 0.2, -6.0], [3.0, 4.5, 2.5]), ("buddha", [-6.0, 0.2, -6.0], [2.5, 5.0, 3.0])]
+    {
+        let mut scene = resolve_scene(name).unwrap();
+        let fog = crepuscular::scene::FogBox { min: min.into(), max: max.into() };
+        assert!(fog.contains(scene.light.position), "{name}: the light must be inside");
+        assert!(!fog.contains(scene.camera.position), "{name}: the eye must be outside");
+        scene.medium.bounds = Some(fog);
+        assert_close(&format!("{name} in a fog box"), &compare(&ctx, &scene, 45));
+    }
+}
+
+/// Sunlight through a fog box in an open scene, the eye outside the box: most of each ray is
+/// lit and integrated in closed form (the sunlight segment), the rest marched between the shadow
+/// volumes of a plate, a ball and a post.
+#[test]
+fn hybrid_matches_naive_with_sunlight_in_an_open_scene() {
+    let ctx = common::gpu();
+    let text = r#"
+[camera]
+position = [0.5, 2.6, 9.0]
+target = [0.0, 1.8, 0.0]
+fov_y_deg = 55.0
+size = [192, 108]
+
+[light]
+kind = "directional"
+direction = [0.5, -0.75, -0.3]
+irradiance = [5.0, 4.5, 4.0]
+shadow_map_size = 2048
+
+[medium]
+sigma_a = [0.02, 0.02, 0.02]
+sigma_s = [0.15, 0.18, 0.2]
+phase = { henyey_greenstein = 0.2 }
+bounds = { min = [-4.0, 0.0, -4.0], max = [4.0, 4.0, 4.0] }
+
+[[object]]
+name = "ground"
+mesh = { builtin = "plane", size = [8.0, 8.0] }
+
+[[object]]
+name = "plate"
+mesh = { builtin = "box", size = [3.0, 0.1, 1.2] }
+transform = { translate = [-0.8, 3.4, 0.8], rotate_deg = [0.0, 25.0, 0.0] }
+
+[[object]]
+name = "ball"
+mesh = { builtin = "sphere", radius = 0.6 }
+transform = { translate = [1.4, 2.2, -0.6] }
+
+[[object]]
+name = "post"
+mesh = { builtin = "box", size = [0.4, 2.0, 0.4] }
+transform = { translate = [-1.6, 1.0, -1.5] }
+"#;
+    let scene = parse_scene(text, Path::new("sunlit-open.toml")).unwrap();
+    assert_close("sunlight, open scene, fog box", &compare(&ctx, &scene, 0));
 }
 
 fn test_scene(dir: &Path, light: &str, camera: &str) -> Scene {

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use crepuscular::physics::reference::{render_reference, ReferenceOptions};
 use crepuscular::renderer::{Method, RenderOptions, Renderer};
+use crepuscular::scene::builtin::resolve_scene;
 use crepuscular::scene::file::parse_scene;
 use crepuscular::scene::Scene;
 
@@ -278,4 +279,56 @@ intensity = [20.0, 20.0, 20.0]"#,
 #[test]
 fn naive_matches_cpu_reference_in_an_open_scene_with_a_fog_box() {
     check_open(SPOT, "bounds = { min = [-3.0, 0.0, -4.0], max = [3.0, 3.5, 2.5] }", "open, spot, fog box");
+}
+
+/// The built-in `sun-hall` (a directional light through four windows into a fog box) at a
+/// frame where the wind wheel and the sign are in the shafts.
+#[test]
+fn naive_matches_cpu_reference_directional_light_sun_hall() {
+    let ctx = common::gpu();
+    let scene = resolve_scene("sun-hall").unwrap();
+    let frame = 30;
+    // 2 cm steps (the scene's own 8 cm are for speed): the march's quadrature error then stays
+    // far below the bound.
+    let options = RenderOptions { march_step: Some(0.02), ..RenderOptions::new(SIZE, Method::Naive) };
+    let mut renderer = Renderer::new(&ctx, &scene, options).unwrap();
+    renderer.render(&ctx, &scene, frame).unwrap();
+    let lsctr = renderer.read_lsctr(&ctx).unwrap();
+    let radiance = renderer.read_radiance(&ctx).unwrap();
+    let reference = render_reference(&scene, frame, SIZE, &ReferenceOptions::default());
+    let keep: Vec<bool> = reference.near_shadow_boundary.iter().map(|b| !b).collect();
+    let all = vec![true; keep.len()];
+    let excluded = keep.iter().filter(|k| !**k).count() as f64 / keep.len() as f64;
+    let e_lsctr = relative_l1(&lsctr, &reference.lsctr, &all);
+    let e_radiance = relative_l1(&radiance, &reference.radiance, &keep);
+    eprintln!(
+        "sun-hall: Lsctr rel. L1 {:.4} %, radiance {:.4} % (excluded {:.1} % of pixels near shadow edges)",
+        e_lsctr * 100.0,
+        e_radiance * 100.0,
+        excluded * 100.0
+    );
+    // 2 %: the issue's bound; the shafts' edges are quantised by the 2048² orthographic map
+    // (one texel ≈ 1 cm over the 14 m it covers).
+    assert!(e_lsctr < 0.02, "Lsctr error {e_lsctr}");
+    assert!(e_radiance < 0.02, "radiance error {e_radiance}");
+    assert!(excluded < 0.10, "{excluded} of pixels excluded");
+    // Sensitivity: the shafts are what the image is made of. Against the reference with the
+    // wall, wheel and sign casting no shadows the error is large, and so it is against the
+    // reference of another frame (the wheel and the sign moved).
+    let mut unshadowed = scene.clone();
+    for o in &mut unshadowed.objects {
+        o.casts_shadows = false;
+    }
+    let open = render_reference(&unshadowed, frame, SIZE, &ReferenceOptions::default());
+    let e_open = relative_l1(&lsctr, &open.lsctr, &all);
+    let moved = render_reference(&scene, frame + 8, SIZE, &ReferenceOptions::default());
+    let e_moved = relative_l1(&lsctr, &moved.lsctr, &all);
+    eprintln!(
+        "sun-hall: against an unshadowed reference {:.2} %, against frame {} {:.2} %",
+        e_open * 100.0,
+        frame + 8,
+        e_moved * 100.0
+    );
+    assert!(e_open > 0.5, "{e_open}");
+    assert!(e_moved > 0.02, "the moving objects barely change Lsctr ({e_moved})");
 }

@@ -403,3 +403,23 @@ fn thesis_mask_draws_the_objects_the_host_moved() {
     let t = renderer.render(&ctx, &scene, 4).unwrap();
     assert!(!t.full && t.coverage == 0.0, "coverage {}", t.coverage);
 }
+
+/// The whole animation of `sun-hall` (a directional light: orthographic shadow map, shadow
+/// volumes extruded along the light, sunlight segments in closed form), every frame masked
+/// (fallback off, reuse `inf`): bit-exact against the full recompute; and the thesis mask runs
+/// over it too (its misses measured, not hidden).
+#[test]
+fn exact_mask_is_bit_exact_over_the_sun_hall_animation() {
+    let ctx = common::gpu();
+    let scene = resolve_scene("sun-hall").unwrap();
+    let frames = 0..scene.timeline.frames;
+    let (differing, coverage) = check(&ctx, &scene, frames.clone(), 1);
+    eprintln!("sun-hall, exact mask, {} frames: {differing} differing pixels, mean coverage {:.1} %", frames.len(), coverage * 100.0);
+    assert_eq!(differing, 0);
+    // The wheel and the sign cover a small part of the view: most pixels must be reused.
+    assert!(coverage < 0.6, "coverage {coverage}");
+    let thesis = RenderOptions { mask: MaskKind::Thesis, reuse: Reuse::every(3).unwrap(), ..exact_inf() };
+    let (missed, coverage) = check_with(&ctx, &scene, 30..42, thesis);
+    eprintln!("sun-hall, thesis mask, reuse 3: {missed} differing pixels, mean coverage {:.1} %", coverage * 100.0);
+    assert!(coverage > 0.0 && coverage < 1.0, "{coverage}");
+}

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use clap::Args;
 use crepuscular::renderer::Method;
-use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
+use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES, THESIS_SCENES};
 use crepuscular::scene::Scene;
 use crepuscular::{MaskKind, Precision};
 
@@ -181,7 +181,7 @@ fn parse_scales(s: &str) -> anyhow::Result<Vec<u32>> {
 /// Resolves `--scenes` (all built-in scenes by default), before anything is rendered or written.
 fn resolve_scenes(arg: Option<&str>) -> anyhow::Result<Vec<Scene>> {
     let names: Vec<String> = match arg {
-        None => BUILTIN_SCENES.iter().map(|(n, _)| n.to_string()).collect(),
+        None => BUILTIN_SCENES[..THESIS_SCENES].iter().map(|(n, _)| n.to_string()).collect(),
         Some(s) => s.split(',').map(str::trim).filter(|p| !p.is_empty()).map(String::from).collect(),
     };
     if names.is_empty() {

@@ -1,4 +1,5 @@
-//! The built-in scenes: the thesis's six scenes (its Table 6.1), as TOML files in `assets/scenes/`.
+//! The built-in scenes: the thesis's six scenes (its Table 6.1) and `sun-hall` (sunlight, past
+//! the thesis), as TOML files in `assets/scenes/`.
 //!
 //! Each is an ordinary scene file a user can copy and edit. They are found in the directory named
 //! by `CREPUSCULAR_ASSETS` if set, else in the `assets/` folder of the source tree this crate was
@@ -9,15 +10,20 @@ use std::path::PathBuf;
 use super::Scene;
 use crate::error::{Error, Result};
 
-/// Name and one-line description of every built-in scene, in Table 6.1's order.
-pub const BUILTIN_SCENES: [(&str, &str); 6] = [
+/// Name and one-line description of every built-in scene: Table 6.1's, in its order
+/// (the first [`THESIS_SCENES`]), then ours.
+pub const BUILTIN_SCENES: [(&str, &str); 7] = [
     ("dragon", "the Stanford dragon (48k triangles, non-manifold) moving through shafts cut by pillars"),
     ("bunny", "the Stanford bunny (75k triangles) moving through shafts cut by a window lattice"),
     ("buddha", "the Stanford armadillo (52k, standing in for the Happy Buddha) spinning in the shafts"),
     ("donuts-dragon", "tori orbiting close to the camera and a dragon: the moving region covers most of the screen"),
     ("big-scene", "many moving objects and a big dragon over about half of the screen"),
     ("yeah-right", "one very complex moving model: a 200k-triangle torus knot"),
+    ("sun-hall", "a low sun through four windows into a fog-filled hall; a wind wheel turns and a sign swings in the shafts"),
 ];
+
+/// How many of [`BUILTIN_SCENES`] are the thesis's Table 6.1 (the bench's default set).
+pub const THESIS_SCENES: usize = 6;
 
 /// The built-in scene used when none is named.
 pub const DEFAULT_SCENE: &str = "dragon";
