@@ -3,7 +3,8 @@
 # (render --check), per built-in scene: the exact mask at reuse inf at each precision, the thesis
 # mask at reuse 1, 3 and inf; fallback off. Coverage is the mean over the masked frames (the
 # first frame, a full recompute, left out), as is the true change. Prints a Markdown table. Usage: scripts/temporal-report.sh [SIZE] [FRAMES] (default
-# 480x270, 30 frames from frame 30). Timing is `crepuscular bench`'s job, not this script's.
+# 480x270, 30 frames from frame 30; SCENES="a b" for other scenes). Timing is `crepuscular bench`'s
+# job, not this script's.
 set -euo pipefail
 size=${1:-480x270}
 frames=${2:-30}
@@ -11,7 +12,7 @@ bin=./target/release/crepuscular
 out=$(mktemp -d)
 echo "| scene | mask | precision | reuse | true change | coverage | coverage / true change | tile coverage | differing pixels (max per frame) | max abs diff |"
 echo "|---|---|---|---|---|---|---|---|---|---|"
-for scene in dragon bunny buddha donuts-dragon big-scene yeah-right; do
+for scene in ${SCENES:-dragon bunny buddha donuts-dragon big-scene yeah-right sun-hall}; do
   for cfg in "exact inf fine" "exact inf runs" "exact inf coarse" "thesis 1 auto" "thesis 3 auto" "thesis inf auto"; do
     set -- $cfg
     dir="$out/$scene-$1-$2-$3"

@@ -96,6 +96,34 @@ fn export_writes_world_space_objs_and_scene_json() {
 }
 
 #[test]
+fn export_carries_the_directional_light_and_the_fog_box() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, err) =
+        run(crepuscular().args(["export", "--scene", "sun-hall", "--frame", "10", "--out"]).arg(dir.path()));
+    assert!(ok, "{err}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("scene.json")).unwrap()).unwrap();
+    let scene = crepuscular::scene::builtin::resolve_scene("sun-hall").unwrap();
+    let light = &doc["light"];
+    assert_eq!(light["kind"], "directional");
+    let floats = |v: &serde_json::Value| -> Vec<f32> {
+        v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect()
+    };
+    assert_eq!(floats(&light["direction"]), scene.light.direction().unwrap().to_array());
+    assert_eq!(floats(&light["irradiance"]), scene.light.intensity.to_array());
+    assert!(light.get("position").is_none() && light.get("intensity").is_none());
+    let fog = scene.medium.bounds.unwrap();
+    assert_eq!(floats(&doc["medium"]["bounds"]["min"]), fog.min.to_array());
+    assert_eq!(floats(&doc["medium"]["bounds"]["max"]), fog.max.to_array());
+    // A medium filling all space says so.
+    let (ok, err) = run(crepuscular().args(["export", "--scene", "dragon", "--out"]).arg(dir.path().join("d")));
+    assert!(ok, "{err}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("d/scene.json")).unwrap()).unwrap();
+    assert!(doc["medium"]["bounds"].is_null());
+}
+
+#[test]
 fn adaptive_check_records_differences_and_writes_overlays() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");

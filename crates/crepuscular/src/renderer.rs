@@ -24,7 +24,7 @@ use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
 use crate::passes::composite::CompositePass;
 use crate::passes::compute;
-use crate::passes::frame::{light_far, light_faces_to, FrameResources, FrameUniform};
+use crate::passes::frame::{light_faces_to, light_far, FrameResources, FrameUniform};
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::host::{HostCompositePass, HostDepthPass};
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};

@@ -414,7 +414,11 @@ fn exact_mask_is_bit_exact_over_the_sun_hall_animation() {
     let scene = resolve_scene("sun-hall").unwrap();
     let frames = 0..scene.timeline.frames;
     let (differing, coverage) = check(&ctx, &scene, frames.clone(), 1);
-    eprintln!("sun-hall, exact mask, {} frames: {differing} differing pixels, mean coverage {:.1} %", frames.len(), coverage * 100.0);
+    eprintln!(
+        "sun-hall, exact mask, {} frames: {differing} differing pixels, mean coverage {:.1} %",
+        frames.len(),
+        coverage * 100.0
+    );
     assert_eq!(differing, 0);
     // The wheel and the sign cover a small part of the view: most pixels must be reused.
     assert!(coverage < 0.6, "coverage {coverage}");

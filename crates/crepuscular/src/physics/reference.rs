@@ -295,7 +295,9 @@ impl ReferenceWorld {
             bounds: m.bounds,
             sun: scene.light.direction().map(|d| d.as_dvec3().normalize()),
             sun_texel: match scene.light.kind {
-                LightKind::Directional { direction } => crate::passes::frame::directional_fit(scene, direction).1 as f64,
+                LightKind::Directional { direction } => {
+                    crate::passes::frame::directional_fit(scene, direction).1 as f64
+                }
                 _ => 0.0,
             },
             all,
@@ -497,7 +499,7 @@ impl ReferenceWorld {
     pub fn in_scattering(&self, origin: DVec3, dir: DVec3, t_end: f64, options: &ReferenceOptions) -> [f64; 3] {
         let dir = dir.normalize();
         let (a, b) = self.medium_stretch(origin, dir, t_end);
-        if !(b > a) {
+        if a.is_nan() || b.is_nan() || b <= a {
             return [0.0; 3];
         }
         let lit = if b.is_finite() {

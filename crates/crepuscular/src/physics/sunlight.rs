@@ -80,10 +80,22 @@ pub fn light_path(fog: &FogBox, travel: DVec3, p: DVec3) -> f64 {
     fog.overlap(p, -travel, 0.0, f64::INFINITY)
 }
 
-/// `∫_{x0}^{x1} e^{−σt(ℓ(x) + x − entry)} dx` along the eye ray `eye + x·dir` (unit `dir`),
-/// `[x0, x1]` inside the fog box `fog`, for parallel light travelling along `travel` (unit):
-/// the closed form of the module docs. Multiply by `σs·E·ρ` for the in-scattered radiance.
-pub fn segment(fog: &FogBox, travel: DVec3, eye: DVec3, dir: DVec3, x0: f64, x1: f64, entry: f64, sigma_t: f64) -> f64 {
+/// An eye ray `eye + x·dir` (unit `dir`) that entered the fog box at `entry`.
+#[derive(Clone, Copy, Debug)]
+pub struct EyeRay {
+    /// Origin.
+    pub eye: DVec3,
+    /// Unit direction.
+    pub dir: DVec3,
+    /// Ray parameter where it entered the box (0 if it starts inside).
+    pub entry: f64,
+}
+
+/// `∫_{x0}^{x1} e^{−σt(ℓ(x) + x − entry)} dx` along `ray`, `[x0, x1]` inside the fog box `fog`,
+/// for parallel light travelling along `travel` (unit): the closed form of the module docs.
+/// Multiply by `σs·E·ρ` for the in-scattered radiance.
+pub fn segment(fog: &FogBox, travel: DVec3, ray: &EyeRay, x0: f64, x1: f64, sigma_t: f64) -> f64 {
+    let EyeRay { eye, dir, entry } = *ray;
     if x1 <= x0 {
         return 0.0;
     }
@@ -133,7 +145,7 @@ mod tests {
                     for sigma_t in [1e-4, 0.05, 0.3, 2.0] {
                         // The whole stretch and an inner segment.
                         for (x0, x1) in [(entry, t1), (entry + 0.3 * (t1 - entry), entry + 0.8 * (t1 - entry))] {
-                            let got = segment(&fog, travel, eye, dir, x0, x1, entry, sigma_t);
+                            let got = segment(&fog, travel, &EyeRay { eye, dir, entry }, x0, x1, sigma_t);
                             // Quadrature in x of the integrand as defined (path by the slab test,
                             // not the lines), split where the path's face changes is not known to
                             // it: adaptive bisection finds the kinks.
@@ -149,8 +161,9 @@ mod tests {
                             // Segments where ℓ really changes faces (the least line changes).
                             let lines = lines(&fog, travel, eye, dir);
                             let least = |x: f64| {
-                                (0..lines.len())
-                                    .min_by(|&i, &j| (lines[i].0 + lines[i].1 * x).total_cmp(&(lines[j].0 + lines[j].1 * x)))
+                                (0..lines.len()).min_by(|&i, &j| {
+                                    (lines[i].0 + lines[i].1 * x).total_cmp(&(lines[j].0 + lines[j].1 * x))
+                                })
                             };
                             broken += usize::from(least(x0 + 1e-9 * (x1 - x0)) != least(x1 - 1e-9 * (x1 - x0)));
                         }
@@ -172,7 +185,7 @@ mod tests {
         let dir = (DVec3::new(-2.5, 0.3, 0.0) - eye).normalize();
         let (t0, t1) = fog.span(eye, dir);
         let entry = t0.max(0.0);
-        let all = segment(&fog, travel, eye, dir, entry, t1, entry, 0.4);
+        let all = segment(&fog, travel, &EyeRay { eye, dir, entry }, entry, t1, 0.4);
         let lines = lines(&fog, travel, eye, dir);
         let k = (0..lines.len())
             .min_by(|&i, &j| (lines[i].0 + lines[i].1 * entry).total_cmp(&(lines[j].0 + lines[j].1 * entry)))

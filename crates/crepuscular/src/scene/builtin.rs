@@ -19,7 +19,10 @@ pub const BUILTIN_SCENES: [(&str, &str); 7] = [
     ("donuts-dragon", "tori orbiting close to the camera and a dragon: the moving region covers most of the screen"),
     ("big-scene", "many moving objects and a big dragon over about half of the screen"),
     ("yeah-right", "one very complex moving model: a 200k-triangle torus knot"),
-    ("sun-hall", "a low sun through four windows into a fog-filled hall; a wind wheel turns and a sign swings in the shafts"),
+    (
+        "sun-hall",
+        "a low sun through four windows into a fog-filled hall; a wind wheel turns and a sign swings in the shafts",
+    ),
 ];
 
 /// How many of [`BUILTIN_SCENES`] are the thesis's Table 6.1 (the bench's default set).

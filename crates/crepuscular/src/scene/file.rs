@@ -505,7 +505,12 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
     let l = &file.light;
     let kind_name = l.kind.as_str();
     if kind_name == "directional" {
-        for (given, name) in [(l.position.is_some(), "position"), (l.target.is_some(), "target"), (l.cutoff_deg.is_some(), "cutoff_deg"), (l.intensity.is_some(), "intensity")] {
+        for (given, name) in [
+            (l.position.is_some(), "position"),
+            (l.target.is_some(), "target"),
+            (l.cutoff_deg.is_some(), "cutoff_deg"),
+            (l.intensity.is_some(), "intensity"),
+        ] {
             if given {
                 return c.fail(
                     &format!("light.{name}"),
@@ -516,7 +521,10 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
     } else if matches!(kind_name, "point" | "spot") {
         for (given, name) in [(l.direction.is_some(), "direction"), (l.irradiance.is_some(), "irradiance")] {
             if given {
-                return c.fail(&format!("light.{name}"), format!("is for directional lights only; this light is `{kind_name}`"));
+                return c.fail(
+                    &format!("light.{name}"),
+                    format!("is for directional lights only; this light is `{kind_name}`"),
+                );
             }
         }
     }
@@ -601,7 +609,11 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
                     if min[k] >= max[k] {
                         return c.fail(
                             &format!("medium.bounds.max[{k}]"),
-                            format!("must be greater than medium.bounds.min[{k}] = {}, got {}", num(min[k]), num(max[k])),
+                            format!(
+                                "must be greater than medium.bounds.min[{k}] = {}, got {}",
+                                num(min[k]),
+                                num(max[k])
+                            ),
                         );
                     }
                 }
@@ -1049,7 +1061,8 @@ motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0,
 
     #[test]
     fn fog_box_bounds_parse_and_are_checked() {
-        let with = |b: &str| GOOD.replace("sigma_s = [0.1, 0.1, 0.1]", &format!("sigma_s = [0.1, 0.1, 0.1]\nbounds = {b}"));
+        let with =
+            |b: &str| GOOD.replace("sigma_s = [0.1, 0.1, 0.1]", &format!("sigma_s = [0.1, 0.1, 0.1]\nbounds = {b}"));
         let s = parse_scene(&with("{ min = [-1.0, 0.0, -2.0], max = [1.0, 3.0, 2.0] }"), Path::new("t.toml")).unwrap();
         assert_eq!(s.medium.bounds, Some(FogBox { min: Vec3::new(-1.0, 0.0, -2.0), max: Vec3::new(1.0, 3.0, 2.0) }));
         assert_eq!(parse_scene(GOOD, Path::new("t.toml")).unwrap().medium.bounds, None);
@@ -1082,7 +1095,9 @@ motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0,
         assert_eq!(s.light.intensity, Vec3::new(3.0, 2.0, 1.0));
         let e = err(&sun);
         assert!(e.contains("light.kind") && e.contains("bounded medium"), "{e}");
-        let e = err(&boxed.replace("irradiance = [3.0, 2.0, 1.0]", "irradiance = [3.0, 2.0, 1.0]\nposition = [0.0, 1.0, 0.0]"));
+        let e =
+            err(&boxed
+                .replace("irradiance = [3.0, 2.0, 1.0]", "irradiance = [3.0, 2.0, 1.0]\nposition = [0.0, 1.0, 0.0]"));
         assert!(e.contains("light.position") && e.contains("not for a directional light"), "{e}");
         let e = err(&boxed.replace("irradiance = [3.0, 2.0, 1.0]", "intensity = [3.0, 2.0, 1.0]"));
         assert!(e.contains("light.intensity") && e.contains("not for a directional light"), "{e}");
@@ -1092,7 +1107,8 @@ motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0,
         assert!(e.contains("light.irradiance[1]") && e.contains("W/m²"), "{e}");
         let e = err(&boxed.replace("direction = [2.0, -1.0, 0.0]\n", ""));
         assert!(e.contains("missing field `direction`"), "{e}");
-        let e = err(&GOOD.replace("intensity = [10.0, 10.0, 10.0]", "intensity = [10.0, 10.0, 10.0]\ndirection = [0.0, -1.0, 0.0]"));
+        let e = err(&GOOD
+            .replace("intensity = [10.0, 10.0, 10.0]", "intensity = [10.0, 10.0, 10.0]\ndirection = [0.0, -1.0, 0.0]"));
         assert!(e.contains("light.direction") && e.contains("directional lights only"), "{e}");
     }
 
