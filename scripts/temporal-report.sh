@@ -12,7 +12,8 @@ bin=./target/release/crepuscular
 out=$(mktemp -d)
 echo "| scene | mask | precision | reuse | true change | coverage | coverage / true change | tile coverage | differing pixels (max per frame) | max abs diff |"
 echo "|---|---|---|---|---|---|---|---|---|---|"
-for scene in ${SCENES:-dragon bunny buddha donuts-dragon big-scene yeah-right sun-hall}; do
+scenes=(${SCENES:-dragon bunny buddha donuts-dragon big-scene yeah-right sun-hall})
+for scene in "${scenes[@]}"; do
   for cfg in "exact inf fine" "exact inf runs" "exact inf coarse" "thesis 1 auto" "thesis 3 auto" "thesis inf auto"; do
     set -- $cfg
     dir="$out/$scene-$1-$2-$3"
@@ -30,5 +31,5 @@ print(f"| {sys.argv[2]} | {sys.argv[3]} | {precision} | {sys.argv[4]} | {t*100:.
 PY
   done
 done
-python3 -c "import json,sys; a=json.load(open(sys.argv[1]))['adapter']; print(f\"\nadapter: {a['name']} ({a['backend']}), size $size, $frames frames from frame 30, fallback off\")" "$out/dragon-exact-inf-fine/stats.json"
+python3 -c "import json,sys; a=json.load(open(sys.argv[1]))['adapter']; print(f\"\nadapter: {a['name']} ({a['backend']}), size $size, $frames frames from frame 30, fallback off\")" "$out/${scenes[0]}-exact-inf-fine/stats.json"
 rm -rf "$out"

@@ -63,6 +63,8 @@ pub struct SceneValues {
     pub light_position: Vec3,
     /// Cone half-angle of a spot light.
     pub cone_deg: Option<f32>,
+    /// A directional light: `intensity` is its irradiance (W/m²) and `light_position` unused.
+    pub directional: bool,
     pub exposure: f32,
     pub march_step: f32,
 }
@@ -85,6 +87,7 @@ impl SceneValues {
                 LightKind::Spot { cutoff_deg, .. } => Some(cutoff_deg),
                 LightKind::Point | LightKind::Directional { .. } => None,
             },
+            directional: matches!(scene.light.kind, LightKind::Directional { .. }),
             exposure: scene.render.exposure,
             march_step: scene.render.march_step,
         }

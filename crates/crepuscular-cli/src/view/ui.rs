@@ -355,8 +355,13 @@ fn settings_panel(ui: &mut egui::Ui, m: &mut Model, actions: &mut Vec<Action>) {
             v.phase_g = Some(g);
         }
     });
-    vec3_edit(ui, "intensity", &mut v.intensity, 0.5, 0.0..=crepuscular::scene::MAX_INTENSITY);
-    vec3_edit(ui, "light at", &mut v.light_position, 0.02, -1e6..=1e6);
+    if v.directional {
+        // The sun has no position; its strength is an irradiance.
+        vec3_edit(ui, "irradiance", &mut v.intensity, 0.5, 0.0..=crepuscular::scene::MAX_INTENSITY);
+    } else {
+        vec3_edit(ui, "intensity", &mut v.intensity, 0.5, 0.0..=crepuscular::scene::MAX_INTENSITY);
+        vec3_edit(ui, "light at", &mut v.light_position, 0.02, -1e6..=1e6);
+    }
     if let Some(c) = &mut v.cone_deg {
         ui.add(egui::Slider::new(c, 1.0..=89.0).text("spot cone °"));
     }

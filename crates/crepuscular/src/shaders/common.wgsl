@@ -1,5 +1,7 @@
-// Shared by every pass: the frame uniform, light visibility through the shadow map, phase
-// functions, the fixed per-pixel jitter. Prepended to each pass's shader (passes/mod.rs).
+// Shared by every pass: the frame uniform, light visibility through the shadow map, the medium
+// (fog box, sky rays, path lengths and transmittance: every method's light and medium logic),
+// sunlight in closed form, phase functions, the fixed per-pixel jitter. Prepended to each
+// pass's shader (passes/mod.rs).
 
 const PI: f32 = 3.14159265358979;
 

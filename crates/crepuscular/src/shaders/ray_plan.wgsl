@@ -1,7 +1,8 @@
 // How a pixel's ray is integrated (shared by the scattering pass and the exact temporal mask,
 // which must know exactly which shadow-map texels a pixel reads), and the march itself.
 //
-// Naive: march all n cells of ds/n. Hybrid (Wyman & Ramsey 2008): outside [d_front, d_back]
+// Naive: march all n cells of the ray's stretch in the medium ([0, ds] unless a fog box clips it
+// or the ray hits nothing: eye_extent in common.wgsl). Hybrid (Wyman & Ramsey 2008): outside [d_front, d_back]
 // visibility is constant, so those parts are analytic and only the cells covering
 // [d_front, d_back] are marched; two shadow-map lookups decide the constant visibilities.
 
