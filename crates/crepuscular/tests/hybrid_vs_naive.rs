@@ -134,6 +134,45 @@ transform = { translate = [-1.6, 1.0, -1.5] }
     assert_close("sunlight, open scene, fog box", &compare(&ctx, &scene, 0));
 }
 
+/// An open scene in a medium filling all space, a point light: the sky rays' analytic parts go
+/// on to infinity (the closed form at ξ = π/2), their marched parts to optical depth 9.21.
+#[test]
+fn hybrid_matches_naive_under_an_open_sky() {
+    let ctx = common::gpu();
+    let text = r#"
+[camera]
+position = [0.0, 1.0, 5.0]
+target = [0.0, 1.6, 0.0]
+fov_y_deg = 60.0
+size = [192, 108]
+
+[light]
+kind = "point"
+position = [-0.2, 2.6, -0.5]
+intensity = [20.0, 20.0, 20.0]
+
+[medium]
+sigma_a = [0.02, 0.03, 0.04]
+sigma_s = [0.10, 0.12, 0.15]
+
+[[object]]
+name = "ground"
+mesh = { builtin = "plane", size = [6.0, 8.0] }
+
+[[object]]
+name = "sphere"
+mesh = { builtin = "sphere", radius = 0.5 }
+transform = { translate = [-0.6, 1.9, 0.0] }
+
+[[object]]
+name = "box"
+mesh = { builtin = "box", size = [0.6, 1.2, 0.6] }
+transform = { translate = [0.9, 0.6, -0.8], rotate_deg = [0.0, 30.0, 0.0] }
+"#;
+    let scene = parse_scene(text, Path::new("open-sky.toml")).unwrap();
+    assert_close("open sky, point light", &compare(&ctx, &scene, 0));
+}
+
 fn test_scene(dir: &Path, light: &str, camera: &str) -> Scene {
     // An open box (two faces missing) and a bowl (a sphere without its top cap): both have
     // boundary edges, which must be extruded for the shafts through their holes to be right.

@@ -427,3 +427,51 @@ fn exact_mask_is_bit_exact_over_the_sun_hall_animation() {
     eprintln!("sun-hall, thesis mask, reuse 3: {missed} differing pixels, mean coverage {:.1} %", coverage * 100.0);
     assert!(coverage > 0.0 && coverage < 1.0, "{coverage}");
 }
+
+/// Sky rays are masked like any other: an open scene (a medium filling all space, rays that hit
+/// nothing integrated to infinity) with a ball moving through the point light's shafts, and the
+/// same under a fog box with a spot light.
+#[test]
+fn exact_mask_is_bit_exact_under_an_open_sky() {
+    let ctx = common::gpu();
+    for (light, bounds) in [
+        ("kind = \"point\"\nposition = [-0.2, 2.6, -0.5]\nintensity = [20.0, 20.0, 20.0]", ""),
+        (
+            "kind = \"spot\"\nposition = [-2.6, 3.0, 0.6]\ntarget = [0.0, 0.6, -0.4]\ncutoff_deg = 40.0\nintensity = [30.0, 30.0, 30.0]",
+            "bounds = { min = [-3.0, 0.0, -4.0], max = [3.0, 3.5, 2.5] }",
+        ),
+    ] {
+        let text = format!(
+            r#"
+[camera]
+position = [0.0, 1.0, 5.0]
+target = [0.0, 1.6, 0.0]
+fov_y_deg = 60.0
+size = [128, 72]
+
+[light]
+{light}
+
+[medium]
+sigma_a = [0.02, 0.03, 0.04]
+sigma_s = [0.10, 0.12, 0.15]
+{bounds}
+
+[[object]]
+name = "ground"
+mesh = {{ builtin = "plane", size = [6.0, 8.0] }}
+
+[[object]]
+name = "ball"
+mesh = {{ builtin = "sphere", radius = 0.4 }}
+transform = {{ translate = [-1.2, 1.9, 0.0] }}
+motion = {{ linear = {{ velocity = [1.5, 0.0, 0.0], duration_s = 2.0 }} }}
+"#
+        );
+        let scene = parse_scene(&text, Path::new("open-sky.toml")).unwrap();
+        let (differing, coverage) = check(&ctx, &scene, 0..10, 1);
+        eprintln!("open sky ({}): {differing} differing pixels, mean coverage {:.1} %", if bounds.is_empty() { "unbounded" } else { "fog box" }, coverage * 100.0);
+        assert_eq!(differing, 0);
+        assert!(coverage < 0.8, "coverage {coverage}");
+    }
+}
