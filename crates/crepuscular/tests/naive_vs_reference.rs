@@ -3,57 +3,34 @@
 
 mod common;
 
-use std::path::Path;
-
 use crepuscular::physics::reference::{render_reference, ReferenceOptions};
 use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::resolve_scene;
-use crepuscular::scene::file::parse_scene;
-use crepuscular::scene::Scene;
+use crepuscular::scene::shapes::Shape;
+use crepuscular::scene::{Camera, FogBox, Light, Medium, Object, Scene, Transform};
+use glam::Vec3;
 
 const SIZE: [u32; 2] = [96, 54];
 
-fn scene(light: &str, sphere: &str, bounds: &str) -> Scene {
-    let text = format!(
-        r#"
-[camera]
-position = [0.0, 1.5, 4.5]
-target = [0.0, 1.0, 0.0]
-fov_y_deg = 60.0
-size = [96, 54]
-
-{light}
-
-[medium]
-sigma_a = [0.02, 0.03, 0.04]
-sigma_s = [0.10, 0.12, 0.15]
-{bounds}
-
-[render]
-# Fine steps: the quadrature error of the jittered march is then far below the bound.
-march_step = 0.01
-
-[[object]]
-name = "room"
-mesh = {{ builtin = "box", size = [8.0, 4.0, 10.0] }}
-albedo = [0.6, 0.6, 0.6]
-transform = {{ translate = [0.0, 2.0, 0.0] }}
-casts_shadows = false
-
-[[object]]
-name = "sphere"
-mesh = {{ builtin = "sphere", radius = 0.5, segments = 64, rings = 32 }}
-albedo = [0.8, 0.4, 0.3]
-transform = {{ translate = {sphere} }}
-
-[[object]]
-name = "box"
-mesh = {{ builtin = "box", size = [0.6, 1.2, 0.6] }}
-albedo = [0.3, 0.6, 0.8]
-transform = {{ translate = [0.9, 0.6, -0.8], rotate_deg = [0.0, 30.0, 0.0] }}
-"#
-    );
-    parse_scene(&text, Path::new("test-scene.toml")).unwrap()
+/// An 8 × 4 × 10 m room (its walls cast no shadows) with a sphere at `sphere` and a box.
+fn scene(light: Light, sphere: Vec3, bounds: Option<FogBox>) -> Scene {
+    let camera = Camera::look_at(Vec3::new(0.0, 1.5, 4.5), Vec3::new(0.0, 1.0, 0.0), 60.0, SIZE);
+    let medium = Medium { bounds, ..Medium::isotropic(Vec3::new(0.02, 0.03, 0.04), Vec3::new(0.10, 0.12, 0.15)) };
+    let turned = Transform::new(Vec3::new(0.9, 0.6, -0.8), Vec3::new(0.0, 30.0, 0.0), 1.0);
+    Scene::new("test-scene", camera, light, medium)
+        // Fine steps: the quadrature error of the jittered march is then far below the bound.
+        .with_march_step(0.01)
+        .with_object(common::walls(Vec3::new(8.0, 4.0, 10.0)))
+        .with_object(
+            Object::new("sphere", Shape::Sphere { radius: 0.5, segments: 64, rings: 32 })
+                .with_albedo(Vec3::new(0.8, 0.4, 0.3))
+                .at(sphere),
+        )
+        .with_object(
+            Object::new("box", Shape::Box { size: Vec3::new(0.6, 1.2, 0.6) })
+                .with_albedo(Vec3::new(0.3, 0.6, 0.8))
+                .with_transform(turned),
+        )
 }
 
 /// Relative L1 error Σ|gpu − ref| / Σ|ref| over the pixels kept and all three channels.
@@ -70,7 +47,7 @@ fn relative_l1(gpu: &[[f32; 3]], reference: &[[f64; 3]], keep: &[bool]) -> f64 {
     err / sum
 }
 
-fn check(light: &str, sphere: &str, bounds: &str, label: &str) {
+fn check(light: Light, sphere: Vec3, bounds: Option<FogBox>, label: &str) {
     let ctx = common::gpu();
     let scene = scene(light, sphere, bounds);
     let mut renderer = Renderer::new(&ctx, &scene, RenderOptions::new(SIZE, Method::Naive)).unwrap();
@@ -112,7 +89,7 @@ fn check(light: &str, sphere: &str, bounds: &str, label: &str) {
     let e_no_shadow = relative_l1(&lsctr, &no_shadow.lsctr, &all);
     eprintln!("{label}: against an unshadowed reference the Lsctr error would be {:.2} %", e_no_shadow * 100.0);
     assert!(e_no_shadow > 0.05, "{label}: the scene's shadows barely change Lsctr ({e_no_shadow})");
-    if !bounds.is_empty() {
+    if bounds.is_some() {
         // The fog box must matter: against the same scene filling all space the error is large.
         let mut everywhere = scene.clone();
         everywhere.medium.bounds = None;
@@ -127,106 +104,64 @@ fn check(light: &str, sphere: &str, bounds: &str, label: &str) {
 
 #[test]
 fn naive_matches_cpu_reference_spot_light() {
-    check(
-        r#"[light]
-kind = "spot"
-position = [-2.6, 3.0, 0.6]
-target = [0.0, 0.6, -0.4]
-cutoff_deg = 40.0
-intensity = [30.0, 30.0, 30.0]"#,
-        "[-1.7, 2.3, 0.2]",
-        "",
-        "spot",
-    );
+    let light = Light::spot(Vec3::new(-2.6, 3.0, 0.6), Vec3::new(0.0, 0.6, -0.4), 40.0, Vec3::splat(30.0));
+    check(light, Vec3::new(-1.7, 2.3, 0.2), None, "spot");
 }
 
 #[test]
 fn naive_matches_cpu_reference_point_light() {
-    check(
-        r#"[light]
-kind = "point"
-position = [-0.2, 2.2, 0.0]
-intensity = [20.0, 20.0, 20.0]"#,
-        "[-0.9, 1.8, 0.3]",
-        "",
-        "point",
-    );
+    check(Light::point(Vec3::new(-0.2, 2.2, 0.0), Vec3::splat(20.0)), Vec3::new(-0.9, 1.8, 0.3), None, "point");
 }
 
-const SPOT: &str = r#"[light]
-kind = "spot"
-position = [-2.6, 3.0, 0.6]
-target = [0.0, 0.6, -0.4]
-cutoff_deg = 40.0
-intensity = [30.0, 30.0, 30.0]"#;
+fn spot() -> Light {
+    Light::spot(Vec3::new(-2.6, 3.0, 0.6), Vec3::new(0.0, 0.6, -0.4), 40.0, Vec3::splat(30.0))
+}
 
-const POINT: &str = r#"[light]
-kind = "point"
-position = [-0.2, 2.2, 0.0]
-intensity = [20.0, 20.0, 20.0]"#;
+fn point() -> Light {
+    Light::point(Vec3::new(-0.2, 2.2, 0.0), Vec3::splat(20.0))
+}
 
 /// A fog box that leaves the spot light outside it (its path is attenuated only over its part
 /// inside) and cuts the camera rays on both sides (the eye at z = 4.5 is outside too).
-const BOX_WITHOUT_THE_LIGHT: &str = "bounds = { min = [-2.0, 0.0, -3.0], max = [2.5, 2.6, 2.0] }";
+const BOX_WITHOUT_THE_LIGHT: FogBox = FogBox { min: Vec3::new(-2.0, 0.0, -3.0), max: Vec3::new(2.5, 2.6, 2.0) };
 /// A fog box around the point light, with the eye outside it.
-const BOX_WITH_THE_LIGHT: &str = "bounds = { min = [-3.0, 0.5, -3.5], max = [2.0, 3.5, 1.5] }";
+const BOX_WITH_THE_LIGHT: FogBox = FogBox { min: Vec3::new(-3.0, 0.5, -3.5), max: Vec3::new(2.0, 3.5, 1.5) };
 
 #[test]
 fn naive_matches_cpu_reference_spot_light_in_a_fog_box() {
-    check(SPOT, "[-1.7, 2.3, 0.2]", BOX_WITHOUT_THE_LIGHT, "spot, fog box");
+    check(spot(), Vec3::new(-1.7, 2.3, 0.2), Some(BOX_WITHOUT_THE_LIGHT), "spot, fog box");
 }
 
 #[test]
 fn naive_matches_cpu_reference_point_light_in_a_fog_box() {
-    check(POINT, "[-0.9, 1.8, 0.3]", BOX_WITH_THE_LIGHT, "point, fog box");
+    check(point(), Vec3::new(-0.9, 1.8, 0.3), Some(BOX_WITH_THE_LIGHT), "point, fog box");
 }
 
 /// An open scene: a ground plate, a sphere and a box under the sky, so that the rays above the
 /// horizon hit nothing and are integrated to infinity (unbounded medium) or to where they leave
 /// the fog box.
-fn open_scene(light: &str, bounds: &str) -> Scene {
-    let text = format!(
-        r#"
-[camera]
-position = [0.0, 1.0, 5.0]
-target = [0.0, 1.6, 0.0]
-fov_y_deg = 60.0
-size = [96, 54]
-
-{light}
-
-[medium]
-sigma_a = [0.02, 0.03, 0.04]
-sigma_s = [0.10, 0.12, 0.15]
-{bounds}
-
-[render]
-# Sky rays are long (to an optical depth of 9.2: 77 m here): enough samples for 1 cm steps.
-march_step = 0.01
-max_samples = 8192
-
-[[object]]
-name = "ground"
-mesh = {{ builtin = "plane", size = [6.0, 8.0] }}
-albedo = [0.6, 0.6, 0.6]
-
-[[object]]
-name = "sphere"
-mesh = {{ builtin = "sphere", radius = 0.5, segments = 64, rings = 32 }}
-albedo = [0.8, 0.4, 0.3]
-transform = {{ translate = [-0.6, 1.9, 0.0] }}
-
-[[object]]
-name = "box"
-mesh = {{ builtin = "box", size = [0.6, 1.2, 0.6] }}
-albedo = [0.3, 0.6, 0.8]
-transform = {{ translate = [0.9, 0.6, -0.8], rotate_deg = [0.0, 30.0, 0.0] }}
-"#
-    );
-    parse_scene(&text, Path::new("open-scene.toml")).unwrap()
+fn open_scene(light: Light, bounds: Option<FogBox>) -> Scene {
+    let camera = Camera::look_at(Vec3::new(0.0, 1.0, 5.0), Vec3::new(0.0, 1.6, 0.0), 60.0, SIZE);
+    let medium = Medium { bounds, ..Medium::isotropic(Vec3::new(0.02, 0.03, 0.04), Vec3::new(0.10, 0.12, 0.15)) };
+    let turned = Transform::new(Vec3::new(0.9, 0.6, -0.8), Vec3::new(0.0, 30.0, 0.0), 1.0);
+    Scene::new("open-scene", camera, light, medium)
+        // Sky rays are long (to an optical depth of 9.2: 77 m here): enough samples for 1 cm steps.
+        .with_march_step(0.01)
+        .with_max_samples(8192)
+        .with_object(Object::new("ground", Shape::Plane { size: [6.0, 8.0] }).with_albedo(Vec3::splat(0.6)))
+        .with_object(
+            Object::new("sphere", Shape::Sphere { radius: 0.5, segments: 64, rings: 32 })
+                .with_albedo(Vec3::new(0.8, 0.4, 0.3))
+                .at(Vec3::new(-0.6, 1.9, 0.0)),
+        )
+        .with_object(
+            Object::new("box", Shape::Box { size: Vec3::new(0.6, 1.2, 0.6) })
+                .with_albedo(Vec3::new(0.3, 0.6, 0.8))
+                .with_transform(turned),
+        )
 }
 
-fn check_open(light: &str, bounds: &str, label: &str) {
+fn check_open(light: Light, bounds: Option<FogBox>, label: &str) {
     let ctx = common::gpu();
     let scene = open_scene(light, bounds);
     let mut renderer = Renderer::new(&ctx, &scene, RenderOptions::new(SIZE, Method::Naive)).unwrap();
@@ -266,19 +201,13 @@ fn check_open(light: &str, bounds: &str, label: &str) {
 
 #[test]
 fn naive_matches_cpu_reference_in_an_open_scene() {
-    check_open(
-        r#"[light]
-kind = "point"
-position = [-0.2, 2.6, -0.5]
-intensity = [20.0, 20.0, 20.0]"#,
-        "",
-        "open, point, unbounded",
-    );
+    check_open(Light::point(Vec3::new(-0.2, 2.6, -0.5), Vec3::splat(20.0)), None, "open, point, unbounded");
 }
 
 #[test]
 fn naive_matches_cpu_reference_in_an_open_scene_with_a_fog_box() {
-    check_open(SPOT, "bounds = { min = [-3.0, 0.0, -4.0], max = [3.0, 3.5, 2.5] }", "open, spot, fog box");
+    let fog = FogBox { min: Vec3::new(-3.0, 0.0, -4.0), max: Vec3::new(3.0, 3.5, 2.5) };
+    check_open(spot(), Some(fog), "open, spot, fog box");
 }
 
 /// The built-in `sun-hall` (a directional light through four windows into a fog box) at a

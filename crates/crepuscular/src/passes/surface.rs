@@ -2,6 +2,8 @@
 //! `Rgba32Float` target — the direct light of the visible surface (Lambertian, two-sided,
 //! shadowed through the shadow map) and its distance from the eye along the ray
 //! ([`NO_SURFACE_DS`] where the ray hits nothing: open scenes have a sky).
+//!
+//! Follows the thesis (Lin): the surface term `Ls` of its Eq. 1 with shadow-map visibility.
 
 use super::frame::{FrameResources, PingPong};
 use super::geometry::{SceneGeometry, VERTEX_LAYOUT};

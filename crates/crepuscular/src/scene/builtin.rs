@@ -1,9 +1,9 @@
 //! The built-in scenes: the thesis's six scenes (its Table 6.1) and `sun-hall` (sunlight, past
-//! the thesis), as TOML files in `assets/scenes/`.
+//! the thesis), as TOML files in this crate's `assets/scenes/`, their meshes in `assets/meshes/`.
 //!
 //! Each is an ordinary scene file a user can copy and edit. They are found in the directory named
-//! by `CREPUSCULAR_ASSETS` if set, else in the `assets/` folder of the source tree this crate was
-//! built from.
+//! by `CREPUSCULAR_ASSETS` if set, else in this crate's own `assets/` folder (part of the
+//! packaged crate, so a build from crates.io finds them in its registry source).
 
 use std::path::PathBuf;
 
@@ -35,7 +35,7 @@ pub const DEFAULT_SCENE: &str = "dragon";
 pub fn assets_dir() -> PathBuf {
     match std::env::var_os("CREPUSCULAR_ASSETS") {
         Some(p) => PathBuf::from(p),
-        None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets")),
+        None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/assets")),
     }
 }
 
@@ -54,4 +54,41 @@ pub fn resolve_scene(name_or_path: &str) -> Result<Scene> {
         return super::file::load_scene(&p);
     }
     Err(Error::UnknownScene(name_or_path.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+
+    /// The packaged crate must carry everything the built-in scenes read (`cargo package`
+    /// includes `assets/`): every mesh file a built-in scene names resolves inside this crate's
+    /// `assets/` folder, and exists.
+    #[test]
+    fn builtin_scenes_read_only_files_inside_the_crate() {
+        let crate_assets = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets")).canonicalize().unwrap();
+        let mut meshes = 0;
+        for (name, _) in BUILTIN_SCENES {
+            let path = builtin_path(name).unwrap();
+            let text = std::fs::read_to_string(&path).unwrap();
+            let table: toml::Table = toml::from_str(&text).unwrap();
+            for object in table["object"].as_array().unwrap() {
+                if let Some(file) = object["mesh"].as_str() {
+                    let full =
+                        path.parent().unwrap().join(file).canonicalize().unwrap_or_else(|e| panic!("{file}: {e}"));
+                    assert!(
+                        full.starts_with(&crate_assets),
+                        "{name}: {} is outside {}",
+                        full.display(),
+                        crate_assets.display()
+                    );
+                    meshes += 1;
+                }
+            }
+        }
+        // One mesh file each in dragon, bunny, buddha, donuts-dragon and big-scene (yeah-right's
+        // knot and everything else are built-in shapes): the test must have looked at them.
+        assert_eq!(meshes, 5, "mesh files named by the built-in scenes");
+    }
 }
