@@ -8,6 +8,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::scene::{LightKind, Phase, RenderSettings, Scene};
+use crate::view::View;
 
 /// Mirrored in `common.wgsl` as `FrameUniform`; field comments there.
 #[repr(C)]
@@ -53,95 +54,107 @@ pub const NEAR: f32 = 0.02;
 /// Surface normal offset of the shadow lookup, in shadow-map texels (against acne).
 pub const NORMAL_OFFSET_TEXELS: f32 = 1.5;
 
-/// Far plane that encloses the whole scene seen from `from`, over the whole animation (sampled
-/// at up to 257 frames, plus a 5 % margin), so that projections do not change from frame to
-/// frame: temporal reuse needs a pixel's inputs to change only when the scene does.
-pub fn far_plane(scene: &Scene, from: Vec3) -> f32 {
-    let bounds: Vec<(Vec3, Vec3)> = scene.objects.iter().map(|o| o.mesh.bounds()).collect();
-    let mut far: f32 = 1.0;
-    for frame in sampled_frames(scene) {
-        far = far.max(far_plane_at(scene, &bounds, frame, from));
-    }
-    far * 1.05 + 1.0
+/// The light's far plane from the scene's reach (the farthest object corner from the light,
+/// see [`animated_reach`] and [`static_reach`]): a 5 % margin and 1 m more, so that projections
+/// do not change from frame to frame: temporal reuse needs a pixel's inputs to change only when
+/// the scene does.
+pub fn far_plane(reach: f32) -> f32 {
+    reach.max(1.0) * 1.05 + 1.0
 }
 
-/// Up to 257 frames spread over the timeline, the last included.
-fn sampled_frames(scene: &Scene) -> impl Iterator<Item = u32> {
+/// The farthest corner from `from` of the object-space `bounds` of the objects with a motion
+/// over the whole animation (sampled at up to 257 frames), at least 1 m. A walk over the
+/// timeline: computed again only when the timeline, the light or a motion changes.
+pub fn animated_reach(scene: &Scene, bounds: &[(Vec3, Vec3)], from: Vec3) -> f32 {
     let last = scene.timeline.frames.saturating_sub(1);
     let stride = (last / 256).max(1);
-    (0..=last).step_by(stride as usize).chain(std::iter::once(last))
-}
-
-/// The light's depth range (m): the far plane of a point or spot light's projections
-/// ([`far_plane`] from its position), the depth extent of a directional light's orthographic
-/// map ([`directional_fit`]). It is also how far shadow volumes are extruded.
-pub fn light_far(scene: &Scene) -> f32 {
-    match &scene.light.kind {
-        LightKind::Directional { direction } => directional_fit(scene, *direction).2,
-        LightKind::Point | LightKind::Spot { .. } => far_plane(scene, scene.light.position),
-    }
-}
-
-/// The orthographic shadow map of a directional light: `(light_clip_from_world, texel size (m),
-/// depth extent (m))`. Its square covers the fog box seen along the light (only what lies over
-/// the box can shadow the medium; surfaces outside that square are unshadowed), and its depth
-/// range every object over the whole animation (sampled as for [`far_plane`]) and the box, with
-/// a 1 % + 0.1 m margin: it depends on the scene alone, not on the frame, so temporal reuse sees
-/// unchanged inputs while the light does not move.
-pub fn directional_fit(scene: &Scene, direction: Vec3) -> (Mat4, f32, f32) {
-    let b = scene.medium.bounds.expect("a directional light needs a fog box (checked on load)");
-    let centre = 0.5 * (b.min + b.max);
-    let up = if direction.cross(Vec3::Y).length() < 1e-3 { Vec3::Z } else { Vec3::Y };
-    let basis = Mat4::look_at_rh(centre, centre + direction, up);
-    let corner = |lo: Vec3, hi: Vec3, k: usize| {
-        Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1])
-    };
-    // View space looks down −Z: depth along the light is −z.
-    let (mut half, mut near, mut far) = (0.0f32, f32::MAX, f32::MIN);
-    for k in 0..8 {
-        let v = basis.transform_point3(corner(b.min, b.max, k));
-        half = half.max(v.x.abs()).max(v.y.abs());
-        near = near.min(-v.z);
-        far = far.max(-v.z);
-    }
-    let bounds: Vec<(Vec3, Vec3)> = scene.objects.iter().map(|o| o.mesh.bounds()).collect();
-    for frame in sampled_frames(scene) {
-        for (i, &(lo, hi)) in bounds.iter().enumerate() {
-            let m = scene.world_from_object(i, frame);
-            for k in 0..8 {
-                let z = -basis.transform_point3(m.transform_point3(corner(lo, hi, k))).z;
-                near = near.min(z);
-                far = far.max(z);
-            }
-        }
-    }
-    let margin = 0.01 * (far - near) + 0.1;
-    let (half, near, far) = (half * 1.01 + 0.01, near - margin, far + margin);
-    let proj = Mat4::orthographic_rh(-half, half, -half, half, near, far);
-    (proj * basis, 2.0 * half / scene.light.shadow_map_size as f32, far - near)
-}
-
-/// The farthest corner from `from` of the objects' `bounds` (object space) at `frame`.
-fn far_plane_at(scene: &Scene, bounds: &[(Vec3, Vec3)], frame: u32, from: Vec3) -> f32 {
+    let frames = (0..=last).step_by(stride as usize).chain(std::iter::once(last));
+    let animated: Vec<usize> = (0..scene.objects.len()).filter(|&i| scene.objects[i].motion.is_some()).collect();
     let mut far: f32 = 1.0;
-    for (i, &(lo, hi)) in bounds.iter().enumerate() {
-        let m = scene.world_from_object(i, frame);
-        for k in 0..8 {
-            let c = Vec3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            );
-            far = far.max(m.transform_point3(c).distance(from));
+    if animated.is_empty() {
+        return far;
+    }
+    for frame in frames {
+        for &i in &animated {
+            far = far.max(corner_reach(scene.world_from_object(i, frame), bounds[i], from));
         }
     }
     far
 }
 
+/// The farthest corner from `from` of the static objects' `bounds` at their `poses` (this
+/// frame's: a host may move any of them in any frame), at least 1 m: eight corners an object.
+pub fn static_reach(scene: &Scene, bounds: &[(Vec3, Vec3)], poses: &[Mat4], from: Vec3) -> f32 {
+    let mut far: f32 = 1.0;
+    for (i, o) in scene.objects.iter().enumerate() {
+        if o.motion.is_none() {
+            far = far.max(corner_reach(poses[i], bounds[i], from));
+        }
+    }
+    far
+}
+
+/// The farthest corner from `from` of the box `(lo, hi)` placed by `m`.
+fn corner_reach(m: Mat4, (lo, hi): (Vec3, Vec3), from: Vec3) -> f32 {
+    let mut far: f32 = 0.0;
+    for k in 0..8 {
+        let c = Vec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        );
+        far = far.max(m.transform_point3(c).distance(from));
+    }
+    far
+}
+
+/// The point the light's reach is measured from ([`animated_reach`], [`static_reach`]): a point
+/// or spot light's position; for a directional light the fog box's centre, around which its
+/// orthographic map's depth range is the reach on either side ([`directional_fit`]).
+pub fn reach_origin(scene: &Scene) -> Vec3 {
+    match (&scene.light.kind, scene.medium.bounds) {
+        (LightKind::Directional { .. }, Some(b)) => 0.5 * (b.min + b.max),
+        _ => scene.light.position,
+    }
+}
+
+/// How far from [`reach_origin`] the light's depth range must reach for the medium alone: a
+/// directional light's fog box corners (its map must hold the whole box); 0 for the others.
+pub fn fog_reach(scene: &Scene) -> f32 {
+    match (&scene.light.kind, scene.medium.bounds) {
+        (LightKind::Directional { .. }, Some(b)) => 0.5 * (b.max - b.min).length(),
+        _ => 0.0,
+    }
+}
+
+/// The orthographic shadow map of a directional light travelling along `direction`, with the
+/// depth range `far` (see [`far_plane`]: from the reach around the fog box's centre) on either
+/// side of the box's centre: `(light_clip_from_world, texel size (m))`. Its square covers the fog
+/// box seen along the light (only what lies over the box can shadow the medium; surfaces outside
+/// that square are unshadowed). It depends on the box, the direction and `far` alone, so, as the
+/// other lights' far planes, it stays while objects move inside the reach and temporal reuse
+/// sees unchanged inputs.
+pub fn directional_fit(scene: &Scene, direction: Vec3, far: f32) -> (Mat4, f32) {
+    let b = scene.medium.bounds.expect("a directional light needs a fog box (checked on load)");
+    let centre = 0.5 * (b.min + b.max);
+    let up = if direction.cross(Vec3::Y).length() < 1e-3 { Vec3::Z } else { Vec3::Y };
+    let basis = Mat4::look_at_rh(centre, centre + direction, up);
+    let mut half = 0.0f32;
+    for k in 0..8 {
+        let c =
+            Vec3::new([b.min.x, b.max.x][k & 1], [b.min.y, b.max.y][(k >> 1) & 1], [b.min.z, b.max.z][(k >> 2) & 1]);
+        let v = basis.transform_point3(c);
+        half = half.max(v.x.abs()).max(v.y.abs());
+    }
+    let half = half * 1.01 + 0.01;
+    let proj = Mat4::orthographic_rh(-half, half, -half, half, -far, far);
+    (proj * basis, 2.0 * half / scene.light.shadow_map_size as f32)
+}
+
 /// Clip-from-world matrices of the shadow-map faces (1 for a spot light, 6 for a point light)
 /// and the texel angle (tangent units per texel at unit distance), with the light's far plane
 /// `far` (see [`far_plane`]); for a directional light its one orthographic map
-/// ([`directional_fit`], `far` unused) and its texel size (m).
+/// ([`directional_fit`]) and its texel size (m).
 pub fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
     let light = &scene.light;
     match &light.kind {
@@ -165,20 +178,25 @@ pub fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
             (faces, 2.0 / light.shadow_map_size as f32)
         }
         LightKind::Directional { direction } => {
-            let (m, texel, _) = directional_fit(scene, *direction);
+            let (m, texel) = directional_fit(scene, *direction, far);
             (vec![m], texel)
         }
     }
 }
 
 impl FrameUniform {
-    /// The uniform at image size `size` with the light's far plane `light_far` (see
-    /// [`far_plane`]; nothing in it depends on the frame index).
-    pub fn new(scene: &Scene, render: &RenderSettings, size: [u32; 2], scatter_scale: u32, light_far: f32) -> Self {
-        let cam = &scene.camera;
-        let camera = crate::scene::Camera { size, ..cam.clone() };
-        let clip_from_world = camera.clip_from_view(NEAR) * camera.view_from_world();
-        let [right, up, forward] = camera.ray_basis();
+    /// The uniform seen from `view` at image size `size` with the light's far plane
+    /// `light_far` (see [`far_plane`]; nothing in it depends on the frame index).
+    pub fn new(
+        scene: &Scene,
+        view: &View,
+        render: &RenderSettings,
+        size: [u32; 2],
+        scatter_scale: u32,
+        light_far: f32,
+    ) -> Self {
+        let clip_from_world = view.clip_from_world;
+        let [right, up, forward] = view.ray_basis;
         let (faces, texel_angle) = light_faces_to(scene, light_far);
         let mut light_clip_from_world = [[[0.0; 4]; 4]; 6];
         for (k, f) in faces.iter().enumerate() {
@@ -192,6 +210,9 @@ impl FrameUniform {
             }
             LightKind::Directional { direction } => (2.0, *direction, -1.0),
         };
+        // Shadow volumes are extruded this far: past the far plane, or for a directional light
+        // across the whole depth range around the fog box's centre.
+        let extrude = if kind == 2.0 { 2.0 * light_far } else { light_far };
         let phase = match scene.medium.phase {
             Phase::Isotropic => [0.0, 0.0, 0.0, 0.0],
             Phase::HenyeyGreenstein(g) => [g, 1.0, 0.0, 0.0],
@@ -200,7 +221,7 @@ impl FrameUniform {
         Self {
             clip_from_world: clip_from_world.to_cols_array_2d(),
             ray_basis: [v4(right, 0.0), v4(up, 0.0), v4(forward, 0.0), [0.0; 4]],
-            eye: v4(cam.position, 1.0),
+            eye: v4(view.eye, 1.0),
             light_position: v4(light.position, kind),
             light_intensity: v4(light.intensity, 0.0),
             spot_axis: v4(axis, cos_cutoff),
@@ -208,7 +229,7 @@ impl FrameUniform {
             sigma_t: v4(scene.medium.sigma_t(), 0.0),
             phase,
             size: [size[0] as f32, size[1] as f32, 1.0 / size[0] as f32, 1.0 / size[1] as f32],
-            march: [render.march_step, render.max_samples as f32, render.exposure, light_far],
+            march: [render.march_step, render.max_samples as f32, render.exposure, extrude],
             scatter: [scatter_scale, 0, 0, 0],
             shadow: [faces.len() as f32, light.shadow_map_size as f32, texel_angle, NORMAL_OFFSET_TEXELS],
             light_clip_from_world,

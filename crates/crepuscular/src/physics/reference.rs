@@ -301,7 +301,7 @@ impl ReferenceWorld {
             sun: scene.light.direction().map(|d| d.as_dvec3().normalize()),
             sun_texel: match scene.light.kind {
                 LightKind::Directional { direction } => {
-                    crate::passes::frame::directional_fit(scene, direction).1 as f64
+                    crate::passes::frame::directional_fit(scene, direction, 1.0).1 as f64
                 }
                 _ => 0.0,
             },
