@@ -45,6 +45,7 @@ fn example_frames_match_the_harness_render_of_the_same_scene() {
     let (mut worst_lsctr, mut off_lsctr, mut worst_composite, mut lit) = (0f32, 0usize, 0f64, 0usize);
     let mut sum_lsctr = 0f64;
     let mut min_transmittance = 1f64;
+    let mut near_light = 0usize;
     let frames = [0, 25, 50, 75];
     for k in frames {
         harness.render(&ctx, &scene, k).unwrap();
@@ -70,12 +71,29 @@ fn example_frames_match_the_harness_render_of_the_same_scene() {
         let want = harness.read_lsctr(&ctx).unwrap();
         let peak = want.iter().flatten().fold(0f32, |m, v| m.max(*v));
         assert!(peak > 0.0);
-        for (a, b) in want.iter().zip(&rgb(&lsctr)) {
+        // The scene is open: sky rays (no surface) are integrated to infinity (issue 14).
+        let l = clip_from_view * host.view().0 * scene.light.position.extend(1.0);
+        let light_px = ((l.x / l.w + 1.0) * 0.5 * SIZE[0] as f32, (1.0 - l.y / l.w) * 0.5 * SIZE[1] as f32);
+        let surface_peak = want
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| depth[*i] < 1.0)
+            .fold(0f32, |m, (_, v)| m.max(v[0]).max(v[1]).max(v[2]));
+        for (i, (a, b)) in want.iter().zip(&rgb(&lsctr)).enumerate() {
             let e = (0..3).map(|c| (a[c] - b[c]).abs() / peak).fold(0f32, f32::max);
+            // The pixels around the light's own image: their rays pass within a pixel of the
+            // light, where the march undersamples the 1/d² peak and a few ulps of the ray
+            // (host projection against ours) move its samples against the light: before issue
+            // 14 they were sky with ds = 0; now they are integrated, and ill-conditioned.
+            let (px, py) = ((i as u32 % SIZE[0]) as f32 + 0.5, (i as u32 / SIZE[0]) as f32 + 0.5);
+            if (px - light_px.0).powi(2) + (py - light_px.1).powi(2) <= 2.5 * 2.5 {
+                near_light += 1;
+                continue;
+            }
             sum_lsctr += e as f64;
             worst_lsctr = worst_lsctr.max(e);
             off_lsctr += usize::from(e > 1e-4);
-            lit += usize::from(a[0] > 0.01 * peak);
+            lit += usize::from(depth[i] < 1.0 && a[0] > 0.01 * surface_peak);
         }
         // The composite against colour·e^{−σt·ds} + Lsctr, ds from the host's depth in f64.
         for (i, ((c, l), o)) in colour.iter().zip(&lsctr).zip(&out).enumerate() {
@@ -88,8 +106,12 @@ fn example_frames_match_the_harness_render_of_the_same_scene() {
                 let v = view_from_clip * ndc;
                 (v.truncate() / v.w).length()
             };
-            let t = (-sigma_t * ds).exp();
-            min_transmittance = min_transmittance.min(t.x);
+            // No surface: the medium fills all space, so the sky's light is extinguished
+            // (e^{−σt·∞}), and the ray's in-scattering is all there is.
+            let t = if d >= 1.0 { glam::DVec3::ZERO } else { (-sigma_t * ds).exp() };
+            if d < 1.0 {
+                min_transmittance = min_transmittance.min(t.x);
+            }
             // What the GPU's f32 arithmetic allows: its ds comes from the standard-Z depth
             // through an f32 inverse projection, whose w is `F − d` (F = far/(far − near))
             // rounded near 0 for far surfaces: ds is off by about ε/(F − d) relative, so the
@@ -112,6 +134,8 @@ fn example_frames_match_the_harness_render_of_the_same_scene() {
         off_lsctr as f64 / pixels as f64 * 100.0,
         lit as f64 / pixels as f64 * 100.0
     );
+    eprintln!("left out: {near_light} pixels within 2.5 pixels of the light's image");
+    assert!(near_light <= 21 * frames.len(), "{near_light}");
     // The shafts must be there and the medium must attenuate, or the comparison says nothing.
     assert!(lit as f64 > 0.2 * pixels as f64, "only {lit} lit pixels");
     assert!(min_transmittance < 0.5);
@@ -236,15 +260,24 @@ fn resize_and_settings_changes_keep_what_they_should() {
 
 #[test]
 fn a_host_with_no_objects_gets_no_in_scattering_and_no_error() {
-    // Nothing drawn: the host's depth stays at its clear value (no surface), so every ray has
-    // ds = 0 and Lsctr is exactly 0; the passes run with no object, caster or silhouette.
+    // Nothing drawn: the host's depth stays at its clear value (no surface), so every ray is a
+    // sky ray, integrated through the unshadowed medium to infinity (issue 14): in-scattering
+    // inside the spot cone, none outside it, finite everywhere, the same bits every frame
+    // (nothing changes); the passes run with no object, caster or silhouette.
     let ctx = common::gpu();
     let scene = crepuscular::scene::Scene { objects: Vec::new(), ..host::scene(SIZE) };
     let settings = host::settings(&scene, Method::Adaptive);
     let mut host = Host::new(&ctx.device, &ctx.queue, scene, SIZE, HDR, settings).unwrap();
+    let mut first: Option<Vec<[f32; 3]>> = None;
     for k in 0..3 {
         let (lsctr, _, _) = frame(&ctx, &mut host, k);
-        assert!(lsctr.iter().flatten().all(|&v| v == 0.0), "frame {k}");
+        assert!(lsctr.iter().flatten().all(|v| v.is_finite() && *v >= 0.0), "frame {k}");
+        let lit = lsctr.iter().filter(|p| p[0] > 0.0).count();
+        assert!(lit > 0 && lit < lsctr.len(), "frame {k}: {lit} of {} pixels lit", lsctr.len());
+        match &first {
+            None => first = Some(lsctr),
+            Some(f) => assert_eq!(compare_bits(f, &lsctr).differing, 0, "frame {k}"),
+        }
     }
     host.volumetrics.collect_all().unwrap();
     ctx.take_uncaptured().unwrap();
