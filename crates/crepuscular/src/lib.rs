@@ -16,7 +16,7 @@
 //! - `passes` (crate-private): one module per GPU pass; `schedule` (crate-private): how the
 //!   adaptive method picks each frame's way by measured cost.
 //! - [`renderer`]: the frame; the types a caller sets ([`RenderOptions`], [`Method`],
-//!   [`MaskKind`], [`Precision`], [`ScatterScale`], [`Reuse`], [`MaskedPass`]) are re-exported
+//!   [`MaskKind`], [`Precision`], [`ScatterScale`], [`Reuse`], [`MaskedPass`], [`FroxelOptions`]) are re-exported
 //!   here at the crate root.
 //! - [`volumetrics`]: the engine-facing core, [`Volumetrics`] (below).
 //! - [`image`]: PNG and PFM output.
@@ -100,8 +100,8 @@ pub use passes::shadow_volumes::NONE_FRONT;
 pub use passes::surface::NO_SURFACE_DS;
 pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 pub use renderer::{
-    FrameStats, FrameTicket, FrameTiming, HostDepth, HostView, MaskedPass, Method, RenderOptions, Renderer, Reuse,
-    ScatterScale, DEFAULT_FALLBACK_COVERAGE,
+    FrameStats, FrameTicket, FrameTiming, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions,
+    Renderer, Reuse, ScatterScale, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS,
 };
 pub use schedule::Arm;
 pub use volumetrics::{MeshId, ObjectFlags, ObjectId, Settings, Volumetrics};
