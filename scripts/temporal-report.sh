@@ -3,7 +3,8 @@
 # (render --check), per built-in scene: the exact mask at reuse inf at each precision, the thesis
 # mask at reuse 1, 3 and inf; fallback off. Coverage is the mean over the masked frames (the
 # first frame, a full recompute, left out), as is the true change. Prints a Markdown table. Usage: scripts/temporal-report.sh [SIZE] [FRAMES] (default
-# 480x270, 30 frames from frame 30). Timing is `crepuscular bench`'s job, not this script's.
+# 480x270, 30 frames from frame 30; SCENES="a b" for other scenes). Timing is `crepuscular bench`'s
+# job, not this script's.
 set -euo pipefail
 size=${1:-480x270}
 frames=${2:-30}
@@ -11,7 +12,8 @@ bin=./target/release/crepuscular
 out=$(mktemp -d)
 echo "| scene | mask | precision | reuse | true change | coverage | coverage / true change | tile coverage | differing pixels (max per frame) | max abs diff |"
 echo "|---|---|---|---|---|---|---|---|---|---|"
-for scene in dragon bunny buddha donuts-dragon big-scene yeah-right; do
+scenes=(${SCENES:-dragon bunny buddha donuts-dragon big-scene yeah-right sun-hall})
+for scene in "${scenes[@]}"; do
   for cfg in "exact inf fine" "exact inf runs" "exact inf coarse" "thesis 1 auto" "thesis 3 auto" "thesis inf auto"; do
     set -- $cfg
     dir="$out/$scene-$1-$2-$3"
@@ -29,5 +31,5 @@ print(f"| {sys.argv[2]} | {sys.argv[3]} | {precision} | {sys.argv[4]} | {t*100:.
 PY
   done
 done
-python3 -c "import json,sys; a=json.load(open(sys.argv[1]))['adapter']; print(f\"\nadapter: {a['name']} ({a['backend']}), size $size, $frames frames from frame 30, fallback off\")" "$out/dragon-exact-inf-fine/stats.json"
+python3 -c "import json,sys; a=json.load(open(sys.argv[1]))['adapter']; print(f\"\nadapter: {a['name']} ({a['backend']}), size $size, $frames frames from frame 30, fallback off\")" "$out/${scenes[0]}-exact-inf-fine/stats.json"
 rm -rf "$out"

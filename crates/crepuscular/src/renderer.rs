@@ -26,7 +26,9 @@ use crate::passes::analytic::AnalyticInputs;
 use crate::passes::composite::CompositePass;
 use crate::passes::compute;
 use crate::passes::depth_bounds::DepthBounds;
-use crate::passes::frame::{animated_reach, far_plane, light_faces_to, static_reach, FrameResources, FrameUniform};
+use crate::passes::frame::{
+    animated_reach, far_plane, fog_reach, light_faces_to, reach_origin, static_reach, FrameResources, FrameUniform,
+};
 pub use crate::passes::froxel::FroxelOptions;
 use crate::passes::froxel::{FroxelPass, GridFrame};
 use crate::passes::geometry::SceneGeometry;
@@ -442,7 +444,7 @@ impl ReachKey {
             .enumerate()
             .filter_map(|(i, o)| o.motion.clone().map(|m| (i, o.transform.matrix().to_cols_array(), m)))
             .collect();
-        Self { from: scene.light.position.to_array().map(f32::to_bits), timeline: scene.timeline, animated }
+        Self { from: reach_origin(scene).to_array().map(f32::to_bits), timeline: scene.timeline, animated }
     }
 }
 
@@ -573,6 +575,7 @@ impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
         options.validate()?;
+        Self::supports(scene, options.method)?;
         if options.method == Method::Froxel {
             options.froxel.check_fits(options.size, &ctx.device.limits())?;
         }
@@ -598,6 +601,31 @@ impl Renderer {
         }
     }
 
+    /// Whether `method` can render `scene`'s light and medium: a directional light needs a fog
+    /// box (scene files are checked on load; scenes built in code here); the froxel method
+    /// (its own grid and light falloff, `froxel.wgsl`) takes neither a directional light nor a
+    /// fog box yet, and says so. Every other method supports every light and medium.
+    pub fn supports(scene: &Scene, method: Method) -> Result<()> {
+        let directional = matches!(scene.light.kind, LightKind::Directional { .. });
+        if directional && scene.medium.bounds.is_none() {
+            return Err(Error::InvalidOption(
+                "a directional light needs a bounded medium (medium.bounds): through a medium filling all \
+                 space its path would be infinitely long"
+                    .into(),
+            ));
+        }
+        // froxel has its own light falloff and analytic its own shadow-map walk (spot and point
+        // faces, an unbounded medium): neither takes the fog box or the orthographic map yet.
+        if matches!(method, Method::Froxel | Method::Analytic) && (directional || scene.medium.bounds.is_some()) {
+            return Err(Error::InvalidOption(format!(
+                "the {} method does not support directional lights or fog boxes (medium.bounds) yet; \
+                 naive, raymarch, hybrid and adaptive do",
+                method.name()
+            )));
+        }
+        Ok(())
+    }
+
     /// Features used when present: timestamp queries (per-pass GPU times in the statistics).
     pub fn optional_features() -> wgpu::Features {
         wgpu::Features::TIMESTAMP_QUERY
@@ -613,6 +641,7 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self> {
         options.validate()?;
+        Self::supports(scene, options.method)?;
         if options.method == Method::Froxel {
             options.froxel.check_fits(options.size, &device.limits())?;
         }
@@ -657,7 +686,7 @@ impl Renderer {
             )));
         }
         let faces = match scene.light.kind {
-            LightKind::Spot { .. } => 1,
+            LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
             LightKind::Point => 6,
         };
         let map = self.shadow_map.texture.slot(0);
@@ -713,7 +742,7 @@ impl Renderer {
         let scatter_size = [size[0].div_ceil(s), size[1].div_ceil(s)];
         let geometry = kept.geometry.unwrap_or_else(|| SceneGeometry::new(device, scene));
         let faces = match scene.light.kind {
-            LightKind::Spot { .. } => 1,
+            LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
             LightKind::Point => 6,
         };
         // The targets the temporal mask compares with last frame's keep that frame's too.
@@ -1187,6 +1216,9 @@ impl Renderer {
         poses: Poses<'_>,
         host_view: Option<(glam::Mat4, glam::Mat4)>,
     ) -> Result<()> {
+        // A scene edited since the renderer was built (a host's set_medium) may have lost the
+        // fog box its directional light needs: an error, never a panic.
+        Self::supports(scene, self.options.method)?;
         let settings = self.options.render_settings(scene);
         let view_key = match host_view {
             None => ViewKey::Camera(scene.camera.clone()),
@@ -1197,7 +1229,7 @@ impl Renderer {
             Poses::At(index) => (0..scene.objects.len()).map(|i| scene.world_from_object(i, index)).collect(),
             Poses::Given(p) => p.to_vec(),
         };
-        let from = scene.light.position;
+        let from = reach_origin(scene);
         let reach_key = ReachKey::of(scene);
         let animated = match &self.reach {
             Some((k, reach)) if *k == reach_key => *reach,
@@ -1207,7 +1239,7 @@ impl Renderer {
                 reach
             }
         };
-        let needed = far_plane(animated.max(static_reach(scene, &self.bounds, &poses, from)));
+        let needed = far_plane(animated.max(static_reach(scene, &self.bounds, &poses, from)).max(fog_reach(scene)));
         let light_far = match &self.constants {
             Some(c) if c.key == key && needed <= c.light_far => c.light_far,
             _ => needed,

@@ -187,6 +187,7 @@ impl Volumetrics {
                 sigma_a: Vec3::splat(0.01),
                 sigma_s: Vec3::splat(0.05),
                 phase: crate::scene::Phase::Isotropic,
+                bounds: None,
             },
             timeline: Timeline { fps: 1.0, frames: 1 },
             render: RenderSettings {

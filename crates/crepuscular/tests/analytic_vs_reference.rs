@@ -11,7 +11,7 @@ mod common;
 
 use crepuscular::physics::reference::{ReferenceOptions, ReferenceWorld, ShadowMapVisibility};
 use crepuscular::renderer::{Method, RenderOptions, Renderer, ScatterScale};
-use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
+use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES, THESIS_SCENES};
 use crepuscular::scene::Scene;
 
 /// Small, to keep CI time sane (the reference walks 4096 visibility samples per ray).
@@ -74,7 +74,15 @@ fn render(ctx: &crepuscular::gpu::GpuContext, scene: &Scene, scale: ScatterScale
 #[test]
 fn analytic_matches_the_shadow_map_reference_on_every_builtin_scene() {
     let ctx = common::gpu();
-    for (name, _) in BUILTIN_SCENES {
+    // The thesis's six scenes; the others (sun-hall: a directional light in a fog box) are
+    // refused by the analytic method with a named error, checked here so the list cannot
+    // silently shrink.
+    for &(name, _) in &BUILTIN_SCENES[THESIS_SCENES..] {
+        let scene = resolve_scene(name).unwrap();
+        let refused = Renderer::supports(&scene, Method::Analytic).unwrap_err().to_string();
+        assert!(refused.contains("analytic method does not support"), "{name}: {refused}");
+    }
+    for &(name, _) in &BUILTIN_SCENES[..THESIS_SCENES] {
         let scene = resolve_scene(name).unwrap();
         let scales: &[ScatterScale] =
             if name == "dragon" || name == "buddha" { &ScatterScale::ALL } else { &[ScatterScale::Full] };

@@ -379,3 +379,53 @@ fn thesis_mask_draws_the_objects_the_host_moved() {
     let t = renderer.render(&ctx, &scene, 4).unwrap();
     assert!(!t.full && t.coverage == 0.0, "coverage {}", t.coverage);
 }
+
+/// The whole animation of `sun-hall` (a directional light: orthographic shadow map, shadow
+/// volumes extruded along the light, sunlight segments in closed form), every frame masked
+/// (fallback off, reuse `inf`): bit-exact against the full recompute; and the thesis mask runs
+/// over it too (its misses measured, not hidden).
+#[test]
+fn exact_mask_is_bit_exact_over_the_sun_hall_animation() {
+    let ctx = common::gpu();
+    let scene = resolve_scene("sun-hall").unwrap();
+    let frames = 0..scene.timeline.frames;
+    let (differing, coverage) = check(&ctx, &scene, frames.clone(), 1);
+    eprintln!(
+        "sun-hall, exact mask, {} frames: {differing} differing pixels, mean coverage {:.1} %",
+        frames.len(),
+        coverage * 100.0
+    );
+    assert_eq!(differing, 0);
+    // The wheel and the sign cover a small part of the view: most pixels must be reused.
+    assert!(coverage < 0.6, "coverage {coverage}");
+    let thesis = RenderOptions { mask: MaskKind::Thesis, reuse: Reuse::every(3).unwrap(), ..exact_inf() };
+    let (missed, coverage) = check_with(&ctx, &scene, 30..42, thesis);
+    eprintln!("sun-hall, thesis mask, reuse 3: {missed} differing pixels, mean coverage {:.1} %", coverage * 100.0);
+    assert!(coverage > 0.0 && coverage < 1.0, "{coverage}");
+}
+
+/// Sky rays are masked like any other: an open scene (a medium filling all space, rays that hit
+/// nothing integrated to infinity) with a ball moving through the point light's shafts, and the
+/// same under a fog box with a spot light.
+#[test]
+fn exact_mask_is_bit_exact_under_an_open_sky() {
+    let ctx = common::gpu();
+    let point = Light::point(Vec3::new(-0.2, 2.6, -0.5), Vec3::splat(20.0));
+    let spot = Light::spot(Vec3::new(-2.6, 3.0, 0.6), Vec3::new(0.0, 0.6, -0.4), 40.0, Vec3::splat(30.0));
+    let medium = Medium::isotropic(Vec3::new(0.02, 0.03, 0.04), Vec3::new(0.10, 0.12, 0.15));
+    let fogged = medium.in_box(Vec3::new(-3.0, 0.0, -4.0), Vec3::new(3.0, 3.5, 2.5));
+    for (label, light, medium) in [("unbounded", point, medium), ("fog box", spot, fogged)] {
+        let camera = Camera::look_at(Vec3::new(0.0, 1.0, 5.0), Vec3::new(0.0, 1.6, 0.0), 60.0, SIZE);
+        let scene = Scene::new("open-sky", camera, light, medium)
+            .with_object(Object::new("ground", Shape::Plane { size: [6.0, 8.0] }))
+            .with_object(
+                Object::new("ball", Shape::Sphere { radius: 0.4, segments: 48, rings: 24 })
+                    .at(Vec3::new(-1.2, 1.9, 0.0))
+                    .moving(Motion::Linear { velocity: Vec3::new(1.5, 0.0, 0.0), duration_s: 2.0 }),
+            );
+        let (differing, coverage) = check(&ctx, &scene, 0..10, 1);
+        eprintln!("open sky ({label}): {differing} differing pixels, mean coverage {:.1} %", coverage * 100.0);
+        assert_eq!(differing, 0);
+        assert!(coverage < 0.8, "coverage {coverage}");
+    }
+}

@@ -166,7 +166,12 @@ pub fn scene(size: [u32; 2]) -> Scene {
             intensity: Vec3::new(260.0, 245.0, 215.0),
             shadow_map_size: 512,
         },
-        medium: Medium { sigma_a: Vec3::splat(0.02), sigma_s: Vec3::splat(0.2), phase: Phase::HenyeyGreenstein(0.4) },
+        medium: Medium {
+            sigma_a: Vec3::splat(0.02),
+            sigma_s: Vec3::splat(0.2),
+            phase: Phase::HenyeyGreenstein(0.4),
+            bounds: None,
+        },
         timeline: Timeline { fps: 30.0, frames: 120 },
         render: RenderSettings { march_step: 0.05, max_samples: 1024, exposure: 0.8 },
         objects,
@@ -411,6 +416,9 @@ impl Host {
                 ((target - light.position).normalize(), cutoff_deg.to_radians().cos())
             }
             LightKind::Point => (Vec3::NEG_Y, -1.0),
+            // This example's own scene has a spot light; its host shading draws point and spot
+            // lights only (crepuscular itself renders the sun: `LightKind::Directional`).
+            LightKind::Directional { .. } => panic!("the embed example's host shading has no directional light"),
         };
         let u = FrameUniform {
             clip_from_world: (clip_from_view * view_from_world).to_cols_array_2d(),

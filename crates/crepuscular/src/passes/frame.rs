@@ -43,6 +43,10 @@ pub struct FrameUniform {
     pub shadow: [f32; 4],
     /// Clip from world of each shadow-map face.
     pub light_clip_from_world: [[[f32; 4]; 4]; 6],
+    /// Fog box lowest corner; w: 1 bounded, 0 the medium fills all space.
+    pub medium_min: [f32; 4],
+    /// Fog box highest corner.
+    pub medium_max: [f32; 4],
 }
 
 /// Near plane of the camera and of the light's shadow-map projections (m).
@@ -104,9 +108,53 @@ fn corner_reach(m: Mat4, (lo, hi): (Vec3, Vec3), from: Vec3) -> f32 {
     far
 }
 
+/// The point the light's reach is measured from ([`animated_reach`], [`static_reach`]): a point
+/// or spot light's position; for a directional light the fog box's centre, around which its
+/// orthographic map's depth range is the reach on either side ([`directional_fit`]).
+pub fn reach_origin(scene: &Scene) -> Vec3 {
+    match (&scene.light.kind, scene.medium.bounds) {
+        (LightKind::Directional { .. }, Some(b)) => 0.5 * (b.min + b.max),
+        _ => scene.light.position,
+    }
+}
+
+/// How far from [`reach_origin`] the light's depth range must reach for the medium alone: a
+/// directional light's fog box corners (its map must hold the whole box); 0 for the others.
+pub fn fog_reach(scene: &Scene) -> f32 {
+    match (&scene.light.kind, scene.medium.bounds) {
+        (LightKind::Directional { .. }, Some(b)) => 0.5 * (b.max - b.min).length(),
+        _ => 0.0,
+    }
+}
+
+/// The orthographic shadow map of a directional light travelling along `direction`, with the
+/// depth range `far` (see [`far_plane`]: from the reach around the fog box's centre) on either
+/// side of the box's centre: `(light_clip_from_world, texel size (m))`. Its square covers the fog
+/// box seen along the light (only what lies over the box can shadow the medium; surfaces outside
+/// that square are unshadowed). It depends on the box, the direction and `far` alone, so, as the
+/// other lights' far planes, it stays while objects move inside the reach and temporal reuse
+/// sees unchanged inputs.
+pub fn directional_fit(scene: &Scene, direction: Vec3, far: f32) -> (Mat4, f32) {
+    let b = scene.medium.bounds.expect("a directional light needs a fog box (checked on load)");
+    let centre = 0.5 * (b.min + b.max);
+    let up = if direction.cross(Vec3::Y).length() < 1e-3 { Vec3::Z } else { Vec3::Y };
+    let basis = Mat4::look_at_rh(centre, centre + direction, up);
+    let mut half = 0.0f32;
+    for k in 0..8 {
+        let c =
+            Vec3::new([b.min.x, b.max.x][k & 1], [b.min.y, b.max.y][(k >> 1) & 1], [b.min.z, b.max.z][(k >> 2) & 1]);
+        let v = basis.transform_point3(c);
+        half = half.max(v.x.abs()).max(v.y.abs());
+    }
+    let half = half * 1.01 + 0.01;
+    let proj = Mat4::orthographic_rh(-half, half, -half, half, -far, far);
+    (proj * basis, 2.0 * half / scene.light.shadow_map_size as f32)
+}
+
 /// Clip-from-world matrices of the shadow-map faces (1 for a spot light, 6 for a point light)
 /// and the texel angle (tangent units per texel at unit distance), with the light's far plane
-/// `far` (see [`far_plane`]).
+/// `far` (see [`far_plane`]); for a directional light its one orthographic map
+/// ([`directional_fit`]) and its texel size (m).
 pub fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
     let light = &scene.light;
     match &light.kind {
@@ -128,6 +176,10 @@ pub fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
                 })
                 .collect();
             (faces, 2.0 / light.shadow_map_size as f32)
+        }
+        LightKind::Directional { direction } => {
+            let (m, texel) = directional_fit(scene, *direction, far);
+            (vec![m], texel)
         }
     }
 }
@@ -156,7 +208,11 @@ impl FrameUniform {
             LightKind::Spot { target, cutoff_deg } => {
                 (1.0, (*target - light.position).normalize(), cutoff_deg.to_radians().cos())
             }
+            LightKind::Directional { direction } => (2.0, *direction, -1.0),
         };
+        // Shadow volumes are extruded this far: past the far plane, or for a directional light
+        // across the whole depth range around the fog box's centre.
+        let extrude = if kind == 2.0 { 2.0 * light_far } else { light_far };
         let phase = match scene.medium.phase {
             Phase::Isotropic => [0.0, 0.0, 0.0, 0.0],
             Phase::HenyeyGreenstein(g) => [g, 1.0, 0.0, 0.0],
@@ -173,10 +229,12 @@ impl FrameUniform {
             sigma_t: v4(scene.medium.sigma_t(), 0.0),
             phase,
             size: [size[0] as f32, size[1] as f32, 1.0 / size[0] as f32, 1.0 / size[1] as f32],
-            march: [render.march_step, render.max_samples as f32, render.exposure, light_far],
+            march: [render.march_step, render.max_samples as f32, render.exposure, extrude],
             scatter: [scatter_scale, 0, 0, 0],
             shadow: [faces.len() as f32, light.shadow_map_size as f32, texel_angle, NORMAL_OFFSET_TEXELS],
             light_clip_from_world,
+            medium_min: scene.medium.bounds.map_or([0.0; 4], |b| v4(b.min, 1.0)),
+            medium_max: scene.medium.bounds.map_or([0.0; 4], |b| v4(b.max, 0.0)),
         }
     }
 }

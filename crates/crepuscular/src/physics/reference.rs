@@ -76,7 +76,7 @@ use glam::{DVec3, DVec4};
 
 use super::bvh::Bvh;
 use super::quadrature::integrate_segments;
-use crate::scene::{LightKind, Phase, Scene};
+use crate::scene::{FogBox, LightKind, Phase, Scene};
 
 /// Relative tolerance of the `Lsctr` quadrature.
 const REL_TOL: f64 = 1e-9;
@@ -84,6 +84,10 @@ const REL_TOL: f64 = 1e-9;
 const TRANSITION_TOLERANCE: f64 = 1e-10;
 /// Cap on adaptive subdivisions per ray (never reached by smooth integrands; a guard).
 const MAX_SEGMENTS: usize = 4000;
+/// Optical depth (`σt·x`, least positive `σt`) out to which an unbounded sky ray's visibility is
+/// sampled; past it the ray is taken as lit, to infinity: what it could miss is below
+/// `e^{−18.4} = 1e-8` of the light reaching that far.
+const SKY_OPTICAL_DEPTH: f64 = 18.4;
 
 /// Sampling parameters of the reference renderer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -234,6 +238,13 @@ pub struct ReferenceWorld {
     sigma_t: [f64; 3],
     /// Henyey–Greenstein `g`; `None` for isotropic.
     hg: Option<f64>,
+    /// The fog box; `None`: the medium fills all space.
+    bounds: Option<FogBox>,
+    /// A directional light's unit direction of travel (then `light` is unused and `intensity`
+    /// is the irradiance `E`).
+    sun: Option<DVec3>,
+    /// A directional light's shadow-map texel size (m; the renderer's orthographic fit).
+    sun_texel: f64,
     /// All triangles (camera rays).
     all: Bvh,
     /// The shadow casters' triangles; `None` when every object casts shadows (use `all`).
@@ -296,6 +307,11 @@ fn cube_face(v: DVec3) -> usize {
 
 impl ReferenceWorld {
     /// Prepares frame `frame` of `scene`.
+    ///
+    /// # Panics
+    ///
+    /// If the light is directional and the medium has no fog box (scene files reject that on
+    /// load, [`crate::renderer::Renderer::supports`] for scenes built in code).
     pub fn new(scene: &Scene, frame: u32) -> ReferenceWorld {
         let (tris, first_triangle) = world_triangles(scene, frame);
         let all = Bvh::new(&tris);
@@ -318,7 +334,7 @@ impl ReferenceWorld {
         let up = right.cross(forward);
         let light = scene.light.position.as_dvec3();
         let spot = match &scene.light.kind {
-            LightKind::Point => None,
+            LightKind::Point | LightKind::Directional { .. } => None,
             LightKind::Spot { target, cutoff_deg } => {
                 let c = (*cutoff_deg as f64).to_radians();
                 Some(Spot { axis: (target.as_dvec3() - light).normalize(), cos_cutoff: c.cos(), tan_cutoff: c.tan() })
@@ -342,6 +358,14 @@ impl ReferenceWorld {
             hg: match m.phase {
                 Phase::Isotropic => None,
                 Phase::HenyeyGreenstein(g) => Some(g as f64),
+            },
+            bounds: m.bounds,
+            sun: scene.light.direction().map(|d| d.as_dvec3().normalize()),
+            sun_texel: match scene.light.kind {
+                LightKind::Directional { direction } => {
+                    crate::passes::frame::directional_fit(scene, direction, 1.0).1 as f64
+                }
+                _ => 0.0,
             },
             all,
             casters,
@@ -385,7 +409,9 @@ impl ReferenceWorld {
     pub fn trace(&self, dir: DVec3, options: &ReferenceOptions) -> PixelSample {
         let dir = dir.normalize();
         let Some(hit) = self.all.closest_hit(self.eye, dir, f64::INFINITY) else {
-            return PixelSample::MISS;
+            // The sky: in-scattering out to the fog box's far side or to infinity.
+            let lsctr = self.in_scattering(self.eye, dir, f64::INFINITY, options);
+            return PixelSample { lsctr, radiance: lsctr, ..PixelSample::MISS };
         };
         let ds = hit.t;
         let p = self.eye + ds * dir;
@@ -393,7 +419,8 @@ impl ReferenceWorld {
         let object = self.first_triangle.partition_point(|&f| f <= hit.triangle) - 1;
         let surface = self.surface_radiance(p, n, self.albedo[object]);
         let lsctr = self.in_scattering(self.eye, dir, ds, options);
-        let radiance = std::array::from_fn(|c| surface[c] * (-self.sigma_t[c] * ds).exp() + lsctr[c]);
+        let eye_path = self.bounds.map_or(ds, |b| b.overlap(self.eye, dir, 0.0, ds));
+        let radiance = std::array::from_fn(|c| surface[c] * (-self.sigma_t[c] * eye_path).exp() + lsctr[c]);
         PixelSample {
             lsctr,
             surface,
@@ -455,6 +482,10 @@ impl ReferenceWorld {
         if let Some(map) = &self.shadow_map {
             return map.visible(self.light, p);
         }
+        if let Some(sun) = self.sun {
+            let eps = 1e-6 * (1.0 + p.length());
+            return !self.casters.as_ref().unwrap_or(&self.all).any_hit(p, -sun, eps, f64::INFINITY);
+        }
         let v = self.light - p;
         let r = v.length();
         let eps = 1e-6 * (1.0 + p.length());
@@ -483,15 +514,52 @@ impl ReferenceWorld {
 
     /// `Ls` of a surface point `p` with unit normal `n` (facing the viewer) and albedo `albedo`.
     pub fn surface_radiance(&self, p: DVec3, n: DVec3, albedo: [f64; 3]) -> [f64; 3] {
+        if let Some(sun) = self.sun {
+            let cos = n.dot(-sun).max(0.0);
+            if cos.is_nan() || cos <= 0.0 || !self.lit(p) {
+                return [0.0; 3];
+            }
+            let path = self.light_path(p);
+            return std::array::from_fn(|c| {
+                albedo[c] / std::f64::consts::PI * self.intensity[c] * cos * (-self.sigma_t[c] * path).exp()
+            });
+        }
         let v = self.light - p;
         let r = v.length();
         let cos = n.dot(v / r).max(0.0);
         if cos.is_nan() || cos <= 0.0 || !self.lit(p) {
             return [0.0; 3];
         }
+        let path = self.light_path(p);
         std::array::from_fn(|c| {
-            albedo[c] / std::f64::consts::PI * self.intensity[c] / (r * r) * cos * (-self.sigma_t[c] * r).exp()
+            albedo[c] / std::f64::consts::PI * self.intensity[c] / (r * r) * cos * (-self.sigma_t[c] * path).exp()
         })
+    }
+
+    /// Length of the light's path to `p` inside the medium (all of it without a fog box).
+    pub fn light_path(&self, p: DVec3) -> f64 {
+        if let (Some(sun), Some(b)) = (self.sun, &self.bounds) {
+            return super::sunlight::light_path(b, sun, p);
+        }
+        let v = p - self.light;
+        let d = v.length();
+        match &self.bounds {
+            None => d,
+            Some(b) if d > 0.0 => b.overlap(self.light, v / d, 0.0, d),
+            Some(_) => 0.0,
+        }
+    }
+
+    /// The stretch `[a, b]` of the ray from `origin` along `dir` (unit) within `[0, t_end]`
+    /// that lies in the medium (`t_end` infinite for a ray that hits nothing); `a > b` if none.
+    pub fn medium_stretch(&self, origin: DVec3, dir: DVec3, t_end: f64) -> (f64, f64) {
+        match &self.bounds {
+            None => (0.0, t_end),
+            Some(b) => {
+                let (t0, t1) = b.span(origin, dir);
+                (t0.max(0.0), t1.min(t_end))
+            }
+        }
     }
 
     /// The phase function at `cosθ`.
@@ -503,29 +571,62 @@ impl ReferenceWorld {
         }
     }
 
-    /// `Lsctr` along the ray from `origin` along `dir` (normalised here) over `[0, t_end]`.
+    /// `Lsctr` along the ray from `origin` along `dir` (normalised here) over `[0, t_end]`
+    /// (its part inside the fog box, if any; `t_end` may be infinite: a ray into the sky).
     pub fn in_scattering(&self, origin: DVec3, dir: DVec3, t_end: f64, options: &ReferenceOptions) -> [f64; 3] {
         let dir = dir.normalize();
-        let lit = self.lit_intervals(origin, dir, t_end, options.visibility_samples);
-        self.integrate_in_scattering(origin, dir, &lit)
+        let (a, b) = self.medium_stretch(origin, dir, t_end);
+        if a.is_nan() || b.is_nan() || b <= a {
+            return [0.0; 3];
+        }
+        let lit = if b.is_finite() {
+            self.lit_intervals_in(origin, dir, a, b, options.visibility_samples)
+        } else {
+            // An unbounded sky ray: visibility sampled out to SKY_OPTICAL_DEPTH, lit past it.
+            let least = self.sigma_t.iter().copied().filter(|s| *s > 0.0).fold(f64::INFINITY, f64::min);
+            if !least.is_finite() {
+                return [0.0; 3];
+            }
+            let reach = a + SKY_OPTICAL_DEPTH / least;
+            let mut lit = self.lit_intervals_in(origin, dir, a, reach, options.visibility_samples);
+            match lit.last_mut() {
+                Some(last) if last.1 >= reach => last.1 = f64::INFINITY,
+                _ => lit.push((reach, f64::INFINITY)),
+            }
+            lit
+        };
+        self.integrate_from(origin, dir, &lit, a)
     }
 
     /// The lit sub-intervals (`V·cone = 1`) of `[0, t_end]` along the ray from `origin` along
     /// `dir` (normalised here), found with `samples` evenly spaced samples and bisection (see
     /// the module docs). Sorted and disjoint.
     pub fn lit_intervals(&self, origin: DVec3, dir: DVec3, t_end: f64, samples: u32) -> Vec<(f64, f64)> {
-        if t_end.is_nan() || t_end <= 0.0 || !t_end.is_finite() {
+        self.lit_intervals_in(origin, dir, 0.0, t_end, samples)
+    }
+
+    /// [`Self::lit_intervals`] over `[t_start, t_end]`.
+    pub fn lit_intervals_in(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        t_start: f64,
+        t_end: f64,
+        samples: u32,
+    ) -> Vec<(f64, f64)> {
+        if t_end.is_nan() || t_start.is_nan() || t_end <= t_start || !t_end.is_finite() {
             return Vec::new();
         }
         let dir = dir.normalize();
         let n = samples.max(2) as usize;
-        let mut xs: Vec<f64> = (0..n).map(|i| t_end * i as f64 / (n - 1) as f64).collect();
-        xs.extend(self.cone_hints(origin, dir, t_end));
+        let len = t_end - t_start;
+        let mut xs: Vec<f64> = (0..n).map(|i| t_start + len * i as f64 / (n - 1) as f64).collect();
+        xs.extend(self.cone_hints(origin, dir, t_end).into_iter().filter(|x| *x > t_start));
         xs.sort_by(f64::total_cmp);
         xs.dedup();
         let f = |x: f64| self.lit(origin + x * dir);
         let vals: Vec<bool> = xs.iter().map(|&x| f(x)).collect();
-        let tol = TRANSITION_TOLERANCE * t_end;
+        let tol = TRANSITION_TOLERANCE * t_end.max(len);
         let mut out = Vec::new();
         let mut open = vals[0].then_some(xs[0]);
         for i in 0..xs.len() - 1 {
@@ -602,7 +703,26 @@ impl ReferenceWorld {
     /// `dir` (normalised here), with `V·cone` taken as 1 on them: the unshadowed in-scattering
     /// over those intervals. Infinite when an interval contains the light itself.
     pub fn integrate_in_scattering(&self, origin: DVec3, dir: DVec3, intervals: &[(f64, f64)]) -> [f64; 3] {
+        self.integrate_from(origin, dir, intervals, 0.0)
+    }
+
+    /// [`Self::integrate_in_scattering`] for a ray that enters the medium at `entry` (its path
+    /// to the eye inside the medium is `x − entry`; the light's is [`Self::light_path`]). With
+    /// a fog box the intervals must lie inside it.
+    fn integrate_from(&self, origin: DVec3, dir: DVec3, intervals: &[(f64, f64)], entry: f64) -> [f64; 3] {
         let dir = dir.normalize();
+        if let Some(sun) = self.sun {
+            // Parallel light: no falloff, ρ the same along the ray; the integrand in plain x
+            // (the light's path has kinks where it changes faces: adaptive bisection finds them).
+            let rho = self.phase(sun.dot(-dir));
+            let segs: Vec<((), f64, f64)> = intervals.iter().filter(|(a, b)| b > a).map(|&(a, b)| ((), a, b)).collect();
+            let integrand = |(), x: f64| -> [f64; 3] {
+                let path = self.light_path(origin + x * dir) + (x - entry);
+                std::array::from_fn(|c| (-self.sigma_t[c] * path).exp())
+            };
+            let sum = integrate_segments(integrand, &segs, REL_TOL, MAX_SEGMENTS);
+            return std::array::from_fn(|c| self.sigma_s[c] * self.intensity[c] * rho * sum[c]);
+        }
         let w = origin - self.light;
         let ts = -w.dot(dir);
         let h = w.cross(dir).length();
@@ -627,7 +747,9 @@ impl ReferenceWorld {
                 if x0 <= ts && ts <= x1 {
                     return [f64::INFINITY; 3];
                 }
-                segs.push((Var::Plain, x0, x1));
+                // A ray straight away from the light into the sky: the integrand falls as
+                // e^{−2σt·x}/x²; 1e6 m is past any scene (MAX_COORDINATE).
+                segs.push((Var::Plain, x0, x1.min(x0 + 1e6)));
             }
         }
         let integrand = |var: Var, s: f64| -> [f64; 3] {
@@ -646,6 +768,18 @@ impl ReferenceWorld {
                     (-u.signum(), u.abs() + s, 1.0 / (u * u))
                 }
             };
+            let path = match &self.bounds {
+                None => path,
+                Some(_) => {
+                    // The ray point from the substitution: x = t* ∓ h·cot, or x itself.
+                    let x = match var {
+                        Var::Before => ts - h * s.cos() / s.sin(),
+                        Var::After => ts + h * s.cos() / s.sin(),
+                        Var::Plain => s,
+                    };
+                    self.light_path(origin + x * dir) + (x - entry)
+                }
+            };
             let base = self.phase(cos_theta) * scale;
             std::array::from_fn(|c| base * (-self.sigma_t[c] * path).exp())
         };
@@ -655,6 +789,22 @@ impl ReferenceWorld {
 
     /// Whether the surface point `p` (unit normal `n`) is near a shadow or cone boundary.
     fn near_shadow_boundary(&self, p: DVec3, n: DVec3, options: &ReferenceOptions) -> bool {
+        if let Some(sun) = self.sun {
+            // Parallel light: displaced perpendicular to it, slid along it onto the tangent plane.
+            let delta = options.boundary_texels * self.sun_texel;
+            let here = self.lit(p);
+            let (e1, e2) = sun.any_orthonormal_pair();
+            let along = sun.dot(n);
+            return (0..8).any(|k| {
+                let (sn, cs) = (k as f64 * std::f64::consts::FRAC_PI_4).sin_cos();
+                let q = p + delta * (cs * e1 + sn * e2);
+                let s = -(q - p).dot(n) / along;
+                if !s.is_finite() {
+                    return true;
+                }
+                self.lit(q + s * sun) != here
+            });
+        }
         let v = self.light - p;
         let r = v.length();
         let size = self.shadow_map_size.max(1) as f64;
@@ -757,7 +907,7 @@ mod tests {
     }
 
     fn medium(sigma_a: Vec3, sigma_s: Vec3, phase: Phase) -> Medium {
-        Medium { sigma_a, sigma_s, phase }
+        Medium { sigma_a, sigma_s, phase, bounds: None }
     }
 
     /// Independent brute force: midpoint rule in `x` with `n` steps over `[x0, x1]` of the

@@ -13,7 +13,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::{
-    Camera, Light, LightKind, Medium, Mesh, Motion, Object, Phase, RenderSettings, Scene, Timeline, Transform,
+    Camera, FogBox, Light, LightKind, Medium, Mesh, Motion, Object, Phase, RenderSettings, Scene, Timeline, Transform,
 };
 
 /// Albedo of an object that does not give one (a file's `[[object]]` without `albedo`).
@@ -58,12 +58,38 @@ impl Light {
     pub fn point(position: Vec3, intensity: Vec3) -> Self {
         Self { kind: LightKind::Point, position, intensity, shadow_map_size: DEFAULT_SHADOW_MAP_SIZE }
     }
+
+    /// A directional light (the sun) travelling along `direction` (normalised here) with
+    /// irradiance `irradiance` (W/m²); the scene's medium needs a fog box.
+    pub fn directional(direction: Vec3, irradiance: Vec3) -> Self {
+        Self {
+            kind: LightKind::Directional { direction: direction.normalize() },
+            position: Vec3::ZERO,
+            intensity: irradiance,
+            shadow_map_size: DEFAULT_SHADOW_MAP_SIZE,
+        }
+    }
+
+    /// This light with `size`² shadow-map texels per face.
+    pub fn with_shadow_map_size(self, size: u32) -> Self {
+        Self { shadow_map_size: size, ..self }
+    }
 }
 
 impl Medium {
     /// An isotropically scattering medium.
     pub fn isotropic(sigma_a: Vec3, sigma_s: Vec3) -> Self {
-        Self { sigma_a, sigma_s, phase: Phase::Isotropic }
+        Self { sigma_a, sigma_s, phase: Phase::Isotropic, bounds: None }
+    }
+
+    /// This medium confined to the fog box from `min` to `max`.
+    pub fn in_box(self, min: Vec3, max: Vec3) -> Self {
+        Self { bounds: Some(FogBox { min, max }), ..self }
+    }
+
+    /// This medium with phase function `phase`.
+    pub fn with_phase(self, phase: Phase) -> Self {
+        Self { phase, ..self }
     }
 }
 
@@ -129,6 +155,12 @@ impl Scene {
     /// This scene with ray-march samples `march_step` metres apart.
     pub fn with_march_step(mut self, march_step: f32) -> Self {
         self.render.march_step = march_step;
+        self
+    }
+
+    /// This scene with at most `max_samples` ray-march samples per ray.
+    pub fn with_max_samples(mut self, max_samples: u32) -> Self {
+        self.render.max_samples = max_samples;
         self
     }
 }

@@ -386,7 +386,9 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     let ds = textureLoad(surface, vec2<i32>(full), 0).w;
     let dir = camera_ray(vec2<f32>(full) + vec2<f32>(0.5));
     let eye = frame.eye.xyz;
-    let ray = airlight_ray(eye, dir, ds);
+    // The medium fills all space for this method (Renderer::supports refuses fog boxes): the
+    // ray enters it at the eye.
+    let ray = airlight_ray(eye, dir, 0.0);
     let a = max(0.0, ray.cone.x);
     let b = min(ds, ray.cone.y);
     var runs: Runs;

@@ -1,5 +1,7 @@
-// Shared by every pass: the frame uniform, light visibility through the shadow map, phase
-// functions, the fixed per-pixel jitter. Prepended to each pass's shader (passes/mod.rs).
+// Shared by every pass: the frame uniform, light visibility through the shadow map, the medium
+// (fog box, sky rays, path lengths and transmittance: every method's light and medium logic),
+// sunlight in closed form, phase functions, the fixed per-pixel jitter. Prepended to each
+// pass's shader (passes/mod.rs).
 
 const PI: f32 = 3.14159265358979;
 
@@ -10,11 +12,11 @@ struct FrameUniform {
     ray_basis: mat4x4<f32>,
     // xyz: eye position (world).
     eye: vec4<f32>,
-    // xyz: light position; w: 0 = point, 1 = spot.
+    // xyz: light position; w: 0 = point, 1 = spot, 2 = directional.
     light_position: vec4<f32>,
-    // rgb: radiant intensity I0 (W/sr).
+    // rgb: radiant intensity I0 (W/sr); directional: irradiance E (W/m²).
     light_intensity: vec4<f32>,
-    // xyz: spot axis (unit); w: cos(cutoff).
+    // xyz: spot axis (unit), or the directional light's direction of travel; w: cos(cutoff).
     spot_axis: vec4<f32>,
     sigma_s: vec4<f32>,
     sigma_t: vec4<f32>,
@@ -26,10 +28,15 @@ struct FrameUniform {
     march: vec4<f32>,
     // x: scattering resolution divisor (1, 2 or 4).
     scatter: vec4<u32>,
-    // x: shadow-map faces (1 spot, 6 point); y: texels per side; z: texel angle (tan units per
-    // texel at unit distance); w: surface normal offset in texels.
+    // x: shadow-map faces (1 spot or directional, 6 point); y: texels per side; z: texel angle
+    // (tan units per texel at unit distance; directional: texel size in m); w: surface normal
+    // offset in texels.
     shadow: vec4<f32>,
     light_clip_from_world: array<mat4x4<f32>, 6>,
+    // xyz: fog box lowest corner; w: 1 bounded, 0 the medium fills all space.
+    medium_min: vec4<f32>,
+    // xyz: fog box highest corner.
+    medium_max: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: FrameUniform;
@@ -48,9 +55,18 @@ fn cube_face(v: vec3<f32>) -> u32 {
     return select(5u, 4u, v.z > 0.0);
 }
 
-// 1 inside the spot cone (always for a point light), 0 outside.
+fn light_is_spot() -> bool {
+    return frame.light_position.w > 0.5 && frame.light_position.w < 1.5;
+}
+
+// Parallel light (the sun): no position, no falloff, an orthographic shadow map.
+fn light_is_directional() -> bool {
+    return frame.light_position.w > 1.5;
+}
+
+// 1 inside the spot cone (always for point and directional lights), 0 outside.
 fn in_cone(p: vec3<f32>) -> f32 {
-    if frame.light_position.w < 0.5 {
+    if !light_is_spot() {
         return 1.0;
     }
     let l = normalize(p - frame.light_position.xyz);
@@ -80,10 +96,196 @@ fn visibility_in(map: texture_depth_2d_array, p: vec3<f32>) -> f32 {
     }
     let ndc = c.xyz / c.w;
     let uv = ndc.xy * vec2<f32>(0.5, -0.5) + vec2<f32>(0.5, 0.5);
-    if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || ndc.z > 1.0 {
+    if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) {
         return cone;
     }
-    return textureSampleCompareLevel(map, shadow_sampler, uv, face, ndc.z);
+    // Beyond the far plane (open scenes: a ray past every object) a point is behind every
+    // caster: compared at depth 1 it is lit exactly where the texel holds no caster.
+    return textureSampleCompareLevel(map, shadow_sampler, uv, face, min(ndc.z, 1.0));
+}
+
+// ds of a pixel whose ray hits no geometry: the surface pass's clear value (and
+// passes/shadow_volumes.rs's NONE_FRONT). Such a ray goes on through the medium to the fog box's
+// far side, or to infinity.
+const NO_SURFACE_DS: f32 = 3.0e38;
+fn is_sky(ds: f32) -> bool {
+    return ds >= 1.0e38;
+}
+
+// A ray parameter standing for infinity.
+const FAR: f32 = 1.0e30;
+// Optical depth after which an unbounded sky ray's march stops: the rest is attenuated by
+// e^{−9.21} = 1e-4 or more (the analytic parts go on to infinity).
+const SKY_OPTICAL_DEPTH: f32 = 9.21;
+
+fn medium_bounded() -> bool {
+    return frame.medium_min.w > 0.5;
+}
+
+// Ray parameters [t0, t1] where origin + t·dir lies in the medium: the fog box's slab interval,
+// or (−FAR, FAR) when the medium fills all space. Empty (t0 > t1) where the line misses the box.
+fn medium_span(origin: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
+    if !medium_bounded() {
+        return vec2<f32>(-FAR, FAR);
+    }
+    var t0 = -FAR;
+    var t1 = FAR;
+    for (var k = 0; k < 3; k = k + 1) {
+        if abs(dir[k]) < 1e-20 {
+            if origin[k] < frame.medium_min[k] || origin[k] > frame.medium_max[k] {
+                return vec2<f32>(FAR, -FAR);
+            }
+        } else {
+            let a = (frame.medium_min[k] - origin[k]) / dir[k];
+            let b = (frame.medium_max[k] - origin[k]) / dir[k];
+            t0 = max(t0, min(a, b));
+            t1 = min(t1, max(a, b));
+        }
+    }
+    return vec2<f32>(t0, t1);
+}
+
+// The stretch of the eye ray (eye + x·dir, surface at ds) that in-scattering is integrated
+// over: x: where it enters the medium; y: where marching ends (the surface, the box's far side,
+// or, for an unbounded sky ray, SKY_OPTICAL_DEPTH); z: where analytic integration ends (the
+// same, but FAR for an unbounded sky ray). Empty (y < x) where the ray misses the box.
+fn eye_extent(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> vec3<f32> {
+    let span = medium_span(eye, dir);
+    let entry = max(span.x, 0.0);
+    if !is_sky(ds) {
+        let end = min(ds, span.y);
+        return vec3<f32>(entry, end, end);
+    }
+    if medium_bounded() {
+        return vec3<f32>(entry, span.y, span.y);
+    }
+    // The least positive extinction decides; channels with σt = 0 have σs = 0 (nothing to add).
+    let st = frame.sigma_t.rgb;
+    let least = min(min(select(FAR, st.r, st.r > 0.0), select(FAR, st.g, st.g > 0.0)), select(FAR, st.b, st.b > 0.0));
+    if least >= FAR {
+        return vec3<f32>(0.0, -1.0, -1.0);
+    }
+    return vec3<f32>(0.0, SKY_OPTICAL_DEPTH / least, FAR);
+}
+
+// Length of the light's path to p inside the medium, for a point or spot light at distance d
+// from p (d > 0): all of d when the medium fills all space. A directional light's (d unused):
+// from where the line from p towards the sun leaves the fog box.
+fn light_path(p: vec3<f32>, d: f32) -> f32 {
+    if light_is_directional() {
+        let span = medium_span(p, -frame.spot_axis.xyz);
+        return max(span.y - max(span.x, 0.0), 0.0);
+    }
+    if !medium_bounded() {
+        return d;
+    }
+    let l = frame.light_position.xyz;
+    let span = medium_span(l, (p - l) / d);
+    return max(min(d, span.y) - max(span.x, 0.0), 0.0);
+}
+
+// Length over which light scattered at p towards the eye is attenuated: its path from the
+// light (distance d) and its path to the eye (x along a ray that entered the medium at `entry`;
+// p must lie on the ray's stretch inside the medium).
+fn scatter_path(p: vec3<f32>, d: f32, x: f32, entry: f32) -> f32 {
+    if !medium_bounded() {
+        return d + x;
+    }
+    return light_path(p, d) + (x - entry);
+}
+
+// Transmittance e^{−σt·ℓ} of the eye ray's part inside the medium up to the surface at ds (the
+// composite's attenuation of the surface's light; 0 for an unbounded sky ray).
+fn eye_transmittance(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> vec3<f32> {
+    if !medium_bounded() {
+        if is_sky(ds) {
+            return select(vec3<f32>(0.0), vec3<f32>(1.0), frame.sigma_t.rgb <= vec3<f32>(0.0));
+        }
+        return exp(-frame.sigma_t.rgb * ds);
+    }
+    let span = medium_span(eye, dir);
+    return exp(-frame.sigma_t.rgb * max(min(ds, span.y) - max(span.x, 0.0), 0.0));
+}
+
+// ∫_{x0}^{x1} e^{−σt(A + B·x)} dx per channel, started from the end with the larger integrand
+// (|σt·B·(x1 − x0)| small: the series of (1 − e^{−z})/z).
+fn exp_segment(a: f32, b: f32, x0: f32, x1: f32) -> vec3<f32> {
+    let st = frame.sigma_t.rgb;
+    let len = x1 - x0;
+    let z = st * (b * len);
+    let start = select(exp(-st * (a + b * x1)), exp(-st * (a + b * x0)), z >= vec3<f32>(0.0));
+    let az = abs(z);
+    let phi = select((vec3<f32>(1.0) - exp(-az)) / max(az, vec3<f32>(1e-30)), 1.0 - az * 0.5 + az * az / 6.0, az < vec3<f32>(1e-3));
+    return start * len * phi;
+}
+
+// In-scattering of a directional light over [x0, x1] of the eye ray eye + x·dir at visibility
+// 1, per unit σs·E: ∫ ρ·e^{−σt(ℓ(x) + x − entry)} dx, [x0, x1] inside the fog box, which the ray
+// entered at `entry`. ℓ(x), the light's path in the box to p(x), is the distance from p(x)
+// towards the sun to the first face plane it leaves through: the least of three linear functions
+// of x (one per axis), so piecewise linear with at most three breaks, and on each piece the
+// integral is exp_segment's closed form (docs/ALGORITHM.md). ρ is constant along the ray.
+fn sunlight_segment(eye: vec3<f32>, dir: vec3<f32>, x0: f32, x1: f32, entry: f32) -> vec3<f32> {
+    let l = -frame.spot_axis.xyz;
+    var alpha = array<f32, 3>(FAR, FAR, FAR);
+    var beta = array<f32, 3>(0.0, 0.0, 0.0);
+    for (var k = 0; k < 3; k = k + 1) {
+        if abs(l[k]) > 1e-20 {
+            let face = select(frame.medium_min[k], frame.medium_max[k], l[k] > 0.0);
+            alpha[k] = (face - eye[k]) / l[k];
+            beta[k] = -dir[k] / l[k];
+        }
+    }
+    // Breaks inside (x0, x1), sorted.
+    var cuts = array<f32, 5>(x0, x1, x1, x1, x1);
+    var count = 1u;
+    for (var i = 0; i < 2; i = i + 1) {
+        for (var j = i + 1; j < 3; j = j + 1) {
+            if beta[i] != beta[j] {
+                let x = (alpha[j] - alpha[i]) / (beta[i] - beta[j]);
+                if x > x0 && x < x1 {
+                    var at = count;
+                    while at > 1u && cuts[at - 1u] > x {
+                        cuts[at] = cuts[at - 1u];
+                        at = at - 1u;
+                    }
+                    cuts[at] = x;
+                    count = count + 1u;
+                }
+            }
+        }
+    }
+    cuts[count] = x1;
+    var sum = vec3<f32>(0.0);
+    for (var piece = 0u; piece < count; piece = piece + 1u) {
+        let a = cuts[piece];
+        let b = cuts[piece + 1u];
+        let mid = 0.5 * (a + b);
+        var k = 0;
+        for (var m = 1; m < 3; m = m + 1) {
+            if alpha[m] + beta[m] * mid < alpha[k] + beta[k] * mid {
+                k = m;
+            }
+        }
+        sum = sum + exp_segment(alpha[k] - entry, beta[k] + 1.0, a, b);
+    }
+    return phase(frame.spot_axis.xyz, dir) * sum;
+}
+
+// Unit direction from p towards the light (unnormalised for point and spot lights: light − p).
+fn towards_light(p: vec3<f32>) -> vec3<f32> {
+    if light_is_directional() {
+        return -frame.spot_axis.xyz;
+    }
+    return frame.light_position.xyz - p;
+}
+
+// Unit direction the light travels in at p (shadow-volume extrusion).
+fn light_travel(p: vec3<f32>) -> vec3<f32> {
+    if light_is_directional() {
+        return frame.spot_axis.xyz;
+    }
+    return normalize(p - frame.light_position.xyz);
 }
 
 // Phase function ρ for light travelling along `light_dir` scattered towards the eye, i.e. into
@@ -134,7 +336,7 @@ fn camera_ray(pixel: vec2<f32>) -> vec3<f32> {
 // (dot(w + t·v, A))² = cos²·|w + t·v|² that lie on the forward nappe.
 fn cone_interval(eye: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
     let big = 1.0e30;
-    if frame.light_position.w < 0.5 {
+    if !light_is_spot() {
         return vec2<f32>(-big, big);
     }
     let axis = frame.spot_axis.xyz;

@@ -1,6 +1,7 @@
 // Single scattering, Lsctr per pixel (thesis Eq. 1), one pass for both methods; the march is
-// `march_cells` (ray_plan.wgsl), on the same sample grid for both (cells of ds/n, the same
-// fixed per-pixel jitter).
+// `march_cells` (ray_plan.wgsl), on the same sample grid for both (cells of the ray's stretch
+// in the medium, [0, ds] unless a fog box clips it or the ray hits no geometry; the same fixed
+// per-pixel jitter).
 // Naive (no define): march every pixel's ray over [0, ds], one shadow-map lookup per sample.
 // RAYMARCH (Bevy's volumetric fog): the same, with a fixed number of samples per ray whatever
 // its length (the uniform's sample bound holds the step count for this method).
@@ -25,11 +26,14 @@
 #endif
 
 #ifdef RAYMARCH
-// Every ray gets exactly frame.march.y cells, spread evenly over [0, ds].
-fn plan_fixed(ds: f32) -> RayPlan {
-    var plan = plan_naive(ds);
+// Every ray gets exactly frame.march.y cells, spread evenly over its stretch in the medium.
+fn plan_fixed(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> RayPlan {
+    var plan = plan_naive(eye, dir, ds);
+    if plan.n == 0u {
+        return plan;
+    }
     plan.n = u32(max(frame.march.y, 1.0));
-    plan.dx = ds / f32(plan.n);
+    plan.dx = (plan.t1 - plan.t0) / f32(plan.n);
     plan.k1 = plan.n;
     return plan;
 }
@@ -38,10 +42,13 @@ fn plan_fixed(ds: f32) -> RayPlan {
 #ifdef HYBRID
 // In-scattering over [a, b] at constant visibility 1, clipped to the spot cone.
 fn lit_segment(ray: AirlightRay, a: f32, b: f32) -> vec3<f32> {
-    let lo = max(a, ray.cone.x);
+    let lo = max(max(a, ray.cone.x), ray.entry);
     let hi = min(b, ray.cone.y);
     if hi <= lo {
         return vec3<f32>(0.0);
+    }
+    if light_is_directional() {
+        return sunlight_segment(ray.eye, ray.dir, lo, hi, ray.entry) * frame.sigma_s.rgb * frame.light_intensity.rgb;
     }
     return airlight(ray, lo, hi) * frame.sigma_s.rgb * frame.light_intensity.rgb;
 }
@@ -56,25 +63,25 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     let eye = frame.eye.xyz;
     let jitter = pixel_jitter(full);
 #ifdef HYBRID
-    let ray = airlight_ray(eye, dir, ds);
     let plan = plan_hybrid(eye, dir, ds, textureLoad(d_front_tex, pixel, 0).x, textureLoad(d_back_tex, pixel, 0).x);
+    let ray = airlight_ray(eye, dir, plan.t0);
     var lsctr = vec3<f32>(0.0);
     if plan.all_analytic {
-        lsctr = lit_segment(ray, 0.0, ds);
+        lsctr = lit_segment(ray, plan.t0, plan.far);
     } else {
-        lsctr = lit_segment(ray, 0.0, f32(plan.k0) * plan.dx) + march_cells(eye, dir, plan.k0, plan.k1, plan.dx, jitter);
+        lsctr = lit_segment(ray, plan.t0, plan.t0 + f32(plan.k0) * plan.dx) + march_cells(eye, dir, plan, jitter);
         if plan.tail_lit {
-            lsctr = lsctr + lit_segment(ray, f32(plan.k1) * plan.dx, ds);
+            lsctr = lsctr + lit_segment(ray, plan.t0 + f32(plan.k1) * plan.dx, plan.far);
         }
     }
     return vec4<f32>(lsctr, ds);
 #else
 #ifdef RAYMARCH
-    let plan = plan_fixed(ds);
+    let plan = plan_fixed(eye, dir, ds);
 #else
-    let plan = plan_naive(ds);
+    let plan = plan_naive(eye, dir, ds);
 #endif
-    return vec4<f32>(march_cells(eye, dir, 0u, plan.n, plan.dx, jitter), ds);
+    return vec4<f32>(march_cells(eye, dir, plan, jitter), ds);
 #endif
 }
 
