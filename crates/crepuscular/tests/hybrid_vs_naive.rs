@@ -175,6 +175,40 @@ transform = { translate = [0.9, 0.6, -0.8], rotate_deg = [0.0, 30.0, 0.0] }
     assert_close("open sky, point light", &compare(&ctx, &scene, 0));
 }
 
+/// An open scene, a spot light pointing down past a ball: the ball's shadow goes on below it
+/// past the light's far plane, where its shadow volume (extruded to that plane) ends but the
+/// shadow map still shadows. Before sky rays were marched whole, hybrid counted that far part
+/// of the shadow as lit: 6.0 % off naive here.
+#[test]
+fn hybrid_matches_naive_under_an_open_sky_with_a_spot_light() {
+    let ctx = common::gpu();
+    let text = r#"
+[camera]
+position = [0.0, 1.5, 6.0]
+target = [0.0, 1.0, 0.0]
+fov_y_deg = 60.0
+size = [96, 54]
+
+[light]
+kind = "spot"
+position = [0.0, 4.0, 0.0]
+target = [0.0, 0.0, 0.0]
+cutoff_deg = 40.0
+intensity = [40.0, 40.0, 40.0]
+
+[medium]
+sigma_a = [0.02, 0.02, 0.02]
+sigma_s = [0.1, 0.1, 0.1]
+
+[[object]]
+name = "ball"
+mesh = { builtin = "sphere", radius = 0.6 }
+transform = { translate = [0.0, 2.0, 0.0] }
+"#;
+    let scene = parse_scene(text, Path::new("open-sky-spot.toml")).unwrap();
+    assert_close("open sky, spot light", &compare(&ctx, &scene, 0));
+}
+
 fn test_scene(light: Light, camera: (Vec3, Vec3)) -> Scene {
     // An open box (two faces missing) and a bowl (a sphere without its top cap): both have
     // boundary edges, which must be extruded for the shafts through their holes to be right.

@@ -70,6 +70,13 @@ fn plan_hybrid(eye: vec3<f32>, dir: vec3<f32>, ds: f32, front_in: f32, back_in: 
         // March every cell, as the naive method does.
         return plan;
     }
+    if is_sky(ds) && !light_is_directional() {
+        // A ray that hits nothing runs past the light's far plane, where the shadow volumes end
+        // (extruded to it: frame.march.w) but the shadow map still shadows (visibility_in
+        // compares there at depth 1): [d_front, d_back] would miss the shadow's far part. March
+        // the whole stretch, as the naive method does (only open scenes have such rays).
+        return plan;
+    }
     let end = plan.t1;
     var front = front_in;
     var back = back_in;
