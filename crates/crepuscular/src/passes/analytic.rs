@@ -15,7 +15,8 @@ use super::frame::PingPong;
 use super::scatter::AIRLIGHT_WGSL;
 use super::shader::{Shader, COMMON_WGSL, RAY_PLAN_WGSL};
 
-const WGSL: &str = include_str!("../shaders/analytic.wgsl");
+/// The program, then the compute entry points it shares with the other methods.
+const WGSL: &str = concat!(include_str!("../shaders/analytic.wgsl"), include_str!("../shaders/scatter_entry.wgsl"));
 const PRELUDE: &[&str] = &[COMMON_WGSL, RAY_PLAN_WGSL, AIRLIGHT_WGSL];
 
 /// Analytic, over every pixel and over a tile list.

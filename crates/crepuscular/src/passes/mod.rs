@@ -101,7 +101,9 @@ mod tests {
             let path = entry.unwrap().path();
             let text = std::fs::read_to_string(&path).unwrap();
             assert!(
-                shaders.iter().any(|s| s.wgsl == text || s.prelude.contains(&text.as_str())),
+                // A program may be two files concatenated (scatter_entry.wgsl follows scatter.wgsl
+                // and analytic.wgsl), so a file counts when a program holds its whole text.
+                shaders.iter().any(|s| s.wgsl.contains(text.as_str()) || s.prelude.contains(&text.as_str())),
                 "{} is in no pass's SHADERS",
                 path.display()
             );

@@ -31,7 +31,8 @@ pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 /// The airlight functions (`airlight.wgsl`); whoever includes them declares `f_table`.
 pub const AIRLIGHT_WGSL: &str = include_str!("../shaders/airlight.wgsl");
 
-const WGSL: &str = include_str!("../shaders/scatter.wgsl");
+/// The program, then the compute entry points it shares with the analytic method.
+const WGSL: &str = concat!(include_str!("../shaders/scatter.wgsl"), include_str!("../shaders/scatter_entry.wgsl"));
 const HYBRID_PRELUDE: &[&str] = &[COMMON_WGSL, RAY_PLAN_WGSL, AIRLIGHT_WGSL];
 
 const fn variant(label: &'static str, hybrid: bool, defines: &'static [&'static str]) -> Shader {
