@@ -81,6 +81,7 @@
 #![deny(missing_docs)]
 
 pub mod compare;
+pub(crate) mod core;
 pub mod error;
 pub mod gpu;
 pub mod image;
@@ -97,7 +98,7 @@ pub use error::{Error, Result};
 pub use gpu::context::ContextOptions;
 pub use gpu::{AdapterSummary, GpuContext};
 pub use passes::shadow_volumes::NONE_FRONT;
-pub use passes::surface::NO_SURFACE_DS;
+pub use passes::surface_targets::NO_SURFACE_DS;
 pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 pub use renderer::{
     FrameStats, FrameTicket, FrameTiming, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions,

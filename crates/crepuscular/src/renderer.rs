@@ -1,166 +1,39 @@
-//! The frame, in order: animate → shadow map → (its min/max depth hierarchy, analytic) →
-//! surface (or the host's depth) → (shadow volumes) → (temporal mask) → scattering → (upsample) → composite/tone map (and, for a
-//! host, the composite into its HDR target).
+//! The harness over the core (the CLI's, the tests' and the viewer's renderer): TOML scenes
+//! and their animations, its own surface shading and tone map, headless rendering, read-backs
+//! and `--check`. [`Renderer`] owns a [`Core`] (every volumetric pass, `core.rs`) and the two
+//! passes the core has none of: the surface pass (`passes/surface.rs`: `(Ls, ds)` by
+//! rasterising the scene, recorded into the core's targets after its shadow map) and the tone
+//! map (`passes/composite.rs`: `L = Ls·e^{−σt·ds} + Lsctr` into its HDR and LDR targets,
+//! recorded after the core's scattering).
 //!
-//! [`Renderer`] owns every pass and target for one scene at one image size. The core is
-//! [`Renderer::record`] (or [`Renderer::record_with_depth`], `ds` from the host's depth
-//! buffer): it plans the frame, uploads what it reads and records its passes into the host's
-//! encoder, with no submit and no wait; [`Renderer::collect`] hands the frames' statistics
-//! back a frame or more late, without stalling. [`Renderer::render`] is the harness over it
-//! (the CLI's path): record, submit, wait, collect at once, so its wall time is the frame's
-//! time. `naive`, `hybrid` and `analytic` recompute everything every frame; `adaptive` (the thesis's
-//! method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles its
-//! mask selects (see [`MaskKind`]), with a full recompute on the first frame, when the camera,
-//! light, medium or render settings changed (not when an object moved: any object may move in
-//! any frame), and every `reuse` frames; otherwise the schedule (`schedule.rs`) picks the
-//! frame's way by measured cost: a full recompute (the automatic fallback) or the exact mask at
-//! one of its precisions.
+//! The frame: animate → the core's shadow map → our surface pass → the core's shadow volumes,
+//! mask, scattering and upsample → our tone map. [`Renderer::render`] is the CLI's path:
+//! [`Renderer::record`] into one encoder, submit, wait, collect at once, so its wall time is
+//! the frame's time. [`Renderer::record_with_depth`] and [`Renderer::record_view`] take `ds`
+//! from a host's depth buffer instead (the core's host path, driven by a scene file).
+//!
+//! Follows the thesis (H.-Y. Lin): its Eq. 1, `L = Ls·e^{−σt·ds} + Lsctr`, with the surface
+//! term shaded here.
 
-use std::num::NonZeroU32;
 use std::time::Instant;
 
-use crate::error::{Error, Result};
+use crate::core::{Core, DsSource, Harness, Output, Poses};
+use crate::error::Result;
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
-use crate::passes::analytic::AnalyticInputs;
 use crate::passes::composite::CompositePass;
-use crate::passes::compute;
-use crate::passes::depth_bounds::DepthBounds;
-use crate::passes::frame::{
-    animated_reach, far_plane, fog_reach, light_faces_to, reach_origin, static_reach, FrameResources, FrameUniform,
-};
-pub use crate::passes::froxel::FroxelOptions;
-use crate::passes::froxel::{FroxelPass, GridFrame};
+use crate::passes::frame::FrameResources;
 use crate::passes::geometry::SceneGeometry;
-use crate::passes::host::{HostCompositePass, HostDepthPass};
-use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
-use crate::passes::shadow_map::ShadowMapPass;
-use crate::passes::shadow_volumes::ShadowVolumePass;
-use crate::passes::silhouettes::Silhouettes;
-use crate::passes::stencil::StencilPass;
 use crate::passes::surface::SurfacePass;
-use crate::passes::temporal_mask::{
-    coverage, parse_tiles, tile_coverage, MaskInputs, MaskKind, MaskTile, Precision, TemporalMask,
+use crate::passes::surface_targets::SurfaceTargets;
+use crate::passes::temporal_mask::MaskTile;
+use crate::scene::Scene;
+use crate::schedule::Arm;
+
+pub use crate::core::{
+    FrameStats, FrameTicket, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions, Reuse,
+    ScatterScale, CAMERA_NEAR, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS,
 };
-use crate::passes::thesis_mask::ThesisMaskPass;
-use crate::passes::upsample::UpsamplePass;
-use crate::readbacks::{Readbacks, Recorded};
-use crate::scene::{LightKind, RenderSettings, Scene};
-use crate::schedule::{Arm, Schedule};
-use crate::view::View;
-
-/// How in-scattering is computed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-#[non_exhaustive]
-pub enum Method {
-    /// Ray march every pixel over `[0, ds]` (thesis Eq. 1 by quadrature).
-    Naive,
-    /// Shadow volumes bound the marched interval; analytic airlight elsewhere (Wyman & Ramsey 2008).
-    Hybrid,
-    /// `hybrid` on the pixels a temporal mask selects; last frame's `Lsctr` elsewhere (the thesis).
-    Adaptive,
-    /// Bevy's volumetric fog: a fixed number of samples per ray
-    /// ([`RenderOptions::raymarch_steps`]) over `[0, ds]`, per-pixel jitter, no shadow volumes,
-    /// no airlight (the naive pass's `RAYMARCH` variant).
-    Raymarch,
-    /// The engines' frustum-aligned voxel grid (Wronski 2014; Hillaire 2015): in-scattering
-    /// injected per froxel, integrated front to back, looked up at each pixel's depth
-    /// (`passes/froxel.rs`, [`FroxelOptions`]).
-    Froxel,
-    /// Exact over the shadow map's hard visibility, no march step: the view ray's texels walked
-    /// (2D DDA, skipped by a min/max depth hierarchy), each transition solved inside its texel,
-    /// each lit run by the analytic airlight (`passes/analytic.rs`).
-    Analytic,
-}
-
-impl Method {
-    /// The method's command-line name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Naive => "naive",
-            Method::Hybrid => "hybrid",
-            Method::Adaptive => "adaptive",
-            Method::Raymarch => "raymarch",
-            Method::Froxel => "froxel",
-            Method::Analytic => "analytic",
-        }
-    }
-}
-
-/// Resolution of the scattering grid against the image's (Wyman & Ramsey and every engine
-/// compute in-scattering at reduced resolution and upsample it depth-aware).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
-#[serde(into = "u32")]
-pub enum ScatterScale {
-    /// Every pixel.
-    #[default]
-    Full,
-    /// One ray per 2×2 pixels.
-    Half,
-    /// One ray per 4×4 pixels.
-    Quarter,
-}
-
-impl ScatterScale {
-    /// Every scale, finest first.
-    pub const ALL: [ScatterScale; 3] = [ScatterScale::Full, ScatterScale::Half, ScatterScale::Quarter];
-
-    /// Pixels per scattering cell along each axis: 1, 2 or 4.
-    pub fn divisor(self) -> u32 {
-        match self {
-            ScatterScale::Full => 1,
-            ScatterScale::Half => 2,
-            ScatterScale::Quarter => 4,
-        }
-    }
-
-    /// The scale with divisor `n` (1, 2 or 4), or an [`Error::InvalidOption`].
-    pub fn from_divisor(n: u32) -> Result<Self> {
-        Self::ALL
-            .into_iter()
-            .find(|s| s.divisor() == n)
-            .ok_or_else(|| Error::InvalidOption(format!("scatter scale must be 1, 2 or 4, got {n}")))
-    }
-}
-
-impl From<ScatterScale> for u32 {
-    fn from(s: ScatterScale) -> u32 {
-        s.divisor()
-    }
-}
-
-/// The adaptive method's reused frame number `N` (the thesis's §4.3): how often it recomputes
-/// everything whatever its mask says.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Reuse {
-    /// A full recompute every `N` frames (`N = 1`: every frame).
-    Every(NonZeroU32),
-    /// Never again after the first frame (the exact mask needs no refresh).
-    Never,
-}
-
-impl Reuse {
-    /// The thesis's default, `N = 3`.
-    pub const THESIS: Reuse = Reuse::Every(NonZeroU32::new(3).expect("3 is not 0"));
-    /// A full recompute every frame: the reference path of `--check`.
-    pub const ALWAYS: Reuse = Reuse::Every(NonZeroU32::MIN);
-
-    /// `Every(n)`, or an [`Error::InvalidOption`] for 0.
-    pub fn every(n: u32) -> Result<Self> {
-        NonZeroU32::new(n)
-            .map(Reuse::Every)
-            .ok_or_else(|| Error::InvalidOption("the reused frame number must be at least 1".into()))
-    }
-
-    /// `N`, or `None` for never.
-    pub fn frames(self) -> Option<u32> {
-        match self {
-            Reuse::Every(n) => Some(n.get()),
-            Reuse::Never => None,
-        }
-    }
-}
 
 /// What one frame cost and did.
 #[derive(Clone, Debug)]
@@ -183,411 +56,53 @@ pub struct FrameTiming {
     pub tiles: Vec<MaskTile>,
 }
 
-/// A frame recorded by [`Renderer::record`]: what was decided when it was recorded; its
-/// statistics come later from [`Renderer::collect`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct FrameTicket {
-    /// Sequence number of the recording (0 for the renderer's first frame).
-    pub frame: u64,
-    /// The frame index it rendered.
-    pub index: u32,
-    /// How the frame was rendered (`Full` for naive and hybrid).
-    pub arm: Arm,
-    /// Whether every pixel was recomputed.
-    pub full: bool,
-    /// Whether its statistics will be read back (`false` when every read-back slot was in
-    /// flight: the host collects too rarely or the GPU is several frames behind).
-    pub stats: bool,
-}
-
-/// A recorded frame's statistics, read back without stalling (see [`Renderer::collect`]).
-#[derive(Clone, Debug)]
-pub struct FrameStats {
-    /// The frame.
-    pub ticket: FrameTicket,
-    /// GPU time per pass (ms), in frame order; empty without timestamp queries.
-    pub passes_ms: Vec<(&'static str, f64)>,
-    /// Fraction of scattering pixels recomputed.
-    pub coverage: f64,
-    /// Fraction of scattering pixels inside the dispatched 8×8 tiles (≥ `coverage`).
-    pub tile_coverage: f64,
-    /// The dispatched tiles (masked adaptive frames only).
-    pub tiles: Vec<MaskTile>,
-}
-
-/// Near plane of the camera's projection (m): [`Renderer::depth_view`] holds the depths of
-/// `Camera::clip_from_view(CAMERA_NEAR)`.
-pub const CAMERA_NEAR: f32 = crate::passes::frame::NEAR;
-
-/// The host's depth buffer for [`Renderer::record_with_depth`]: `ds` is reconstructed from it
-/// instead of rasterising the scene.
-#[derive(Clone, Copy, Debug)]
-pub struct HostDepth<'a> {
-    /// A depth view (`texture_depth_2d`, e.g. `Depth32Float`) of the image's size, written by
-    /// the host's draws of the frame.
-    pub view: &'a wgpu::TextureView,
-    /// The projection the host drew it with (standard or reversed Z, finite or infinite far
-    /// plane: told apart from the matrix). Its view must be the scene camera's (same eye and
-    /// orientation); a host with view matrices of its own gives a [`HostView`].
-    pub clip_from_view: glam::Mat4,
-}
-
-/// A host's frame for [`Renderer::record_view`] (and [`crate::Volumetrics::record`]): its
-/// view matrices, its depth buffer and its HDR colour target, all of the image's size.
-#[derive(Clone, Copy, Debug)]
-pub struct HostView<'a> {
-    /// World to the host's view space (right-handed, looking down −Z; any up vector).
-    pub view_from_world: glam::Mat4,
-    /// The host's perspective projection to wgpu clip space: standard or reversed Z, finite or
-    /// infinite far plane, symmetric or off-centre (told apart from the matrix). Orthographic
-    /// projections are refused.
-    pub clip_from_view: glam::Mat4,
-    /// Viewport size in pixels `[width, height]`: the size of `depth` and `target`.
-    pub size: [u32; 2],
-    /// The host's depth buffer of the frame (`texture_depth_2d`, e.g. `Depth32Float`, with
-    /// `TEXTURE_BINDING`), drawn with `clip_from_view · view_from_world`: `ds` is reconstructed
-    /// from it.
-    pub depth: &'a wgpu::TextureView,
-    /// The host's HDR colour target (blendable, `RENDER_ATTACHMENT`), holding its shaded
-    /// surfaces: `L = colour·e^{−σt·ds} + Lsctr` is blended into it.
-    pub target: &'a wgpu::TextureView,
-}
-
-/// How to render.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RenderOptions {
-    /// Image size (may differ from the scene's camera size).
-    pub size: [u32; 2],
-    /// Scattering method.
-    pub method: Method,
-    /// Resolution of the scattering grid.
-    pub scatter_scale: ScatterScale,
-    /// Mask of the adaptive method.
-    pub mask: MaskKind,
-    /// Reused frame number `N` of the adaptive method.
-    pub reuse: Reuse,
-    /// Coverage above which the adaptive method skips its mask and recomputes everything
-    /// (judged on the last masked frame's coverage); `> 1` disables the fallback, the
-    /// measured-cost one included (see the schedule).
-    pub fallback_coverage: f64,
-    /// Precision of the exact mask; `None`: the cheapest, measured (see the schedule).
-    pub precision: Option<Precision>,
-    /// How the adaptive method runs its masked scattering.
-    pub masked_pass: MaskedPass,
-    /// Distance between ray-march samples (m); `None`: the scene's `[render] march_step`.
-    pub march_step: Option<f32>,
-    /// Upper bound on samples per ray; `None`: the scene's `[render] max_samples`.
-    pub max_samples: Option<u32>,
-    /// Samples per ray of [`Method::Raymarch`], whatever the ray's length (1–65536; default
-    /// [`DEFAULT_RAYMARCH_STEPS`], Bevy's).
-    pub raymarch_steps: u32,
-    /// The grid of [`Method::Froxel`].
-    pub froxel: FroxelOptions,
-}
-
-/// Default [`RenderOptions::raymarch_steps`]: Bevy's `VolumetricFog::step_count`.
-pub const DEFAULT_RAYMARCH_STEPS: u32 = 64;
-
-/// The two forms of the masked scattering (DESIGN §4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum MaskedPass {
-    /// A compute pass over the compacted list of 8×8 tiles, indirect dispatch (the default:
-    /// measured faster on lavapipe, docs/BENCHMARKS.md).
-    Tiles,
-    /// A stencil-tested full-screen fragment pass (the thesis's form).
-    Stencil,
-}
-
-/// Default [`RenderOptions::fallback_coverage`]: above it a masked frame is predicted to cost
-/// as much as a full one (mask work plus tile overhead; see docs/BENCHMARKS.md).
-pub const DEFAULT_FALLBACK_COVERAGE: f64 = 0.85;
-
-impl RenderOptions {
-    /// Full-resolution `method` at `size`, exact mask, `reuse` 3 (the thesis's default), the
-    /// scene's march step and sample bound.
-    pub fn new(size: [u32; 2], method: Method) -> Self {
-        Self {
-            size,
-            method,
-            scatter_scale: ScatterScale::Full,
-            mask: MaskKind::Exact,
-            reuse: Reuse::THESIS,
-            fallback_coverage: DEFAULT_FALLBACK_COVERAGE,
-            precision: None,
-            masked_pass: MaskedPass::Tiles,
-            march_step: None,
-            max_samples: None,
-            raymarch_steps: DEFAULT_RAYMARCH_STEPS,
-            froxel: FroxelOptions::default(),
-        }
-    }
-
-    /// The scene's render settings with these options' overrides. For [`Method::Raymarch`]
-    /// the sample bound is the fixed step count (its shader marches exactly that many).
-    pub fn render_settings(&self, scene: &Scene) -> RenderSettings {
-        let max_samples = match self.method {
-            Method::Raymarch => self.raymarch_steps,
-            _ => self.max_samples.unwrap_or(scene.render.max_samples),
-        };
-        RenderSettings { march_step: self.march_step.unwrap_or(scene.render.march_step), max_samples, ..scene.render }
-    }
-
-    /// Checks what the types cannot: the quality overrides' ranges and the fallback.
-    fn validate(&self) -> Result<()> {
-        // The scene file's ranges (scene/file.rs): a positive step (the sample bound caps the
-        // work of a tiny one) and 1..=65536 samples.
-        if let Some(step) = self.march_step {
-            if !(step.is_finite() && step > 0.0) {
-                return Err(Error::InvalidOption(format!(
-                    "march step must be a positive number of metres, got {step}"
-                )));
-            }
-        }
-        if let Some(n) = self.max_samples {
-            if !(1..=65536).contains(&n) {
-                return Err(Error::InvalidOption(format!("max samples must be in [1, 65536], got {n}")));
-            }
-        }
-        if !(1..=65536).contains(&self.raymarch_steps) {
-            return Err(Error::InvalidOption(format!(
-                "raymarch steps must be in [1, 65536], got {}",
-                self.raymarch_steps
-            )));
-        }
-        self.froxel.validate()?;
-        if self.fallback_coverage.is_nan() {
-            return Err(Error::InvalidOption("the fallback coverage must be a number".into()));
-        }
-        Ok(())
-    }
-}
-
-/// What decides whether history may be reused at all: the camera, the light, the medium, the
-/// render settings and the light's far plane (everything in the frame uniform). Not the
-/// objects: any object may move in any frame (by its motion or by a new `transform`), and the
-/// exact mask compares each pixel's inputs, so it catches every motion; the thesis mask draws
-/// every object whose pose changed.
-#[derive(Clone, Debug, PartialEq)]
-struct HistoryKey {
-    view: ViewKey,
-    light: crate::scene::Light,
-    medium: crate::scene::Medium,
-    settings: RenderSettings,
-    /// Bits of the light's far plane (m).
-    light_far: u32,
-}
-
-/// Whose view the frame is seen from: the scene camera's (the harness) or a host's matrices
-/// (their bits).
-#[derive(Clone, Debug, PartialEq)]
-enum ViewKey {
-    Camera(crate::scene::Camera),
-    Host([u32; 32]),
-}
-
-impl ViewKey {
-    fn host(view_from_world: glam::Mat4, clip_from_view: glam::Mat4) -> Self {
-        let mut bits = [0; 32];
-        for (b, v) in
-            bits.iter_mut().zip(view_from_world.to_cols_array().into_iter().chain(clip_from_view.to_cols_array()))
-        {
-            *b = v.to_bits();
-        }
-        ViewKey::Host(bits)
-    }
-}
-
-/// What the frame constants are computed from: the history's inputs but the far plane, and
-/// the timeline. Not the objects: the light's far plane must enclose them, and grows when one
-/// leaves it (see [`Renderer::prepare`]), but an object's move leaves the constants alone.
-#[derive(Clone, Debug, PartialEq)]
-struct ConstantsKey {
-    view: ViewKey,
-    light: crate::scene::Light,
-    medium: crate::scene::Medium,
-    settings: RenderSettings,
-    timeline: crate::scene::Timeline,
-}
-
-impl ConstantsKey {
-    fn of(scene: &Scene, view: ViewKey, settings: RenderSettings) -> Self {
-        Self { view, light: scene.light.clone(), medium: scene.medium, settings, timeline: scene.timeline }
-    }
-
-    fn history(&self, light_far: f32) -> HistoryKey {
-        HistoryKey {
-            view: self.view.clone(),
-            light: self.light.clone(),
-            medium: self.medium,
-            settings: self.settings,
-            light_far: light_far.to_bits(),
-        }
-    }
-}
-
-/// What the animated objects' reach over the timeline ([`animated_reach`], a walk over the
-/// whole animation) was computed for: the light's position, the timeline, and each animated
-/// object's rest placement and motion.
-#[derive(Clone, Debug, PartialEq)]
-struct ReachKey {
-    from: [u32; 3],
-    timeline: crate::scene::Timeline,
-    animated: Vec<(usize, [f32; 16], crate::scene::Motion)>,
-}
-
-impl ReachKey {
-    fn of(scene: &Scene) -> Self {
-        let animated = scene
-            .objects
-            .iter()
-            .enumerate()
-            .filter_map(|(i, o)| o.motion.clone().map(|m| (i, o.transform.matrix().to_cols_array(), m)))
-            .collect();
-        Self { from: reach_origin(scene).to_array().map(f32::to_bits), timeline: scene.timeline, animated }
-    }
-}
-
-struct Temporal {
-    mask: TemporalMask,
-    stencil: Option<StencilPass>,
-    thesis: Option<ThesisMaskPass>,
-    /// What the history belongs to (`None`: no history yet).
-    history: Option<HistoryKey>,
-    frames_since_full: u32,
-    schedule: Schedule,
-}
-
-/// The froxel passes and what their history belongs to (`None`: no history yet), with the view
-/// depth the grid reaches (the scene's farthest point from the eye over the animation).
-struct Froxel {
-    pass: FroxelPass,
-    history: Option<(HistoryKey, f32)>,
-}
-
-/// The masked arms `options` allow: the exact mask at its precision (all three, coarsest
-/// first, when it is left to measurement) or the thesis mask.
-fn masked_arms(options: &RenderOptions) -> Vec<Arm> {
-    match options.mask {
-        MaskKind::Exact => match options.precision {
-            Some(p) => vec![Arm::Exact(p)],
-            None => Precision::ALL.map(Arm::Exact).to_vec(),
-        },
-        MaskKind::Thesis => vec![Arm::Thesis],
-        MaskKind::All => Vec::new(),
-    }
-}
-
-/// What the frame uniform (written to its buffer) and the shadow-map faces were computed for:
-/// they do not depend on the frame index, so they are computed once and again only when the
-/// view, light, medium, render settings or timeline change, or when the light's far plane
-/// must grow. The far plane stays where it was while the scene still fits inside it (so that
-/// moving an object keeps the history) and grows when it does not.
-struct FrameConstants {
-    key: ConstantsKey,
-    light_far: f32,
-    faces: Vec<glam::Mat4>,
-    view: View,
-}
-
-/// Where a frame's objects are.
-#[derive(Clone, Copy)]
-enum Poses<'a> {
-    /// At frame `index` of the scene's timeline (their transforms and motions).
-    At(u32),
-    /// At the host's placements, one per object.
-    Given(&'a [glam::Mat4]),
-}
-
-/// The host's part of a frame on the host path.
-struct HostInput<'a> {
-    /// Its depth buffer.
-    depth: &'a wgpu::TextureView,
-    /// Its projection.
-    clip_from_view: glam::Mat4,
-    /// Its view matrix (`None`: the scene camera's, [`Renderer::record_with_depth`]).
-    view_from_world: Option<glam::Mat4>,
-}
-
-/// A frame's decisions, taken before anything is recorded.
-struct FramePlan {
-    /// How the scattering is computed: [`Arm::Full`] for naive, hybrid and full adaptive frames.
-    arm: Arm,
-    /// Adaptive frames: what the history will belong to, and whether this frame keeps its
-    /// targets as history (a masked frame may follow).
-    adaptive: Option<(HistoryKey, bool)>,
-}
-
-/// Renders frames of one scene.
-pub struct Renderer {
-    options: RenderOptions,
-    constants: Option<FrameConstants>,
-    /// Every object's `world_from_object` at the last frame prepared, and at the one before.
-    poses: [Vec<glam::Mat4>; 2],
-    scatter_size: [u32; 2],
-    geometry: SceneGeometry,
-    shadow_map: ShadowMapPass,
-    frame: FrameResources,
+/// The harness's own passes, over the core's targets.
+struct OwnPasses {
     surface: SurfacePass,
-    /// Shadow volumes (hybrid and adaptive).
-    volumes: Option<Box<ShadowVolumePass>>,
-    /// The shadow map's min/max depth hierarchy (analytic).
-    depth_bounds: Option<DepthBounds>,
-    scatter: ScatterPass,
-    temporal: Option<Temporal>,
-    /// The froxel method's passes.
-    froxel: Option<Froxel>,
-    upsample: Option<UpsamplePass>,
-    composite: CompositePass,
-    timer: PassTimer,
-    /// The ring of statistics read-backs.
-    readbacks: Readbacks<FrameTicket>,
-    /// Frames recorded so far.
-    frames: u64,
-    /// The host's depth reconstruction (made on first use).
-    host_depth: Option<HostDepthPass>,
-    /// The composite into the host's target (made on first use, again when its format changes).
-    host_composite: Option<HostCompositePass>,
-    /// Object-space bounds of each object's mesh (the light's far plane encloses them).
-    bounds: Vec<(glam::Vec3, glam::Vec3)>,
-    /// The animated objects' reach over the timeline, and what it was computed for.
-    reach: Option<(ReachKey, f32)>,
-    /// The airlight F table (hybrid and adaptive), built once and kept by [`Self::reconfigured`].
-    f_table: Option<wgpu::Texture>,
+    tone_map: CompositePass,
 }
 
-/// What [`Renderer::build`] may take from an earlier renderer instead of creating it: what does
-/// not depend on the image size or the method.
-#[derive(Default)]
-struct Kept {
-    /// The scene's mesh buffers and object uniforms (same objects).
-    geometry: Option<SceneGeometry>,
-    /// The shadow map, the frame uniform bound to it, and the casters' silhouette edges bound to
-    /// both (same light faces, map size and history).
-    light: Option<(ShadowMapPass, FrameResources, Option<Silhouettes>)>,
-    f_table: Option<wgpu::Texture>,
-    timer: Option<PassTimer>,
-    /// Frames recorded so far (tickets keep counting).
-    frames: u64,
+impl OwnPasses {
+    /// The passes over `core`'s frame uniform, mesh buffers, `(Ls, ds)` target and `Lsctr`.
+    fn new(device: &wgpu::Device, core: &Core) -> Self {
+        let (frame, targets) = (core.frame(), core.targets());
+        Self {
+            surface: SurfacePass::new(device, frame, core.geometry()),
+            tone_map: CompositePass::new(device, frame, &targets.view, core.lsctr_view(), core.size()),
+        }
+    }
+}
+
+impl Harness for OwnPasses {
+    fn record_surface(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
+        geometry: &SceneGeometry,
+        targets: &SurfaceTargets,
+        timer: &mut PassTimer,
+    ) {
+        self.surface.record(encoder, frame, geometry, targets, timer);
+    }
+
+    fn record_output(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
+        self.tone_map.record(encoder, frame, timer);
+    }
+}
+
+/// Renders frames of one scene: the [core](crate::core) and the harness's surface shading and
+/// tone map (see the [module documentation](self)).
+pub struct Renderer {
+    core: Core,
+    own: OwnPasses,
 }
 
 impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
-        options.validate()?;
-        Self::supports(scene, options.method)?;
-        if options.method == Method::Froxel {
-            options.froxel.check_fits(options.size, &ctx.device.limits())?;
-        }
-        let blendable = wgpu::Features::FLOAT32_BLENDABLE;
-        if Self::required_features(options.method).contains(blendable) && !ctx.device.features().contains(blendable) {
-            return Err(Error::Device(format!(
-                "the {} method needs blendable 32-bit float targets (FLOAT32_BLENDABLE), which {} lacks",
-                options.method.name(),
-                ctx.adapter.name
-            )));
-        }
-        ctx.scoped("renderer creation", || Self::build(&ctx.device, &ctx.queue, scene, options, Kept::default()))
+        let core = Core::new(ctx, scene, options)?;
+        let own = ctx.scoped("renderer creation", || OwnPasses::new(&ctx.device, &core))?;
+        Ok(Self { core, own })
     }
 
     /// The device features the `method` needs (hybrid and adaptive: blendable 32-bit float
@@ -595,40 +110,20 @@ impl Renderer {
     /// requests them, and what its adapter has of [`Self::optional_features`], when it creates
     /// its device.
     pub fn required_features(method: Method) -> wgpu::Features {
-        match method {
-            Method::Naive | Method::Raymarch | Method::Froxel | Method::Analytic => wgpu::Features::empty(),
-            Method::Hybrid | Method::Adaptive => wgpu::Features::FLOAT32_BLENDABLE,
-        }
+        Core::required_features(method)
     }
 
     /// Whether `method` can render `scene`'s light and medium: a directional light needs a fog
-    /// box (scene files are checked on load; scenes built in code here); the froxel method
-    /// (its own grid and light falloff, `froxel.wgsl`) takes neither a directional light nor a
-    /// fog box yet, and says so. Every other method supports every light and medium.
+    /// box (scene files are checked on load; scenes built in code here); the froxel and
+    /// analytic methods take neither a directional light nor a fog box yet, and say so. Every
+    /// other method supports every light and medium.
     pub fn supports(scene: &Scene, method: Method) -> Result<()> {
-        let directional = matches!(scene.light.kind, LightKind::Directional { .. });
-        if directional && scene.medium.bounds.is_none() {
-            return Err(Error::InvalidOption(
-                "a directional light needs a bounded medium (medium.bounds): through a medium filling all \
-                 space its path would be infinitely long"
-                    .into(),
-            ));
-        }
-        // froxel has its own light falloff and analytic its own shadow-map walk (spot and point
-        // faces, an unbounded medium): neither takes the fog box or the orthographic map yet.
-        if matches!(method, Method::Froxel | Method::Analytic) && (directional || scene.medium.bounds.is_some()) {
-            return Err(Error::InvalidOption(format!(
-                "the {} method does not support directional lights or fog boxes (medium.bounds) yet; \
-                 naive, raymarch, hybrid and adaptive do",
-                method.name()
-            )));
-        }
-        Ok(())
+        Core::supports(scene, method)
     }
 
     /// Features used when present: timestamp queries (per-pass GPU times in the statistics).
     pub fn optional_features() -> wgpu::Features {
-        wgpu::Features::TIMESTAMP_QUERY
+        Core::optional_features()
     }
 
     /// Builds the passes for `scene` on the host's `device` and `queue`: no instance, adapter,
@@ -640,214 +135,29 @@ impl Renderer {
         scene: &Scene,
         options: RenderOptions,
     ) -> Result<Self> {
-        options.validate()?;
-        Self::supports(scene, options.method)?;
-        if options.method == Method::Froxel {
-            options.froxel.check_fits(options.size, &device.limits())?;
-        }
-        let missing = Self::required_features(options.method) - device.features();
-        if !missing.is_empty() {
-            return Err(Error::Device(format!(
-                "the {} method needs the device features {missing:?}, which the device lacks",
-                options.method.name()
-            )));
-        }
-        Ok(Self::build(device, queue, scene, options, Kept::default()))
+        let core = Core::from_device(device, queue, scene, options)?;
+        let own = OwnPasses::new(device, &core);
+        Ok(Self { core, own })
     }
 
     /// This renderer with new `options`, rebuilding only what they change: a change of the
     /// reuse, fallback coverage, precision, march step or sample bound is made in place (the
     /// history stays valid but for a march step or sample bound change, which the next frame
     /// notices); a new image size, method, mask, masked pass or scatter scale rebuilds the
-    /// passes that depend on them and keeps the mesh buffers, the silhouette edges, the shadow
-    /// map (when the method keeps the same history), the F table and the timer. `scene` must
-    /// have the objects `self` was built with. Statistics of frames still in flight are lost
-    /// on a rebuild.
+    /// passes that depend on them (with the surface pass and tone map over the new targets)
+    /// and keeps the mesh buffers, the silhouette edges, the shadow map (when the method keeps
+    /// the same history), the F table and the timer. `scene` must have the objects `self` was
+    /// built with. Statistics of frames still in flight are lost on a rebuild.
     pub fn reconfigured(
-        mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        scene: &Scene,
-        options: RenderOptions,
-    ) -> Result<Self> {
-        options.validate()?;
-        let missing = Self::required_features(options.method) - device.features();
-        if !missing.is_empty() {
-            return Err(Error::Device(format!(
-                "the {} method needs the device features {missing:?}, which the device lacks",
-                options.method.name()
-            )));
-        }
-        if scene.objects.len() != self.geometry.meshes.len() {
-            return Err(Error::InvalidOption(format!(
-                "the renderer was built for {} objects, the scene has {}",
-                self.geometry.meshes.len(),
-                scene.objects.len()
-            )));
-        }
-        let faces = match scene.light.kind {
-            LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
-            LightKind::Point => 6,
-        };
-        let map = self.shadow_map.texture.slot(0);
-        let history = options.method == Method::Adaptive;
-        let keeps_light = self.shadow_map.texture.has_history() == history
-            && (map.width(), map.depth_or_array_layers()) == (scene.light.shadow_map_size, faces);
-        let old = self.options;
-        let tuning = |o: RenderOptions| RenderOptions {
-            reuse: old.reuse,
-            fallback_coverage: old.fallback_coverage,
-            precision: old.precision,
-            march_step: old.march_step,
-            max_samples: old.max_samples,
-            ..o
-        };
-        if tuning(options) == old && keeps_light {
-            self.options = options;
-            if (options.fallback_coverage, options.precision) != (old.fallback_coverage, old.precision) {
-                if let Some(t) = &mut self.temporal {
-                    t.schedule = Schedule::new(&masked_arms(&options), options.fallback_coverage);
-                }
-            }
-            return Ok(self);
-        }
-        let silhouettes = self.volumes.take().map(|v| v.silhouettes);
-        let kept = Kept {
-            geometry: Some(self.geometry),
-            light: keeps_light.then_some((self.shadow_map, self.frame, silhouettes)),
-            f_table: self.f_table,
-            timer: Some(self.timer),
-            frames: self.frames,
-        };
-        Ok(Self::build(device, queue, scene, options, kept))
-    }
-
-    /// A renderer for `scene`'s objects (added or removed since `self` was built) with
-    /// `options`, keeping the F table, the timer and the frame count.
-    pub(crate) fn with_objects(
         self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         scene: &Scene,
         options: RenderOptions,
     ) -> Result<Self> {
-        options.validate()?;
-        let kept = Kept { f_table: self.f_table, timer: Some(self.timer), frames: self.frames, ..Kept::default() };
-        Ok(Self::build(device, queue, scene, options, kept))
-    }
-
-    fn build(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, options: RenderOptions, kept: Kept) -> Self {
-        let size = options.size;
-        let s = options.scatter_scale.divisor();
-        let scatter_size = [size[0].div_ceil(s), size[1].div_ceil(s)];
-        let geometry = kept.geometry.unwrap_or_else(|| SceneGeometry::new(device, scene));
-        let faces = match scene.light.kind {
-            LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
-            LightKind::Point => 6,
-        };
-        // The targets the temporal mask compares with last frame's keep that frame's too.
-        let history = options.method == Method::Adaptive;
-        let (shadow_map, frame, silhouettes) = kept.light.unwrap_or_else(|| {
-            let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size, history);
-            let frame = FrameResources::new(device, &shadow_map.array_view);
-            (shadow_map, frame, None)
-        });
-        let surface = SurfacePass::new(device, &frame, &geometry, size, history);
-        let tiles_layout = compute::tiles_layout(device);
-        let volumes = matches!(options.method, Method::Hybrid | Method::Adaptive)
-            .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, silhouettes, size, history)));
-        let depth_bounds = (options.method == Method::Analytic).then(|| DepthBounds::new(device, &shadow_map.texture));
-        let f_table = match (volumes.is_some() || depth_bounds.is_some(), kept.f_table) {
-            (false, kept) => kept,
-            (true, Some(t)) => Some(t),
-            (true, None) => Some(f_table_texture(device, queue)),
-        };
-        let scatter = match (&volumes, &depth_bounds) {
-            (_, Some(bounds)) => {
-                let f_table = f_table.as_ref().expect("made for the analytic method");
-                let inputs = ScatterInputs::Analytic(AnalyticInputs {
-                    surface: &surface.view,
-                    f_table: &f_table.create_view(&Default::default()),
-                    depth_bounds: bounds.view(),
-                });
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
-            }
-            // The froxel method writes the naive pass's target (its own passes do the work).
-            (None, None) if options.method != Method::Raymarch => {
-                let inputs = ScatterInputs::Naive { surface: &surface.view };
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
-            }
-            (None, None) => {
-                let inputs = ScatterInputs::Raymarch { surface: &surface.view };
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
-            }
-            (Some(volumes), None) => {
-                let f_table = f_table.as_ref().expect("made with the volumes");
-                let inputs = ScatterInputs::Hybrid(HybridInputs {
-                    surface: &surface.view,
-                    front: volumes.front_view(),
-                    back: volumes.back_view(),
-                    f_table: &f_table.create_view(&Default::default()),
-                });
-                let stencilled = history && options.masked_pass == MaskedPass::Stencil;
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled)
-            }
-        };
-        let temporal = volumes.as_ref().filter(|_| history).map(|volumes| {
-            let thesis = (options.mask == MaskKind::Thesis)
-                .then(|| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
-            let inputs = MaskInputs {
-                surface: &surface.texture,
-                distances: Some((&volumes.front, &volumes.back)),
-                shadow_map: &shadow_map.texture,
-                thesis: thesis.as_ref().map(|t| t.view()),
-            };
-            let mask = TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size);
-            let stencil = (options.masked_pass == MaskedPass::Stencil)
-                .then(|| StencilPass::new(device, &frame, mask.tile_flags(), scatter_size));
-            Temporal {
-                mask,
-                stencil,
-                thesis,
-                history: None,
-                frames_since_full: 0,
-                schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
-            }
-        });
-        let froxel = (options.method == Method::Froxel).then(|| Froxel {
-            pass: FroxelPass::new(device, &frame, &surface.view, &scatter.view, size, scatter_size, options.froxel),
-            history: None,
-        });
-        let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &surface.view, &scatter.view, size));
-        let lsctr = upsample.as_ref().map(|u| &u.view).unwrap_or(&scatter.view);
-        let composite = CompositePass::new(device, &frame, &surface.view, lsctr, size);
-        let timer = kept.timer.unwrap_or_else(|| PassTimer::new(device, queue));
-        let readbacks = Readbacks::new(device, &timer, temporal.as_ref().map(|t| t.mask.readback_size()));
-        Self {
-            options,
-            constants: None,
-            poses: Default::default(),
-            scatter_size,
-            geometry,
-            shadow_map,
-            frame,
-            surface,
-            volumes,
-            depth_bounds,
-            scatter,
-            temporal,
-            froxel,
-            upsample,
-            composite,
-            timer,
-            readbacks,
-            frames: kept.frames,
-            host_depth: None,
-            host_composite: None,
-            bounds: scene.objects.iter().map(|o| o.mesh.bounds()).collect(),
-            reach: None,
-            f_table,
-        }
+        let (core, rebuilt) = self.core.reconfigured(device, queue, scene, options)?;
+        let own = if rebuilt { OwnPasses::new(device, &core) } else { self.own };
+        Ok(Self { core, own })
     }
 
     /// Checks that a `size` image fits `ctx`'s device, before anything is created: each side
@@ -855,66 +165,27 @@ impl Renderer {
     /// buffer (rows padded to 256 bytes) within `max_buffer_size`. Past those, creating the
     /// targets or mapping the read-back fails later with a less telling GPU error.
     pub fn check_size(ctx: &GpuContext, size: [u32; 2]) -> Result<()> {
-        let limits = ctx.device.limits();
-        let [w, h] = size;
-        let too_big = |why: String| {
-            Err(Error::ImageTooBig(format!(
-                "a {w}x{h} image is too big for this adapter ({}): {why}",
-                ctx.adapter.name
-            )))
-        };
-        let max_side = limits.max_texture_dimension_2d;
-        if w.max(h) > max_side {
-            return too_big(format!("a texture side may be at most {max_side} pixels (max_texture_dimension_2d)"));
-        }
-        let bytes = |[w, h]: [u32; 2]| {
-            (w as u64 * 16).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT as u64)
-                * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT as u64
-                * h as u64
-        };
-        if bytes(size) > limits.max_buffer_size {
-            // The largest square that fits, for the message.
-            let (mut lo, mut hi) = (0u32, max_side);
-            while lo < hi {
-                let mid = lo + (hi - lo).div_ceil(2);
-                if bytes([mid, mid]) <= limits.max_buffer_size {
-                    lo = mid
-                } else {
-                    hi = mid - 1
-                }
-            }
-            return too_big(format!(
-                "reading back one RGBA32F target takes {} bytes, over max_buffer_size {} (the largest square image is {lo}x{lo})",
-                bytes(size),
-                limits.max_buffer_size
-            ));
-        }
-        Ok(())
+        Core::check_size(ctx, size)
     }
 
     /// Image size.
     pub fn size(&self) -> [u32; 2] {
-        self.options.size
+        self.core.size()
     }
 
     /// Size of the scattering grid (the image size divided by the scatter scale).
     pub fn scatter_size(&self) -> [u32; 2] {
-        self.scatter_size
+        self.core.scatter_size()
     }
 
     /// The options it was built with.
     pub fn options(&self) -> RenderOptions {
-        self.options
+        self.core.options()
     }
 
     /// Forgets the temporal history: the next adaptive frame is a full recompute.
     pub fn reset_history(&mut self) {
-        if let Some(t) = &mut self.temporal {
-            t.history = None;
-        }
-        if let Some(f) = &mut self.froxel {
-            f.history = None;
-        }
+        self.core.reset_history();
     }
 
     /// Renders frame `index` of `scene` and waits for it: [`Self::record`] into one encoder
@@ -937,7 +208,7 @@ impl Renderer {
             Ok(ticket)
         })??;
         let frame_ms = start.elapsed().as_secs_f64() * 1e3;
-        let stats = self.collect_with(&ctx.device, Some((ticket.frame, frame_ms)))?;
+        let stats = self.core.collect_with(&ctx.device, Some((ticket.frame, frame_ms)))?;
         let stats = stats.into_iter().find(|s| s.ticket.frame == ticket.frame);
         let FrameStats { passes_ms, coverage, tile_coverage, tiles, .. } = stats.unwrap_or_else(|| FrameStats {
             // No read-back slot was free (frames recorded by `record` and not collected).
@@ -950,12 +221,11 @@ impl Renderer {
         Ok(FrameTiming { frame_ms, passes_ms, full: ticket.full, arm: ticket.arm, coverage, tile_coverage, tiles })
     }
 
-    /// Records frame `index` of `scene` into the host's `encoder`: uploads what the frame reads
-    /// (through `queue`), plans it, records its passes and the copies of its statistics. It
-    /// neither submits nor waits: the host submits `encoder` when it likes, then calls
-    /// [`Self::collect`], which hands back the statistics of earlier frames as they arrive.
-    /// The history (what the adaptive method reuses) is booked here, so frames may be recorded
-    /// back to back.
+    /// Records frame `index` of `scene` into the host's `encoder`: the core's passes with our
+    /// surface pass and tone map. It neither submits nor waits: the host submits `encoder`
+    /// when it likes, then calls [`Self::collect`], which hands back the statistics of earlier
+    /// frames as they arrive. The history (what the adaptive method reuses) is booked here, so
+    /// frames may be recorded back to back.
     ///
     /// Any object may move between frames (see [`Self::render`]).
     pub fn record(
@@ -966,7 +236,8 @@ impl Renderer {
         scene: &Scene,
         index: u32,
     ) -> Result<FrameTicket> {
-        self.record_frame(device, queue, encoder, scene, Poses::At(index), None)
+        let own = &self.own;
+        self.core.record(device, queue, encoder, scene, Poses::At(index), DsSource::Harness(own), Output::Harness(own))
     }
 
     /// [`Self::record`] with `ds` reconstructed from the host's depth buffer instead of our
@@ -981,16 +252,16 @@ impl Renderer {
         index: u32,
         depth: &HostDepth<'_>,
     ) -> Result<FrameTicket> {
-        let host = HostInput { depth: depth.view, clip_from_view: depth.clip_from_view, view_from_world: None };
-        self.record_frame(device, queue, encoder, scene, Poses::At(index), Some(host))
+        let ds = DsSource::Host { depth: depth.view, clip_from_view: depth.clip_from_view, view_from_world: None };
+        self.core.record(device, queue, encoder, scene, Poses::At(index), ds, Output::Harness(&self.own))
     }
 
     /// Records frame `index` of `scene` seen from the host's `view` into the host's `encoder`
     /// ([`Self::record`]'s contract: no submit, no wait) and composites it into the host's
     /// target (`view.target`, of `format`): `ds` from the host's depth buffer, the rays from
     /// its matrices (not the scene camera), `L = colour·e^{−σt·ds} + Lsctr` blended into its
-    /// colour. The harness's tone map is not recorded. `view.size` must be the image size
-    /// (see [`Self::reconfigured`] to resize). The exact mask stays bit-exact on this path.
+    /// colour. Our surface pass and tone map are not recorded. `view.size` must be the image
+    /// size (see [`Self::reconfigured`] to resize). The exact mask stays bit-exact on this path.
     #[allow(clippy::too_many_arguments)]
     pub fn record_view(
         &mut self,
@@ -1002,53 +273,14 @@ impl Renderer {
         view: &HostView<'_>,
         format: wgpu::TextureFormat,
     ) -> Result<FrameTicket> {
-        self.record_view_with(device, queue, encoder, scene, Poses::At(index), view, format)
-    }
-
-    /// [`Self::record_view`] with every object of `scene` at `poses` (its `world_from_object`,
-    /// the host's placement, in place of its transform and motion).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn record_posed(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        scene: &Scene,
-        poses: &[glam::Mat4],
-        view: &HostView<'_>,
-        format: wgpu::TextureFormat,
-    ) -> Result<FrameTicket> {
-        if poses.len() != scene.objects.len() {
-            return Err(Error::InvalidOption(format!("{} poses for {} objects", poses.len(), scene.objects.len())));
-        }
-        self.record_view_with(device, queue, encoder, scene, Poses::Given(poses), view, format)
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn record_view_with(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        scene: &Scene,
-        poses: Poses<'_>,
-        view: &HostView<'_>,
-        format: wgpu::TextureFormat,
-    ) -> Result<FrameTicket> {
-        if view.size != self.options.size {
-            return Err(Error::InvalidOption(format!(
-                "the host's viewport is {}x{}, the renderer's image {}x{} (resize it first)",
-                view.size[0], view.size[1], self.options.size[0], self.options.size[1]
-            )));
-        }
-        let host = HostInput {
+        self.core.check_viewport(view.size)?;
+        let ds = DsSource::Host {
             depth: view.depth,
             clip_from_view: view.clip_from_view,
             view_from_world: Some(view.view_from_world),
         };
-        let ticket = self.record_frame(device, queue, encoder, scene, poses, Some(host))?;
-        self.composite_into(device, encoder, view.target, format);
-        Ok(ticket)
+        let output = Output::Host { target: view.target, format };
+        self.core.record(device, queue, encoder, scene, Poses::At(index), ds, output)
     }
 
     /// Composites the frame last recorded into the host's HDR `target` (of the image's size
@@ -1061,72 +293,25 @@ impl Renderer {
         target: &wgpu::TextureView,
         format: wgpu::TextureFormat,
     ) {
-        if self.host_composite.as_ref().is_none_or(|c| c.format() != format) {
-            let lsctr = self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.scatter.view);
-            self.host_composite = Some(HostCompositePass::new(device, &self.frame, format, &self.surface.view, lsctr));
-        }
-        let composite = self.host_composite.as_ref().expect("made above");
-        composite.record(encoder, &self.frame, target);
+        self.core.composite_into(device, encoder, target, format);
     }
 
     /// In-scattered radiance `Lsctr` (`Rgba32Float`, rgb) of the frame last recorded at full
     /// resolution, for hosts that composite themselves.
     pub fn lsctr_view(&self) -> &wgpu::TextureView {
-        self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.scatter.view)
+        self.core.lsctr_view()
     }
 
     /// The texture behind [`Self::lsctr_view`] (`COPY_SRC`).
     pub fn lsctr_texture(&self) -> &wgpu::Texture {
-        self.upsample.as_ref().map(|u| &u.texture).unwrap_or(&self.scatter.texture)
+        self.core.lsctr_texture()
     }
 
-    /// Our surface pass's depth buffer (`Depth32Float`, reversed Z, the camera's
+    /// The depth buffer our surface pass draws (`Depth32Float`, reversed Z, the camera's
     /// `clip_from_view(NEAR)`), sampled-capable: what a host with no depth of its own (or a
     /// test) may feed to [`Self::record_with_depth`].
     pub fn depth_view(&self) -> &wgpu::TextureView {
-        &self.surface.depth_view
-    }
-
-    fn record_frame(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        scene: &Scene,
-        poses: Poses<'_>,
-        host: Option<HostInput<'_>>,
-    ) -> Result<FrameTicket> {
-        if scene.objects.len() != self.geometry.meshes.len() {
-            return Err(Error::InvalidOption(format!(
-                "the renderer was built for {} objects, the scene has {}",
-                self.geometry.meshes.len(),
-                scene.objects.len()
-            )));
-        }
-        let host_view = host.as_ref().and_then(|h| h.view_from_world.map(|v| (v, h.clip_from_view)));
-        self.prepare(device, queue, scene, poses, host_view)?;
-        let plan = self.plan();
-        let slot = self.readbacks.free();
-        if host.is_some() && self.host_depth.is_none() {
-            self.host_depth = Some(HostDepthPass::new(device, &self.frame));
-        }
-        let labels = self.record_passes(device, queue, encoder, scene, plan.arm, slot, host.as_ref());
-        let full = plan.arm == Arm::Full;
-        let index = match poses {
-            Poses::At(index) => index,
-            Poses::Given(_) => 0,
-        };
-        let ticket = FrameTicket { frame: self.frames, index, arm: plan.arm, full, stats: slot.is_some() };
-        self.frames += 1;
-        if let Some(k) = slot {
-            let tiles = self.temporal.is_some() && !full;
-            self.readbacks.recorded(k, Recorded { frame: ticket, labels, tiles });
-        }
-        if let (Some(t), Some((key, keep_history))) = (&mut self.temporal, plan.adaptive) {
-            t.history = keep_history.then_some(key);
-            t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
-        }
-        Ok(ticket)
+        &self.core.targets().depth_view
     }
 
     /// The statistics of the frames recorded so far that have arrived, oldest first, without
@@ -1136,232 +321,13 @@ impl Renderer {
     /// (the sum of its passes' times) or, without timestamp queries, the fraction of the
     /// scattering grid dispatched.
     pub fn collect(&mut self, device: &wgpu::Device) -> Result<Vec<FrameStats>> {
-        self.readbacks.start();
-        device.poll(wgpu::PollType::Poll).map_err(|e| Error::Device(format!("polling the GPU: {e}")))?;
-        self.take_stats(None)
+        self.core.collect(device)
     }
 
     /// [`Self::collect`] after waiting for the GPU to finish everything submitted: every
     /// submitted frame's statistics. For the end of a run or a test, not for the per-frame path.
     pub fn collect_all(&mut self, device: &wgpu::Device) -> Result<Vec<FrameStats>> {
-        self.collect_with(device, None)
-    }
-
-    /// [`Self::collect_all`], frame `wall.0`'s cost for the schedule being the wall time `wall.1`.
-    fn collect_with(&mut self, device: &wgpu::Device, wall: Option<(u64, f64)>) -> Result<Vec<FrameStats>> {
-        self.readbacks.start();
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::Device(format!("waiting for the GPU: {e}")))?;
-        self.take_stats(wall)
-    }
-
-    /// Turns the arrived read-backs into statistics, oldest first, and gives the schedule its
-    /// measurements (frame `wall.0`'s cost is the wall time `wall.1` when given).
-    fn take_stats(&mut self, wall: Option<(u64, f64)>) -> Result<Vec<FrameStats>> {
-        let mut arrived = self.readbacks.take_ready()?;
-        arrived.sort_by_key(|a| a.frame.frame);
-        let mut out = Vec::with_capacity(arrived.len());
-        for a in arrived {
-            let ticket = a.frame;
-            let passes_ms = if a.ticks.is_empty() { Vec::new() } else { self.timer.times(&a.labels, &a.ticks) };
-            let tiles = a.tiles.map(|w| parse_tiles(&w)).unwrap_or_default();
-            let (covered, tiles_covered) = if ticket.full {
-                (1.0, 1.0)
-            } else {
-                (coverage(&tiles, self.scatter_size), tile_coverage(&tiles, self.scatter_size))
-            };
-            if let Some(t) = &mut self.temporal {
-                let cost = match wall {
-                    Some((frame, ms)) if frame == ticket.frame => ms,
-                    _ if !passes_ms.is_empty() => passes_ms.iter().map(|(_, ms)| ms).sum(),
-                    _ => tiles_covered,
-                };
-                t.schedule.record(ticket.arm, cost, covered);
-            }
-            out.push(FrameStats { ticket, passes_ms, coverage: covered, tile_coverage: tiles_covered, tiles });
-        }
-        Ok(out)
-    }
-
-    /// Decides the frame: an adaptive frame is a full recompute when its history does not
-    /// belong to this scene state or the reused frame number is reached, otherwise what the
-    /// schedule picks.
-    fn plan(&self) -> FramePlan {
-        let Some(t) = &self.temporal else { return FramePlan { arm: Arm::Full, adaptive: None } };
-        let c = self.constants.as_ref().expect("prepared");
-        let key = c.key.history(c.light_far);
-        let valid = t.history.as_ref() == Some(&key);
-        let reuse_reached = self.options.reuse.frames().is_some_and(|n| t.frames_since_full + 1 >= n);
-        let arm = if !valid || reuse_reached { Arm::Full } else { t.schedule.next() };
-        FramePlan { arm, adaptive: Some((key, t.schedule.needs_history(arm))) }
-    }
-
-    /// Uploads what the frame reads: the frame uniform and shadow-map faces when the scene's
-    /// constant part changed or the light's far plane must grow, the objects' poses at `index`
-    /// (and the previous frame's, for the thesis mask, with the objects whose pose changed);
-    /// swaps the history pairs. `host_view`: the host's `(view_from_world, clip_from_view)`
-    /// (`None`: the scene camera).
-    ///
-    /// The far plane encloses every object: the animated ones over the whole timeline (a walk
-    /// redone only when a motion, the timeline or the light changes) and the static ones at
-    /// their current poses (eight corners each, every frame: a host may move any of them). It
-    /// only grows while the rest of the constants stay, so that objects moving inside it keep
-    /// the history.
-    fn prepare(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        scene: &Scene,
-        poses: Poses<'_>,
-        host_view: Option<(glam::Mat4, glam::Mat4)>,
-    ) -> Result<()> {
-        // A scene edited since the renderer was built (a host's set_medium) may have lost the
-        // fog box its directional light needs: an error, never a panic.
-        Self::supports(scene, self.options.method)?;
-        let settings = self.options.render_settings(scene);
-        let view_key = match host_view {
-            None => ViewKey::Camera(scene.camera.clone()),
-            Some((v, p)) => ViewKey::host(v, p),
-        };
-        let key = ConstantsKey::of(scene, view_key, settings);
-        let poses: Vec<glam::Mat4> = match poses {
-            Poses::At(index) => (0..scene.objects.len()).map(|i| scene.world_from_object(i, index)).collect(),
-            Poses::Given(p) => p.to_vec(),
-        };
-        let from = reach_origin(scene);
-        let reach_key = ReachKey::of(scene);
-        let animated = match &self.reach {
-            Some((k, reach)) if *k == reach_key => *reach,
-            _ => {
-                let reach = animated_reach(scene, &self.bounds, from);
-                self.reach = Some((reach_key, reach));
-                reach
-            }
-        };
-        let needed = far_plane(animated.max(static_reach(scene, &self.bounds, &poses, from)).max(fog_reach(scene)));
-        let light_far = match &self.constants {
-            Some(c) if c.key == key && needed <= c.light_far => c.light_far,
-            _ => needed,
-        };
-        if self.constants.as_ref().is_none_or(|c| c.key != key || c.light_far != light_far) {
-            let view = match host_view {
-                None => View::of_camera(&scene.camera, self.options.size),
-                Some((v, p)) => View::from_host(v, p)?,
-            };
-            let (size, scale) = (self.options.size, self.options.scatter_scale.divisor());
-            let uniform = FrameUniform::new(scene, &view, &settings, size, scale, light_far);
-            self.frame.update(queue, &uniform);
-            self.constants = Some(FrameConstants { key, light_far, faces: light_faces_to(scene, light_far).0, view });
-        }
-        self.frame.advance();
-        self.geometry.update(queue, scene, &poses);
-        self.poses.swap(0, 1);
-        self.poses[0] = poses;
-        if let Some(Temporal { thesis: Some(thesis), .. }) = &mut self.temporal {
-            let [now, before] = &self.poses;
-            let moved = |i: usize| {
-                scene.objects[i].motion.is_some()
-                    || before
-                        .get(i)
-                        .is_none_or(|b| b.to_cols_array().map(f32::to_bits) != now[i].to_cols_array().map(f32::to_bits))
-            };
-            let moving = (0..scene.objects.len()).filter(|&i| moved(i)).collect();
-            let volumes = self.volumes.as_ref().expect("adaptive has shadow volumes");
-            thesis.set_moving(device, &self.geometry, volumes, moving);
-        }
-        Ok(())
-    }
-
-    /// Records the frame's passes, in frame order, and the copies of its statistics into
-    /// read-back slot `slot` (if any); returns the timestamp labels copied.
-    #[allow(clippy::too_many_arguments)]
-    fn record_passes(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        scene: &Scene,
-        arm: Arm,
-        slot: Option<usize>,
-        host: Option<&HostInput<'_>>,
-    ) -> Vec<&'static str> {
-        let constants = self.constants.as_ref().expect("prepared");
-        let faces = &constants.faces;
-        let (frame, geometry, timer) = (&self.frame, &self.geometry, &mut self.timer);
-        timer.begin_frame();
-        self.shadow_map.record(queue, encoder, frame, geometry, faces, timer);
-        if let Some(bounds) = &self.depth_bounds {
-            bounds.record(encoder, frame, timer);
-        }
-        match (host, &self.host_depth) {
-            (Some(h), Some(pass)) => {
-                let ours = constants.view.clip_from_view;
-                let surface = self.surface.view.current(frame);
-                let depth = &self.surface.depth_view;
-                pass.record(device, queue, encoder, frame, h.depth, h.clip_from_view, ours, surface, depth, timer);
-            }
-            _ => self.surface.record(encoder, frame, geometry, timer),
-        }
-        if let Some(volumes) = &self.volumes {
-            volumes.record(queue, encoder, frame, geometry, &self.surface.depth_view, timer);
-        }
-        if let Some(froxel) = &mut self.froxel {
-            let c = self.constants.as_ref().expect("prepared");
-            let key = c.key.history(c.light_far);
-            let kept = froxel.history.as_ref().filter(|(k, _)| *k == key).map(|(_, far)| *far);
-            // The grid reaches the scene's farthest point from the eye over the animation.
-            let eye = c.view.eye;
-            let far = kept.unwrap_or_else(|| {
-                far_plane(animated_reach(scene, &self.bounds, eye).max(static_reach(
-                    scene,
-                    &self.bounds,
-                    &self.poses[0],
-                    eye,
-                )))
-            });
-            let grid = GridFrame { far, history: kept.is_some(), sequence: self.frames };
-            froxel.pass.record(queue, encoder, frame, grid, timer);
-            froxel.history = Some((key, far));
-        }
-        match (&self.temporal, arm) {
-            _ if self.froxel.is_some() => {}
-            // Naive, hybrid, and a full adaptive frame of the compute form: the plain
-            // full-screen dispatch (the same per-pixel function, so the same bits, with no mask
-            // or tile list to pay for).
-            (None, _) | (Some(Temporal { stencil: None, .. }), Arm::Full) => self.scatter.record(encoder, frame, timer),
-            (Some(t), arm) => {
-                let (kind, precision) = match arm {
-                    Arm::Full => (MaskKind::All, Precision::Coarse),
-                    Arm::Exact(p) => (MaskKind::Exact, p),
-                    Arm::Thesis => (MaskKind::Thesis, Precision::Coarse),
-                };
-                if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, kind) {
-                    geometry.update_previous(queue, scene, &self.poses[1]);
-                    let volumes = self.volumes.as_ref().expect("adaptive has shadow volumes");
-                    thesis.record(queue, encoder, frame, geometry, volumes);
-                }
-                t.mask.record(queue, encoder, frame, kind, precision, timer);
-                match &t.stencil {
-                    None => self.scatter.record_tiles(encoder, frame, &t.mask.tile_list(), timer),
-                    Some(s) => {
-                        s.record(encoder, frame, kind == MaskKind::All, timer);
-                        self.scatter.record_stencilled(encoder, frame, s, timer)
-                    }
-                }
-                if let (false, Some(buffer)) = (arm == Arm::Full, slot.and_then(|k| self.readbacks.tiles(k))) {
-                    t.mask.record_tile_readback(encoder, buffer);
-                }
-            }
-        }
-        if let Some(u) = &self.upsample {
-            u.record(encoder, frame, timer);
-        }
-        // The harness's tone map (a host with its own view composites into its own target).
-        if host.is_none_or(|h| h.view_from_world.is_none()) {
-            self.composite.record(encoder, frame, timer);
-        }
-        timer.resolve(encoder, slot.and_then(|k| self.readbacks.timestamps(k)))
+        self.core.collect_all(device)
     }
 
     /// The in-scattered radiance `Lsctr` (`Rgba32Float`, rgb) of the last frame recorded, on
@@ -1369,46 +335,40 @@ impl Renderer {
     /// hosts that composite it themselves or copy it (`COPY_SRC`). Valid once the frame's
     /// encoder was submitted, until the next frame is recorded.
     pub fn scatter_texture(&self) -> &wgpu::Texture {
-        &self.scatter.texture
+        self.core.scatter_texture()
     }
 
     /// The tone-mapped sRGB image of the last frame.
     pub fn read_ldr(&self, ctx: &GpuContext) -> Result<Vec<[u8; 4]>> {
-        readback::read_rgba8(ctx, &self.composite.ldr)
+        readback::read_rgba8(ctx, &self.own.tone_map.ldr)
     }
 
     /// Linear radiance of the last frame.
     pub fn read_radiance(&self, ctx: &GpuContext) -> Result<Vec<[f32; 3]>> {
-        Ok(readback::read_rgba32f(ctx, &self.composite.hdr)?.into_iter().map(|p| [p[0], p[1], p[2]]).collect())
+        Ok(readback::read_rgba32f(ctx, &self.own.tone_map.hdr)?.into_iter().map(|p| [p[0], p[1], p[2]]).collect())
     }
 
     /// In-scattered radiance `Lsctr` of the last frame at full resolution (upsampled if the
     /// scattering runs at reduced resolution).
     pub fn read_lsctr(&self, ctx: &GpuContext) -> Result<Vec<[f32; 3]>> {
-        let texture = self.upsample.as_ref().map(|u| &u.texture).unwrap_or(&self.scatter.texture);
-        Ok(readback::read_rgba32f(ctx, texture)?.into_iter().map(|p| [p[0], p[1], p[2]]).collect())
+        self.core.read_lsctr(ctx)
     }
 
     /// `Lsctr` on the scattering grid itself (what temporal reuse keeps), rgb.
     pub fn read_scatter(&self, ctx: &GpuContext) -> Result<Vec<[f32; 3]>> {
-        Ok(readback::read_rgba32f(ctx, &self.scatter.texture)?.into_iter().map(|p| [p[0], p[1], p[2]]).collect())
+        self.core.read_scatter(ctx)
     }
 
     /// `(d_front, d_back)` per pixel of the last frame (hybrid and adaptive only).
     pub fn read_shadow_distances(&self, ctx: &GpuContext) -> Result<Option<(Vec<f32>, Vec<f32>)>> {
-        let Some(volumes) = &self.volumes else { return Ok(None) };
-        let f = readback::read_texture(ctx, volumes.front.current(&self.frame), 4)?;
-        let b = readback::read_texture(ctx, volumes.back.current(&self.frame), 4)?;
-        Ok(Some((bytemuck::cast_slice(&f).to_vec(), bytemuck::cast_slice(&b).to_vec())))
+        self.core.read_shadow_distances(ctx)
     }
 
     /// The first face of the light's shadow map of the last frame (depth per texel in [0, 1],
     /// 1 where no caster is; row-major) and its side in texels. A spot light has one face; a
     /// point light's cube has six.
     pub fn read_shadow_map(&self, ctx: &GpuContext) -> Result<(u32, Vec<f32>)> {
-        let texture = self.shadow_map.texture.current(&self.frame);
-        let bytes = readback::read_texture(ctx, texture, 4)?;
-        Ok((texture.width(), bytemuck::cast_slice(&bytes).to_vec()))
+        self.core.read_shadow_map(ctx)
     }
 
     /// Every face of the light's shadow map of the last frame with the matrices it was drawn
@@ -1418,22 +378,17 @@ impl Renderer {
         &self,
         ctx: &GpuContext,
     ) -> Result<crate::physics::reference::ShadowMapVisibility> {
-        let texture = self.shadow_map.texture.current(&self.frame);
-        let depth = (0..texture.depth_or_array_layers())
-            .map(|k| Ok(bytemuck::pod_collect_to_vec(&readback::read_texture_layer(ctx, texture, k, 4)?)))
-            .collect::<Result<_>>()?;
-        let clip_from_world = self.constants.as_ref().map(|c| c.faces.clone()).unwrap_or_default();
-        Ok(crate::physics::reference::ShadowMapVisibility { size: texture.width(), clip_from_world, depth })
+        self.core.read_shadow_map_visibility(ctx)
     }
 
     /// The tone-mapped sRGB target (`Rgba8Unorm`, copyable) of the last frame, so that a viewer
     /// can copy it into its own frame on the GPU instead of reading it back.
     pub fn ldr_texture(&self) -> &wgpu::Texture {
-        &self.composite.ldr
+        &self.own.tone_map.ldr
     }
 
     /// `(Ls.rgb, ds)` of the last frame.
     pub fn read_surface(&self, ctx: &GpuContext) -> Result<Vec<[f32; 4]>> {
-        readback::read_rgba32f(ctx, self.surface.texture.current(&self.frame))
+        self.core.read_surface(ctx)
     }
 }

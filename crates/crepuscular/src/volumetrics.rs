@@ -3,27 +3,29 @@
 //! light and the medium set at any time, settings changed without rebuilding what they do not
 //! touch, and per frame the host's view matrices, depth buffer and HDR colour target
 //! ([`HostView`]): the passes are recorded into the host's encoder (no submit, no wait) and
-//! `L = colour·e^{−σt·ds} + Lsctr` is blended into its target. The passes are the
-//! [`Renderer`]'s, through its host path ([`Renderer::record_view`]): the harness (TOML scenes,
-//! the surface pass, the tone map, `--check`) and this core record the same passes.
+//! `L = colour·e^{−σt·ds} + Lsctr` is blended into its target. A thin handle layer over the
+//! core (`core.rs`), which it drives with the host's depth as the `ds` source and the host's
+//! target as the output: no surface shading and no tone map are built. The CLI's harness,
+//! [`crate::Renderer`] (TOML scenes, its own surface pass and tone map, `--check`), is the other
+//! driver of the same core.
 //!
 //! Objects are placed by the host (`world_from_object`, any matrix, any frame): the adaptive
 //! method keeps its history when they move, and its exact mask stays bit-exact.
 //!
 //! No paper: the API follows rend3's and Bevy's conventions (the host's device, handles,
 //! recording into the host's encoder); the passes behind it follow the thesis (see
-//! [`crate::renderer`]).
+//! `core.rs`).
 
 use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 
+use crate::core::{
+    Core, DsSource, FrameStats, FrameTicket, HostView, MaskedPass, Method, Output, Poses, RenderOptions, Reuse,
+    ScatterScale, DEFAULT_FALLBACK_COVERAGE,
+};
 use crate::error::{Error, Result};
 use crate::passes::temporal_mask::{MaskKind, Precision};
-use crate::renderer::{
-    FrameStats, FrameTicket, HostView, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,
-    DEFAULT_FALLBACK_COVERAGE,
-};
 use crate::scene::{Camera, Light, Medium, Mesh, Object, RenderSettings, Scene, Timeline, Transform};
 
 /// A mesh added by [`Volumetrics::add_mesh`].
@@ -132,8 +134,8 @@ pub struct Volumetrics {
     /// The light, the medium and the objects (their placement is `poses`, not their
     /// `transform`); its camera is never used (the host's view is).
     scene: Scene,
-    /// The passes, built at the first frame, again when the objects change.
-    renderer: Option<Renderer>,
+    /// The core, built at the first frame, again when the objects change.
+    core: Option<Core>,
     /// Whether the objects changed since the passes were built.
     objects_changed: bool,
 }
@@ -142,12 +144,12 @@ impl Volumetrics {
     /// The device features `method` needs: request them (and what the adapter has of
     /// [`Self::optional_features`]) when creating the device.
     pub fn required_features(method: Method) -> wgpu::Features {
-        Renderer::required_features(method)
+        Core::required_features(method)
     }
 
     /// Features used when present (timestamp queries: per-pass GPU times in the statistics).
     pub fn optional_features() -> wgpu::Features {
-        Renderer::optional_features()
+        Core::optional_features()
     }
 
     /// The device limits needed: wgpu's defaults (a mesh's vertex and index buffers are bound
@@ -167,7 +169,7 @@ impl Volumetrics {
         target_format: wgpu::TextureFormat,
         settings: Settings,
     ) -> Result<Self> {
-        let missing = Renderer::required_features(settings.method) - device.features();
+        let missing = Core::required_features(settings.method) - device.features();
         if !missing.is_empty() {
             return Err(Error::Device(format!(
                 "the {} method needs the device features {missing:?}, which the device lacks",
@@ -207,7 +209,7 @@ impl Volumetrics {
             poses: Vec::new(),
             next_object: 0,
             scene,
-            renderer: None,
+            core: None,
             objects_changed: false,
         })
     }
@@ -286,7 +288,7 @@ impl Volumetrics {
     /// rebuilds the passes that depend on them, keeping the mesh buffers, silhouette edges,
     /// shadow map (when it can), F table and timer.
     pub fn set_settings(&mut self, settings: Settings) -> Result<()> {
-        let missing = Renderer::required_features(settings.method) - self.device.features();
+        let missing = Core::required_features(settings.method) - self.device.features();
         if !missing.is_empty() {
             return Err(Error::Device(format!("the {} method needs {missing:?}", settings.method.name())));
         }
@@ -309,12 +311,12 @@ impl Volumetrics {
         if size[0] == 0 || size[1] == 0 {
             return Err(Error::InvalidOption(format!("a viewport of {}x{} pixels", size[0], size[1])));
         }
-        match self.renderer.take() {
-            Some(r) if r.size() != size => {
+        match self.core.take() {
+            Some(c) if c.size() != size => {
                 let options = self.settings.options(size);
-                self.renderer = Some(r.reconfigured(&self.device, &self.queue, &self.scene, options)?);
+                self.core = Some(c.reconfigured(&self.device, &self.queue, &self.scene, options)?.0);
             }
-            r => self.renderer = r,
+            c => self.core = c,
         }
         Ok(())
     }
@@ -325,26 +327,32 @@ impl Volumetrics {
     /// submit `encoder` when you like, then call [`Self::collect`] for the statistics.
     pub fn record(&mut self, encoder: &mut wgpu::CommandEncoder, view: &HostView<'_>) -> Result<FrameTicket> {
         self.ensure_built(view.size)?;
-        let renderer = self.renderer.as_mut().expect("built above");
-        let (device, queue, scene) = (&self.device, &self.queue, &self.scene);
-        renderer.record_posed(device, queue, encoder, scene, &self.poses, view, self.target_format)
+        let core = self.core.as_mut().expect("built above");
+        core.check_viewport(view.size)?;
+        let ds = DsSource::Host {
+            depth: view.depth,
+            clip_from_view: view.clip_from_view,
+            view_from_world: Some(view.view_from_world),
+        };
+        let output = Output::Host { target: view.target, format: self.target_format };
+        core.record(&self.device, &self.queue, encoder, &self.scene, Poses::Given(&self.poses), ds, output)
     }
 
     /// `Lsctr` (`Rgba32Float`, rgb, full resolution) of the last frame recorded, for hosts
     /// that composite themselves; `None` before the first frame.
     pub fn lsctr_view(&self) -> Option<&wgpu::TextureView> {
-        self.renderer.as_ref().map(Renderer::lsctr_view)
+        self.core.as_ref().map(Core::lsctr_view)
     }
 
     /// The texture behind [`Self::lsctr_view`] (`COPY_SRC`).
     pub fn lsctr_texture(&self) -> Option<&wgpu::Texture> {
-        self.renderer.as_ref().map(Renderer::lsctr_texture)
+        self.core.as_ref().map(Core::lsctr_texture)
     }
 
     /// The statistics of earlier frames that have arrived (per-pass GPU times, coverage, the
-    /// dispatched tiles), without waiting: call it after submitting. See [`Renderer::collect`].
+    /// dispatched tiles), without waiting: call it after submitting. See [`crate::Renderer::collect`].
     pub fn collect(&mut self) -> Result<Vec<FrameStats>> {
-        match &mut self.renderer {
+        match &mut self.core {
             Some(r) => r.collect(&self.device),
             None => Ok(Vec::new()),
         }
@@ -352,7 +360,7 @@ impl Volumetrics {
 
     /// [`Self::collect`] after waiting for the GPU: for the end of a run or a test.
     pub fn collect_all(&mut self) -> Result<Vec<FrameStats>> {
-        match &mut self.renderer {
+        match &mut self.core {
             Some(r) => r.collect_all(&self.device),
             None => Ok(Vec::new()),
         }
@@ -360,7 +368,7 @@ impl Volumetrics {
 
     /// Forgets the temporal history: the next adaptive frame is a full recompute.
     pub fn reset_history(&mut self) {
-        if let Some(r) = &mut self.renderer {
+        if let Some(r) = &mut self.core {
             r.reset_history();
         }
     }
@@ -370,21 +378,21 @@ impl Volumetrics {
     }
 
     fn reconfigure(&mut self, settings: Settings) -> Result<()> {
-        if let Some(r) = self.renderer.take() {
-            let options = settings.options(r.size());
-            self.renderer = Some(r.reconfigured(&self.device, &self.queue, &self.scene, options)?);
+        if let Some(c) = self.core.take() {
+            let options = settings.options(c.size());
+            self.core = Some(c.reconfigured(&self.device, &self.queue, &self.scene, options)?.0);
         }
         Ok(())
     }
 
     fn ensure_built(&mut self, size: [u32; 2]) -> Result<()> {
         let options = self.settings.options(size);
-        match self.renderer.take() {
-            Some(r) if self.objects_changed => {
-                self.renderer = Some(r.with_objects(&self.device, &self.queue, &self.scene, options)?)
+        match self.core.take() {
+            Some(c) if self.objects_changed => {
+                self.core = Some(c.with_objects(&self.device, &self.queue, &self.scene, options)?)
             }
-            Some(r) => self.renderer = Some(r),
-            None => self.renderer = Some(Renderer::from_device(&self.device, &self.queue, &self.scene, options)?),
+            Some(c) => self.core = Some(c),
+            None => self.core = Some(Core::from_device(&self.device, &self.queue, &self.scene, options)?),
         }
         self.objects_changed = false;
         self.resize(size)

@@ -14,7 +14,7 @@ use glam::{Mat4, Vec4};
 
 use super::frame::{FrameResources, PingPong};
 use super::shader::{Shader, PRELUDE};
-use super::surface::{DEPTH_FORMAT, FORMAT};
+use super::surface_targets::{DEPTH_FORMAT, FORMAT};
 use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::targets;

@@ -40,6 +40,7 @@ pub mod shadow_volumes;
 pub mod silhouettes;
 pub mod stencil;
 pub mod surface;
+pub mod surface_targets;
 pub mod temporal_mask;
 pub mod thesis_mask;
 pub mod upsample;

@@ -79,7 +79,7 @@ impl ShadowVolumePass {
                 vertex: "vs_main",
                 buffers: &[],
                 depth_stencil: Some(pipeline::depth_test(
-                    super::surface::DEPTH_FORMAT,
+                    super::surface_targets::DEPTH_FORMAT,
                     false,
                     wgpu::CompareFunction::Greater,
                 )),
