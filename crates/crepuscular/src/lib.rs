@@ -7,18 +7,27 @@
 //! S. Narasimhan, S. Nayar, *A Practical Analytic Single Scattering Model for Real Time
 //! Rendering* (SIGGRAPH 2005).
 //!
-//! The frame (see [`renderer`]): animate → shadow map → surface pass (`ds`, `Ls`) →
-//! scattering (`Lsctr`, Eq. 1 of the thesis) → composite `Ls·e^{−σt·ds} + Lsctr` → tone map.
+//! The frame: animate → shadow map → surface pass (`ds`, `Ls`) → scattering (`Lsctr`, Eq. 1 of
+//! the thesis) → composite `Ls·e^{−σt·ds} + Lsctr` → tone map.
+//!
+//! Three layers. The core (`core.rs`, crate-private) holds every volumetric pass — shadow map
+//! and its hierarchy, silhouettes and shadow volumes, the scattering of each method, the
+//! temporal state, mask and schedule, upsample, the composite into a host's target, timers and
+//! read-backs — and no surface shading: per frame it takes where `ds` comes from (a host's
+//! depth buffer, or a harness's surface pass) and where `L` goes (a host's HDR target, or a
+//! harness's pass). [`Volumetrics`] is the handle API over it for a host's frame; [`Renderer`]
+//! is the harness over it for scene files (the CLI, the tests, the viewer): it owns the surface
+//! pass and the tone map with its LDR target, which a host never builds.
 //!
 //! - [`scene`]: the scene model, TOML scene files, mesh loaders, built-in scenes.
 //! - [`physics`]: the CPU f64 reference integrator (ground truth for tests).
 //! - [`gpu`]: headless wgpu context and read-back helpers.
 //! - `passes` (crate-private): one module per GPU pass; `schedule` (crate-private): how the
 //!   adaptive method picks each frame's way by measured cost.
-//! - [`renderer`]: the frame; the types a caller sets ([`RenderOptions`], [`Method`],
+//! - [`renderer`]: the harness, [`Renderer`]; the types a caller sets ([`RenderOptions`], [`Method`],
 //!   [`MaskKind`], [`Precision`], [`ScatterScale`], [`Reuse`], [`MaskedPass`], [`FroxelOptions`]) are re-exported
 //!   here at the crate root.
-//! - [`volumetrics`]: the engine-facing core, [`Volumetrics`] (below).
+//! - [`volumetrics`]: the engine-facing handle API over the core, [`Volumetrics`] (below).
 //! - [`image`]: PNG and PFM output.
 //! - [`compare`]: bit-exact comparison of two images.
 //!
@@ -76,7 +85,7 @@
 //! ```
 //!
 //! The CLI's [`Renderer`] (TOML scenes, its own surface pass and tone map, `--check`) is the
-//! harness over the same passes.
+//! harness over the same core.
 
 #![deny(missing_docs)]
 

@@ -1,6 +1,6 @@
 //! The harness over the core (the CLI's, the tests' and the viewer's renderer): TOML scenes
 //! and their animations, its own surface shading and tone map, headless rendering, read-backs
-//! and `--check`. [`Renderer`] owns a [`Core`] (every volumetric pass, `core.rs`) and the two
+//! and `--check`. [`Renderer`] owns a `Core` (every volumetric pass, `core.rs`) and the two
 //! passes the core has none of: the surface pass (`passes/surface.rs`: `(Ls, ds)` by
 //! rasterising the scene, recorded into the core's targets after its shadow map) and the tone
 //! map (`passes/composite.rs`: `L = Ls·e^{−σt·ds} + Lsctr` into its HDR and LDR targets,
@@ -90,7 +90,7 @@ impl Harness for OwnPasses {
     }
 }
 
-/// Renders frames of one scene: the [core](crate::core) and the harness's surface shading and
+/// Renders frames of one scene: the core (`core.rs`) and the harness's surface shading and
 /// tone map (see the [module documentation](self)).
 pub struct Renderer {
     core: Core,

@@ -1,9 +1,12 @@
-//! The GPU passes, one module each, in frame order (see [`crate::renderer`] for the sequence);
-//! each module is named after the profiler scope it records:
+//! The GPU passes, one module each, in frame order (see `core.rs` for the sequence); each
+//! module is named after the profiler scope it records. All but [`surface`] and [`composite`]
+//! are the core's; those two are the harness's ([`crate::renderer`]), which a host never builds:
 //!
 //! 1. [`shadow_map`]: depth of the shadow casters from the light (spot: one perspective map;
 //!    point: six 90° faces).
-//! 2. [`surface`]: per pixel the distance `ds` to the visible surface and its direct light `Ls`.
+//! 2. [`surface`] (the harness's): per pixel the distance `ds` to the visible surface and its
+//!    direct light `Ls`, into the core's [`surface_targets`]; on a host's frame [`host`]
+//!    reconstructs `ds` from the host's depth instead.
 //! 3. [`silhouettes`] and [`shadow_volumes`] (hybrid only): the casters' silhouette edges, then
 //!    the front-most and back-most shadow-polygon distances (Wyman & Ramsey 2008).
 //! 4. (adaptive only) [`changed_texels`] and [`temporal_mask`] ("mask"): which pixels must be
@@ -15,7 +18,8 @@
 //!    hierarchy built after the shadow map), over every pixel, the tile list or the stencil;
 //!    at full or reduced resolution, then [`upsample`]d; or the engines' froxel grid
 //!    ([`froxel`]: inject, integrate, look up) into the same target.
-//! 6. [`composite`]: `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding.
+//! 6. [`composite`] (the harness's): `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding; on a
+//!    host's frame [`host`] blends `colour·e^{−σt·ds} + Lsctr` into the host's target instead.
 //!
 //! Shared pieces: [`frame`] (the per-frame uniform and its bind group, used by every pass after
 //! the shadow map, and the ping-pong pairs of the targets with history), [`geometry`] (the

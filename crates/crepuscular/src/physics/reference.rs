@@ -311,7 +311,7 @@ impl ReferenceWorld {
     /// # Panics
     ///
     /// If the light is directional and the medium has no fog box (scene files reject that on
-    /// load, [`crate::renderer::Renderer::supports`] for scenes built in code).
+    /// load, [`crate::Renderer::supports`] for scenes built in code).
     pub fn new(scene: &Scene, frame: u32) -> ReferenceWorld {
         let (tris, first_triangle) = world_triangles(scene, frame);
         let all = Bvh::new(&tris);
