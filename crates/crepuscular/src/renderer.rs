@@ -604,7 +604,10 @@ impl Renderer {
     /// Whether `method` can render `scene`'s light and medium: a directional light needs a fog
     /// box (scene files are checked on load; scenes built in code here); the froxel method
     /// (its own grid and light falloff, `froxel.wgsl`) takes neither a directional light nor a
-    /// fog box yet, and says so. Every other method supports every light and medium.
+    /// fog box yet, and says so; the analytic method takes a fog box only with a directional
+    /// light or a point or spot light inside it (its lit runs' closed form needs the light's
+    /// whole path in the medium), and says so otherwise. Every other method supports every
+    /// light and medium.
     pub fn supports(scene: &Scene, method: Method) -> Result<()> {
         let directional = matches!(scene.light.kind, LightKind::Directional { .. });
         if directional && scene.medium.bounds.is_none() {
@@ -614,14 +617,23 @@ impl Renderer {
                     .into(),
             ));
         }
-        // froxel has its own light falloff and analytic its own shadow-map walk (spot and point
-        // faces, an unbounded medium): neither takes the fog box or the orthographic map yet.
-        if matches!(method, Method::Froxel | Method::Analytic) && (directional || scene.medium.bounds.is_some()) {
+        // froxel has its own light falloff: it takes neither the fog box nor the orthographic map.
+        if method == Method::Froxel && (directional || scene.medium.bounds.is_some()) {
             return Err(Error::InvalidOption(format!(
                 "the {} method does not support directional lights or fog boxes (medium.bounds) yet; \
-                 naive, raymarch, hybrid and adaptive do",
+                 naive, raymarch, hybrid, adaptive and analytic do",
                 method.name()
             )));
+        }
+        if let (Method::Analytic, Some(bounds), false) = (method, scene.medium.bounds, directional) {
+            if !bounds.contains(scene.light.position) {
+                return Err(Error::InvalidOption(
+                    "the analytic method needs a point or spot light inside the fog box (medium.bounds): \
+                     outside it, the light's path in the medium has no closed-form airlight; naive, \
+                     raymarch, hybrid and adaptive take it"
+                        .into(),
+                ));
+            }
         }
         Ok(())
     }

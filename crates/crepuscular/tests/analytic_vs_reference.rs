@@ -3,16 +3,21 @@
 //! comparison with the same texel and bias conventions
 //! ([`ReferenceWorld::with_shadow_map`]), along the same camera rays over the GPU's `ds`. What
 //! is left in the difference is the analytic method's own error (the airlight table, `f32`),
-//! not the shadow map's discretisation: on every built-in scene, spot and point lights, at
-//! scatter scales 1, 2 and 4. Then against `naive` as its march step shrinks: the gap falls
-//! toward the shadow map's filtering difference (naive's 2×2 PCF against the hard comparison).
+//! not the shadow map's discretisation: on every built-in scene (spot, point and, in
+//! `sun-hall`, directional lights), at scatter scales 1, 2 and 4; in fog boxes; and in open
+//! scenes, where sky rays run to infinity (or the fog box's far side) past the light's far plane.
+//! Then against `naive` as its march step shrinks: the gap falls toward the shadow map's
+//! filtering difference (naive's 2×2 PCF against the hard comparison).
 
 mod common;
+
+use std::path::Path;
 
 use crepuscular::physics::reference::{ReferenceOptions, ReferenceWorld, ShadowMapVisibility};
 use crepuscular::renderer::{Method, RenderOptions, Renderer, ScatterScale};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES, THESIS_SCENES};
-use crepuscular::scene::Scene;
+use crepuscular::scene::file::parse_scene;
+use crepuscular::scene::{FogBox, Scene};
 
 /// Small, to keep CI time sane (the reference walks 4096 visibility samples per ray).
 const SIZE: [u32; 2] = [64, 36];
@@ -36,31 +41,37 @@ fn relative_l1(gpu: &[[f32; 3]], reference: &[[f64; 3]]) -> f64 {
 struct Frame {
     /// `Lsctr` on the scattering grid.
     lsctr: Vec<[f32; 3]>,
+    /// Which of its rays hit nothing (the sky).
+    sky: Vec<bool>,
     /// The reference over the same rays with the renderer's shadow map.
     reference: Vec<[f64; 3]>,
     /// The reference with every texel lit (no shadows at all).
     unshadowed: Vec<[f64; 3]>,
 }
 
-/// Renders frame 0 of `scene` by `analytic` at `scale`, and the reference with its shadow map
-/// along the rays of the scattering grid's pixels (`common.wgsl`'s `scatter_pixel`).
-fn render(ctx: &crepuscular::gpu::GpuContext, scene: &Scene, scale: ScatterScale) -> Frame {
+/// Renders frame `frame` of `scene` by `analytic` at `scale`, and the reference with its shadow
+/// map along the rays of the scattering grid's pixels (`common.wgsl`'s `scatter_pixel`).
+fn render(ctx: &crepuscular::gpu::GpuContext, scene: &Scene, frame: u32, scale: ScatterScale) -> Frame {
     let options = RenderOptions { scatter_scale: scale, ..RenderOptions::new(SIZE, Method::Analytic) };
     let mut renderer = Renderer::new(ctx, scene, options).unwrap();
-    renderer.render(ctx, scene, 0).unwrap();
+    renderer.render(ctx, scene, frame).unwrap();
     let lsctr = renderer.read_scatter(ctx).unwrap();
     let surface = renderer.read_surface(ctx).unwrap();
     let map = renderer.read_shadow_map_visibility(ctx).unwrap();
     assert_eq!(map.clip_from_world.len(), map.depth.len());
     let lit_map = ShadowMapVisibility { depth: map.depth.iter().map(|d| vec![1.0; d.len()]).collect(), ..map.clone() };
-    let world = ReferenceWorld::new(scene, 0);
+    let world = ReferenceWorld::new(scene, frame);
     let options = ReferenceOptions { visibility_samples: SAMPLES, ..Default::default() };
     let [gw, gh] = renderer.scatter_size();
     let s = scale.divisor();
     let rays: Vec<_> = (0..gh)
         .flat_map(|y| (0..gw).map(move |x| [(x * s + s / 2).min(SIZE[0] - 1), (y * s + s / 2).min(SIZE[1] - 1)]))
         .map(|p| (world.camera_dir(SIZE, p), surface[(p[1] * SIZE[0] + p[0]) as usize][3] as f64))
+        // A sky ray (ds at the surface pass's clear value, NO_SURFACE_DS = 3e38) goes on to the
+        // fog box's far side or to infinity.
+        .map(|(dir, ds)| (dir, if ds >= 1e38 { f64::INFINITY } else { ds }))
         .collect();
+    let sky = rays.iter().map(|(_, ds)| ds.is_infinite()).collect();
     let integrate = |world: &ReferenceWorld| -> Vec<[f64; 3]> {
         rays.iter()
             .map(|&(dir, ds)| if ds > 0.0 { world.in_scattering(world.eye(), dir, ds, &options) } else { [0.0; 3] })
@@ -68,41 +79,165 @@ fn render(ctx: &crepuscular::gpu::GpuContext, scene: &Scene, scale: ScatterScale
     };
     let unshadowed = integrate(&world.clone().with_shadow_map(lit_map));
     let reference = integrate(&world.with_shadow_map(map));
-    Frame { lsctr, reference, unshadowed }
+    Frame { lsctr, sky, reference, unshadowed }
+}
+
+/// Renders `scene` by `analytic` and checks it against the shadow-map reference (bound 0.5 %,
+/// the issue's) and that the shadows matter far more than that; returns the frame.
+fn check(ctx: &crepuscular::gpu::GpuContext, label: &str, scene: &Scene, frame: u32, scale: ScatterScale) -> Frame {
+    let f = render(ctx, scene, frame, scale);
+    let e = relative_l1(&f.lsctr, &f.reference);
+    let e_unshadowed = relative_l1(&f.lsctr, &f.unshadowed);
+    eprintln!(
+        "{label} scale {}: Lsctr mean relative error {:.4} % (against an unshadowed reference {:.2} %)",
+        scale.divisor(),
+        e * 100.0,
+        e_unshadowed * 100.0
+    );
+    // 0.5 %: the issue's bound. Error sources left: the airlight F table (1e-3 relative
+    // bound, 1.4e-4 measured), f32 ray set-up and transition roots.
+    assert!(e < 0.005, "{label} scale {}: Lsctr error {e}", scale.divisor());
+    // Sensitivity: the shadows must matter several times more than the bound, or it proves
+    // little (measured 2.6 % for the open sunlit scene, whose casters are small, 9.5-91 % for the
+    // others).
+    assert!(e_unshadowed > 0.02, "{label}: shadows change Lsctr by only {e_unshadowed}");
+    f
 }
 
 #[test]
 fn analytic_matches_the_shadow_map_reference_on_every_builtin_scene() {
     let ctx = common::gpu();
-    // The thesis's six scenes; the others (sun-hall: a directional light in a fog box) are
-    // refused by the analytic method with a named error, checked here so the list cannot
-    // silently shrink.
-    for &(name, _) in &BUILTIN_SCENES[THESIS_SCENES..] {
+    // Every built-in scene: the thesis's six (spot and point lights) and ours (sun-hall: a
+    // directional light through windows into a fog box, at a frame with the wheel and the sign
+    // in the shafts).
+    assert_eq!(BUILTIN_SCENES.len(), THESIS_SCENES + 1, "a new built-in scene: give it a case here");
+    for &(name, _) in &BUILTIN_SCENES {
         let scene = resolve_scene(name).unwrap();
-        let refused = Renderer::supports(&scene, Method::Analytic).unwrap_err().to_string();
-        assert!(refused.contains("analytic method does not support"), "{name}: {refused}");
-    }
-    for &(name, _) in &BUILTIN_SCENES[..THESIS_SCENES] {
-        let scene = resolve_scene(name).unwrap();
+        let frame = if name == "sun-hall" { 30 } else { 0 };
         let scales: &[ScatterScale] =
             if name == "dragon" || name == "buddha" { &ScatterScale::ALL } else { &[ScatterScale::Full] };
         for &scale in scales {
-            let f = render(&ctx, &scene, scale);
-            let e = relative_l1(&f.lsctr, &f.reference);
-            let e_unshadowed = relative_l1(&f.lsctr, &f.unshadowed);
-            eprintln!(
-                "{name} scale {}: Lsctr mean relative error {:.4} % (against an unshadowed reference {:.2} %)",
-                scale.divisor(),
-                e * 100.0,
-                e_unshadowed * 100.0
-            );
-            // 0.5 %: the issue's bound. Error sources left: the airlight F table (1e-3 relative
-            // bound, 1.4e-4 measured), f32 ray set-up and transition roots.
-            assert!(e < 0.005, "{name} scale {}: Lsctr error {e}", scale.divisor());
-            // Sensitivity: the shadows must matter far more than the bound, or it proves little.
-            assert!(e_unshadowed > 0.05, "{name}: shadows change Lsctr by only {e_unshadowed}");
+            check(&ctx, name, &scene, frame, scale);
         }
     }
+}
+
+/// Fog boxes around the lights (the spot of dragon, the point of buddha), the eye outside: the
+/// rays enter the medium part-way, the light's path is all inside (what the closed form needs).
+#[test]
+fn analytic_matches_the_shadow_map_reference_in_fog_boxes() {
+    let ctx = common::gpu();
+    for (name, min, max) in
+        [("dragon", [-6.8, 0.2, -6.0], [3.0, 4.5, 2.5]), ("buddha", [-6.0, 0.2, -6.0], [2.5, 5.0, 3.0])]
+    {
+        let mut scene = resolve_scene(name).unwrap();
+        let fog = FogBox { min: min.into(), max: max.into() };
+        assert!(fog.contains(scene.light.position), "{name}: the light must be inside");
+        assert!(!fog.contains(scene.camera.position), "{name}: the eye must be outside");
+        scene.medium.bounds = Some(fog);
+        let f = check(&ctx, &format!("{name} in a fog box"), &scene, 0, ScatterScale::Full);
+        // Sensitivity to the box: the unbounded medium's image differs by far more than the bound.
+        scene.medium.bounds = None;
+        let unbounded = render(&ctx, &scene, 0, ScatterScale::Full);
+        let e_box = relative_l1(&unbounded.lsctr, &f.reference);
+        eprintln!("{name}: the unbounded medium against the fog box's reference: {:.2} %", e_box * 100.0);
+        assert!(e_box > 0.05, "{name}: the fog box changes Lsctr by only {e_box}");
+    }
+}
+
+/// A point or spot light outside a fog box is refused by name (its path in the medium has no
+/// closed-form airlight); froxel still refuses every fog box.
+#[test]
+fn analytic_refuses_a_light_outside_the_fog_box() {
+    let mut scene = resolve_scene("dragon").unwrap();
+    scene.medium.bounds = Some(FogBox { min: [-1.0, 0.0, -1.0].into(), max: [1.0, 1.0, 1.0].into() });
+    assert!(!scene.medium.bounds.unwrap().contains(scene.light.position));
+    let refused = Renderer::supports(&scene, Method::Analytic).unwrap_err().to_string();
+    assert!(refused.contains("analytic method needs a point or spot light inside the fog box"), "{refused}");
+    assert!(Renderer::supports(&scene, Method::Hybrid).is_ok());
+    let sun = resolve_scene("sun-hall").unwrap();
+    assert!(Renderer::supports(&sun, Method::Analytic).is_ok());
+    let refused = Renderer::supports(&sun, Method::Froxel).unwrap_err().to_string();
+    assert!(refused.contains("froxel method does not support"), "{refused}");
+}
+
+/// An open scene under the sky, a spot light pointing down past a ball (its shadow goes on
+/// below the ball past the light's far plane, where the lookup compares at depth 1 and still
+/// shadows), a point light beside a sphere and a box, and sunlight through a fog box over a
+/// plate, a ball and a post (the scenes of `hybrid_vs_naive.rs`).
+fn open_scene(light: &str) -> Scene {
+    let (camera, light, medium, objects) = match light {
+        "spot" => (
+            "position = [0.0, 1.5, 6.0]\ntarget = [0.0, 1.0, 0.0]",
+            "kind = \"spot\"\nposition = [0.0, 4.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\ncutoff_deg = 40.0\nintensity = [40.0, 40.0, 40.0]",
+            "sigma_a = [0.02, 0.02, 0.02]\nsigma_s = [0.1, 0.1, 0.1]",
+            "[[object]]\nname = \"ball\"\nmesh = { builtin = \"sphere\", radius = 0.6 }\ntransform = { translate = [0.0, 2.0, 0.0] }",
+        ),
+        "point" => (
+            "position = [0.0, 1.0, 5.0]\ntarget = [0.0, 1.6, 0.0]",
+            "kind = \"point\"\nposition = [-0.2, 2.6, -0.5]\nintensity = [20.0, 20.0, 20.0]",
+            "sigma_a = [0.02, 0.03, 0.04]\nsigma_s = [0.10, 0.12, 0.15]",
+            "[[object]]\nname = \"ground\"\nmesh = { builtin = \"plane\", size = [6.0, 8.0] }\n\
+             [[object]]\nname = \"sphere\"\nmesh = { builtin = \"sphere\", radius = 0.5 }\ntransform = { translate = [-0.6, 1.9, 0.0] }\n\
+             [[object]]\nname = \"box\"\nmesh = { builtin = \"box\", size = [0.6, 1.2, 0.6] }\ntransform = { translate = [0.9, 0.6, -0.8], rotate_deg = [0.0, 30.0, 0.0] }",
+        ),
+        _ => (
+            "position = [0.5, 2.6, 9.0]\ntarget = [0.0, 1.8, 0.0]",
+            "kind = \"directional\"\ndirection = [0.5, -0.75, -0.3]\nirradiance = [5.0, 4.5, 4.0]\nshadow_map_size = 2048",
+            "sigma_a = [0.02, 0.02, 0.02]\nsigma_s = [0.15, 0.18, 0.2]\nphase = { henyey_greenstein = 0.2 }\n\
+             bounds = { min = [-4.0, 0.0, -4.0], max = [4.0, 4.0, 4.0] }",
+            "[[object]]\nname = \"ground\"\nmesh = { builtin = \"plane\", size = [8.0, 8.0] }\n\
+             [[object]]\nname = \"plate\"\nmesh = { builtin = \"box\", size = [3.0, 0.1, 1.2] }\ntransform = { translate = [-0.8, 3.4, 0.8], rotate_deg = [0.0, 25.0, 0.0] }\n\
+             [[object]]\nname = \"ball\"\nmesh = { builtin = \"sphere\", radius = 0.6 }\ntransform = { translate = [1.4, 2.2, -0.6] }\n\
+             [[object]]\nname = \"post\"\nmesh = { builtin = \"box\", size = [0.4, 2.0, 0.4] }\ntransform = { translate = [-1.6, 1.0, -1.5] }",
+        ),
+    };
+    let text = format!(
+        "[camera]\n{camera}\nfov_y_deg = 60.0\nsize = [{}, {}]\n\n[light]\n{light}\n\n[medium]\n{medium}\n\n{objects}\n",
+        SIZE[0], SIZE[1]
+    );
+    parse_scene(&text, Path::new("open-sky.toml")).unwrap()
+}
+
+#[test]
+fn analytic_matches_the_shadow_map_reference_under_an_open_sky() {
+    let ctx = common::gpu();
+    for light in ["spot", "point", "directional"] {
+        let scene = open_scene(light);
+        let f = check(&ctx, &format!("open sky, {light}"), &scene, 0, ScatterScale::Full);
+        // The scene must be open, and its sky pixels' in-scattering a real part of the image.
+        let sky_fraction = f.sky.iter().filter(|s| **s).count() as f64 / f.sky.len() as f64;
+        let no_sky: Vec<[f32; 3]> = f.lsctr.iter().zip(&f.sky).map(|(l, s)| if *s { [0.0; 3] } else { *l }).collect();
+        let e_no_sky = relative_l1(&no_sky, &f.reference);
+        eprintln!(
+            "open sky, {light}: sky {:.1} % of rays; black sky would be {:.2} % off",
+            sky_fraction * 100.0,
+            e_no_sky * 100.0
+        );
+        assert!(sky_fraction > 0.2, "open sky, {light}: sky fraction {sky_fraction}");
+        assert!(e_no_sky > 0.05, "open sky, {light}: the sky adds only {e_no_sky}");
+    }
+}
+
+/// Regression: a spot light's shadow reaching the sky past the light's far plane. The lookup
+/// compares there at depth 1 (shadowed where the texel holds a caster); analytic once took the
+/// part past the far plane as lit, 6 % off naive here. Against naive with a fine step (its own
+/// lookup, independent of the walk): within hybrid's 1 % bound against naive, where the
+/// filtering difference (naive's 2×2 PCF) is what is left.
+#[test]
+fn analytic_matches_naive_under_an_open_sky_with_a_spot_light() {
+    let ctx = common::gpu();
+    let scene = open_scene("spot");
+    let lsctr = |method, step: Option<f32>| {
+        let options = RenderOptions { march_step: step, max_samples: Some(65536), ..RenderOptions::new(SIZE, method) };
+        let mut r = Renderer::new(&ctx, &scene, options).unwrap();
+        r.render(&ctx, &scene, 0).unwrap();
+        r.read_lsctr(&ctx).unwrap()
+    };
+    let naive: Vec<[f64; 3]> = lsctr(Method::Naive, Some(0.01)).iter().map(|p| p.map(f64::from)).collect();
+    let e = relative_l1(&lsctr(Method::Analytic, None), &naive);
+    eprintln!("open sky, spot: analytic {:.3} % from naive at 1 cm", e * 100.0);
+    assert!(e < 0.01, "analytic is {:.3} % from naive", e * 100.0);
 }
 
 /// Against `naive` as its march step shrinks: naive's quadrature error falls with the step, so

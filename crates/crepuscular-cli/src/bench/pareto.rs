@@ -13,10 +13,12 @@
 //!   whose reference changed, during motion (history blending shows here).
 //! - Cost: median frame time (wall, GPU finished) and median GPU time per pass.
 //! - The sweep: each method's quality knob (march step for naive, hybrid and adaptive; steps for
-//!   raymarch; grid and slices for froxel, and its history; scatter scale for hybrid).
+//!   raymarch; grid and slices for froxel, and its history; scatter scale for hybrid and for
+//!   analytic, which has no step).
 //!
 //! Writes `pareto.json`, `pareto.md` (a table per scene, the Pareto-optimal configurations
-//! marked, and the closing comparison) and `pareto-<scene>.png` ([`super::pareto_chart`]).
+//! marked, the closing comparison, and analytic against the cheapest hybrid configuration at
+//! equal or lower error) and `pareto-<scene>.png` ([`super::pareto_chart`]).
 
 use std::time::Instant;
 
@@ -89,6 +91,11 @@ fn full_sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
     for m in [1.0, 2.0] {
         let options = RenderOptions { scatter_scale: ScatterScale::Quarter, ..stepped(Method::Hybrid, m) };
         push("hybrid ×4", format!("step {:.3} m, scale 4", step * m), Side::Ours, options);
+    }
+    for scale in ScatterScale::ALL {
+        // No march step: exact over the shadow map (hard comparison); the scale is its knob.
+        let options = RenderOptions { scatter_scale: scale, ..RenderOptions::new(size, Method::Analytic) };
+        push("analytic", format!("scale {}", scale.divisor()), Side::Ours, options);
     }
     for m in [0.5, 1.0] {
         // The exact mask, never a forced full frame: bit-exact reuse of hybrid.
@@ -451,6 +458,44 @@ pub(super) fn closing_note(run: &ParetoRun, limit: f64) -> Vec<String> {
     lines
 }
 
+/// Analytic against hybrid at equal or lower error, per scene and analytic configuration: the
+/// cheapest hybrid configuration (any march step and scatter scale) whose mean `Lsctr` error
+/// against the reference is at most analytic's, and the ratio of their frame times.
+pub(super) fn analytic_note(run: &ParetoRun) -> Vec<String> {
+    let mut lines = Vec::new();
+    for reference in &run.references {
+        let rows: Vec<&ParetoRow> = run.results.iter().filter(|r| r.scene == reference.scene).collect();
+        for a in rows.iter().filter(|r| r.method == Method::Analytic.name()) {
+            let hybrid = rows
+                .iter()
+                .filter(|r| r.method == Method::Hybrid.name() && r.lsctr_error_mean <= a.lsctr_error_mean)
+                .min_by(|x, y| x.frame_ms_median.total_cmp(&y.frame_ms_median));
+            lines.push(match hybrid {
+                Some(h) => format!(
+                    "| {} | {} | {} | {:.0} | {} ({}) | {} | {:.0} | {:.2}× |",
+                    reference.scene,
+                    a.knob,
+                    pct(a.lsctr_error_mean),
+                    a.frame_ms_median,
+                    h.family,
+                    h.knob,
+                    pct(h.lsctr_error_mean),
+                    h.frame_ms_median,
+                    h.frame_ms_median / a.frame_ms_median
+                ),
+                None => format!(
+                    "| {} | {} | {} | {:.0} | none reaches it | – | – | – |",
+                    reference.scene,
+                    a.knob,
+                    pct(a.lsctr_error_mean),
+                    a.frame_ms_median
+                ),
+            });
+        }
+    }
+    lines
+}
+
 /// The configuration that differs from a temporal one only by its reuse of last frame: hybrid
 /// for the adaptive method (whose full recompute it is), froxel without history for froxel
 /// with history.
@@ -549,6 +594,14 @@ pub(super) fn markdown(run: &ParetoRun) -> String {
     s.push_str(&temporal_table(run));
     for line in closing_note(run, 0.02) {
         s.push_str(&format!("- {line}\n"));
+    }
+    let analytic = analytic_note(run);
+    if !analytic.is_empty() {
+        s.push_str("\nAnalytic at equal or lower error: each analytic configuration against the cheapest hybrid configuration (any step, any scale) whose mean Lsctr error is at most analytic's; speedup = hybrid ms / analytic ms.\n\n| scene | analytic | error | ms/frame | cheapest hybrid at ≤ its error | error | ms/frame | speedup |\n|---|---|---|---|---|---|---|---|\n");
+        for line in analytic {
+            s.push_str(&line);
+            s.push('\n');
+        }
     }
     s
 }

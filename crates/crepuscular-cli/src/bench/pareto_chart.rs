@@ -17,6 +17,8 @@ fn colour(family: &str) -> RGBColor {
         "hybrid ×2" => PALETTE[6],
         "hybrid ×4" => PALETTE[7],
         "adaptive-exact-inf" => PALETTE[3],
+        // Outside the shared palette (its eight colours are taken here): magenta.
+        "analytic" => RGBColor(215, 45, 140),
         "raymarch" => PALETTE[2],
         "froxel" => PALETTE[5],
         "froxel history 0.9" => PALETTE[4],

@@ -53,7 +53,8 @@
 //! clip-from-world matrix (taken in `f64`; the face by the major axis of `p − light` for a
 //! point light), `V = 1` when `ndc.z ≤` the depth stored in texel `floor(uv·size)` (the hard
 //! comparison, with the rasteriser's depth bias already in the stored depth), also past the
-//! map's edge or far plane, `V = 0` behind the light's plane. Integrating it is unchanged, so
+//! map's edge; past its far plane `p` is compared at depth 1 (behind every caster: lit exactly
+//! where the texel holds none, as `common.wgsl`'s lookup does); `V = 0` behind the light's plane. Integrating it is unchanged, so
 //! a method exact over the shadow map (`analytic`) can be checked against it without the
 //! shadow map's own discretisation in the difference.
 //!
@@ -279,12 +280,12 @@ impl ShadowMapVisibility {
         }
         let ndc = c.truncate() / c.w;
         let (u, v) = (ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
-        if !(0.0..=1.0).contains(&u) || !(0.0..=1.0).contains(&v) || ndc.z > 1.0 {
+        if !(0.0..=1.0).contains(&u) || !(0.0..=1.0).contains(&v) {
             return true;
         }
         let n = self.size as f64;
         let texel = |x: f64| ((x * n).floor() as usize).min(self.size as usize - 1);
-        ndc.z <= self.depth[face][texel(v) * self.size as usize + texel(u)] as f64
+        ndc.z.min(1.0) <= self.depth[face][texel(v) * self.size as usize + texel(u)] as f64
     }
 }
 

@@ -17,10 +17,17 @@
 // steps over the cell; otherwise it descends to the cell's child under the ray. After each step
 // that leaves the parent cell it climbs one level (hierarchical traversal as in Hi-Z tracing).
 //
-// Spot light: one face, over the part of [0, ds] inside the cone (cone_interval, as hybrid).
-// Point light: six faces; the ray is clipped to each face's pyramid (four linear inequalities
-// |p_j| ≤ ±p_i) and each part walked in that face. Past the light's far plane the lookup is
-// lit, so the part of a face's interval with z > 1 is lit.
+// The ray's interval is its stretch in the medium (eye_extent: from where it enters the fog box,
+// if any, to the surface, the box's far side, or infinity for a sky ray of an unbounded medium).
+// Spot light: one face, over the part of that interval inside the cone (cone_interval, as
+// hybrid). Point light: six faces; the ray is clipped to each face's pyramid (four linear
+// inequalities |p_j| ≤ ±p_i) and each part walked in that face. Past the light's far plane the
+// lookup compares at depth 1 (common.wgsl's visibility_in: behind every caster, lit where the
+// texel holds none), so the walk clamps the ray's depth to 1 and goes on: a sky ray is walked to
+// infinity, where its footprint ends in the texel of its vanishing point.
+// Directional light: one orthographic face (C.w = 1, so the algebra above holds unchanged) over
+// the ray's stretch in the fog box; each lit run is integrated by the sunlight closed form
+// (common.wgsl's sunlight_segment: the light's path in the box is piecewise linear in x).
 // Entry points: one invocation per scattering pixel, or (TILED) one workgroup per listed 8×8 tile.
 
 @group(1) @binding(0) var surface: texture_2d<f32>;
@@ -83,12 +90,14 @@ fn texel_at(r: FaceRay, t: f32, n: f32) -> vec2<f32> {
     return vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * n;
 }
 
+// The depth the lookup compares at t: past the far plane (z > 1) it compares at 1.
 fn depth_at(r: FaceRay, t: f32) -> f32 {
     let c = r.c0 + t * r.cd;
-    return c.z / c.w;
+    return min(c.z / c.w, 1.0);
 }
 
-// The lit sub-interval of [t0, t1] of a texel of depth d: where C.z − d·C.w ≤ 0.
+// The lit sub-interval of [t0, t1] of a texel of depth d: where C.z − d·C.w ≤ 0 (d < 1 here:
+// a texel at depth 1 is lit all along, so the clamp of depth_at changes no root).
 fn texel_split(r: FaceRay, d: f32, t0: f32, t1: f32) -> f32 {
     let den = r.cd.z - d * r.cd.w;
     if den == 0.0 {
@@ -98,34 +107,42 @@ fn texel_split(r: FaceRay, d: f32, t0: f32, t1: f32) -> f32 {
 }
 
 // F(σt·h, ξ(x)) per channel: the antiderivative of the isotropic airlight integrand in x up
-// to the ray's factor 2·e^{−σt·c}/h (airlight.wgsl); one channel's lookup when σt is grey.
+// to the ray's factor 2·e^{−σt·c}/h (airlight.wgsl); one channel's lookup when σt is grey,
+// three otherwise.
 fn antiderivative(ray: AirlightRay, x: f32) -> vec3<f32> {
     let xi = 0.25 * PI + 0.5 * theta(ray, x);
     let st = frame.sigma_t.rgb;
-    return vec3<f32>(table_f(st.x * ray.h, xi));
+    let f = table_f(st.x * ray.h, xi);
+    if all(st == vec3<f32>(st.x)) {
+        return vec3<f32>(f);
+    }
+    return vec3<f32>(f, table_f(st.y * ray.h, xi), table_f(st.z * ray.h, xi));
 }
 
 // Whether the closed form is well conditioned over all of [a, b] (airlight()'s test: the
 // table's error bound against the F difference, no overflow, isotropic): then every lit run
 // inside it is summed by its F difference.
 fn closed_form_over(ray: AirlightRay, a: f32, b: f32) -> bool {
-    if frame.phase.y > 0.5 || ray.h < 1e-6 || b <= a {
+    if frame.phase.y > 0.5 || ray.h < 1e-6 || b <= a || light_is_directional() {
         return false;
     }
     let f0 = antiderivative(ray, a);
     let f1 = antiderivative(ray, b);
     let u = frame.sigma_t.rgb * ray.h;
-    let exponent = -frame.sigma_t.rgb * ray.c;
+    let exponent = -frame.sigma_t.rgb * (ray.c - ray.entry);
     let diff = f1 - f0;
     return all(u <= vec3<f32>(F_TABLE_U_MAX)) && all(exponent <= vec3<f32>(30.0)) && all(diff > vec3<f32>(0.0))
         && all(F_TABLE_EPS * f1 <= 0.01 * diff);
 }
 
-// Integrates the pending runs.
+// Integrates the pending runs (a directional light's by the sunlight closed form, which
+// includes the phase function).
 fn flush(runs: ptr<function, Runs>, ray: AirlightRay) {
     for (var i = 0u; i < (*runs).count; i = i + 1u) {
         let run = (*runs).pending[i];
-        if (*runs).closed_form {
+        if light_is_directional() {
+            (*runs).sum = (*runs).sum + sunlight_segment(ray.eye, ray.dir, run.x, run.y, ray.entry);
+        } else if (*runs).closed_form {
             (*runs).sum = (*runs).sum + antiderivative(ray, run.y) - antiderivative(ray, run.x);
         } else {
             (*runs).sum = (*runs).sum + airlight(ray, run.x, run.y);
@@ -213,7 +230,9 @@ struct Walker {
 fn walker(r: FaceRay, a: f32, b: f32) -> Walker {
     let level = textureNumLevels(depth_bounds);
     let n = frame.shadow.y;
-    let start = clamp(vec2<i32>(floor(texel_at(r, mix(a, b, 1e-6), n))), vec2<i32>(0), vec2<i32>(i32(n) - 1));
+    // Just past a: relative to the interval, or to a itself for a sky ray's (b at FAR).
+    let probe = select(mix(a, b, 1e-6), a + 1e-6 * max(a, 1.0), b >= 0.1 * FAR);
+    let start = clamp(vec2<i32>(floor(texel_at(r, probe, n))), vec2<i32>(0), vec2<i32>(i32(n) - 1));
     return Walker(a, b, level, start >> vec2<u32>(level), b <= a);
 }
 
@@ -330,27 +349,12 @@ fn walk_all(runs: ptr<function, Runs>, ray: AirlightRay, r: FaceRay, a: f32, b: 
     }
 }
 
-// [a, b] in face r: the part in front of the far plane walked, the part past it lit.
+// [a, b] in face r, walked (past the far plane too: depth_at clamps). [a, b] lies inside the
+// map's square (the spot cone is inscribed in it, a point face's interval is clipped to its
+// pyramid, the orthographic square covers the fog box), so a walk leaves the map only by
+// rounding at b.
 fn walk_face(runs: ptr<function, Runs>, ray: AirlightRay, r: FaceRay, a: f32, b: f32) {
-    // z ≤ 1 ⇔ (c0.z − c0.w) + t·(cd.z − cd.w) ≤ 0.
-    let num = r.c0.z - r.c0.w;
-    let den = r.cd.z - r.cd.w;
-    if den == 0.0 {
-        if num <= 0.0 {
-            walk_all(runs, ray, r, a, b);
-        } else {
-            piece(runs, a, b, true);
-        }
-    } else {
-        let t_far = -num / den;
-        if den > 0.0 {
-            walk_all(runs, ray, r, a, min(b, t_far));
-            piece(runs, max(a, t_far), b, true);
-        } else {
-            piece(runs, a, min(b, t_far), true);
-            walk_all(runs, ray, r, max(a, t_far), b);
-        }
-    }
+    walk_all(runs, ray, r, a, b);
     close_run(runs, b);
 }
 
@@ -386,11 +390,13 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     let ds = textureLoad(surface, vec2<i32>(full), 0).w;
     let dir = camera_ray(vec2<f32>(full) + vec2<f32>(0.5));
     let eye = frame.eye.xyz;
-    // The medium fills all space for this method (Renderer::supports refuses fog boxes): the
-    // ray enters it at the eye.
-    let ray = airlight_ray(eye, dir, 0.0);
-    let a = max(0.0, ray.cone.x);
-    let b = min(ds, ray.cone.y);
+    // The ray's stretch in the medium: [entry, end] (end at FAR for an unbounded sky ray). With
+    // a fog box the light's whole path lies in it (Renderer::supports: a point or spot light
+    // inside the box), so the lit runs' airlight is the closed form's from the box entry.
+    let extent = eye_extent(eye, dir, ds);
+    let ray = airlight_ray(eye, dir, extent.x);
+    let a = max(extent.x, ray.cone.x);
+    let b = min(extent.z, ray.cone.y);
     var runs: Runs;
     runs.closed_form = closed_form_over(ray, a, b);
     if frame.shadow.x < 1.5 {
@@ -407,7 +413,7 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     flush(&runs, ray);
     var k = runs.sum;
     if runs.closed_form {
-        k = 2.0 * exp(-frame.sigma_t.rgb * ray.c) / ray.h * runs.sum / (4.0 * PI);
+        k = 2.0 * exp(-frame.sigma_t.rgb * (ray.c - ray.entry)) / ray.h * runs.sum / (4.0 * PI);
     }
     return vec4<f32>(k * frame.sigma_s.rgb * frame.light_intensity.rgb, ds);
 }
