@@ -191,11 +191,11 @@ fn pareto_writes_rows_front_table_and_chart() {
     let md = std::fs::read_to_string(out.join("pareto.md")).unwrap();
     assert!(md.contains("### buddha") && md.contains("★") && md.contains("Temporal artefacts"), "{md}");
     // Analytic against hybrid at equal or lower error: one line per analytic scale, naming the
-    // cheapest hybrid configuration at most as far off (or none).
+    // cheapest hybrid configuration at most as far off (or, if none is, the most accurate).
     let analytic_lines: Vec<&str> = md.lines().filter(|l| l.starts_with("| buddha | scale ")).collect();
     assert_eq!(analytic_lines.len(), 3, "{md}");
     for l in analytic_lines {
-        assert!(l.contains("hybrid") || l.contains("none reaches it"), "{l}");
+        assert!(l.contains("| hybrid") || l.contains("the most accurate: hybrid"), "{l}");
     }
     let (w, h, px) = crepuscular::image::read_png(&out.join("pareto-buddha.png")).unwrap();
     assert!(w >= 800 && h >= 600, "{w}x{h}");

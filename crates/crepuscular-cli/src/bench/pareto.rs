@@ -55,6 +55,8 @@ pub(super) struct Config {
 /// temporal configurations and their twins alone.
 pub(super) fn sweep(scene: &Scene, size: [u32; 2], temporal_only: bool) -> Vec<Config> {
     let mut all = full_sweep(scene, size);
+    // A method that refuses the scene's light or medium (froxel: sunlight, fog boxes) is left out.
+    all.retain(|c| Renderer::supports(scene, c.options.method).is_ok());
     if temporal_only {
         let step = format!("step {:.3} m", scene.render.march_step);
         all.retain(|c| match c.family.as_str() {
@@ -460,11 +462,12 @@ pub(super) fn closing_note(run: &ParetoRun, limit: f64) -> Vec<String> {
 
 /// Analytic against hybrid at equal or lower error, per scene and analytic configuration: the
 /// cheapest hybrid configuration (any march step and scatter scale) whose mean `Lsctr` error
-/// against the reference is at most analytic's, and the ratio of their frame times.
-pub(super) fn analytic_note(run: &ParetoRun) -> Vec<String> {
+/// against the reference is at most analytic's, and the ratio of their frame times (where none
+/// is that accurate, the most accurate one), as table rows.
+pub(super) fn analytic_note(references: &[SceneReference], results: &[ParetoRow]) -> Vec<String> {
     let mut lines = Vec::new();
-    for reference in &run.references {
-        let rows: Vec<&ParetoRow> = run.results.iter().filter(|r| r.scene == reference.scene).collect();
+    for reference in references {
+        let rows: Vec<&ParetoRow> = results.iter().filter(|r| r.scene == reference.scene).collect();
         for a in rows.iter().filter(|r| r.method == Method::Analytic.name()) {
             let hybrid = rows
                 .iter()
@@ -483,13 +486,32 @@ pub(super) fn analytic_note(run: &ParetoRun) -> Vec<String> {
                     h.frame_ms_median,
                     h.frame_ms_median / a.frame_ms_median
                 ),
-                None => format!(
-                    "| {} | {} | {} | {:.0} | none reaches it | – | – | – |",
-                    reference.scene,
-                    a.knob,
-                    pct(a.lsctr_error_mean),
-                    a.frame_ms_median
-                ),
+                // None as accurate: beside the most accurate hybrid configuration instead.
+                None => match rows
+                    .iter()
+                    .filter(|r| r.method == Method::Hybrid.name())
+                    .min_by(|x, y| x.lsctr_error_mean.total_cmp(&y.lsctr_error_mean))
+                {
+                    Some(h) => format!(
+                        "| {} | {} | {} | {:.0} | none reaches it; the most accurate: {} ({}) | {} | {:.0} | {:.2}× |",
+                        reference.scene,
+                        a.knob,
+                        pct(a.lsctr_error_mean),
+                        a.frame_ms_median,
+                        h.family,
+                        h.knob,
+                        pct(h.lsctr_error_mean),
+                        h.frame_ms_median,
+                        h.frame_ms_median / a.frame_ms_median
+                    ),
+                    None => format!(
+                        "| {} | {} | {} | {:.0} | no hybrid configuration | – | – | – |",
+                        reference.scene,
+                        a.knob,
+                        pct(a.lsctr_error_mean),
+                        a.frame_ms_median
+                    ),
+                },
             });
         }
     }
@@ -595,7 +617,7 @@ pub(super) fn markdown(run: &ParetoRun) -> String {
     for line in closing_note(run, 0.02) {
         s.push_str(&format!("- {line}\n"));
     }
-    let analytic = analytic_note(run);
+    let analytic = analytic_note(&run.references, &run.results);
     if !analytic.is_empty() {
         s.push_str("\nAnalytic at equal or lower error: each analytic configuration against the cheapest hybrid configuration (any step, any scale) whose mean Lsctr error is at most analytic's; speedup = hybrid ms / analytic ms.\n\n| scene | analytic | error | ms/frame | cheapest hybrid at ≤ its error | error | ms/frame | speedup |\n|---|---|---|---|---|---|---|---|\n");
         for line in analytic {
@@ -636,6 +658,33 @@ mod tests {
         let front: Vec<bool> = rows.iter().map(|r| r.pareto).collect();
         // 15 ms at 6 % is beaten by 10 ms at 5 %; 30 ms at 1 % by 20 ms at 1 %.
         assert_eq!(front, [true, true, false, false, true]);
+    }
+
+    #[test]
+    fn analytic_is_set_against_the_cheapest_hybrid_at_most_as_far_off() {
+        let with = |family: &str, knob: &str, method, ms, error| ParetoRow {
+            family: family.into(),
+            knob: knob.into(),
+            method,
+            ..row(ms, error)
+        };
+        let rows = vec![
+            with("analytic", "scale 1", "analytic", 300.0, 0.001),
+            with("analytic", "scale 2", "analytic", 100.0, 0.004),
+            with("hybrid", "step 0.04", "hybrid", 800.0, 0.0035),
+            with("hybrid ×2", "step 0.08", "hybrid", 400.0, 0.004),
+            with("hybrid ×4", "step 0.08", "hybrid", 200.0, 0.01),
+            // Not hybrid: never the comparison, however cheap and accurate.
+            with("naive", "step 0.04", "naive", 10.0, 0.0001),
+        ];
+        let reference = SceneReference { scene: "s".into(), step_m: 0.005, convergence: 0.0, frame_ms_median: 0.0 };
+        let lines = analytic_note(&[reference], &rows);
+        assert_eq!(lines.len(), 2);
+        // Scale 1: no hybrid as accurate; set beside the most accurate (800 ms: 2.67×).
+        assert!(lines[0].contains("none reaches it; the most accurate: hybrid (step 0.04)"), "{}", lines[0]);
+        assert!(lines[0].ends_with("| 2.67× |"), "{}", lines[0]);
+        // Scale 2: at equal error the ×2 (400 ms) is cheaper than step 0.04 (800 ms): 4.00×.
+        assert!(lines[1].contains("| hybrid ×2 (step 0.08) |") && lines[1].ends_with("| 4.00× |"), "{}", lines[1]);
     }
 
     #[test]

@@ -4,7 +4,10 @@
 //! footprint in each shadow-map face is a line (the face's projection is projective), walked
 //! texel by texel (a 2D DDA); inside a texel the lit/shadowed transition is the root of a
 //! linear function of the ray parameter, solved exactly; each lit run is integrated with the
-//! analytic airlight of Sun et al. (2005), as hybrid does for its lit segments. Runs of texels
+//! analytic airlight of Sun et al. (2005), as hybrid does for its lit segments (a directional
+//! light's, over its orthographic face, by the sunlight closed form of `common.wgsl`). The ray's
+//! interval is its stretch in the medium: clipped to a fog box, to infinity for a sky ray of an
+//! unbounded medium (past the light's far plane the walk compares at depth 1). Runs of texels
 //! entirely lit or entirely shadowed are skipped with the min/max depth hierarchy built each
 //! frame ([`super::depth_bounds`]; Chen, Baran, Durand, Jarosz 2011 do it in 1D per epipolar
 //! line). The shadows are those of Billeter, Sintorn and Assarsson (HPG 2010), exact with
