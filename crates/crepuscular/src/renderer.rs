@@ -116,7 +116,7 @@ impl Renderer {
     /// Whether `method` can render `scene`'s light and medium: a directional light needs a fog
     /// box (scene files are checked on load; scenes built in code here); the froxel method
     /// takes neither a directional light nor a fog box yet, the analytic method no point or spot
-    /// light outside a fog box, and they say so ([`Core::supports`]). Every other method
+    /// light outside a fog box, and they say so (`Core::supports`). Every other method
     /// supports every light and medium.
     pub fn supports(scene: &Scene, method: Method) -> Result<()> {
         Core::supports(scene, method)
