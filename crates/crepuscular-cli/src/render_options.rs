@@ -6,7 +6,7 @@
 //! No paper: command-line plumbing.
 
 use clap::{Args, ValueEnum};
-use crepuscular::{MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale};
+use crepuscular::{Base, MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale};
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum MethodArg {
@@ -14,7 +14,7 @@ pub enum MethodArg {
     Naive,
     /// Shadow volumes bound the marched interval; analytic airlight elsewhere (Wyman & Ramsey 2008).
     Hybrid,
-    /// Hybrid on the pixels a temporal mask selects, last frame's scattering elsewhere (the thesis).
+    /// Its --base method on the pixels a temporal mask selects, last frame's scattering elsewhere (the thesis).
     Adaptive,
     /// Bevy's volumetric fog: a fixed number of samples per ray (--raymarch-steps), per-pixel jitter.
     Raymarch,
@@ -34,6 +34,24 @@ impl MethodArg {
             MethodArg::Raymarch => Method::Raymarch,
             MethodArg::Froxel => Method::Froxel,
             MethodArg::Analytic => Method::Analytic,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum BaseArg {
+    /// Hybrid (the thesis's).
+    Hybrid,
+    /// Analytic, with the exact mask made for its walk (exact mask and tiles only).
+    Analytic,
+}
+
+impl BaseArg {
+    /// The renderer's base method.
+    pub fn base(self) -> Base {
+        match self {
+            BaseArg::Hybrid => Base::Hybrid,
+            BaseArg::Analytic => Base::Analytic,
         }
     }
 }
@@ -82,6 +100,9 @@ impl PrecisionArg {
 /// defaults differ).
 #[derive(Args, Clone, Copy)]
 pub struct RenderOptionArgs {
+    /// Method the adaptive method recomputes its masked pixels with.
+    #[arg(long, value_enum, default_value = "hybrid")]
+    pub base: BaseArg,
     /// Scattering resolution divisor (1, 2 or 4), with depth-aware upsampling.
     #[arg(long, default_value = "1", value_parser = parse_scatter_scale)]
     pub scatter_scale: ScatterScale,
@@ -146,6 +167,7 @@ impl RenderOptionArgs {
         RenderOptions {
             size,
             method,
+            base: self.base.base(),
             scatter_scale: self.scatter_scale,
             mask: self.mask_kind(),
             reuse: self.reuse,

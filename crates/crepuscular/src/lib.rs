@@ -100,7 +100,7 @@ pub use passes::shadow_volumes::NONE_FRONT;
 pub use passes::surface::NO_SURFACE_DS;
 pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 pub use renderer::{
-    FrameStats, FrameTicket, FrameTiming, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions,
+    Base, FrameStats, FrameTicket, FrameTiming, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions,
     Renderer, Reuse, ScatterScale, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS,
 };
 pub use schedule::Arm;

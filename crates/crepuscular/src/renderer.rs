@@ -58,7 +58,8 @@ pub enum Method {
     Naive,
     /// Shadow volumes bound the marched interval; analytic airlight elsewhere (Wyman & Ramsey 2008).
     Hybrid,
-    /// `hybrid` on the pixels a temporal mask selects; last frame's `Lsctr` elsewhere (the thesis).
+    /// Its base method ([`RenderOptions::base`]: `hybrid`, the thesis's, or `analytic`) on the
+    /// pixels a temporal mask selects; last frame's `Lsctr` elsewhere (the thesis).
     Adaptive,
     /// Bevy's volumetric fog: a fixed number of samples per ray
     /// ([`RenderOptions::raymarch_steps`]) over `[0, ds]`, per-pixel jitter, no shadow volumes,
@@ -84,6 +85,32 @@ impl Method {
             Method::Raymarch => "raymarch",
             Method::Froxel => "froxel",
             Method::Analytic => "analytic",
+        }
+    }
+}
+
+/// What the adaptive method recomputes its masked pixels with ([`RenderOptions::base`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Base {
+    /// [`Method::Hybrid`] (the thesis's; shadow volumes bound the march).
+    #[default]
+    Hybrid,
+    /// [`Method::Analytic`] (exact over the shadow map), with the exact mask made for its walk.
+    Analytic,
+}
+
+impl Base {
+    /// Command-line name.
+    pub fn name(self) -> &'static str {
+        self.method().name()
+    }
+
+    /// The method it recomputes with.
+    pub fn method(self) -> Method {
+        match self {
+            Base::Hybrid => Method::Hybrid,
+            Base::Analytic => Method::Analytic,
         }
     }
 }
@@ -260,6 +287,8 @@ pub struct RenderOptions {
     pub size: [u32; 2],
     /// Scattering method.
     pub method: Method,
+    /// The adaptive method's base method (ignored by the others).
+    pub base: Base,
     /// Resolution of the scattering grid.
     pub scatter_scale: ScatterScale,
     /// Mask of the adaptive method.
@@ -304,12 +333,13 @@ pub enum MaskedPass {
 pub const DEFAULT_FALLBACK_COVERAGE: f64 = 0.85;
 
 impl RenderOptions {
-    /// Full-resolution `method` at `size`, exact mask, `reuse` 3 (the thesis's default), the
-    /// scene's march step and sample bound.
+    /// Full-resolution `method` at `size` (adaptive over hybrid), exact mask, `reuse` 3 (the
+    /// thesis's default), the scene's march step and sample bound.
     pub fn new(size: [u32; 2], method: Method) -> Self {
         Self {
             size,
             method,
+            base: Base::Hybrid,
             scatter_scale: ScatterScale::Full,
             mask: MaskKind::Exact,
             reuse: Reuse::THESIS,
@@ -333,8 +363,32 @@ impl RenderOptions {
         RenderSettings { march_step: self.march_step.unwrap_or(scene.render.march_step), max_samples, ..scene.render }
     }
 
+    /// The method that computes the scattering of a recomputed pixel: the adaptive method's
+    /// base, or the method itself.
+    pub fn scattering_method(&self) -> Method {
+        match self.method {
+            Method::Adaptive => self.base.method(),
+            m => m,
+        }
+    }
+
     /// Checks what the types cannot: the quality overrides' ranges and the fallback.
     fn validate(&self) -> Result<()> {
+        // The thesis mask rasterises shadow volumes and the stencil form is hybrid's fragment
+        // program: over analytic neither exists.
+        if self.method == Method::Adaptive && self.base == Base::Analytic {
+            if self.mask == MaskKind::Thesis {
+                return Err(Error::InvalidOption(
+                    "the thesis mask needs shadow volumes: adaptive over analytic takes the exact mask".into(),
+                ));
+            }
+            if self.masked_pass == MaskedPass::Stencil {
+                return Err(Error::InvalidOption(
+                    "the stencil-tested masked pass is hybrid's: adaptive over analytic takes --masked-pass tiles"
+                        .into(),
+                ));
+            }
+        }
         // The scene file's ranges (scene/file.rs): a positive step (the sample bound caps the
         // work of a tiny one) and 1..=65536 samples.
         if let Some(step) = self.march_step {
@@ -575,12 +629,14 @@ impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
         options.validate()?;
-        Self::supports(scene, options.method)?;
+        Self::supports(scene, options.scattering_method())?;
         if options.method == Method::Froxel {
             options.froxel.check_fits(options.size, &ctx.device.limits())?;
         }
         let blendable = wgpu::Features::FLOAT32_BLENDABLE;
-        if Self::required_features(options.method).contains(blendable) && !ctx.device.features().contains(blendable) {
+        if Self::required_features(options.scattering_method()).contains(blendable)
+            && !ctx.device.features().contains(blendable)
+        {
             return Err(Error::Device(format!(
                 "the {} method needs blendable 32-bit float targets (FLOAT32_BLENDABLE), which {} lacks",
                 options.method.name(),
@@ -590,7 +646,7 @@ impl Renderer {
         ctx.scoped("renderer creation", || Self::build(&ctx.device, &ctx.queue, scene, options, Kept::default()))
     }
 
-    /// The device features the `method` needs (hybrid and adaptive: blendable 32-bit float
+    /// The device features the `method` needs (hybrid and adaptive over it: blendable 32-bit float
     /// targets, `FLOAT32_BLENDABLE`, for the shadow volumes' MIN/MAX distances). A host
     /// requests them, and what its adapter has of [`Self::optional_features`], when it creates
     /// its device.
@@ -641,11 +697,11 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self> {
         options.validate()?;
-        Self::supports(scene, options.method)?;
+        Self::supports(scene, options.scattering_method())?;
         if options.method == Method::Froxel {
             options.froxel.check_fits(options.size, &device.limits())?;
         }
-        let missing = Self::required_features(options.method) - device.features();
+        let missing = Self::required_features(options.scattering_method()) - device.features();
         if !missing.is_empty() {
             return Err(Error::Device(format!(
                 "the {} method needs the device features {missing:?}, which the device lacks",
@@ -671,7 +727,7 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self> {
         options.validate()?;
-        let missing = Self::required_features(options.method) - device.features();
+        let missing = Self::required_features(options.scattering_method()) - device.features();
         if !missing.is_empty() {
             return Err(Error::Device(format!(
                 "the {} method needs the device features {missing:?}, which the device lacks",
@@ -754,9 +810,11 @@ impl Renderer {
         });
         let surface = SurfacePass::new(device, &frame, &geometry, size, history);
         let tiles_layout = compute::tiles_layout(device);
-        let volumes = matches!(options.method, Method::Hybrid | Method::Adaptive)
+        let method = options.scattering_method();
+        let volumes = (method == Method::Hybrid)
             .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, silhouettes, size, history)));
-        let depth_bounds = (options.method == Method::Analytic).then(|| DepthBounds::new(device, &shadow_map.texture));
+        // With history (adaptive over analytic) the hierarchy is a pair, as the shadow map is.
+        let depth_bounds = (method == Method::Analytic).then(|| DepthBounds::new(device, &shadow_map.texture));
         let f_table = match (volumes.is_some() || depth_bounds.is_some(), kept.f_table) {
             (false, kept) => kept,
             (true, Some(t)) => Some(t),
@@ -793,12 +851,16 @@ impl Renderer {
                 ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled)
             }
         };
-        let temporal = volumes.as_ref().filter(|_| history).map(|volumes| {
-            let thesis = (options.mask == MaskKind::Thesis)
-                .then(|| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
+        let temporal = history.then(|| {
+            // The thesis mask exists over hybrid only (validate refuses it over analytic).
+            let thesis = volumes
+                .as_ref()
+                .filter(|_| options.mask == MaskKind::Thesis)
+                .map(|volumes| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
             let inputs = MaskInputs {
                 surface: &surface.texture,
-                distances: Some((&volumes.front, &volumes.back)),
+                distances: volumes.as_ref().map(|v| (&v.front, &v.back)),
+                hierarchy: depth_bounds.as_ref().map(|b| b.pyramid()),
                 shadow_map: &shadow_map.texture,
                 thesis: thesis.as_ref().map(|t| t.view()),
             };
@@ -1218,7 +1280,7 @@ impl Renderer {
     ) -> Result<()> {
         // A scene edited since the renderer was built (a host's set_medium) may have lost the
         // fog box its directional light needs: an error, never a panic.
-        Self::supports(scene, self.options.method)?;
+        Self::supports(scene, self.options.scattering_method())?;
         let settings = self.options.render_settings(scene);
         let view_key = match host_view {
             None => ViewKey::Camera(scene.camera.clone()),
@@ -1267,7 +1329,7 @@ impl Renderer {
                         .is_none_or(|b| b.to_cols_array().map(f32::to_bits) != now[i].to_cols_array().map(f32::to_bits))
             };
             let moving = (0..scene.objects.len()).filter(|&i| moved(i)).collect();
-            let volumes = self.volumes.as_ref().expect("adaptive has shadow volumes");
+            let volumes = self.volumes.as_ref().expect("the thesis mask has shadow volumes");
             thesis.set_moving(device, &self.geometry, volumes, moving);
         }
         Ok(())
@@ -1338,7 +1400,7 @@ impl Renderer {
                 };
                 if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, kind) {
                     geometry.update_previous(queue, scene, &self.poses[1]);
-                    let volumes = self.volumes.as_ref().expect("adaptive has shadow volumes");
+                    let volumes = self.volumes.as_ref().expect("the thesis mask has shadow volumes");
                     thesis.record(queue, encoder, frame, geometry, volumes);
                 }
                 t.mask.record(queue, encoder, frame, kind, precision, timer);

@@ -21,7 +21,7 @@ use glam::{Mat4, Vec3};
 use crate::error::{Error, Result};
 use crate::passes::temporal_mask::{MaskKind, Precision};
 use crate::renderer::{
-    FrameStats, FrameTicket, HostView, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,
+    Base, FrameStats, FrameTicket, HostView, MaskedPass, Method, RenderOptions, Renderer, Reuse, ScatterScale,
     DEFAULT_FALLBACK_COVERAGE,
 };
 use crate::scene::{Camera, Light, Medium, Mesh, Object, RenderSettings, Scene, Timeline, Transform};
@@ -61,6 +61,8 @@ impl Default for ObjectFlags {
 pub struct Settings {
     /// Scattering method.
     pub method: Method,
+    /// The adaptive method's base method.
+    pub base: Base,
     /// Resolution of the scattering grid.
     pub scatter_scale: ScatterScale,
     /// Mask of the adaptive method.
@@ -81,11 +83,12 @@ pub struct Settings {
 }
 
 impl Default for Settings {
-    /// The adaptive method (the thesis's) with the exact mask, `N = 3`, full resolution, a
+    /// The adaptive method (the thesis's, over hybrid) with the exact mask, `N = 3`, full resolution, a
     /// 5 cm march step, at most 1024 samples (a scene file's defaults).
     fn default() -> Self {
         Self {
             method: Method::Adaptive,
+            base: Base::Hybrid,
             scatter_scale: ScatterScale::Full,
             mask: MaskKind::Exact,
             reuse: Reuse::THESIS,
@@ -103,6 +106,7 @@ impl Settings {
         RenderOptions {
             size,
             method: self.method,
+            base: self.base,
             scatter_scale: self.scatter_scale,
             mask: self.mask,
             reuse: self.reuse,

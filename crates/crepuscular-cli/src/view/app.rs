@@ -564,6 +564,7 @@ impl App {
                             let (o, v) = (&mut self.model.options, &mut self.model.values);
                             match setting {
                                 Setting::Method(x) => o.method = x,
+                                Setting::Base(x) => o.base = x,
                                 Setting::Mask(x) => o.mask = x,
                                 Setting::Reuse(x) => o.reuse = x,
                                 Setting::ScatterScale(x) => o.scatter_scale = x,

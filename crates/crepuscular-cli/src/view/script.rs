@@ -8,7 +8,7 @@
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 
-use crepuscular::renderer::{MaskedPass, Method};
+use crepuscular::renderer::{Base, MaskedPass, Method};
 use crepuscular::{MaskKind, Precision};
 
 use super::View;
@@ -25,7 +25,8 @@ Script lines (one per line; `#` starts a comment):
   screenshot PATH     write a PNG of the whole window as last displayed
   hdr PATH            write the last frame's linear radiance as PFM
   open PATH           load another scene file (as if dropped on the window)
-  set NAME VALUE      a setting, as in the panel: method naive|hybrid|adaptive|analytic, mask exact|thesis,
+  set NAME VALUE      a setting, as in the panel: method naive|hybrid|adaptive|analytic, base hybrid|analytic,
+                      mask exact|thesis,
                       reuse N|inf, scatter-scale N, precision auto|coarse|runs|fine,
                       masked-pass tiles|stencil, fallback C, exposure X, march-step M (one the
                       renderer refuses is reported and the previous one kept)
@@ -38,6 +39,7 @@ The window reports each screenshot on stderr with where the 3D view is in it.";
 #[derive(Clone, Debug, PartialEq)]
 pub enum Setting {
     Method(Method),
+    Base(Base),
     Mask(MaskKind),
     Reuse(Option<u32>),
     ScatterScale(u32),
@@ -60,6 +62,11 @@ fn setting(rest: &str, line: usize) -> Result<Setting, String> {
             "raymarch" => Method::Raymarch,
             "froxel" => Method::Froxel,
             "analytic" => Method::Analytic,
+            _ => return Err(bad()),
+        }),
+        "base" => Setting::Base(match value {
+            "hybrid" => Base::Hybrid,
+            "analytic" => Base::Analytic,
             _ => return Err(bad()),
         }),
         "mask" => Setting::Mask(match value {

@@ -3,7 +3,7 @@
 //!
 //! No paper: command-line plumbing.
 
-use crepuscular::renderer::{MaskedPass, Method, RenderOptions};
+use crepuscular::renderer::{Base, MaskedPass, Method, RenderOptions};
 use crepuscular::scene::{LightKind, Phase, Scene};
 use crepuscular::{MaskKind, Precision, Reuse, ScatterScale};
 use glam::Vec3;
@@ -12,6 +12,8 @@ use glam::Vec3;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
     pub method: Method,
+    /// The adaptive method's base.
+    pub base: Base,
     pub mask: MaskKind,
     /// `None`: never a periodic full recompute.
     pub reuse: Option<u32>,
@@ -29,6 +31,7 @@ impl Options {
     pub fn of(options: &RenderOptions) -> Self {
         Self {
             method: options.method,
+            base: options.base,
             mask: options.mask,
             reuse: options.reuse.frames(),
             scatter_scale: options.scatter_scale.divisor(),
@@ -44,6 +47,7 @@ impl Options {
         RenderOptions {
             size,
             method: self.method,
+            base: self.base,
             // `check` rejects any other scale and a reuse of 0 before options are built.
             scatter_scale: ScatterScale::from_divisor(self.scatter_scale).unwrap_or_default(),
             mask: self.mask,
@@ -178,6 +182,7 @@ mod tests {
     fn impossible_options_are_named() {
         let o = Options {
             method: Method::Adaptive,
+            base: Base::Hybrid,
             mask: MaskKind::Exact,
             reuse: Some(0),
             scatter_scale: 3,

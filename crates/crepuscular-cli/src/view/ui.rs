@@ -7,7 +7,7 @@
 
 use std::path::PathBuf;
 
-use crepuscular::renderer::{MaskedPass, Method};
+use crepuscular::renderer::{Base, MaskedPass, Method};
 use crepuscular::{MaskKind, Precision};
 use egui::{Color32, Key, PointerButton, RichText, Sense, Vec2};
 use glam::Vec3;
@@ -286,6 +286,14 @@ fn settings_panel(ui: &mut egui::Ui, m: &mut Model, actions: &mut Vec<Action>) {
         });
         ui.end_row();
         let adaptive = o.method == Method::Adaptive;
+        ui.label("base");
+        ui.add_enabled_ui(adaptive, |ui| {
+            ui.horizontal(|ui| {
+                ui.radio_value(&mut o.base, Base::Hybrid, "hybrid");
+                ui.radio_value(&mut o.base, Base::Analytic, "analytic");
+            });
+        });
+        ui.end_row();
         ui.label("mask");
         ui.add_enabled_ui(adaptive, |ui| {
             egui::ComboBox::from_id_salt("mask")

@@ -34,13 +34,13 @@ pub struct AnalyticInputs<'a> {
     pub surface: &'a PingPong<wgpu::TextureView>,
     /// The `F/w` table.
     pub f_table: &'a wgpu::TextureView,
-    /// The min/max depth hierarchy ([`super::depth_bounds::DepthBounds::view`]).
-    pub depth_bounds: &'a wgpu::TextureView,
+    /// The min/max depth hierarchy, per slot ([`super::depth_bounds::DepthBounds::view`]).
+    pub depth_bounds: &'a PingPong<wgpu::TextureView>,
 }
 
 impl AnalyticInputs<'_> {
     /// The views of slot `k` in binding order (group 1, bindings 0..3), with the slot kinds.
     pub fn views(&self, k: usize) -> [&wgpu::TextureView; 3] {
-        [self.surface.slot(k), self.f_table, self.depth_bounds]
+        [self.surface.slot(k), self.f_table, self.depth_bounds.slot(k)]
     }
 }

@@ -11,6 +11,10 @@
 //! Mip 0 is half the shadow map's size rounded up to a power of two, so that every level is
 //! exactly half the one below and block `i` of a level covers blocks `2i` and `2i + 1` of the one
 //! below at every map size; blocks past the shadow map's edge hold the empty interval.
+//!
+//! With a shadow map that keeps last frame's (adaptive over analytic), the hierarchy is a pair
+//! too, one per slot, so that the exact temporal mask can compare this frame's bounds with last
+//! frame's ([`super::hierarchy_changes`]).
 
 use super::frame::PingPong;
 use super::shader::Shader;
@@ -37,9 +41,11 @@ pub struct DepthBounds {
     /// Per slot of the shadow map's pair.
     first_group: PingPong<wgpu::BindGroup>,
     reduce: wgpu::ComputePipeline,
-    /// Per mip above 0: its group and its size.
-    reduce_groups: Vec<(wgpu::BindGroup, u32)>,
-    view: wgpu::TextureView,
+    /// Per slot, per mip above 0: its group and its size.
+    reduce_groups: PingPong<Vec<(wgpu::BindGroup, u32)>>,
+    /// Per slot of the shadow map's pair: the pyramid.
+    pyramid: PingPong<wgpu::Texture>,
+    view: PingPong<wgpu::TextureView>,
     size: u32,
     layers: u32,
 }
@@ -57,43 +63,52 @@ fn group(
 }
 
 impl DepthBounds {
-    /// The hierarchy of `shadow_map` (each slot of its pair).
+    /// The hierarchy of `shadow_map` (one per slot of its pair).
     pub fn new(device: &wgpu::Device, shadow_map: &PingPong<wgpu::Texture>) -> Self {
         let layers = shadow_map.slot(0).depth_or_array_layers();
         let size = (shadow_map.slot(0).width().next_power_of_two() / 2).max(1);
         let levels = size.ilog2() + 1;
-        let pyramid = targets::texture(
-            device,
-            "analytic::depth bounds",
-            wgpu::Extent3d { width: size, height: size, depth_or_array_layers: layers },
-            levels,
-            wgpu::TextureFormat::Rg32Uint,
-            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
-        );
+        let pyramid = PingPong::like(shadow_map, |_| {
+            targets::texture(
+                device,
+                "analytic::depth bounds",
+                wgpu::Extent3d { width: size, height: size, depth_or_array_layers: layers },
+                levels,
+                wgpu::TextureFormat::Rg32Uint,
+                wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+            )
+        });
         let module = SHADER.module(device);
         let first = pipeline::compute(device, "depth bounds", &module, None, "first");
         let reduce = pipeline::compute(device, "depth bounds reduce", &module, None, "reduce");
-        let level0 = targets::array_view(&pyramid, 0, Some(1));
         let first_layout = first.get_bind_group_layout(0);
         let first_group = PingPong::like(shadow_map, |k| {
             let depth = targets::array_view(shadow_map.slot(k), 0, None);
+            let level0 = targets::array_view(pyramid.slot(k), 0, Some(1));
             group(device, &first_layout, &[(SHADOW_DEPTH.0, &depth), (LEVEL0.0, &level0)])
         });
         let reduce_layout = reduce.get_bind_group_layout(0);
-        let reduce_groups = (1..levels)
-            .map(|level| {
-                let finer = targets::array_view(&pyramid, level - 1, Some(1));
-                let coarser = targets::array_view(&pyramid, level, Some(1));
-                (group(device, &reduce_layout, &[(FINER.0, &finer), (COARSER.0, &coarser)]), size >> level)
-            })
-            .collect();
-        let view = targets::array_view(&pyramid, 0, None);
-        Self { first, first_group, reduce, reduce_groups, view, size, layers }
+        let reduce_groups = pyramid.map(|pyramid| {
+            (1..levels)
+                .map(|level| {
+                    let finer = targets::array_view(pyramid, level - 1, Some(1));
+                    let coarser = targets::array_view(pyramid, level, Some(1));
+                    (group(device, &reduce_layout, &[(FINER.0, &finer), (COARSER.0, &coarser)]), size >> level)
+                })
+                .collect()
+        });
+        let view = pyramid.map(|p| targets::array_view(p, 0, None));
+        Self { first, first_group, reduce, reduce_groups, pyramid, view, size, layers }
     }
 
-    /// The whole hierarchy (`texture_2d_array<u32>`, every mip).
-    pub fn view(&self) -> &wgpu::TextureView {
+    /// The whole hierarchy of each slot (`texture_2d_array<u32>`, every mip).
+    pub fn view(&self) -> &PingPong<wgpu::TextureView> {
         &self.view
+    }
+
+    /// The pyramid of each slot (this frame's and, with history, last frame's).
+    pub fn pyramid(&self) -> &PingPong<wgpu::Texture> {
+        &self.pyramid
     }
 
     /// Records the hierarchy of this frame's shadow map (slot `parity` of its pair).
@@ -111,7 +126,7 @@ impl DepthBounds {
         pass.set_bind_group(0, self.first_group.current(parity), &[]);
         pass.dispatch_workgroups(self.size.div_ceil(8), self.size.div_ceil(8), self.layers);
         pass.set_pipeline(&self.reduce);
-        for (group, size) in &self.reduce_groups {
+        for (group, size) in self.reduce_groups.current(parity) {
             pass.set_bind_group(0, group, &[]);
             pass.dispatch_workgroups(size.div_ceil(8), size.div_ceil(8), self.layers);
         }

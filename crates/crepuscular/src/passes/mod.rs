@@ -6,7 +6,8 @@
 //! 2. [`surface`]: per pixel the distance `ds` to the visible surface and its direct light `Ls`.
 //! 3. [`silhouettes`] and [`shadow_volumes`] (hybrid only): the casters' silhouette edges, then
 //!    the front-most and back-most shadow-polygon distances (Wyman & Ramsey 2008).
-//! 4. (adaptive only) [`changed_texels`] and [`temporal_mask`] ("mask"): which pixels must be
+//! 4. (adaptive only) [`changed_texels`] (and over analytic [`hierarchy_changes`]) and
+//!    [`temporal_mask`] ("mask"): which pixels must be
 //!    recomputed, as a tile list (the thesis's mask rasterised by [`thesis_mask`]); with
 //!    `--masked-pass stencil`, [`stencil`] writes them into a stencil.
 //! 5. [`scatter`]: in-scattered radiance `Lsctr` (Eq. 1), naive (ray marching `[0, ds]`),
@@ -32,6 +33,7 @@ pub mod depth_bounds;
 pub mod frame;
 pub mod froxel;
 pub mod geometry;
+pub mod hierarchy_changes;
 pub mod host;
 pub mod scatter;
 pub mod shader;
@@ -69,6 +71,7 @@ pub fn all_shaders() -> Vec<Shader> {
         stencil::SHADERS,
         temporal_mask::SHADERS,
         changed_texels::SHADERS,
+        hierarchy_changes::SHADERS,
         thesis_mask::SHADERS,
         upsample::SHADERS,
         composite::SHADERS,

@@ -11,7 +11,10 @@
 //!   last is tested through a max-mip pyramid of the changed-texel bitmap along the ray's
 //!   light-space footprint, so its cost does not grow with triangle count. Since the scattering
 //!   of a pixel is a pure function of exactly those inputs (fixed jitter, frame-independent
-//!   projections), reuse is then bit-exact for any motion.
+//!   projections), reuse is then bit-exact for any motion. Over the analytic method (no
+//!   `d_front`, `d_back`) the last is every comparison its walk may make: shadow-map texels
+//!   and the min/max hierarchy's cells along the footprint and their ancestors (with
+//!   [`super::hierarchy_changes`]; docs/ALGORITHM.md, *The exact mask over analytic*).
 //!
 //! History: the inputs of the last frame (`surface`, `d_front`, `d_back`, shadow map) are the
 //! other slots of their [`PingPong`] pairs, swapped each frame: no copies. The changed shadow-map
@@ -20,6 +23,7 @@
 use super::changed_texels::ChangedTexels;
 use super::compute::TileList;
 use super::frame::{FrameResources, PingPong};
+use super::hierarchy_changes::HierarchyChanges;
 use super::shader::{Shader, PRELUDE};
 use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
@@ -88,18 +92,23 @@ const ALL: Shader = mask("temporal mask all", &["ALL"]);
 /// The thesis mask's coverage to pixel masks (`main`), then the tile list (`compact`).
 const THESIS: Shader = mask("temporal mask thesis", &["THESIS"]);
 /// The exact mask (`main`, and `compact` for the tile list) for naive rays, then for hybrid rays
-/// (`d_front`, `d_back` tested), each at every precision in [`Precision::ALL`]'s order.
-const EXACT: [Shader; 6] = [
+/// (`d_front`, `d_back` tested), then for analytic rays (the walk's comparisons tested), each at
+/// every precision in [`Precision::ALL`]'s order.
+const EXACT: [Shader; 9] = [
     mask("temporal mask exact", &["EXACT", "COARSE"]),
     mask("temporal mask exact", &["EXACT", "RUNS"]),
     mask("temporal mask exact", &["EXACT", "FINE"]),
     mask("temporal mask exact", &["EXACT", "COARSE", "HYBRID"]),
     mask("temporal mask exact", &["EXACT", "RUNS", "HYBRID"]),
     mask("temporal mask exact", &["EXACT", "FINE", "HYBRID"]),
+    mask("temporal mask exact", &["EXACT", "COARSE", "ANALYTIC"]),
+    mask("temporal mask exact", &["EXACT", "RUNS", "ANALYTIC"]),
+    mask("temporal mask exact", &["EXACT", "FINE", "ANALYTIC"]),
 ];
 /// The masks' shaders.
 #[cfg(test)]
-pub const SHADERS: &[Shader] = &[ALL, THESIS, EXACT[0], EXACT[1], EXACT[2], EXACT[3], EXACT[4], EXACT[5]];
+pub const SHADERS: &[Shader] =
+    &[ALL, THESIS, EXACT[0], EXACT[1], EXACT[2], EXACT[3], EXACT[4], EXACT[5], EXACT[6], EXACT[7], EXACT[8]];
 
 /// Tile edge in scattering pixels.
 pub const TILE: u32 = 8;
@@ -125,8 +134,10 @@ impl MaskTile {
 pub struct MaskInputs<'a> {
     /// `(Ls, ds)` target.
     pub surface: &'a PingPong<wgpu::Texture>,
-    /// `d_front`, `d_back` (hybrid), or `None` (naive).
+    /// `d_front`, `d_back` (hybrid), or `None` (naive, analytic).
     pub distances: Option<(&'a PingPong<wgpu::Texture>, &'a PingPong<wgpu::Texture>)>,
+    /// The min/max depth hierarchy's pair (analytic), or `None`.
+    pub hierarchy: Option<&'a PingPong<wgpu::Texture>>,
     /// The shadow map (depth array).
     pub shadow_map: &'a PingPong<wgpu::Texture>,
     /// The thesis mask's coverage target, when that mask is used.
@@ -150,6 +161,7 @@ const CHANGED: Binding = (8, "changed", Slot::UintArray);
 const TILE_FLAGS: Binding = (9, "tile_flags", BUFFER);
 const THESIS_COVERAGE: Binding = (10, "thesis_mask", Slot::Texture);
 const SHADOW_PREV: Binding = (11, "shadow_prev", Slot::DepthArray);
+const HIERARCHY_CHANGES: Binding = (12, "hierarchy_changes", Slot::UintArray);
 
 /// The layout of the masks' buffers ([`TILES`], [`DISPATCH`], [`TILE_FLAGS`]) and `textures`.
 fn mask_layout(device: &wgpu::Device, label: &str, textures: &[Binding]) -> wgpu::BindGroupLayout {
@@ -203,6 +215,8 @@ pub struct TemporalMask {
     thesis: Option<(wgpu::ComputePipeline, wgpu::ComputePipeline, wgpu::BindGroup)>,
     tile_flags: wgpu::Buffer,
     changed: ChangedTexels,
+    /// Over analytic: the hierarchy's changes.
+    hierarchy: Option<HierarchyChanges>,
 }
 
 impl TemporalMask {
@@ -256,6 +270,7 @@ impl TemporalMask {
         );
 
         let changed = ChangedTexels::new(device, inputs.shadow_map);
+        let hierarchy = inputs.hierarchy.map(|h| HierarchyChanges::new(device, h));
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
         // Slot k of the pairs against slot k + 1: this frame's against last frame's when the
         // frame's parity is k.
@@ -274,13 +289,20 @@ impl TemporalMask {
                     (BACK_PREV, view(b.slot(k + 1))),
                 ]);
             }
+            if let Some(h) = &hierarchy {
+                textures.push((HIERARCHY_CHANGES, h.view().clone()));
+            }
             textures
         });
         let exact_layout = mask_layout(device, "temporal mask exact layout", &bindings(exact_textures.slot(0)));
         let exact_group =
             exact_textures.map(|textures| mask_group(device, "temporal mask exact", &exact_layout, buffers, textures));
-        let hybrid = inputs.distances.is_some();
-        let exact_modules = Precision::ALL.map(|p| EXACT[3 * usize::from(hybrid) + p as usize].module(device));
+        let rays = match (inputs.distances, inputs.hierarchy) {
+            (None, None) => 0,
+            (Some(_), _) => 1,
+            (None, Some(_)) => 2,
+        };
+        let exact_modules = Precision::ALL.map(|p| EXACT[3 * rays + p as usize].module(device));
         let exact_groups: &[_] = &[&frame.layout, &exact_layout];
         let exact = exact_modules
             .each_ref()
@@ -310,6 +332,7 @@ impl TemporalMask {
             thesis,
             tile_flags,
             changed,
+            hierarchy,
         }
     }
 
@@ -338,6 +361,9 @@ impl TemporalMask {
         queue.write_buffer(&self.dispatch, 0, bytemuck::cast_slice(&[0u32, 1, 1]));
         if kind == MaskKind::Exact {
             self.changed.record(encoder, frame, timer);
+            if let Some(h) = &self.hierarchy {
+                h.record(encoder, frame, timer);
+            }
         }
         let tiles = self.grid[0] * self.grid[1];
         if kind != MaskKind::All {
@@ -432,6 +458,7 @@ mod tests {
             TILE_FLAGS,
             THESIS_COVERAGE,
             SHADOW_PREV,
+            HIERARCHY_CHANGES,
         ];
         let named: Vec<(u32, &str)> = all.iter().map(|&(b, name, _)| (b, name)).collect();
         for shader in SHADERS {

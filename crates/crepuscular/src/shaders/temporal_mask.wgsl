@@ -9,6 +9,11 @@
 // gets tighter: COARSE (the whole ray's footprint), RUNS (the footprints of the planning lookups
 // and of 8 runs of marched samples), FINE (the flagged runs looked up sample by sample);
 // THESIS: a pixel the thesis's raster covered.
+// EXACT with ANALYTIC (adaptive over analytic): a pixel whose ds changed, or whose walk may read
+// a hierarchy cell or texel whose comparison with the ray's depth changed: the changed-texel
+// pyramid for the cells at and below the level tested, the hierarchy's changes (with every
+// ancestor's) for those above it, along each face's walked part of the ray; COARSE in 8
+// pieces, RUNS each flagged piece in 8 more, FINE each flagged one of those in 8 more.
 // Listing appends (tile, mask bits) to `tiles` and counts the tile into an indirect dispatch.
 
 struct DispatchArgs {
@@ -33,19 +38,31 @@ struct DispatchArgs {
 // `face` in [lo, hi] (level-0 texel coordinates) changed its result (empty, (+∞, 0), if none),
 // read at the coarsest level where the range spans at most 2×2 texels.
 fn range_changed_depths(face: u32, lo_in: vec2<i32>, hi_in: vec2<i32>) -> vec2<f32> {
-    let top = i32(textureNumLevels(changed)) - 1;
     let n = i32(frame.shadow.y);
     let lo = clamp(lo_in, vec2<i32>(0), vec2<i32>(n - 1));
     let hi = clamp(hi_in, vec2<i32>(0), vec2<i32>(n - 1));
-    // extent < 2^level guarantees the range covers at most 2 texels per axis at that level.
+    return cells_depths(changed, face, lo, hi, covering_level(lo, hi));
+}
+
+// The coarsest level of the changed-texel pyramid where the texel range [lo, hi] spans at most
+// 2×2 cells: extent < 2^level guarantees at most 2 cells per axis.
+fn covering_level(lo: vec2<i32>, hi: vec2<i32>) -> i32 {
+    let top = i32(textureNumLevels(changed)) - 1;
     let extent = u32(max(hi.x - lo.x, hi.y - lo.y));
-    let level = min(select(i32(firstLeadingBit(extent)) + 1, 0, extent <= 1u), top);
+    return min(select(i32(firstLeadingBit(extent)) + 1, 0, extent <= 1u), top);
+}
+
+// The hull of the depth intervals of `pyramid`'s cells of 2^level texels covering the texel
+// range [lo, hi]. The changed-texel pyramid's mip 0 is texels, the hierarchy's (and its
+// changes') 2×2 blocks: one mip fewer, so level l is mip l − (the difference in mip counts).
+fn cells_depths(pyramid: texture_2d_array<u32>, face: u32, lo: vec2<i32>, hi: vec2<i32>, level: i32) -> vec2<f32> {
+    let mip = level - i32(textureNumLevels(changed)) + i32(textureNumLevels(pyramid));
     let a = lo >> vec2<u32>(u32(level));
     let b = hi >> vec2<u32>(u32(level));
     var depths = vec2<u32>(0x7f800000u, 0u);
     for (var y = a.y; y <= b.y; y = y + 1) {
         for (var x = a.x; x <= b.x; x = x + 1) {
-            let t = textureLoad(changed, vec2<i32>(x, y), i32(face), level).xy;
+            let t = textureLoad(pyramid, vec2<i32>(x, y), i32(face), mip).xy;
             depths = vec2<u32>(min(depths.x, t.x), max(depths.y, t.y));
         }
     }
@@ -242,6 +259,168 @@ fn samples_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>, jitter: f32) -
     return false;
 }
 
+#ifdef ANALYTIC
+// Per cell of the analytic walk's min/max hierarchy (mip l − 1 holds cells of 2^l texels): the
+// depths whose comparison with its bounds or any ancestor's changed (passes/hierarchy_changes.rs).
+@group(1) @binding(12) var hierarchy_changes: texture_2d_array<u32>;
+
+// Whether the walk over the segment [a, b] (one face) may decide differently at a cell or texel
+// it reads. The texels and cells it may read there are those under the segment's footprint
+// (one texel of margin covers rounding), and their ancestors. At and below the level where the
+// bounding box spans 2×2 cells the changed-texel pyramid bounds their changed comparisons (a
+// block's min or max moves only between depths of its changed texels), above it the
+// hierarchy's changes of those 2×2 cells' ancestors; the segment's depths lie between its
+// ends' (1e-6 of margin for rounding, as box_changed).
+fn walk_box_changed(a: LightPoint, b: LightPoint, face: u32) -> bool {
+    let n = i32(frame.shadow.y);
+    let lo = clamp(vec2<i32>(floor(min(a.texel, b.texel))) - vec2<i32>(1), vec2<i32>(0), vec2<i32>(n - 1));
+    let hi = clamp(vec2<i32>(floor(max(a.texel, b.texel))) + vec2<i32>(2), vec2<i32>(0), vec2<i32>(n - 1));
+    let level = covering_level(lo, hi);
+    let near = min(a.depth, b.depth) - 1e-6;
+    let far = max(a.depth, b.depth) + 1e-6;
+    let below = cells_depths(changed, face, lo, hi, level);
+    let above = cells_depths(hierarchy_changes, face, lo, hi, max(level, 1));
+    return (far >= below.x && near <= below.y) || (far >= above.x && near <= above.y);
+}
+
+// The flagged ones of `count` (≤ 32) equal pieces of the segment between clip-space points ca
+// and cb of face `face`, as bits.
+fn walk_pieces_changed(ca: vec4<f32>, cb: vec4<f32>, face: u32, count: u32) -> u32 {
+    var flags = 0u;
+    var start = light_point(ca);
+    for (var k = 1u; k <= count; k = k + 1u) {
+        let end = light_point(mix(ca, cb, f32(k) / f32(count)));
+        if walk_box_changed(start, end, face) {
+            flags = flags | (1u << (k - 1u));
+        }
+        start = end;
+    }
+    return flags;
+}
+
+// Whether the walk of the ray's part [x0, x1] in face `face` may read a changed comparison:
+// the whole part, then 8 pieces (COARSE), each flagged piece in 8 (RUNS), each flagged one of
+// those in 8 (FINE). A point whose comparison changed flags every piece containing it, so
+// refining only ever clears pieces that cannot matter.
+fn walk_segment_changed(x0: f32, x1: f32, face: u32) -> bool {
+    let m = frame.light_clip_from_world[face];
+    let ca = m * vec4<f32>(ray_eye + ray_dir * x0, 1.0);
+    let cb = m * vec4<f32>(ray_eye + ray_dir * x1, 1.0);
+    if !walk_box_changed(light_point(ca), light_point(cb), face) {
+        return false;
+    }
+    let flags = walk_pieces_changed(ca, cb, face, 8u);
+#ifdef COARSE
+    return flags != 0u;
+#else
+    for (var k = 0u; k < 8u; k = k + 1u) {
+        if (flags & (1u << k)) == 0u {
+            continue;
+        }
+        let pa = mix(ca, cb, f32(k) / 8.0);
+        let pb = mix(ca, cb, f32(k + 1u) / 8.0);
+        let sub = walk_pieces_changed(pa, pb, face, 8u);
+#ifdef RUNS
+        if sub != 0u {
+            return true;
+        }
+#else
+        for (var j = 0u; j < 8u; j = j + 1u) {
+            if (sub & (1u << j)) != 0u
+                && walk_pieces_changed(mix(pa, pb, f32(j) / 8.0), mix(pa, pb, f32(j + 1u) / 8.0), face, 8u) != 0u {
+                return true;
+            }
+        }
+#endif
+    }
+    return false;
+#endif
+}
+
+// The part of [a, b] the walk reads in face `face` (analytic.wgsl's walk_face): in front of the
+// face's far plane (z ≤ 1, linear in t: (c0.z − c0.w) + t·(cd.z − cd.w) ≤ 0); past it the ray
+// is lit without a read. Empty: (1, 0).
+fn walked_part(face: u32, a: f32, b: f32) -> vec2<f32> {
+    let m = frame.light_clip_from_world[face];
+    let c0 = m * vec4<f32>(ray_eye, 1.0);
+    let cd = m * vec4<f32>(ray_dir, 0.0);
+    let num = c0.z - c0.w;
+    let den = cd.z - cd.w;
+    if den == 0.0 {
+        return select(vec2<f32>(1.0, 0.0), vec2<f32>(a, b), num <= 0.0);
+    }
+    let t_far = -num / den;
+    if den > 0.0 {
+        return vec2<f32>(a, min(b, t_far));
+    }
+    return vec2<f32>(max(a, t_far), b);
+}
+
+// The part of [a, b] in cube face `face`'s pyramid, s·p_i ≥ |p_j| (analytic.wgsl's
+// face_interval, the same arithmetic), p = w + t·dir relative to the light.
+fn walked_face_interval(face: u32, w: vec3<f32>, dir: vec3<f32>, a: f32, b: f32) -> vec2<f32> {
+    let i = face / 2u;
+    let s = select(1.0, -1.0, (face & 1u) == 1u);
+    var lo = a;
+    var hi = b;
+    for (var k = 0u; k < 4u; k = k + 1u) {
+        let j = (i + 1u + (k >> 1u)) % 3u;
+        let sj = select(1.0, -1.0, (k & 1u) == 1u);
+        let alpha = s * w[i] - sj * w[j];
+        let beta = s * dir[i] - sj * dir[j];
+        if beta == 0.0 {
+            if alpha < 0.0 {
+                return vec2<f32>(1.0, 0.0);
+            }
+        } else if beta > 0.0 {
+            lo = max(lo, -alpha / beta);
+        } else {
+            hi = min(hi, -alpha / beta);
+        }
+    }
+    return vec2<f32>(lo, hi);
+}
+
+// Whether the walk of face `face` over [a, b] may read a changed comparison; the part walked is
+// widened by 1e-4 of its length (and 1 mm) against rounding between this and the walk.
+fn walked_face_changed(face: u32, a: f32, b: f32) -> bool {
+    let part = walked_part(face, a, b);
+    if part.y < part.x {
+        return false;
+    }
+    let margin = 1e-3 + 1e-4 * (part.y - part.x);
+    return walk_segment_changed(part.x - margin, part.y + margin, face);
+}
+
+// Whether the analytic value of the pixel's ray (eye + t·dir, surface at ds) may change: its ds
+// was compared before; the walk reads the shadow map over [max(0, cone in), min(ds, cone out)]
+// (the cone clip; a point light's six faces each over its pyramid's part), nothing else.
+fn walk_reads_changed(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> bool {
+    ray_eye = eye;
+    ray_dir = dir;
+    let cone = cone_interval(eye, dir);
+    let a = max(0.0, cone.x);
+    let b = min(ds, cone.y);
+    if b <= a {
+        return false;
+    }
+    if frame.shadow.x < 1.5 {
+        return walked_face_changed(0u, a, b);
+    }
+    let w = eye - frame.light_position.xyz;
+    for (var face = 0u; face < 6u; face = face + 1u) {
+        // Widened like the part walked: a tie at a face edge belongs to both.
+        let span = walked_face_interval(face, w, dir, a, b);
+        let margin = 1e-3 + 1e-4 * max(span.y - span.x, 0.0);
+        if span.y + margin >= span.x - margin
+            && walked_face_changed(face, max(a, span.x - margin), min(b, span.y + margin)) {
+            return true;
+        }
+    }
+    return false;
+}
+#endif
+
 fn pixel_needs_update(id: vec2<u32>) -> bool {
     let full = vec2<i32>(scatter_pixel(id));
     let ds = textureLoad(surface, full, 0).w;
@@ -251,6 +430,9 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
     var plan: RayPlan;
     let eye = frame.eye.xyz;
     let dir = camera_ray(vec2<f32>(full) + vec2<f32>(0.5));
+#ifdef ANALYTIC
+    return walk_reads_changed(eye, dir, ds);
+#else
     // Every lookup of the pixel lies on its marched stretch in the medium (eye_extent) inside the
     // cone: if that whole stretch misses the changed texels' depths, only the distances can
     // still matter.
@@ -309,6 +491,7 @@ fn pixel_needs_update(id: vec2<u32>) -> bool {
         return false;
     }
     return plan.k1 > plan.k0 && samples_changed(plan, eye, dir, pixel_jitter(vec2<u32>(full)));
+#endif
 #endif
 }
 #endif
