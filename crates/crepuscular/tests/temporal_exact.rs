@@ -1,13 +1,14 @@
 //! The exact temporal mask makes reuse bit-exact: `adaptive --mask exact --reuse inf` against the
 //! full recompute of every frame by the same path (all tiles), on every built-in scene and on
 //! scenes built to break masks: fast rotation, objects entering and leaving the view and the
-//! light's frustum, the eye inside a moving object's shadow volume, a point light.
+//! light's frustum, the eye inside a moving object's shadow volume, a point light; and the same
+//! over the analytic method (`--base analytic`), whose mask tests its walk's comparisons.
 
 mod common;
 
 use crepuscular::compare::compare_bits;
 use crepuscular::gpu::GpuContext;
-use crepuscular::renderer::{MaskedPass, Method, RenderOptions, Renderer};
+use crepuscular::renderer::{Base, MaskedPass, Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
 use crepuscular::scene::motion::Keyframe;
 use crepuscular::scene::shapes::Shape;
@@ -427,5 +428,167 @@ fn exact_mask_is_bit_exact_under_an_open_sky() {
         eprintln!("open sky ({label}): {differing} differing pixels, mean coverage {:.1} %", coverage * 100.0);
         assert_eq!(differing, 0);
         assert!(coverage < 0.8, "coverage {coverage}");
+    }
+}
+
+/// Adaptive over analytic with the exact mask, reuse `inf`, fallback off (every frame after the
+/// first masked), precision measured.
+fn analytic_inf() -> RenderOptions {
+    RenderOptions { base: Base::Analytic, ..exact_inf() }
+}
+
+#[test]
+fn exact_mask_over_analytic_is_bit_exact_on_the_builtin_scenes_at_every_precision() {
+    let ctx = common::gpu();
+    let mut checked = 0;
+    for (name, _) in BUILTIN_SCENES {
+        let scene = resolve_scene(name).unwrap();
+        // analytic takes spot and point lights in a medium filling all space (sun-hall: no).
+        if Renderer::supports(&scene, Method::Analytic).is_err() {
+            continue;
+        }
+        for precision in Precision::ALL {
+            let options = RenderOptions { precision: Some(precision), ..analytic_inf() };
+            let (differing, coverage) = check_with(&ctx, &scene, 40..46, options);
+            eprintln!(
+                "{name} over analytic, {}: {differing} differing pixels, mean coverage {:.1} %",
+                precision.name(),
+                coverage * 100.0
+            );
+            // Bit-exact by construction: any difference is a bug, no tolerance.
+            assert_eq!(differing, 0, "{name} {}", precision.name());
+            if !matches!(name, "donuts-dragon" | "big-scene") {
+                assert!(coverage < 0.8, "{name} {}: coverage {coverage}", precision.name());
+            }
+        }
+        checked += 1;
+    }
+    // dragon, bunny, buddha (point light), donuts-dragon, yeah-right, big-scene.
+    assert!(checked >= 6, "only {checked} built-in scenes take the analytic method");
+}
+
+#[test]
+fn exact_mask_over_analytic_is_bit_exact_at_reduced_resolution_under_motion() {
+    let ctx = common::gpu();
+    // Spot and point lights, a knot turning 720°/s and objects entering and leaving the light's
+    // frustum, at scatter scales 1 and 2, every precision.
+    let knot = || room(spot(), default_camera(), [spinning_knot(256, 16, 720.0)]);
+    let ball = |light| {
+        let ball = Object::new("ball", Shape::Sphere { radius: 0.5, segments: 32, rings: 16 })
+            .at(Vec3::new(-4.0, 1.5, -0.5))
+            .moving(Motion::Linear { velocity: Vec3::new(4.0, 0.0, 0.0), duration_s: 2.0 });
+        room(light, default_camera(), [ball])
+    };
+    for (label, scene, frames) in
+        [("knot, spot", knot(), 0..8), ("ball, spot", ball(spot()), 6..16), ("ball, point", ball(point()), 6..16)]
+    {
+        for scale in [1, 2] {
+            for precision in Precision::ALL {
+                let options = RenderOptions {
+                    precision: Some(precision),
+                    scatter_scale: ScatterScale::from_divisor(scale).unwrap(),
+                    ..analytic_inf()
+                };
+                let (differing, coverage) = check_with(&ctx, &scene, frames.clone(), options);
+                eprintln!(
+                    "{label}, scale {scale}, {}: {differing} differing, coverage {:.1} %",
+                    precision.name(),
+                    coverage * 100.0
+                );
+                assert_eq!(differing, 0, "{label}, scale {scale}, {}", precision.name());
+            }
+        }
+    }
+}
+
+#[test]
+fn exact_mask_over_analytic_is_bit_exact_for_odd_shadow_map_sizes_and_under_an_open_sky() {
+    let ctx = common::gpu();
+    // Sizes that are not powers of two: the hierarchy and its changes are padded to one (the
+    // walk and the mask must agree on every cell, edges included).
+    let mut spot_scene = resolve_scene("dragon").unwrap();
+    for size in [255u32, 1000, 17] {
+        spot_scene.light.shadow_map_size = size;
+        let (differing, _) = check_with(&ctx, &spot_scene, 40..45, analytic_inf());
+        eprintln!("dragon over analytic, {size}²: {differing} differing pixels");
+        assert_eq!(differing, 0, "shadow map {size}²");
+    }
+    let mut point_scene = room(point(), default_camera(), [spinning_knot(128, 12, 240.0)]);
+    point_scene.light.shadow_map_size = 129;
+    let (differing, _) = check_with(&ctx, &point_scene, 0..6, analytic_inf());
+    assert_eq!(differing, 0, "point light, shadow map 129²");
+    // Sky rays walked to the far plane (analytic: a medium filling all space).
+    let light = Light::point(Vec3::new(-0.2, 2.6, -0.5), Vec3::splat(20.0));
+    let medium = Medium::isotropic(Vec3::new(0.02, 0.03, 0.04), Vec3::new(0.10, 0.12, 0.15));
+    let camera = Camera::look_at(Vec3::new(0.0, 1.0, 5.0), Vec3::new(0.0, 1.6, 0.0), 60.0, SIZE);
+    let open = Scene::new("open-sky", camera, light, medium)
+        .with_object(Object::new("ground", Shape::Plane { size: [6.0, 8.0] }))
+        .with_object(
+            Object::new("ball", Shape::Sphere { radius: 0.4, segments: 48, rings: 24 })
+                .at(Vec3::new(-1.2, 1.9, 0.0))
+                .moving(Motion::Linear { velocity: Vec3::new(1.5, 0.0, 0.0), duration_s: 2.0 }),
+        );
+    let (differing, coverage) = check_with(&ctx, &open, 0..8, analytic_inf());
+    eprintln!("open sky over analytic: {differing} differing pixels, coverage {:.1} %", coverage * 100.0);
+    assert_eq!(differing, 0);
+    assert!(coverage < 0.8, "coverage {coverage}");
+}
+
+/// The coarse cells: the analytic walk starts at the hierarchy's top cell (the whole face) and
+/// takes it in one step when the ray's depth stays in front of the face's nearest depth. Here a
+/// plate is the spot light's nearest caster, and a block flies into the light's frustum nearer
+/// still, far (in the map) from the centre pixel's ray, which runs level through the cone between
+/// the two depths: at the block's entry the face's nearest depth moves past the ray's depth, and
+/// the walk, which took the ray in one step, descends. No texel near the ray's footprint
+/// changes (the footprint test alone leaves the pixel out); the mask must recompute it because
+/// the top cell's comparison changed. Every precision has the term; dropping it fails here.
+#[test]
+fn exact_mask_over_analytic_recomputes_rays_whose_coarse_cells_changed() {
+    let ctx = common::gpu();
+    let light = Light::spot(Vec3::new(0.0, 4.0, 0.0), Vec3::new(0.0, 0.0, 0.0), 40.0, Vec3::splat(60.0));
+    // Looking along −z at height 2.3 m (1.7 m below the light), at x = −0.8.
+    let camera = camera(Vec3::new(-0.8, 2.3, 4.0), Vec3::new(-0.8, 2.3, -4.0));
+    let medium = Medium::isotropic(Vec3::splat(0.02), Vec3::splat(0.2));
+    // The plate's top 1.975 m below the light; the block's bottom 1.55 m below it, at x = 0.9:
+    // it enters the frustum from −z at about frame 5 and stays at x ≥ 0.75 (the ray: −0.8).
+    let scene = Scene::new("coarse-cells", camera, light, medium)
+        .with_object(common::walls(Vec3::new(10.0, 5.0, 12.0)))
+        .with_object(Object::new("plate", Shape::Box { size: Vec3::new(1.0, 0.05, 1.0) }).at(Vec3::new(
+            -1.0, 2.0, 0.0,
+        )))
+        .with_object(
+            Object::new("block", Shape::Box { size: Vec3::splat(0.3) })
+                .at(Vec3::new(0.9, 2.6, -3.0))
+                .moving(Motion::Linear { velocity: Vec3::new(0.0, 0.0, 9.0), duration_s: 2.0 }),
+        );
+    let centre = [SIZE[0] / 2, SIZE[1] / 2];
+    let index = (centre[1] * SIZE[0] + centre[0]) as usize;
+    for precision in Precision::ALL {
+        let options = RenderOptions { precision: Some(precision), ..analytic_inf() };
+        let mut adaptive = Renderer::new(&ctx, &scene, options).unwrap();
+        let mut full = Renderer::new(&ctx, &scene, RenderOptions { reuse: Reuse::ALWAYS, ..options }).unwrap();
+        let (mut differing, mut flagged, mut lit) = (0, Vec::new(), true);
+        for k in 0..10 {
+            let t = adaptive.render(&ctx, &scene, k).unwrap();
+            full.render(&ctx, &scene, k).unwrap();
+            let (a, b) = (adaptive.read_scatter(&ctx).unwrap(), full.read_scatter(&ctx).unwrap());
+            differing += compare_bits(&a, &b).differing;
+            lit &= b[index][0] > 0.0;
+            let tile = [centre[0] / crepuscular::TILE, centre[1] / crepuscular::TILE];
+            let has = t.tiles.iter().any(|m| {
+                m.position == tile && m.has(centre[0] % crepuscular::TILE, centre[1] % crepuscular::TILE)
+            });
+            if !t.full && has {
+                flagged.push((k, b[index]));
+            }
+        }
+        eprintln!("{}: centre pixel recomputed at frames {flagged:?}", precision.name());
+        assert_eq!(differing, 0, "{}", precision.name());
+        assert!(lit, "the centre ray is in the light: something lies between it and the light");
+        // The top cell's comparison changes once, when the block enters (frame 6): the centre
+        // pixel is recomputed then, and in no other frame (its ds and its footprint's texels
+        // never change). Without the hierarchy's changes it is never recomputed.
+        let frames: Vec<u32> = flagged.iter().map(|f| f.0).collect();
+        assert_eq!(frames, [6], "{}: the centre pixel was recomputed at frames {frames:?}", precision.name());
     }
 }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use clap::Args;
-use crepuscular::renderer::Method;
+use crepuscular::renderer::{Base, Method};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES, THESIS_SCENES};
 use crepuscular::scene::Scene;
 use crepuscular::{MaskKind, Precision};
@@ -90,10 +90,13 @@ pub struct BenchArgs {
     pub temporal_only: bool,
 }
 
-/// One benchmarked method: a [`Method`] and, for `adaptive`, its mask and reused frame number.
+/// One benchmarked method: a [`Method`] and, for `adaptive`, its base method, mask and reused
+/// frame number.
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct MethodSpec {
     pub(super) method: Method,
+    /// The adaptive method's base (`hybrid` for the other methods; unused there).
+    pub(super) base: Base,
     /// Mask name (adaptive only).
     pub(super) mask: Option<&'static str>,
     /// Reused frame number (adaptive only; `None` = inf).
@@ -103,12 +106,17 @@ pub(super) struct MethodSpec {
 impl MethodSpec {
     /// The name `--methods` takes and the tables show.
     pub(super) fn label(&self) -> String {
+        // Over analytic: `adaptive-analytic-exact…` (over hybrid, the thesis's, no base named).
+        let base = match self.base {
+            Base::Hybrid => "",
+            Base::Analytic => "analytic-",
+        };
         match self.mask {
             None => self.method.name().to_string(),
             Some(mask) => match self.reuse {
-                Some(DEFAULT_REUSE) => format!("adaptive-{mask}"),
-                Some(n) => format!("adaptive-{mask}-{n}"),
-                None => format!("adaptive-{mask}-inf"),
+                Some(DEFAULT_REUSE) => format!("adaptive-{base}{mask}"),
+                Some(n) => format!("adaptive-{base}{mask}-{n}"),
+                None => format!("adaptive-{base}{mask}-inf"),
             },
         }
     }
@@ -128,7 +136,7 @@ impl MethodSpec {
 
 fn valid_methods() -> String {
     format!(
-        "naive, hybrid, raymarch, froxel, analytic, adaptive, {} (each adaptive one optionally with -N or -inf, the reused frame number, default {DEFAULT_REUSE}; e.g. adaptive-exact-inf)",
+        "naive, hybrid, raymarch, froxel, analytic, adaptive, {}, adaptive-analytic, adaptive-analytic-exact (over analytic) (each adaptive one optionally with -N or -inf, the reused frame number, default {DEFAULT_REUSE}; e.g. adaptive-exact-inf, adaptive-analytic-exact-inf)",
         MASK_NAMES.map(|m| format!("adaptive-{m}")).join(", ")
     )
 }
@@ -136,18 +144,24 @@ fn valid_methods() -> String {
 /// Parses one `--methods` entry.
 fn parse_method(s: &str) -> anyhow::Result<MethodSpec> {
     let unknown = || anyhow::anyhow!("unknown method `{s}`; valid methods: {}", valid_methods());
+    let plain = |method| Ok(MethodSpec { method, base: Base::Hybrid, mask: None, reuse: None });
     match s {
-        "naive" => return Ok(MethodSpec { method: Method::Naive, mask: None, reuse: None }),
-        "hybrid" => return Ok(MethodSpec { method: Method::Hybrid, mask: None, reuse: None }),
-        "raymarch" => return Ok(MethodSpec { method: Method::Raymarch, mask: None, reuse: None }),
-        "froxel" => return Ok(MethodSpec { method: Method::Froxel, mask: None, reuse: None }),
-        "analytic" => return Ok(MethodSpec { method: Method::Analytic, mask: None, reuse: None }),
-        "adaptive" => {
-            return Ok(MethodSpec { method: Method::Adaptive, mask: Some("exact"), reuse: Some(DEFAULT_REUSE) })
+        "naive" => return plain(Method::Naive),
+        "hybrid" => return plain(Method::Hybrid),
+        "raymarch" => return plain(Method::Raymarch),
+        "froxel" => return plain(Method::Froxel),
+        "analytic" => return plain(Method::Analytic),
+        "adaptive" | "adaptive-analytic" => {
+            let base = if s == "adaptive" { Base::Hybrid } else { Base::Analytic };
+            return Ok(MethodSpec { method: Method::Adaptive, base, mask: Some("exact"), reuse: Some(DEFAULT_REUSE) });
         }
         _ => {}
     }
     let rest = s.strip_prefix("adaptive-").ok_or_else(unknown)?;
+    let (base, rest) = match rest.strip_prefix("analytic-") {
+        Some(rest) => (Base::Analytic, rest),
+        None => (Base::Hybrid, rest),
+    };
     let (mask, reuse) = match rest.split_once('-') {
         None => (rest, Some(DEFAULT_REUSE)),
         Some((mask, "inf")) => (mask, None),
@@ -157,7 +171,10 @@ fn parse_method(s: &str) -> anyhow::Result<MethodSpec> {
         },
     };
     let mask = MASK_NAMES.iter().copied().find(|m| *m == mask).ok_or_else(unknown)?;
-    Ok(MethodSpec { method: Method::Adaptive, mask: Some(mask), reuse })
+    if base == Base::Analytic && mask != "exact" {
+        bail!("method `{s}`: adaptive over analytic takes the exact mask only (the thesis mask draws shadow volumes)");
+    }
+    Ok(MethodSpec { method: Method::Adaptive, base, mask: Some(mask), reuse })
 }
 
 fn parse_methods(s: &str) -> anyhow::Result<Vec<MethodSpec>> {

@@ -280,9 +280,13 @@ pub(super) fn bench_chart(info: &RunInfo<'_>, rows: &[Row]) -> anyhow::Result<Im
         line: None,
     };
 
-    // Adaptive / hybrid: each adaptive variant's ratio in this run, then the thesis's.
-    let adaptive: Vec<&str> =
-        methods.iter().copied().filter(|m| rows.iter().any(|r| r.variant == *m && r.method == "adaptive")).collect();
+    // Adaptive / hybrid: each adaptive variant over hybrid, its ratio in this run, then the
+    // thesis's (adaptive over analytic has its own table in bench.md).
+    let adaptive: Vec<&str> = methods
+        .iter()
+        .copied()
+        .filter(|m| rows.iter().any(|r| r.variant == *m && r.method == "adaptive" && r.base == Some("hybrid")))
+        .collect();
     let mut ratio_bars = Vec::new();
     for (g, scene) in scenes.iter().enumerate() {
         let hybrid = rows.iter().find(|r| r.scene == *scene && r.method == "hybrid");
@@ -390,7 +394,7 @@ pub(super) fn figure52_chart(
 #[cfg(test)]
 mod tests {
     use crepuscular::gpu::AdapterSummary;
-    use crepuscular::renderer::Method;
+    use crepuscular::renderer::{Base, Method};
 
     use super::super::args::MethodSpec;
     use super::super::measure::FrameRecord;
@@ -431,8 +435,8 @@ mod tests {
         let adapter = adapter();
         let info =
             RunInfo { adapter: &adapter, size: [64, 36], frames: 4, warmup: 1, checked: true, notes: &[], wall_s: 1.0 };
-        let hybrid = MethodSpec { method: Method::Hybrid, mask: None, reuse: None };
-        let exact = MethodSpec { method: Method::Adaptive, mask: Some("exact"), reuse: Some(3) };
+        let hybrid = MethodSpec { method: Method::Hybrid, base: Base::Hybrid, mask: None, reuse: None };
+        let exact = MethodSpec { method: Method::Adaptive, base: Base::Hybrid, mask: Some("exact"), reuse: Some(3) };
         let rows = [row("dragon", &hybrid, 100.0), row("dragon", &exact, 80.0), row("my-scene", &hybrid, 50.0)];
         let image = bench_chart(&info, &rows).unwrap();
         assert_eq!((image.w, image.h, image.px.len()), (1200, 1100, 1200 * 1100));

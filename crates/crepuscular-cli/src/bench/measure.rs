@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use crepuscular::compare::compare_bits;
 use crepuscular::gpu::GpuContext;
-use crepuscular::renderer::{Method, RenderOptions, Renderer};
+use crepuscular::renderer::{Base, Method, RenderOptions, Renderer};
 use crepuscular::scene::Scene;
 use crepuscular::{MaskKind, Reuse, ScatterScale};
 use indicatif::ProgressBar;
@@ -176,6 +176,7 @@ pub(super) fn matrix(
             reuse: reuse_of(if cell.spec.is_adaptive() { cell.spec.reuse } else { Some(DEFAULT_REUSE) })?,
             fallback_coverage: plan.fallback,
             precision: plan.precision,
+            base: cell.spec.base,
             ..RenderOptions::new(plan.size, cell.spec.method)
         };
         let used_ref = if needs_ref { reference.as_ref() } else { None };
@@ -224,7 +225,7 @@ pub(super) fn figure52(
     };
     for &mask in &plan.figure_masks {
         for &reuse in &FIGURE52_REUSE {
-            let spec = MethodSpec { method: Method::Adaptive, mask: Some(mask), reuse };
+            let spec = MethodSpec { method: Method::Adaptive, base: Base::Hybrid, mask: Some(mask), reuse };
             bar.set_message(format!("figure 5.2: {} / {} / scale 1", shown(&scene.name), spec.label()));
             let options = RenderOptions {
                 mask: mask_kind(mask).unwrap_or(MaskKind::Exact),

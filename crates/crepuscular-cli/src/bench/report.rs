@@ -77,42 +77,18 @@ pub(super) fn bench_markdown(info: &RunInfo<'_>, rows: &[Row], figure: Option<&[
          every N; or chosen: the fallback) and masked frames by mask (the exact mask's precision: coarse, runs, fine, \
          chosen by measured cost unless --precision says).\n"
     );
-    let _ = writeln!(
-        md,
-        "| scene | scale | hybrid fps | method | adaptive fps | speedup | thesis | coverage | true change | frames | differing px (max) | max abs diff | adaptive ms | ideal ms | actual/ideal |"
-    );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let mut any = false;
-    for (scene, scale) in &keys {
-        let hybrid = find(scene, *scale, "hybrid");
-        for r in rows.iter().filter(|r| &r.scene == scene && r.scatter_scale == *scale && r.method == "adaptive") {
-            any = true;
-            let speedup = hybrid.map(|h| h.frame_ms_median / r.frame_ms_median);
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} | {} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {} | {} |",
-                scene,
-                scale,
-                fmt_opt(hybrid.map(|h| h.fps), |v| format!("{v:.2}")),
-                r.variant,
-                r.fps,
-                fmt_opt(speedup, |v| format!("{v:.2}×")),
-                fmt_opt(thesis_ratio(scene), |v| format!("{v:.2}×")),
-                percent(r.coverage_mean),
-                fmt_opt(r.true_change_mean, percent),
-                r.arms.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", "),
-                r.differing_pixels_max.map(|d| d.to_string()).unwrap_or_else(|| "—".into()),
-                fmt_opt(r.max_abs_diff, |v| if v == 0.0 { "0".into() } else { format!("{v:.3e}") }),
-                r.frame_ms_median,
-                fmt_opt(r.ideal_ms, |v| format!("{v:.1}")),
-                fmt_opt(r.actual_over_ideal, |v| format!("{v:.2}")),
-            );
-        }
+    any_adaptive_table(&mut md, rows, &keys, "hybrid", true);
+
+    if rows.iter().any(|r| r.base == Some("analytic")) {
+        let _ = writeln!(md, "## Adaptive over analytic against analytic\n");
+        let _ = writeln!(
+            md,
+            "Table 6.1's layout for `adaptive --base analytic` (the exact mask made for the analytic walk): speedup = \
+             analytic median frame time / adaptive median frame time, in the same run; ideal = the adaptive cell's \
+             fixed passes + mean coverage × the analytic cell's median scatter pass. No thesis figure exists for it.\n"
+        );
+        any_adaptive_table(&mut md, rows, &keys, "analytic", false);
     }
-    if !any {
-        let _ = writeln!(md, "| (no adaptive method measured) |||||||||||||| ");
-    }
-    let _ = writeln!(md);
 
     let _ = writeln!(md, "## Hybrid against naive\n");
     let _ = writeln!(
@@ -235,4 +211,52 @@ pub(super) fn bench_markdown(info: &RunInfo<'_>, rows: &[Row], figure: Option<&[
         let _ = writeln!(md);
     }
     md
+}
+
+/// Table 6.1's rows for the adaptive cells over `base` (`hybrid` or `analytic`) against the base
+/// method's cells, with the thesis's ratios when `thesis`.
+fn any_adaptive_table(md: &mut String, rows: &[Row], keys: &[(String, u32)], base: &str, thesis: bool) {
+    use std::fmt::Write as _;
+    let find = |scene: &str, scale: u32, method: &str| {
+        rows.iter().find(|r| r.scene == scene && r.scatter_scale == scale && r.method == method)
+    };
+    let _ = writeln!(
+        md,
+        "| scene | scale | {base} fps | method | adaptive fps | speedup | thesis | coverage | true change | frames | differing px (max) | max abs diff | adaptive ms | ideal ms | actual/ideal |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut any = false;
+    for (scene, scale) in keys {
+        let hybrid = find(scene, *scale, base);
+        for r in rows
+            .iter()
+            .filter(|r| &r.scene == scene && r.scatter_scale == *scale && r.method == "adaptive" && r.base == Some(base))
+        {
+            any = true;
+            let speedup = hybrid.map(|h| h.frame_ms_median / r.frame_ms_median);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {} | {} |",
+                scene,
+                scale,
+                fmt_opt(hybrid.map(|h| h.fps), |v| format!("{v:.2}")),
+                r.variant,
+                r.fps,
+                fmt_opt(speedup, |v| format!("{v:.2}×")),
+                fmt_opt(thesis_ratio(scene).filter(|_| thesis), |v| format!("{v:.2}×")),
+                percent(r.coverage_mean),
+                fmt_opt(r.true_change_mean, percent),
+                r.arms.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", "),
+                r.differing_pixels_max.map(|d| d.to_string()).unwrap_or_else(|| "—".into()),
+                fmt_opt(r.max_abs_diff, |v| if v == 0.0 { "0".into() } else { format!("{v:.3e}") }),
+                r.frame_ms_median,
+                fmt_opt(r.ideal_ms, |v| format!("{v:.1}")),
+                fmt_opt(r.actual_over_ideal, |v| format!("{v:.2}")),
+            );
+        }
+    }
+    if !any {
+        let _ = writeln!(md, "| (no adaptive method measured) |||||||||||||| ");
+    }
+    let _ = writeln!(md);
 }

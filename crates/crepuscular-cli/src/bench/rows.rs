@@ -12,7 +12,7 @@ use crate::render::median_p95;
 
 /// Passes that are not part of an adaptive frame's fixed cost (the limit of DESIGN §8); "stencil"
 /// is the mask's stencil of the fragment form of the masked scattering, when that runs.
-const VARIABLE_PASSES: [&str; 4] = ["scatter", "mask", "changed texels", "stencil"];
+const VARIABLE_PASSES: [&str; 5] = ["scatter", "mask", "changed texels", "hierarchy changes", "stencil"];
 
 /// A JSON object whose keys keep their insertion order (pass names in frame order).
 pub(super) struct OrderedMap(pub(super) Vec<(String, f64)>);
@@ -42,6 +42,8 @@ pub(super) struct Row {
     pub(super) method: &'static str,
     /// The `--methods` name, e.g. `adaptive-exact-inf`.
     pub(super) variant: String,
+    /// The adaptive method's base method (`hybrid` or `analytic`; `None` for the others).
+    pub(super) base: Option<&'static str>,
     pub(super) mask: Option<&'static str>,
     pub(super) reuse: serde_json::Value,
     pub(super) scatter_scale: u32,
@@ -105,6 +107,7 @@ pub(super) fn summarize(
         scene: scene.to_string(),
         method: spec.method.name(),
         variant: spec.label(),
+        base: spec.is_adaptive().then(|| spec.base.name()),
         mask: spec.mask,
         reuse: spec.reuse_json(),
         scatter_scale: scale,
@@ -134,16 +137,18 @@ pub(super) fn summarize(
 }
 
 /// The limit of DESIGN §8 for every adaptive row: its fixed passes plus its mean coverage times
-/// the hybrid row's scattering time (same scene and scale).
+/// its base method's row's scattering time (hybrid or analytic; same scene and scale).
 pub(super) fn fill_ideal(rows: &mut [Row]) {
-    let hybrid_scatter: Vec<(String, u32, Option<f64>)> = rows
+    let base_scatter: Vec<(String, u32, &'static str, Option<f64>)> = rows
         .iter()
-        .filter(|r| r.method == "hybrid")
-        .map(|r| (r.scene.clone(), r.scatter_scale, r.passes_ms.get("scatter")))
+        .filter(|r| r.method == "hybrid" || r.method == "analytic")
+        .map(|r| (r.scene.clone(), r.scatter_scale, r.method, r.passes_ms.get("scatter")))
         .collect();
     for row in rows.iter_mut().filter(|r| r.method == "adaptive") {
-        let Some(scatter) =
-            hybrid_scatter.iter().find(|h| h.0 == row.scene && h.1 == row.scatter_scale).and_then(|h| h.2)
+        let Some(scatter) = base_scatter
+            .iter()
+            .find(|h| h.0 == row.scene && h.1 == row.scatter_scale && Some(h.2) == row.base)
+            .and_then(|h| h.3)
         else {
             continue;
         };
@@ -198,7 +203,7 @@ pub(super) struct RunInfo<'a> {
 
 #[cfg(test)]
 mod tests {
-    use crepuscular::renderer::Method;
+    use crepuscular::renderer::{Base, Method};
 
     use super::*;
 
@@ -216,8 +221,8 @@ mod tests {
                 max_abs_diff: None,
             }]
         };
-        let hybrid = MethodSpec { method: Method::Hybrid, mask: None, reuse: None };
-        let adaptive = MethodSpec { method: Method::Adaptive, mask: Some("exact"), reuse: Some(3) };
+        let hybrid = MethodSpec { method: Method::Hybrid, base: Base::Hybrid, mask: None, reuse: None };
+        let adaptive = MethodSpec { method: Method::Adaptive, base: Base::Hybrid, mask: Some("exact"), reuse: Some(3) };
         let mut rows = vec![
             summarize("dragon", &hybrid, 1, &records(vec![("surface", 10.0), ("scatter", 80.0)], 1.0), None, 0.0),
             summarize(
