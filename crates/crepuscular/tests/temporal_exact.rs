@@ -553,9 +553,7 @@ fn exact_mask_over_analytic_recomputes_rays_whose_coarse_cells_changed() {
     // it enters the frustum from −z at about frame 5 and stays at x ≥ 0.75 (the ray: −0.8).
     let scene = Scene::new("coarse-cells", camera, light, medium)
         .with_object(common::walls(Vec3::new(10.0, 5.0, 12.0)))
-        .with_object(Object::new("plate", Shape::Box { size: Vec3::new(1.0, 0.05, 1.0) }).at(Vec3::new(
-            -1.0, 2.0, 0.0,
-        )))
+        .with_object(Object::new("plate", Shape::Box { size: Vec3::new(1.0, 0.05, 1.0) }).at(Vec3::new(-1.0, 2.0, 0.0)))
         .with_object(
             Object::new("block", Shape::Box { size: Vec3::splat(0.3) })
                 .at(Vec3::new(0.9, 2.6, -3.0))
@@ -575,9 +573,10 @@ fn exact_mask_over_analytic_recomputes_rays_whose_coarse_cells_changed() {
             differing += compare_bits(&a, &b).differing;
             lit &= b[index][0] > 0.0;
             let tile = [centre[0] / crepuscular::TILE, centre[1] / crepuscular::TILE];
-            let has = t.tiles.iter().any(|m| {
-                m.position == tile && m.has(centre[0] % crepuscular::TILE, centre[1] % crepuscular::TILE)
-            });
+            let has = t
+                .tiles
+                .iter()
+                .any(|m| m.position == tile && m.has(centre[0] % crepuscular::TILE, centre[1] % crepuscular::TILE));
             if !t.full && has {
                 flagged.push((k, b[index]));
             }

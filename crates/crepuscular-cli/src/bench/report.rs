@@ -228,10 +228,9 @@ fn any_adaptive_table(md: &mut String, rows: &[Row], keys: &[(String, u32)], bas
     let mut any = false;
     for (scene, scale) in keys {
         let hybrid = find(scene, *scale, base);
-        for r in rows
-            .iter()
-            .filter(|r| &r.scene == scene && r.scatter_scale == *scale && r.method == "adaptive" && r.base == Some(base))
-        {
+        for r in rows.iter().filter(|r| {
+            &r.scene == scene && r.scatter_scale == *scale && r.method == "adaptive" && r.base == Some(base)
+        }) {
             any = true;
             let speedup = hybrid.map(|h| h.frame_ms_median / r.frame_ms_median);
             let _ = writeln!(
