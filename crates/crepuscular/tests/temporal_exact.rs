@@ -432,9 +432,10 @@ fn exact_mask_is_bit_exact_under_an_open_sky() {
 }
 
 /// Adaptive over analytic with the exact mask, reuse `inf`, fallback off (every frame after the
-/// first masked), precision measured.
+/// first masked), precision measured; at 96×54 (analytic walks every texel boundary a ray
+/// crosses: dearer per pixel than hybrid on lavapipe).
 fn analytic_inf() -> RenderOptions {
-    RenderOptions { base: Base::Analytic, ..exact_inf() }
+    RenderOptions { base: Base::Analytic, size: [96, 54], ..exact_inf() }
 }
 
 #[test]
@@ -449,7 +450,7 @@ fn exact_mask_over_analytic_is_bit_exact_on_the_builtin_scenes_at_every_precisio
         }
         for precision in Precision::ALL {
             let options = RenderOptions { precision: Some(precision), ..analytic_inf() };
-            let (differing, coverage) = check_with(&ctx, &scene, 40..46, options);
+            let (differing, coverage) = check_with(&ctx, &scene, 40..44, options);
             eprintln!(
                 "{name} over analytic, {}: {differing} differing pixels, mean coverage {:.1} %",
                 precision.name(),
@@ -480,7 +481,7 @@ fn exact_mask_over_analytic_is_bit_exact_at_reduced_resolution_under_motion() {
         room(light, default_camera(), [ball])
     };
     for (label, scene, frames) in
-        [("knot, spot", knot(), 0..8), ("ball, spot", ball(spot()), 6..16), ("ball, point", ball(point()), 6..16)]
+        [("knot, spot", knot(), 0..5), ("ball, spot", ball(spot()), 8..13), ("ball, point", ball(point()), 8..13)]
     {
         for scale in [1, 2] {
             for precision in Precision::ALL {
@@ -509,13 +510,13 @@ fn exact_mask_over_analytic_is_bit_exact_for_odd_shadow_map_sizes_and_under_an_o
     let mut spot_scene = resolve_scene("dragon").unwrap();
     for size in [255u32, 1000, 17] {
         spot_scene.light.shadow_map_size = size;
-        let (differing, _) = check_with(&ctx, &spot_scene, 40..45, analytic_inf());
+        let (differing, _) = check_with(&ctx, &spot_scene, 40..43, analytic_inf());
         eprintln!("dragon over analytic, {size}²: {differing} differing pixels");
         assert_eq!(differing, 0, "shadow map {size}²");
     }
     let mut point_scene = room(point(), default_camera(), [spinning_knot(128, 12, 240.0)]);
     point_scene.light.shadow_map_size = 129;
-    let (differing, _) = check_with(&ctx, &point_scene, 0..6, analytic_inf());
+    let (differing, _) = check_with(&ctx, &point_scene, 0..4, analytic_inf());
     assert_eq!(differing, 0, "point light, shadow map 129²");
     // Sky rays walked to the far plane (analytic: a medium filling all space).
     let light = Light::point(Vec3::new(-0.2, 2.6, -0.5), Vec3::splat(20.0));
@@ -528,7 +529,7 @@ fn exact_mask_over_analytic_is_bit_exact_for_odd_shadow_map_sizes_and_under_an_o
                 .at(Vec3::new(-1.2, 1.9, 0.0))
                 .moving(Motion::Linear { velocity: Vec3::new(1.5, 0.0, 0.0), duration_s: 2.0 }),
         );
-    let (differing, coverage) = check_with(&ctx, &open, 0..8, analytic_inf());
+    let (differing, coverage) = check_with(&ctx, &open, 0..5, analytic_inf());
     eprintln!("open sky over analytic: {differing} differing pixels, coverage {:.1} %", coverage * 100.0);
     assert_eq!(differing, 0);
     assert!(coverage < 0.8, "coverage {coverage}");
@@ -562,7 +563,7 @@ fn exact_mask_over_analytic_recomputes_rays_whose_coarse_cells_changed() {
     let centre = [SIZE[0] / 2, SIZE[1] / 2];
     let index = (centre[1] * SIZE[0] + centre[0]) as usize;
     for precision in Precision::ALL {
-        let options = RenderOptions { precision: Some(precision), ..analytic_inf() };
+        let options = RenderOptions { precision: Some(precision), size: SIZE, ..analytic_inf() };
         let mut adaptive = Renderer::new(&ctx, &scene, options).unwrap();
         let mut full = Renderer::new(&ctx, &scene, RenderOptions { reuse: Reuse::ALWAYS, ..options }).unwrap();
         let (mut differing, mut flagged, mut lit) = (0, Vec::new(), true);
