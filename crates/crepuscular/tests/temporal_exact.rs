@@ -444,7 +444,8 @@ fn exact_mask_over_analytic_is_bit_exact_on_the_builtin_scenes_at_every_precisio
     let mut checked = 0;
     for (name, _) in BUILTIN_SCENES {
         let scene = resolve_scene(name).unwrap();
-        // analytic takes spot and point lights in a medium filling all space (sun-hall: no).
+        // Every built-in scene analytic takes: all seven (sun-hall: a directional light in a
+        // fog box, walked over its orthographic map).
         if Renderer::supports(&scene, Method::Analytic).is_err() {
             continue;
         }
@@ -464,8 +465,8 @@ fn exact_mask_over_analytic_is_bit_exact_on_the_builtin_scenes_at_every_precisio
         }
         checked += 1;
     }
-    // dragon, bunny, buddha (point light), donuts-dragon, yeah-right, big-scene.
-    assert!(checked >= 6, "only {checked} built-in scenes take the analytic method");
+    // dragon, bunny, buddha (point light), donuts-dragon, yeah-right, big-scene, sun-hall.
+    assert!(checked >= 7, "only {checked} built-in scenes take the analytic method");
 }
 
 #[test]

@@ -337,25 +337,6 @@ fn walk_segment_changed(x0: f32, x1: f32, face: u32) -> bool {
 #endif
 }
 
-// The part of [a, b] the walk reads in face `face` (analytic.wgsl's walk_face): in front of the
-// face's far plane (z ≤ 1, linear in t: (c0.z − c0.w) + t·(cd.z − cd.w) ≤ 0); past it the ray
-// is lit without a read. Empty: (1, 0).
-fn walked_part(face: u32, a: f32, b: f32) -> vec2<f32> {
-    let m = frame.light_clip_from_world[face];
-    let c0 = m * vec4<f32>(ray_eye, 1.0);
-    let cd = m * vec4<f32>(ray_dir, 0.0);
-    let num = c0.z - c0.w;
-    let den = cd.z - cd.w;
-    if den == 0.0 {
-        return select(vec2<f32>(1.0, 0.0), vec2<f32>(a, b), num <= 0.0);
-    }
-    let t_far = -num / den;
-    if den > 0.0 {
-        return vec2<f32>(a, min(b, t_far));
-    }
-    return vec2<f32>(max(a, t_far), b);
-}
-
 // The part of [a, b] in cube face `face`'s pyramid, s·p_i ≥ |p_j| (analytic.wgsl's
 // face_interval, the same arithmetic), p = w + t·dir relative to the light.
 fn walked_face_interval(face: u32, w: vec3<f32>, dir: vec3<f32>, a: f32, b: f32) -> vec2<f32> {
@@ -381,26 +362,28 @@ fn walked_face_interval(face: u32, w: vec3<f32>, dir: vec3<f32>, a: f32, b: f32)
     return vec2<f32>(lo, hi);
 }
 
-// Whether the walk of face `face` over [a, b] may read a changed comparison; the part walked is
-// widened by 1e-4 of its length (and 1 mm) against rounding between this and the walk.
+// Whether the walk of face `face` over [a, b] may read a changed comparison. The walk goes on
+// past the far plane (its depth clamped to 1, as light_point clamps it), to infinity for a sky
+// ray (b at FAR: the footprint ends at the vanishing point). Each end is widened by 1 mm + 1e-4
+// of its own distance against rounding between this and the walk.
 fn walked_face_changed(face: u32, a: f32, b: f32) -> bool {
-    let part = walked_part(face, a, b);
-    if part.y < part.x {
+    if b < a {
         return false;
     }
-    let margin = 1e-3 + 1e-4 * (part.y - part.x);
-    return walk_segment_changed(part.x - margin, part.y + margin, face);
+    return walk_segment_changed(a - (1e-3 + 1e-4 * abs(a)), b + (1e-3 + 1e-4 * abs(b)), face);
 }
 
 // Whether the analytic value of the pixel's ray (eye + t·dir, surface at ds) may change: its ds
-// was compared before; the walk reads the shadow map over [max(0, cone in), min(ds, cone out)]
-// (the cone clip; a point light's six faces each over its pyramid's part), nothing else.
+// was compared before; the walk reads the shadow map over the ray's stretch in the medium inside
+// the cone, [max(entry, cone in), min(end, cone out)] (analytic.wgsl's scatter_value, the same
+// arithmetic; a point light's six faces each over its pyramid's part), nothing else.
 fn walk_reads_changed(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> bool {
     ray_eye = eye;
     ray_dir = dir;
+    let extent = eye_extent(eye, dir, ds);
     let cone = cone_interval(eye, dir);
-    let a = max(0.0, cone.x);
-    let b = min(ds, cone.y);
+    let a = max(extent.x, cone.x);
+    let b = min(extent.z, cone.y);
     if b <= a {
         return false;
     }
@@ -411,9 +394,9 @@ fn walk_reads_changed(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> bool {
     for (var face = 0u; face < 6u; face = face + 1u) {
         // Widened like the part walked: a tie at a face edge belongs to both.
         let span = walked_face_interval(face, w, dir, a, b);
-        let margin = 1e-3 + 1e-4 * max(span.y - span.x, 0.0);
-        if span.y + margin >= span.x - margin
-            && walked_face_changed(face, max(a, span.x - margin), min(b, span.y + margin)) {
+        let lo = max(a, span.x - (1e-3 + 1e-4 * abs(span.x)));
+        let hi = min(b, span.y + (1e-3 + 1e-4 * abs(span.y)));
+        if walked_face_changed(face, lo, hi) {
             return true;
         }
     }
