@@ -19,12 +19,12 @@
 //! the harness's ([`crate::renderer`]); [`crate::Volumetrics`] is the handle API over it.
 //!
 //! `naive`, `hybrid` and `analytic` recompute everything every frame; `adaptive` (the thesis's
-//! method, on top of `hybrid`) keeps last frame's `Lsctr` and recomputes only the tiles its
-//! mask selects (see [`MaskKind`]), with a full recompute on the first frame, when the camera,
-//! light, medium or render settings changed (not when an object moved: any object may move in
-//! any frame), and every `reuse` frames; otherwise the schedule (`schedule.rs`) picks the
-//! frame's way by measured cost: a full recompute (the automatic fallback) or the exact mask at
-//! one of its precisions.
+//! method, on top of `hybrid`, or of `analytic`: [`RenderOptions::base`]) keeps last frame's
+//! `Lsctr` and recomputes only the tiles its mask selects (see [`MaskKind`]), with a full
+//! recompute on the first frame, when the camera, light, medium or render settings changed (not
+//! when an object moved: any object may move in any frame), and every `reuse` frames; otherwise
+//! the schedule (`schedule.rs`) picks the frame's way by measured cost: a full recompute (the
+//! automatic fallback) or the exact mask at one of its precisions.
 //!
 //! Follows the thesis (H.-Y. Lin, temporally adaptive sampling), over Wyman & Ramsey 2008
 //! (hybrid) and Sun et al. 2005 (airlight); the peers as in their passes' modules.
