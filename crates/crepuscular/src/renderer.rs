@@ -31,7 +31,7 @@ use crate::scene::Scene;
 use crate::schedule::Arm;
 
 pub use crate::core::{
-    FrameStats, FrameTicket, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions, Reuse,
+    Base, FrameStats, FrameTicket, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions, Reuse,
     ScatterScale, CAMERA_NEAR, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS,
 };
 
