@@ -55,8 +55,9 @@ pub(super) struct Config {
 /// temporal configurations and their twins alone.
 pub(super) fn sweep(scene: &Scene, size: [u32; 2], temporal_only: bool) -> Vec<Config> {
     let mut all = full_sweep(scene, size);
-    // A method that refuses the scene's light or medium (froxel: sunlight, fog boxes) is left out.
-    all.retain(|c| Renderer::supports(scene, c.options.method).is_ok());
+    // A method (or adaptive base) that refuses the scene's light or medium (froxel: sunlight,
+    // fog boxes) is left out.
+    all.retain(|c| Renderer::supports(scene, c.options.scattering_method()).is_ok());
     if temporal_only {
         let step = format!("step {:.3} m", scene.render.march_step);
         all.retain(|c| match c.family.as_str() {
