@@ -741,18 +741,7 @@ impl Core {
         scene: &Scene,
         options: RenderOptions,
     ) -> Result<Self> {
-        options.validate()?;
-        Self::supports(scene, options.scattering_method())?;
-        if options.method == Method::Froxel {
-            options.froxel.check_fits(options.size, &device.limits())?;
-        }
-        let missing = Self::required_features(options.scattering_method()) - device.features();
-        if !missing.is_empty() {
-            return Err(Error::Device(format!(
-                "the {} method needs the device features {missing:?}, which the device lacks",
-                options.method.name()
-            )));
-        }
+        Self::check_options(device, scene, &options)?;
         Ok(Self::build(device, queue, scene, options, Kept::default()))
     }
 
@@ -772,21 +761,7 @@ impl Core {
         scene: &Scene,
         options: RenderOptions,
     ) -> Result<(Self, bool)> {
-        options.validate()?;
-        let missing = Self::required_features(options.scattering_method()) - device.features();
-        if !missing.is_empty() {
-            return Err(Error::Device(format!(
-                "the {} method needs the device features {missing:?}, which the device lacks",
-                options.method.name()
-            )));
-        }
-        if scene.objects.len() != self.geometry.meshes.len() {
-            return Err(Error::InvalidOption(format!(
-                "the renderer was built for {} objects, the scene has {}",
-                self.geometry.meshes.len(),
-                scene.objects.len()
-            )));
-        }
+        self.check_reconfigure(device, scene, &options)?;
         let faces = match scene.light.kind {
             LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
             LightKind::Point => 6,
@@ -822,6 +797,40 @@ impl Core {
             frames: self.frames,
         };
         Ok((Self::build(device, queue, scene, options, kept), true))
+    }
+
+    /// Every reason [`Self::reconfigured`] can refuse `scene` and `options`, checked without
+    /// consuming `self`: options out of range, a scene the method does not support
+    /// ([`Self::supports`]), a froxel grid over the device's limits, missing device features,
+    /// another number of objects. When it passes, `reconfigured` cannot fail, so a caller that
+    /// checks first keeps its working core on a refusal.
+    pub fn check_reconfigure(&self, device: &wgpu::Device, scene: &Scene, options: &RenderOptions) -> Result<()> {
+        Self::check_options(device, scene, options)?;
+        if scene.objects.len() != self.geometry.meshes.len() {
+            return Err(Error::InvalidOption(format!(
+                "the renderer was built for {} objects, the scene has {}",
+                self.geometry.meshes.len(),
+                scene.objects.len()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Every reason [`Self::from_device`] can refuse `scene` and `options` on `device`.
+    pub fn check_options(device: &wgpu::Device, scene: &Scene, options: &RenderOptions) -> Result<()> {
+        options.validate()?;
+        Self::supports(scene, options.scattering_method())?;
+        if options.method == Method::Froxel {
+            options.froxel.check_fits(options.size, &device.limits())?;
+        }
+        let missing = Self::required_features(options.scattering_method()) - device.features();
+        if !missing.is_empty() {
+            return Err(Error::Device(format!(
+                "the {} method needs the device features {missing:?}, which the device lacks",
+                options.method.name()
+            )));
+        }
+        Ok(())
     }
 
     /// A core for `scene`'s objects (added or removed since `self` was built) with

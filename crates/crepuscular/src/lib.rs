@@ -62,7 +62,7 @@
 //!     let position = Vec3::new(-5.0, 4.5, -1.0);
 //!     shafts.set_light(Light { kind, position, intensity: Vec3::splat(250.0), shadow_map_size: 1024 })?;
 //!     let haze = Medium { sigma_a: Vec3::splat(0.02), sigma_s: Vec3::splat(0.2), phase: Phase::Isotropic, bounds: None };
-//!     shafts.set_medium(haze);
+//!     shafts.set_medium(haze)?;
 //!     let pillar = shafts.add_mesh(Shape::Box { size: Vec3::new(0.4, 3.0, 0.4) }.mesh());
 //!     let at = |t: f32| Mat4::from_rotation_y(t) * Mat4::from_translation(Vec3::new(1.0, 1.5, 0.0));
 //!     let object = shafts.add_object(pillar, at(0.0), ObjectFlags::CASTS_SHADOWS)?;

@@ -173,13 +173,6 @@ impl Volumetrics {
         target_format: wgpu::TextureFormat,
         settings: Settings,
     ) -> Result<Self> {
-        let missing = Core::required_features(settings.method) - device.features();
-        if !missing.is_empty() {
-            return Err(Error::Device(format!(
-                "the {} method needs the device features {missing:?}, which the device lacks",
-                settings.method.name()
-            )));
-        }
         let scene = Scene {
             name: "host".into(),
             camera: Camera { position: Vec3::Z, target: Vec3::ZERO, fov_y_deg: 60.0, size: [1, 1] },
@@ -203,6 +196,9 @@ impl Volumetrics {
             },
             objects: Vec::new(),
         };
+        // The settings (ranges, features) against the default light and medium, before
+        // anything exists; the image size comes with the first frame.
+        Core::check_options(device, &scene, &settings.options([1, 1]))?;
         Ok(Self {
             device: device.clone(),
             queue: queue.clone(),
@@ -236,6 +232,9 @@ impl Volumetrics {
     /// rebuilds the passes that draw them at the next frame (mesh buffers, silhouette edges:
     /// a load-time cost; the F table and the timer are kept), whose scattering is then a full
     /// recompute.
+    ///
+    /// Refused, with nothing added: an unknown or removed `mesh`, a `world_from_object` with a
+    /// non-finite element (the error names it).
     pub fn add_object(&mut self, mesh: MeshId, world_from_object: Mat4, flags: ObjectFlags) -> Result<ObjectId> {
         let m = self.meshes.get(mesh.0 as usize).and_then(Clone::clone).ok_or_else(|| unknown("mesh", mesh.0))?;
         check_matrix(&world_from_object)?;
@@ -258,6 +257,9 @@ impl Volumetrics {
     /// Moves an object: any object, any frame. The adaptive method keeps its history (the
     /// exact mask sees the move in every pixel it affects; the light's far plane grows if the
     /// object leaves it, which is a full recompute).
+    ///
+    /// Refused, with nothing moved: an unknown object, a `world_from_object` with a non-finite
+    /// element.
     pub fn set_object_transform(&mut self, object: ObjectId, world_from_object: Mat4) -> Result<()> {
         check_matrix(&world_from_object)?;
         let i = self.index(object)?;
@@ -277,29 +279,65 @@ impl Volumetrics {
 
     /// Sets the light (its position, cone, intensity: the next frame is a full recompute; a new
     /// kind or shadow-map size also rebuilds the shadow map).
+    ///
+    /// Refused, with the handle unchanged (the same light, the same GPU state, the same next
+    /// frame): any value outside the scene file's rules ([`Light::check`]: a spot cone outside
+    /// [1°, 80°], a non-finite or out-of-range position or target, a negative or overflowing
+    /// intensity component, a shadow map outside 16..=8192 texels, a directional light's
+    /// direction that is not a unit vector), and a light the method cannot render with the
+    /// current medium ([`Core::supports`]: a directional light in a medium without bounds; under
+    /// `analytic`, a point or spot light outside the fog box). The error names the field and
+    /// the allowed range.
     pub fn set_light(&mut self, light: Light) -> Result<()> {
-        self.scene.light = light;
-        self.reconfigure(self.settings)
+        light.check()?;
+        let candidate = Scene { light, ..self.scene.clone() };
+        self.replace(candidate, self.settings)
     }
 
     /// Sets the medium (the next frame is a full recompute; nothing is rebuilt).
-    pub fn set_medium(&mut self, medium: Medium) {
-        self.scene.medium = medium;
+    ///
+    /// Refused, with the handle unchanged: any value outside the scene file's rules
+    /// ([`Medium::check`]: a negative, non-finite or overflowing `σa` or `σs` component, a
+    /// Henyey–Greenstein `|g| ≥ 0.99`, a fog box with a non-finite or out-of-range corner or
+    /// `max ≤ min` on an axis), and a medium the method cannot render with the current light
+    /// ([`Core::supports`]: no bounds for a directional light; under `analytic`, a fog box that
+    /// leaves the point or spot light outside; a fog box under `froxel`). The error names the
+    /// field and the allowed range.
+    pub fn set_medium(&mut self, medium: Medium) -> Result<()> {
+        medium.check()?;
+        let candidate = Scene { medium, ..self.scene.clone() };
+        self.check(&candidate, &self.settings, self.size())?;
+        self.scene = candidate;
+        Ok(())
+    }
+
+    /// Sets the light and the medium together, checked as a pair: for a change that neither
+    /// call alone could make (under `analytic`, moving the light and its fog box at once; a
+    /// spot light in an open medium becoming sunlight in a fog box). Refused, with the handle
+    /// unchanged, for what [`Self::set_light`] or [`Self::set_medium`] refuse.
+    pub fn set_light_and_medium(&mut self, light: Light, medium: Medium) -> Result<()> {
+        light.check()?;
+        medium.check()?;
+        let candidate = Scene { light, medium, ..self.scene.clone() };
+        self.replace(candidate, self.settings)
     }
 
     /// Changes the settings, rebuilding only what they change: reuse, fallback, precision,
     /// march step and sample bound in place; a new method, mask, masked pass or scatter scale
     /// rebuilds the passes that depend on them, keeping the mesh buffers, silhouette edges,
     /// shadow map (when it can), F table and timer.
+    ///
+    /// Refused, with the handle unchanged: a method whose device features the device lacks,
+    /// values out of range (a march step that is not a positive number of metres, a sample
+    /// bound outside 1..=65536, a NaN fallback coverage, the thesis mask or the stencil pass
+    /// over `analytic`), and a method that cannot render the current light and medium
+    /// ([`Core::supports`]).
     pub fn set_settings(&mut self, settings: Settings) -> Result<()> {
-        let missing = Core::required_features(settings.method) - self.device.features();
-        if !missing.is_empty() {
-            return Err(Error::Device(format!("the {} method needs {missing:?}", settings.method.name())));
-        }
-        self.reconfigure(settings)?;
+        let mut candidate = self.scene.clone();
+        candidate.render.march_step = settings.march_step;
+        candidate.render.max_samples = settings.max_samples;
+        self.replace(candidate, settings)?;
         self.settings = settings;
-        self.scene.render.march_step = settings.march_step;
-        self.scene.render.max_samples = settings.max_samples;
         Ok(())
     }
 
@@ -311,16 +349,23 @@ impl Volumetrics {
     /// Resizes the viewport: the size-dependent targets (and the passes that bind them) are
     /// made again; mesh buffers, silhouette edges, shadow map, F table and timer are kept.
     /// [`Self::record`] resizes by itself when the host's viewport changed.
+    ///
+    /// Refused, with the handle unchanged: a side of 0 pixels or over the device's
+    /// `max_texture_dimension_2d`, and a size the method cannot take (a froxel grid over the
+    /// device's limits).
     pub fn resize(&mut self, size: [u32; 2]) -> Result<()> {
-        if size[0] == 0 || size[1] == 0 {
-            return Err(Error::InvalidOption(format!("a viewport of {}x{} pixels", size[0], size[1])));
+        let max = self.device.limits().max_texture_dimension_2d;
+        if size.iter().any(|&s| s == 0 || s > max) {
+            return Err(Error::InvalidOption(format!(
+                "viewport size: each side must be in 1..={max} pixels (max_texture_dimension_2d), got {}x{}",
+                size[0], size[1]
+            )));
         }
-        match self.core.take() {
-            Some(c) if c.size() != size => {
-                let options = self.settings.options(size);
-                self.core = Some(c.reconfigured(&self.device, &self.queue, &self.scene, options)?.0);
-            }
-            c => self.core = c,
+        if self.core.as_ref().is_some_and(|c| c.size() != size) {
+            self.check(&self.scene, &self.settings, Some(size))?;
+            let c = self.core.take().expect("checked above");
+            let options = self.settings.options(size);
+            self.core = Some(c.reconfigured(&self.device, &self.queue, &self.scene, options).expect("checked").0);
         }
         Ok(())
     }
@@ -381,10 +426,37 @@ impl Volumetrics {
         self.ids.iter().position(|&id| id == object).ok_or_else(|| unknown("object", object.0))
     }
 
-    fn reconfigure(&mut self, settings: Settings) -> Result<()> {
+    /// The image size of the passes built, if any.
+    fn size(&self) -> Option<[u32; 2]> {
+        self.core.as_ref().map(Core::size)
+    }
+
+    /// Every reason the core would refuse `scene` with `settings` at `size` (the built size;
+    /// before the first frame, any size): checked before anything changes.
+    fn check(&self, scene: &Scene, settings: &Settings, size: Option<[u32; 2]>) -> Result<()> {
+        let options = settings.options(size.unwrap_or([1, 1]));
+        match &self.core {
+            // Objects added or removed since the build: the next frame rebuilds for them.
+            Some(c) if !self.objects_changed => c.check_reconfigure(&self.device, scene, &options),
+            _ => Core::check_options(&self.device, scene, &options),
+        }
+    }
+
+    /// Checks `scene` and `settings` (see [`Self::check`]), then makes them the handle's,
+    /// rebuilding what they change. On a refusal nothing has changed: `reconfigured` refuses
+    /// only what `check_reconfigure` does, so the core is never lost half-way.
+    fn replace(&mut self, scene: Scene, settings: Settings) -> Result<()> {
+        self.check(&scene, &settings, self.size())?;
+        self.scene = scene;
+        // With objects added or removed since the build, the next frame rebuilds everything
+        // from `scene` and the settings.
+        if self.objects_changed {
+            return Ok(());
+        }
         if let Some(c) = self.core.take() {
             let options = settings.options(c.size());
-            self.core = Some(c.reconfigured(&self.device, &self.queue, &self.scene, options)?.0);
+            let (c, _) = c.reconfigured(&self.device, &self.queue, &self.scene, options).expect("checked above");
+            self.core = Some(c);
         }
         Ok(())
     }
@@ -408,9 +480,14 @@ fn unknown(what: &str, id: u32) -> Error {
 }
 
 fn check_matrix(m: &Mat4) -> Result<()> {
-    if m.to_cols_array().iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(Error::InvalidOption("world_from_object must be finite".into()))
+    for (column, c) in m.to_cols_array_2d().iter().enumerate() {
+        for (row, v) in c.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(Error::InvalidOption(format!(
+                    "world_from_object: column {column}, row {row} must be a finite number, got {v}"
+                )));
+            }
+        }
     }
+    Ok(())
 }

@@ -364,8 +364,7 @@ impl Host {
             depth,
             volumetrics,
         };
-        host.volumetrics.set_light(scene.light.clone())?;
-        host.volumetrics.set_medium(scene.medium);
+        host.volumetrics.set_light_and_medium(scene.light.clone(), scene.medium)?;
         for object in scene.objects {
             host.add_object(object)?;
         }

@@ -23,9 +23,9 @@ use super::motion::Keyframe;
 use super::shapes::{Shape, MAX_COUNT};
 use super::{
     Camera, FogBox, Light, LightKind, Medium, Mesh, Motion, Object, Phase, RenderSettings, Scene, Timeline, Transform,
-    MAX_ANGLE_DEG, MAX_COORDINATE, MAX_DEG_PER_S, MAX_EXPOSURE, MAX_FPS, MAX_FRAMES, MAX_INTENSITY, MAX_SCALE,
-    MAX_SIGMA, MAX_SPEED, MAX_TIME_S, MIN_EXPOSURE, MIN_FPS, MIN_SCALE,
+    MAX_ANGLE_DEG, MAX_COORDINATE, MAX_DEG_PER_S, MAX_EXPOSURE, MAX_FPS, MAX_FRAMES, MAX_SCALE, MAX_SPEED, MAX_TIME_S, MIN_EXPOSURE, MIN_FPS, MIN_SCALE,
 };
+use super::rules::{self, num, num64, Checked, WHY_COORDINATE};
 use crate::error::{Error, Result};
 
 #[derive(Deserialize)]
@@ -199,10 +199,6 @@ struct KeyframeFile {
 }
 
 /// Why each bound exists, in the messages (the constants' docs say more).
-const WHY_COORDINATE: &str = "scene::MAX_COORDINATE: f32 resolves about 0.1 m there";
-const WHY_SIGMA: &str = "scene::MAX_SIGMA: a mean free path of 0.1 mm; more overflows σt·distance in f32";
-const WHY_INTENSITY: &str = "scene::MAX_INTENSITY: more overflows σs·I0 in f32";
-const WHY_IRRADIANCE: &str = "scene::MAX_INTENSITY: more overflows σs·E in f32";
 const WHY_FPS: &str = "scene::MIN_FPS..MAX_FPS: frame times k / fps must stay representable";
 const WHY_TIME: &str = "scene::MAX_TIME_S: no timeline is longer";
 const WHY_SPEED: &str = "scene::MAX_SPEED";
@@ -211,21 +207,6 @@ const WHY_ANGLE: &str = "scene::MAX_ANGLE_DEG: f32 resolves 0.06° there";
 const WHY_SCALE: &str = "scene::MIN_SCALE..MAX_SCALE";
 const WHY_EXPOSURE: &str = "scene::MIN_EXPOSURE..MAX_EXPOSURE: about ±20 stops";
 const WHY_SIZE: &str = "object-space size, scene::MAX_COORDINATE";
-
-/// A number for a message: plain for ordinary magnitudes, scientific for extreme ones (`1e30`
-/// rather than thirty-one digits).
-fn num(v: f32) -> String {
-    num64(v as f64)
-}
-fn num64(v: f64) -> String {
-    let a = v.abs();
-    if v.is_finite() && a != 0.0 && !(1e-2..1e4).contains(&a) {
-        // Shortest round-trip digits of the f32, so `1e-3` and `3e38` read as written.
-        format!("{:e}", v as f32)
-    } else {
-        format!("{}", v as f32)
-    }
-}
 
 /// What a TOML value is, for "got …" in messages.
 fn describe(v: &toml::Value) -> String {
@@ -387,68 +368,36 @@ impl<'a> Check<'a> {
     fn fail<T>(&self, field: &str, message: impl Into<String>) -> Result<T> {
         Err(Error::input(self.path, Some(self.location(field, None)), message))
     }
+    /// A rule's verdict ([`super::rules`]), its refusal placed in the file.
+    fn at<T>(&self, checked: Checked<T>) -> Result<T> {
+        checked.or_else(|e| self.fail(&e.field, e.message))
+    }
     fn finite(&self, field: &str, v: f32) -> Result<f32> {
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            self.fail(field, format!("must be a finite number, got {v}"))
-        }
+        self.at(rules::finite(field, v))
     }
-    /// `v` in `[lo, hi]`; `unit` (with a leading space) and `why` are for the message.
     fn range(&self, field: &str, v: f32, lo: f32, hi: f32, unit: &str, why: &str) -> Result<f32> {
-        if self.finite(field, v)? >= lo && v <= hi {
-            Ok(v)
-        } else {
-            self.fail(field, format!("must be in [{}, {}]{unit} ({why}), got {}", num(lo), num(hi), num(v)))
-        }
+        self.at(rules::range(field, v, lo, hi, unit, why))
     }
-    /// `v` in `(lo, hi]`.
     fn range_above(&self, field: &str, v: f32, lo: f32, hi: f32, unit: &str, why: &str) -> Result<f32> {
-        if self.finite(field, v)? > lo && v <= hi {
-            Ok(v)
-        } else {
-            self.fail(field, format!("must be in ({}, {}]{unit} ({why}), got {}", num(lo), num(hi), num(v)))
-        }
+        self.at(rules::range_above(field, v, lo, hi, unit, why))
     }
     fn range3(&self, field: &str, v: [f32; 3], lo: f32, hi: f32, unit: &str, why: &str) -> Result<Vec3> {
-        for (i, c) in v.iter().enumerate() {
-            self.range(&format!("{field}[{i}]"), *c, lo, hi, unit, why)?;
-        }
-        Ok(Vec3::from(v))
+        self.at(rules::range3(field, v, lo, hi, unit, why))
     }
-    /// A world-space point: every coordinate within ±[`MAX_COORDINATE`].
     fn point(&self, field: &str, v: [f32; 3]) -> Result<Vec3> {
-        self.range3(field, v, -MAX_COORDINATE, MAX_COORDINATE, " m", WHY_COORDINATE)
+        self.at(rules::point(field, v))
     }
     fn angles(&self, field: &str, v: [f32; 3]) -> Result<Vec3> {
         self.range3(field, v, -MAX_ANGLE_DEG, MAX_ANGLE_DEG, "°", WHY_ANGLE)
     }
     fn positive(&self, field: &str, v: f32) -> Result<f32> {
-        if self.finite(field, v)? > 0.0 {
-            Ok(v)
-        } else {
-            self.fail(field, format!("must be > 0, got {v}"))
-        }
+        self.at(rules::positive(field, v))
     }
     fn range_u32(&self, field: &str, v: u32, lo: u32, hi: u32) -> Result<u32> {
-        if (lo..=hi).contains(&v) {
-            Ok(v)
-        } else {
-            self.fail(field, format!("must be in {lo}..={hi}, got {v}"))
-        }
+        self.at(rules::range_u32(field, v, lo, hi))
     }
-    /// A direction, normalised. Any finite non-zero vector will do: it is divided by its largest
-    /// component first, so `[1e30, 0, 0]` does not overflow the length.
     fn axis(&self, field: &str, v: [f32; 3]) -> Result<Vec3> {
-        for (i, c) in v.iter().enumerate() {
-            self.finite(&format!("{field}[{i}]"), *c)?;
-        }
-        let a = Vec3::from(v);
-        let m = a.abs().max_element();
-        if m < 1e-6 {
-            return self.fail(field, format!("must be a non-zero vector (some |component| ≥ 1e-6), got {a}"));
-        }
-        Ok((a / m).normalize())
+        self.at(rules::axis(field, v))
     }
 }
 
@@ -530,9 +479,11 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
             }
         }
     }
+    // The values are checked by the model's rules (`Light::check`, `Medium::check`), shared
+    // with the host's handle API; here only what is missing or misplaced.
     let position = match (kind_name, l.position) {
         ("directional", _) => Vec3::ZERO,
-        (_, Some(p)) => c.point("light.position", p)?,
+        (_, Some(p)) => Vec3::from(p),
         (_, None) => return c.fail("light", format!("missing field `position` (a {kind_name} light needs one)")),
     };
     let kind = match file.light.kind.as_str() {
@@ -548,23 +499,13 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
             let Some(cutoff) = file.light.cutoff_deg else {
                 return c.fail("light.cutoff_deg", "a spot light needs a cone half-angle");
             };
-            let target = c.point("light.target", target)?;
-            let cutoff = c.finite("light.cutoff_deg", cutoff)?;
-            if !(1.0..=80.0).contains(&cutoff) {
-                return c.fail(
-                    "light.cutoff_deg",
-                    format!("must be in [1, 80] degrees (one perspective shadow map), got {cutoff}"),
-                );
-            }
-            if target.distance(position) < 1e-6 {
-                return c.fail("light.target", "must differ from light.position");
-            }
-            LightKind::Spot { target, cutoff_deg: cutoff }
+            LightKind::Spot { target: Vec3::from(target), cutoff_deg: cutoff }
         }
         "directional" => {
             let Some(direction) = l.direction else {
                 return c.fail("light", "missing field `direction` (where a directional light travels)");
             };
+            // Any non-zero direction: normalised here (the model takes a unit vector).
             LightKind::Directional { direction: c.axis("light.direction", direction)? }
         }
         other => {
@@ -572,57 +513,26 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         }
     };
     let intensity = match (&kind, l.intensity, l.irradiance) {
-        (LightKind::Directional { .. }, _, Some(e)) => {
-            c.range3("light.irradiance", e, 0.0, MAX_INTENSITY, " W/m²", WHY_IRRADIANCE)?
-        }
+        (LightKind::Directional { .. }, _, Some(e)) => Vec3::from(e),
         (LightKind::Directional { .. }, _, None) => {
             return c.fail("light", "missing field `irradiance` (W/m², RGB, of a directional light)")
         }
-        (_, Some(i), _) => c.range3("light.intensity", i, 0.0, MAX_INTENSITY, " W/sr", WHY_INTENSITY)?,
+        (_, Some(i), _) => Vec3::from(i),
         (_, None, _) => return c.fail("light", "missing field `intensity`"),
     };
-    let light = Light {
-        kind,
-        position,
-        intensity,
-        shadow_map_size: c.range_u32("light.shadow_map_size", file.light.shadow_map_size, 16, 8192)?,
-    };
+    let light = Light { kind, position, intensity, shadow_map_size: file.light.shadow_map_size };
+    c.at(light.check())?;
 
-    let phase = match file.medium.phase {
-        PhaseFile::Isotropic => Phase::Isotropic,
-        PhaseFile::HenyeyGreenstein(g) => {
-            let g = c.finite("medium.phase.henyey_greenstein", g)?;
-            if g.abs() >= 0.99 {
-                return c.fail("medium.phase.henyey_greenstein", format!("g must be in (-0.99, 0.99), got {g}"));
-            }
-            Phase::HenyeyGreenstein(g)
-        }
-    };
     let medium = Medium {
-        sigma_a: c.range3("medium.sigma_a", file.medium.sigma_a, 0.0, MAX_SIGMA, " 1/m", WHY_SIGMA)?,
-        sigma_s: c.range3("medium.sigma_s", file.medium.sigma_s, 0.0, MAX_SIGMA, " 1/m", WHY_SIGMA)?,
-        phase,
-        bounds: match &file.medium.bounds {
-            None => None,
-            Some(b) => {
-                let min = c.point("medium.bounds.min", b.min)?;
-                let max = c.point("medium.bounds.max", b.max)?;
-                for k in 0..3 {
-                    if min[k] >= max[k] {
-                        return c.fail(
-                            &format!("medium.bounds.max[{k}]"),
-                            format!(
-                                "must be greater than medium.bounds.min[{k}] = {}, got {}",
-                                num(min[k]),
-                                num(max[k])
-                            ),
-                        );
-                    }
-                }
-                Some(FogBox { min, max })
-            }
+        sigma_a: Vec3::from(file.medium.sigma_a),
+        sigma_s: Vec3::from(file.medium.sigma_s),
+        phase: match file.medium.phase {
+            PhaseFile::Isotropic => Phase::Isotropic,
+            PhaseFile::HenyeyGreenstein(g) => Phase::HenyeyGreenstein(g),
         },
+        bounds: file.medium.bounds.as_ref().map(|b| FogBox { min: Vec3::from(b.min), max: Vec3::from(b.max) }),
     };
+    c.at(medium.check())?;
     if matches!(light.kind, LightKind::Directional { .. }) && medium.bounds.is_none() {
         return c.fail(
             "light.kind",

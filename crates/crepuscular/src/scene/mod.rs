@@ -31,6 +31,7 @@ pub mod file;
 pub mod loaders;
 pub mod mesh;
 pub mod motion;
+pub mod rules;
 pub mod shapes;
 
 use std::sync::Arc;
@@ -40,6 +41,7 @@ use glam::{Mat4, Vec3};
 pub use builder::{DEFAULT_ALBEDO, DEFAULT_SHADOW_MAP_SIZE};
 pub use mesh::Mesh;
 pub use motion::Motion;
+pub use rules::{Checked, FieldError};
 
 /// Largest `|x|`, `|y|`, `|z|` (m) of any world-space point of a scene loaded from a file: the
 /// camera position and target, the light position and target, and every vertex of every object
