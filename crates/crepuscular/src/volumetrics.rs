@@ -12,6 +12,12 @@
 //! Objects are placed by the host (`world_from_object`, any matrix, any frame): the adaptive
 //! method keeps its history when they move, and its exact mask stays bit-exact.
 //!
+//! Every call that takes a value checks it first, with the scene file's rules
+//! ([`crate::scene::rules`]: the error names the field as a scene file spells it and the
+//! allowed range) and then against what the method can render (`Core::supports`); a refused
+//! call leaves the handle as it was (its light, medium, settings and GPU state), and a rebuild
+//! happens only after everything it could refuse has been checked.
+//!
 //! No paper: the API follows rend3's and Bevy's conventions (the host's device, handles,
 //! recording into the host's encoder); the passes behind it follow the thesis (see
 //! `core.rs`).
@@ -166,7 +172,8 @@ impl Volumetrics {
     /// compositing into host targets of `target_format` (blendable, e.g. `Rgba16Float`), with
     /// no object, a white spot light at the origin pointing down −Y and a light haze. No
     /// instance, adapter or error handler of ours; nothing is created on the GPU before the
-    /// first frame.
+    /// first frame. Refused: settings out of range or whose method needs device features the
+    /// device lacks (as [`Self::set_settings`] refuses them).
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -285,7 +292,7 @@ impl Volumetrics {
     /// [1°, 80°], a non-finite or out-of-range position or target, a negative or overflowing
     /// intensity component, a shadow map outside 16..=8192 texels, a directional light's
     /// direction that is not a unit vector), and a light the method cannot render with the
-    /// current medium ([`Core::supports`]: a directional light in a medium without bounds; under
+    /// current medium (`Core::supports`: a directional light in a medium without bounds; under
     /// `analytic`, a point or spot light outside the fog box). The error names the field and
     /// the allowed range.
     pub fn set_light(&mut self, light: Light) -> Result<()> {
@@ -300,7 +307,7 @@ impl Volumetrics {
     /// ([`Medium::check`]: a negative, non-finite or overflowing `σa` or `σs` component, a
     /// Henyey–Greenstein `|g| ≥ 0.99`, a fog box with a non-finite or out-of-range corner or
     /// `max ≤ min` on an axis), and a medium the method cannot render with the current light
-    /// ([`Core::supports`]: no bounds for a directional light; under `analytic`, a fog box that
+    /// (`Core::supports`: no bounds for a directional light; under `analytic`, a fog box that
     /// leaves the point or spot light outside; a fog box under `froxel`). The error names the
     /// field and the allowed range.
     pub fn set_medium(&mut self, medium: Medium) -> Result<()> {
@@ -331,7 +338,7 @@ impl Volumetrics {
     /// values out of range (a march step that is not a positive number of metres, a sample
     /// bound outside 1..=65536, a NaN fallback coverage, the thesis mask or the stencil pass
     /// over `analytic`), and a method that cannot render the current light and medium
-    /// ([`Core::supports`]).
+    /// (`Core::supports`).
     pub fn set_settings(&mut self, settings: Settings) -> Result<()> {
         let mut candidate = self.scene.clone();
         candidate.render.march_step = settings.march_step;

@@ -20,12 +20,13 @@ use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
 use super::motion::Keyframe;
+use super::rules::{self, num, num64, Checked, WHY_COORDINATE};
 use super::shapes::{Shape, MAX_COUNT};
 use super::{
     Camera, FogBox, Light, LightKind, Medium, Mesh, Motion, Object, Phase, RenderSettings, Scene, Timeline, Transform,
-    MAX_ANGLE_DEG, MAX_COORDINATE, MAX_DEG_PER_S, MAX_EXPOSURE, MAX_FPS, MAX_FRAMES, MAX_SCALE, MAX_SPEED, MAX_TIME_S, MIN_EXPOSURE, MIN_FPS, MIN_SCALE,
+    MAX_ANGLE_DEG, MAX_COORDINATE, MAX_DEG_PER_S, MAX_EXPOSURE, MAX_FPS, MAX_FRAMES, MAX_SCALE, MAX_SPEED, MAX_TIME_S,
+    MIN_EXPOSURE, MIN_FPS, MIN_SCALE,
 };
-use super::rules::{self, num, num64, Checked, WHY_COORDINATE};
 use crate::error::{Error, Result};
 
 #[derive(Deserialize)]
