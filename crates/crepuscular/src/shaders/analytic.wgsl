@@ -63,29 +63,26 @@ fn face_ray(face: u32, eye: vec3<f32>, dir: vec3<f32>) -> FaceRay {
     return FaceRay(face, m * vec4<f32>(eye, 1.0), m * vec4<f32>(dir, 0.0));
 }
 
-// Root of the linear n(t) = (c0[i] − a·c0.w) + t·(cd[i] − a·cd.w): where NDC coordinate i is a.
-// A root with C.w ≤ 0 is the line's projection through the light's plane, no crossing of the
-// face: then none (1e30). On the C.w > 0 side the coordinate is monotone in t, so there is at
-// most one crossing.
-fn ndc_crossing(r: FaceRay, i: u32, a: f32) -> f32 {
-    let den = r.cd[i] - a * r.cd.w;
-    if den == 0.0 {
-        return 1.0e30;
-    }
-    let t = -(r.c0[i] - a * r.c0.w) / den;
-    return select(1.0e30, t, r.c0.w + t * r.cd.w > 0.0);
-}
+// The ray's crossings of texel lines: `t`, where the ray crosses the column line X = k.x and the
+// row line Y = k.y (texel units, x right, y down), and `beyond`, whether at t0 it is at or past
+// them (X ≥ k.x, Y ≥ k.y). A crossing is the root of the linear C.x − a·C.w (a = 2k.x/N − 1;
+// in y, C.y − a·C.w with a = 1 − 2k.y/N, rows run against NDC y). A root with C.w ≤ 0 is the
+// line's projection through the light's plane, no crossing of the face: then none (1e30). On
+// the C.w > 0 side a coordinate is monotone in t, so there is at most one crossing; along a
+// direction the walk does not move in (s = 0) there is none.
+struct Crossings {
+    t: vec2<f32>,
+    beyond: vec2<bool>,
+};
 
-// Texel coordinates (x right, y down, in texels) of the ray at t.
-fn texel_at(r: FaceRay, t: f32, n: f32) -> vec2<f32> {
-    let c = r.c0 + t * r.cd;
-    let ndc = c.xy / c.w;
-    return vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * n;
-}
-
-fn depth_at(r: FaceRay, t: f32) -> f32 {
-    let c = r.c0 + t * r.cd;
-    return c.z / c.w;
+fn crossings(r: FaceRay, k: vec2<f32>, s: vec2<i32>, n: f32, t0: f32) -> Crossings {
+    let a = vec2<f32>(2.0 * k.x / n - 1.0, 1.0 - 2.0 * k.y / n);
+    let num = r.c0.xy - a * r.c0.w;
+    let den = r.cd.xy - a * r.cd.w;
+    let t = -num / den;
+    let ok = (den != vec2<f32>(0.0)) & (vec2<f32>(r.c0.w) + t * r.cd.w > vec2<f32>(0.0)) & (s != vec2<i32>(0));
+    let side = num + t0 * den;
+    return Crossings(select(vec2<f32>(1.0e30), t, ok), vec2<bool>(side.x >= 0.0, side.y <= 0.0));
 }
 
 // The lit sub-interval of [t0, t1] of a texel of depth d: where C.z − d·C.w ≤ 0.
@@ -176,21 +173,6 @@ fn pieces(runs: ptr<function, Runs>, t0: f32, t1: f32, t2: f32, v0: bool, v1: bo
     }
 }
 
-// Appends [t0, t1] at visibility `lit` (in ray order).
-fn piece(runs: ptr<function, Runs>, t0: f32, t1: f32, lit: bool) {
-    if t1 <= t0 {
-        return;
-    }
-    if lit {
-        if !(*runs).open {
-            (*runs).open = true;
-            (*runs).start = t0;
-        }
-    } else {
-        close_run(runs, t0);
-    }
-}
-
 // (nearest, farthest) stored depth of cell `cell` of level `level` of face `face`: a texel of
 // the shadow map at level 0, a block of the hierarchy above.
 fn cell_bounds(face: u32, cell: vec2<i32>, level: u32) -> vec2<f32> {
@@ -201,157 +183,183 @@ fn cell_bounds(face: u32, cell: vec2<i32>, level: u32) -> vec2<f32> {
     return bitcast<vec2<f32>>(textureLoad(depth_bounds, cell, face, level - 1u).xy);
 }
 
-// Where a walk of one face's interval [t, b] stands (it pauses when PENDING runs wait).
+// The parts of a ray the walk visits: per part, the face and the ray in its clip space, and
+// [a, b] (inside the face's frustum, in front of its far plane). A spot light's ray has one; a
+// point light's one per face its footprint enters (up to four of six).
+struct Segments {
+    ray: array<FaceRay, 6>,
+    span: array<vec2<f32>, 6>,
+    count: u32,
+};
+
+// Where the walk of a ray's segments stands (it pauses when the pending list is nearly full).
 struct Walker {
+    seg: u32,
     t: f32,
-    b: f32,
     level: u32,
     cell: vec2<i32>,
     done: bool,
 };
 
-fn walker(r: FaceRay, a: f32, b: f32) -> Walker {
-    let level = textureNumLevels(depth_bounds);
-    let n = frame.shadow.y;
-    let start = clamp(vec2<i32>(floor(texel_at(r, mix(a, b, 1e-6), n))), vec2<i32>(0), vec2<i32>(i32(n) - 1));
-    return Walker(a, b, level, start >> vec2<u32>(level), b <= a);
-}
-
-// Walks the ray through its face's texels from where `w` stands (every t in [w.t, w.b] inside
-// the face's frustum and in front of its far plane), appending lit and shadowed pieces in ray
-// order, until the end or until PENDING runs wait (then `w` keeps where it stopped).
-fn walk(runs: ptr<function, Runs>, ray: AirlightRay, r: FaceRay, w: ptr<function, Walker>) {
-    let n = frame.shadow.y;
-    let texels = i32(n);
-    let top = textureNumLevels(depth_bounds);
-    // Directions of travel in texel x and y: dX/dt has the sign of cd.x·c0.w − c0.x·cd.w over
-    // the whole ray (C.w > 0); texel y runs against NDC y.
-    let gx = r.cd.x * r.c0.w - r.c0.x * r.cd.w;
-    let gy = r.cd.y * r.c0.w - r.c0.y * r.cd.w;
-    let sx = select(select(0, -1, gx < 0.0), 1, gx > 0.0);
-    let sy = select(select(0, 1, gy < 0.0), -1, gy > 0.0);
-    var level = (*w).level;
-    var cell = (*w).cell;
-    var t = (*w).t;
-    let b = (*w).b;
-    (*w).done = true;
-    // The ray's depth at t, carried from step to step (one division per step).
-    var z0 = depth_at(r, t);
-    for (var step = 0u; step < MAX_STEPS; step = step + 1u) {
-        // A step closes at most one run: pause while none can be kept.
-        if (*runs).count == PENDING {
-            (*w).done = false;
-            break;
-        }
-        let side = f32(1 << level);
-        // The boundaries of the cell the ray leaves through, in texels, and their crossings.
-        var tx = 1.0e30;
-        if sx != 0 {
-            let k = f32(cell.x + select(0, 1, sx > 0)) * side;
-            tx = ndc_crossing(r, 0u, 2.0 * k / n - 1.0);
-        }
-        var ty = 1.0e30;
-        if sy != 0 {
-            let k = f32(cell.y + select(0, 1, sy > 0)) * side;
-            ty = ndc_crossing(r, 1u, 1.0 - 2.0 * k / n);
-        }
-        let t_exit = max(min(min(tx, ty), b), t);
-        let bounds = cell_bounds(r.face, cell, level);
-        let z1 = depth_at(r, t_exit);
-        let lit = max(z0, z1) <= bounds.x;
-        let dark = min(z0, z1) > bounds.y;
-        if !lit && !dark && level > 0u {
-            // Descend to the child the ray is in at t: past the cell's middle boundary in x
-            // (y) when it has crossed it by t, decided by the same crossing roots as the
-            // exits (not by the projected position, whose rounding may disagree with them and
-            // pick a child the ray has already left).
-            level = level - 1u;
-            let mid = vec2<f32>(cell * 2 + 1) * f32(1 << level);
-            let p = texel_at(r, t, n);
-            var far = vec2<bool>(p.x >= mid.x, p.y >= mid.y);
-            let mx = ndc_crossing(r, 0u, 2.0 * mid.x / n - 1.0);
-            let my = ndc_crossing(r, 1u, 1.0 - 2.0 * mid.y / n);
-            if sx != 0 && mx < 1.0e30 {
-                far.x = (t >= mx) == (sx > 0);
-            }
-            if sy != 0 && my < 1.0e30 {
-                far.y = (t >= my) == (sy > 0);
-            }
-            cell = cell * 2 + vec2<i32>(select(0, 1, far.x), select(0, 1, far.y));
-            continue;
-        }
-        // The cell's part of the ray: visibility v0 on [t, ts], v1 on [ts, t_exit] (a uniform
-        // cell has ts = t_exit; a level-0 texel splits at its transition). One update per step
-        // (each piece() is costly on lavapipe, which runs every branch).
-        let rising = z1 > z0;
-        var ts = t_exit;
-        var v0 = lit;
-        var v1 = lit;
-        if !lit && !dark {
-            ts = texel_split(r, bounds.x, t, t_exit);
-            v0 = !rising;
-            v1 = rising;
-        }
-        pieces(runs, t, ts, t_exit, v0, v1);
-        t = t_exit;
-        z0 = z1;
-        if t >= b {
-            break;
-        }
-        let old = cell;
-        if tx <= ty {
-            cell.x = cell.x + sx;
-        } else {
-            cell.y = cell.y + sy;
-        }
-        let cells = (texels + (1 << level) - 1) >> level;
-        if any(cell < vec2<i32>(0)) || any(cell >= vec2<i32>(cells)) {
-            break;
-        }
-        // Climb when the step left the parent cell.
-        if level < top && any((cell >> vec2<u32>(1u)) != (old >> vec2<u32>(1u))) {
-            level = level + 1u;
-            cell = cell >> vec2<u32>(1u);
-        }
-    }
-    (*w).level = level;
-    (*w).cell = cell;
-    (*w).t = t;
-}
-
-// Walks [a, b] of face r, integrating the waiting runs whenever the walk pauses.
-fn walk_all(runs: ptr<function, Runs>, ray: AirlightRay, r: FaceRay, a: f32, b: f32) {
-    var w = walker(r, a, b);
-    while !w.done {
-        walk(runs, ray, r, &w);
-        if !w.done {
-            flush(runs, ray);
-        }
-    }
-}
-
-// [a, b] in face r: the part in front of the far plane walked, the part past it lit.
-fn walk_face(runs: ptr<function, Runs>, ray: AirlightRay, r: FaceRay, a: f32, b: f32) {
+// Adds [a, b] of face ray r: the part in front of the far plane as a segment to walk, the part
+// past it as a lit run (past the far plane the lookup is lit).
+fn add_face(segs: ptr<function, Segments>, runs: ptr<function, Runs>, r: FaceRay, a: f32, b: f32) {
     // z ≤ 1 ⇔ (c0.z − c0.w) + t·(cd.z − cd.w) ≤ 0.
     let num = r.c0.z - r.c0.w;
     let den = r.cd.z - r.cd.w;
+    var walked = vec2<f32>(a, b);
+    var lit = vec2<f32>(b, b);
     if den == 0.0 {
-        if num <= 0.0 {
-            walk_all(runs, ray, r, a, b);
-        } else {
-            piece(runs, a, b, true);
+        if num > 0.0 {
+            walked = vec2<f32>(b, b);
+            lit = vec2<f32>(a, b);
         }
     } else {
         let t_far = -num / den;
         if den > 0.0 {
-            walk_all(runs, ray, r, a, min(b, t_far));
-            piece(runs, max(a, t_far), b, true);
+            walked = vec2<f32>(a, min(b, t_far));
+            lit = vec2<f32>(max(a, t_far), b);
         } else {
-            piece(runs, a, min(b, t_far), true);
-            walk_all(runs, ray, r, max(a, t_far), b);
+            lit = vec2<f32>(a, min(b, t_far));
+            walked = vec2<f32>(max(a, t_far), b);
         }
     }
-    close_run(runs, b);
+    if lit.y > lit.x {
+        (*runs).pending[(*runs).count] = lit;
+        (*runs).count = (*runs).count + 1u;
+    }
+    if walked.y > walked.x {
+        (*segs).ray[(*segs).count] = r;
+        (*segs).span[(*segs).count] = walked;
+        (*segs).count = (*segs).count + 1u;
+    }
+}
+
+// The walk's per-segment constants of a face ray: the directions of travel in texel x and y
+// (dX/dt has the sign of cd.x·c0.w − c0.x·cd.w over the whole ray, C.w > 0; texel y runs
+// against NDC y), and whether z rises along the ray (cd.z·c0.w − c0.z·cd.w > 0).
+struct Travel {
+    s: vec2<i32>,
+    exit_side: vec2<i32>,
+    rising: bool,
+};
+
+fn travel(r: FaceRay) -> Travel {
+    let gx = r.cd.x * r.c0.w - r.c0.x * r.cd.w;
+    let gy = r.cd.y * r.c0.w - r.c0.y * r.cd.w;
+    let s = vec2<i32>(select(select(0, -1, gx < 0.0), 1, gx > 0.0), select(select(0, 1, gy < 0.0), -1, gy > 0.0));
+    // The side of a cell the ray leaves it through, per axis.
+    let exit_side = select(vec2<i32>(0), vec2<i32>(1), s > vec2<i32>(0));
+    return Travel(s, exit_side, r.cd.z * r.c0.w - r.c0.z * r.cd.w > 0.0);
+}
+
+// Walks the ray's segments through their faces' texels from where `w` stands, appending lit
+// and shadowed pieces in ray order within each segment (each segment's runs closed at its
+// end), until the last segment ends or the pending list is nearly full (then `w` keeps where
+// it stopped). Every segment starts at the hierarchy's top, one cell for the whole face.
+//
+// One loop for all of a ray's segments: lavapipe runs a loop until its slowest lane ends, so
+// a loop per face would cost the sum over faces of each face's slowest lane. And it runs every
+// statement of the body for every lane, so the body is kept to one pair of crossings (shared
+// by the descent and the step: the middle lines of the cell descended into, or the exit lines
+// of the cell stepped into), one transition root, and depth comparisons made on the linear
+// C.z − D·C.w, with no division.
+fn walk(runs: ptr<function, Runs>, segs: ptr<function, Segments>, w: ptr<function, Walker>) {
+    let n = frame.shadow.y;
+    let texels = i32(n);
+    let top = textureNumLevels(depth_bounds);
+    var seg = (*w).seg;
+    var level = (*w).level;
+    var cell = (*w).cell;
+    var t = (*w).t;
+    var r = (*segs).ray[seg];
+    var b = (*segs).span[seg].y;
+    var go = travel(r);
+    (*w).done = true;
+    // Where the ray crosses the current cell's exit lines.
+    var exits = crossings(r, vec2<f32>((cell + go.exit_side) << vec2<u32>(level)), go.s, n, t).t;
+    for (var step = 0u; step < MAX_STEPS; step = step + 1u) {
+        // A step closes at most two runs (one inside, one at its segment's end): pause while
+        // two cannot be kept.
+        if (*runs).count + 2u > PENDING {
+            (*w).done = false;
+            break;
+        }
+        let t_exit = max(min(min(exits.x, exits.y), b), t);
+        let bounds = cell_bounds(r.face, cell, level);
+        // C.z − D·C.w at the part's two ends, against the cell's nearest and farthest depth:
+        // z(t) is monotone, so lit (shadowed) at both ends is lit (shadowed) all through.
+        let ends = vec2<f32>(t, t_exit);
+        let cz = vec2<f32>(r.c0.z) + ends * r.cd.z;
+        let cw = vec2<f32>(r.c0.w) + ends * r.cd.w;
+        let lit = all(cz - bounds.x * cw <= vec2<f32>(0.0));
+        let dark = all(cz - bounds.y * cw > vec2<f32>(0.0));
+        let descend = !lit && !dark && level > 0u;
+        // The lines whose crossings the next step needs.
+        var lines: vec2<i32>;
+        if descend {
+            // Into the child the ray is in at t: its middle lines decide which.
+            level = level - 1u;
+            lines = (cell * 2 + 1) << vec2<u32>(level);
+        } else {
+            // The cell's part of the ray: visibility v0 on [t, ts], v1 on [ts, t_exit] (a
+            // uniform cell has ts = t_exit; a level-0 texel splits at its transition).
+            var ts = t_exit;
+            var v0 = lit;
+            var v1 = lit;
+            if !lit && !dark {
+                ts = texel_split(r, bounds.x, t, t_exit);
+                v0 = !go.rising;
+                v1 = go.rising;
+            }
+            pieces(runs, t, ts, t_exit, v0, v1);
+            t = t_exit;
+            let old = cell;
+            if exits.x <= exits.y {
+                cell.x = cell.x + go.s.x;
+            } else {
+                cell.y = cell.y + go.s.y;
+            }
+            let cells = (texels + (1 << level) - 1) >> level;
+            if t >= b || any(cell < vec2<i32>(0)) || any(cell >= vec2<i32>(cells)) {
+                // The segment ends (a walk leaving the map early keeps its last visibility to
+                // b): on to the next one, at the top.
+                close_run(runs, b);
+                seg = seg + 1u;
+                if seg >= (*segs).count {
+                    break;
+                }
+                r = (*segs).ray[seg];
+                t = (*segs).span[seg].x;
+                b = (*segs).span[seg].y;
+                go = travel(r);
+                level = top;
+                cell = vec2<i32>(0);
+            } else if level < top && any((cell >> vec2<u32>(1u)) != (old >> vec2<u32>(1u))) {
+                // Climb when the step left the parent cell.
+                level = level + 1u;
+                cell = cell >> vec2<u32>(1u);
+            }
+            lines = (cell + go.exit_side) << vec2<u32>(level);
+        }
+        let c = crossings(r, vec2<f32>(lines), go.s, n, t);
+        if descend {
+            // On the middle line's high side once the ray has crossed it by t (by the same
+            // roots as the exits, not by the projected position, whose rounding may disagree
+            // with them and pick a child the ray has already left); where it crosses none on
+            // the light's side, by the side it is on.
+            let high = select(c.beyond, (vec2<f32>(t) >= c.t) == (go.s > vec2<i32>(0)), c.t < vec2<f32>(1.0e30));
+            cell = cell * 2 + select(vec2<i32>(0), vec2<i32>(1), high);
+            // The child's exits: the parent's on the parent's exit side, the middle otherwise.
+            exits = select(c.t, exits, high == (go.s > vec2<i32>(0)));
+        } else {
+            exits = c.t;
+        }
+    }
+    (*w).seg = seg;
+    (*w).level = level;
+    (*w).cell = cell;
+    (*w).t = t;
 }
 
 // The part of [a, b] where the ray is in cube face `face`'s pyramid: s·p_i ≥ |p_j| for both
@@ -393,15 +401,23 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     let b = min(ds, ray.cone.y);
     var runs: Runs;
     runs.closed_form = closed_form_over(ray, a, b);
+    var segs: Segments;
     if frame.shadow.x < 1.5 {
-        walk_face(&runs, ray, face_ray(0u, eye, dir), a, b);
+        add_face(&segs, &runs, face_ray(0u, eye, dir), a, b);
     } else {
         let w = eye - frame.light_position.xyz;
         for (var face = 0u; face < 6u; face = face + 1u) {
             let span = face_interval(face, w, dir, a, b);
             if span.y > span.x {
-                walk_face(&runs, ray, face_ray(face, eye, dir), span.x, span.y);
+                add_face(&segs, &runs, face_ray(face, eye, dir), span.x, span.y);
             }
+        }
+    }
+    var w = Walker(0u, segs.span[0].x, textureNumLevels(depth_bounds), vec2<i32>(0), segs.count == 0u);
+    while !w.done {
+        walk(&runs, &segs, &w);
+        if !w.done {
+            flush(&runs, ray);
         }
     }
     flush(&runs, ray);
