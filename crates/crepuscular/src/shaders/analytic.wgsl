@@ -85,6 +85,13 @@ fn crossings(r: FaceRay, k: vec2<f32>, s: vec2<i32>, n: f32, t0: f32) -> Crossin
     return Crossings(select(vec2<f32>(1.0e30), t, ok), vec2<bool>(side.x >= 0.0, side.y <= 0.0));
 }
 
+// Texel coordinates (x right, y down, in texels) of the ray at t.
+fn texel_at(r: FaceRay, t: f32, n: f32) -> vec2<f32> {
+    let c = r.c0 + t * r.cd;
+    let ndc = c.xy / c.w;
+    return vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * n;
+}
+
 // The lit sub-interval of [t0, t1] of a texel of depth d: where C.z − d·C.w ≤ 0.
 fn texel_split(r: FaceRay, d: f32, t0: f32, t1: f32) -> f32 {
     let den = r.cd.z - d * r.cd.w;
@@ -118,15 +125,21 @@ fn closed_form_over(ray: AirlightRay, a: f32, b: f32) -> bool {
         && all(F_TABLE_EPS * f1 <= 0.01 * diff);
 }
 
-// Integrates the pending runs.
+// Integrates the pending runs. Two loops, each over the runs of one kind of ray, not one
+// loop with a branch: lavapipe runs both sides of a branch and a loop until its slowest lane
+// ends, so with one loop a ray summing F differences paid for airlight()'s quadrature on every
+// run; now the other loop has no iterations for it (one, all lanes masked, where no ray of the
+// group needs it).
 fn flush(runs: ptr<function, Runs>, ray: AirlightRay) {
-    for (var i = 0u; i < (*runs).count; i = i + 1u) {
+    let closed = select(0u, (*runs).count, (*runs).closed_form);
+    for (var i = 0u; i < closed; i = i + 1u) {
         let run = (*runs).pending[i];
-        if (*runs).closed_form {
-            (*runs).sum = (*runs).sum + antiderivative(ray, run.y) - antiderivative(ray, run.x);
-        } else {
-            (*runs).sum = (*runs).sum + airlight(ray, run.x, run.y);
-        }
+        (*runs).sum = (*runs).sum + antiderivative(ray, run.y) - antiderivative(ray, run.x);
+    }
+    let general = (*runs).count - closed;
+    for (var i = 0u; i < general; i = i + 1u) {
+        let run = (*runs).pending[i];
+        (*runs).sum = (*runs).sum + airlight(ray, run.x, run.y);
     }
     (*runs).count = 0u;
 }
@@ -183,12 +196,16 @@ fn cell_bounds(face: u32, cell: vec2<i32>, level: u32) -> vec2<f32> {
     return bitcast<vec2<f32>>(textureLoad(depth_bounds, cell, face, level - 1u).xy);
 }
 
-// The parts of a ray the walk visits: per part, the face and the ray in its clip space, and
-// [a, b] (inside the face's frustum, in front of its far plane). A spot light's ray has one; a
-// point light's one per face its footprint enters (up to four of six).
+// The parts of a ray the walk visits: per part, the face and the ray in its clip space,
+// [a, b] (inside the face's frustum, in front of its far plane), and the cell it starts in: the
+// smallest hierarchy cell holding the texels of both ends, so that the walk does not descend
+// from the top through cells that all hold the whole footprint. A spot light's ray has one part;
+// a point light's one per face its footprint enters (up to four of six).
 struct Segments {
     ray: array<FaceRay, 6>,
     span: array<vec2<f32>, 6>,
+    level: array<u32, 6>,
+    cell: array<vec2<i32>, 6>,
     count: u32,
 };
 
@@ -229,9 +246,20 @@ fn add_face(segs: ptr<function, Segments>, runs: ptr<function, Runs>, r: FaceRay
         (*runs).count = (*runs).count + 1u;
     }
     if walked.y > walked.x {
-        (*segs).ray[(*segs).count] = r;
-        (*segs).span[(*segs).count] = walked;
-        (*segs).count = (*segs).count + 1u;
+        let k = (*segs).count;
+        (*segs).ray[k] = r;
+        (*segs).span[k] = walked;
+        // The texels of the two ends (just inside, as the walk's first and last cells), and the
+        // level at which they first share a cell: the bit length of their difference.
+        let n = frame.shadow.y;
+        let last = vec2<f32>(n - 1.0);
+        let first = vec2<u32>(clamp(floor(texel_at(r, mix(walked.x, walked.y, 1e-6), n)), vec2<f32>(0.0), last));
+        let end = vec2<u32>(clamp(floor(texel_at(r, mix(walked.y, walked.x, 1e-6), n)), vec2<f32>(0.0), last));
+        let differ = first ^ end;
+        let level = min(32u - countLeadingZeros(max(differ.x, differ.y)), textureNumLevels(depth_bounds));
+        (*segs).level[k] = level;
+        (*segs).cell[k] = vec2<i32>(first >> vec2<u32>(level));
+        (*segs).count = k + 1u;
     }
 }
 
@@ -256,7 +284,7 @@ fn travel(r: FaceRay) -> Travel {
 // Walks the ray's segments through their faces' texels from where `w` stands, appending lit
 // and shadowed pieces in ray order within each segment (each segment's runs closed at its
 // end), until the last segment ends or the pending list is nearly full (then `w` keeps where
-// it stopped). Every segment starts at the hierarchy's top, one cell for the whole face.
+// it stopped). Each segment starts in its first cell (Segments).
 //
 // One loop for all of a ray's segments: lavapipe runs a loop until its slowest lane ends, so
 // a loop per face would cost the sum over faces of each face's slowest lane. And it runs every
@@ -323,7 +351,7 @@ fn walk(runs: ptr<function, Runs>, segs: ptr<function, Segments>, w: ptr<functio
             let cells = (texels + (1 << level) - 1) >> level;
             if t >= b || any(cell < vec2<i32>(0)) || any(cell >= vec2<i32>(cells)) {
                 // The segment ends (a walk leaving the map early keeps its last visibility to
-                // b): on to the next one, at the top.
+                // b): on to the next one, in its first cell.
                 close_run(runs, b);
                 seg = seg + 1u;
                 if seg >= (*segs).count {
@@ -333,8 +361,8 @@ fn walk(runs: ptr<function, Runs>, segs: ptr<function, Segments>, w: ptr<functio
                 t = (*segs).span[seg].x;
                 b = (*segs).span[seg].y;
                 go = travel(r);
-                level = top;
-                cell = vec2<i32>(0);
+                level = (*segs).level[seg];
+                cell = (*segs).cell[seg];
             } else if level < top && any((cell >> vec2<u32>(1u)) != (old >> vec2<u32>(1u))) {
                 // Climb when the step left the parent cell.
                 level = level + 1u;
@@ -413,7 +441,7 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
             }
         }
     }
-    var w = Walker(0u, segs.span[0].x, textureNumLevels(depth_bounds), vec2<i32>(0), segs.count == 0u);
+    var w = Walker(0u, segs.span[0].x, segs.level[0], segs.cell[0], segs.count == 0u);
     while !w.done {
         walk(&runs, &segs, &w);
         if !w.done {
