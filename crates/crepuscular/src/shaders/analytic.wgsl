@@ -17,10 +17,17 @@
 // steps over the cell; otherwise it descends to the cell's child under the ray. After each step
 // that leaves the parent cell it climbs one level (hierarchical traversal as in Hi-Z tracing).
 //
-// Spot light: one face, over the part of [0, ds] inside the cone (cone_interval, as hybrid).
-// Point light: six faces; the ray is clipped to each face's pyramid (four linear inequalities
-// |p_j| ≤ ±p_i) and each part walked in that face. Past the light's far plane the lookup is
-// lit, so the part of a face's interval with z > 1 is lit.
+// The ray's interval is its stretch in the medium (eye_extent: from where it enters the fog box,
+// if any, to the surface, the box's far side, or infinity for a sky ray of an unbounded medium).
+// Spot light: one face, over the part of that interval inside the cone (cone_interval, as
+// hybrid). Point light: six faces; the ray is clipped to each face's pyramid (four linear
+// inequalities |p_j| ≤ ±p_i) and each part walked in that face, all parts in one loop. Past the
+// light's far plane the lookup compares at depth 1 (common.wgsl's visibility_in: behind every
+// caster, lit where the texel holds none), so the walk clamps the ray's depth to 1 and goes on:
+// a sky ray is walked to infinity, where its footprint ends in the texel of its vanishing point.
+// Directional light: one orthographic face (C.w = 1, so the algebra above holds unchanged) over
+// the ray's stretch in the fog box; each lit run is integrated by the sunlight closed form
+// (common.wgsl's sunlight_segment: the light's path in the box is piecewise linear in x).
 // Entry points: one invocation per scattering pixel, or (TILED) one workgroup per listed 8×8 tile.
 
 @group(1) @binding(0) var surface: texture_2d<f32>;
@@ -52,8 +59,8 @@ struct Runs {
     count: u32,
 };
 
-// Bound on walk steps per face (a guard: a ray crosses at most 2·1024 texels of a 1024² face,
-// plus the hierarchy's descents).
+// Bound on walk steps per walk (a guard: a ray crosses at most 2·1024 texels of each of up to four
+// 1024² faces, plus the hierarchy's descents).
 const MAX_STEPS: u32 = 16384u;
 // Closed runs kept before they are integrated.
 const PENDING: u32 = 8u;
@@ -92,7 +99,8 @@ fn texel_at(r: FaceRay, t: f32, n: f32) -> vec2<f32> {
     return vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * n;
 }
 
-// The lit sub-interval of [t0, t1] of a texel of depth d: where C.z − d·C.w ≤ 0.
+// The lit sub-interval of [t0, t1] of a texel of depth d: where C.z − d·C.w ≤ 0 (d < 1 here:
+// a texel at depth 1 is lit all along).
 fn texel_split(r: FaceRay, d: f32, t0: f32, t1: f32) -> f32 {
     let den = r.cd.z - d * r.cd.w;
     if den == 0.0 {
@@ -102,30 +110,36 @@ fn texel_split(r: FaceRay, d: f32, t0: f32, t1: f32) -> f32 {
 }
 
 // F(σt·h, ξ(x)) per channel: the antiderivative of the isotropic airlight integrand in x up
-// to the ray's factor 2·e^{−σt·c}/h (airlight.wgsl); one channel's lookup when σt is grey.
+// to the ray's factor 2·e^{−σt·c}/h (airlight.wgsl); one channel's lookup when σt is grey,
+// three otherwise.
 fn antiderivative(ray: AirlightRay, x: f32) -> vec3<f32> {
     let xi = 0.25 * PI + 0.5 * theta(ray, x);
     let st = frame.sigma_t.rgb;
-    return vec3<f32>(table_f(st.x * ray.h, xi));
+    let f = table_f(st.x * ray.h, xi);
+    if all(st == vec3<f32>(st.x)) {
+        return vec3<f32>(f);
+    }
+    return vec3<f32>(f, table_f(st.y * ray.h, xi), table_f(st.z * ray.h, xi));
 }
 
 // Whether the closed form is well conditioned over all of [a, b] (airlight()'s test: the
 // table's error bound against the F difference, no overflow, isotropic): then every lit run
 // inside it is summed by its F difference.
 fn closed_form_over(ray: AirlightRay, a: f32, b: f32) -> bool {
-    if frame.phase.y > 0.5 || ray.h < 1e-6 || b <= a {
+    if frame.phase.y > 0.5 || ray.h < 1e-6 || b <= a || light_is_directional() {
         return false;
     }
     let f0 = antiderivative(ray, a);
     let f1 = antiderivative(ray, b);
     let u = frame.sigma_t.rgb * ray.h;
-    let exponent = -frame.sigma_t.rgb * ray.c;
+    let exponent = -frame.sigma_t.rgb * (ray.c - ray.entry);
     let diff = f1 - f0;
     return all(u <= vec3<f32>(F_TABLE_U_MAX)) && all(exponent <= vec3<f32>(30.0)) && all(diff > vec3<f32>(0.0))
         && all(F_TABLE_EPS * f1 <= 0.01 * diff);
 }
 
-// Integrates the pending runs. Two loops, each over the runs of one kind of ray, not one
+// Integrates the pending runs (a directional light's by the sunlight closed form, which
+// includes the phase function). Two loops, each over the runs of one kind of ray, not one
 // loop with a branch: lavapipe runs both sides of a branch and a loop until its slowest lane
 // ends, so with one loop a ray summing F differences paid for airlight()'s quadrature on every
 // run; now the other loop has no iterations for it (one, all lanes masked, where no ray of the
@@ -139,7 +153,11 @@ fn flush(runs: ptr<function, Runs>, ray: AirlightRay) {
     let general = (*runs).count - closed;
     for (var i = 0u; i < general; i = i + 1u) {
         let run = (*runs).pending[i];
-        (*runs).sum = (*runs).sum + airlight(ray, run.x, run.y);
+        if light_is_directional() {
+            (*runs).sum = (*runs).sum + sunlight_segment(ray.eye, ray.dir, run.x, run.y, ray.entry);
+        } else {
+            (*runs).sum = (*runs).sum + airlight(ray, run.x, run.y);
+        }
     }
     (*runs).count = 0u;
 }
@@ -197,7 +215,7 @@ fn cell_bounds(face: u32, cell: vec2<i32>, level: u32) -> vec2<f32> {
 }
 
 // The parts of a ray the walk visits: per part, the face and the ray in its clip space,
-// [a, b] (inside the face's frustum, in front of its far plane), and the cell it starts in: the
+// [a, b] (inside the face's square; past the far plane too), and the cell it starts in: the
 // smallest hierarchy cell holding the texels of both ends, so that the walk does not descend
 // from the top through cells that all hold the whole footprint. A spot light's ray has one part;
 // a point light's one per face its footprint enters (up to four of six).
@@ -218,33 +236,12 @@ struct Walker {
     done: bool,
 };
 
-// Adds [a, b] of face ray r: the part in front of the far plane as a segment to walk, the part
-// past it as a lit run (past the far plane the lookup is lit).
-fn add_face(segs: ptr<function, Segments>, runs: ptr<function, Runs>, r: FaceRay, a: f32, b: f32) {
-    // z ≤ 1 ⇔ (c0.z − c0.w) + t·(cd.z − cd.w) ≤ 0.
-    let num = r.c0.z - r.c0.w;
-    let den = r.cd.z - r.cd.w;
-    var walked = vec2<f32>(a, b);
-    var lit = vec2<f32>(b, b);
-    if den == 0.0 {
-        if num > 0.0 {
-            walked = vec2<f32>(b, b);
-            lit = vec2<f32>(a, b);
-        }
-    } else {
-        let t_far = -num / den;
-        if den > 0.0 {
-            walked = vec2<f32>(a, min(b, t_far));
-            lit = vec2<f32>(max(a, t_far), b);
-        } else {
-            lit = vec2<f32>(a, min(b, t_far));
-            walked = vec2<f32>(max(a, t_far), b);
-        }
-    }
-    if lit.y > lit.x {
-        (*runs).pending[(*runs).count] = lit;
-        (*runs).count = (*runs).count + 1u;
-    }
+// Adds [a, b] of face ray r as a segment to walk (past the far plane too: the comparisons clamp
+// the depth at 1). [a, b] lies inside the map's square (the spot cone is inscribed in it, a
+// point face's interval is clipped to its pyramid, the orthographic square covers the fog box),
+// so a walk leaves the map only by rounding at b.
+fn add_face(segs: ptr<function, Segments>, r: FaceRay, a: f32, b: f32) {
+    let walked = vec2<f32>(a, b);
     if walked.y > walked.x {
         let k = (*segs).count;
         (*segs).ray[k] = r;
@@ -253,10 +250,15 @@ fn add_face(segs: ptr<function, Segments>, runs: ptr<function, Runs>, r: FaceRay
         // level at which they first share a cell: the bit length of their difference.
         let n = frame.shadow.y;
         let last = vec2<f32>(n - 1.0);
-        let first = vec2<u32>(clamp(floor(texel_at(r, mix(walked.x, walked.y, 1e-6), n)), vec2<f32>(0.0), last));
-        let end = vec2<u32>(clamp(floor(texel_at(r, mix(walked.y, walked.x, 1e-6), n)), vec2<f32>(0.0), last));
+        // Just past a: relative to the interval, or to a itself for a sky ray's (b at FAR),
+        // which starts at the top.
+        let sky = b >= 0.1 * FAR;
+        let probe = select(mix(a, b, 1e-6), a + 1e-6 * max(a, 1.0), sky);
+        let first = vec2<u32>(clamp(floor(texel_at(r, probe, n)), vec2<f32>(0.0), last));
+        let end = vec2<u32>(clamp(floor(texel_at(r, mix(b, a, 1e-6), n)), vec2<f32>(0.0), last));
         let differ = first ^ end;
-        let level = min(32u - countLeadingZeros(max(differ.x, differ.y)), textureNumLevels(depth_bounds));
+        let top = textureNumLevels(depth_bounds);
+        let level = select(min(32u - countLeadingZeros(max(differ.x, differ.y)), top), top, sky);
         (*segs).level[k] = level;
         (*segs).cell[k] = vec2<i32>(first >> vec2<u32>(level));
         (*segs).count = k + 1u;
@@ -316,12 +318,14 @@ fn walk(runs: ptr<function, Runs>, segs: ptr<function, Segments>, w: ptr<functio
         let t_exit = max(min(min(exits.x, exits.y), b), t);
         let bounds = cell_bounds(r.face, cell, level);
         // C.z − D·C.w at the part's two ends, against the cell's nearest and farthest depth:
-        // z(t) is monotone, so lit (shadowed) at both ends is lit (shadowed) all through.
+        // z(t) is monotone, so lit (shadowed) at both ends is lit (shadowed) all through. The
+        // lookup compares min(z, 1) (past the far plane at 1): against D < 1 that is z's own
+        // comparison; a depth of 1 (no caster) is lit all along and shadows nothing.
         let ends = vec2<f32>(t, t_exit);
         let cz = vec2<f32>(r.c0.z) + ends * r.cd.z;
         let cw = vec2<f32>(r.c0.w) + ends * r.cd.w;
-        let lit = all(cz - bounds.x * cw <= vec2<f32>(0.0));
-        let dark = all(cz - bounds.y * cw > vec2<f32>(0.0));
+        let lit = bounds.x >= 1.0 || all(cz - bounds.x * cw <= vec2<f32>(0.0));
+        let dark = bounds.y < 1.0 && all(cz - bounds.y * cw > vec2<f32>(0.0));
         let descend = !lit && !dark && level > 0u;
         // The lines whose crossings the next step needs.
         var lines: vec2<i32>;
@@ -422,22 +426,24 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     let ds = textureLoad(surface, vec2<i32>(full), 0).w;
     let dir = camera_ray(vec2<f32>(full) + vec2<f32>(0.5));
     let eye = frame.eye.xyz;
-    // The medium fills all space for this method (Renderer::supports refuses fog boxes): the
-    // ray enters it at the eye.
-    let ray = airlight_ray(eye, dir, 0.0);
-    let a = max(0.0, ray.cone.x);
-    let b = min(ds, ray.cone.y);
+    // The ray's stretch in the medium: [entry, end] (end at FAR for an unbounded sky ray). With
+    // a fog box the light's whole path lies in it (Renderer::supports: a point or spot light
+    // inside the box), so the lit runs' airlight is the closed form's from the box entry.
+    let extent = eye_extent(eye, dir, ds);
+    let ray = airlight_ray(eye, dir, extent.x);
+    let a = max(extent.x, ray.cone.x);
+    let b = min(extent.z, ray.cone.y);
     var runs: Runs;
     runs.closed_form = closed_form_over(ray, a, b);
     var segs: Segments;
     if frame.shadow.x < 1.5 {
-        add_face(&segs, &runs, face_ray(0u, eye, dir), a, b);
+        add_face(&segs, face_ray(0u, eye, dir), a, b);
     } else {
         let w = eye - frame.light_position.xyz;
         for (var face = 0u; face < 6u; face = face + 1u) {
             let span = face_interval(face, w, dir, a, b);
             if span.y > span.x {
-                add_face(&segs, &runs, face_ray(face, eye, dir), span.x, span.y);
+                add_face(&segs, face_ray(face, eye, dir), span.x, span.y);
             }
         }
     }
@@ -451,7 +457,7 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     flush(&runs, ray);
     var k = runs.sum;
     if runs.closed_form {
-        k = 2.0 * exp(-frame.sigma_t.rgb * ray.c) / ray.h * runs.sum / (4.0 * PI);
+        k = 2.0 * exp(-frame.sigma_t.rgb * (ray.c - ray.entry)) / ray.h * runs.sum / (4.0 * PI);
     }
     return vec4<f32>(k * frame.sigma_s.rgb * frame.light_intensity.rgb, ds);
 }
