@@ -52,7 +52,7 @@ struct Runs {
     sum: vec3<f32>,
     closed_form: bool,
     // Closed runs not yet integrated: (start, end) pairs, integrated after the walk, or when
-    // PENDING are waiting, with the walk paused (table lookups inside the walk's loop, even
+    // the list is nearly full, with the walk paused (table lookups inside the walk's loop, even
     // on a branch no lane takes, make it about 15 times slower on lavapipe, which executes
     // both sides of branches).
     pending: array<vec2<f32>, PENDING>,
