@@ -368,8 +368,13 @@ impl Volumetrics {
                 size[0], size[1]
             )));
         }
-        if self.core.as_ref().is_some_and(|c| c.size() != size) {
+        if self.size().is_some_and(|built| built != size) {
             self.check(&self.scene, &self.settings, Some(size))?;
+            // With objects added or removed since the build, the next frame rebuilds at its
+            // viewport's size anyway.
+            if self.objects_changed {
+                return Ok(());
+            }
             let c = self.core.take().expect("checked above");
             let options = self.settings.options(size);
             self.core = Some(c.reconfigured(&self.device, &self.queue, &self.scene, options).expect("checked").0);

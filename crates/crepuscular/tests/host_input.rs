@@ -182,3 +182,38 @@ fn the_handle_and_the_scene_file_refuse_with_the_same_words() {
     assert!(e.contains("s.toml") && e.contains("line 11"), "{e}");
     assert!(e.contains(&refusal.message), "«{e}» lacks «{}»", refusal.message);
 }
+
+#[test]
+fn changes_between_adding_an_object_and_the_next_frame_are_checked_and_kept() {
+    // An object added, then a resize, a refused and an accepted light before the next frame:
+    // that frame builds the passes for the new object with the accepted light, as a twin host
+    // that made only the accepted calls (the resize is undone by the host's own viewport).
+    let ctx = common::gpu();
+    let scene = host::scene(SIZE);
+    let settings = host::settings(&scene, Method::Adaptive);
+    let mut a = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
+    let mut b = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
+    same_frames(&ctx, &mut a, &mut b, 0);
+    let ball = crepuscular::scene::Object {
+        name: "ball".into(),
+        mesh: std::sync::Arc::new(Shape::Sphere { radius: 0.4, rings: 12, segments: 24 }.mesh()),
+        albedo: Vec3::splat(0.7),
+        transform: crepuscular::scene::Transform { translate: Vec3::new(-1.0, 2.0, 0.5), ..Default::default() },
+        motion: None,
+        casts_shadows: true,
+    };
+    a.add_object(ball.clone()).unwrap();
+    b.add_object(ball).unwrap();
+    a.volumetrics.resize([64, 36]).unwrap();
+    let brighter = Light { intensity: scene.light.intensity * 1.5, ..scene.light.clone() };
+    let wide = match brighter.kind {
+        LightKind::Spot { target, .. } => {
+            Light { kind: LightKind::Spot { target, cutoff_deg: 85.0 }, ..brighter.clone() }
+        }
+        _ => unreachable!("a spot light"),
+    };
+    refused("cone 85°", a.volumetrics.set_light(wide), &["light.cutoff_deg"]);
+    a.volumetrics.set_light(brighter.clone()).unwrap();
+    b.volumetrics.set_light(brighter).unwrap();
+    same_frames(&ctx, &mut a, &mut b, 2);
+}
