@@ -215,6 +215,13 @@ pub struct FrameStats {
     pub tiles: Vec<MaskTile>,
 }
 
+/// The passes whose work depends on how an adaptive frame is rendered (its [`Arm`]), by their
+/// labels in [`FrameStats::passes_ms`]: the scattering and the mask's passes. Every other pass
+/// runs alike in every arm; the schedule takes a frame's cost as its wall time less those.
+pub const ARM_PASSES: [&str; 4] = ["scatter", "mask", "changed texels", "stencil"];
+/// The mask's passes among [`ARM_PASSES`] (what a masked arm pays before it scatters).
+pub const MASK_PASSES: [&str; 3] = ["mask", "changed texels", "stencil"];
+
 /// Near plane of the camera's projection (m): [`Renderer::depth_view`] holds the depths of
 /// `Camera::clip_from_view(CAMERA_NEAR)`.
 pub const CAMERA_NEAR: f32 = crate::passes::frame::NEAR;
@@ -920,7 +927,7 @@ impl Renderer {
     /// Renders frame `index` of `scene` and waits for it: [`Self::record`] into one encoder
     /// (inside the context's error scopes), submit, wait, then take the frame's statistics
     /// at once (so that the schedule learns from each frame before the next, with the frame's
-    /// wall time as its cost). The CLI's path.
+    /// wall time less its fixed passes as its cost). The CLI's path.
     ///
     /// Any object may move between frames, by its motion or by the caller changing its
     /// `transform` (a [`Scene`] is plain data): the adaptive method keeps its history, and the
@@ -1132,9 +1139,9 @@ impl Renderer {
     /// The statistics of the frames recorded so far that have arrived, oldest first, without
     /// waiting: starts the read-back of the frames recorded since the last call (call it after
     /// submitting them), polls the device without blocking, and takes what is ready (usually a
-    /// frame or more late). The schedule learns from them: a frame's cost is its GPU time
-    /// (the sum of its passes' times) or, without timestamp queries, the fraction of the
-    /// scattering grid dispatched.
+    /// frame or more late). The schedule learns from them: a frame's cost is the GPU time of
+    /// its [`ARM_PASSES`] or, without timestamp queries, the fraction of the scattering grid
+    /// dispatched.
     pub fn collect(&mut self, device: &wgpu::Device) -> Result<Vec<FrameStats>> {
         self.readbacks.start();
         device.poll(wgpu::PollType::Poll).map_err(|e| Error::Device(format!("polling the GPU: {e}")))?;
@@ -1172,12 +1179,19 @@ impl Renderer {
                 (coverage(&tiles, self.scatter_size), tile_coverage(&tiles, self.scatter_size))
             };
             if let Some(t) = &mut self.temporal {
+                let timed = |names: &[&str]| -> f64 {
+                    passes_ms.iter().filter(|(l, _)| names.contains(l)).map(|(_, ms)| ms).sum()
+                };
+                let fixed: f64 = passes_ms.iter().filter(|(l, _)| !ARM_PASSES.contains(l)).map(|(_, ms)| ms).sum();
+                // The part of the frame that depends on the arm (see the schedule's "Cost"):
+                // never less than the arm's own timed passes.
                 let cost = match wall {
-                    Some((frame, ms)) if frame == ticket.frame => ms,
-                    _ if !passes_ms.is_empty() => passes_ms.iter().map(|(_, ms)| ms).sum(),
+                    Some((frame, ms)) if frame == ticket.frame => (ms - fixed).max(timed(&ARM_PASSES)),
+                    _ if !passes_ms.is_empty() => timed(&ARM_PASSES),
                     _ => tiles_covered,
                 };
-                t.schedule.record(ticket.arm, cost, covered);
+                let mask_ms = (!passes_ms.is_empty()).then(|| timed(&MASK_PASSES));
+                t.schedule.record(ticket.arm, cost, mask_ms, covered);
             }
             out.push(FrameStats { ticket, passes_ms, coverage: covered, tile_coverage: tiles_covered, tiles });
         }

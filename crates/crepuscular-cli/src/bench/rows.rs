@@ -4,15 +4,16 @@
 //! No paper: command-line plumbing.
 
 use crepuscular::gpu::AdapterSummary;
+// The passes that are not part of an adaptive frame's fixed cost (the limit of DESIGN §8): those
+// that depend on how the frame was rendered, as the schedule counts them ("stencil" is the
+// mask's stencil of the fragment form of the masked scattering, when that runs).
+use crepuscular::renderer::ARM_PASSES as VARIABLE_PASSES;
 use serde::Serialize;
 
 use super::args::MethodSpec;
 use super::measure::{FrameRecord, Reference};
 use crate::render::median_p95;
 
-/// Passes that are not part of an adaptive frame's fixed cost (the limit of DESIGN §8); "stencil"
-/// is the mask's stencil of the fragment form of the masked scattering, when that runs.
-const VARIABLE_PASSES: [&str; 4] = ["scatter", "mask", "changed texels", "stencil"];
 
 /// A JSON object whose keys keep their insertion order (pass names in frame order).
 pub(super) struct OrderedMap(pub(super) Vec<(String, f64)>);
@@ -47,6 +48,8 @@ pub(super) struct Row {
     pub(super) scatter_scale: u32,
     pub(super) frames: usize,
     pub(super) frame_ms_median: f64,
+    /// Mean frame time: every timed frame counts, the schedule's exploration included.
+    pub(super) frame_ms_mean: f64,
     pub(super) frame_ms_p95: f64,
     pub(super) fps: f64,
     pub(super) coverage_mean: f64,
@@ -110,6 +113,7 @@ pub(super) fn summarize(
         scatter_scale: scale,
         frames: records.len(),
         frame_ms_median: median,
+        frame_ms_mean: times.iter().sum::<f64>() / n,
         frame_ms_p95: p95,
         fps: if median > 0.0 { 1000.0 / median } else { 0.0 },
         coverage_mean: records.iter().map(|r| r.coverage).sum::<f64>() / n,
