@@ -251,7 +251,8 @@ impl Schedule {
             || (0..self.arms.len()).any(|i| {
                 let a = &self.arms[i];
                 a.arm != Arm::Full
-                    && (self.untried(i) || (self.candidate(i) && a.cost().is_some() && a.wait <= 1 && !self.cannot_pay(i)))
+                    && (self.untried(i)
+                        || (self.candidate(i) && a.cost().is_some() && a.wait <= 1 && !self.cannot_pay(i)))
             })
     }
 }
@@ -311,7 +312,7 @@ mod tests {
             return 1.0;
         }
         let h = (i as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17);
-        if h % 3 == 0 {
+        if h.is_multiple_of(3) {
             1.05 + 0.35 * ((h >> 8) % 1000) as f64 / 1000.0
         } else {
             1.0

@@ -14,7 +14,6 @@ use super::args::MethodSpec;
 use super::measure::{FrameRecord, Reference};
 use crate::render::median_p95;
 
-
 /// A JSON object whose keys keep their insertion order (pass names in frame order).
 pub(super) struct OrderedMap(pub(super) Vec<(String, f64)>);
 
