@@ -78,6 +78,11 @@ pub struct BenchArgs {
     /// Skip the full-recompute reference: no differing pixels, no true change.
     #[arg(long)]
     pub no_check: bool,
+    /// Render the cells of one scene and scale frame by frame in turn (frame i of every
+    /// method, then frame i + 1), each with its own renderer, so that a change in the
+    /// machine's load hits them alike; without it each cell runs whole, one after another.
+    #[arg(long)]
+    pub interleave: bool,
     /// Instead of the matrix: error against frame time of our methods and the field's peers
     /// (raymarch, froxel), each method's quality knob swept, against naive at the scene's
     /// march step / 16 (pareto.json, pareto.md, pareto-<scene>.png); uses --scenes, --size,
@@ -259,6 +264,8 @@ pub(super) struct Plan {
     pub(super) precision: Option<Precision>,
     /// Adaptive cells are checked against a full recompute (not `--no-check`).
     pub(super) check: bool,
+    /// `--interleave`: the cells of one scene and scale take their frames in turn.
+    pub(super) interleave: bool,
     /// What was asked for but is not in this build.
     pub(super) notes: Vec<String>,
 }
@@ -327,6 +334,7 @@ impl Plan {
             fallback: args.fallback,
             precision: args.precision.precision(),
             check: !args.no_check,
+            interleave: args.interleave,
             notes,
         })
     }

@@ -85,35 +85,65 @@ fn run_cell(
     reference: Option<&Reference>,
     bar: &ProgressBar,
 ) -> anyhow::Result<Vec<FrameRecord>> {
-    let mut renderer = Renderer::new(ctx, scene, options)?;
+    let mut cells = run_cells(ctx, scene, &[(options, reference)], warmup, frames, bar)?;
+    Ok(cells.pop().map(|(records, _)| records).unwrap_or_default())
+}
+
+/// Times cells of one scene side by side, each with its own renderer and its `reference`:
+/// warm-up frame by frame in turn, every history reset, then timed frames `0..frames` in turn
+/// (frame i of every cell before frame i + 1). Returns per cell its records and the seconds
+/// it took (its own frames and checks).
+fn run_cells(
+    ctx: &GpuContext,
+    scene: &Scene,
+    cells: &[(RenderOptions, Option<&Reference>)],
+    warmup: u32,
+    frames: u32,
+    bar: &ProgressBar,
+) -> anyhow::Result<Vec<(Vec<FrameRecord>, f64)>> {
+    let mut renderers = Vec::with_capacity(cells.len());
+    let mut seconds = vec![0.0; cells.len()];
+    for (k, (options, _)) in cells.iter().enumerate() {
+        let t = Instant::now();
+        renderers.push(Renderer::new(ctx, scene, *options)?);
+        seconds[k] += t.elapsed().as_secs_f64();
+    }
     for index in 0..warmup {
-        renderer.render(ctx, scene, index)?;
-        bar.inc(1);
+        for (k, renderer) in renderers.iter_mut().enumerate() {
+            let t = Instant::now();
+            renderer.render(ctx, scene, index)?;
+            seconds[k] += t.elapsed().as_secs_f64();
+            bar.inc(1);
+        }
     }
-    renderer.reset_history();
-    let mut records = Vec::with_capacity(frames as usize);
+    renderers.iter_mut().for_each(Renderer::reset_history);
+    let mut records: Vec<Vec<FrameRecord>> = cells.iter().map(|_| Vec::with_capacity(frames as usize)).collect();
     for index in 0..frames {
-        let t = renderer.render(ctx, scene, index)?;
-        let (differing_pixels, max_abs_diff) = match reference {
-            Some(r) => {
-                let diff = compare_bits(&renderer.read_scatter(ctx)?, &r.scatter[index as usize]);
-                (Some(diff.differing), Some(diff.max_abs))
-            }
-            None => (None, None),
-        };
-        records.push(FrameRecord {
-            frame_ms: t.frame_ms,
-            passes_ms: t.passes_ms,
-            coverage: t.coverage,
-            tile_coverage: t.tile_coverage,
-            full: t.full,
-            arm: t.arm.name(),
-            differing_pixels,
-            max_abs_diff,
-        });
-        bar.inc(1);
+        for (k, renderer) in renderers.iter_mut().enumerate() {
+            let started = Instant::now();
+            let t = renderer.render(ctx, scene, index)?;
+            let (differing_pixels, max_abs_diff) = match cells[k].1 {
+                Some(r) => {
+                    let diff = compare_bits(&renderer.read_scatter(ctx)?, &r.scatter[index as usize]);
+                    (Some(diff.differing), Some(diff.max_abs))
+                }
+                None => (None, None),
+            };
+            seconds[k] += started.elapsed().as_secs_f64();
+            records[k].push(FrameRecord {
+                frame_ms: t.frame_ms,
+                passes_ms: t.passes_ms,
+                coverage: t.coverage,
+                tile_coverage: t.tile_coverage,
+                full: t.full,
+                arm: t.arm.name(),
+                differing_pixels,
+                max_abs_diff,
+            });
+            bar.inc(1);
+        }
     }
-    Ok(records)
+    Ok(records.into_iter().zip(seconds).collect())
 }
 
 /// The bench's reused frame number (`None`: never) as the library's type.
@@ -142,20 +172,28 @@ pub(super) fn matrix(
     let mut rows: Vec<Row> = Vec::new();
     let mut kept_reference: Option<Reference> = None;
     let mut reference: Option<Reference> = None;
-    for cell in &plan.cells {
-        let scene = &plan.scenes[cell.scene];
+    // Cells run one by one, or with --interleave the cells of one scene and scale together
+    // (the plan lists them next to each other).
+    let groups: Vec<&[super::args::Cell]> = if plan.interleave {
+        plan.cells.chunk_by(|a, b| a.scene == b.scene && a.scale == b.scale).collect()
+    } else {
+        plan.cells.chunks(1).collect()
+    };
+    for group in groups {
+        let (scene_index, scale) = (group[0].scene, group[0].scale);
+        let scene = &plan.scenes[scene_index];
         let frames = plan.frames_of(scene);
-        let needs_ref = plan.check && cell.spec.is_adaptive();
-        let have_ref = reference.as_ref().is_some_and(|r| r.scene == scene.name && r.scale == cell.scale);
+        let needs_ref = plan.check && group.iter().any(|c| c.spec.is_adaptive());
+        let have_ref = reference.as_ref().is_some_and(|r| r.scene == scene.name && r.scale == scale);
         if needs_ref && !have_ref {
             let t = Instant::now();
-            let r = render_reference(ctx, scene, plan.size, cell.scale, frames, bar)?;
+            let r = render_reference(ctx, scene, plan.size, scale, frames, bar)?;
             say(
                 bar,
                 format!(
                     "{} reference scale {}: {} frames in {:.1} s",
                     scene.name,
-                    cell.scale,
+                    scale,
                     frames,
                     t.elapsed().as_secs_f64()
                 ),
@@ -167,35 +205,40 @@ pub(super) fn matrix(
                 }
             }
         }
-        let label = cell.spec.label();
-        bar.set_message(format!("{} / {} / scale {}", shown(&scene.name), label, cell.scale));
-        let t = Instant::now();
-        let options = RenderOptions {
-            scatter_scale: ScatterScale::from_divisor(cell.scale)?,
-            mask: cell.spec.mask.and_then(mask_kind).unwrap_or(MaskKind::Exact),
-            reuse: reuse_of(if cell.spec.is_adaptive() { cell.spec.reuse } else { Some(DEFAULT_REUSE) })?,
-            fallback_coverage: plan.fallback,
-            precision: plan.precision,
-            ..RenderOptions::new(plan.size, cell.spec.method)
-        };
-        let used_ref = if needs_ref { reference.as_ref() } else { None };
-        let records = run_cell(ctx, scene, options, plan.warmup, frames, used_ref, bar)?;
-        let row = summarize(&scene.name, &cell.spec, cell.scale, &records, used_ref, t.elapsed().as_secs_f64());
-        say(
-            bar,
-            format!(
-                "{} {} scale {}: median {:.1} ms ({:.2} fps), coverage {:.1} %{}, cell {:.1} s",
-                row.scene,
-                row.variant,
-                row.scatter_scale,
-                row.frame_ms_median,
-                row.fps,
-                row.coverage_mean * 100.0,
-                row.differing_pixels_max.map(|d| format!(", differing pixels max {d}")).unwrap_or_default(),
-                row.wall_s
-            ),
-        );
-        rows.push(row);
+        let labels: Vec<String> = group.iter().map(|c| c.spec.label()).collect();
+        bar.set_message(format!("{} / {} / scale {}", shown(&scene.name), labels.join(", "), scale));
+        let mut cells = Vec::with_capacity(group.len());
+        for cell in group {
+            let options = RenderOptions {
+                scatter_scale: ScatterScale::from_divisor(cell.scale)?,
+                mask: cell.spec.mask.and_then(mask_kind).unwrap_or(MaskKind::Exact),
+                reuse: reuse_of(if cell.spec.is_adaptive() { cell.spec.reuse } else { Some(DEFAULT_REUSE) })?,
+                fallback_coverage: plan.fallback,
+                precision: plan.precision,
+                ..RenderOptions::new(plan.size, cell.spec.method)
+            };
+            let used_ref = if plan.check && cell.spec.is_adaptive() { reference.as_ref() } else { None };
+            cells.push((options, used_ref));
+        }
+        let measured = run_cells(ctx, scene, &cells, plan.warmup, frames, bar)?;
+        for ((cell, (records, wall_s)), (_, used_ref)) in group.iter().zip(measured).zip(&cells) {
+            let row = summarize(&scene.name, &cell.spec, cell.scale, &records, *used_ref, wall_s);
+            say(
+                bar,
+                format!(
+                    "{} {} scale {}: median {:.1} ms ({:.2} fps), coverage {:.1} %{}, cell {:.1} s",
+                    row.scene,
+                    row.variant,
+                    row.scatter_scale,
+                    row.frame_ms_median,
+                    row.fps,
+                    row.coverage_mean * 100.0,
+                    row.differing_pixels_max.map(|d| format!(", differing pixels max {d}")).unwrap_or_default(),
+                    row.wall_s
+                ),
+            );
+            rows.push(row);
+        }
         after_cell(&rows)?;
     }
     if let Some(r) = reference.take() {

@@ -6,7 +6,9 @@
 //!
 //! Timing: each cell (scene, method, scale) gets its own [`Renderer`]; it renders `--warmup`
 //! frames that are discarded, its temporal history is reset, and then frames `0..frames` are
-//! timed (wall time per frame, GPU finished). The full-recompute reference of the adaptive cells
+//! timed (wall time per frame, GPU finished); with `--interleave` the cells of one scene and scale
+//! take those frames in turn (frame i of each, then frame i + 1), so that a shared machine's
+//! load hits them alike. The full-recompute reference of the adaptive cells
 //! (the same adaptive path with every tile recomputed every frame, `reuse` 1) is rendered once
 //! per scene and scale, before the cells, and never timed.
 //!
