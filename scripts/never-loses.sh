@@ -6,7 +6,7 @@
 # frame time (median, and mean: every frame, the schedule's exploration included) and the arms.
 #
 # Usage: scripts/never-loses.sh OUT SIZE... (e.g. out/never-loses 160x90 320x180 640x360)
-# Env: BASE (default hybrid), FRAMES (30), RUNS (2), WARMUP (1: one discarded frame for the
+# Env: BASE (default hybrid), FRAMES (30), RUNS (2), FIRST_RUN (1: the first run's number), WARMUP (1: one discarded frame for the
 # pipelines' first dispatch; the schedule still explores inside the timed frames: its history
 # is reset and it has measured nothing but that one full frame), SCENES (the six thesis
 # scenes), CHECK=1 to compare every adaptive frame bit-wise with a full recompute (slower).
@@ -17,12 +17,13 @@ bin=${BIN:-./target/release/crepuscular}
 base=${BASE:-hybrid}
 frames=${FRAMES:-30}
 runs=${RUNS:-2}
+first=${FIRST_RUN:-1}
 warmup=${WARMUP:-1}
 scenes=${SCENES:-dragon bunny buddha donuts-dragon big-scene yeah-right}
 check=--no-check
 [[ "${CHECK:-0}" == 1 ]] && check=
 for size in "$@"; do
-  for run in $(seq 1 "$runs"); do
+  for run in $(seq "$first" $((first + runs - 1))); do
     for scene in $scenes; do
       d="$out/$size/$scene/run$run"
       mkdir -p "$d"

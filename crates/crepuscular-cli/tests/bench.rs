@@ -48,6 +48,7 @@ fn bench_writes_json_table_and_chart() {
         "reuse",
         "scatter_scale",
         "frame_ms_median",
+        "frame_ms_mean",
         "frame_ms_p95",
         "fps",
         "coverage_mean",
@@ -119,6 +120,35 @@ fn bench_writes_json_table_and_chart() {
         std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     names.sort();
     assert_eq!(names, ["bench.json", "bench.md", "bench.png"]);
+}
+
+#[test]
+fn interleaved_cells_each_time_every_frame_and_reuse_bit_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bench");
+    let output = crepuscular()
+        .args(["bench", "--interleave", "--scenes", "dragon", "--methods", "hybrid,adaptive-exact-inf", "--scales"])
+        .args(["1", "--size", "64x36", "--frames", "5", "--warmup", "1", "--out"])
+        .arg(&out)
+        .output()
+        .expect("running crepuscular");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    let results = json["results"].as_array().unwrap();
+    assert_eq!(results.len(), 2, "{results:?}");
+    for r in results {
+        assert_eq!(r["frames"], 5, "{r}");
+        // The mean counts every timed frame: it lies between the fastest frame and five times
+        // the median (the other four frames are at least 0 ms).
+        let (mean, median) = (r["frame_ms_mean"].as_f64().unwrap(), r["frame_ms_median"].as_f64().unwrap());
+        assert!(mean > 0.0 && mean <= 5.0 * median, "{r}");
+    }
+    let adaptive = results.iter().find(|r| r["method"] == "adaptive").unwrap();
+    // Interleaving gives every cell its own renderer: the adaptive one keeps its history
+    // between its frames and reuses bit-exactly (a renderer shared with hybrid would not).
+    assert_eq!(adaptive["differing_pixels_max"], 0, "{adaptive}");
+    assert!(adaptive["full_frames"].as_u64().unwrap() < 5, "{adaptive}");
 }
 
 #[test]

@@ -21,8 +21,11 @@
 //!   one just coarser is the cheapest arm: a finer test costs more, so it can only pay where
 //!   masking pays already. An arm that is not the cheapest is re-measured now and then (a
 //!   probe), after [`PROBE_INTERVAL`] frames, the wait doubling with every probe that does not
-//!   win, up to [`PROBE_INTERVAL_MAX`]: the cost of probing is spread ever thinner, and a change
-//!   in the motion is still noticed.
+//!   win, up to [`PROBE_INTERVAL_MAX`], and never before the frames its last loss over
+//!   [`PROBE_BUDGET`] (an arm that lost by 20 % waits 20 frames): the cost of probing is spread
+//!   ever thinner, and a change in the motion is still noticed. The chosen arm that loses its
+//!   place by its own frames (its cost rose, or the machine slowed) gets a rematch the next
+//!   frame, so that a run of slow frames does not hand the frames to a dearer arm.
 //! - **Prediction.** A masked arm costs its mask passes plus the scattering of the pixels it
 //!   selects; where its mask passes alone (timed on its last frame) cost as much as the whole
 //!   full arm, it cannot pay at any coverage and is not probed at all, until the full arm's
@@ -67,6 +70,9 @@ pub const MARGIN: f64 = 0.03;
 /// Costs an arm's estimate is the lowest of: on a loaded machine two slow frames in a row are
 /// common (about one frame in three is slowed here), three much rarer.
 pub const SAMPLES: usize = 3;
+/// Fraction of the cheapest arm's cost that probing a dearer arm may cost per frame, on
+/// average: an arm that lost by a fraction `L` waits at least `L / PROBE_BUDGET` frames.
+pub const PROBE_BUDGET: f64 = 0.01;
 
 #[derive(Clone, Debug)]
 struct ArmState {
@@ -82,6 +88,10 @@ struct ArmState {
     /// Frames left before its next probe, and the wait after its next lost probe.
     wait: u32,
     interval: u32,
+    /// Frames since it last ran.
+    since: u32,
+    /// Whether its next probe is a rematch (see [`Schedule::record`]), due at once.
+    rematch: bool,
 }
 
 impl ArmState {
@@ -113,6 +123,8 @@ impl Schedule {
                 coverage: 0.0,
                 wait: 0,
                 interval: PROBE_INTERVAL,
+                since: 0,
+                rematch: false,
             })
             .collect();
         Self { arms, threshold }
@@ -172,14 +184,30 @@ impl Schedule {
         self.candidate(i) && self.arms[i].cost().is_none() && self.open(i)
     }
 
-    /// Whether measured arm `i` is to be probed now: not the cheapest, its wait over, and able
-    /// to pay.
-    fn due(&self, i: usize, best: Option<usize>) -> bool {
+    /// Frames arm `i` must wait since it last ran so that probing it costs at most
+    /// [`PROBE_BUDGET`] of the cheapest arm's cost per frame: its last loss over the budget.
+    fn budget_wait(&self, i: usize, best: Option<usize>) -> u32 {
+        let (Some(ms), Some(best_ms)) = (self.arms[i].cost(), best.and_then(|b| self.arms[b].cost())) else {
+            return 0;
+        };
+        let frames = (ms - best_ms) / (PROBE_BUDGET * best_ms);
+        if frames.is_finite() && frames > 0.0 {
+            (frames.ceil() as u32).min(PROBE_INTERVAL_MAX)
+        } else {
+            0
+        }
+    }
+
+    /// Whether measured arm `i` is to be probed `ahead` frames from now (0: now): not the
+    /// cheapest, able to pay, and a rematch or its wait over (both the doubling one and the
+    /// budget's).
+    fn due_in(&self, i: usize, best: Option<usize>, ahead: u32) -> bool {
+        let a = &self.arms[i];
         self.candidate(i)
             && Some(i) != best
-            && self.arms[i].cost().is_some()
-            && self.arms[i].wait == 0
+            && a.cost().is_some()
             && !self.cannot_pay(i)
+            && (a.rematch || (a.wait <= ahead && a.since + ahead >= self.budget_wait(i, best)))
     }
 
     /// The arm to run next (when the frame is free to reuse at all).
@@ -188,7 +216,7 @@ impl Schedule {
         // Untried arms first, then a probe that is due, then the cheapest.
         let untried = candidates.clone().find(|&i| self.untried(i));
         let best = self.best();
-        let due = candidates.clone().find(|&i| self.due(i, best));
+        let due = candidates.clone().find(|&i| self.due_in(i, best, 0));
         let i = untried.or(due).or(best).unwrap_or_else(|| candidates.clone().next().unwrap_or(0));
         self.arms[i].arm
     }
@@ -218,6 +246,10 @@ impl Schedule {
         }
         let best = self.best();
         for (i, a) in self.arms.iter_mut().enumerate() {
+            a.since = if i == ran { 0 } else { a.since + 1 };
+            if i == ran {
+                a.rematch = false;
+            }
             if Some(i) == best {
                 a.wait = 0;
                 a.interval = PROBE_INTERVAL;
@@ -225,6 +257,7 @@ impl Schedule {
                 // The chosen arm lost by its own frames (slow ones in a row, or its cost rose):
                 // a rematch at once, which a run of noise does not win twice.
                 a.wait = 0;
+                a.rematch = true;
             } else if i == ran || Some(i) == before {
                 // Just lost (ran and was not the cheapest, or was and is no longer): wait,
                 // longer each time in a row.
@@ -250,9 +283,7 @@ impl Schedule {
         !full_best
             || (0..self.arms.len()).any(|i| {
                 let a = &self.arms[i];
-                a.arm != Arm::Full
-                    && (self.untried(i)
-                        || (self.candidate(i) && a.cost().is_some() && a.wait <= 1 && !self.cannot_pay(i)))
+                a.arm != Arm::Full && (self.untried(i) || self.due_in(i, best, 1))
             })
     }
 }
@@ -320,20 +351,30 @@ mod tests {
     }
 
     #[test]
-    fn a_cheaper_mask_runs_from_its_first_frame_and_the_full_arm_is_probed_ever_more_rarely() {
+    fn a_cheaper_mask_runs_from_its_first_frame_and_the_full_arm_is_probed_within_the_budget() {
         let mut s = Schedule::new(&[FINE], 0.85);
-        let v = run(&mut s, 60, |a| if a == Arm::Full { full(100.0) } else { masked(60.0) });
-        // Frame 0 is forced full, frame 1 tries the mask, which wins at once: the full arm
-        // lost and is probed after 8 frames (frame 10), then after 16 (frame 27), then 32.
+        let v = run(&mut s, 100, |a| if a == Arm::Full { full(100.0) } else { masked(60.0) });
+        // Frame 0 is forced full, frame 1 tries the mask, which wins at once. The full arm
+        // lost by 67 % of the mask's cost: a probe every 67 frames would cost 1 % a frame, so
+        // it waits the longest wait, 64 frames (if the mask's cost rises, the mask's own
+        // frames show it).
+        assert_eq!(at(&v, Arm::Full), vec![0, 65]);
+        let mut s = Schedule::new(&[FINE], 0.85);
+        let v = run(&mut s, 60, |a| if a == Arm::Full { full(100.0) } else { masked(95.0) });
+        // Lost by 5 %: the doubling waits, 8 then 16 frames.
         assert_eq!(at(&v, Arm::Full), vec![0, 10, 27]);
     }
 
     #[test]
-    fn a_mask_that_never_pays_is_tried_three_times_in_thirty_frames() {
+    fn a_mask_that_never_pays_is_tried_at_most_three_times_in_thirty_frames() {
+        let mut s = Schedule::new(&[FINE], 0.85);
+        let v = run(&mut s, 30, |a| if a == Arm::Full { full(100.0) } else { masked(104.0) });
+        // Lost by 4 %: tried once (frame 1), then probed after waits of 8 and 16 frames.
+        assert_eq!(at(&v, FINE), vec![1, 10, 27]);
         let mut s = Schedule::new(&[FINE], 0.85);
         let v = run(&mut s, 30, |a| if a == Arm::Full { full(100.0) } else { masked(120.0) });
-        // Tried once (frame 1), then probed after waits of 8 and 16 frames.
-        assert_eq!(at(&v, FINE), vec![1, 10, 27]);
+        // Lost by 20 %: probed only after 20 frames (1 % of a frame per frame).
+        assert_eq!(at(&v, FINE), vec![1, 22]);
     }
 
     #[test]
@@ -391,12 +432,12 @@ mod tests {
         assert!(at(&v, FINE).len() >= 26, "{v:?}");
         let full_only: f64 = (0..30).map(|i| 100.0 * noise(i, &[0, 1])).sum();
         assert!(total < 0.93 * full_only, "{total} against {full_only}: {v:?}");
-        // Its first frame ran 30 % slow (noise): it loses, and wins at its first probe (frame
-        // 10): the lower of its two costs is its true one.
+        // Its first frame ran 30 % slow (noise): it loses by 17 %, waits 17 frames, and wins
+        // at its first probe (frame 19).
         let mut s = Schedule::new(&[FINE], 0.85);
-        let v = run_costed(&mut s, 30, |i, a| if i == 1 { masked(117.0) } else { cost(i, a, &[0, 10]) }).0;
-        assert_eq!(at(&v[..11], FINE), vec![1, 10], "{v:?}");
-        assert!(at(&v, FINE).len() >= 17, "{v:?}");
+        let v = run_costed(&mut s, 30, |i, a| if i == 1 { masked(117.0) } else { cost(i, a, &[0, 19]) }).0;
+        assert_eq!(at(&v[..20], FINE), vec![1, 19], "{v:?}");
+        assert!(at(&v, FINE).len() >= 11, "{v:?}");
     }
 
     #[test]
@@ -452,9 +493,9 @@ mod tests {
         let mut s = Schedule::new(&[FINE], 0.85);
         // Untried: needed.
         assert!(s.needs_history(Arm::Full));
-        let v = run(&mut s, 10, |a| if a == Arm::Full { full(100.0) } else { masked(120.0) });
-        // FINE lost at frame 1 and waits 8 frames: its probe is frame 10, so frame 9 (and no
-        // full frame before it) must keep history; a masked frame always does.
+        let v = run(&mut s, 21, |a| if a == Arm::Full { full(100.0) } else { masked(120.0) });
+        // FINE lost by 20 % at frame 1 and waits 20 frames: its probe is frame 22, so frame 21
+        // (and no full frame before it) must keep history; a masked frame always does.
         assert_eq!(at(&v, FINE), vec![1]);
         assert!(s.needs_history(Arm::Full));
         assert!(s.needs_history(FINE));
@@ -506,7 +547,7 @@ mod tests {
     #[test]
     fn a_probe_that_wins_takes_over() {
         let mut s = Schedule::new(&[FINE], 0.85);
-        run(&mut s, 3, |a| if a == Arm::Full { full(100.0) } else { masked(120.0) });
+        run(&mut s, 3, |a| if a == Arm::Full { full(100.0) } else { masked(105.0) });
         assert_eq!(s.next(), Arm::Full);
         // Motion slows down: masked frames get cheap; the next probe must see it and stay.
         let v = run(&mut s, 30, |a| if a == Arm::Full { full(100.0) } else { masked(30.0) });
