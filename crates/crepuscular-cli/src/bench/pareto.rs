@@ -13,10 +13,12 @@
 //!   whose reference changed, during motion (history blending shows here).
 //! - Cost: median frame time (wall, GPU finished) and median GPU time per pass.
 //! - The sweep: each method's quality knob (march step for naive, hybrid and adaptive; steps for
-//!   raymarch; grid and slices for froxel, and its history; scatter scale for hybrid).
+//!   raymarch; grid and slices for froxel, and its history; scatter scale for hybrid and for
+//!   analytic, which has no step).
 //!
 //! Writes `pareto.json`, `pareto.md` (a table per scene, the Pareto-optimal configurations
-//! marked, and the closing comparison) and `pareto-<scene>.png` ([`super::pareto_chart`]).
+//! marked, the closing comparison, and analytic against the cheapest hybrid configuration at
+//! equal or lower error) and `pareto-<scene>.png` ([`super::pareto_chart`]).
 
 use std::time::Instant;
 
@@ -53,6 +55,8 @@ pub(super) struct Config {
 /// temporal configurations and their twins alone.
 pub(super) fn sweep(scene: &Scene, size: [u32; 2], temporal_only: bool) -> Vec<Config> {
     let mut all = full_sweep(scene, size);
+    // A method that refuses the scene's light or medium (froxel: sunlight, fog boxes) is left out.
+    all.retain(|c| Renderer::supports(scene, c.options.method).is_ok());
     if temporal_only {
         let step = format!("step {:.3} m", scene.render.march_step);
         all.retain(|c| match c.family.as_str() {
@@ -89,6 +93,11 @@ fn full_sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
     for m in [1.0, 2.0] {
         let options = RenderOptions { scatter_scale: ScatterScale::Quarter, ..stepped(Method::Hybrid, m) };
         push("hybrid ×4", format!("step {:.3} m, scale 4", step * m), Side::Ours, options);
+    }
+    for scale in ScatterScale::ALL {
+        // No march step: exact over the shadow map (hard comparison); the scale is its knob.
+        let options = RenderOptions { scatter_scale: scale, ..RenderOptions::new(size, Method::Analytic) };
+        push("analytic", format!("scale {}", scale.divisor()), Side::Ours, options);
     }
     for m in [0.5, 1.0] {
         // The exact mask, never a forced full frame: bit-exact reuse of hybrid.
@@ -451,6 +460,64 @@ pub(super) fn closing_note(run: &ParetoRun, limit: f64) -> Vec<String> {
     lines
 }
 
+/// Analytic against hybrid at equal or lower error, per scene and analytic configuration: the
+/// cheapest hybrid configuration (any march step and scatter scale) whose mean `Lsctr` error
+/// against the reference is at most analytic's, and the ratio of their frame times (where none
+/// is that accurate, the most accurate one), as table rows.
+pub(super) fn analytic_note(references: &[SceneReference], results: &[ParetoRow]) -> Vec<String> {
+    let mut lines = Vec::new();
+    for reference in references {
+        let rows: Vec<&ParetoRow> = results.iter().filter(|r| r.scene == reference.scene).collect();
+        for a in rows.iter().filter(|r| r.method == Method::Analytic.name()) {
+            let hybrid = rows
+                .iter()
+                .filter(|r| r.method == Method::Hybrid.name() && r.lsctr_error_mean <= a.lsctr_error_mean)
+                .min_by(|x, y| x.frame_ms_median.total_cmp(&y.frame_ms_median));
+            lines.push(match hybrid {
+                Some(h) => format!(
+                    "| {} | {} | {} | {:.0} | {} ({}) | {} | {:.0} | {:.2}× |",
+                    reference.scene,
+                    a.knob,
+                    pct(a.lsctr_error_mean),
+                    a.frame_ms_median,
+                    h.family,
+                    h.knob,
+                    pct(h.lsctr_error_mean),
+                    h.frame_ms_median,
+                    h.frame_ms_median / a.frame_ms_median
+                ),
+                // None as accurate: beside the most accurate hybrid configuration instead.
+                None => match rows
+                    .iter()
+                    .filter(|r| r.method == Method::Hybrid.name())
+                    .min_by(|x, y| x.lsctr_error_mean.total_cmp(&y.lsctr_error_mean))
+                {
+                    Some(h) => format!(
+                        "| {} | {} | {} | {:.0} | none reaches it; the most accurate: {} ({}) | {} | {:.0} | {:.2}× |",
+                        reference.scene,
+                        a.knob,
+                        pct(a.lsctr_error_mean),
+                        a.frame_ms_median,
+                        h.family,
+                        h.knob,
+                        pct(h.lsctr_error_mean),
+                        h.frame_ms_median,
+                        h.frame_ms_median / a.frame_ms_median
+                    ),
+                    None => format!(
+                        "| {} | {} | {} | {:.0} | no hybrid configuration | – | – | – |",
+                        reference.scene,
+                        a.knob,
+                        pct(a.lsctr_error_mean),
+                        a.frame_ms_median
+                    ),
+                },
+            });
+        }
+    }
+    lines
+}
+
 /// The configuration that differs from a temporal one only by its reuse of last frame: hybrid
 /// for the adaptive method (whose full recompute it is), froxel without history for froxel
 /// with history.
@@ -550,6 +617,14 @@ pub(super) fn markdown(run: &ParetoRun) -> String {
     for line in closing_note(run, 0.02) {
         s.push_str(&format!("- {line}\n"));
     }
+    let analytic = analytic_note(&run.references, &run.results);
+    if !analytic.is_empty() {
+        s.push_str("\nAnalytic at equal or lower error: each analytic configuration against the cheapest hybrid configuration (any step, any scale) whose mean Lsctr error is at most analytic's; speedup = hybrid ms / analytic ms.\n\n| scene | analytic | error | ms/frame | cheapest hybrid at ≤ its error | error | ms/frame | speedup |\n|---|---|---|---|---|---|---|---|\n");
+        for line in analytic {
+            s.push_str(&line);
+            s.push('\n');
+        }
+    }
     s
 }
 
@@ -583,6 +658,33 @@ mod tests {
         let front: Vec<bool> = rows.iter().map(|r| r.pareto).collect();
         // 15 ms at 6 % is beaten by 10 ms at 5 %; 30 ms at 1 % by 20 ms at 1 %.
         assert_eq!(front, [true, true, false, false, true]);
+    }
+
+    #[test]
+    fn analytic_is_set_against_the_cheapest_hybrid_at_most_as_far_off() {
+        let with = |family: &str, knob: &str, method, ms, error| ParetoRow {
+            family: family.into(),
+            knob: knob.into(),
+            method,
+            ..row(ms, error)
+        };
+        let rows = vec![
+            with("analytic", "scale 1", "analytic", 300.0, 0.001),
+            with("analytic", "scale 2", "analytic", 100.0, 0.004),
+            with("hybrid", "step 0.04", "hybrid", 800.0, 0.0035),
+            with("hybrid ×2", "step 0.08", "hybrid", 400.0, 0.004),
+            with("hybrid ×4", "step 0.08", "hybrid", 200.0, 0.01),
+            // Not hybrid: never the comparison, however cheap and accurate.
+            with("naive", "step 0.04", "naive", 10.0, 0.0001),
+        ];
+        let reference = SceneReference { scene: "s".into(), step_m: 0.005, convergence: 0.0, frame_ms_median: 0.0 };
+        let lines = analytic_note(&[reference], &rows);
+        assert_eq!(lines.len(), 2);
+        // Scale 1: no hybrid as accurate; set beside the most accurate (800 ms: 2.67×).
+        assert!(lines[0].contains("none reaches it; the most accurate: hybrid (step 0.04)"), "{}", lines[0]);
+        assert!(lines[0].ends_with("| 2.67× |"), "{}", lines[0]);
+        // Scale 2: at equal error the ×2 (400 ms) is cheaper than step 0.04 (800 ms): 4.00×.
+        assert!(lines[1].contains("| hybrid ×2 (step 0.08) |") && lines[1].ends_with("| 4.00× |"), "{}", lines[1]);
     }
 
     #[test]
