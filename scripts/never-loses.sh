@@ -6,7 +6,10 @@
 # frame time (median, and mean: every frame, the schedule's exploration included) and the arms.
 #
 # Usage: scripts/never-loses.sh OUT SIZE... (e.g. out/never-loses 160x90 320x180 640x360)
-# Env: BASE (default hybrid), FRAMES (30), RUNS (2), FIRST_RUN (1: the first run's number), WARMUP (1: one discarded frame for the
+# Env: BASE (default hybrid), METHODS (default "$BASE,adaptive"; e.g. "hybrid,adaptive-exact-1,
+# adaptive" adds a control: adaptive through the same renderer at reuse 1, every frame a full
+# recompute, so that what the schedule wins or loses is told apart from the adaptive renderer's
+# own full frames and from the order of the interleaved cells), FRAMES (30), RUNS (2), FIRST_RUN (1: the first run's number), WARMUP (1: one discarded frame for the
 # pipelines' first dispatch; the schedule still explores inside the timed frames: its history
 # is reset and it has measured nothing but that one full frame), SCENES (the six thesis
 # scenes), CHECK=1 to compare every adaptive frame bit-wise with a full recompute (slower).
@@ -15,6 +18,7 @@ out=${1:?usage: $0 OUT SIZE...}
 shift
 bin=${BIN:-./target/release/crepuscular}
 base=${BASE:-hybrid}
+methods=${METHODS:-$base,adaptive}
 frames=${FRAMES:-30}
 runs=${RUNS:-2}
 first=${FIRST_RUN:-1}
@@ -28,7 +32,7 @@ for size in "$@"; do
       d="$out/$size/$scene/run$run"
       mkdir -p "$d"
       uptime | sed 's/.*load average: //' | cut -d, -f1 >"$d/load"
-      "$bin" bench --interleave --scenes "$scene" --methods "$base,adaptive" --scales 1 --frames "$frames" \
+      "$bin" bench --interleave --scenes "$scene" --methods "$methods" --scales 1 --frames "$frames" \
         --warmup "$warmup" $check --size "$size" --out "$d" 2>&1 | grep -E "median" || true
     done
   done
