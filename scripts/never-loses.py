@@ -36,13 +36,14 @@ def main():
                 if not os.path.exists(path):
                     continue
                 rows = {r["variant"]: r for r in json.load(open(path))["results"]}
-                if base not in rows or "adaptive-exact" not in rows:
+                name = "adaptive-exact" if base == "hybrid" else f"adaptive-{base}-exact"
+                if base not in rows or name not in rows:
                     continue
-                b, a = rows[base], rows["adaptive-exact"]
+                b, a = rows[base], rows[name]
                 med = b["frame_ms_median"] / a["frame_ms_median"]
                 mean = b["frame_ms_mean"] / a["frame_ms_mean"]
                 per_run.append((med, mean))
-                c = rows.get("adaptive-exact-1")
+                c = rows.get(f"{name}-1")
                 control = (f"{b['frame_ms_median'] / c['frame_ms_median']:.3f}×, "
                            f"{b['frame_ms_mean'] / c['frame_ms_mean']:.3f}× | "
                            f"{c['frame_ms_median'] / a['frame_ms_median']:.3f}×, "

@@ -6,7 +6,8 @@
 # frame time (median, and mean: every frame, the schedule's exploration included) and the arms.
 #
 # Usage: scripts/never-loses.sh OUT SIZE... (e.g. out/never-loses 160x90 320x180 640x360)
-# Env: BASE (default hybrid), METHODS (default "$BASE,adaptive"; e.g. "hybrid,adaptive-exact-1,
+# Env: BASE (default hybrid; or analytic: adaptive-analytic over it), METHODS (default
+# "$BASE,adaptive" or "analytic,adaptive-analytic"; e.g. "hybrid,adaptive-exact-1,
 # adaptive" adds a control: adaptive through the same renderer at reuse 1, every frame a full
 # recompute, so that what the schedule wins or loses is told apart from the adaptive renderer's
 # own full frames and from the order of the interleaved cells), FRAMES (30), RUNS (2), FIRST_RUN (1: the first run's number), WARMUP (1: one discarded frame for the
@@ -18,7 +19,9 @@ out=${1:?usage: $0 OUT SIZE...}
 shift
 bin=${BIN:-./target/release/crepuscular}
 base=${BASE:-hybrid}
-methods=${METHODS:-$base,adaptive}
+adaptive=adaptive
+[[ "$base" == analytic ]] && adaptive=adaptive-analytic
+methods=${METHODS:-$base,$adaptive}
 frames=${FRAMES:-30}
 runs=${RUNS:-2}
 first=${FIRST_RUN:-1}
