@@ -10,10 +10,12 @@
 //!   arm (its wall time less the GPU time of the passes every arm runs alike, see
 //!   [`crate::renderer::ARM_PASSES`]), so that the noise of the fixed passes — on a loaded
 //!   CPU rasteriser larger than the differences between arms — does not decide. An arm's
-//!   estimate is the lowest of its last [`SAMPLES`] costs: the noise of a shared machine only
-//!   ever adds time (contention, a cold cache), so the lowest sample is the nearest, the arm
-//!   that runs every frame is not made to lose by a few slow frames in a row, and a first
-//!   frame that ran slow is outvoted by the next without a frame spent uncounted.
+//!   estimate is the lowest of its last [`SAMPLES`] costs in a row as the chosen arm (a try, a
+//!   probe or a forced frame starts it afresh: what it cost before may belong to another
+//!   motion): the noise of a shared machine only ever adds time (contention, a cold cache), so
+//!   the lowest sample is the nearest, and the arm that runs every frame is not made to lose by
+//!   a few slow frames in a row. Every frame counts, the first included (one that ran slow
+//!   loses once, and its probe corrects it), so no frame is spent uncounted.
 //! - **Margin.** A masked arm replaces the full one only when cheaper by [`MARGIN`] of the full
 //!   arm's cost: where masking saves less than that, the noise could as well have made it
 //!   lose, and the full arm is what `adaptive` must never lose to.
