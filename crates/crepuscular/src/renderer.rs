@@ -32,7 +32,7 @@ use crate::schedule::Arm;
 
 pub use crate::core::{
     Base, FrameStats, FrameTicket, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions, Reuse,
-    ScatterScale, CAMERA_NEAR, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS,
+    ScatterScale, ARM_PASSES, CAMERA_NEAR, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS, MASK_PASSES,
 };
 
 /// What one frame cost and did.
@@ -192,7 +192,7 @@ impl Renderer {
     /// Renders frame `index` of `scene` and waits for it: [`Self::record`] into one encoder
     /// (inside the context's error scopes), submit, wait, then take the frame's statistics
     /// at once (so that the schedule learns from each frame before the next, with the frame's
-    /// wall time as its cost). The CLI's path.
+    /// wall time less its fixed passes as its cost). The CLI's path.
     ///
     /// Any object may move between frames, by its motion or by the caller changing its
     /// `transform` (a [`Scene`] is plain data): the adaptive method keeps its history, and the
@@ -318,9 +318,9 @@ impl Renderer {
     /// The statistics of the frames recorded so far that have arrived, oldest first, without
     /// waiting: starts the read-back of the frames recorded since the last call (call it after
     /// submitting them), polls the device without blocking, and takes what is ready (usually a
-    /// frame or more late). The schedule learns from them: a frame's cost is its GPU time
-    /// (the sum of its passes' times) or, without timestamp queries, the fraction of the
-    /// scattering grid dispatched.
+    /// frame or more late). The schedule learns from them: a frame's cost is the GPU time of
+    /// its [`ARM_PASSES`] or, without timestamp queries, the fraction of the scattering grid
+    /// dispatched.
     pub fn collect(&mut self, device: &wgpu::Device) -> Result<Vec<FrameStats>> {
         self.core.collect(device)
     }
