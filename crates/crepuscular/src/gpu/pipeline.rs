@@ -79,10 +79,20 @@ pub fn bind_views(
     layout: &wgpu::BindGroupLayout,
     views: &[&wgpu::TextureView],
 ) -> wgpu::BindGroup {
+    let numbered: Vec<_> = views.iter().enumerate().map(|(i, v)| (i as u32, *v)).collect();
+    bind_views_at(device, label, layout, &numbered)
+}
+
+/// A bind group of texture views at the given binding numbers.
+pub fn bind_views_at(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    views: &[(u32, &wgpu::TextureView)],
+) -> wgpu::BindGroup {
     let entries: Vec<_> = views
         .iter()
-        .enumerate()
-        .map(|(i, v)| wgpu::BindGroupEntry { binding: i as u32, resource: wgpu::BindingResource::TextureView(v) })
+        .map(|&(binding, view)| wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(view) })
         .collect();
     device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
 }

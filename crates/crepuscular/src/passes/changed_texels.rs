@@ -45,19 +45,6 @@ pub struct ChangedTexels {
     layers: u32,
 }
 
-fn group(
-    device: &wgpu::Device,
-    label: &str,
-    layout: &wgpu::BindGroupLayout,
-    views: &[(u32, &wgpu::TextureView)],
-) -> wgpu::BindGroup {
-    let entries: Vec<_> = views
-        .iter()
-        .map(|&(binding, view)| wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(view) })
-        .collect();
-    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
-}
-
 impl ChangedTexels {
     /// The pyramid of the changes between the slots of `shadow_map`.
     pub fn new(device: &wgpu::Device, shadow_map: &PingPong<wgpu::Texture>) -> Self {
@@ -82,7 +69,7 @@ impl ChangedTexels {
                 targets::array_view(shadow_map.slot(k), 0, None),
                 targets::array_view(shadow_map.slot(k + 1), 0, None),
             );
-            group(
+            pipeline::bind_views_at(
                 device,
                 "shadow diff",
                 &diff_layout,
@@ -95,7 +82,7 @@ impl ChangedTexels {
                 let finer = targets::array_view(&pyramid, level - 1, Some(1));
                 let coarser = targets::array_view(&pyramid, level, Some(1));
                 let views = [(FINER.0, &finer), (COARSER.0, &coarser)];
-                (group(device, "shadow diff reduce", &reduce_layout, &views), size >> level)
+                (pipeline::bind_views_at(device, "shadow diff reduce", &reduce_layout, &views), size >> level)
             })
             .collect();
         let view = targets::array_view(&pyramid, 0, None);

@@ -51,11 +51,7 @@ fn group(
     layout: &wgpu::BindGroupLayout,
     views: &[(u32, &wgpu::TextureView)],
 ) -> wgpu::BindGroup {
-    let entries: Vec<_> = views
-        .iter()
-        .map(|&(binding, view)| wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(view) })
-        .collect();
-    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("hierarchy changes"), layout, entries: &entries })
+    pipeline::bind_views_at(device, "hierarchy changes", layout, views)
 }
 
 impl HierarchyChanges {

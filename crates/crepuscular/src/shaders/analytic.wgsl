@@ -394,32 +394,6 @@ fn walk(runs: ptr<function, Runs>, segs: ptr<function, Segments>, w: ptr<functio
     (*w).t = t;
 }
 
-// The part of [a, b] where the ray is in cube face `face`'s pyramid: s·p_i ≥ |p_j| for both
-// other axes j, p = w + t·dir relative to the light (i the face's axis, s its sign).
-fn face_interval(face: u32, w: vec3<f32>, dir: vec3<f32>, a: f32, b: f32) -> vec2<f32> {
-    let i = face / 2u;
-    let s = select(1.0, -1.0, (face & 1u) == 1u);
-    var lo = a;
-    var hi = b;
-    for (var k = 0u; k < 4u; k = k + 1u) {
-        let j = (i + 1u + (k >> 1u)) % 3u;
-        let sj = select(1.0, -1.0, (k & 1u) == 1u);
-        // s·p_i − sj·p_j ≥ 0: alpha + t·beta ≥ 0.
-        let alpha = s * w[i] - sj * w[j];
-        let beta = s * dir[i] - sj * dir[j];
-        if beta == 0.0 {
-            if alpha < 0.0 {
-                return vec2<f32>(1.0, 0.0);
-            }
-        } else if beta > 0.0 {
-            lo = max(lo, -alpha / beta);
-        } else {
-            hi = min(hi, -alpha / beta);
-        }
-    }
-    return vec2<f32>(lo, hi);
-}
-
 // (Lsctr, ds of its ray) of scattering pixel `id`.
 fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     let full = scatter_pixel(id);
@@ -441,7 +415,7 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     } else {
         let w = eye - frame.light_position.xyz;
         for (var face = 0u; face < 6u; face = face + 1u) {
-            let span = face_interval(face, w, dir, a, b);
+            let span = cube_face_span(face, w, dir, a, b);
             if span.y > span.x {
                 add_face(&segs, face_ray(face, eye, dir), span.x, span.y);
             }

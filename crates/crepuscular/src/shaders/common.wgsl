@@ -55,6 +55,33 @@ fn cube_face(v: vec3<f32>) -> u32 {
     return select(5u, 4u, v.z > 0.0);
 }
 
+// The part of [a, b] where the ray p = w + t·dir (relative to the light) is in cube face
+// `face`'s pyramid: s·p_i ≥ |p_j| for both other axes j (i the face's axis, s its sign). The
+// analytic walk and its exact mask both clip with it, so they clip alike.
+fn cube_face_span(face: u32, w: vec3<f32>, dir: vec3<f32>, a: f32, b: f32) -> vec2<f32> {
+    let i = face / 2u;
+    let s = select(1.0, -1.0, (face & 1u) == 1u);
+    var lo = a;
+    var hi = b;
+    for (var k = 0u; k < 4u; k = k + 1u) {
+        let j = (i + 1u + (k >> 1u)) % 3u;
+        let sj = select(1.0, -1.0, (k & 1u) == 1u);
+        // s·p_i − sj·p_j ≥ 0: alpha + t·beta ≥ 0.
+        let alpha = s * w[i] - sj * w[j];
+        let beta = s * dir[i] - sj * dir[j];
+        if beta == 0.0 {
+            if alpha < 0.0 {
+                return vec2<f32>(1.0, 0.0);
+            }
+        } else if beta > 0.0 {
+            lo = max(lo, -alpha / beta);
+        } else {
+            hi = min(hi, -alpha / beta);
+        }
+    }
+    return vec2<f32>(lo, hi);
+}
+
 fn light_is_spot() -> bool {
     return frame.light_position.w > 0.5 && frame.light_position.w < 1.5;
 }

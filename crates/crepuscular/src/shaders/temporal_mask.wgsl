@@ -337,31 +337,6 @@ fn walk_segment_changed(x0: f32, x1: f32, face: u32) -> bool {
 #endif
 }
 
-// The part of [a, b] in cube face `face`'s pyramid, s·p_i ≥ |p_j| (analytic.wgsl's
-// face_interval, the same arithmetic), p = w + t·dir relative to the light.
-fn walked_face_interval(face: u32, w: vec3<f32>, dir: vec3<f32>, a: f32, b: f32) -> vec2<f32> {
-    let i = face / 2u;
-    let s = select(1.0, -1.0, (face & 1u) == 1u);
-    var lo = a;
-    var hi = b;
-    for (var k = 0u; k < 4u; k = k + 1u) {
-        let j = (i + 1u + (k >> 1u)) % 3u;
-        let sj = select(1.0, -1.0, (k & 1u) == 1u);
-        let alpha = s * w[i] - sj * w[j];
-        let beta = s * dir[i] - sj * dir[j];
-        if beta == 0.0 {
-            if alpha < 0.0 {
-                return vec2<f32>(1.0, 0.0);
-            }
-        } else if beta > 0.0 {
-            lo = max(lo, -alpha / beta);
-        } else {
-            hi = min(hi, -alpha / beta);
-        }
-    }
-    return vec2<f32>(lo, hi);
-}
-
 // Whether the walk of face `face` over [a, b] may read a changed comparison. The walk goes on
 // past the far plane (its depth clamped to 1, as light_point clamps it), to infinity for a sky
 // ray (b at FAR: the footprint ends at the vanishing point). Each end is widened by 1 mm + 1e-4
@@ -393,7 +368,7 @@ fn walk_reads_changed(eye: vec3<f32>, dir: vec3<f32>, ds: f32) -> bool {
     let w = eye - frame.light_position.xyz;
     for (var face = 0u; face < 6u; face = face + 1u) {
         // Widened like the part walked: a tie at a face edge belongs to both.
-        let span = walked_face_interval(face, w, dir, a, b);
+        let span = cube_face_span(face, w, dir, a, b);
         let lo = max(a, span.x - (1e-3 + 1e-4 * abs(span.x)));
         let hi = min(b, span.y + (1e-3 + 1e-4 * abs(span.y)));
         if walked_face_changed(face, lo, hi) {
