@@ -474,9 +474,18 @@ pub(super) fn analytic_note(references: &[SceneReference], results: &[ParetoRow]
                 .iter()
                 .filter(|r| r.method == Method::Hybrid.name() && r.lsctr_error_mean <= a.lsctr_error_mean)
                 .min_by(|x, y| x.frame_ms_median.total_cmp(&y.frame_ms_median));
-            lines.push(match hybrid {
-                Some(h) => format!(
-                    "| {} | {} | {} | {:.0} | {} ({}) | {} | {:.0} | {:.2}× |",
+            // None as accurate: beside the most accurate hybrid configuration instead.
+            let beside = match hybrid {
+                Some(h) => Some((h, "")),
+                None => rows
+                    .iter()
+                    .filter(|r| r.method == Method::Hybrid.name())
+                    .min_by(|x, y| x.lsctr_error_mean.total_cmp(&y.lsctr_error_mean))
+                    .map(|h| (h, "none reaches it; the most accurate: ")),
+            };
+            lines.push(match beside {
+                Some((h, prefix)) => format!(
+                    "| {} | {} | {} | {:.0} | {prefix}{} ({}) | {} | {:.0} | {:.2}× |",
                     reference.scene,
                     a.knob,
                     pct(a.lsctr_error_mean),
@@ -487,32 +496,13 @@ pub(super) fn analytic_note(references: &[SceneReference], results: &[ParetoRow]
                     h.frame_ms_median,
                     h.frame_ms_median / a.frame_ms_median
                 ),
-                // None as accurate: beside the most accurate hybrid configuration instead.
-                None => match rows
-                    .iter()
-                    .filter(|r| r.method == Method::Hybrid.name())
-                    .min_by(|x, y| x.lsctr_error_mean.total_cmp(&y.lsctr_error_mean))
-                {
-                    Some(h) => format!(
-                        "| {} | {} | {} | {:.0} | none reaches it; the most accurate: {} ({}) | {} | {:.0} | {:.2}× |",
-                        reference.scene,
-                        a.knob,
-                        pct(a.lsctr_error_mean),
-                        a.frame_ms_median,
-                        h.family,
-                        h.knob,
-                        pct(h.lsctr_error_mean),
-                        h.frame_ms_median,
-                        h.frame_ms_median / a.frame_ms_median
-                    ),
-                    None => format!(
-                        "| {} | {} | {} | {:.0} | no hybrid configuration | – | – | – |",
-                        reference.scene,
-                        a.knob,
-                        pct(a.lsctr_error_mean),
-                        a.frame_ms_median
-                    ),
-                },
+                None => format!(
+                    "| {} | {} | {} | {:.0} | no hybrid configuration | – | – | – |",
+                    reference.scene,
+                    a.knob,
+                    pct(a.lsctr_error_mean),
+                    a.frame_ms_median
+                ),
             });
         }
     }

@@ -50,14 +50,6 @@ pub struct DepthBounds {
     layers: u32,
 }
 
-fn group(
-    device: &wgpu::Device,
-    layout: &wgpu::BindGroupLayout,
-    views: &[(u32, &wgpu::TextureView)],
-) -> wgpu::BindGroup {
-    pipeline::bind_views_at(device, "depth bounds", layout, views)
-}
-
 impl DepthBounds {
     /// The hierarchy of `shadow_map` (one per slot of its pair).
     pub fn new(device: &wgpu::Device, shadow_map: &PingPong<wgpu::Texture>) -> Self {
@@ -81,7 +73,12 @@ impl DepthBounds {
         let first_group = PingPong::like(shadow_map, |k| {
             let depth = targets::array_view(shadow_map.slot(k), 0, None);
             let level0 = targets::array_view(pyramid.slot(k), 0, Some(1));
-            group(device, &first_layout, &[(SHADOW_DEPTH.0, &depth), (LEVEL0.0, &level0)])
+            pipeline::bind_views_at(
+                device,
+                "depth bounds",
+                &first_layout,
+                &[(SHADOW_DEPTH.0, &depth), (LEVEL0.0, &level0)],
+            )
         });
         let reduce_layout = reduce.get_bind_group_layout(0);
         let reduce_groups = pyramid.map(|pyramid| {
@@ -89,7 +86,15 @@ impl DepthBounds {
                 .map(|level| {
                     let finer = targets::array_view(pyramid, level - 1, Some(1));
                     let coarser = targets::array_view(pyramid, level, Some(1));
-                    (group(device, &reduce_layout, &[(FINER.0, &finer), (COARSER.0, &coarser)]), size >> level)
+                    (
+                        pipeline::bind_views_at(
+                            device,
+                            "depth bounds",
+                            &reduce_layout,
+                            &[(FINER.0, &finer), (COARSER.0, &coarser)],
+                        ),
+                        size >> level,
+                    )
                 })
                 .collect()
         });

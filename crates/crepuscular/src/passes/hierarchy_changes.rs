@@ -46,14 +46,6 @@ pub struct HierarchyChanges {
     layers: u32,
 }
 
-fn group(
-    device: &wgpu::Device,
-    layout: &wgpu::BindGroupLayout,
-    views: &[(u32, &wgpu::TextureView)],
-) -> wgpu::BindGroup {
-    pipeline::bind_views_at(device, "hierarchy changes", layout, views)
-}
-
 impl HierarchyChanges {
     /// The pyramid of the changes between the slots of `bounds` (a pair: the hierarchy with
     /// history).
@@ -91,7 +83,7 @@ impl HierarchyChanges {
                         }
                         None => &top_layout,
                     };
-                    (group(device, layout, &views), (size >> level).max(1))
+                    (pipeline::bind_views_at(device, "hierarchy changes", layout, &views), (size >> level).max(1))
                 })
                 .collect()
         });
