@@ -508,6 +508,8 @@ struct Temporal {
     history: Option<HistoryKey>,
     frames_since_full: u32,
     schedule: Schedule,
+    /// Whether the masked arms' pipelines were warmed up (on the first frame recorded).
+    warmed: bool,
 }
 
 /// The froxel passes and what their history belongs to (`None`: no history yet), with the view
@@ -937,6 +939,7 @@ impl Core {
                 history: None,
                 frames_since_full: 0,
                 schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
+                warmed: false,
             }
         });
         let froxel = (options.method == Method::Froxel).then(|| Froxel {
@@ -1393,6 +1396,13 @@ impl Core {
                     t.mask.record_tile_readback(encoder, buffer);
                 }
             }
+        }
+        // On the first frame, the masked arms' pipelines, over no work (compute form: the
+        // stencil form's fragment pipelines are the thesis's comparison, not warmed).
+        if let Some(t @ Temporal { stencil: None, warmed: false, .. }) = &mut self.temporal {
+            t.mask.record_warm_up(encoder, frame);
+            self.scatter.record_warm_up(encoder, frame, &t.mask.idle_tiles());
+            t.warmed = true;
         }
         if let Some(u) = &self.upsample {
             u.record(encoder, frame, timer);

@@ -109,6 +109,23 @@ impl ChangedTexels {
             pass.dispatch_workgroups(size.div_ceil(8), size.div_ceil(8), self.layers);
         }
     }
+
+    /// [`Self::record`]'s pipelines, each dispatched over `idle` (no workgroups): see
+    /// `TemporalMask::record_warm_up`.
+    pub fn record_warm_up(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, idle: &wgpu::Buffer) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("changed texels warm-up"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.diff);
+        pass.set_bind_group(0, self.diff_group.current(frame), &[]);
+        pass.dispatch_workgroups_indirect(idle, 0);
+        if let Some((group, _)) = self.reduce_groups.first() {
+            pass.set_pipeline(&self.reduce);
+            pass.set_bind_group(0, group, &[]);
+            pass.dispatch_workgroups_indirect(idle, 0);
+        }
+    }
 }
 
 #[cfg(test)]

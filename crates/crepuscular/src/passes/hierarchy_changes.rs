@@ -109,6 +109,20 @@ impl HierarchyChanges {
             pass.dispatch_workgroups(size.div_ceil(8), size.div_ceil(8), self.layers);
         }
     }
+
+    /// [`Self::record`]'s pipelines, each dispatched over `idle` (no workgroups): see
+    /// `TemporalMask::record_warm_up`.
+    pub fn record_warm_up(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, idle: &wgpu::Buffer) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("hierarchy changes warm-up"),
+            timestamp_writes: None,
+        });
+        for (i, (group, _)) in self.groups.current(frame).iter().enumerate().take(2) {
+            pass.set_pipeline(if i == 0 { &self.top } else { &self.descend });
+            pass.set_bind_group(0, group, &[]);
+            pass.dispatch_workgroups_indirect(idle, 0);
+        }
+    }
 }
 
 #[cfg(test)]

@@ -213,6 +213,20 @@ impl ScatterPass {
         compute::dispatch(encoder, "scatter", &self.tiled, groups, Over::Tiles(tiles), timer);
     }
 
+    /// Records the tiled form over no tiles (`TemporalMask::idle_tiles`): a warm-up of its
+    /// pipeline that computes nothing (see `TemporalMask::record_warm_up`), untimed.
+    pub fn record_warm_up(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, idle: &TileList<'_>) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("scatter warm-up"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.tiled);
+        pass.set_bind_group(0, frame.bind_group(), &[]);
+        pass.set_bind_group(1, self.bind_group.current(frame), &[]);
+        pass.set_bind_group(2, idle.group, &[]);
+        pass.dispatch_workgroups_indirect(idle.dispatch, 0);
+    }
+
     /// Records the stencil-tested fragment form: the pixels where `stencil` is 1 are
     /// recomputed, the others keep their value (the thesis's form; built with `stencilled`).
     pub fn record_stencilled(

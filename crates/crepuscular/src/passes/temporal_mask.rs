@@ -206,6 +206,8 @@ pub struct TemporalMask {
     tiles: wgpu::Buffer,
     dispatch: wgpu::Buffer,
     tiles_group: wgpu::BindGroup,
+    /// `DispatchIndirectArgs` of no workgroups (0, 1, 1): the warm-up's dispatches.
+    idle: wgpu::Buffer,
     all: wgpu::ComputePipeline,
     all_group: wgpu::BindGroup,
     exact: [wgpu::ComputePipeline; 3],
@@ -246,6 +248,14 @@ impl TemporalMask {
                 | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
+        let idle = wgpu::util::DeviceExt::create_buffer_init(
+            device,
+            &wgpu::util::BufferInitDescriptor {
+                label: Some("temporal::idle dispatch"),
+                contents: bytemuck::cast_slice(&[0u32, 1, 1]),
+                usage: wgpu::BufferUsages::INDIRECT,
+            },
+        );
         let tiles_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("temporal::tile list"),
             layout: tiles_layout,
@@ -324,6 +334,7 @@ impl TemporalMask {
             tiles,
             dispatch,
             tiles_group,
+            idle,
             all,
             all_group,
             exact,
@@ -394,6 +405,35 @@ impl TemporalMask {
             }
         }
         pass.dispatch_workgroups(tiles.div_ceil(64), 1, 1);
+    }
+
+    /// The tile list with an indirect dispatch of no workgroups (for [`Self::record_warm_up`]'s
+    /// callers: a tiled pass over it runs nothing but binds what a masked frame binds).
+    pub fn idle_tiles(&self) -> TileList<'_> {
+        TileList { group: &self.tiles_group, dispatch: &self.idle }
+    }
+
+    /// Records every mask pipeline once, each dispatched over no workgroups, with the bind groups
+    /// a masked frame uses. It computes nothing and writes nothing; it is for drivers that
+    /// compile a pipeline's shader at its first dispatch (lavapipe compiles a variant keyed on
+    /// the bound resources then: ~0.9 s for analytic's exact mask), so that the first masked
+    /// frame costs what the mask costs and the schedule, which times it, is not misled.
+    pub fn record_warm_up(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources) {
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("mask warm-up"), timestamp_writes: None });
+        pass.set_bind_group(0, frame.bind_group(), &[]);
+        let exact = self.exact.iter().chain([&self.exact_compact]).map(|p| (p, self.exact_group.current(frame)));
+        let thesis = self.thesis.iter().flat_map(|(main, compact, group)| [(main, group), (compact, group)]);
+        for (pipeline, group) in exact.chain(thesis).chain([(&self.all, &self.all_group)]) {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(1, group, &[]);
+            pass.dispatch_workgroups_indirect(&self.idle, 0);
+        }
+        drop(pass);
+        self.changed.record_warm_up(encoder, frame, &self.idle);
+        if let Some(h) = &self.hierarchy {
+            h.record_warm_up(encoder, frame, &self.idle);
+        }
     }
 
     /// Size of a read-back buffer for [`Self::record_tile_readback`] (`COPY_DST | MAP_READ`).
