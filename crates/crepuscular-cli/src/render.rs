@@ -97,6 +97,8 @@ struct Head<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     reuse: Option<String>,
     scatter_scale: u32,
+    /// The in-scattering's shadow-map filter in effect (bilinear, hard or box).
+    shadow_filter: &'static str,
     size: [u32; 2],
     adapter: &'a crepuscular::gpu::AdapterSummary,
     triangles: usize,
@@ -258,6 +260,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         mask: adaptive.then_some(options.mask.name()),
         reuse: adaptive.then(|| options.reuse.frames().map_or("inf".into(), |n| n.to_string())),
         scatter_scale,
+        shadow_filter: options.shadow_filter().name(),
         size,
         adapter: &ctx.adapter,
         triangles: scene.triangle_count(),

@@ -6,7 +6,7 @@
 //! No paper: command-line plumbing.
 
 use clap::{Args, ValueEnum};
-use crepuscular::{Base, MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale};
+use crepuscular::{Base, MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale, ShadowFilter};
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum MethodArg {
@@ -142,6 +142,33 @@ pub struct RenderOptionArgs {
     /// history the jitter changes every frame.
     #[arg(long, default_value_t = 0.0)]
     pub froxel_history: f32,
+    /// Shadow-map filter of the in-scattering: bilinear 2×2 PCF (the marching methods'
+    /// default), hard (one comparison; analytic's default) or box (even 2×2 PCF, which analytic
+    /// integrates exactly with four walks). Default: the method's own.
+    #[arg(long, value_enum)]
+    pub shadow_filter: Option<ShadowFilterArg>,
+}
+
+/// `--shadow-filter`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ShadowFilterArg {
+    /// 2×2 PCF weighted bilinearly (the comparison sampler).
+    Bilinear,
+    /// One comparison.
+    Hard,
+    /// 2×2 PCF weighted evenly.
+    Box,
+}
+
+impl ShadowFilterArg {
+    /// The library's filter.
+    pub fn filter(self) -> ShadowFilter {
+        match self {
+            ShadowFilterArg::Bilinear => ShadowFilter::Bilinear,
+            ShadowFilterArg::Hard => ShadowFilter::Hard,
+            ShadowFilterArg::Box => ShadowFilter::Box,
+        }
+    }
 }
 
 impl RenderOptionArgs {
@@ -183,6 +210,7 @@ impl RenderOptionArgs {
                 depth_scale: self.froxel_depth_scale,
                 history: self.froxel_history,
             },
+            shadow_filter: self.shadow_filter.map(ShadowFilterArg::filter),
         }
     }
 }

@@ -126,6 +126,47 @@ impl Base {
     }
 }
 
+/// How the in-scattering's visibility reads the shadow map ([`RenderOptions::shadow_filter`]):
+/// the lookup `common.wgsl`'s `visibility_in` makes for every method, and what the analytic
+/// method integrates. Texel `(i, j)` covers `[i, i + 1)` in texel units (`uv·size`); indices
+/// are clamped to the map, as the comparison sampler clamps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShadowFilter {
+    /// 2×2 PCF weighted bilinearly: the hardware comparison sampler (the marching methods'
+    /// default). Not integrable in closed form along a ray (its weights are rational in the ray
+    /// parameter), so [`Method::Analytic`] refuses it.
+    Bilinear,
+    /// One comparison against the texel holding the point (analytic's default: exact at the
+    /// cost of one walk).
+    Hard,
+    /// 2×2 PCF weighted evenly: the mean of the four comparisons the bilinear filter weighs
+    /// (texels `floor(x ± ½)`, `floor(y ± ½)`). Piecewise constant along a ray, so analytic
+    /// integrates it exactly: four walks, one per texel offset (±½, ±½), each weighted ¼ (its
+    /// exact mask's one texel of margin around the footprint holds the offsets' texels).
+    Box,
+}
+
+impl ShadowFilter {
+    /// Command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowFilter::Bilinear => "bilinear",
+            ShadowFilter::Hard => "hard",
+            ShadowFilter::Box => "box",
+        }
+    }
+
+    /// The value of `common.wgsl`'s pipeline constant `SHADOW_FILTER`.
+    pub(crate) fn constant(self) -> f64 {
+        match self {
+            ShadowFilter::Bilinear => 0.0,
+            ShadowFilter::Hard => 1.0,
+            ShadowFilter::Box => 2.0,
+        }
+    }
+}
+
 /// Resolution of the scattering grid against the image's (Wyman & Ramsey and every engine
 /// compute in-scattering at reduced resolution and upsample it depth-aware).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -310,6 +351,8 @@ pub struct RenderOptions {
     pub raymarch_steps: u32,
     /// The grid of [`Method::Froxel`].
     pub froxel: FroxelOptions,
+    /// The in-scattering's shadow-map filter; `None`: the method's own ([`Self::shadow_filter`]).
+    pub shadow_filter: Option<ShadowFilter>,
 }
 
 /// Default [`RenderOptions::raymarch_steps`]: Bevy's `VolumetricFog::step_count`.
@@ -348,7 +391,17 @@ impl RenderOptions {
             max_samples: None,
             raymarch_steps: DEFAULT_RAYMARCH_STEPS,
             froxel: FroxelOptions::default(),
+            shadow_filter: None,
         }
+    }
+
+    /// The shadow-map filter in effect: the one asked for, or the scattering method's own
+    /// (analytic: hard, exact in one walk; the marching methods: the bilinear sampler).
+    pub fn shadow_filter(&self) -> ShadowFilter {
+        self.shadow_filter.unwrap_or(match self.scattering_method() {
+            Method::Analytic => ShadowFilter::Hard,
+            _ => ShadowFilter::Bilinear,
+        })
     }
 
     /// The scene's render settings with these options' overrides. For [`Method::Raymarch`]
@@ -385,6 +438,27 @@ impl RenderOptions {
                     "the stencil-tested masked pass is hybrid's: adaptive over analytic takes --masked-pass tiles"
                         .into(),
                 ));
+            }
+        }
+        let filter = self.shadow_filter();
+        let method = self.scattering_method();
+        if method == Method::Analytic && filter == ShadowFilter::Bilinear {
+            return Err(Error::InvalidOption(
+                "the analytic method integrates the hard or the box-filtered shadow map exactly; the bilinear \
+                 filter's weights are not integrable along a ray: take --shadow-filter hard or box"
+                    .into(),
+            ));
+        }
+        if filter != ShadowFilter::Bilinear {
+            let refused = if method == Method::Froxel {
+                Some("the froxel method reads the shadow map with the bilinear filter only")
+            } else if self.method == Method::Adaptive && self.masked_pass == MaskedPass::Stencil {
+                Some("the stencil-tested masked pass reads the shadow map with the bilinear filter only")
+            } else {
+                None
+            };
+            if let Some(why) = refused {
+                return Err(Error::InvalidOption(format!("--shadow-filter {}: {why}", filter.name())));
             }
         }
         // The scene file's ranges (scene/file.rs): a positive step (the sample bound caps the
@@ -876,6 +950,7 @@ impl Core {
         let targets = SurfaceTargets::new(device, size, history);
         let tiles_layout = compute::tiles_layout(device);
         let method = options.scattering_method();
+        let filter = options.shadow_filter();
         let volumes = (method == Method::Hybrid)
             .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, silhouettes, size, history)));
         // With history (adaptive over analytic) the hierarchy is a pair, as the shadow map is.
@@ -893,16 +968,16 @@ impl Core {
                     f_table: &f_table.create_view(&Default::default()),
                     depth_bounds: bounds.view(),
                 });
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
+                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false, filter)
             }
             // The froxel method writes the naive pass's target (its own passes do the work).
             (None, None) if options.method != Method::Raymarch => {
                 let inputs = ScatterInputs::Naive { surface: &targets.view };
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
+                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false, filter)
             }
             (None, None) => {
                 let inputs = ScatterInputs::Raymarch { surface: &targets.view };
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false)
+                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false, filter)
             }
             (Some(volumes), None) => {
                 let f_table = f_table.as_ref().expect("made with the volumes");
@@ -913,7 +988,7 @@ impl Core {
                     f_table: &f_table.create_view(&Default::default()),
                 });
                 let stencilled = history && options.masked_pass == MaskedPass::Stencil;
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled)
+                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled, filter)
             }
         };
         let temporal = history.then(|| {
@@ -929,7 +1004,7 @@ impl Core {
                 shadow_map: &shadow_map.texture,
                 thesis: thesis.as_ref().map(|t| t.view()),
             };
-            let mask = TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size);
+            let mask = TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size, filter);
             let stencil = (options.masked_pass == MaskedPass::Stencil)
                 .then(|| StencilPass::new(device, &frame, mask.tile_flags(), scatter_size));
             Temporal {
@@ -1463,7 +1538,12 @@ impl Core {
             .map(|k| Ok(bytemuck::pod_collect_to_vec(&readback::read_texture_layer(ctx, texture, k, 4)?)))
             .collect::<Result<_>>()?;
         let clip_from_world = self.constants.as_ref().map(|c| c.faces.clone()).unwrap_or_default();
-        Ok(crate::physics::reference::ShadowMapVisibility { size: texture.width(), clip_from_world, depth })
+        Ok(crate::physics::reference::ShadowMapVisibility {
+            size: texture.width(),
+            clip_from_world,
+            depth,
+            offset: [0.0, 0.0],
+        })
     }
 
     /// `(Ls.rgb, ds)` of the last frame.

@@ -111,7 +111,7 @@ pub use passes::surface_targets::NO_SURFACE_DS;
 pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
 pub use renderer::{
     Base, FrameStats, FrameTicket, FrameTiming, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions,
-    Renderer, Reuse, ScatterScale, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS,
+    Renderer, Reuse, ScatterScale, ShadowFilter, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS,
 };
 pub use schedule::Arm;
 pub use volumetrics::{MeshId, ObjectFlags, ObjectId, Settings, Volumetrics};

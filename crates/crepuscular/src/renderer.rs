@@ -32,7 +32,8 @@ use crate::schedule::Arm;
 
 pub use crate::core::{
     Base, FrameStats, FrameTicket, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions, Reuse,
-    ScatterScale, ARM_PASSES, CAMERA_NEAR, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS, MASK_PASSES,
+    ScatterScale, ShadowFilter, ARM_PASSES, CAMERA_NEAR, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS,
+    MASK_PASSES,
 };
 
 /// What one frame cost and did.

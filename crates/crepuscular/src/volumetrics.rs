@@ -28,7 +28,7 @@ use glam::{Mat4, Vec3};
 
 use crate::core::{
     Base, Core, DsSource, FrameStats, FrameTicket, HostView, MaskedPass, Method, Output, Poses, RenderOptions, Reuse,
-    ScatterScale, DEFAULT_FALLBACK_COVERAGE,
+    ScatterScale, ShadowFilter, DEFAULT_FALLBACK_COVERAGE,
 };
 use crate::error::{Error, Result};
 use crate::passes::temporal_mask::{MaskKind, Precision};
@@ -88,6 +88,9 @@ pub struct Settings {
     pub march_step: f32,
     /// Upper bound on samples per ray.
     pub max_samples: u32,
+    /// The in-scattering's shadow-map filter; `None`: the method's own (see
+    /// [`RenderOptions::shadow_filter`]).
+    pub shadow_filter: Option<ShadowFilter>,
 }
 
 impl Default for Settings {
@@ -105,6 +108,7 @@ impl Default for Settings {
             masked_pass: MaskedPass::Tiles,
             march_step: 0.05,
             max_samples: 1024,
+            shadow_filter: None,
         }
     }
 }
@@ -123,6 +127,7 @@ impl Settings {
             masked_pass: self.masked_pass,
             march_step: Some(self.march_step),
             max_samples: Some(self.max_samples),
+            shadow_filter: self.shadow_filter,
             // The peers' knobs (raymarch steps, the froxel grid) at their defaults.
             ..RenderOptions::new(size, self.method)
         }

@@ -14,7 +14,7 @@ mod common;
 use std::path::Path;
 
 use crepuscular::physics::reference::{ReferenceOptions, ReferenceWorld, ShadowMapVisibility};
-use crepuscular::renderer::{Method, RenderOptions, Renderer, ScatterScale};
+use crepuscular::renderer::{Method, RenderOptions, Renderer, ScatterScale, ShadowFilter};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES, THESIS_SCENES};
 use crepuscular::scene::file::parse_scene;
 use crepuscular::scene::{FogBox, Scene};
@@ -52,7 +52,24 @@ struct Frame {
 /// Renders frame `frame` of `scene` by `analytic` at `scale`, and the reference with its shadow
 /// map along the rays of the scattering grid's pixels (`common.wgsl`'s `scatter_pixel`).
 fn render(ctx: &crepuscular::gpu::GpuContext, scene: &Scene, frame: u32, scale: ScatterScale) -> Frame {
-    let options = RenderOptions { scatter_scale: scale, ..RenderOptions::new(SIZE, Method::Analytic) };
+    render_filtered(ctx, scene, frame, scale, ShadowFilter::Hard)
+}
+
+/// [`render`] with the shadow filter `filter` (hard or box), and the reference made to use it:
+/// for the box filter the mean of the hard references at texel offsets (±½, ±½), its definition
+/// ([`ShadowMapVisibility::box_offsets`]).
+fn render_filtered(
+    ctx: &crepuscular::gpu::GpuContext,
+    scene: &Scene,
+    frame: u32,
+    scale: ScatterScale,
+    filter: ShadowFilter,
+) -> Frame {
+    let options = RenderOptions {
+        scatter_scale: scale,
+        shadow_filter: Some(filter),
+        ..RenderOptions::new(SIZE, Method::Analytic)
+    };
     let mut renderer = Renderer::new(ctx, scene, options).unwrap();
     renderer.render(ctx, scene, frame).unwrap();
     let lsctr = renderer.read_scatter(ctx).unwrap();
@@ -78,7 +95,14 @@ fn render(ctx: &crepuscular::gpu::GpuContext, scene: &Scene, frame: u32, scale: 
             .collect()
     };
     let unshadowed = integrate(&world.clone().with_shadow_map(lit_map));
-    let reference = integrate(&world.with_shadow_map(map));
+    let reference = match filter {
+        ShadowFilter::Box => {
+            let parts: Vec<Vec<[f64; 3]>> =
+                map.box_offsets().into_iter().map(|m| integrate(&world.clone().with_shadow_map(m))).collect();
+            (0..rays.len()).map(|i| [0, 1, 2].map(|c| parts.iter().map(|p| p[i][c]).sum::<f64>() / 4.0)).collect()
+        }
+        _ => integrate(&world.with_shadow_map(map)),
+    };
     Frame { lsctr, sky, reference, unshadowed }
 }
 
@@ -266,8 +290,117 @@ fn naive_approaches_analytic_as_its_step_shrinks() {
     for k in 1..gaps.len() {
         assert!(gaps[k] < 0.5 * gaps[k - 1], "the gap went from {} to {} at step {}", gaps[k - 1], gaps[k], steps[k]);
     }
-    // The floor: naive's 2×2 PCF against the hard comparison on the shaft edges of a 64×36
-    // image, measured 0.067 % at 5 mm; 0.2 % leaves room for f32 rounding on other adapters.
+    // What is left at 5 mm, measured 0.067 %: naive's own march error (0.060 % with the same
+    // filter on both sides, `naive_box_approaches_analytic_box_as_its_step_shrinks`) and the
+    // filtering difference, bilinear 2×2 PCF against the hard comparison at shaft edges (0.05 %
+    // between the hard and box references at 64 × 36); 0.2 % leaves room for f32 rounding on
+    // other adapters.
     const FLOOR: f64 = 0.002;
     assert!(gaps[gaps.len() - 1] < FLOOR, "naive at the finest step is {} from analytic", gaps[gaps.len() - 1]);
+}
+
+/// The box filter (even 2×2 PCF): analytic's four walks against the f64 reference made to use
+/// the same filter, on every built-in scene. The filter changes `Lsctr` only at shaft edges, by
+/// less than the 0.5 % bound, so the bound alone would pass a box filter that did
+/// nothing: the box reference must also explain analytic's box image far better than the hard
+/// reference does.
+#[test]
+fn analytic_box_matches_the_box_filtered_reference_on_every_builtin_scene() {
+    let ctx = common::gpu();
+    for &(name, _) in &BUILTIN_SCENES {
+        let scene = resolve_scene(name).unwrap();
+        let frame = if name == "sun-hall" { 30 } else { 0 };
+        let hard = render(&ctx, &scene, frame, ScatterScale::Full);
+        let boxed = render_filtered(&ctx, &scene, frame, ScatterScale::Full, ShadowFilter::Box);
+        let e = relative_l1(&boxed.lsctr, &boxed.reference);
+        let e_against_hard = relative_l1(&boxed.lsctr, &hard.reference);
+        let filters_differ =
+            relative_l1(&hard.reference.iter().map(|p| p.map(|v| v as f32)).collect::<Vec<_>>(), &boxed.reference);
+        eprintln!(
+            "{name}: box Lsctr {:.4} % from the box reference, {:.4} % from the hard one (the references differ by {:.4} %)",
+            e * 100.0,
+            e_against_hard * 100.0,
+            filters_differ * 100.0
+        );
+        // 0.5 %: the bound (the same error sources as the hard walk's).
+        assert!(e < 0.005, "{name}: box Lsctr error {e}");
+        // The box walks must follow the box reference, not the hard one: at most half as far
+        // from it (measured 0.0009-0.0025 % against 0.009-0.085 %, ratios 0.01-0.21: what is left is the
+        // walk's own error, the airlight table and f32 set-up, as for the hard walk). A box
+        // filter doing nothing would sit as far from both (ratio ≈ 1).
+        assert!(e < 0.5 * e_against_hard, "{name}: box error {e} against the hard reference's {e_against_hard}");
+    }
+}
+
+/// `naive` with the box filter (its lookup: four texel loads, `common.wgsl`) against analytic
+/// with the box filter, as naive's step shrinks: with the same filter on both sides the floor
+/// left by naive's bilinear PCF against the hard comparison (see
+/// `naive_approaches_analytic_as_its_step_shrinks`) is gone, so the gap keeps falling with the
+/// step, below that floor.
+#[test]
+fn naive_box_approaches_analytic_box_as_its_step_shrinks() {
+    let ctx = common::gpu();
+    let scene = resolve_scene("dragon").unwrap();
+    let lsctr = |method, step: Option<f32>, filter| {
+        let options = RenderOptions {
+            march_step: step,
+            max_samples: Some(65536),
+            shadow_filter: Some(filter),
+            ..RenderOptions::new(SIZE, method)
+        };
+        let mut r = Renderer::new(&ctx, &scene, options).unwrap();
+        r.render(&ctx, &scene, 0).unwrap();
+        r.read_lsctr(&ctx).unwrap()
+    };
+    let as_f64 = |v: &[[f32; 3]]| -> Vec<[f64; 3]> { v.iter().map(|p| p.map(f64::from)).collect() };
+    let analytic = as_f64(&lsctr(Method::Analytic, None, ShadowFilter::Box));
+    let steps = [0.08, 0.02, 0.005, 0.00125];
+    let gap = |step: f32, filter| relative_l1(&lsctr(Method::Naive, Some(step), filter), &analytic);
+    let gaps: Vec<f64> = steps.iter().map(|&s| gap(s, ShadowFilter::Box)).collect();
+    let bilinear: Vec<f64> = [0.005, 0.00125].iter().map(|&s| gap(s, ShadowFilter::Bilinear)).collect();
+    for (s, g) in steps.iter().zip(&gaps) {
+        eprintln!("naive box at {s} m: {:.4} % from analytic box", g * 100.0);
+    }
+    eprintln!(
+        "naive bilinear at 5 mm and 1.25 mm: {:.4} %, {:.4} % from analytic box",
+        bilinear[0] * 100.0,
+        bilinear[1] * 100.0
+    );
+    // Each fourfold refinement at least halves the same-filter gap (measured 3.9-4.9×: the
+    // jittered march's error, first order in the step, with no floor under it).
+    for k in 1..gaps.len() {
+        assert!(gaps[k] < 0.5 * gaps[k - 1], "the gap went from {} to {} at step {}", gaps[k - 1], gaps[k], steps[k]);
+    }
+    // The other filter keeps a floor, the filtering difference: at 1.25 mm the same-filter gap
+    // must be under half of it.
+    let last = gaps[gaps.len() - 1];
+    assert!(last < 0.5 * bilinear[1], "naive box at 1.25 mm is {last} from analytic box, bilinear {}", bilinear[1]);
+}
+
+/// Filters that are not exact where they are asked for are refused by name, before anything
+/// is built: analytic cannot integrate the bilinear weights; froxel and the stencil form read
+/// through the sampler only.
+#[test]
+fn shadow_filters_are_refused_where_they_are_not_built() {
+    let ctx = common::gpu();
+    let scene = resolve_scene("dragon").unwrap();
+    let refused = |options: RenderOptions| match Renderer::new(&ctx, &scene, options) {
+        Ok(_) => panic!("accepted {options:?}"),
+        Err(e) => e.to_string(),
+    };
+    let with = |method, filter| RenderOptions { shadow_filter: Some(filter), ..RenderOptions::new(SIZE, method) };
+    let e = refused(with(Method::Analytic, ShadowFilter::Bilinear));
+    assert!(e.contains("bilinear filter's weights are not integrable"), "{e}");
+    let e = refused(with(Method::Froxel, ShadowFilter::Box));
+    assert!(e.contains("--shadow-filter box: the froxel method"), "{e}");
+    let e = refused(RenderOptions {
+        masked_pass: crepuscular::MaskedPass::Stencil,
+        ..with(Method::Adaptive, ShadowFilter::Hard)
+    });
+    assert!(e.contains("stencil-tested masked pass"), "{e}");
+    // The defaults: analytic hard, the marching methods bilinear.
+    assert_eq!(RenderOptions::new(SIZE, Method::Analytic).shadow_filter(), ShadowFilter::Hard);
+    assert_eq!(RenderOptions::new(SIZE, Method::Naive).shadow_filter(), ShadowFilter::Bilinear);
+    let adaptive = RenderOptions { base: crepuscular::Base::Analytic, ..RenderOptions::new(SIZE, Method::Adaptive) };
+    assert_eq!(adaptive.shadow_filter(), ShadowFilter::Hard);
 }

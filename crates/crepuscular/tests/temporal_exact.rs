@@ -13,7 +13,7 @@ use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES};
 use crepuscular::scene::motion::Keyframe;
 use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::{Camera, Light, Medium, Motion, Object, Scene};
-use crepuscular::{MaskKind, Precision, Reuse, ScatterScale};
+use crepuscular::{MaskKind, Precision, Reuse, ScatterScale, ShadowFilter};
 use glam::Vec3;
 
 const SIZE: [u32; 2] = [128, 72];
@@ -467,6 +467,53 @@ fn exact_mask_over_analytic_is_bit_exact_on_the_builtin_scenes_at_every_precisio
     }
     // dragon, bunny, buddha (point light), donuts-dragon, yeah-right, big-scene, sun-hall.
     assert!(checked >= 7, "only {checked} built-in scenes take the analytic method");
+}
+
+/// The shadow filters other than the bilinear sampler: the exact masks compare the lookups the
+/// scattering makes (over hybrid the same `visibility_in`, with the same pipeline constant; over
+/// analytic the walk's footprint with one texel of margin, which holds the box filter's
+/// texels at offsets ±½): bit-exact for the hard and the box filter over hybrid, the box
+/// filter's four walks over analytic, under a fast rotation and under motion through spot and
+/// point lights, every precision.
+#[test]
+fn exact_masks_are_bit_exact_with_the_hard_and_box_shadow_filters() {
+    let ctx = common::gpu();
+    let knot = || room(spot(), default_camera(), [spinning_knot(256, 16, 720.0)]);
+    let ball = |light| {
+        let ball = Object::new("ball", Shape::Sphere { radius: 0.5, segments: 32, rings: 16 })
+            .at(Vec3::new(-4.0, 1.5, -0.5))
+            .moving(Motion::Linear { velocity: Vec3::new(4.0, 0.0, 0.0), duration_s: 2.0 });
+        room(light, default_camera(), [ball])
+    };
+    let cases =
+        [(Base::Hybrid, ShadowFilter::Hard), (Base::Hybrid, ShadowFilter::Box), (Base::Analytic, ShadowFilter::Box)];
+    for (base, filter) in cases {
+        for (label, scene, frames) in [("knot, spot", knot(), 0..4), ("ball, point", ball(point()), 8..12)] {
+            for precision in Precision::ALL {
+                let options = RenderOptions {
+                    precision: Some(precision),
+                    shadow_filter: Some(filter),
+                    ..RenderOptions { base, ..analytic_inf() }
+                };
+                let (differing, coverage) = check_with(&ctx, &scene, frames.clone(), options);
+                eprintln!(
+                    "{label} over {}, {} filter, {}: {differing} differing, coverage {:.1} %",
+                    base.name(),
+                    filter.name(),
+                    precision.name(),
+                    coverage * 100.0
+                );
+                assert_eq!(
+                    differing,
+                    0,
+                    "{label} over {}, {} filter, {}",
+                    base.name(),
+                    filter.name(),
+                    precision.name()
+                );
+            }
+        }
+    }
 }
 
 #[test]

@@ -11,7 +11,7 @@ use clap::Args;
 use crepuscular::renderer::{Base, Method};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES, THESIS_SCENES};
 use crepuscular::scene::Scene;
-use crepuscular::{MaskKind, Precision};
+use crepuscular::{MaskKind, Precision, ShadowFilter};
 
 use crate::render::parse_size;
 
@@ -40,7 +40,8 @@ pub struct BenchArgs {
     #[arg(long)]
     pub scenes: Option<String>,
     /// Comma-separated methods: naive, hybrid, analytic, adaptive-<mask>[-N|-inf] with mask thesis or exact
-    /// and N the reused frame number (default 3); `adaptive` alone is adaptive-exact.
+    /// and N the reused frame number (default 3); `adaptive` alone is adaptive-exact. A suffix
+    /// `+hard`, `+box` or `+bilinear` sets the shadow filter (e.g. `analytic+box`).
     #[arg(long, default_value = DEFAULT_METHODS)]
     pub methods: String,
     /// Comma-separated scattering resolution divisors (1, 2 or 4).
@@ -106,6 +107,9 @@ pub(super) struct MethodSpec {
     pub(super) mask: Option<&'static str>,
     /// Reused frame number (adaptive only; `None` = inf).
     pub(super) reuse: Option<u32>,
+    /// The shadow-map filter asked for with a `+hard`, `+box` or `+bilinear` suffix; `None`: the
+    /// method's own.
+    pub(super) filter: Option<ShadowFilter>,
 }
 
 impl MethodSpec {
@@ -116,13 +120,17 @@ impl MethodSpec {
             Base::Hybrid => "",
             Base::Analytic => "analytic-",
         };
-        match self.mask {
+        let name = match self.mask {
             None => self.method.name().to_string(),
             Some(mask) => match self.reuse {
                 Some(DEFAULT_REUSE) => format!("adaptive-{base}{mask}"),
                 Some(n) => format!("adaptive-{base}{mask}-{n}"),
                 None => format!("adaptive-{base}{mask}-inf"),
             },
+        };
+        match self.filter {
+            None => name,
+            Some(f) => format!("{name}+{}", f.name()),
         }
     }
 
@@ -146,10 +154,22 @@ fn valid_methods() -> String {
     )
 }
 
-/// Parses one `--methods` entry.
+/// Parses one `--methods` entry: a method, optionally with a shadow filter (`analytic+box`).
 fn parse_method(s: &str) -> anyhow::Result<MethodSpec> {
+    let Some((name, filter)) = s.split_once('+') else { return parse_plain_method(s) };
+    let filter = match filter {
+        "bilinear" => ShadowFilter::Bilinear,
+        "hard" => ShadowFilter::Hard,
+        "box" => ShadowFilter::Box,
+        _ => bail!("method `{s}`: unknown shadow filter `{filter}`; valid filters: bilinear, hard, box"),
+    };
+    Ok(MethodSpec { filter: Some(filter), ..parse_plain_method(name)? })
+}
+
+/// Parses a `--methods` entry without a filter suffix.
+fn parse_plain_method(s: &str) -> anyhow::Result<MethodSpec> {
     let unknown = || anyhow::anyhow!("unknown method `{s}`; valid methods: {}", valid_methods());
-    let plain = |method| Ok(MethodSpec { method, base: Base::Hybrid, mask: None, reuse: None });
+    let plain = |method| Ok(MethodSpec { method, base: Base::Hybrid, mask: None, reuse: None, filter: None });
     match s {
         "naive" => return plain(Method::Naive),
         "hybrid" => return plain(Method::Hybrid),
@@ -158,7 +178,8 @@ fn parse_method(s: &str) -> anyhow::Result<MethodSpec> {
         "analytic" => return plain(Method::Analytic),
         "adaptive" | "adaptive-analytic" => {
             let base = if s == "adaptive" { Base::Hybrid } else { Base::Analytic };
-            return Ok(MethodSpec { method: Method::Adaptive, base, mask: Some("exact"), reuse: Some(DEFAULT_REUSE) });
+            let reuse = Some(DEFAULT_REUSE);
+            return Ok(MethodSpec { method: Method::Adaptive, base, mask: Some("exact"), reuse, filter: None });
         }
         _ => {}
     }
@@ -179,7 +200,7 @@ fn parse_method(s: &str) -> anyhow::Result<MethodSpec> {
     if base == Base::Analytic && mask != "exact" {
         bail!("method `{s}`: adaptive over analytic takes the exact mask only (the thesis mask draws shadow volumes)");
     }
-    Ok(MethodSpec { method: Method::Adaptive, base, mask: Some(mask), reuse })
+    Ok(MethodSpec { method: Method::Adaptive, base, mask: Some(mask), reuse, filter: None })
 }
 
 fn parse_methods(s: &str) -> anyhow::Result<Vec<MethodSpec>> {

@@ -435,8 +435,14 @@ mod tests {
         let adapter = adapter();
         let info =
             RunInfo { adapter: &adapter, size: [64, 36], frames: 4, warmup: 1, checked: true, notes: &[], wall_s: 1.0 };
-        let hybrid = MethodSpec { method: Method::Hybrid, base: Base::Hybrid, mask: None, reuse: None };
-        let exact = MethodSpec { method: Method::Adaptive, base: Base::Hybrid, mask: Some("exact"), reuse: Some(3) };
+        let hybrid = MethodSpec { method: Method::Hybrid, base: Base::Hybrid, mask: None, reuse: None, filter: None };
+        let exact = MethodSpec {
+            method: Method::Adaptive,
+            base: Base::Hybrid,
+            mask: Some("exact"),
+            reuse: Some(3),
+            filter: None,
+        };
         let rows = [row("dragon", &hybrid, 100.0), row("dragon", &exact, 80.0), row("my-scene", &hybrid, 50.0)];
         let image = bench_chart(&info, &rows).unwrap();
         assert_eq!((image.w, image.h, image.px.len()), (1200, 1100, 1200 * 1100));

@@ -216,6 +216,7 @@ pub(super) fn matrix(
                 fallback_coverage: plan.fallback,
                 precision: plan.precision,
                 base: cell.spec.base,
+                shadow_filter: cell.spec.filter,
                 ..RenderOptions::new(plan.size, cell.spec.method)
             };
             let used_ref = if plan.check && cell.spec.is_adaptive() { reference.as_ref() } else { None };
@@ -268,7 +269,8 @@ pub(super) fn figure52(
     };
     for &mask in &plan.figure_masks {
         for &reuse in &FIGURE52_REUSE {
-            let spec = MethodSpec { method: Method::Adaptive, base: Base::Hybrid, mask: Some(mask), reuse };
+            let spec =
+                MethodSpec { method: Method::Adaptive, base: Base::Hybrid, mask: Some(mask), reuse, filter: None };
             bar.set_message(format!("figure 5.2: {} / {} / scale 1", shown(&scene.name), spec.label()));
             let options = RenderOptions {
                 mask: mask_kind(mask).unwrap_or(MaskKind::Exact),

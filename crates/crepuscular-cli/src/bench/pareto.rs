@@ -26,7 +26,7 @@ use anyhow::Context;
 use crepuscular::gpu::GpuContext;
 use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::Scene;
-use crepuscular::{FroxelOptions, MaskKind, Reuse, ScatterScale};
+use crepuscular::{FroxelOptions, MaskKind, Reuse, ScatterScale, ShadowFilter};
 use indicatif::ProgressBar;
 use serde::Serialize;
 
@@ -99,6 +99,15 @@ fn full_sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
         // No march step: exact over the shadow map (hard comparison); the scale is its knob.
         let options = RenderOptions { scatter_scale: scale, ..RenderOptions::new(size, Method::Analytic) };
         push("analytic", format!("scale {}", scale.divisor()), Side::Ours, options);
+    }
+    for scale in ScatterScale::ALL {
+        // Exact over the box-filtered (even 2×2 PCF) shadow map: four walks.
+        let options = RenderOptions {
+            scatter_scale: scale,
+            shadow_filter: Some(ShadowFilter::Box),
+            ..RenderOptions::new(size, Method::Analytic)
+        };
+        push("analytic box", format!("scale {}", scale.divisor()), Side::Ours, options);
     }
     for m in [0.5, 1.0] {
         // The exact mask, never a forced full frame: bit-exact reuse of hybrid.
@@ -485,8 +494,9 @@ pub(super) fn analytic_note(references: &[SceneReference], results: &[ParetoRow]
             };
             lines.push(match beside {
                 Some((h, prefix)) => format!(
-                    "| {} | {} | {} | {:.0} | {prefix}{} ({}) | {} | {:.0} | {:.2}× |",
+                    "| {} | {}, {} | {} | {:.0} | {prefix}{} ({}) | {} | {:.0} | {:.2}× |",
                     reference.scene,
+                    a.family,
                     a.knob,
                     pct(a.lsctr_error_mean),
                     a.frame_ms_median,
@@ -497,8 +507,9 @@ pub(super) fn analytic_note(references: &[SceneReference], results: &[ParetoRow]
                     h.frame_ms_median / a.frame_ms_median
                 ),
                 None => format!(
-                    "| {} | {} | {} | {:.0} | no hybrid configuration | – | – | – |",
+                    "| {} | {}, {} | {} | {:.0} | no hybrid configuration | – | – | – |",
                     reference.scene,
+                    a.family,
                     a.knob,
                     pct(a.lsctr_error_mean),
                     a.frame_ms_median

@@ -19,6 +19,7 @@ fn colour(family: &str) -> RGBColor {
         "adaptive-exact-inf" => PALETTE[3],
         // Outside the shared palette (its eight colours are taken here): magenta.
         "analytic" => RGBColor(215, 45, 140),
+        "analytic box" => RGBColor(120, 20, 90),
         "raymarch" => PALETTE[2],
         "froxel" => PALETTE[5],
         "froxel history 0.9" => PALETTE[4],

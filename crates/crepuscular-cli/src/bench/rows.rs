@@ -224,8 +224,14 @@ mod tests {
                 max_abs_diff: None,
             }]
         };
-        let hybrid = MethodSpec { method: Method::Hybrid, base: Base::Hybrid, mask: None, reuse: None };
-        let adaptive = MethodSpec { method: Method::Adaptive, base: Base::Hybrid, mask: Some("exact"), reuse: Some(3) };
+        let hybrid = MethodSpec { method: Method::Hybrid, base: Base::Hybrid, mask: None, reuse: None, filter: None };
+        let adaptive = MethodSpec {
+            method: Method::Adaptive,
+            base: Base::Hybrid,
+            mask: Some("exact"),
+            reuse: Some(3),
+            filter: None,
+        };
         let mut rows = vec![
             summarize("dragon", &hybrid, 1, &records(vec![("surface", 10.0), ("scatter", 80.0)], 1.0), None, 0.0),
             summarize(

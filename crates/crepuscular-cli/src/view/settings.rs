@@ -5,7 +5,7 @@
 
 use crepuscular::renderer::{Base, MaskedPass, Method, RenderOptions};
 use crepuscular::scene::{LightKind, Phase, Scene};
-use crepuscular::{MaskKind, Precision, Reuse, ScatterScale};
+use crepuscular::{MaskKind, Precision, Reuse, ScatterScale, ShadowFilter};
 use glam::Vec3;
 
 /// Render options chosen in the panel (a change rebuilds the renderer).
@@ -24,6 +24,8 @@ pub struct Options {
     /// The peers' knobs (command line only; the panel leaves them as given).
     pub raymarch_steps: u32,
     pub froxel: crepuscular::FroxelOptions,
+    /// The in-scattering's shadow-map filter; `None`: the method's own.
+    pub shadow_filter: Option<ShadowFilter>,
 }
 
 impl Options {
@@ -40,6 +42,7 @@ impl Options {
             fallback: options.fallback_coverage,
             raymarch_steps: options.raymarch_steps,
             froxel: options.froxel,
+            shadow_filter: options.shadow_filter,
         }
     }
 
@@ -60,6 +63,7 @@ impl Options {
             max_samples: None,
             raymarch_steps: self.raymarch_steps,
             froxel: self.froxel,
+            shadow_filter: self.shadow_filter,
         }
     }
 
@@ -191,6 +195,7 @@ mod tests {
             fallback: 0.85,
             raymarch_steps: 64,
             froxel: crepuscular::FroxelOptions::default(),
+            shadow_filter: None,
         };
         assert!(o.check().unwrap_err().contains("scatter scale"));
         assert!(Options { scatter_scale: 2, ..o }.check().unwrap_err().contains("at least 1"));

@@ -7,7 +7,7 @@
 
 use std::path::PathBuf;
 
-use crepuscular::renderer::{Base, MaskedPass, Method};
+use crepuscular::renderer::{Base, MaskedPass, Method, ShadowFilter};
 use crepuscular::{MaskKind, Precision};
 use egui::{Color32, Key, PointerButton, RichText, Sense, Vec2};
 use glam::Vec3;
@@ -321,6 +321,17 @@ fn settings_panel(ui: &mut egui::Ui, m: &mut Model, actions: &mut Vec<Action>) {
                 ui.radio_value(&mut o.scatter_scale, s, format!("1/{s}"));
             }
         });
+        ui.end_row();
+        ui.label("shadow filter");
+        let name = o.shadow_filter.map(|f| f.name()).unwrap_or("method's own");
+        egui::ComboBox::from_id_salt("shadow filter").selected_text(name).show_ui(ui, |ui| {
+            ui.selectable_value(&mut o.shadow_filter, None, "method's own");
+            for f in [ShadowFilter::Bilinear, ShadowFilter::Hard, ShadowFilter::Box] {
+                ui.selectable_value(&mut o.shadow_filter, Some(f), f.name());
+            }
+        })
+        .response
+        .on_hover_text("bilinear: the marching methods' 2×2 PCF; hard: analytic's default; box: even 2×2 PCF, exact in analytic");
         ui.end_row();
         ui.label("precision");
         ui.add_enabled_ui(adaptive && o.mask == MaskKind::Exact, |ui| {

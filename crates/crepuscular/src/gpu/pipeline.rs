@@ -116,13 +116,25 @@ pub fn compute(
     groups: Option<&[&wgpu::BindGroupLayout]>,
     entry: &str,
 ) -> wgpu::ComputePipeline {
+    compute_with(device, label, module, groups, entry, &[])
+}
+
+/// [`compute`] with the values of pipeline-overridable constants (WGSL `override`).
+pub fn compute_with(
+    device: &wgpu::Device,
+    label: &str,
+    module: &wgpu::ShaderModule,
+    groups: Option<&[&wgpu::BindGroupLayout]>,
+    entry: &str,
+    constants: &[(&str, f64)],
+) -> wgpu::ComputePipeline {
     let layout = groups.map(|g| pipeline_layout(device, label, g));
     device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(label),
         layout: layout.as_ref(),
         module,
         entry_point: Some(entry),
-        compilation_options: Default::default(),
+        compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
         cache: None,
     })
 }

@@ -20,6 +20,7 @@ use super::compute::{self, Over, TileList};
 use super::frame::{FrameResources, PingPong};
 use super::shader::{Shader, COMMON_WGSL, PRELUDE, RAY_PLAN_WGSL};
 use super::stencil::{stencil_test, StencilPass};
+use crate::core::ShadowFilter;
 use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::targets;
@@ -137,6 +138,7 @@ impl ScatterPass {
         tiles_layout: &wgpu::BindGroupLayout,
         size: [u32; 2],
         stencilled: bool,
+        filter: ShadowFilter,
     ) -> Self {
         let (method, surface, shaders, usage) = match inputs {
             ScatterInputs::Naive { surface } => ("naive", surface, &NAIVE, targets::STORAGE),
@@ -167,8 +169,9 @@ impl ScatterPass {
             }
             _ => compute::texture_groups(device, &format!("scatter {method}"), surface, views, &[(&view, FORMAT)]),
         };
+        let constants = [("SHADOW_FILTER", filter.constant())];
         let build = |shader: &Shader, groups: &[&wgpu::BindGroupLayout]| {
-            pipeline::compute(device, shader.label, &shader.module(device), Some(groups), "main")
+            pipeline::compute_with(device, shader.label, &shader.module(device), Some(groups), "main", &constants)
         };
         let pipeline = build(&shaders[0], &[&frame.layout, &layout]);
         let tiled = build(&shaders[1], &[&frame.layout, &layout, tiles_layout]);

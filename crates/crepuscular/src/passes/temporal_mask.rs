@@ -25,6 +25,7 @@ use super::compute::TileList;
 use super::frame::{FrameResources, PingPong};
 use super::hierarchy_changes::HierarchyChanges;
 use super::shader::{Shader, PRELUDE};
+use crate::core::ShadowFilter;
 use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::targets;
@@ -229,6 +230,7 @@ impl TemporalMask {
         tiles_layout: &wgpu::BindGroupLayout,
         inputs: &MaskInputs<'_>,
         scatter_size: [u32; 2],
+        filter: ShadowFilter,
     ) -> Self {
         assert!(inputs.surface.has_history(), "the temporal mask needs targets with history");
         let grid = [scatter_size[0].div_ceil(TILE), scatter_size[1].div_ceil(TILE)];
@@ -314,11 +316,19 @@ impl TemporalMask {
         };
         let exact_modules = Precision::ALL.map(|p| EXACT[3 * rays + p as usize].module(device));
         let exact_groups: &[_] = &[&frame.layout, &exact_layout];
+        // The scattering's shadow-map filter: the mask compares the lookups the scattering makes.
+        let constants = [("SHADOW_FILTER", filter.constant())];
         let exact = exact_modules
             .each_ref()
-            .map(|m| pipeline::compute(device, "temporal mask exact", m, Some(exact_groups), "main"));
-        let exact_compact =
-            pipeline::compute(device, "temporal mask exact compact", &exact_modules[0], Some(exact_groups), "compact");
+            .map(|m| pipeline::compute_with(device, "temporal mask exact", m, Some(exact_groups), "main", &constants));
+        let exact_compact = pipeline::compute_with(
+            device,
+            "temporal mask exact compact",
+            &exact_modules[0],
+            Some(exact_groups),
+            "compact",
+            &constants,
+        );
 
         let thesis = inputs.thesis.map(|view| {
             let textures = [(THESIS_COVERAGE, view.clone())];

@@ -268,6 +268,12 @@ pub struct ShadowMapVisibility {
     pub clip_from_world: Vec<glam::Mat4>,
     /// Stored depth of each face, row-major from the top-left (texel row 0 is `uv.y = 0`).
     pub depth: Vec<Vec<f32>>,
+    /// Texel offset of the comparison: the texel compared is `floor(uv·size + offset)` per
+    /// axis, clamped to the map. `[0, 0]` is the hard lookup; the box filter
+    /// ([`crate::renderer::ShadowFilter::Box`]) is by definition the mean of the four hard
+    /// lookups at offsets `(±½, ±½)` ([`Self::box_offsets`]), so its reference is the mean of
+    /// the four references.
+    pub offset: [f64; 2],
 }
 
 impl ShadowMapVisibility {
@@ -284,8 +290,14 @@ impl ShadowMapVisibility {
             return true;
         }
         let n = self.size as f64;
-        let texel = |x: f64| ((x * n).floor() as usize).min(self.size as usize - 1);
-        ndc.z.min(1.0) <= self.depth[face][texel(v) * self.size as usize + texel(u)] as f64
+        let texel = |x: f64, o: f64| ((x * n + o).floor().max(0.0) as usize).min(self.size as usize - 1);
+        let (i, j) = (texel(u, self.offset[0]), texel(v, self.offset[1]));
+        ndc.z.min(1.0) <= self.depth[face][j * self.size as usize + i] as f64
+    }
+
+    /// The four hard lookups whose mean is the box filter: this map at texel offsets `(±½, ±½)`.
+    pub fn box_offsets(&self) -> [ShadowMapVisibility; 4] {
+        [[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5], [0.5, 0.5]].map(|offset| Self { offset, ..self.clone() })
     }
 }
 

@@ -71,23 +71,28 @@ fn face_ray(face: u32, eye: vec3<f32>, dir: vec3<f32>) -> FaceRay {
 }
 
 // The ray's crossings of texel lines: `t`, where the ray crosses the column line X = k.x and the
-// row line Y = k.y (texel units, x right, y down), and `beyond`, whether at t0 it is at or past
-// them (X ≥ k.x, Y ≥ k.y). A crossing is the root of the linear C.x − a·C.w (a = 2k.x/N − 1;
-// in y, C.y − a·C.w with a = 1 − 2k.y/N, rows run against NDC y). A root with C.w ≤ 0 is the
-// line's projection through the light's plane, no crossing of the face: then none (1e30). On
-// the C.w > 0 side a coordinate is monotone in t, so there is at most one crossing; along a
-// direction the walk does not move in (s = 0) there is none.
+// row line Y = k.y (texel units, x right, y down, shifted by the walk's texel offset o: X = x + o.x
+// for the point at x = u·N, so line k is at x = k − o), and `beyond`, whether at t0 it is at or
+// past them (X ≥ k.x, Y ≥ k.y). A crossing is the root of the linear C.x − a·C.w
+// (a = 2(k.x − o.x)/N − 1; in y, C.y − a·C.w with a = 1 − 2(k.y − o.y)/N, rows run against NDC
+// y). A root with C.w ≤ 0 is the line's projection through the light's plane, no crossing of
+// the face: then none (1e30). On the C.w > 0 side a coordinate is monotone in t, so there is at
+// most one crossing; along a direction the walk does not move in (s = 0) there is none. Nor is
+// there one of the map's outer lines (k ≤ 0, k ≥ N): the edge texels reach the map's edges (the
+// lookup clamps its indices), which the walked interval does not pass.
 struct Crossings {
     t: vec2<f32>,
     beyond: vec2<bool>,
 };
 
-fn crossings(r: FaceRay, k: vec2<f32>, s: vec2<i32>, n: f32, t0: f32) -> Crossings {
-    let a = vec2<f32>(2.0 * k.x / n - 1.0, 1.0 - 2.0 * k.y / n);
+fn crossings(r: FaceRay, k: vec2<f32>, s: vec2<i32>, n: f32, t0: f32, o: vec2<f32>) -> Crossings {
+    let x = k - o;
+    let a = vec2<f32>(2.0 * x.x / n - 1.0, 1.0 - 2.0 * x.y / n);
     let num = r.c0.xy - a * r.c0.w;
     let den = r.cd.xy - a * r.cd.w;
     let t = -num / den;
-    let ok = (den != vec2<f32>(0.0)) & (vec2<f32>(r.c0.w) + t * r.cd.w > vec2<f32>(0.0)) & (s != vec2<i32>(0));
+    let inner = (k > vec2<f32>(0.0)) & (k < vec2<f32>(n));
+    let ok = (den != vec2<f32>(0.0)) & (vec2<f32>(r.c0.w) + t * r.cd.w > vec2<f32>(0.0)) & (s != vec2<i32>(0)) & inner;
     let side = num + t0 * den;
     return Crossings(select(vec2<f32>(1.0e30), t, ok), vec2<bool>(side.x >= 0.0, side.y <= 0.0));
 }
@@ -236,11 +241,11 @@ struct Walker {
     done: bool,
 };
 
-// Adds [a, b] of face ray r as a segment to walk (past the far plane too: the comparisons clamp
-// the depth at 1). [a, b] lies inside the map's square (the spot cone is inscribed in it, a
+// Adds [a, b] of face ray r as a segment to walk with texel offset o (past the far plane too: the
+// comparisons clamp the depth at 1). [a, b] lies inside the map's square (the spot cone is inscribed in it, a
 // point face's interval is clipped to its pyramid, the orthographic square covers the fog box),
 // so a walk leaves the map only by rounding at b.
-fn add_face(segs: ptr<function, Segments>, r: FaceRay, a: f32, b: f32) {
+fn add_face(segs: ptr<function, Segments>, r: FaceRay, a: f32, b: f32, o: vec2<f32>) {
     let walked = vec2<f32>(a, b);
     if walked.y > walked.x {
         let k = (*segs).count;
@@ -254,8 +259,8 @@ fn add_face(segs: ptr<function, Segments>, r: FaceRay, a: f32, b: f32) {
         // which starts at the top.
         let sky = b >= 0.1 * FAR;
         let probe = select(mix(a, b, 1e-6), a + 1e-6 * max(a, 1.0), sky);
-        let first = vec2<u32>(clamp(floor(texel_at(r, probe, n)), vec2<f32>(0.0), last));
-        let end = vec2<u32>(clamp(floor(texel_at(r, mix(b, a, 1e-6), n)), vec2<f32>(0.0), last));
+        let first = vec2<u32>(clamp(floor(texel_at(r, probe, n) + o), vec2<f32>(0.0), last));
+        let end = vec2<u32>(clamp(floor(texel_at(r, mix(b, a, 1e-6), n) + o), vec2<f32>(0.0), last));
         let differ = first ^ end;
         let top = textureNumLevels(depth_bounds);
         let level = select(min(32u - countLeadingZeros(max(differ.x, differ.y)), top), top, sky);
@@ -294,7 +299,7 @@ fn travel(r: FaceRay) -> Travel {
 // by the descent and the step: the middle lines of the cell descended into, or the exit lines
 // of the cell stepped into), one transition root, and depth comparisons made on the linear
 // C.z − D·C.w, with no division.
-fn walk(runs: ptr<function, Runs>, segs: ptr<function, Segments>, w: ptr<function, Walker>) {
+fn walk(runs: ptr<function, Runs>, segs: ptr<function, Segments>, w: ptr<function, Walker>, o: vec2<f32>) {
     let n = frame.shadow.y;
     let texels = i32(n);
     let top = textureNumLevels(depth_bounds);
@@ -307,7 +312,7 @@ fn walk(runs: ptr<function, Runs>, segs: ptr<function, Segments>, w: ptr<functio
     var go = travel(r);
     (*w).done = true;
     // Where the ray crosses the current cell's exit lines.
-    var exits = crossings(r, vec2<f32>((cell + go.exit_side) << vec2<u32>(level)), go.s, n, t).t;
+    var exits = crossings(r, vec2<f32>((cell + go.exit_side) << vec2<u32>(level)), go.s, n, t, o).t;
     for (var step = 0u; step < MAX_STEPS; step = step + 1u) {
         // A step closes at most two runs (one inside, one at its segment's end): pause while
         // two cannot be kept.
@@ -374,7 +379,7 @@ fn walk(runs: ptr<function, Runs>, segs: ptr<function, Segments>, w: ptr<functio
             }
             lines = (cell + go.exit_side) << vec2<u32>(level);
         }
-        let c = crossings(r, vec2<f32>(lines), go.s, n, t);
+        let c = crossings(r, vec2<f32>(lines), go.s, n, t, o);
         if descend {
             // On the middle line's high side once the ray has crossed it by t (by the same
             // roots as the exits, not by the projected position, whose rounding may disagree
@@ -409,29 +414,35 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     let b = min(extent.z, ray.cone.y);
     var runs: Runs;
     runs.closed_form = closed_form_over(ray, a, b);
-    var segs: Segments;
-    if frame.shadow.x < 1.5 {
-        add_face(&segs, face_ray(0u, eye, dir), a, b);
-    } else {
-        let w = eye - frame.light_position.xyz;
-        for (var face = 0u; face < 6u; face = face + 1u) {
-            let span = cube_face_span(face, w, dir, a, b);
-            if span.y > span.x {
-                add_face(&segs, face_ray(face, eye, dir), span.x, span.y);
+    // The hard comparison: one walk. The box filter (SHADOW_FILTER 2, common.wgsl) is the mean of
+    // the hard comparisons at texel offsets (±½, ±½): four walks, their runs summed, weighted ¼.
+    let walks = select(1u, 4u, SHADOW_FILTER == 2u);
+    for (var k = 0u; k < walks; k = k + 1u) {
+        let o = select(vec2<f32>(0.0), vec2<f32>(f32(k & 1u), f32(k >> 1u)) - vec2<f32>(0.5), walks == 4u);
+        var segs: Segments;
+        if frame.shadow.x < 1.5 {
+            add_face(&segs, face_ray(0u, eye, dir), a, b, o);
+        } else {
+            let w = eye - frame.light_position.xyz;
+            for (var face = 0u; face < 6u; face = face + 1u) {
+                let span = cube_face_span(face, w, dir, a, b);
+                if span.y > span.x {
+                    add_face(&segs, face_ray(face, eye, dir), span.x, span.y, o);
+                }
+            }
+        }
+        var w = Walker(0u, segs.span[0].x, segs.level[0], segs.cell[0], segs.count == 0u);
+        while !w.done {
+            walk(&runs, &segs, &w, o);
+            if !w.done {
+                flush(&runs, ray);
             }
         }
     }
-    var w = Walker(0u, segs.span[0].x, segs.level[0], segs.cell[0], segs.count == 0u);
-    while !w.done {
-        walk(&runs, &segs, &w);
-        if !w.done {
-            flush(&runs, ray);
-        }
-    }
     flush(&runs, ray);
-    var k = runs.sum;
+    var k = runs.sum / f32(walks);
     if runs.closed_form {
-        k = 2.0 * exp(-frame.sigma_t.rgb * (ray.c - ray.entry)) / ray.h * runs.sum / (4.0 * PI);
+        k = 2.0 * exp(-frame.sigma_t.rgb * (ray.c - ray.entry)) / ray.h * k / (4.0 * PI);
     }
     return vec4<f32>(k * frame.sigma_s.rgb * frame.light_intensity.rgb, ds);
 }

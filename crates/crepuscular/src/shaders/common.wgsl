@@ -100,8 +100,13 @@ fn in_cone(p: vec3<f32>) -> f32 {
     return select(0.0, 1.0, dot(l, frame.spot_axis.xyz) >= frame.spot_axis.w);
 }
 
-// Visibility of the light from p through the shadow map (2×2 bilinear PCF from the comparison
-// sampler), times the spot cone.
+// The in-scattering's shadow-map filter (core.rs's ShadowFilter, set per pipeline): 0 the
+// comparison sampler's bilinear 2×2 PCF, 1 the hard comparison of the texel holding the point,
+// 2 the even 2×2 PCF (the mean of the four comparisons the bilinear filter weighs).
+override SHADOW_FILTER: u32 = 0u;
+
+// Visibility of the light from p through the shadow map (SHADOW_FILTER's lookup), times the
+// spot cone.
 fn light_visibility(p: vec3<f32>) -> f32 {
     return visibility_in(shadow_map, p);
 }
@@ -128,7 +133,25 @@ fn visibility_in(map: texture_depth_2d_array, p: vec3<f32>) -> f32 {
     }
     // Beyond the far plane (open scenes: a ray past every object) a point is behind every
     // caster: compared at depth 1 it is lit exactly where the texel holds no caster.
-    return textureSampleCompareLevel(map, shadow_sampler, uv, face, min(ndc.z, 1.0));
+    let z = min(ndc.z, 1.0);
+    if SHADOW_FILTER == 0u {
+        return textureSampleCompareLevel(map, shadow_sampler, uv, face, z);
+    }
+    // The sampler's conventions by hand: texel k covers [k, k + 1) in x = uv·n, indices clamped
+    // to the map, lit where z ≤ the stored depth (CompareFunction::LessEqual).
+    let n = frame.shadow.y;
+    let x = uv * n;
+    if SHADOW_FILTER == 1u {
+        let texel = vec2<i32>(clamp(floor(x), vec2<f32>(0.0), vec2<f32>(n - 1.0)));
+        return select(0.0, 1.0, z <= textureLoad(map, texel, face, 0));
+    }
+    var v = 0.0;
+    for (var k = 0u; k < 4u; k = k + 1u) {
+        let offset = vec2<f32>(f32(k & 1u), f32(k >> 1u)) - vec2<f32>(0.5);
+        let texel = vec2<i32>(clamp(floor(x + offset), vec2<f32>(0.0), vec2<f32>(n - 1.0)));
+        v = v + select(0.0, 0.25, z <= textureLoad(map, texel, face, 0));
+    }
+    return v;
 }
 
 // ds of a pixel whose ray hits no geometry: the surface pass's clear value (and

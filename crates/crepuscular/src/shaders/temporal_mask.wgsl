@@ -266,7 +266,8 @@ fn samples_changed(plan: RayPlan, eye: vec3<f32>, dir: vec3<f32>, jitter: f32) -
 
 // Whether the walk over the segment [a, b] (one face) may decide differently at a cell or texel
 // it reads. The texels and cells it may read there are those under the segment's footprint
-// (one texel of margin covers rounding), and their ancestors. At and below the level where the
+// (one texel of margin covers rounding, and the box filter's walks at texel offsets ±½, which
+// read texels floor(x ± ½), within one of floor(x)), and their ancestors. At and below the level where the
 // bounding box spans 2×2 cells the changed-texel pyramid bounds their changed comparisons (a
 // block's min or max moves only between depths of its changed texels), above it the
 // hierarchy's changes of those 2×2 cells' ancestors; the segment's depths lie between its
