@@ -399,6 +399,31 @@ fn walk(runs: ptr<function, Runs>, segs: ptr<function, Segments>, w: ptr<functio
     (*w).t = t;
 }
 
+// Walks the ray's [a, b] through the shadow map's texels at texel offset o (spot and directional
+// lights: one face; a point light: each face over its pyramid's part), adding its lit runs to
+// `runs` (integrated when the list fills; the caller flushes the rest).
+fn walk_ray(runs: ptr<function, Runs>, ray: AirlightRay, eye: vec3<f32>, dir: vec3<f32>, a: f32, b: f32, o: vec2<f32>) {
+    var segs: Segments;
+    if frame.shadow.x < 1.5 {
+        add_face(&segs, face_ray(0u, eye, dir), a, b, o);
+    } else {
+        let w = eye - frame.light_position.xyz;
+        for (var face = 0u; face < 6u; face = face + 1u) {
+            let span = cube_face_span(face, w, dir, a, b);
+            if span.y > span.x {
+                add_face(&segs, face_ray(face, eye, dir), span.x, span.y, o);
+            }
+        }
+    }
+    var w = Walker(0u, segs.span[0].x, segs.level[0], segs.cell[0], segs.count == 0u);
+    while !w.done {
+        walk(runs, &segs, &w, o);
+        if !w.done {
+            flush(runs, ray);
+        }
+    }
+}
+
 // (Lsctr, ds of its ray) of scattering pixel `id`.
 fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     let full = scatter_pixel(id);
@@ -416,31 +441,19 @@ fn scatter_value(id: vec2<u32>) -> vec4<f32> {
     runs.closed_form = closed_form_over(ray, a, b);
     // The hard comparison: one walk. The box filter (SHADOW_FILTER 2, common.wgsl) is the mean of
     // the hard comparisons at texel offsets (±½, ±½): four walks, their runs summed, weighted ¼.
-    let walks = select(1u, 4u, SHADOW_FILTER == 2u);
-    for (var k = 0u; k < walks; k = k + 1u) {
-        let o = select(vec2<f32>(0.0), vec2<f32>(f32(k & 1u), f32(k >> 1u)) - vec2<f32>(0.5), walks == 4u);
-        var segs: Segments;
-        if frame.shadow.x < 1.5 {
-            add_face(&segs, face_ray(0u, eye, dir), a, b, o);
-        } else {
-            let w = eye - frame.light_position.xyz;
-            for (var face = 0u; face < 6u; face = face + 1u) {
-                let span = cube_face_span(face, w, dir, a, b);
-                if span.y > span.x {
-                    add_face(&segs, face_ray(face, eye, dir), span.x, span.y, o);
-                }
-            }
+    // (Two calls, not one loop over a count: the pipeline constant removes the box branch from
+    // the hard pipeline, which a loop of one iteration made 15 % slower on lavapipe.)
+    var walks = 1.0;
+    if SHADOW_FILTER == 2u {
+        for (var k = 0u; k < 4u; k = k + 1u) {
+            walk_ray(&runs, ray, eye, dir, a, b, vec2<f32>(f32(k & 1u), f32(k >> 1u)) - vec2<f32>(0.5));
         }
-        var w = Walker(0u, segs.span[0].x, segs.level[0], segs.cell[0], segs.count == 0u);
-        while !w.done {
-            walk(&runs, &segs, &w, o);
-            if !w.done {
-                flush(&runs, ray);
-            }
-        }
+        walks = 4.0;
+    } else {
+        walk_ray(&runs, ray, eye, dir, a, b, vec2<f32>(0.0));
     }
     flush(&runs, ray);
-    var k = runs.sum / f32(walks);
+    var k = runs.sum / walks;
     if runs.closed_form {
         k = 2.0 * exp(-frame.sigma_t.rgb * (ray.c - ray.entry)) / ray.h * k / (4.0 * PI);
     }
