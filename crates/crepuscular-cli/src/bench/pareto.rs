@@ -64,6 +64,9 @@ pub(super) fn sweep(scene: &Scene, size: [u32; 2], temporal_only: bool) -> Vec<C
             "hybrid" | "adaptive-exact-inf" => c.knob == step,
             "froxel" => c.knob == "8 px, 64 slices" || c.knob == "4 px, 128 slices",
             "froxel history 0.9" => true,
+            // No history: their frame-to-frame artefacts are the shadow map's (aliasing of the
+            // hard comparison at moving shaft edges against the box filter's).
+            "analytic" | "analytic box" => c.knob == "scale 1",
             _ => false,
         });
     }
