@@ -25,7 +25,7 @@
 //! - `passes` (crate-private): one module per GPU pass; `schedule` (crate-private): how the
 //!   adaptive method picks each frame's way by measured cost.
 //! - [`renderer`]: the harness, [`Renderer`]; the types a caller sets ([`RenderOptions`], [`Method`],
-//!   [`MaskKind`], [`Precision`], [`ScatterScale`], [`Reuse`], [`MaskedPass`], [`FroxelOptions`]) are re-exported
+//!   [`MaskKind`], [`Precision`], [`ScatterScale`], [`Reuse`], [`MaskedPass`], [`FroxelOptions`], [`ShadowFilter`]) are re-exported
 //!   here at the crate root.
 //! - [`volumetrics`]: the engine-facing handle API over the core, [`Volumetrics`] (below).
 //! - [`image`]: PNG and PFM output.

@@ -80,7 +80,15 @@ pub(super) fn pareto_chart(run: &ParetoRun, scene: &str) -> anyhow::Result<Image
             .axis_desc_style(font(17))
             .x_desc("median frame time (ms, log scale)")
             .y_desc("mean Lsctr error against the reference (%, log scale)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
+            // Labels at 1, 2, 3, 5 × 10^k only: 700, 800, 900 and 1000 ran into one another.
+            .x_label_formatter(&|v| {
+                let lead = (v / 10f64.powf(v.log10().floor())).round() as i32;
+                if [1, 2, 3, 5, 10].contains(&lead) {
+                    format!("{v:.0}")
+                } else {
+                    String::new()
+                }
+            })
             .y_label_formatter(&|v| if *v >= 1.0 { format!("{v:.0}") } else { format!("{v:.2}") })
             .draw()?;
         chart.draw_series(DashedLineSeries::new([(x.start, 2.0), (x.end, 2.0)], 8, 6, GREY.stroke_width(1)))?;

@@ -28,6 +28,8 @@
 // Directional light: one orthographic face (C.w = 1, so the algebra above holds unchanged) over
 // the ray's stretch in the fog box; each lit run is integrated by the sunlight closed form
 // (common.wgsl's sunlight_segment: the light's path in the box is piecewise linear in x).
+// The box filter (SHADOW_FILTER 2: the even 2×2 PCF, the mean of the hard comparisons of texels
+// floor(x ± ½), floor(y ± ½)) is four such walks, on the texel grid shifted by (±½, ±½), averaged.
 // Entry points: one invocation per scattering pixel, or (TILED) one workgroup per listed 8×8 tile.
 
 @group(1) @binding(0) var surface: texture_2d<f32>;
