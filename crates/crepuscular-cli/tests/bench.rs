@@ -196,7 +196,16 @@ fn pareto_writes_rows_front_table_and_chart() {
     assert!(convergence > 0.0 && convergence < 0.01, "{convergence}");
     let rows = json["results"].as_array().unwrap();
     let families: std::collections::BTreeSet<&str> = rows.iter().map(|r| r["family"].as_str().unwrap()).collect();
-    for f in ["naive", "hybrid", "adaptive-exact-inf", "analytic", "raymarch", "froxel", "froxel history 0.9"] {
+    for f in [
+        "naive",
+        "hybrid",
+        "adaptive-exact-inf",
+        "analytic",
+        "analytic box",
+        "raymarch",
+        "froxel",
+        "froxel history 0.9",
+    ] {
         assert!(families.contains(f), "{f} missing: {families:?}");
     }
     let point =
@@ -220,10 +229,12 @@ fn pareto_writes_rows_front_table_and_chart() {
     assert!(error("froxel", "16 px, 32 slices") > 2.0 * error("raymarch", "256 steps"));
     let md = std::fs::read_to_string(out.join("pareto.md")).unwrap();
     assert!(md.contains("### buddha") && md.contains("★") && md.contains("Temporal artefacts"), "{md}");
-    // Analytic against hybrid at equal or lower error: one line per analytic scale, naming the
-    // cheapest hybrid configuration at most as far off (or, if none is, the most accurate).
-    let analytic_lines: Vec<&str> = md.lines().filter(|l| l.starts_with("| buddha | scale ")).collect();
-    assert_eq!(analytic_lines.len(), 3, "{md}");
+    // Analytic against hybrid at equal or lower error: one line per analytic configuration
+    // (hard and box filters, each at three scales), naming the cheapest hybrid configuration at
+    // most as far off (or, if none is, the most accurate).
+    let analytic_lines: Vec<&str> = md.lines().filter(|l| l.starts_with("| buddha | analytic")).collect();
+    assert_eq!(analytic_lines.len(), 6, "{md}");
+    assert_eq!(analytic_lines.iter().filter(|l| l.starts_with("| buddha | analytic box, scale ")).count(), 3, "{md}");
     for l in analytic_lines {
         assert!(l.contains("| hybrid") || l.contains("the most accurate: hybrid"), "{l}");
     }
