@@ -16,7 +16,7 @@ use crepuscular::compare::compare_bits;
 use crepuscular::renderer::Method;
 use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::{FogBox, Light, LightKind, Medium, Phase};
-use crepuscular::{Base, MaskKind, ObjectFlags, Settings};
+use crepuscular::{Base, MaskKind, ObjectFlags, Settings, ShadowFilter};
 use glam::{Mat4, Vec3};
 use host::{copy_out, read_copy, Host};
 
@@ -120,6 +120,10 @@ fn bad_values_are_refused_by_name_and_the_next_frames_are_unchanged() {
     refused("fallback coverage", v.set_settings(coverage), &["fallback coverage"]);
     let thesis_over_analytic = Settings { base: Base::Analytic, mask: MaskKind::Thesis, ..settings };
     refused("thesis over analytic", v.set_settings(thesis_over_analytic), &["thesis mask", "exact mask"]);
+    let bilinear = Settings { method: Method::Analytic, shadow_filter: Some(ShadowFilter::Bilinear), ..settings };
+    refused("bilinear analytic", v.set_settings(bilinear), &["analytic", "bilinear filter", "not integrable"]);
+    let froxel_box = Settings { method: Method::Froxel, shadow_filter: Some(ShadowFilter::Box), ..settings };
+    refused("box froxel", v.set_settings(froxel_box), &["--shadow-filter box", "froxel"]);
 
     refused("zero width", v.resize([0, SIZE[1]]), &["viewport size", "got 0x72"]);
     refused("huge", v.resize([1 << 20, SIZE[1]]), &["viewport size", "max_texture_dimension_2d"]);
