@@ -469,6 +469,19 @@ fn exact_mask_over_analytic_is_bit_exact_on_the_builtin_scenes_at_every_precisio
     assert!(checked >= 7, "only {checked} built-in scenes take the analytic method");
 }
 
+/// A knot turning 720°/s in the room under a spot light.
+fn knot_room() -> Scene {
+    room(spot(), default_camera(), [spinning_knot(256, 16, 720.0)])
+}
+
+/// A ball crossing the room at 4 m/s under `light`, entering and leaving its frustum.
+fn ball_room(light: Light) -> Scene {
+    let ball = Object::new("ball", Shape::Sphere { radius: 0.5, segments: 32, rings: 16 })
+        .at(Vec3::new(-4.0, 1.5, -0.5))
+        .moving(Motion::Linear { velocity: Vec3::new(4.0, 0.0, 0.0), duration_s: 2.0 });
+    room(light, default_camera(), [ball])
+}
+
 /// The shadow filters other than the bilinear sampler: the exact masks compare the lookups the
 /// scattering makes (over hybrid the same `visibility_in`, with the same pipeline constant; over
 /// analytic the walk's footprint with one texel of margin, which holds the box filter's
@@ -478,17 +491,10 @@ fn exact_mask_over_analytic_is_bit_exact_on_the_builtin_scenes_at_every_precisio
 #[test]
 fn exact_masks_are_bit_exact_with_the_hard_and_box_shadow_filters() {
     let ctx = common::gpu();
-    let knot = || room(spot(), default_camera(), [spinning_knot(256, 16, 720.0)]);
-    let ball = |light| {
-        let ball = Object::new("ball", Shape::Sphere { radius: 0.5, segments: 32, rings: 16 })
-            .at(Vec3::new(-4.0, 1.5, -0.5))
-            .moving(Motion::Linear { velocity: Vec3::new(4.0, 0.0, 0.0), duration_s: 2.0 });
-        room(light, default_camera(), [ball])
-    };
     let cases =
         [(Base::Hybrid, ShadowFilter::Hard), (Base::Hybrid, ShadowFilter::Box), (Base::Analytic, ShadowFilter::Box)];
     for (base, filter) in cases {
-        for (label, scene, frames) in [("knot, spot", knot(), 0..4), ("ball, point", ball(point()), 8..12)] {
+        for (label, scene, frames) in [("knot, spot", knot_room(), 0..4), ("ball, point", ball_room(point()), 8..12)] {
             for precision in Precision::ALL {
                 let options = RenderOptions {
                     precision: Some(precision),
@@ -521,16 +527,11 @@ fn exact_mask_over_analytic_is_bit_exact_at_reduced_resolution_under_motion() {
     let ctx = common::gpu();
     // Spot and point lights, a knot turning 720°/s and objects entering and leaving the light's
     // frustum, at scatter scales 1 and 2, every precision.
-    let knot = || room(spot(), default_camera(), [spinning_knot(256, 16, 720.0)]);
-    let ball = |light| {
-        let ball = Object::new("ball", Shape::Sphere { radius: 0.5, segments: 32, rings: 16 })
-            .at(Vec3::new(-4.0, 1.5, -0.5))
-            .moving(Motion::Linear { velocity: Vec3::new(4.0, 0.0, 0.0), duration_s: 2.0 });
-        room(light, default_camera(), [ball])
-    };
-    for (label, scene, frames) in
-        [("knot, spot", knot(), 0..5), ("ball, spot", ball(spot()), 8..13), ("ball, point", ball(point()), 8..13)]
-    {
+    for (label, scene, frames) in [
+        ("knot, spot", knot_room(), 0..5),
+        ("ball, spot", ball_room(spot()), 8..13),
+        ("ball, point", ball_room(point()), 8..13),
+    ] {
         for scale in [1, 2] {
             for precision in Precision::ALL {
                 let options = RenderOptions {
