@@ -520,6 +520,22 @@ fn exact_masks_are_bit_exact_with_the_hard_and_box_shadow_filters() {
             }
         }
     }
+    // Shadow maps of sizes that are not powers of two, and small ones, whose edge texels the box
+    // filter's clamped lookups read often: over both bases, the precision measured.
+    for (label, mut scene, frames, size) in [
+        ("knot, spot", knot_room(), 0..4, 255u32),
+        ("knot, spot", knot_room(), 0..4, 17),
+        ("ball, point", ball_room(point()), 8..12, 129),
+    ] {
+        scene.light.shadow_map_size = size;
+        for base in [Base::Hybrid, Base::Analytic] {
+            let options =
+                RenderOptions { shadow_filter: Some(ShadowFilter::Box), ..RenderOptions { base, ..analytic_inf() } };
+            let (differing, _) = check_with(&ctx, &scene, frames.clone(), options);
+            eprintln!("{label}, {size}², over {}, box filter: {differing} differing", base.name());
+            assert_eq!(differing, 0, "{label}, shadow map {size}², over {}, box filter", base.name());
+        }
+    }
 }
 
 #[test]

@@ -79,9 +79,7 @@ fn face_ray(face: u32, eye: vec3<f32>, dir: vec3<f32>) -> FaceRay {
 // (a = 2(k.x − o.x)/N − 1; in y, C.y − a·C.w with a = 1 − 2(k.y − o.y)/N, rows run against NDC
 // y). A root with C.w ≤ 0 is the line's projection through the light's plane, no crossing of
 // the face: then none (1e30). On the C.w > 0 side a coordinate is monotone in t, so there is at
-// most one crossing; along a direction the walk does not move in (s = 0) there is none. Nor is
-// there one of the map's outer lines (k ≤ 0, k ≥ N): the edge texels reach the map's edges (the
-// lookup clamps its indices), which the walked interval does not pass.
+// most one crossing; along a direction the walk does not move in (s = 0) there is none.
 struct Crossings {
     t: vec2<f32>,
     beyond: vec2<bool>,
@@ -93,8 +91,7 @@ fn crossings(r: FaceRay, k: vec2<f32>, s: vec2<i32>, n: f32, t0: f32, o: vec2<f3
     let num = r.c0.xy - a * r.c0.w;
     let den = r.cd.xy - a * r.cd.w;
     let t = -num / den;
-    let inner = (k > vec2<f32>(0.0)) & (k < vec2<f32>(n));
-    let ok = (den != vec2<f32>(0.0)) & (vec2<f32>(r.c0.w) + t * r.cd.w > vec2<f32>(0.0)) & (s != vec2<i32>(0)) & inner;
+    let ok = (den != vec2<f32>(0.0)) & (vec2<f32>(r.c0.w) + t * r.cd.w > vec2<f32>(0.0)) & (s != vec2<i32>(0));
     let side = num + t0 * den;
     return Crossings(select(vec2<f32>(1.0e30), t, ok), vec2<bool>(side.x >= 0.0, side.y <= 0.0));
 }
