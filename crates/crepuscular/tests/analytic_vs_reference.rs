@@ -146,6 +146,38 @@ fn analytic_matches_the_shadow_map_reference_on_every_builtin_scene() {
     }
 }
 
+/// Small shadow maps, of sizes that are not powers of two too, where each texel holds a long
+/// piece of a ray: a spot (dragon at 17² and 64²) and a point light (buddha at 129²), by the hard
+/// comparison and by the box filter. Regression: the split inside a texel once had its lit and
+/// shadowed pieces swapped, which the built-in 1024² maps (short pieces) hid: 0.52 % off at 17²,
+/// 0.068 % at 64², 0.015 % at 129².
+#[test]
+fn analytic_matches_the_shadow_map_reference_on_small_shadow_maps() {
+    let ctx = common::gpu();
+    for (name, size) in [("dragon", 17u32), ("dragon", 64), ("buddha", 129)] {
+        let mut scene = resolve_scene(name).unwrap();
+        scene.light.shadow_map_size = size;
+        let hard = check(&ctx, &format!("{name}, {size}²"), &scene, 0, ScatterScale::Full);
+        let e = relative_l1(&hard.lsctr, &hard.reference);
+        // Measured 0.0018-0.0023 %, as at 1024²; 0.02 % is ten times that and fails the swapped
+        // split at 17² and 64².
+        assert!(e < 2e-4, "{name}, {size}²: hard Lsctr error {e}");
+        let boxed = render_filtered(&ctx, &scene, 0, ScatterScale::Full, ShadowFilter::Box);
+        let e_box = relative_l1(&boxed.lsctr, &boxed.reference);
+        let e_against_hard = relative_l1(&boxed.lsctr, &hard.reference);
+        eprintln!(
+            "{name}, {size}²: box {:.4} % from the box reference, {:.4} % from the hard one",
+            e_box * 100.0,
+            e_against_hard * 100.0
+        );
+        // Measured 0.0021 % (17², 64²) and 0.047 % (129²: a point light's shifted walks end
+        // half a texel before each face edge, where the lookup still reads the clamped edge
+        // texel: see docs/ALGORITHM.md), against 0.11-2.7 % from the hard reference.
+        assert!(e_box < 0.005, "{name}, {size}²: box Lsctr error {e_box}");
+        assert!(e_box < 0.5 * e_against_hard, "{name}, {size}²: box {e_box} against hard {e_against_hard}");
+    }
+}
+
 /// Fog boxes around the lights (the spot of dragon, the point of buddha), the eye outside: the
 /// rays enter the medium part-way, the light's path is all inside (what the closed form needs).
 #[test]
