@@ -162,19 +162,10 @@ fn analytic_matches_the_shadow_map_reference_on_small_shadow_maps() {
         // Measured 0.0018-0.0023 %, as at 1024²; 0.02 % is ten times that and fails the swapped
         // split at 17² and 64².
         assert!(e < 2e-4, "{name}, {size}²: hard Lsctr error {e}");
-        let boxed = render_filtered(&ctx, &scene, 0, ScatterScale::Full, ShadowFilter::Box);
-        let e_box = relative_l1(&boxed.lsctr, &boxed.reference);
-        let e_against_hard = relative_l1(&boxed.lsctr, &hard.reference);
-        eprintln!(
-            "{name}, {size}²: box {:.4} % from the box reference, {:.4} % from the hard one",
-            e_box * 100.0,
-            e_against_hard * 100.0
-        );
-        // Measured 0.0021 % (17², 64²) and 0.047 % (129²: a point light's shifted walks end
+        // Box measured 0.0021 % (17², 64²) and 0.047 % (129²: a point light's shifted walks end
         // half a texel before each face edge, where the lookup still reads the clamped edge
         // texel: see docs/ALGORITHM.md), against 0.11-2.7 % from the hard reference.
-        assert!(e_box < 0.005, "{name}, {size}²: box Lsctr error {e_box}");
-        assert!(e_box < 0.5 * e_against_hard, "{name}, {size}²: box {e_box} against hard {e_against_hard}");
+        check_box(&ctx, &format!("{name}, {size}²"), &scene, 0, &hard);
     }
 }
 
@@ -331,6 +322,30 @@ fn naive_approaches_analytic_as_its_step_shrinks() {
     assert!(gaps[gaps.len() - 1] < FLOOR, "naive at the finest step is {} from analytic", gaps[gaps.len() - 1]);
 }
 
+/// Renders frame `frame` of `scene` by analytic with the box filter and checks it against the
+/// box reference: within the bound, and following the box reference, not the hard one
+/// (`hard`: the same frame by the hard comparison, with its reference).
+fn check_box(ctx: &crepuscular::gpu::GpuContext, label: &str, scene: &Scene, frame: u32, hard: &Frame) {
+    let boxed = render_filtered(ctx, scene, frame, ScatterScale::Full, ShadowFilter::Box);
+    let e = relative_l1(&boxed.lsctr, &boxed.reference);
+    let e_against_hard = relative_l1(&boxed.lsctr, &hard.reference);
+    let filters_differ =
+        relative_l1(&hard.reference.iter().map(|p| p.map(|v| v as f32)).collect::<Vec<_>>(), &boxed.reference);
+    eprintln!(
+        "{label}: box Lsctr {:.4} % from the box reference, {:.4} % from the hard one (the references differ by {:.4} %)",
+        e * 100.0,
+        e_against_hard * 100.0,
+        filters_differ * 100.0
+    );
+    // 0.5 %: the bound (the same error sources as the hard walk's).
+    assert!(e < 0.005, "{label}: box Lsctr error {e}");
+    // The box walks must follow the box reference, not the hard one: at most half as far from
+    // it (built-in scenes: 0.0009-0.0025 % against 0.009-0.085 %, ratios 0.01-0.21; what is left
+    // is the walk's own error, the airlight table and f32 set-up, as for the hard walk). A box
+    // filter doing nothing would sit as far from both (ratio ≈ 1).
+    assert!(e < 0.5 * e_against_hard, "{label}: box error {e} against the hard reference's {e_against_hard}");
+}
+
 /// The box filter (even 2×2 PCF): analytic's four walks against the f64 reference made to use
 /// the same filter, on every built-in scene. The filter changes `Lsctr` only at shaft edges, by
 /// less than the 0.5 % bound, so the bound alone would pass a box filter that did
@@ -343,24 +358,7 @@ fn analytic_box_matches_the_box_filtered_reference_on_every_builtin_scene() {
         let scene = resolve_scene(name).unwrap();
         let frame = if name == "sun-hall" { 30 } else { 0 };
         let hard = render(&ctx, &scene, frame, ScatterScale::Full);
-        let boxed = render_filtered(&ctx, &scene, frame, ScatterScale::Full, ShadowFilter::Box);
-        let e = relative_l1(&boxed.lsctr, &boxed.reference);
-        let e_against_hard = relative_l1(&boxed.lsctr, &hard.reference);
-        let filters_differ =
-            relative_l1(&hard.reference.iter().map(|p| p.map(|v| v as f32)).collect::<Vec<_>>(), &boxed.reference);
-        eprintln!(
-            "{name}: box Lsctr {:.4} % from the box reference, {:.4} % from the hard one (the references differ by {:.4} %)",
-            e * 100.0,
-            e_against_hard * 100.0,
-            filters_differ * 100.0
-        );
-        // 0.5 %: the bound (the same error sources as the hard walk's).
-        assert!(e < 0.005, "{name}: box Lsctr error {e}");
-        // The box walks must follow the box reference, not the hard one: at most half as far
-        // from it (measured 0.0009-0.0025 % against 0.009-0.085 %, ratios 0.01-0.21: what is left is the
-        // walk's own error, the airlight table and f32 set-up, as for the hard walk). A box
-        // filter doing nothing would sit as far from both (ratio ≈ 1).
-        assert!(e < 0.5 * e_against_hard, "{name}: box error {e} against the hard reference's {e_against_hard}");
+        check_box(&ctx, name, &scene, frame, &hard);
     }
 }
 
