@@ -32,6 +32,10 @@
 //! buffer's `byteLength` after checking the file holds that many, and at most
 //! [`MeshLimits::max_data_bytes`] in all.
 //! Images are never opened: only geometry is read.
+//!
+//! `extras` may be of any JSON type anywhere, as the specification allows: the crate's
+//! `extras` feature keeps them as raw JSON (they are never looked at); without it the crate
+//! typed them as an empty object and refused `"extras": 5`.
 
 use std::borrow::Cow;
 use std::io::Read;
@@ -943,6 +947,29 @@ mod tests {
         }
         // A rotation keeps orientation: volume stays +1/6 (up to the same rounding).
         assert!((signed_volume(&m) - 1.0 / 6.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn extras_of_any_json_type_are_accepted_anywhere() {
+        // glTF 2.0 (glTFProperty.schema.json): `extras` is application-specific data of any JSON
+        // type. Each kind of value, on the root, the asset, a scene, a node, a mesh, a primitive,
+        // an accessor, a buffer view and a buffer, must load the same tetrahedron.
+        let values = ["5", "-1.5e3", r#""text""#, "true", "null", r#"[1, [2], {"a": 3}]"#, r#"{"k": [null]}"#];
+        for value in values {
+            let text = tetra_gltf(&format!(
+                r#""extras":{value},"scene":0,"scenes":[{{"nodes":[0],"extras":{value}}}],
+                   "nodes":[{{"mesh":0,"extras":{value}}}],"#
+            ))
+            .replace(r#""version":"2.0""#, &format!(r#""version":"2.0","extras":{value}"#))
+            .replace(r#""primitives":[{"#, &format!(r#""extras":{value},"primitives":[{{"extras":{value},"#))
+            .replace(r#""count":4,"#, &format!(r#""count":4,"extras":{value},"#))
+            .replace(r#""byteLength":48}"#, &format!(r#""byteLength":48,"extras":{value}}}"#))
+            .replace(r#""byteLength":60,"#, &format!(r#""byteLength":60,"extras":{value},"#));
+            assert_eq!(text.matches("extras").count(), 9, "{text}");
+            let m = load("x.gltf", text.as_bytes()).unwrap_or_else(|e| panic!("extras {value}: {e}"));
+            // The extras change nothing: the tetrahedron, exactly (no transform).
+            assert_eq!(canonical(&m), canonical(&tetrahedron()), "extras {value}");
+        }
     }
 
     #[test]
