@@ -135,7 +135,8 @@ pub struct RenderOptionArgs {
     #[arg(long, default_value_t = 64)]
     pub froxel_slices: u32,
     /// View depth c (m) of the froxel slices' distribution ln(1 + z/c): even below, exponential
-    /// beyond (default: the scene's farthest distance from the eye / 16).
+    /// beyond (default: the scene's farthest distance from the eye / 16). In [0.02, 1.6e6 /
+    /// slices] m: from the near plane to where the slices stop being distinct in f32.
     #[arg(long)]
     pub froxel_depth_scale: Option<f32>,
     /// Weight of last frame's froxel grid, in [0, 1) (0: none; engines use about 0.9); with

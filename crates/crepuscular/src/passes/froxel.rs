@@ -62,7 +62,32 @@ impl Default for FroxelOptions {
     }
 }
 
+/// Smallest [`FroxelOptions::depth_scale`] (m): the camera's near plane (`frame::NEAR`).
+/// Slices ending in front of it hold nothing: at `c` = 0.02 m and the smallest grid (`far` =
+/// 2.05 m) they are ln 2 / ln(1 + far/c) = 15 % of the slices, a share that grows without
+/// bound as `c` shrinks (50 % at `c` = 0.2 mm).
+pub const MIN_DEPTH_SCALE: f32 = 0.02;
+
+/// Largest [`FroxelOptions::depth_scale`] times [`FroxelOptions::slices`] (m·slices).
+///
+/// A view depth z lies at slice coordinate s = N ln(1 + z/c) / ln(1 + far/c) (`froxel.wgsl`,
+/// `slice_of`; the CPU passes 1 / ln(1 + far/c)). For `c` ≫ `far` both logarithms are near 0:
+/// WGSL's `log` is accurate to 2^-21 absolute on [0.5, 2], and each f32 sum 1 + z/c and
+/// 1 + far/c rounds by up to 2^-24, so s is off by up to about N (c/far) 1.25·2^-21. The
+/// slices stay distinct (every depth off by under half a slice) while that is at most 1/2:
+/// c N ≤ 0.4·2^21 far. The grid's `far` is at least 2.05 m (`frame::far_plane` of the 1 m
+/// least reach), giving 1.72e6 m; rounded down to 1.6e6 m: `c` up to 25 km at the default 64
+/// slices, 1.5625 km at 1024. Past c ≈ 100 far the slices are already even to 1 %, so a
+/// larger `c` would buy nothing; at 1e8 m, 1 + far/c rounds to 1 and the grid was all zeros.
+pub const MAX_DEPTH_SCALE_TIMES_SLICES: f32 = 1.6e6;
+
 impl FroxelOptions {
+    /// The largest [`FroxelOptions::depth_scale`] for `slices` slices (see
+    /// [`MAX_DEPTH_SCALE_TIMES_SLICES`]).
+    pub fn max_depth_scale(slices: u32) -> f32 {
+        MAX_DEPTH_SCALE_TIMES_SLICES / slices.max(1) as f32
+    }
+
     /// Checks the ranges.
     pub fn validate(&self) -> Result<()> {
         if !(1..=64).contains(&self.tile) {
@@ -72,8 +97,14 @@ impl FroxelOptions {
             return Err(Error::InvalidOption(format!("froxel slices must be in [1, 1024], got {}", self.slices)));
         }
         if let Some(c) = self.depth_scale {
-            if !(c.is_finite() && c > 0.0) {
-                return Err(Error::InvalidOption(format!("froxel depth scale must be a positive length, got {c}")));
+            let max = Self::max_depth_scale(self.slices);
+            if !(MIN_DEPTH_SCALE..=max).contains(&c) {
+                return Err(Error::InvalidOption(format!(
+                    "froxel depth_scale must be in [{MIN_DEPTH_SCALE}, {max}] m for {} slices (from the near plane \
+                     to where the slices would no longer be distinct in f32: depth_scale × slices ≤ \
+                     {MAX_DEPTH_SCALE_TIMES_SLICES} m), got {c}",
+                    self.slices
+                )));
             }
         }
         if !(0.0..1.0).contains(&self.history) {
@@ -262,5 +293,60 @@ impl FroxelPass {
         compute::dispatch(encoder, "froxel integrate", &self.integrate, integrate, Over::Pixels([gx, gy]), timer);
         let lookup = [g0, self.lookup_groups.current(frame)];
         compute::dispatch(encoder, "froxel lookup", &self.lookup, lookup, Over::Pixels(self.scatter_size), timer);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with_scale(depth_scale: f32, slices: u32) -> FroxelOptions {
+        FroxelOptions { depth_scale: Some(depth_scale), slices, ..FroxelOptions::default() }
+    }
+
+    #[test]
+    fn depth_scale_is_bounded_and_the_error_names_field_and_range() {
+        // Issue 24: 1e8 m rendered all zeros (1 + far/c rounds to 1 in f32, the slice factor
+        // 1 / ln(1 + far/c) is infinite). Refused now, naming the field and the range.
+        for bad in [1e8, 1e5, 0.01, 0.0, -1.0, f32::NAN, f32::INFINITY] {
+            let err = with_scale(bad, 64).validate().expect_err(&format!("{bad} accepted")).to_string();
+            assert!(
+                err.contains("depth_scale") && err.contains("[0.02, 25000] m") && err.contains("64 slices"),
+                "{err}"
+            );
+        }
+        // The range's ends are accepted; the upper end shrinks as the slices grow.
+        for ok in [0.02, 1.0, 25_000.0] {
+            with_scale(ok, 64).validate().unwrap_or_else(|e| panic!("{ok}: {e}"));
+        }
+        let err = with_scale(2000.0, 1024).validate().unwrap_err().to_string();
+        assert!(err.contains("[0.02, 1562.5] m") && err.contains("1024 slices"), "{err}");
+    }
+
+    #[test]
+    fn at_the_largest_depth_scale_slices_stay_distinct_in_f32() {
+        // The bound's derivation, checked: the smallest grid the renderer makes reaches 2.05 m.
+        let far = crate::passes::frame::far_plane(0.0);
+        // 1.05 + 1 in f32: 2.05 to within rounding (1e-6 is some ten f32 steps there).
+        assert!((far - 2.05).abs() < 1e-6, "{far}");
+        for slices in [1, 64, 1024] {
+            let c = FroxelOptions::max_depth_scale(slices);
+            let n = slices as f32;
+            // As `record` and `slice_of` compute it, in f32, with WGSL's log error bound
+            // (2^-21 absolute on [0.5, 2]) added either way.
+            let inv = 1.0 / (1.0 + far / c).ln();
+            let exact = (1.0 + f64::from(far) / f64::from(c)).ln();
+            for k in 0..=slices {
+                // Slice boundary k, exactly (f64), then rounded to f32 as a depth would be.
+                let z = (f64::from(c) * ((f64::from(k) / f64::from(slices) * exact).exp() - 1.0)) as f32;
+                for error in [-1.0 / (1u32 << 21) as f32, 1.0 / (1u32 << 21) as f32] {
+                    let s = n * ((1.0 + z / c).ln() + error) * inv;
+                    // Within half a slice of where it belongs: slices do not merge or swap.
+                    assert!((s - k as f32).abs() < 0.5, "{slices} slices, c = {c}: boundary {k} at {s}");
+                }
+            }
+        }
+        // The failure the bound prevents: at 1e8 m the slice factor is infinite.
+        assert!((1.0 / (1.0 + far / 1e8f32).ln()).is_infinite());
     }
 }
