@@ -30,7 +30,7 @@ pub struct ExportArgs {
     #[arg(long)]
     pub scene: String,
     /// Frame index whose object placements are exported.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub frame: u32,
     /// Output directory: new, empty, or an earlier export's (replaced as a whole once the new
     /// export is complete).

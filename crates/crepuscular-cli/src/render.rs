@@ -37,13 +37,16 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value = "naive")]
     pub method: MethodArg,
     /// Number of frames (default: the scene's timeline from --start on).
-    #[arg(long)]
+    // Numeric flags take negative values (`allow_negative_numbers`) and `--size` any value
+    // (`allow_hyphen_values`), so that `--start -1` meets the check `--start=-1` does rather
+    // than "unexpected argument '-1'" (issue 24).
+    #[arg(long, allow_negative_numbers = true)]
     pub frames: Option<u32>,
     /// First frame index to render (default 0).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub start: u32,
     /// Image size WIDTHxHEIGHT (default 480x270; the scene's own size with --size scene).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub size: Option<String>,
     /// Output directory (default ./out/<scene name>, the name made safe as a directory name).
     #[arg(long)]
@@ -51,10 +54,10 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub options: RenderOptionArgs,
     /// Distance between ray-march samples in metres (default: the scene's `[render] march_step`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub march_step: Option<f32>,
     /// Upper bound on samples per ray, 1 to 65536 (default: the scene's `[render] max_samples`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_samples: Option<u32>,
     /// Also render the full recompute of every frame (the same path, all tiles) and record the
     /// differences in stats.json (`differing_pixels`, `max_abs_diff`, `true_change`); writes the

@@ -104,13 +104,13 @@ pub struct RenderOptionArgs {
     #[arg(long, value_enum, default_value = "hybrid")]
     pub base: BaseArg,
     /// Scattering resolution divisor (1, 2 or 4), with depth-aware upsampling.
-    #[arg(long, default_value = "1", value_parser = parse_scatter_scale)]
+    #[arg(long, default_value = "1", value_parser = parse_scatter_scale, allow_negative_numbers = true)]
     pub scatter_scale: ScatterScale,
     /// Temporal mask of the adaptive method.
     #[arg(long, value_enum, default_value = "exact")]
     pub mask: MaskArg,
     /// Reused frame number N of the adaptive method: a full recompute every N frames, or `inf`.
-    #[arg(long, default_value = "3", value_parser = parse_reuse)]
+    #[arg(long, default_value = "3", value_parser = parse_reuse, allow_negative_numbers = true)]
     pub reuse: Reuse,
     /// Form of the adaptive method's masked scattering.
     #[arg(long, value_enum, default_value = "tiles")]
@@ -126,22 +126,22 @@ pub struct RenderOptionArgs {
     #[arg(long, value_enum, default_value = "auto")]
     pub precision: PrecisionArg,
     /// Samples per ray of the raymarch method, whatever the ray's length (1 to 65536).
-    #[arg(long, default_value_t = crepuscular::DEFAULT_RAYMARCH_STEPS)]
+    #[arg(long, default_value_t = crepuscular::DEFAULT_RAYMARCH_STEPS, allow_negative_numbers = true)]
     pub raymarch_steps: u32,
     /// Image pixels per froxel along x and y (froxel method, 1 to 64).
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
     pub froxel_tile: u32,
     /// Depth slices of the froxel grid (1 to 1024).
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 64, allow_negative_numbers = true)]
     pub froxel_slices: u32,
     /// View depth c (m) of the froxel slices' distribution ln(1 + z/c): even below, exponential
     /// beyond (default: the scene's farthest distance from the eye / 16). In [0.02, 1.6e6 /
     /// slices] m: from the near plane to where the slices stop being distinct in f32.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub froxel_depth_scale: Option<f32>,
     /// Weight of last frame's froxel grid, in [0, 1) (0: none; engines use about 0.9); with
     /// history the jitter changes every frame.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub froxel_history: f32,
     /// Shadow-map filter of the in-scattering: bilinear 2×2 PCF (the marching methods'
     /// default), hard (one comparison; analytic's default) or box (even 2×2 PCF, which analytic
@@ -227,13 +227,13 @@ pub fn parse_fallback(s: &str) -> Result<f64, String> {
     }
 }
 
-/// `--reuse`: a frame count ≥ 1, or `inf`.
+/// `--reuse`: a frame count in [1, `u32::MAX`], or `inf`.
 pub fn parse_reuse(s: &str) -> Result<Reuse, String> {
     match s {
         "inf" => Ok(Reuse::Never),
         _ => match s.parse::<u32>() {
             Ok(n) if n >= 1 => Ok(Reuse::every(n).map_err(|e| e.to_string())?),
-            _ => Err(format!("must be a whole number ≥ 1 or `inf`, got `{s}`")),
+            _ => Err(format!("must be a whole number in [1, {}] or `inf`, got `{s}`", u32::MAX)),
         },
     }
 }

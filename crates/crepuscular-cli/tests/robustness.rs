@@ -321,3 +321,75 @@ fn a_scene_path_that_is_not_a_file_says_what_it_is() {
         assert!(err.contains("not a regular file") && err.contains("FIFO"), "{err}");
     }
 }
+
+// ---- 6. Issue 24: negative values, bounds ----------------------------------------------------
+
+#[test]
+fn negative_values_get_the_checks_of_the_equals_form() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    // `--flag -1` was taken for an unknown flag `-1` ("unexpected argument '-1' found"), while
+    // `--flag=-1` reached the flag's own check. Both forms must now give the same message, and
+    // it must quote the value. (command, flag, value.)
+    let cases = [
+        ("render", "--size", "-64x36"),
+        ("render", "--march-step", "-1"),
+        ("render", "--start", "-1"),
+        ("render", "--frames", "-1"),
+        ("render", "--max-samples", "-1"),
+        ("render", "--reuse", "-1"),
+        ("render", "--raymarch-steps", "-1"),
+        ("render", "--froxel-tile", "-8"),
+        ("render", "--froxel-slices", "-64"),
+        ("render", "--froxel-depth-scale", "-1"),
+        ("render", "--froxel-history", "-0.5"),
+        ("view", "--size", "-64x36"),
+        ("view", "--start", "-1"),
+        ("view", "--frames", "-1"),
+        ("bench", "--size", "-64x36"),
+        ("bench", "--frames", "-1"),
+        ("bench", "--warmup", "-1"),
+        ("export", "--frame", "-1"),
+    ];
+    for (command, flag, value) in cases {
+        let with = |flag_and_value: &[&str]| {
+            let mut cmd = crepuscular();
+            cmd.arg(command).args(flag_and_value);
+            // A small, quick run where the value would be accepted; `view` has no `--out`.
+            if command != "view" {
+                cmd.arg("--out").arg(&out);
+            }
+            if command == "export" {
+                cmd.args(["--scene", "dragon"]);
+            }
+            if command == "render" && flag != "--frames" {
+                cmd.args(["--frames", "1"]);
+            }
+            if matches!(command, "render" | "bench") && flag != "--size" {
+                cmd.args(["--size", "32x18"]);
+            }
+            run(&mut cmd)
+        };
+        let (ok, spaced) = with(&[flag, value]);
+        assert!(!ok, "{command} {flag} {value} accepted");
+        assert!(!spaced.contains("unexpected argument"), "{command} {flag} {value}: {spaced}");
+        // The value, or for `--size` its width: "--size width `-64` is not a number".
+        assert!(spaced.contains(value.split('x').next().unwrap_or(value)), "{command} {flag} {value}: {spaced}");
+        let (_, equals) = with(&[&format!("{flag}={value}")]);
+        assert_eq!(spaced, equals, "{command} {flag} {value}");
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn reuse_names_its_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    // One past u32::MAX: was "must be a whole number ≥ 1 or `inf`", as if any number would do.
+    let (ok, err) = run(tiny_render(&out).args(["--reuse", "4294967296"]));
+    assert!(!ok);
+    assert!(err.contains("--reuse") && err.contains("[1, 4294967295]") && err.contains("4294967296"), "{err}");
+    let (ok, err) = run(tiny_render(&out).args(["--reuse", "0"]));
+    assert!(!ok && err.contains("[1, 4294967295]"), "{err}");
+    assert!(!out.exists());
+}

@@ -45,16 +45,16 @@ pub struct BenchArgs {
     #[arg(long, default_value = DEFAULT_METHODS)]
     pub methods: String,
     /// Comma-separated scattering resolution divisors (1, 2 or 4).
-    #[arg(long, default_value = "1,2")]
+    #[arg(long, default_value = "1,2", allow_hyphen_values = true)]
     pub scales: String,
     /// Timed frames per cell: frames 0..N of each scene (capped by the scene's timeline). The
     /// default keeps the whole default bench at 640x360 within 20 minutes on a 2-core lavapipe
     /// machine (docs/BENCHMARKS.md).
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
     pub frames: u32,
     /// Frames rendered and discarded by each cell's renderer before timing (they also let an
     /// adaptive cell's schedule try its ways of rendering: full, then each precision, twice).
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = 6, allow_negative_numbers = true)]
     pub warmup: u32,
     /// The adaptive cells' fallback: predicted coverage above which they recompute everything,
     /// as in `render --fallback` (above 1 disables it, the measured-cost rule included).
@@ -66,7 +66,7 @@ pub struct BenchArgs {
     #[arg(long, value_enum, default_value = "auto")]
     pub precision: crate::render_options::PrecisionArg,
     /// Image size WIDTHxHEIGHT.
-    #[arg(long, default_value = DEFAULT_SIZE)]
+    #[arg(long, default_value = DEFAULT_SIZE, allow_hyphen_values = true)]
     pub size: String,
     /// Output directory (locked while the bench runs; an earlier bench's outputs in it are
     /// replaced).

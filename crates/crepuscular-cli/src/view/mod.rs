@@ -90,22 +90,22 @@ pub struct ViewArgs {
     #[arg(long, value_enum, default_value = "adaptive")]
     pub method: MethodArg,
     /// Size of the 3D view WIDTHxHEIGHT (default 480x270; the scene's own size with `scene`).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub size: Option<String>,
     #[command(flatten)]
     pub options: RenderOptionArgs,
     /// First frame index shown.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub start: u32,
     /// What the 3D view shows at start.
     #[arg(long, value_enum, default_value = "final")]
     pub view: View,
     /// Scripted run: display this many frames (the frame index advances by one per displayed
     /// frame, not by wall time), then take the --screenshot and --exit if given.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub frames: Option<u32>,
     /// Scripted run: turn the mask overlay on after this many displayed frames.
-    #[arg(long, requires = "frames")]
+    #[arg(long, requires = "frames", allow_negative_numbers = true)]
     pub overlay_at: Option<u32>,
     /// Scripted run: write a PNG of the whole window after the --frames.
     #[arg(long)]

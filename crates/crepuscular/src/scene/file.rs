@@ -456,6 +456,10 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
 
     let l = &file.light;
     let kind_name = l.kind.as_str();
+    // The kind first: what is missing or misplaced depends on it.
+    if !matches!(kind_name, "spot" | "point" | "directional") {
+        return c.fail("light.kind", format!("must be \"spot\", \"point\" or \"directional\", got \"{kind_name}\""));
+    }
     if kind_name == "directional" {
         for (given, name) in [
             (l.position.is_some(), "position"),
@@ -1000,6 +1004,19 @@ motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0,
         let e = err(&GOOD
             .replace("intensity = [10.0, 10.0, 10.0]", "intensity = [10.0, 10.0, 10.0]\ndirection = [0.0, -1.0, 0.0]"));
         assert!(e.contains("light.direction") && e.contains("directional lights only"), "{e}");
+    }
+
+    #[test]
+    fn an_unknown_light_kind_is_named_before_missing_fields() {
+        // Issue 24: without a position, `kind = "sun"` said "missing field `position` (a sun
+        // light needs one)", as if "sun" were a kind. The kind is checked first now.
+        let head = "kind = \"spot\"\nposition = [-2.0, 3.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\ncutoff_deg = 30.0\n";
+        for rest in ["", "direction = [0.0, -1.0, 0.0]\n", "position = [0.0, 1.0, 0.0]\n"] {
+            let e = err(&GOOD.replace(head, &format!("kind = \"sun\"\n{rest}")));
+            assert!(e.contains("light.kind") && e.contains("\"sun\""), "{e}");
+            assert!(e.contains("\"spot\", \"point\" or \"directional\""), "{e}");
+            assert!(!e.contains("missing field"), "{e}");
+        }
     }
 
     #[test]
