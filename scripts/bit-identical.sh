@@ -5,12 +5,13 @@
 # Keys of stats.json that only the new build writes are listed, not compared (new outputs).
 # (The adaptive method's schedule picks arms by measured time; over these few frames it tries
 # them in a fixed order, and every arm gives the same bits anyway.)
-# Env: SIZE (160x90), FRAMES (3), START (40).
+# Env: SIZE (160x90), FRAMES (3), START (40), SCENES ("dragon buddha"; any built-in scene names).
 # Usage: scripts/bit-identical.sh BASE_BIN NEW_BIN OUTDIR
 #   e.g. cp target/release/crepuscular /tmp/base; <change>; cargo build --release;
 #        scripts/bit-identical.sh /tmp/base target/release/crepuscular /tmp/bitcheck
-# Covers the spot (dragon) and point (buddha) lights; naive, hybrid and adaptive; scatter scale
-# 2; the adaptive method's thesis mask and stencil masked pass. Exits 1 on any difference.
+# Covers the spot (dragon) and point (buddha) lights; every method (naive, hybrid, adaptive over
+# hybrid and over analytic, raymarch, froxel, analytic); scatter scale 2; the adaptive method's
+# thesis mask and stencil masked pass. Exits 1 on any difference.
 # Both builds read the built-in scenes from this checkout's crates/crepuscular/assets (unless
 # CREPUSCULAR_ASSETS says otherwise): a build from before they moved there (the top-level
 # assets/ of older commits) finds them too.
@@ -27,9 +28,14 @@ configs=(
   "adaptive-s2|--method adaptive --scatter-scale 2"
   "adaptive-thesis|--method adaptive --mask thesis"
   "adaptive-stencil|--method adaptive --masked-pass stencil"
+  "raymarch|--method raymarch"
+  "froxel|--method froxel"
+  "analytic|--method analytic"
+  "analytic-s2|--method analytic --scatter-scale 2"
+  "adaptive-analytic|--method adaptive --base analytic"
 )
 rm -rf "$out"; mkdir -p "$out/base" "$out/new"
-for scene in dragon buddha; do
+for scene in ${SCENES:-dragon buddha}; do
   for c in "${configs[@]}"; do
     name=${c%%|*}; args=${c#*|}
     for side in base new; do

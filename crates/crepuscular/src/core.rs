@@ -42,7 +42,7 @@ use crate::passes::frame::{
 };
 pub use crate::passes::froxel::FroxelOptions;
 use crate::passes::froxel::{FroxelPass, GridFrame};
-use crate::passes::geometry::SceneGeometry;
+use crate::passes::geometry::{ObjectDesc, SceneGeometry};
 use crate::passes::host::{HostCompositePass, HostDepthPass};
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
 use crate::passes::shadow_map::ShadowMapPass;
@@ -86,7 +86,42 @@ pub enum Method {
     Analytic,
 }
 
+/// The value of `all` whose `name` is `s`, or an error naming `what` and every accepted name
+/// (the `FromStr` of the option enums: the names the command line and scene files use).
+pub(crate) fn parse_named<T: Copy>(what: &str, all: &[T], name: impl Fn(T) -> &'static str, s: &str) -> Result<T> {
+    all.iter().copied().find(|&v| name(v) == s).ok_or_else(|| {
+        let names: Vec<&str> = all.iter().map(|&v| name(v)).collect();
+        Error::InvalidOption(format!("unknown {what} `{s}`: expected one of {}", names.join(", ")))
+    })
+}
+
+/// `FromStr` and `Display` through the enum's `ALL` and `name`.
+macro_rules! named_option {
+    ($t:ty, $what:literal) => {
+        impl std::str::FromStr for $t {
+            type Err = $crate::error::Error;
+            fn from_str(s: &str) -> $crate::error::Result<Self> {
+                $crate::core::parse_named($what, &<$t>::ALL, <$t>::name, s)
+            }
+        }
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+    };
+}
+pub(crate) use named_option;
+
+named_option!(Method, "method");
+named_option!(Base, "base method");
+named_option!(ShadowFilter, "shadow filter");
+
 impl Method {
+    /// Every method.
+    pub const ALL: [Method; 6] =
+        [Method::Naive, Method::Hybrid, Method::Adaptive, Method::Raymarch, Method::Froxel, Method::Analytic];
+
     /// The method's command-line name.
     pub fn name(self) -> &'static str {
         match self {
@@ -112,6 +147,9 @@ pub enum Base {
 }
 
 impl Base {
+    /// Every base method.
+    pub const ALL: [Base; 2] = [Base::Hybrid, Base::Analytic];
+
     /// Command-line name.
     pub fn name(self) -> &'static str {
         self.method().name()
@@ -148,6 +186,9 @@ pub enum ShadowFilter {
 }
 
 impl ShadowFilter {
+    /// Every filter.
+    pub const ALL: [ShadowFilter; 3] = [ShadowFilter::Bilinear, ShadowFilter::Hard, ShadowFilter::Box];
+
     /// Command-line name.
     pub fn name(self) -> &'static str {
         match self {
@@ -620,11 +661,12 @@ struct FrameConstants {
 
 /// Where a frame's objects are.
 #[derive(Clone, Copy)]
-pub(crate) enum Poses<'a> {
-    /// At frame `index` of the scene's timeline (their transforms and motions).
+pub(crate) enum Poses {
+    /// At frame `index` of the scene's timeline (their transforms and motions): the scene's
+    /// object `i` is slot `i`.
     At(u32),
-    /// At the host's placements, one per object.
-    Given(&'a [glam::Mat4]),
+    /// Where [`Core::set_pose`] last put each slot's object (a host's placements).
+    Current,
 }
 
 /// What a harness records into the core's frame: its surface shading, which writes `ds`, and
@@ -692,8 +734,12 @@ struct FramePlan {
 pub(crate) struct Core {
     options: RenderOptions,
     constants: Option<FrameConstants>,
-    /// Every object's `world_from_object` at the last frame prepared, and at the one before.
-    poses: [Vec<glam::Mat4>; 2],
+    /// Every slot's `world_from_object` at the last frame prepared, and at the one before
+    /// (`None`: the slot was empty).
+    poses: [Vec<Option<glam::Mat4>>; 2],
+    /// Whether an object was removed since the last frame prepared (the thesis mask cannot
+    /// draw it at its previous pose any more: its next frame is a full recompute).
+    despawned: bool,
     scatter_size: [u32; 2],
     geometry: SceneGeometry,
     shadow_map: ShadowMapPass,
@@ -719,8 +765,6 @@ pub(crate) struct Core {
     host_depth: Option<HostDepthPass>,
     /// The composite into the host's target (made on first use, again when its format changes).
     host_composite: Option<HostCompositePass>,
-    /// Object-space bounds of each object's mesh (the light's far plane encloses them).
-    bounds: Vec<(glam::Vec3, glam::Vec3)>,
     /// The animated objects' reach over the timeline, and what it was computed for.
     reach: Option<(ReachKey, f32)>,
     /// The airlight F table (hybrid and adaptive), built once and kept by [`Self::reconfigured`].
@@ -731,7 +775,7 @@ pub(crate) struct Core {
 /// not depend on the image size or the method.
 #[derive(Default)]
 struct Kept {
-    /// The scene's mesh buffers and object uniforms (same objects).
+    /// The object slots, their mesh buffers and uniforms.
     geometry: Option<SceneGeometry>,
     /// The shadow map, the frame uniform bound to it, and the casters' silhouette edges bound to
     /// both (same light faces, map size and history).
@@ -834,8 +878,9 @@ impl Core {
     /// history stays valid but for a march step or sample bound change, which the next frame
     /// notices); a new image size, method, mask, masked pass or scatter scale rebuilds the
     /// passes that depend on them and keeps the mesh buffers, the silhouette edges, the shadow
-    /// map (when the method keeps the same history), the F table and the timer. `scene` must
-    /// have the objects `self` was built with. Statistics of frames still in flight are lost
+    /// map (when the method keeps the same history), the F table and the timer. The object
+    /// slots are kept as they are (a harness's `scene` must have the objects it was built
+    /// with). Statistics of frames still in flight are lost
     /// on a rebuild. Also says whether it rebuilt (a harness then rebuilds its passes over the
     /// new targets).
     pub fn reconfigured(
@@ -885,19 +930,12 @@ impl Core {
 
     /// Every reason [`Self::reconfigured`] can refuse `scene` and `options`, checked without
     /// consuming `self`: options out of range, a scene the method does not support
-    /// ([`Self::supports`]), a froxel grid over the device's limits, missing device features,
-    /// another number of objects. When it passes, `reconfigured` cannot fail, so a caller that
+    /// ([`Self::supports`]), a froxel grid over the device's limits, missing device features.
+    /// When it passes, `reconfigured` cannot fail, so a caller that
     /// checks first keeps its working core on a refusal.
     pub fn check_reconfigure(&self, device: &wgpu::Device, scene: &Scene, options: &RenderOptions) -> Result<()> {
-        Self::check_options(device, scene, options)?;
-        if scene.objects.len() != self.geometry.meshes.len() {
-            return Err(Error::InvalidOption(format!(
-                "the renderer was built for {} objects, the scene has {}",
-                self.geometry.meshes.len(),
-                scene.objects.len()
-            )));
-        }
-        Ok(())
+        let _ = self;
+        Self::check_options(device, scene, options)
     }
 
     /// Every reason [`Self::from_device`] can refuse `scene` and `options` on `device`.
@@ -917,25 +955,64 @@ impl Core {
         Ok(())
     }
 
-    /// A core for `scene`'s objects (added or removed since `self` was built) with
-    /// `options`, keeping the F table, the timer and the frame count.
-    pub(crate) fn with_objects(
-        self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        scene: &Scene,
-        options: RenderOptions,
-    ) -> Result<Self> {
-        options.validate()?;
-        let kept = Kept { f_table: self.f_table, timer: Some(self.timer), frames: self.frames, ..Kept::default() };
-        Ok(Self::build(device, queue, scene, options, kept))
+    /// Fills object slot `slot` (emptied first if filled) with `desc` at `pose`, in place: the
+    /// mesh is uploaded on its first use, the uniform buffers double when `slot` is past them,
+    /// and the shadow volumes get the caster's silhouette list; no pass is rebuilt and the
+    /// history stays (the exact mask sees the new object in every pixel it changes). The mesh
+    /// must not be empty (checked by the callers).
+    pub(crate) fn set_object(&mut self, device: &wgpu::Device, slot: usize, desc: ObjectDesc, pose: glam::Mat4) {
+        if self.geometry.get(slot).is_some() {
+            self.remove_object(slot);
+        }
+        self.geometry.insert(device, slot, desc, pose);
+        if let Some(volumes) = &mut self.volumes {
+            volumes.silhouettes.insert(device, &self.geometry, slot);
+        }
+    }
+
+    /// Empties object slot `slot`, in place (see [`Self::set_object`]).
+    pub(crate) fn remove_object(&mut self, slot: usize) {
+        if self.geometry.remove(slot).is_none() {
+            return;
+        }
+        self.despawned = true;
+        if let Some(volumes) = &mut self.volumes {
+            volumes.silhouettes.remove(slot);
+        }
+        if let Some(Temporal { thesis: Some(thesis), .. }) = &mut self.temporal {
+            thesis.forget(slot);
+        }
+    }
+
+    /// Places the object of slot `slot` for the next [`Poses::Current`] frame (its uniform is
+    /// written only if the pose changed).
+    pub(crate) fn set_pose(&mut self, slot: usize, pose: glam::Mat4) {
+        self.geometry.set_pose(slot, pose);
+    }
+
+    /// The object slots (tests and benchmarks read their capacity and reallocations).
+    pub(crate) fn slots(&self) -> &SceneGeometry {
+        &self.geometry
     }
 
     fn build(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, options: RenderOptions, kept: Kept) -> Self {
         let size = options.size;
         let s = options.scatter_scale.divisor();
         let scatter_size = [size[0].div_ceil(s), size[1].div_ceil(s)];
-        let geometry = kept.geometry.unwrap_or_else(|| SceneGeometry::new(device, scene));
+        let geometry = kept.geometry.unwrap_or_else(|| {
+            // A new core: the scene's object `i` in slot `i`, at its first frame's pose.
+            let mut geometry = SceneGeometry::new(device);
+            for (i, o) in scene.objects.iter().enumerate() {
+                let desc = ObjectDesc {
+                    mesh: o.mesh.clone(),
+                    albedo: o.albedo,
+                    casts_shadows: o.casts_shadows,
+                    animated: o.motion.is_some(),
+                };
+                geometry.insert(device, i, desc, scene.world_from_object(i, 0));
+            }
+            geometry
+        });
         let faces = match scene.light.kind {
             LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
             LightKind::Point => 6,
@@ -952,7 +1029,7 @@ impl Core {
         let method = options.scattering_method();
         let filter = options.shadow_filter();
         let volumes = (method == Method::Hybrid)
-            .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, scene, silhouettes, size, history)));
+            .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, silhouettes, size, history)));
         // With history (adaptive over analytic) the hierarchy is a pair, as the shadow map is.
         let depth_bounds = (method == Method::Analytic).then(|| DepthBounds::new(device, &shadow_map.texture));
         let f_table = match (volumes.is_some() || depth_bounds.is_some(), kept.f_table) {
@@ -996,7 +1073,7 @@ impl Core {
             let thesis = volumes
                 .as_ref()
                 .filter(|_| options.mask == MaskKind::Thesis)
-                .map(|volumes| ThesisMaskPass::new(device, &frame, &geometry, volumes, scene, size));
+                .map(|volumes| ThesisMaskPass::new(device, &frame, &geometry, volumes, size));
             let inputs = MaskInputs {
                 surface: &targets.texture,
                 distances: volumes.as_ref().map(|v| (&v.front, &v.back)),
@@ -1028,6 +1105,7 @@ impl Core {
             options,
             constants: None,
             poses: Default::default(),
+            despawned: false,
             scatter_size,
             geometry,
             shadow_map,
@@ -1044,7 +1122,6 @@ impl Core {
             frames: kept.frames,
             host_depth: None,
             host_composite: None,
-            bounds: scene.objects.iter().map(|o| o.mesh.bounds()).collect(),
             reach: None,
             f_table,
         }
@@ -1134,20 +1211,17 @@ impl Core {
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         scene: &Scene,
-        poses: Poses<'_>,
+        poses: Poses,
         ds: DsSource<'_>,
         output: Output<'_>,
     ) -> Result<FrameTicket> {
-        if scene.objects.len() != self.geometry.meshes.len() {
-            return Err(Error::InvalidOption(format!(
-                "the renderer was built for {} objects, the scene has {}",
-                self.geometry.meshes.len(),
-                scene.objects.len()
-            )));
-        }
-        if let Poses::Given(p) = poses {
-            if p.len() != scene.objects.len() {
-                return Err(Error::InvalidOption(format!("{} poses for {} objects", p.len(), scene.objects.len())));
+        if let Poses::At(_) = poses {
+            if scene.objects.len() != self.geometry.slot_count() {
+                return Err(Error::InvalidOption(format!(
+                    "the renderer was built for {} objects, the scene has {}",
+                    self.geometry.slot_count(),
+                    scene.objects.len()
+                )));
             }
         }
         let host_view = match ds {
@@ -1164,13 +1238,13 @@ impl Core {
         let full = plan.arm == Arm::Full;
         let index = match poses {
             Poses::At(index) => index,
-            Poses::Given(_) => 0,
+            Poses::Current => 0,
         };
         let ticket = FrameTicket { frame: self.frames, index, arm: plan.arm, full, stats: slot.is_some() };
         self.frames += 1;
         if let Some(k) = slot {
             let tiles = self.temporal.is_some() && !full;
-            self.readbacks.recorded(k, Recorded { frame: ticket, labels, tiles });
+            self.readbacks.recorded(k, Recorded { frame: ticket, labels, tiles }, encoder);
         }
         if let (Some(t), Some((key, keep_history))) = (&mut self.temporal, plan.adaptive) {
             t.history = keep_history.then_some(key);
@@ -1246,7 +1320,6 @@ impl Core {
     /// its [`ARM_PASSES`] or, without timestamp queries, the fraction of the scattering grid
     /// dispatched.
     pub fn collect(&mut self, device: &wgpu::Device) -> Result<Vec<FrameStats>> {
-        self.readbacks.start();
         device.poll(wgpu::PollType::Poll).map_err(|e| Error::Device(format!("polling the GPU: {e}")))?;
         self.take_stats(None)
     }
@@ -1259,7 +1332,6 @@ impl Core {
 
     /// [`Self::collect_all`], frame `wall.0`'s cost for the schedule being the wall time `wall.1`.
     pub fn collect_with(&mut self, device: &wgpu::Device, wall: Option<(u64, f64)>) -> Result<Vec<FrameStats>> {
-        self.readbacks.start();
         device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| Error::Device(format!("waiting for the GPU: {e}")))?;
@@ -1323,14 +1395,15 @@ impl Core {
     /// The far plane encloses every object: the animated ones over the whole timeline (a walk
     /// redone only when a motion, the timeline or the light changes) and the static ones at
     /// their current poses (eight corners each, every frame: a host may move any of them). It
-    /// only grows while the rest of the constants stay, so that objects moving inside it keep
-    /// the history.
+    /// stays while the rest of the constants stay and the objects need between half of it and
+    /// all of it, so that objects moving inside it keep the history; past either bound it is
+    /// made anew (a full recompute).
     fn prepare(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         scene: &Scene,
-        poses: Poses<'_>,
+        poses: Poses,
         host_view: Option<(glam::Mat4, glam::Mat4)>,
     ) -> Result<()> {
         // A scene edited since the renderer was built (a host's set_medium) may have lost the
@@ -1342,23 +1415,29 @@ impl Core {
             Some((v, p)) => ViewKey::host(v, p),
         };
         let key = ConstantsKey::of(scene, view_key, settings);
-        let poses: Vec<glam::Mat4> = match poses {
-            Poses::At(index) => (0..scene.objects.len()).map(|i| scene.world_from_object(i, index)).collect(),
-            Poses::Given(p) => p.to_vec(),
-        };
+        if let Poses::At(index) = poses {
+            for (i, o) in scene.objects.iter().enumerate() {
+                self.geometry.set_pose(i, scene.world_from_object(i, index));
+                self.geometry.set_albedo(i, o.albedo);
+            }
+        }
         let from = reach_origin(scene);
         let reach_key = ReachKey::of(scene);
         let animated = match &self.reach {
             Some((k, reach)) if *k == reach_key => *reach,
             _ => {
-                let reach = animated_reach(scene, &self.bounds, from);
+                let reach = animated_reach(scene, from);
                 self.reach = Some((reach_key, reach));
                 reach
             }
         };
-        let needed = far_plane(animated.max(static_reach(scene, &self.bounds, &poses, from)).max(fog_reach(scene)));
+        let statics = self.geometry.iter().filter(|(_, o)| !o.desc.animated).map(|(_, o)| (o.pose, o.bounds));
+        let needed = far_plane(animated.max(static_reach(statics, from)).max(fog_reach(scene)));
+        // Kept while the objects fit inside it and it is less than twice what they need: an
+        // object that went far and came back (or a removed one) shrinks it again, so the frame is
+        // what a fresh core would render.
         let light_far = match &self.constants {
-            Some(c) if c.key == key && needed <= c.light_far => c.light_far,
+            Some(c) if c.key == key && needed <= c.light_far && 2.0 * needed >= c.light_far => c.light_far,
             _ => needed,
         };
         if self.constants.as_ref().is_none_or(|c| c.key != key || c.light_far != light_far) {
@@ -1372,21 +1451,26 @@ impl Core {
             self.constants = Some(FrameConstants { key, light_far, faces: light_faces_to(scene, light_far).0, view });
         }
         self.frame.advance();
-        self.geometry.update(queue, scene, &poses);
-        self.poses.swap(0, 1);
-        self.poses[0] = poses;
-        if let Some(Temporal { thesis: Some(thesis), .. }) = &mut self.temporal {
-            let [now, before] = &self.poses;
-            let moved = |i: usize| {
-                scene.objects[i].motion.is_some()
-                    || before
-                        .get(i)
-                        .is_none_or(|b| b.to_cols_array().map(f32::to_bits) != now[i].to_cols_array().map(f32::to_bits))
+        self.geometry.flush(queue);
+        let now: Vec<Option<glam::Mat4>> =
+            (0..self.geometry.slot_count()).map(|i| self.geometry.get(i).map(|o| o.pose)).collect();
+        self.poses[1] = std::mem::replace(&mut self.poses[0], now);
+        if let Some(Temporal { thesis: Some(thesis), history, .. }) = &mut self.temporal {
+            let before = &self.poses[1];
+            let bits = |m: &glam::Mat4| m.to_cols_array().map(f32::to_bits);
+            // Spawned objects (no pose before) move, drawn at their current pose twice.
+            let moved = |i: usize, o: &crate::passes::geometry::GpuObject| {
+                o.desc.animated || before.get(i).copied().flatten().is_none_or(|b| bits(&b) != bits(&o.pose))
             };
-            let moving = (0..scene.objects.len()).filter(|&i| moved(i)).collect();
+            let moving = self.geometry.iter().filter(|&(i, o)| moved(i, o)).map(|(i, _)| i).collect();
             let volumes = self.volumes.as_ref().expect("the thesis mask has shadow volumes");
             thesis.set_moving(device, &self.geometry, volumes, moving);
+            // A removed object's previous pose can no longer be drawn: a full recompute.
+            if self.despawned {
+                *history = None;
+            }
         }
+        self.despawned = false;
         Ok(())
     }
 
@@ -1431,12 +1515,8 @@ impl Core {
             // The grid reaches the scene's farthest point from the eye over the animation.
             let eye = c.view.eye;
             let far = kept.unwrap_or_else(|| {
-                far_plane(animated_reach(scene, &self.bounds, eye).max(static_reach(
-                    scene,
-                    &self.bounds,
-                    &self.poses[0],
-                    eye,
-                )))
+                let statics = geometry.iter().filter(|(_, o)| !o.desc.animated).map(|(_, o)| (o.pose, o.bounds));
+                far_plane(animated_reach(scene, eye).max(static_reach(statics, eye)))
             });
             let grid = GridFrame { far, history: kept.is_some(), sequence: self.frames };
             froxel.pass.record(queue, encoder, frame, grid, timer);
@@ -1455,7 +1535,7 @@ impl Core {
                     Arm::Thesis => (MaskKind::Thesis, Precision::Coarse),
                 };
                 if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, kind) {
-                    geometry.update_previous(queue, scene, &self.poses[1]);
+                    geometry.update_previous(queue, &self.poses[1]);
                     let volumes = self.volumes.as_ref().expect("the thesis mask has shadow volumes");
                     thesis.record(queue, encoder, frame, geometry, volumes);
                 }

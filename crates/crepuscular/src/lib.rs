@@ -63,7 +63,7 @@
 //!     shafts.set_light(Light { kind, position, intensity: Vec3::splat(250.0), shadow_map_size: 1024 })?;
 //!     let haze = Medium { sigma_a: Vec3::splat(0.02), sigma_s: Vec3::splat(0.2), phase: Phase::Isotropic, bounds: None };
 //!     shafts.set_medium(haze)?;
-//!     let pillar = shafts.add_mesh(Shape::Box { size: Vec3::new(0.4, 3.0, 0.4) }.mesh());
+//!     let pillar = shafts.add_mesh(Shape::Box { size: Vec3::new(0.4, 3.0, 0.4) }.mesh())?;
 //!     let at = |t: f32| Mat4::from_rotation_y(t) * Mat4::from_translation(Vec3::new(1.0, 1.5, 0.0));
 //!     let object = shafts.add_object(pillar, at(0.0), ObjectFlags::CASTS_SHADOWS)?;
 //!     let view_from_world = Mat4::look_at_rh(Vec3::new(0.0, 1.7, 6.0), Vec3::Y, Vec3::Y);
@@ -100,6 +100,7 @@ pub(crate) mod readbacks;
 pub mod renderer;
 pub mod scene;
 pub(crate) mod schedule;
+pub(crate) mod slots;
 pub(crate) mod view;
 pub mod volumetrics;
 

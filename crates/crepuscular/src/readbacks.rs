@@ -1,14 +1,18 @@
 //! The per-frame statistics read back without stalling: a ring of [`SLOTS`] pairs of
 //! read-back buffers (the pass timestamps, the temporal mask's tile list). A frame takes a free
-//! slot when it is recorded and copies its statistics into it; after the host submitted it,
-//! [`Readbacks::start`] maps the slot; the device's polls (non-blocking in the per-frame path)
-//! finish the mapping, and [`Readbacks::take_ready`] hands back what arrived, a frame or more
-//! late, and frees the slot. A frame that finds no free slot (the host collects too rarely, or
-//! the GPU is more than [`SLOTS`] frames behind) is rendered all the same, without statistics.
+//! slot when it is recorded, copies its statistics into it and asks for the slot's mapping on
+//! its encoder's submission (`map_buffer_on_submit`): the mapping happens only once that
+//! command buffer has run on the GPU, so statistics exist only for frames that ran. The
+//! device's polls (non-blocking in the per-frame path) finish the mapping, and
+//! [`Readbacks::take_ready`] hands back what arrived, a frame or more late, and frees the slot.
+//! A frame whose encoder was dropped unsubmitted never maps: once a later frame has arrived
+//! (the queue runs in submission order), its slot is freed without statistics. A frame that
+//! finds no free slot (the host collects too rarely, or the GPU is more than [`SLOTS`] frames
+//! behind) is rendered all the same, without statistics.
 
 use crate::error::{Error, Result};
 use crate::gpu::profiling::PassTimer;
-use crate::gpu::readback::{start_map, PendingMap};
+use crate::gpu::readback::{map_on_submit, on_work_done, PendingMap};
 
 /// Frames whose statistics may be in flight at once.
 pub const SLOTS: usize = 3;
@@ -38,12 +42,15 @@ pub struct Arrived<T> {
 struct Slot<T> {
     timestamps: Option<wgpu::Buffer>,
     tiles: Option<wgpu::Buffer>,
-    frame: Option<(Recorded<T>, Option<Vec<PendingMap>>)>,
+    /// The frame recorded into it: its recording number, what it recorded, its mappings.
+    frame: Option<(u64, Recorded<T>, Vec<PendingMap>)>,
 }
 
 /// The ring.
 pub struct Readbacks<T> {
     slots: Vec<Slot<T>>,
+    /// Frames recorded into a slot so far.
+    recorded: u64,
 }
 
 fn buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
@@ -73,7 +80,7 @@ impl<T> Readbacks<T> {
                 frame: None,
             })
             .collect();
-        Self { slots }
+        Self { slots, recorded: 0 }
     }
 
     /// A free slot, if any.
@@ -91,24 +98,20 @@ impl<T> Readbacks<T> {
         self.slots[k].tiles.as_ref()
     }
 
-    /// Marks slot `k` as holding `recorded`, to be mapped once submitted.
-    pub fn recorded(&mut self, k: usize, recorded: Recorded<T>) {
-        self.slots[k].frame = Some((recorded, None));
-    }
-
-    /// Starts mapping every recorded slot (their frames must have been submitted).
-    pub fn start(&mut self) {
-        for slot in &mut self.slots {
-            let Some((r, maps @ None)) = &mut slot.frame else { continue };
-            let mut started = Vec::new();
-            if let (Some(b), n @ 1..) = (&slot.timestamps, r.labels.len() as u64 * 16) {
-                started.push(start_map(b.slice(..n)));
-            }
-            if let (Some(b), true) = (&slot.tiles, r.tiles) {
-                started.push(start_map(b.slice(..)));
-            }
-            *maps = Some(started);
+    /// Marks slot `k` as holding `recorded`, whose copies `encoder` holds: mapped once that
+    /// encoder's command buffer has run.
+    pub fn recorded(&mut self, k: usize, recorded: Recorded<T>, encoder: &wgpu::CommandEncoder) {
+        let slot = &mut self.slots[k];
+        // The frame's work itself (a frame with nothing to map arrives when it has run).
+        let mut maps = vec![on_work_done(encoder)];
+        if let (Some(b), n @ 1..) = (&slot.timestamps, recorded.labels.len() as u64 * 16) {
+            maps.push(map_on_submit(encoder, b, n));
         }
+        if let (Some(b), true) = (&slot.tiles, recorded.tiles) {
+            maps.push(map_on_submit(encoder, b, b.size()));
+        }
+        slot.frame = Some((self.recorded, recorded, maps));
+        self.recorded += 1;
     }
 
     /// The frames whose mappings finished (in slot order; the caller orders them), their slots
@@ -116,11 +119,13 @@ impl<T> Readbacks<T> {
     pub fn take_ready(&mut self) -> Result<Vec<Arrived<T>>> {
         let mut out = Vec::new();
         let mut failed = None;
+        let mut newest = None;
         for slot in &mut self.slots {
-            let Some((_, Some(maps))) = &slot.frame else { continue };
+            let Some((seq, _, maps)) = &slot.frame else { continue };
             let results: Option<Vec<_>> = maps.iter().map(PendingMap::result).collect();
             let Some(results) = results else { continue };
-            let (r, _) = slot.frame.take().expect("checked");
+            newest = newest.max(Some(*seq));
+            let (_, r, _) = slot.frame.take().expect("checked");
             if let Some(e) = results.into_iter().find_map(|r| r.err()) {
                 for b in [&slot.timestamps, &slot.tiles].into_iter().flatten() {
                     b.unmap();
@@ -138,6 +143,14 @@ impl<T> Readbacks<T> {
                 _ => None,
             };
             out.push(Arrived { frame: r.frame, labels: r.labels, ticks, tiles });
+        }
+        // Frames recorded before one that ran, and still unmapped, were never submitted.
+        if let Some(newest) = newest {
+            for slot in &mut self.slots {
+                if slot.frame.as_ref().is_some_and(|(seq, _, _)| *seq < newest) {
+                    slot.frame = None;
+                }
+            }
         }
         match failed {
             Some(e) => Err(e),

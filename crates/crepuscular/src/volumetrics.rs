@@ -9,8 +9,13 @@
 //! [`crate::Renderer`] (TOML scenes, its own surface pass and tone map, `--check`), is the other
 //! driver of the same core.
 //!
-//! Objects are placed by the host (`world_from_object`, any matrix, any frame): the adaptive
-//! method keeps its history when they move, and its exact mask stays bit-exact.
+//! Objects are placed by the host (`world_from_object`, any affine matrix, any frame): the
+//! adaptive method keeps its history when they move, and its exact mask stays bit-exact.
+//! Objects come and go in any frame without rebuilding any pass: each lives in a slot of the
+//! core's object store (`passes/geometry.rs`), whose buffers double when the slots run out; a
+//! spawn or despawn is seen by the exact mask like a move (only the pixels it changes are
+//! recomputed). Handles are generation-checked and carry their instance: a handle kept past its
+//! removal, or one of another `Volumetrics`, is a named error (`slots.rs`).
 //!
 //! Every call that takes a value checks it first, with the scene file's rules
 //! ([`crate::scene::rules`]: the error names the field as a scene file spells it and the
@@ -22,6 +27,7 @@
 //! recording into the host's encoder); the passes behind it follow the thesis (see
 //! `core.rs`).
 
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
@@ -31,16 +37,38 @@ use crate::core::{
     ScatterScale, ShadowFilter, DEFAULT_FALLBACK_COVERAGE,
 };
 use crate::error::{Error, Result};
+use crate::passes::geometry::ObjectDesc;
 use crate::passes::temporal_mask::{MaskKind, Precision};
-use crate::scene::{Camera, Light, Medium, Mesh, Object, RenderSettings, Scene, Timeline, Transform};
+use crate::scene::loaders::MAX_TRIANGLES_CEILING;
+use crate::scene::{Camera, Light, Medium, Mesh, RenderSettings, Scene, Timeline, MAX_COORDINATE};
+use crate::slots::{Key, Miss, Slots};
 
-/// A mesh added by [`Volumetrics::add_mesh`].
+/// A mesh added by [`Volumetrics::add_mesh`]: valid in the instance that made it until
+/// [`Volumetrics::remove_mesh`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct MeshId(u32);
+pub struct MeshId {
+    instance: u32,
+    key: Key,
+}
 
-/// An object added by [`Volumetrics::add_object`].
+/// An object added by [`Volumetrics::add_object`]: valid in the instance that made it until
+/// [`Volumetrics::remove_object`] (a removed object's handle stays invalid when its slot is
+/// reused: handles carry a generation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct ObjectId(u32);
+pub struct ObjectId {
+    instance: u32,
+    key: Key,
+}
+
+/// Instances made so far (each handle carries its instance's number).
+static INSTANCES: AtomicU32 = AtomicU32::new(0);
+
+/// An object as the host made it.
+struct HostObject {
+    mesh: Arc<Mesh>,
+    flags: ObjectFlags,
+    pose: Mat4,
+}
 
 /// How an object takes part.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -141,18 +169,16 @@ pub struct Volumetrics {
     queue: wgpu::Queue,
     target_format: wgpu::TextureFormat,
     settings: Settings,
-    meshes: Vec<Option<Arc<Mesh>>>,
-    /// The objects' handles, in the order of `scene.objects` and `poses`.
-    ids: Vec<ObjectId>,
-    poses: Vec<Mat4>,
-    next_object: u32,
-    /// The light, the medium and the objects (their placement is `poses`, not their
-    /// `transform`); its camera is never used (the host's view is).
+    /// This instance's number (in every handle it makes).
+    instance: u32,
+    meshes: Slots<Arc<Mesh>>,
+    /// The objects; an object's slot index is its slot in the core's object store.
+    objects: Slots<HostObject>,
+    /// The light, the medium and the render settings (no objects: they are `objects`); its
+    /// camera is never used (the host's view is).
     scene: Scene,
-    /// The core, built at the first frame, again when the objects change.
+    /// The core, built at the first frame (with every object added so far).
     core: Option<Core>,
-    /// Whether the objects changed since the passes were built.
-    objects_changed: bool,
 }
 
 impl Volumetrics {
@@ -208,6 +234,7 @@ impl Volumetrics {
             },
             objects: Vec::new(),
         };
+        check_target_format(device, target_format)?;
         // The settings (ranges, features) against the default light and medium, before
         // anything exists; the image size comes with the first frame.
         Core::check_options(device, &scene, &settings.options([1, 1]))?;
@@ -216,76 +243,112 @@ impl Volumetrics {
             queue: queue.clone(),
             target_format,
             settings,
-            meshes: Vec::new(),
-            ids: Vec::new(),
-            poses: Vec::new(),
-            next_object: 0,
+            instance: INSTANCES.fetch_add(1, Ordering::Relaxed),
+            meshes: Slots::default(),
+            objects: Slots::default(),
             scene,
             core: None,
-            objects_changed: false,
         })
     }
 
     /// Adds a mesh (object space, counter-clockwise triangles seen from outside; welded by
-    /// position for the shadow volumes' edge adjacency).
-    pub fn add_mesh(&mut self, mut mesh: Mesh) -> MeshId {
+    /// position for the shadow volumes' edge adjacency). Its GPU buffers are made at its first
+    /// object's frame and shared by all its objects.
+    ///
+    /// Refused, with nothing added: a triangle index out of range, a non-finite vertex or one
+    /// outside ±[`MAX_COORDINATE`] m, more than [`MAX_TRIANGLES_CEILING`] triangles, and a mesh
+    /// with no triangle left after welding (empty, or degenerate only). The error names the
+    /// triangle or vertex.
+    pub fn add_mesh(&mut self, mut mesh: Mesh) -> Result<MeshId> {
+        check_mesh(&mesh)?;
         mesh.weld();
-        self.meshes.push(Some(Arc::new(mesh)));
-        MeshId(self.meshes.len() as u32 - 1)
+        if mesh.triangles.is_empty() {
+            return Err(Error::InvalidOption(
+                "mesh: no triangles (an empty mesh, or only triangles with repeated corners after welding)".into(),
+            ));
+        }
+        let key = self.meshes.insert(Arc::new(mesh));
+        Ok(MeshId { instance: self.instance, key })
     }
 
     /// Removes a mesh; objects using it keep it until they are removed.
+    ///
+    /// Refused: a handle removed before or of another instance.
     pub fn remove_mesh(&mut self, mesh: MeshId) -> Result<()> {
-        let slot = self.meshes.get_mut(mesh.0 as usize).ok_or_else(|| unknown("mesh", mesh.0))?;
-        slot.take().map(drop).ok_or_else(|| unknown("mesh", mesh.0))
+        self.check_instance("mesh", mesh.instance, mesh.key)?;
+        self.meshes.remove(mesh.key).map(drop).map_err(|m| stale("mesh", mesh.key, m))
     }
 
-    /// Adds an instance of `mesh` placed by `world_from_object`. Adding or removing objects
-    /// rebuilds the passes that draw them at the next frame (mesh buffers, silhouette edges:
-    /// a load-time cost; the F table and the timer are kept), whose scattering is then a full
-    /// recompute.
+    /// Adds an instance of `mesh` placed by `world_from_object`, in place: no pass is rebuilt
+    /// (its slot in the object store is filled, the store's buffers doubling when full), the
+    /// history stays, and the exact mask recomputes only the pixels the new object changes
+    /// (itself and its shadow).
     ///
-    /// Refused, with nothing added: an unknown or removed `mesh`, a `world_from_object` with a
-    /// non-finite element (the error names it).
+    /// Refused, with nothing added: an unknown, removed or foreign `mesh`, and a
+    /// `world_from_object` that [`Self::set_object_transform`] refuses.
     pub fn add_object(&mut self, mesh: MeshId, world_from_object: Mat4, flags: ObjectFlags) -> Result<ObjectId> {
-        let m = self.meshes.get(mesh.0 as usize).and_then(Clone::clone).ok_or_else(|| unknown("mesh", mesh.0))?;
-        check_matrix(&world_from_object)?;
-        let id = ObjectId(self.next_object);
-        self.next_object += 1;
-        self.scene.objects.push(Object {
-            name: format!("object {}", id.0),
-            mesh: m,
-            albedo: Vec3::ONE,
-            transform: Transform::default(),
-            motion: None,
-            casts_shadows: flags.casts_shadows,
-        });
-        self.ids.push(id);
-        self.poses.push(world_from_object);
-        self.objects_changed = true;
-        Ok(id)
+        self.check_instance("mesh", mesh.instance, mesh.key)?;
+        let m = self.meshes.get(mesh.key).map_err(|miss| stale("mesh", mesh.key, miss))?.clone();
+        check_placement(&world_from_object, m.bounds())?;
+        let key = self.objects.insert(HostObject { mesh: m.clone(), flags, pose: world_from_object });
+        if let Some(core) = &mut self.core {
+            core.set_object(&self.device, key.index as usize, desc(&m, flags), world_from_object);
+        }
+        Ok(ObjectId { instance: self.instance, key })
     }
 
     /// Moves an object: any object, any frame. The adaptive method keeps its history (the
     /// exact mask sees the move in every pixel it affects; the light's far plane grows if the
-    /// object leaves it, which is a full recompute).
+    /// object leaves it, which is a full recompute). Only this object's uniform is written.
     ///
-    /// Refused, with nothing moved: an unknown object, a `world_from_object` with a non-finite
-    /// element.
+    /// Refused, with nothing moved: an unknown, removed or foreign object; a
+    /// `world_from_object` with a non-finite element, that is not affine (last row
+    /// `(0, 0, 0, 1)`), that is singular (`|det|` of its 3×3 part below 1e-18, a scale under
+    /// 1e-6 per axis), or that puts a corner of the mesh's bounds outside ±[`MAX_COORDINATE`]
+    /// m (the scene files' bound). The error names the element or the corner.
     pub fn set_object_transform(&mut self, object: ObjectId, world_from_object: Mat4) -> Result<()> {
-        check_matrix(&world_from_object)?;
-        let i = self.index(object)?;
-        self.poses[i] = world_from_object;
+        self.check_instance("object", object.instance, object.key)?;
+        let o = self.objects.get_mut(object.key).map_err(|m| stale("object", object.key, m))?;
+        check_placement(&world_from_object, o.mesh.bounds())?;
+        o.pose = world_from_object;
+        if let Some(core) = &mut self.core {
+            core.set_pose(object.key.index as usize, world_from_object);
+        }
         Ok(())
     }
 
-    /// Removes an object.
+    /// Removes an object, in place (see [`Self::add_object`]): the exact mask recomputes only
+    /// the pixels where it and its shadow were. (The thesis mask, [`MaskKind::Thesis`], cannot
+    /// draw a removed object at its previous pose: under it the next frame is a full recompute.)
+    ///
+    /// Refused: an unknown, removed or foreign object.
     pub fn remove_object(&mut self, object: ObjectId) -> Result<()> {
-        let i = self.index(object)?;
-        self.ids.remove(i);
-        self.poses.remove(i);
-        self.scene.objects.remove(i);
-        self.objects_changed = true;
+        self.check_instance("object", object.instance, object.key)?;
+        self.objects.remove(object.key).map_err(|m| stale("object", object.key, m))?;
+        if let Some(core) = &mut self.core {
+            core.remove_object(object.key.index as usize);
+        }
+        Ok(())
+    }
+
+    /// Number of objects.
+    pub fn object_count(&self) -> usize {
+        self.objects.len()
+    }
+
+    /// Object slots the core's buffers hold now and how many times they were reallocated
+    /// (doubling) since the first frame: `None` before the first frame.
+    pub fn object_capacity(&self) -> Option<(usize, u32)> {
+        self.core.as_ref().map(|c| (c.slots().capacity(), c.slots().reallocations))
+    }
+
+    fn check_instance(&self, what: &str, instance: u32, key: Key) -> Result<()> {
+        if instance != self.instance {
+            return Err(Error::InvalidOption(format!(
+                "{what} handle (slot {}, generation {}) belongs to another Volumetrics instance (#{instance}, this is #{})",
+                key.index, key.generation, self.instance
+            )));
+        }
         Ok(())
     }
 
@@ -359,30 +422,30 @@ impl Volumetrics {
     }
 
     /// Resizes the viewport: the size-dependent targets (and the passes that bind them) are
-    /// made again; mesh buffers, silhouette edges, shadow map, F table and timer are kept.
-    /// [`Self::record`] resizes by itself when the host's viewport changed.
+    /// made again; mesh buffers, object slots, silhouette edges, shadow map, F table and timer
+    /// are kept. [`Self::record`] resizes by itself when the host's viewport changed.
     ///
     /// Refused, with the handle unchanged: a side of 0 pixels or over the device's
     /// `max_texture_dimension_2d`, and a size the method cannot take (a froxel grid over the
     /// device's limits).
     pub fn resize(&mut self, size: [u32; 2]) -> Result<()> {
+        self.check_size(size)?;
+        if self.size().is_some_and(|built| built != size) {
+            self.check(&self.scene, &self.settings, Some(size))?;
+            let c = self.core.take().expect("checked above");
+            let options = self.settings.options(size);
+            self.core = Some(c.reconfigured(&self.device, &self.queue, &self.scene, options).expect("checked").0);
+        }
+        Ok(())
+    }
+
+    fn check_size(&self, size: [u32; 2]) -> Result<()> {
         let max = self.device.limits().max_texture_dimension_2d;
         if size.iter().any(|&s| s == 0 || s > max) {
             return Err(Error::InvalidOption(format!(
                 "viewport size: each side must be in 1..={max} pixels (max_texture_dimension_2d), got {}x{}",
                 size[0], size[1]
             )));
-        }
-        if self.size().is_some_and(|built| built != size) {
-            self.check(&self.scene, &self.settings, Some(size))?;
-            // With objects added or removed since the build, the next frame rebuilds at its
-            // viewport's size anyway.
-            if self.objects_changed {
-                return Ok(());
-            }
-            let c = self.core.take().expect("checked above");
-            let options = self.settings.options(size);
-            self.core = Some(c.reconfigured(&self.device, &self.queue, &self.scene, options).expect("checked").0);
         }
         Ok(())
     }
@@ -391,17 +454,37 @@ impl Volumetrics {
     /// `ds` from the host's depth buffer, the shadow volumes, the (masked) scattering, and the
     /// composite `L = colour·e^{−σt·ds} + Lsctr` into `view.target`. No submit and no wait:
     /// submit `encoder` when you like, then call [`Self::collect`] for the statistics.
+    ///
+    /// Refused before anything is recorded (the host's encoder gets nothing): a `view.size`
+    /// with a side of 0 or over the device's limit; a `target` of another format than the one
+    /// given to [`Self::new`], without `RENDER_ATTACHMENT`, multisampled, or of another size
+    /// than `view.size`; a `depth` view whose texture has no depth aspect (e.g. `R32Float`),
+    /// no `TEXTURE_BINDING`, is multisampled, or is of another size than `view.size`. A
+    /// depth-stencil texture works through any view of it: its depth aspect is read (mip 0,
+    /// layer 0 of the texture behind `depth`).
     pub fn record(&mut self, encoder: &mut wgpu::CommandEncoder, view: &HostView<'_>) -> Result<FrameTicket> {
+        self.check_size(view.size)?;
+        check_host_textures(view, self.target_format)?;
+        let depth_only = view.depth.texture().create_view(&wgpu::TextureViewDescriptor {
+            label: Some("host depth (depth aspect)"),
+            dimension: Some(wgpu::TextureViewDimension::D2),
+            aspect: wgpu::TextureAspect::DepthOnly,
+            base_mip_level: 0,
+            mip_level_count: Some(1),
+            base_array_layer: 0,
+            array_layer_count: Some(1),
+            ..Default::default()
+        });
         self.ensure_built(view.size)?;
         let core = self.core.as_mut().expect("built above");
         core.check_viewport(view.size)?;
         let ds = DsSource::Host {
-            depth: view.depth,
+            depth: &depth_only,
             clip_from_view: view.clip_from_view,
             view_from_world: Some(view.view_from_world),
         };
         let output = Output::Host { target: view.target, format: self.target_format };
-        core.record(&self.device, &self.queue, encoder, &self.scene, Poses::Given(&self.poses), ds, output)
+        core.record(&self.device, &self.queue, encoder, &self.scene, Poses::Current, ds, output)
     }
 
     /// `Lsctr` (`Rgba32Float`, rgb, full resolution) of the last frame recorded, for hosts
@@ -439,10 +522,6 @@ impl Volumetrics {
         }
     }
 
-    fn index(&self, object: ObjectId) -> Result<usize> {
-        self.ids.iter().position(|&id| id == object).ok_or_else(|| unknown("object", object.0))
-    }
-
     /// The image size of the passes built, if any.
     fn size(&self) -> Option<[u32; 2]> {
         self.core.as_ref().map(Core::size)
@@ -453,9 +532,8 @@ impl Volumetrics {
     fn check(&self, scene: &Scene, settings: &Settings, size: Option<[u32; 2]>) -> Result<()> {
         let options = settings.options(size.unwrap_or([1, 1]));
         match &self.core {
-            // Objects added or removed since the build: the next frame rebuilds for them.
-            Some(c) if !self.objects_changed => c.check_reconfigure(&self.device, scene, &options),
-            _ => Core::check_options(&self.device, scene, &options),
+            Some(c) => c.check_reconfigure(&self.device, scene, &options),
+            None => Core::check_options(&self.device, scene, &options),
         }
     }
 
@@ -465,11 +543,6 @@ impl Volumetrics {
     fn replace(&mut self, scene: Scene, settings: Settings) -> Result<()> {
         self.check(&scene, &settings, self.size())?;
         self.scene = scene;
-        // With objects added or removed since the build, the next frame rebuilds everything
-        // from `scene` and the settings.
-        if self.objects_changed {
-            return Ok(());
-        }
         if let Some(c) = self.core.take() {
             let options = settings.options(c.size());
             let (c, _) = c.reconfigured(&self.device, &self.queue, &self.scene, options).expect("checked above");
@@ -478,22 +551,66 @@ impl Volumetrics {
         Ok(())
     }
 
+    /// Builds the core at the first frame (the size checked before anything is made), with
+    /// every object added so far in its slot; later frames only resize.
     fn ensure_built(&mut self, size: [u32; 2]) -> Result<()> {
-        let options = self.settings.options(size);
-        match self.core.take() {
-            Some(c) if self.objects_changed => {
-                self.core = Some(c.with_objects(&self.device, &self.queue, &self.scene, options)?)
+        self.check_size(size)?;
+        if self.core.is_none() {
+            let options = self.settings.options(size);
+            let mut core = Core::from_device(&self.device, &self.queue, &self.scene, options)?;
+            for (slot, o) in self.objects.iter() {
+                core.set_object(&self.device, slot as usize, desc(&o.mesh, o.flags), o.pose);
             }
-            Some(c) => self.core = Some(c),
-            None => self.core = Some(Core::from_device(&self.device, &self.queue, &self.scene, options)?),
+            self.core = Some(core);
         }
-        self.objects_changed = false;
         self.resize(size)
     }
 }
 
-fn unknown(what: &str, id: u32) -> Error {
-    Error::InvalidOption(format!("no {what} {id}"))
+/// The core's description of a host object.
+fn desc(mesh: &Arc<Mesh>, flags: ObjectFlags) -> ObjectDesc {
+    ObjectDesc { mesh: mesh.clone(), albedo: Vec3::ONE, casts_shadows: flags.casts_shadows, animated: false }
+}
+
+/// A handle that found nothing.
+fn stale(what: &str, key: Key, miss: Miss) -> Error {
+    let why = match miss {
+        Miss::Never => "was never made by this instance",
+        Miss::Removed => "was removed",
+    };
+    Error::InvalidOption(format!("{what} handle (slot {}, generation {}) {why}", key.index, key.generation))
+}
+
+/// A host mesh's values: indices in range, finite vertices within the scene files' bound, a
+/// triangle count within the loaders' ceiling.
+fn check_mesh(mesh: &Mesh) -> Result<()> {
+    if mesh.triangles.len() > MAX_TRIANGLES_CEILING {
+        return Err(Error::InvalidOption(format!(
+            "mesh: {} triangles, at most {MAX_TRIANGLES_CEILING} (the loaders' ceiling)",
+            mesh.triangles.len()
+        )));
+    }
+    for (i, p) in mesh.positions.iter().enumerate() {
+        for (axis, v) in p.to_array().into_iter().enumerate() {
+            if !(v.is_finite() && v.abs() <= MAX_COORDINATE) {
+                return Err(Error::InvalidOption(format!(
+                    "mesh.positions[{i}][{axis}]: must be a finite number within ±{MAX_COORDINATE:e} m \
+                     (scene::MAX_COORDINATE), got {v}"
+                )));
+            }
+        }
+    }
+    let n = mesh.positions.len();
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for (k, &i) in tri.iter().enumerate() {
+            if i as usize >= n {
+                return Err(Error::InvalidOption(format!(
+                    "mesh.triangles[{t}][{k}]: vertex index {i} is out of range (the mesh has {n} vertices)"
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn check_matrix(m: &Mat4) -> Result<()> {
@@ -507,4 +624,96 @@ fn check_matrix(m: &Mat4) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// A placement of an object of mesh bounds `bounds`: finite, affine, invertible, and every
+/// corner of the placed bounds within ±[`MAX_COORDINATE`] m (as scene files bound their
+/// objects): past that f32 resolves no shadow-map depth, and the light's far plane would grow
+/// to hold it.
+fn check_placement(m: &Mat4, (lo, hi): (Vec3, Vec3)) -> Result<()> {
+    check_matrix(m)?;
+    let row3 = m.row(3);
+    if row3 != glam::Vec4::W {
+        return Err(Error::InvalidOption(format!(
+            "world_from_object: must be affine (last row 0, 0, 0, 1), got {}, {}, {}, {}",
+            row3.x, row3.y, row3.z, row3.w
+        )));
+    }
+    let det = glam::Mat3::from_mat4(*m).determinant();
+    if !(det.abs() >= 1e-18) {
+        return Err(Error::InvalidOption(format!(
+            "world_from_object: must be invertible (|det| of its 3x3 part at least 1e-18, a scale of 1e-6 per \
+             axis), got det {det:e}"
+        )));
+    }
+    for k in 0..8 {
+        let corner = Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1]);
+        let p = m.transform_point3(corner);
+        if !(p.is_finite() && p.abs().max_element() <= MAX_COORDINATE) {
+            return Err(Error::InvalidOption(format!(
+                "world_from_object: puts the mesh's bounds corner {corner} at {p}, outside ±{MAX_COORDINATE:e} m \
+                 (scene::MAX_COORDINATE, the scene files' bound)"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// A host target format we can blend `L` into: blendable and renderable on this device.
+fn check_target_format(device: &wgpu::Device, format: wgpu::TextureFormat) -> Result<()> {
+    let features = format.guaranteed_format_features(device.features());
+    let usable = features.allowed_usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+        && features.flags.contains(wgpu::TextureFormatFeatureFlags::BLENDABLE);
+    if !usable {
+        return Err(Error::InvalidOption(format!(
+            "target format {format:?}: the composite blends into the host's target, which needs a blendable \
+             colour format with RENDER_ATTACHMENT (e.g. Rgba16Float)"
+        )));
+    }
+    Ok(())
+}
+
+/// The host's `target` and `depth` against what [`Volumetrics::record`] binds and draws into.
+fn check_host_textures(view: &HostView<'_>, format: wgpu::TextureFormat) -> Result<()> {
+    let [w, h] = view.size;
+    let target = view.target.texture();
+    let depth = view.depth.texture();
+    let sized = |what: &str, t: &wgpu::Texture| -> Result<()> {
+        if (t.width(), t.height()) != (w, h) {
+            return Err(Error::InvalidOption(format!(
+                "HostView.{what}: its texture is {}x{}, HostView.size is {w}x{h} (they must be equal)",
+                t.width(),
+                t.height()
+            )));
+        }
+        if t.sample_count() != 1 {
+            return Err(Error::InvalidOption(format!(
+                "HostView.{what}: its texture has {} samples; resolve it first (single-sampled textures only)",
+                t.sample_count()
+            )));
+        }
+        Ok(())
+    };
+    if target.format() != format {
+        return Err(Error::InvalidOption(format!(
+            "HostView.target: its format is {:?}, Volumetrics::new was given {format:?}",
+            target.format()
+        )));
+    }
+    if !target.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
+        return Err(Error::InvalidOption("HostView.target: its texture needs RENDER_ATTACHMENT usage".into()));
+    }
+    sized("target", target)?;
+    if !depth.format().has_depth_aspect() {
+        return Err(Error::InvalidOption(format!(
+            "HostView.depth: its texture's format {:?} has no depth aspect (a depth buffer such as Depth32Float)",
+            depth.format()
+        )));
+    }
+    if !depth.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
+        return Err(Error::InvalidOption(
+            "HostView.depth: its texture needs TEXTURE_BINDING usage (ds is reconstructed from it)".into(),
+        ));
+    }
+    sized("depth", depth)
 }

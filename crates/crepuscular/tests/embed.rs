@@ -3,7 +3,8 @@
 //! same scene (the only difference is who shaded the surfaces, so `Lsctr` is compared, and the
 //! composite against `colour·e^{−σt·ds} + Lsctr` from the host's own colour and depth); with the
 //! exact mask they are bit-exact against the full recompute over an animation whose objects
-//! are moved by `set_object_transform`, with an object added and one removed midway; a resize
+//! are moved by `set_object_transform`, with an object added and one removed midway (neither
+//! a rebuild nor a full recompute: `tests/despawn_exact.rs` does it every frame); a resize
 //! and a settings change keep what they should; and the program's window mode (under Xvfb)
 //! presents what its offscreen mode writes.
 
@@ -215,14 +216,15 @@ fn exact_mask_is_bit_exact_through_the_handle_api_with_objects_moved_by_the_host
         let d = compare_bits(&la, &lb).differing;
         assert_eq!(oa, ob, "frame {k}: the composites differ");
         differing += d;
-        // Frames 0, 5 (an object added) and 10 (one removed) rebuild the passes: full.
-        assert_eq!(ta.full, [0, 5, 10].contains(&k), "frame {k}");
+        // Only frame 0 is full: adding an object (frame 5) and removing one (frame 10) rebuild
+        // nothing and keep the history (the exact mask sees them like moves).
+        assert_eq!(ta.full, k == 0, "frame {k}");
     }
     eprintln!(
         "exact mask through the handle API: {differing} differing over {masked} masked frames, coverage {covered:.3?}"
     );
     assert_eq!(differing, 0);
-    assert_eq!(masked, 13);
+    assert_eq!(masked, 15);
     // The host's moves (the spinning knot, the sliding ball) are seen: every masked frame
     // recomputes something, and far from everything.
     assert!(covered.iter().all(|&c| c > 0.0 && c < 0.5), "{covered:?}");

@@ -128,13 +128,17 @@ fn bad_values_are_refused_by_name_and_the_next_frames_are_unchanged() {
     refused("zero width", v.resize([0, SIZE[1]]), &["viewport size", "got 0x72"]);
     refused("huge", v.resize([1 << 20, SIZE[1]]), &["viewport size", "max_texture_dimension_2d"]);
 
-    let mesh = v.add_mesh(Shape::Box { size: Vec3::ONE }.mesh());
+    let mesh = v.add_mesh(Shape::Box { size: Vec3::ONE }.mesh()).unwrap();
     let mut nan = Mat4::IDENTITY.to_cols_array_2d();
     nan[3][0] = f32::NAN;
     let nan = Mat4::from_cols_array_2d(&nan);
     refused("NaN pose", v.add_object(mesh, nan, ObjectFlags::CASTS_SHADOWS), &["world_from_object", "column 3, row 0"]);
     v.remove_mesh(mesh).unwrap();
-    refused("removed mesh", v.add_object(mesh, Mat4::IDENTITY, ObjectFlags::CASTS_SHADOWS), &["no mesh"]);
+    refused(
+        "removed mesh",
+        v.add_object(mesh, Mat4::IDENTITY, ObjectFlags::CASTS_SHADOWS),
+        &["mesh handle", "was removed"],
+    );
     assert_eq!(v.settings(), settings);
 
     same_frames(&ctx, &mut a, &mut b, 2);
@@ -190,8 +194,9 @@ fn the_handle_and_the_scene_file_refuse_with_the_same_words() {
 #[test]
 fn changes_between_adding_an_object_and_the_next_frame_are_checked_and_kept() {
     // An object added, then a resize, a refused and an accepted light before the next frame:
-    // that frame builds the passes for the new object with the accepted light, as a twin host
-    // that made only the accepted calls (the resize is undone by the host's own viewport).
+    // that frame renders the new object with the accepted light, as a twin host that made
+    // only the accepted calls (the object, the resize, undone by the host's own viewport, and
+    // the light).
     let ctx = common::gpu();
     let scene = host::scene(SIZE);
     let settings = host::settings(&scene, Method::Adaptive);
@@ -209,6 +214,7 @@ fn changes_between_adding_an_object_and_the_next_frame_are_checked_and_kept() {
     a.add_object(ball.clone()).unwrap();
     b.add_object(ball).unwrap();
     a.volumetrics.resize([64, 36]).unwrap();
+    b.volumetrics.resize([64, 36]).unwrap();
     let brighter = Light { intensity: scene.light.intensity * 1.5, ..scene.light.clone() };
     let wide = match brighter.kind {
         LightKind::Spot { target, .. } => {

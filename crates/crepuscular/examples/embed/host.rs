@@ -119,7 +119,8 @@ struct ObjectUniform {
 }
 
 const OBJECT_STRIDE: u64 = 256;
-const MAX_OBJECTS: u64 = 64;
+/// Objects the host draws at most (its uniform buffer's slots).
+pub const MAX_OBJECTS: u64 = 1024;
 
 /// The example's scene, as a description both the host and crepuscular's harness can render
 /// (the test renders it both ways): camera, spot light, haze, a floor and a back wall, three
@@ -373,6 +374,9 @@ impl Host {
 
     /// Adds an object: to the host's own draws and, by handle, to crepuscular.
     pub fn add_object(&mut self, object: Object) -> crepuscular::Result<usize> {
+        if self.placed.len() as u64 >= MAX_OBJECTS {
+            return Err(crepuscular::Error::InvalidOption(format!("the host draws at most {MAX_OBJECTS} objects")));
+        }
         let Mesh { positions, triangles } = object.mesh.as_ref().clone();
         let init = |label, contents: &[u8], usage| {
             self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
@@ -382,7 +386,7 @@ impl Host {
             indices: init("embed indices", bytemuck::cast_slice(&triangles), wgpu::BufferUsages::INDEX),
             count: triangles.len() as u32 * 3,
         };
-        let mesh_id = self.volumetrics.add_mesh(Mesh { positions, triangles });
+        let mesh_id = self.volumetrics.add_mesh(Mesh { positions, triangles })?;
         let flags = if object.casts_shadows { ObjectFlags::CASTS_SHADOWS } else { ObjectFlags::NONE };
         let id = self.volumetrics.add_object(mesh_id, object.transform.matrix(), flags)?;
         self.scene.objects.push(object);

@@ -1,7 +1,8 @@
 //! Copying GPU results back to the CPU: [`map_read`], the one map-and-wait every blocking
 //! read-back goes through (whole textures here, with the 256-byte row alignment wgpu
-//! requires), and [`start_map`], the mapping without a wait that the per-frame statistics use
-//! (timestamps, the temporal mask's tile list: see `Renderer::collect`).
+//! requires), and [`map_on_submit`], the mapping without a wait that the per-frame statistics
+//! use (timestamps, the temporal mask's tile list: see `Renderer::collect`), made only once the
+//! frame's command buffer has run ([`on_work_done`] for a frame with nothing to map).
 //!
 //! No paper: wgpu's `map_async` read-back, as in gfx-rs/wgpu `tests/src/image.rs`.
 
@@ -79,7 +80,8 @@ pub fn read_texture_layer(ctx: &GpuContext, texture: &wgpu::Texture, layer: u32,
     })
 }
 
-/// A mapping for reading started by [`start_map`], finished by the device's polls (which the
+/// A mapping for reading started by [`map_on_submit`] or [`start_map`] (or [`on_work_done`]'s
+/// signal), finished by the device's polls (which the
 /// caller makes, blocking or not): [`PendingMap::result`] tells whether it is done.
 pub struct PendingMap {
     done: std::sync::Arc<std::sync::Mutex<Option<std::result::Result<(), wgpu::BufferAsyncError>>>>,
@@ -90,6 +92,28 @@ impl PendingMap {
     pub fn result(&self) -> Option<std::result::Result<(), wgpu::BufferAsyncError>> {
         self.done.lock().unwrap_or_else(|p| p.into_inner()).clone()
     }
+}
+
+/// Maps `buffer`'s first `n` bytes (`MAP_READ`) for reading once the command buffer recorded by
+/// `encoder` has finished on the GPU: never if it is dropped unsubmitted.
+pub fn map_on_submit(encoder: &wgpu::CommandEncoder, buffer: &wgpu::Buffer, n: u64) -> PendingMap {
+    let done = std::sync::Arc::new(std::sync::Mutex::new(None));
+    let sink = done.clone();
+    encoder.map_buffer_on_submit(buffer, wgpu::MapMode::Read, ..n, move |r| {
+        *sink.lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
+    });
+    PendingMap { done }
+}
+
+/// Done once the command buffer recorded by `encoder` has finished on the GPU (never if it is
+/// dropped unsubmitted).
+pub fn on_work_done(encoder: &wgpu::CommandEncoder) -> PendingMap {
+    let done = std::sync::Arc::new(std::sync::Mutex::new(None));
+    let sink = done.clone();
+    encoder.on_submitted_work_done(move || {
+        *sink.lock().unwrap_or_else(|p| p.into_inner()) = Some(Ok(()));
+    });
+    PendingMap { done }
 }
 
 /// Starts mapping `slice` (of a `MAP_READ` buffer whose copies were submitted) for reading,

@@ -62,34 +62,38 @@ pub fn far_plane(reach: f32) -> f32 {
     reach.max(1.0) * 1.05 + 1.0
 }
 
-/// The farthest corner from `from` of the object-space `bounds` of the objects with a motion
-/// over the whole animation (sampled at up to 257 frames), at least 1 m. A walk over the
+/// The farthest corner from `from` of the object-space bounds of `scene`'s objects with a
+/// motion over the whole animation (sampled at up to 257 frames), at least 1 m. A walk over the
 /// timeline: computed again only when the timeline, the light or a motion changes.
-pub fn animated_reach(scene: &Scene, bounds: &[(Vec3, Vec3)], from: Vec3) -> f32 {
+pub fn animated_reach(scene: &Scene, from: Vec3) -> f32 {
     let last = scene.timeline.frames.saturating_sub(1);
     let stride = (last / 256).max(1);
     let frames = (0..=last).step_by(stride as usize).chain(std::iter::once(last));
-    let animated: Vec<usize> = (0..scene.objects.len()).filter(|&i| scene.objects[i].motion.is_some()).collect();
+    let animated: Vec<(usize, (Vec3, Vec3))> = scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| o.motion.is_some())
+        .map(|(i, o)| (i, o.mesh.bounds()))
+        .collect();
     let mut far: f32 = 1.0;
     if animated.is_empty() {
         return far;
     }
     for frame in frames {
-        for &i in &animated {
-            far = far.max(corner_reach(scene.world_from_object(i, frame), bounds[i], from));
+        for &(i, bounds) in &animated {
+            far = far.max(corner_reach(scene.world_from_object(i, frame), bounds, from));
         }
     }
     far
 }
 
-/// The farthest corner from `from` of the static objects' `bounds` at their `poses` (this
-/// frame's: a host may move any of them in any frame), at least 1 m: eight corners an object.
-pub fn static_reach(scene: &Scene, bounds: &[(Vec3, Vec3)], poses: &[Mat4], from: Vec3) -> f32 {
+/// The farthest corner from `from` of the static objects' bounds at their poses (this frame's:
+/// a host may move any of them in any frame), at least 1 m: eight corners an object.
+pub fn static_reach(objects: impl Iterator<Item = (Mat4, (Vec3, Vec3))>, from: Vec3) -> f32 {
     let mut far: f32 = 1.0;
-    for (i, o) in scene.objects.iter().enumerate() {
-        if o.motion.is_none() {
-            far = far.max(corner_reach(poses[i], bounds[i], from));
-        }
+    for (pose, bounds) in objects {
+        far = far.max(corner_reach(pose, bounds, from));
     }
     far
 }

@@ -45,18 +45,17 @@ pub struct ShadowVolumePass {
 
 impl ShadowVolumePass {
     /// Builds edge lists of every shadow caster (or keeps `silhouettes`, built before for the
-    /// same scene, frame layout and geometry: they do not depend on the image size) and the
+    /// same object slots, frame layout and geometry: they do not depend on the image size) and the
     /// pass at `size`, with last frame's targets kept (`history`) or not.
     pub fn new(
         device: &wgpu::Device,
         frame: &FrameResources,
         geometry: &SceneGeometry,
-        scene: &crate::scene::Scene,
         silhouettes: Option<Silhouettes>,
         size: [u32; 2],
         history: bool,
     ) -> Self {
-        let silhouettes = silhouettes.unwrap_or_else(|| Silhouettes::new(device, frame, geometry, scene));
+        let silhouettes = silhouettes.unwrap_or_else(|| Silhouettes::new(device, frame, geometry));
         let front = PingPong::new(history, |_| targets::render_target(device, "shadow volumes::front", size, FORMAT));
         let back = PingPong::new(history, |_| targets::render_target(device, "shadow volumes::back", size, FORMAT));
         let shader = DRAW.module(device);

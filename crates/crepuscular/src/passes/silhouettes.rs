@@ -1,7 +1,9 @@
 //! Silhouette edges of the shadow casters, for the shadow volumes (Wyman & Ramsey 2008, after
 //! Crow 1977), profiler scope "silhouettes".
 //!
-//! Edge adjacency is built once per mesh on the CPU ([`build_edges`]) from the welded indices;
+//! Edge adjacency is built once per mesh on the CPU ([`build_edges`]) from the welded indices,
+//! on the mesh's first caster, and shared by every caster of that mesh; a caster's list is
+//! made when its object slot is filled and dropped when it is emptied (no pipeline is rebuilt);
 //! each frame a compute pass (`shadow_volumes.wgsl` with `CLASSIFY`, which shares the edge and
 //! vertex declarations with the extrusion) classifies every edge against the light and appends
 //! the silhouettes to the caster's list, with every edge it cannot classify (boundary edges,
@@ -10,16 +12,17 @@
 //! interval), and counts them into the indirect draw of the caster's quads
 //! ([`super::shadow_volumes`]).
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
 
 use wgpu::util::DeviceExt;
 
 use super::frame::FrameResources;
-use super::geometry::{SceneGeometry, UNIFORM_STRIDE};
+use super::geometry::{GpuObject, SceneGeometry, UNIFORM_STRIDE};
 use super::shader::{Shader, PRELUDE};
 use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
-use crate::scene::{Mesh, Scene};
+use crate::scene::Mesh;
 
 /// The per-frame classification of the edges (compute `classify`).
 const CLASSIFY: Shader = Shader {
@@ -100,11 +103,6 @@ pub struct SilhouetteSet {
     draw_args: wgpu::Buffer,
 }
 
-struct CasterEdges {
-    set: SilhouetteSet,
-    edges: std::sync::Arc<wgpu::Buffer>,
-}
-
 impl SilhouetteSet {
     /// Records the quads of the set (classified before) into `pass`, whose pipeline uses the
     /// shadow volumes' vertex stage ([`super::shadow_volumes::ShadowVolumePass::vertex_stage`]),
@@ -116,17 +114,31 @@ impl SilhouetteSet {
     }
 }
 
-/// Every caster's edges and silhouette list, and the classification pass.
+/// Every caster's silhouette list, by object slot, and the classification pass.
 pub struct Silhouettes {
     classify: wgpu::ComputePipeline,
-    casters: Vec<CasterEdges>,
+    casters: BTreeMap<usize, SilhouetteSet>,
     classify_layout: wgpu::BindGroupLayout,
     draw_layout: wgpu::BindGroupLayout,
 }
 
+/// The edge list of `object`'s mesh, built and uploaded on its mesh's first need.
+fn mesh_edges(device: &wgpu::Device, object: &GpuObject) -> (Arc<wgpu::Buffer>, u32) {
+    let (buffer, n) = object.mesh.edges.get_or_init(|| {
+        let (edges, _) = build_edges(&object.desc.mesh);
+        let b = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("shadow volume edges"),
+            contents: bytemuck::cast_slice(&edges),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        (Arc::new(b), edges.len() as u32)
+    });
+    (buffer.clone(), *n)
+}
+
 impl Silhouettes {
-    /// Builds the edge lists of every shadow caster of `scene`.
-    pub fn new(device: &wgpu::Device, frame: &FrameResources, geometry: &SceneGeometry, scene: &Scene) -> Self {
+    /// Builds the silhouette lists of every shadow caster in `geometry`'s slots.
+    pub fn new(device: &wgpu::Device, frame: &FrameResources, geometry: &SceneGeometry) -> Self {
         let (read, write) = (Slot::Buffer { read_only: true }, Slot::Buffer { read_only: false });
         let classify_layout = pipeline::layout(
             device,
@@ -136,38 +148,6 @@ impl Silhouettes {
         );
         let draw_layout =
             pipeline::layout(device, "shadow volume draw layout", wgpu::ShaderStages::VERTEX, &[read, read, read]);
-        let mut built: Vec<(*const Mesh, std::sync::Arc<wgpu::Buffer>, u32)> = Vec::new();
-        let mut casters = Vec::new();
-        for (i, o) in scene.objects.iter().enumerate() {
-            if !o.casts_shadows {
-                continue;
-            }
-            let key = std::sync::Arc::as_ptr(&o.mesh);
-            let (buffer, n) = match built.iter().find(|(k, _, _)| *k == key) {
-                Some((_, b, n)) => (b.clone(), *n),
-                None => {
-                    let (edges, _) = build_edges(&o.mesh);
-                    let b = std::sync::Arc::new(device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some(&format!("shadow volume edges ({})", o.name)),
-                        contents: bytemuck::cast_slice(&edges),
-                        usage: wgpu::BufferUsages::STORAGE,
-                    }));
-                    built.push((key, b.clone(), edges.len() as u32));
-                    (b, edges.len() as u32)
-                }
-            };
-            let set = silhouette_set(
-                device,
-                &classify_layout,
-                &draw_layout,
-                &geometry.meshes[i].vertices,
-                &buffer,
-                n,
-                i,
-                &o.name,
-            );
-            casters.push(CasterEdges { set, edges: buffer.clone() });
-        }
         let classify = pipeline::compute(
             device,
             CLASSIFY.label,
@@ -175,7 +155,25 @@ impl Silhouettes {
             Some(&[&frame.layout, &geometry.object_layout, &classify_layout]),
             "classify",
         );
-        Self { classify, casters, classify_layout, draw_layout }
+        let mut s = Self { classify, casters: BTreeMap::new(), classify_layout, draw_layout };
+        for (slot, _) in geometry.iter() {
+            s.insert(device, geometry, slot);
+        }
+        s
+    }
+
+    /// Makes the silhouette list of the object in `slot` (replacing any earlier one), if it
+    /// casts shadows; removes the slot's list otherwise. No pipeline is made.
+    pub fn insert(&mut self, device: &wgpu::Device, geometry: &SceneGeometry, slot: usize) {
+        self.casters.remove(&slot);
+        if let Some(set) = self.new_set(device, geometry, slot) {
+            self.casters.insert(slot, set);
+        }
+    }
+
+    /// Drops the silhouette list of `slot`.
+    pub fn remove(&mut self, slot: usize) {
+        self.casters.remove(&slot);
     }
 
     /// Group 2 of the extrusion's vertex stage: a silhouette list and its caster's edges and
@@ -184,24 +182,26 @@ impl Silhouettes {
         &self.draw_layout
     }
 
-    /// Every caster's silhouette list.
+    /// Every caster's silhouette list, in slot order.
     pub fn sets(&self) -> Vec<&SilhouetteSet> {
-        self.casters.iter().map(|c| &c.set).collect()
+        self.casters.values().collect()
     }
 
-    /// A new silhouette list of caster `object` (None if it casts no shadow), for drawing its
-    /// shadow volume at another pose (the thesis mask).
-    pub fn new_set(&self, device: &wgpu::Device, geometry: &SceneGeometry, object: usize) -> Option<SilhouetteSet> {
-        let c = self.casters.iter().find(|c| c.set.object == object)?;
+    /// A new silhouette list of the object in `slot` (None if it is empty or casts no
+    /// shadow), for drawing its shadow volume at another pose (the thesis mask) or at this
+    /// frame's ([`Self::insert`]).
+    pub fn new_set(&self, device: &wgpu::Device, geometry: &SceneGeometry, slot: usize) -> Option<SilhouetteSet> {
+        let object = geometry.get(slot).filter(|o| o.desc.casts_shadows)?;
+        let (edges, n) = mesh_edges(device, object);
         Some(silhouette_set(
             device,
             &self.classify_layout,
             &self.draw_layout,
-            &geometry.meshes[object].vertices,
-            &c.edges,
-            c.set.edge_count,
-            object,
-            "thesis mask",
+            &object.mesh.vertices,
+            &edges,
+            n,
+            slot,
+            "caster",
         ))
     }
 

@@ -42,7 +42,13 @@ pub enum MaskKind {
     Thesis,
 }
 
+crate::core::named_option!(MaskKind, "mask");
+crate::core::named_option!(Precision, "precision");
+
 impl MaskKind {
+    /// Every mask.
+    pub const ALL: [MaskKind; 3] = [MaskKind::All, MaskKind::Exact, MaskKind::Thesis];
+
     /// Command-line name.
     pub fn name(self) -> &'static str {
         match self {

@@ -19,7 +19,6 @@ use super::shader::{Shader, PRELUDE};
 use super::shadow_volumes::ShadowVolumePass;
 use super::silhouettes::SilhouetteSet;
 use crate::gpu::{pipeline, targets};
-use crate::scene::Scene;
 
 const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 
@@ -41,7 +40,7 @@ pub struct ThesisMaskPass {
     /// This frame's moving objects, ascending (see [`Self::set_moving`]).
     moving: Vec<usize>,
     /// Silhouette lists at the previous and current poses of every object that has moved so
-    /// far, made on first use (`None` for objects that cast no shadow).
+    /// far, by slot, made on first use (`None` for objects that cast no shadow).
     sets: BTreeMap<usize, Option<[SilhouetteSet; 2]>>,
     /// Coverage target, full resolution (owned here; the mask reads it through `view`).
     _texture: wgpu::Texture,
@@ -55,7 +54,6 @@ impl ThesisMaskPass {
         frame: &FrameResources,
         geometry: &SceneGeometry,
         volumes: &ShadowVolumePass,
-        scene: &Scene,
         size: [u32; 2],
     ) -> Self {
         let texture = targets::render_target(device, "temporal::thesis mask", size, FORMAT);
@@ -95,7 +93,7 @@ impl ThesisMaskPass {
             view,
         };
         // The objects with a motion move in (almost) every frame: their lists are made now.
-        let moving: Vec<usize> = (0..scene.objects.len()).filter(|&i| scene.objects[i].motion.is_some()).collect();
+        let moving: Vec<usize> = geometry.iter().filter(|(_, o)| o.desc.animated).map(|(i, _)| i).collect();
         pass.set_moving(device, geometry, volumes, moving);
         pass
     }
@@ -121,6 +119,12 @@ impl ThesisMaskPass {
         self.moving = moving;
     }
 
+    /// Forgets the silhouette lists of `slot` (its object was removed or replaced).
+    pub fn forget(&mut self, slot: usize) {
+        self.sets.remove(&slot);
+        self.moving.retain(|&i| i != slot);
+    }
+
     /// Records the mask: `geometry.previous` must hold the previous frame's poses.
     pub fn record(
         &self,
@@ -141,7 +145,8 @@ impl ThesisMaskPass {
         pass.set_pipeline(&self.objects);
         for objects in poses {
             for i in &self.moving {
-                let mesh = &geometry.meshes[*i];
+                let Some(object) = geometry.get(*i) else { continue };
+                let mesh = &object.mesh;
                 pass.set_bind_group(1, objects, &[(*i as u64 * UNIFORM_STRIDE) as u32]);
                 pass.set_vertex_buffer(0, mesh.vertices.slice(..));
                 pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
