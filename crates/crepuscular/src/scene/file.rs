@@ -1020,6 +1020,24 @@ motion = { spin = { axis = [0.0, 2.0, 0.0], deg_per_s = 10.0, pivot = [0.0, 0.0,
     }
 
     #[test]
+    fn a_leading_byte_order_mark_is_skipped() {
+        // Issue 24: a scene file saved with a UTF-8 byte order mark (as some Windows editors do).
+        let plain = parse_scene(GOOD, Path::new("scenes/test.toml")).unwrap();
+        let marked = format!("\u{feff}{GOOD}");
+        let s = parse_scene(&marked, Path::new("scenes/test.toml")).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!((s.name.as_str(), s.objects.len(), s.camera.size), (plain.name.as_str(), 1, plain.camera.size));
+        // Read from a file, too; and errors still give the file's own line numbers: the unknown
+        // key is on line 6, as without the mark.
+        let dir = crate::scene::loaders::test_util::temp_dir("bom-scene");
+        let path = dir.join("bom.toml");
+        std::fs::write(&path, &marked).unwrap();
+        assert_eq!(load_scene(&path).unwrap_or_else(|e| panic!("{e}")).objects.len(), 1);
+        let e = err(&marked.replace("fov_y_deg = 50.0", "fov_y_deg = 50.0\nfov_x_deg = 20.0"));
+        assert!(e.contains("line 6") && e.contains("fov_x_deg"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn unknown_fields_and_syntax_errors_give_the_line() {
         // GOOD starts with a newline: `fov_y_deg` is on line 5, the unknown key on line 6.
         let e = err(&GOOD.replace("fov_y_deg = 50.0", "fov_y_deg = 50.0\nfov_x_deg = 20.0"));

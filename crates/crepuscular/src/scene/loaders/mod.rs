@@ -288,6 +288,17 @@ pub(crate) fn fan(corners: &[u32], triangles: &mut Vec<[u32; 3]>) {
     }
 }
 
+/// The UTF-8 byte order mark, which some editors (Notepad among them) write at the start of
+/// text files.
+pub(crate) const BOM: &[u8] = b"\xef\xbb\xbf";
+
+/// `bytes` without a leading UTF-8 byte order mark. For the text formats (OBJ, ASCII STL; PLY
+/// skips it in its header): left in, it glued itself to the first statement (`\u{feff}v`), so
+/// an OBJ lost its first vertex. It is no line, so line numbers stay those of the file.
+pub(crate) fn strip_bom(bytes: &[u8]) -> &[u8] {
+    bytes.strip_prefix(BOM).unwrap_or(bytes)
+}
+
 /// Whitespace-separated tokens of a text, with 1-based line numbers.
 pub(crate) struct Tokens<'a> {
     text: &'a str,
@@ -555,6 +566,47 @@ mod tests {
             let mesh = load_mesh(&assets().join(name)).unwrap_or_else(|e| panic!("{e}"));
             assert_eq!((mesh.positions.len(), mesh.triangles.len()), (vertices, triangles), "{name}");
         }
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped_in_text_formats() {
+        // Issue 24: an OBJ starting with a UTF-8 byte order mark lost its first line (`\u{feff}v`
+        // is no statement), so its faces pointed one vertex too far, blamed on the wrong line.
+        // Likewise ASCII STL (taken for binary) and PLY ("not a PLY file").
+        use std::io::Write;
+        let mut mesh = crate::scene::shapes::Shape::Box { size: Vec3::ONE }.mesh();
+        mesh.weld();
+        let bom = |bytes: &[u8]| [b"\xef\xbb\xbf".as_slice(), bytes].concat();
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        gz.write_all(&bom(&ply::write_test_ply(&mesh, "ascii"))).unwrap();
+        let files: Vec<(&str, Vec<u8>)> = vec![
+            ("b.obj", bom(obj::write_split_test_obj(&mesh).as_bytes())),
+            ("b.obj", bom(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n")),
+            ("b.ply", bom(&ply::write_test_ply(&mesh, "ascii"))),
+            ("b.ply", bom(&ply::write_test_ply(&mesh, "binary_little_endian"))),
+            ("b.ply.gz", gz.finish().unwrap()),
+            ("b.stl", bom(stl::write_test_ascii(&mesh).as_bytes())),
+        ];
+        for (k, (name, bytes)) in files.iter().enumerate() {
+            let loaded = load_mesh_from_bytes(Path::new(name), bytes).unwrap_or_else(|e| panic!("file {k}: {e}"));
+            let expected = if k == 1 {
+                let mut m = tetrahedron();
+                m.triangles = vec![[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]];
+                m
+            } else {
+                mesh.clone()
+            };
+            // The same triangles as without the mark (exact: the same text after it).
+            assert_eq!(canonical(&loaded), canonical(&expected), "file {k} ({name})");
+        }
+        // Lines are counted as in the file: the mark is no line.
+        let msg = load_mesh_from_bytes(Path::new("b.obj"), &bom(b"v 0 0 0\nv 1 x 0\n")).unwrap_err().to_string();
+        assert!(msg.contains("line 2") && msg.contains("bad number `x`"), "{msg}");
+        let msg =
+            load_mesh_from_bytes(Path::new("b.stl"), &bom(b"solid a\nfacet normal 0 0 0\nouter loop\nvertex 0 0\n"))
+                .unwrap_err()
+                .to_string();
+        assert!(msg.contains("line 4"), "{msg}");
     }
 
     #[test]

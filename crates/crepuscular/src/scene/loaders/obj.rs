@@ -5,20 +5,20 @@
 //! `i/t/n`. Indices are 1-based; negative indices count back from the latest vertex (`-1` is the
 //! last one defined so far). Polygons are fan-triangulated (OBJ polygons are meant to be
 //! convex and planar). Everything else (`vn`, `vt`, `g`, `o`, `s`, `usemtl`, `mtllib`, lines,
-//! comments, unknown statements) is ignored; `\` line continuations are not supported.
-//! Errors carry the line number.
+//! comments, unknown statements) is ignored; `\` line continuations are not supported. A
+//! leading UTF-8 byte order mark is skipped. Errors carry the line number.
 
 use std::path::Path;
 
 use glam::Vec3;
 
-use super::{fan, is_finite, MeshLimits};
+use super::{fan, is_finite, strip_bom, MeshLimits};
 use crate::error::{Error, Result};
 use crate::scene::mesh::Mesh;
 
 /// Parses OBJ text (bytes; invalid UTF-8 is tolerated in the statements we ignore).
 pub(crate) fn parse(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Mesh> {
-    let text = String::from_utf8_lossy(bytes);
+    let text = String::from_utf8_lossy(strip_bom(bytes));
     let mut mesh = Mesh::default();
     let mut corners: Vec<u32> = Vec::new();
     for (n, line) in text.lines().enumerate() {

@@ -17,7 +17,8 @@
 //! [`MeshLimits::max_data_bytes`]; the header itself at [`MAX_HEADER_BYTES`].
 //!
 //! Errors name a header line, or the element and row, with the line (ASCII) or byte offset
-//! (binary; in the decompressed data for `.ply.gz`) where the data went wrong.
+//! (binary; in the decompressed data for `.ply.gz`) where the data went wrong. A leading UTF-8
+//! byte order mark is skipped (byte offsets still count it: they are the file's).
 
 use std::borrow::Cow;
 use std::io::BufRead;
@@ -25,7 +26,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::{fan, is_finite, MeshLimits, RAISE_HINT};
+use super::{fan, is_finite, MeshLimits, BOM, RAISE_HINT};
 use crate::error::{Error, Result};
 use crate::scene::mesh::Mesh;
 
@@ -357,7 +358,10 @@ fn parse_header<R: BufRead>(path: &Path, input: &mut Input<R>) -> Result<Header>
     // The magic first, from the first three bytes: a file of zeros (or a gzip bomb of them)
     // fails here, before a line is looked for.
     let mut magic = [0u8; 3];
-    let got = input.read_up_to(&mut magic).map_err(|e| fail(1, e))?;
+    let mut got = input.read_up_to(&mut magic).map_err(|e| fail(1, e))?;
+    if magic.get(..got) == Some(BOM) {
+        got = input.read_up_to(&mut magic).map_err(|e| fail(1, e))?;
+    }
     if magic.get(..got) != Some(b"ply".as_slice()) {
         return Err(Error::input(path, Some("line 1".into()), "not a PLY file (it does not start with `ply`)"));
     }

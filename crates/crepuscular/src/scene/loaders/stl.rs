@@ -9,13 +9,15 @@
 //! Telling the two apart: many binary exporters begin their header with `solid` too, so a
 //! file is binary if its size is exactly `84 + 50 n`; otherwise it is ASCII if it begins with
 //! `solid` and its start is text, and else a binary file whose size does not match its count.
+//! A leading UTF-8 byte order mark is skipped before looking for `solid` (a binary header may
+//! begin with any bytes, so its size is checked first, on the file as it is).
 //! Facet normals are not used (they may be zero or even NaN in the wild) and not checked.
 
 use std::path::Path;
 
 use glam::Vec3;
 
-use super::{fan, is_finite, MeshLimits, Tokens};
+use super::{fan, is_finite, strip_bom, MeshLimits, Tokens};
 use crate::error::{Error, Result};
 use crate::scene::mesh::Mesh;
 
@@ -24,17 +26,18 @@ const RECORD: usize = 50;
 
 /// Parses STL bytes, ASCII or binary.
 pub(crate) fn parse(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Mesh> {
-    if bytes.trim_ascii().is_empty() {
+    let text = strip_bom(bytes);
+    if text.trim_ascii().is_empty() {
         return Err(Error::input(path, Some("byte 0".into()), "empty file"));
     }
     if binary_size_matches(bytes) {
         return parse_binary(path, bytes, limits);
     }
-    let head = bytes.get(..bytes.len().min(1024)).unwrap_or_default();
-    let starts_solid = bytes.trim_ascii_start().get(..5).is_some_and(|w| w.eq_ignore_ascii_case(b"solid"));
+    let head = text.get(..text.len().min(1024)).unwrap_or_default();
+    let starts_solid = text.trim_ascii_start().get(..5).is_some_and(|w| w.eq_ignore_ascii_case(b"solid"));
     let textual = head.iter().all(|&b| b >= 0x20 || b == b'\n' || b == b'\r' || b == b'\t');
     if starts_solid && textual {
-        parse_ascii(path, bytes, limits)
+        parse_ascii(path, text, limits)
     } else {
         parse_binary(path, bytes, limits)
     }
