@@ -30,6 +30,7 @@ use crate::scene::mesh::Mesh;
 mod gltf;
 mod obj;
 mod ply;
+mod polygon;
 mod stl;
 
 pub use obj::write_obj;
@@ -281,7 +282,8 @@ pub(crate) fn is_finite(p: Vec3) -> bool {
 }
 
 /// Appends the fan triangulation `(c0, ci, ci+1)` of a convex polygon's corner indices.
-/// The caller guarantees at least three corners.
+/// The caller guarantees at least three corners. Polygons that may not be convex go through
+/// [`polygon::Triangulator`], which fans only the convex ones.
 pub(crate) fn fan(corners: &[u32], triangles: &mut Vec<[u32; 3]>) {
     if let Some((&first, rest)) = corners.split_first() {
         triangles.extend(rest.windows(2).map(|w| [first, w[0], w[1]]));
@@ -406,6 +408,40 @@ pub(crate) mod test_util {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z],
             triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
         }
+    }
+
+    /// A star of `points` points, `2 points` corners alternately at radii 0.5 and 0.2 m, in the
+    /// tilted plane through (0.5, 1, -0.25) spanned by u = (1, 2, 2)/3 and v = (2, 1, -2)/3:
+    /// its corners in order (counter-clockwise about the returned normal u × v) and its exact
+    /// area, by the shoelace formula in (u, v) coordinates, in f64.
+    pub fn star(points: usize) -> (Vec<Vec3>, glam::DVec3, f64) {
+        let (u, v) = (glam::DVec3::new(1.0, 2.0, 2.0) / 3.0, glam::DVec3::new(2.0, 1.0, -2.0) / 3.0);
+        let flat: Vec<[f64; 2]> = (0..2 * points)
+            .map(|k| {
+                let r = if k % 2 == 0 { 0.5 } else { 0.2 };
+                let a = std::f64::consts::PI * k as f64 / points as f64;
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect();
+        let area = (0..flat.len())
+            .map(|k| {
+                let (a, b) = (flat[k], flat[(k + 1) % flat.len()]);
+                a[0] * b[1] - a[1] * b[0]
+            })
+            .sum::<f64>()
+            / 2.0;
+        let origin = glam::DVec3::new(0.5, 1.0, -0.25);
+        let corners = flat.iter().map(|&[x, y]| (origin + x * u + y * v).as_vec3()).collect();
+        (corners, u.cross(v), area)
+    }
+
+    /// The mesh's total triangle area (each triangle's own, unsigned, in f64) and how many of
+    /// its triangles face against `normal`.
+    pub fn area_and_flipped(mesh: &Mesh, normal: glam::DVec3) -> (f64, usize) {
+        mesh.triangle_positions().fold((0.0, 0), |(area, flipped), [a, b, c]| {
+            let n = (b - a).as_dvec3().cross((c - a).as_dvec3());
+            (area + n.length() / 2.0, flipped + usize::from(n.dot(normal) < 0.0))
+        })
     }
 
     /// Signed volume (divergence theorem); positive for a closed mesh with outward winding.

@@ -3,8 +3,9 @@
 //! Read: `v x y z [w]` (extra numbers after `z`, a weight or the common `r g b` colour
 //! extension, are checked to be numbers and ignored) and `f` with corners `i`, `i/t`, `i//n` or
 //! `i/t/n`. Indices are 1-based; negative indices count back from the latest vertex (`-1` is the
-//! last one defined so far). Polygons are fan-triangulated (OBJ polygons are meant to be
-//! convex and planar). Everything else (`vn`, `vt`, `g`, `o`, `s`, `usemtl`, `mtllib`, lines,
+//! last one defined so far). Polygons are fanned when convex and ear clipped otherwise, in the
+//! plane of their Newell normal (see `polygon.rs`); a self-intersecting one that cannot be
+//! triangulated is an error on its line. Everything else (`vn`, `vt`, `g`, `o`, `s`, `usemtl`, `mtllib`, lines,
 //! comments, unknown statements) is ignored; `\` line continuations are not supported. A
 //! leading UTF-8 byte order mark is skipped. Errors carry the line number.
 
@@ -12,7 +13,8 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::{fan, is_finite, strip_bom, MeshLimits};
+use super::polygon::Triangulator;
+use super::{is_finite, strip_bom, MeshLimits};
 use crate::error::{Error, Result};
 use crate::scene::mesh::Mesh;
 
@@ -21,6 +23,7 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Me
     let text = String::from_utf8_lossy(strip_bom(bytes));
     let mut mesh = Mesh::default();
     let mut corners: Vec<u32> = Vec::new();
+    let mut triangulator = Triangulator::default();
     for (n, line) in text.lines().enumerate() {
         let err = |message: String| Error::input(path, Some(format!("line {}", n + 1)), message);
         let mut words = line.split_ascii_whitespace();
@@ -54,7 +57,7 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Me
                 if mesh.triangles.len() + corners.len() - 2 > limits.max_triangles {
                     return Err(limits.too_many_triangles(path, Some(format!("line {}", n + 1)), "triangles"));
                 }
-                fan(&corners, &mut mesh.triangles);
+                triangulator.polygon(&mesh.positions, &corners, &mut mesh.triangles).map_err(&err)?;
             }
             _ => {}
         }
@@ -150,6 +153,65 @@ mod tests {
         let m = load("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv -1 0.5 0\nf 1 2 3 4\nf 1 4 5\n").unwrap();
         // A quad fans to (1,2,3),(1,3,4); the triangle stays: 3 triangles, 0-based.
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3], [0, 3, 4]]);
+    }
+
+    #[test]
+    fn a_non_convex_polygon_is_ear_clipped() {
+        // Issue 24: a 100-corner star was fanned from its first corner, the fan spilling out
+        // of the star (1.679 m² of triangles for a 0.235 m² star there).
+        let (corners, normal, area) = star(50);
+        let mut text: String = corners.iter().map(|p| format!("v {} {} {}\n", p.x, p.y, p.z)).collect();
+        text.push('f');
+        (1..=corners.len()).for_each(|i| text.push_str(&format!(" {i}")));
+        let m = load(&text).unwrap();
+        assert_eq!(m.triangles.len(), 98);
+        let (sum, flipped) = area_and_flipped(&m, normal);
+        // The triangles tile the star: their area is the star's. Tolerance: the f32 corners are
+        // within 2^-24 relative of the exact star, moving its area by about 1e-7 relative.
+        assert!((sum - area).abs() < 1e-5 * area, "{sum} m² of triangles for a star of {area} m²");
+        // And every one keeps the polygon's winding.
+        assert_eq!(flipped, 0);
+    }
+
+    #[test]
+    fn convex_polygons_in_any_plane_are_still_fanned() {
+        // A regular 12-gon in a tilted plane, with a duplicated corner and a corner on a side:
+        // convex, so the fan, index for index, as before ear clipping existed.
+        let (u, v) = (glam::Vec3::new(1.0, 2.0, 2.0) / 3.0, glam::Vec3::new(2.0, 1.0, -2.0) / 3.0);
+        let mut text = String::new();
+        for k in 0..12 {
+            let a = std::f32::consts::TAU * k as f32 / 12.0;
+            let p = a.cos() * u + a.sin() * v;
+            text.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+        }
+        text.push_str("f 1 2 3 4 5 6 7 8 9 10 11 12\n");
+        let m = load(&text).unwrap();
+        let fan: Vec<[u32; 3]> = (1..11).map(|i| [0, i, i + 1]).collect();
+        assert_eq!(m.triangles, fan);
+    }
+
+    #[test]
+    fn a_self_intersecting_polygon_is_an_error_on_its_line() {
+        let quad = "v 0 0 0\nv 2 2 0\nv 2 0 0\nv 0 1 0\n";
+        // A symmetric bow tie encloses no net area; a lopsided one leaves ear clipping no ear;
+        // a pentagram has ears at first, but what is left of it has none.
+        let pentagram: String = (0..5)
+            .map(|k| {
+                let a = std::f32::consts::TAU * (2 * k) as f32 / 5.0;
+                format!("v {} {} 0\n", a.cos(), a.sin())
+            })
+            .collect();
+        let cases = [
+            ("v 0 0 0\nv 1 1 0\nv 1 0 0\nv 0 1 0\nf 1 2 3 4\n".to_string(), "no net area"),
+            (format!("{quad}f 1 2 3 4\n"), "no ear"),
+            (format!("{pentagram}f 1 2 3 4 5\n"), "no ear"),
+        ];
+        for (text, why) in cases {
+            let msg = message(&text);
+            let line = format!("line {}", text.lines().count());
+            assert!(msg.contains("t.obj") && msg.contains(&line), "{msg}");
+            assert!(msg.contains("self-intersecting") && msg.contains(why), "{msg}");
+        }
     }
 
     #[test]

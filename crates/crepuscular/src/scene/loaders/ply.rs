@@ -5,7 +5,8 @@
 //! uint16 int32 uint32 float32 float64`) or a list (`property list <count type> <item type>
 //! name`). We read `x`, `y`, `z` of `element vertex` (any scalar type, anywhere among other
 //! properties) and the `vertex_indices` (or `vertex_index`) list of `element face`; polygons
-//! are fan-triangulated. Every other property and element is skipped, which in binary files
+//! are fanned when convex and ear clipped otherwise (see `polygon.rs`; faces declared before
+//! the vertices are triangulated once the vertices are read). Every other property and element is skipped, which in binary files
 //! needs their sizes, so every property type must be known. ASCII data is one row per line.
 //!
 //! The data is parsed as a stream, row by row, so a `.ply.gz` is inflated as it is read and
@@ -26,7 +27,8 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::{fan, is_finite, MeshLimits, BOM, RAISE_HINT};
+use super::polygon::Triangulator;
+use super::{is_finite, MeshLimits, BOM, RAISE_HINT};
 use crate::error::{Error, Result};
 use crate::scene::mesh::Mesh;
 
@@ -164,6 +166,15 @@ fn parse_stream<R: BufRead>(path: &Path, mut input: Input<R>, limits: &MeshLimit
         encoding => Box::new(BinaryReader { input: &mut input, big_endian: encoding == Encoding::BigEndian }),
     };
     let mut corners: Vec<u32> = Vec::new();
+    let mut triangulator = Triangulator::default();
+    // Polygons need their corners' positions: faces declared before the vertices wait for them
+    // (their corners, and row, count and list mark for an error), in file order.
+    let element_at = |name: &str| header.elements.iter().position(|e| e.name == name);
+    let defer = matches!((element_at("face"), element_at("vertex")), (Some(f), Some(v)) if f < v);
+    let mut waiting: Vec<(usize, usize, usize, u64)> = Vec::new();
+    let mut waiting_corners: Vec<u32> = Vec::new();
+    let mut face_rows = 0;
+    let mut list_mark = 0;
     for element in &header.elements {
         let role = role_of(element);
         // The counts are within the limits, but a short file may still claim millions of rows:
@@ -200,6 +211,7 @@ fn parse_stream<R: BufRead>(path: &Path, mut input: Input<R>, limits: &MeshLimit
                         // Locations are marks, described only for an error: reading a value
                         // must not allocate.
                         let mark = reader.mark();
+                        list_mark = mark;
                         let n = reader.scalar(count).map_err(|(m, l)| at(m, l))?;
                         let n =
                             n.as_count().ok_or_else(|| at(format!("bad list length {n}"), reader.location_at(mark)))?;
@@ -251,10 +263,27 @@ fn parse_stream<R: BufRead>(path: &Path, mut input: Input<R>, limits: &MeshLimit
                     }
                     mesh.positions.push(p);
                 }
-                Role::Face(_) => fan(&corners, &mut mesh.triangles),
+                Role::Face(_) if defer => {
+                    waiting.push((waiting_corners.len(), corners.len(), row, list_mark));
+                    waiting_corners.extend_from_slice(&corners);
+                    face_rows = element.count;
+                }
+                Role::Face(_) => triangulator
+                    .polygon(&mesh.positions, &corners, &mut mesh.triangles)
+                    .map_err(|m| at(m, reader.location_at(list_mark)))?,
                 Role::Skip => {}
             }
         }
+    }
+    for (start, len, row, mark) in waiting {
+        let polygon = waiting_corners.get(start..start + len).unwrap_or_default();
+        triangulator.polygon(&mesh.positions, polygon, &mut mesh.triangles).map_err(|m| {
+            Error::input(
+                path,
+                Some(reader.location_at(mark)),
+                format!("element `face` row {} of {face_rows}: {m}", row + 1),
+            )
+        })?;
     }
     Ok(mesh)
 }
@@ -940,6 +969,39 @@ mod tests {
         // Integer coordinate types are accepted; the quad fans to two triangles.
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         assert_eq!(m.positions[2], Vec3::new(1.0, 1.0, 0.0));
+    }
+
+    #[test]
+    fn a_non_convex_polygon_is_ear_clipped_wherever_its_vertices_are() {
+        let (corners, normal, area) = star(50);
+        let vertices: String = corners.iter().map(|p| format!("{} {} {}\n", p.x, p.y, p.z)).collect();
+        let face: String =
+            format!("{}{}\n", corners.len(), (0..corners.len()).map(|i| format!(" {i}")).collect::<String>());
+        let element = |name: &str| match name {
+            "vertex" => {
+                format!("element vertex {}\nproperty float x\nproperty float y\nproperty float z\n", corners.len())
+            }
+            _ => "element face 1\nproperty list uchar int vertex_indices\n".to_string(),
+        };
+        // Vertices first, as usual, and faces first (PLY allows any order of elements).
+        let files = [
+            format!("ply\nformat ascii 1.0\n{}{}end_header\n{vertices}{face}", element("vertex"), element("face")),
+            format!("ply\nformat ascii 1.0\n{}{}end_header\n{face}{vertices}", element("face"), element("vertex")),
+        ];
+        for text in files {
+            let m = load("star.ply", text.as_bytes()).unwrap();
+            assert_eq!(m.triangles.len(), 98);
+            let (sum, flipped) = area_and_flipped(&m, normal);
+            // As for OBJ: the star's area to 1e-5 (its f32 corners move it by about 1e-7).
+            assert!((sum - area).abs() < 1e-5 * area, "{sum} m² of triangles for a star of {area} m²");
+            assert_eq!(flipped, 0);
+        }
+        // A lopsided bow tie: an error naming the row and its line.
+        let text = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n\
+                    element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n2 2 0\n2 0 0\n0 1 0\n4 0 1 2 3\n";
+        let msg = load("bow.ply", text.as_bytes()).unwrap_err().to_string();
+        assert!(msg.contains("bow.ply") && msg.contains("line 14") && msg.contains("row 1 of 1"), "{msg}");
+        assert!(msg.contains("self-intersecting"), "{msg}");
     }
 
     #[test]

@@ -4,7 +4,8 @@
 //! 50 bytes (normal, three vertices as `f32` triples, a 2-byte attribute). ASCII: `solid name`,
 //! then `facet normal nx ny nz / outer loop / vertex x y z` (three times) `/ endloop /
 //! endfacet`, ending in `endsolid name`; several solids may follow each other. Loops with more
-//! than three vertices (a non-standard extension) are fan-triangulated.
+//! than three vertices (a non-standard extension) are fanned when convex and ear clipped
+//! otherwise (see `polygon.rs`).
 //!
 //! Telling the two apart: many binary exporters begin their header with `solid` too, so a
 //! file is binary if its size is exactly `84 + 50 n`; otherwise it is ASCII if it begins with
@@ -17,7 +18,8 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::{fan, is_finite, strip_bom, MeshLimits, Tokens};
+use super::polygon::Triangulator;
+use super::{is_finite, strip_bom, MeshLimits, Tokens};
 use crate::error::{Error, Result};
 use crate::scene::mesh::Mesh;
 
@@ -108,6 +110,7 @@ fn parse_ascii(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Mesh> {
     let mut tokens = Tokens::new(&text);
     let mut mesh = Mesh::default();
     let mut corners: Vec<u32> = Vec::new();
+    let mut triangulator = Triangulator::default();
     let err = |line: usize, message: String| Error::input(path, Some(format!("line {line}")), message);
     // One solid per iteration.
     loop {
@@ -170,7 +173,7 @@ fn parse_ascii(path: &Path, bytes: &[u8], limits: &MeshLimits) -> Result<Mesh> {
                 return Err(err(loop_line, format!("facet has {} vertices, needs at least 3", corners.len())));
             }
             expect(&mut tokens, "endfacet", path)?;
-            fan(&corners, &mut mesh.triangles);
+            triangulator.polygon(&mesh.positions, &corners, &mut mesh.triangles).map_err(|m| err(loop_line, m))?;
         }
     }
     Ok(mesh)
@@ -285,6 +288,19 @@ mod tests {
         let m = load(text.as_bytes()).unwrap();
         // 1 triangle from solid a, 2 from the quad of solid b.
         assert_eq!(m.triangles.len(), 3);
+    }
+
+    #[test]
+    fn a_non_convex_loop_is_ear_clipped() {
+        let (corners, normal, area) = star(50);
+        let vertices: String = corners.iter().map(|p| format!("vertex {} {} {}\n", p.x, p.y, p.z)).collect();
+        let text = format!("solid s\nfacet normal 0 0 0\nouter loop\n{vertices}endloop\nendfacet\nendsolid s\n");
+        let m = load(text.as_bytes()).unwrap();
+        assert_eq!(m.triangles.len(), 98);
+        let (sum, flipped) = area_and_flipped(&m, normal);
+        // As for OBJ: the star's area to 1e-5 (its f32 corners move it by about 1e-7).
+        assert!((sum - area).abs() < 1e-5 * area, "{sum} m² of triangles for a star of {area} m²");
+        assert_eq!(flipped, 0);
     }
 
     #[test]
