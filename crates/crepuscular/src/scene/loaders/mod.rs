@@ -1,7 +1,8 @@
 //! Mesh file loaders: OBJ, PLY (also gzipped), STL and glTF 2.0 (`.gltf` and `.glb`).
 //!
 //! [`load_mesh`] picks the format from the file extension (case-insensitive), parses the file
-//! into a [`Mesh`], welds it by position ([`Mesh::weld`]) and rejects meshes without triangles.
+//! into a [`Mesh`], welds it by position ([`Mesh::weld`]), drops triangles without area (see
+//! [`is_degenerate`]) and rejects meshes without triangles.
 //! Only geometry is read: positions and triangles. Normals, texture coordinates, colours and
 //! materials are ignored, since shadow casting needs none of them.
 //!
@@ -196,15 +197,43 @@ pub fn load_mesh_from_bytes_with_limits(path: &Path, bytes: &[u8], limits: &Mesh
         Format::Gltf => gltf::parse(path, bytes, false, limits)?,
         Format::Glb => gltf::parse(path, bytes, true, limits)?,
     };
+    // Welding drops the triangles with two corners at one position; then those without area.
     mesh.weld();
+    let Mesh { positions, triangles } = &mut mesh;
+    triangles.retain(|t| match t.map(|i| positions.get(i as usize)) {
+        [Some(&a), Some(&b), Some(&c)] => !is_degenerate(a, b, c),
+        _ => false,
+    });
     if mesh.triangles.is_empty() {
         return Err(Error::input(
             path,
             None,
-            "no triangles (the file has none, or all are degenerate: two corners at the same position)",
+            "no triangles (the file has none, or all are degenerate: two corners at the same position, \
+             or all three on a line)",
         ));
     }
     Ok(mesh)
+}
+
+/// Triangles whose height (twice the area over the longest side) is at most this fraction of
+/// the larger of their longest side and their largest coordinate are degenerate: 2^-20.
+///
+/// Above f32 rounding: three points on a line, each coordinate rounded to f32 (by at most
+/// 2^-24 of the largest coordinate M), form a triangle of height under about 10·2^-24 M, below
+/// 2^-20 M. And nothing of value below: at the triangle's own scale a height of 2^-20 of its
+/// longest side is under 1/64 pixel even when that side spans the largest image (16384 =
+/// 2^14 pixels), so such a triangle covers no pixel and casts no visible shadow.
+pub(crate) const DEGENERATE_HEIGHT: f64 = 1.0 / (1u64 << 20) as f64;
+
+/// Whether the triangle (a, b, c) has no area to speak of (see [`DEGENERATE_HEIGHT`]): two
+/// corners at one position, all three on a line, or so close to it that f32 cannot tell.
+pub(crate) fn is_degenerate(a: Vec3, b: Vec3, c: Vec3) -> bool {
+    let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+    let twice_area = (b - a).cross(c - a).length();
+    let longest = (b - a).length().max((c - b).length()).max((a - c).length());
+    let largest = a.abs().max(b.abs()).max(c.abs()).max_element();
+    // height = twice_area / longest; compared without dividing (longest may be 0).
+    twice_area <= DEGENERATE_HEIGHT * longest * longest.max(largest)
 }
 
 fn format_of(path: &Path) -> Result<Format> {
@@ -602,6 +631,34 @@ mod tests {
             let mesh = load_mesh(&assets().join(name)).unwrap_or_else(|e| panic!("{e}"));
             assert_eq!((mesh.positions.len(), mesh.triangles.len()), (vertices, triangles), "{name}");
         }
+    }
+
+    #[test]
+    fn triangles_without_area_are_degenerate_in_every_format() {
+        // Issue 24: an object of collinear triangles loaded (and drew nothing), while one with
+        // two corners at the same position was refused as "no triangles". Both are refused now.
+        let dir = temp_dir("collinear");
+        let collinear = [
+            // Exactly on a line.
+            [Vec3::ZERO, Vec3::new(1.0, 1.0, 1.0), Vec3::new(3.0, 3.0, 3.0)],
+            // On a line in decimal, off it by f32 rounding (about 1e-5 m at 100 m).
+            [Vec3::new(100.1, 0.1, 0.1), Vec3::new(100.2, 0.2, 0.2), Vec3::new(100.3, 0.3, 0.3)],
+            // A spike: the third corner back on the first side.
+            [Vec3::ZERO, Vec3::X, Vec3::new(0.5, 0.0, 0.0)],
+        ];
+        for (k, corners) in collinear.iter().enumerate() {
+            let mesh = Mesh { positions: corners.to_vec(), triangles: vec![[0, 1, 2]] };
+            for file in write_all_formats(&mesh, &dir, &format!("line{k}")) {
+                let msg = load_mesh(&file).expect_err("a mesh without area loaded").to_string();
+                assert!(msg.contains("no triangles") && msg.contains("degenerate"), "{}: {msg}", file.display());
+            }
+        }
+        // Only the triangles without area are dropped: a thin but real triangle stays (height
+        // 1e-5 of its length, ten times the threshold), one ten times under it goes.
+        let text = "v 0 0 0\nv 1 0 0\nv 0.5 1e-5 0\nv 0.5 1e-7 0\nf 1 2 3\nf 1 2 4\n";
+        let m = load_mesh_from_bytes(Path::new("thin.obj"), text.as_bytes()).unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2]]);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
