@@ -41,7 +41,11 @@ const CONVEX_TOLERANCE: f64 = 1.0 / (1u64 << 20) as f64;
 /// for the file (see the module documentation).
 pub(crate) struct Triangulator {
     work_left: u64,
+    /// Scratch, kept between polygons: corners relative to the first (3D), projected (2D),
+    /// the projected sides, and the ear clipper's ring and reflex flags.
+    space: Vec<[f64; 3]>,
     points: Vec<[f64; 2]>,
+    sides: Vec<[f64; 2]>,
     prev: Vec<usize>,
     next: Vec<usize>,
     reflex: Vec<bool>,
@@ -56,7 +60,15 @@ impl Default for Triangulator {
 impl Triangulator {
     /// A triangulator allowed `work` point tests in all.
     pub(crate) fn with_work(work: u64) -> Self {
-        Triangulator { work_left: work, points: Vec::new(), prev: Vec::new(), next: Vec::new(), reflex: Vec::new() }
+        Triangulator {
+            work_left: work,
+            space: Vec::new(),
+            points: Vec::new(),
+            sides: Vec::new(),
+            prev: Vec::new(),
+            next: Vec::new(),
+            reflex: Vec::new(),
+        }
     }
 
     /// Appends the triangles of the polygon with corners `corners` (indices into `positions`,
@@ -73,12 +85,12 @@ impl Triangulator {
             fan(corners, triangles);
             return Ok(());
         }
-        let mut p = Vec::with_capacity(corners.len());
+        self.space.clear();
         for &c in corners {
             let v = positions.get(c as usize).ok_or_else(|| format!("vertex index {c} out of range"))?;
-            p.push([f64::from(v.x), f64::from(v.y), f64::from(v.z)]);
+            self.space.push([f64::from(v.x), f64::from(v.y), f64::from(v.z)]);
         }
-        match self.project(&p) {
+        match self.project() {
             Projection::Flat => {
                 // All corners (nearly) on a line: the fan's triangles have no area; they are
                 // dropped as degenerate with the others.
@@ -98,10 +110,12 @@ impl Triangulator {
         }
     }
 
-    /// Projects the corners `p` into `self.points`, counter-clockwise about the Newell normal.
-    fn project(&mut self, p: &[[f64; 3]]) -> Projection {
-        let o = p[0];
-        let rel: Vec<[f64; 3]> = p.iter().map(|q| sub3(*q, o)).collect();
+    /// Projects the corners in `self.space` into `self.points`, counter-clockwise about the
+    /// Newell normal (`self.space` is left relative to the first corner).
+    fn project(&mut self) -> Projection {
+        let o = self.space[0];
+        self.space.iter_mut().for_each(|q| *q = sub3(*q, o));
+        let rel = &self.space;
         let mut normal = [0.0; 3];
         for (k, a) in rel.iter().enumerate() {
             let b = rel[(k + 1) % rel.len()];
@@ -135,26 +149,39 @@ impl Triangulator {
         Projection::Plane
     }
 
-    /// Whether the projected polygon is convex: only left turns (up to the tolerance) between
-    /// its sides of non-zero length, one revolution in all.
-    fn is_convex(&self) -> bool {
+    /// Whether the projected polygon is convex: between its sides of non-zero length only left
+    /// turns (or right turns within the tolerance), none of about half a revolution, and the
+    /// sides' direction winding once around (counted as its net crossings of +x, in place of
+    /// adding up angles).
+    fn is_convex(&mut self) -> bool {
         let p = &self.points;
-        let sides: Vec<[f64; 2]> =
-            (0..p.len()).map(|k| sub2(p[(k + 1) % p.len()], p[k])).filter(|e| e[0] != 0.0 || e[1] != 0.0).collect();
+        let sides = &mut self.sides;
+        sides.clear();
+        sides.extend((0..p.len()).map(|k| sub2(p[(k + 1) % p.len()], p[k])).filter(|e| e[0] != 0.0 || e[1] != 0.0));
         if sides.len() < 3 {
             return true;
         }
-        let mut turning = 0.0;
+        let tolerance = CONVEX_TOLERANCE * CONVEX_TOLERANCE;
+        let mut winding = 0i64;
         for (k, a) in sides.iter().enumerate() {
             let b = sides[(k + 1) % sides.len()];
             let (cross, dot) = (cross2(*a, b), dot2(*a, b));
-            if cross < -CONVEX_TOLERANCE * dot2(*a, *a).sqrt() * dot2(b, b).sqrt() {
+            // |sin| of the turn within the tolerance, squared, without a square root.
+            let straight = cross * cross <= tolerance * dot2(*a, *a) * dot2(b, b);
+            if (cross < 0.0 && !straight) || (dot < 0.0 && straight) {
+                // A right turn, or a turn back.
                 return false;
             }
-            turning += cross.atan2(dot);
+            // Every turn is now under half a revolution either way: the direction crosses +x
+            // turning left from below, or turning right from above.
+            if a[1] < 0.0 && b[1] >= 0.0 && cross > 0.0 {
+                winding += 1;
+            } else if a[1] >= 0.0 && b[1] < 0.0 && cross < 0.0 {
+                winding -= 1;
+            }
         }
-        // One revolution is 2π; a pentagram's is 4π. Rounding is far below the margin.
-        (turning - std::f64::consts::TAU).abs() < 1.0
+        // One revolution; a pentagram's sides wind twice.
+        winding == 1
     }
 
     /// Ear clips the projected polygon (see the module documentation).
