@@ -124,7 +124,8 @@ impl Triangulator {
         }
         let extent = rel.iter().map(|q| dot3(*q, *q)).fold(0.0, f64::max);
         let length = dot3(normal, normal).sqrt();
-        if !(length > CONVEX_TOLERANCE * extent) {
+        // Finite: the loaders refuse non-finite coordinates, and f32 values squared fit in f64.
+        if length <= CONVEX_TOLERANCE * extent {
             // Next to no net area: a line (flat) or sides that cancel (a symmetric bow tie).
             let far = rel.iter().copied().fold([0.0; 3], |f, q| if dot3(q, q) > dot3(f, f) { q } else { f });
             let spread = rel.iter().map(|q| dot3(cross3(far, *q), cross3(far, *q)).sqrt()).fold(0.0, f64::max);
