@@ -94,6 +94,8 @@ pub(crate) mod core;
 pub mod error;
 pub mod gpu;
 pub mod image;
+pub(crate) mod light;
+pub mod options;
 pub(crate) mod passes;
 pub mod physics;
 pub(crate) mod readbacks;
@@ -107,12 +109,11 @@ pub mod volumetrics;
 pub use error::{Error, Result};
 pub use gpu::context::ContextOptions;
 pub use gpu::{AdapterSummary, GpuContext};
+pub use options::{
+    Arm, Base, FrameStats, FrameTicket, FroxelOptions, MaskKind, MaskTile, MaskedPass, Method, Precision,
+    RenderOptions, Reuse, ScatterScale, ShadowFilter, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS, TILE,
+};
 pub use passes::shadow_volumes::NONE_FRONT;
 pub use passes::surface_targets::NO_SURFACE_DS;
-pub use passes::temporal_mask::{MaskKind, MaskTile, Precision, TILE};
-pub use renderer::{
-    Base, FrameStats, FrameTicket, FrameTiming, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions,
-    Renderer, Reuse, ScatterScale, ShadowFilter, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS,
-};
-pub use schedule::Arm;
+pub use renderer::{FrameTiming, HostDepth, HostView, Renderer};
 pub use volumetrics::{MeshId, ObjectFlags, ObjectId, Settings, Volumetrics};

@@ -26,14 +26,12 @@ use crate::passes::frame::FrameResources;
 use crate::passes::geometry::SceneGeometry;
 use crate::passes::surface::SurfacePass;
 use crate::passes::surface_targets::SurfaceTargets;
-use crate::passes::temporal_mask::MaskTile;
 use crate::scene::Scene;
-use crate::schedule::Arm;
 
-pub use crate::core::{
-    Base, FrameStats, FrameTicket, FroxelOptions, HostDepth, HostView, MaskedPass, Method, RenderOptions, Reuse,
-    ScatterScale, ShadowFilter, ARM_PASSES, CAMERA_NEAR, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS,
-    MASK_PASSES,
+pub use crate::core::{HostDepth, HostView, CAMERA_NEAR};
+pub use crate::options::{
+    Arm, Base, FrameStats, FrameTicket, FroxelOptions, MaskTile, MaskedPass, Method, RenderOptions, Reuse,
+    ScatterScale, ShadowFilter, ARM_PASSES, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS, MASK_PASSES,
 };
 
 /// What one frame cost and did.

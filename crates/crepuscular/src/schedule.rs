@@ -8,7 +8,7 @@
 //!
 //! - **Cost.** What the renderer reports per frame: the part of the frame that depends on the
 //!   arm (its wall time less the GPU time of the passes every arm runs alike, see
-//!   [`crate::renderer::ARM_PASSES`]), so that the noise of the fixed passes — on a loaded
+//!   [`crate::options::ARM_PASSES`]), so that the noise of the fixed passes — on a loaded
 //!   CPU rasteriser larger than the differences between arms — does not decide. An arm's
 //!   estimate is the lowest of its last [`SAMPLES`] costs in a row as the chosen arm (a try, a
 //!   probe or a forced frame starts it afresh: what it cost before may belong to another
@@ -36,29 +36,7 @@
 //!   (only probed): the prediction rule of the thesis-era fallback, kept because it needs no
 //!   timing.
 
-use crate::passes::temporal_mask::Precision;
-
-/// One way of rendering an adaptive frame.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Arm {
-    /// Recompute every pixel.
-    Full,
-    /// Recompute the pixels the exact mask at this precision selects.
-    Exact(Precision),
-    /// Recompute the pixels the thesis's mask selects.
-    Thesis,
-}
-
-impl Arm {
-    /// Name in statistics: `full`, `thesis` or the exact mask's precision.
-    pub fn name(self) -> &'static str {
-        match self {
-            Arm::Full => "full",
-            Arm::Exact(p) => p.name(),
-            Arm::Thesis => "thesis",
-        }
-    }
-}
+use crate::options::Arm;
 
 /// Frames an arm that lost waits before its first probe.
 pub const PROBE_INTERVAL: u32 = 8;
@@ -293,6 +271,7 @@ impl Schedule {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::options::Precision;
 
     const COARSE: Arm = Arm::Exact(Precision::Coarse);
     const RUNS: Arm = Arm::Exact(Precision::Runs);

@@ -11,7 +11,7 @@
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::error::{Error, Result};
-use crate::passes::frame::NEAR;
+use crate::light::NEAR;
 use crate::scene::Camera;
 
 /// Where the frame is seen from.

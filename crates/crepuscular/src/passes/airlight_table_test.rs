@@ -7,7 +7,8 @@
 
 use crate::gpu::context::ContextOptions;
 use crate::gpu::GpuContext;
-use crate::passes::scatter::{f_table_texture, AIRLIGHT_WGSL};
+use crate::passes::scatter::f_table_texture;
+use crate::passes::shader::AIRLIGHT_WGSL;
 use crate::physics::airlight::f_exact;
 use wgpu::util::DeviceExt;
 

@@ -12,13 +12,12 @@
 //! frame ([`super::depth_bounds`]; Chen, Baran, Durand, Jarosz 2011 do it in 1D per epipolar
 //! line). The shadows are those of Billeter, Sintorn and Assarsson (HPG 2010), exact with
 //! respect to the shadow map, found here by traversal instead of rasterised light volumes.
-//! With the box filter ([`crate::renderer::ShadowFilter::Box`], the even 2×2 PCF) the ray is
+//! With the box filter ([`crate::options::ShadowFilter::Box`], the even 2×2 PCF) the ray is
 //! walked four times, at texel offsets (±½, ±½), and the four results averaged: still exact.
 //! Derivation in docs/ALGORITHM.md.
 
 use super::frame::PingPong;
-use super::scatter::AIRLIGHT_WGSL;
-use super::shader::{Shader, COMMON_WGSL, RAY_PLAN_WGSL};
+use super::shader::{Shader, AIRLIGHT_WGSL, COMMON_WGSL, RAY_PLAN_WGSL};
 
 /// The program, then the compute entry points it shares with the other methods.
 const WGSL: &str = concat!(include_str!("../shaders/analytic.wgsl"), include_str!("../shaders/scatter_entry.wgsl"));

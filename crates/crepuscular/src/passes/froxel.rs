@@ -28,6 +28,7 @@ use super::shader::{Shader, COMMON_WGSL};
 use crate::error::{Error, Result};
 use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
+pub use crate::options::FroxelOptions;
 
 const WGSL: &str = include_str!("../shaders/froxel.wgsl");
 const PRELUDE: &[&str] = &[COMMON_WGSL];
@@ -40,79 +41,7 @@ const LOOKUP: Shader = Shader { label: "froxel lookup", prelude: PRELUDE, wgsl: 
 #[cfg(test)]
 pub const SHADERS: &[Shader] = &[INJECT, INJECT_HISTORY, INTEGRATE, LOOKUP];
 
-/// The froxel grid (Wronski 2014's defaults: 1/8 of the screen in x and y, 64 slices).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FroxelOptions {
-    /// Image pixels per froxel along x and y (1–64; default 8).
-    pub tile: u32,
-    /// Depth slices (1–1024; default 64).
-    pub slices: u32,
-    /// View depth `c` (m) of the slice distribution `w(z) = ln(1 + z/c) / ln(1 + far/c)`: even
-    /// spacing well below `c`, exponential well beyond; `None`: far / 16, far being the
-    /// farthest point of the scene from the eye over the animation.
-    pub depth_scale: Option<f32>,
-    /// Weight of last frame's grid in each froxel, in [0, 1) (0: no history; the engines use
-    /// about 0.9).
-    pub history: f32,
-}
-
-impl Default for FroxelOptions {
-    fn default() -> Self {
-        Self { tile: 8, slices: 64, depth_scale: None, history: 0.0 }
-    }
-}
-
-/// Smallest [`FroxelOptions::depth_scale`] (m): the camera's near plane (`frame::NEAR`).
-/// Slices ending in front of it hold nothing: at `c` = 0.02 m and the smallest grid (`far` =
-/// 2.05 m) they are ln 2 / ln(1 + far/c) = 15 % of the slices, a share that grows without
-/// bound as `c` shrinks (50 % at `c` = 0.2 mm).
-pub const MIN_DEPTH_SCALE: f32 = 0.02;
-
-/// Largest [`FroxelOptions::depth_scale`] times [`FroxelOptions::slices`] (m·slices).
-///
-/// A view depth z lies at slice coordinate s = N ln(1 + z/c) / ln(1 + far/c) (`froxel.wgsl`,
-/// `slice_of`; the CPU passes 1 / ln(1 + far/c)). For `c` ≫ `far` both logarithms are near 0:
-/// WGSL's `log` is accurate to 2^-21 absolute on [0.5, 2], and each f32 sum 1 + z/c and
-/// 1 + far/c rounds by up to 2^-24, so s is off by up to about N (c/far) 1.25·2^-21. The
-/// slices stay distinct (every depth off by under half a slice) while that is at most 1/2:
-/// c N ≤ 0.4·2^21 far. The grid's `far` is at least 2.05 m (`frame::far_plane` of the 1 m
-/// least reach), giving 1.72e6 m; rounded down to 1.6e6 m: `c` up to 25 km at the default 64
-/// slices, 1.5625 km at 1024. Past c ≈ 100 far the slices are already even to 1 %, so a
-/// larger `c` would buy nothing; at 1e8 m, 1 + far/c rounds to 1 and the grid was all zeros.
-pub const MAX_DEPTH_SCALE_TIMES_SLICES: f32 = 1.6e6;
-
 impl FroxelOptions {
-    /// The largest [`FroxelOptions::depth_scale`] for `slices` slices (see
-    /// [`MAX_DEPTH_SCALE_TIMES_SLICES`]).
-    pub fn max_depth_scale(slices: u32) -> f32 {
-        MAX_DEPTH_SCALE_TIMES_SLICES / slices.max(1) as f32
-    }
-
-    /// Checks the ranges.
-    pub fn validate(&self) -> Result<()> {
-        if !(1..=64).contains(&self.tile) {
-            return Err(Error::InvalidOption(format!("froxel tile must be in [1, 64] pixels, got {}", self.tile)));
-        }
-        if !(1..=1024).contains(&self.slices) {
-            return Err(Error::InvalidOption(format!("froxel slices must be in [1, 1024], got {}", self.slices)));
-        }
-        if let Some(c) = self.depth_scale {
-            let max = Self::max_depth_scale(self.slices);
-            if !(MIN_DEPTH_SCALE..=max).contains(&c) {
-                return Err(Error::InvalidOption(format!(
-                    "froxel depth_scale must be in [{MIN_DEPTH_SCALE}, {max}] m for {} slices (from the near plane \
-                     to where the slices would no longer be distinct in f32: depth_scale × slices ≤ \
-                     {MAX_DEPTH_SCALE_TIMES_SLICES} m), got {c}",
-                    self.slices
-                )));
-            }
-        }
-        if !(0.0..1.0).contains(&self.history) {
-            return Err(Error::InvalidOption(format!("froxel history must be in [0, 1), got {}", self.history)));
-        }
-        Ok(())
-    }
-
     /// Checks that the grid for an image of `size` fits one storage buffer of the device
     /// (16 bytes per froxel within `max_storage_buffer_binding_size` and `max_buffer_size`).
     pub fn check_fits(&self, size: [u32; 2], limits: &wgpu::Limits) -> Result<()> {
@@ -326,7 +255,7 @@ mod tests {
     #[test]
     fn at_the_largest_depth_scale_slices_stay_distinct_in_f32() {
         // The bound's derivation, checked: the smallest grid the renderer makes reaches 2.05 m.
-        let far = crate::passes::frame::far_plane(0.0);
+        let far = crate::light::far_plane(0.0);
         // 1.05 + 1 in f32: 2.05 to within rounding (1e-6 is some ten f32 steps there).
         assert!((far - 2.05).abs() < 1e-6, "{far}");
         for slices in [1, 64, 1024] {

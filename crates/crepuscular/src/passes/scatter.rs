@@ -18,19 +18,16 @@ use wgpu::util::DeviceExt;
 use super::analytic::{self, AnalyticInputs};
 use super::compute::{self, Over, TileList};
 use super::frame::{FrameResources, PingPong};
-use super::shader::{Shader, COMMON_WGSL, PRELUDE, RAY_PLAN_WGSL};
+use super::shader::{Shader, AIRLIGHT_WGSL, COMMON_WGSL, PRELUDE, RAY_PLAN_WGSL};
 use super::stencil::{stencil_test, StencilPass};
-use crate::core::ShadowFilter;
 use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::targets;
+use crate::options::ShadowFilter;
 use crate::physics::airlight::FTable;
 
 /// Format of `Lsctr`.
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
-
-/// The airlight functions (`airlight.wgsl`); whoever includes them declares `f_table`.
-pub const AIRLIGHT_WGSL: &str = include_str!("../shaders/airlight.wgsl");
 
 /// The program, then the compute entry points it shares with the analytic method.
 const WGSL: &str = concat!(include_str!("../shaders/scatter.wgsl"), include_str!("../shaders/scatter_entry.wgsl"));

@@ -8,6 +8,10 @@ pub const COMMON_WGSL: &str = include_str!("../shaders/common.wgsl");
 /// WGSL of how a ray is integrated and marched (`ray_plan.wgsl`), part of the prelude.
 pub const RAY_PLAN_WGSL: &str = include_str!("../shaders/ray_plan.wgsl");
 
+/// The airlight functions (`airlight.wgsl`, Sun et al. 2005's F table); whoever includes them
+/// declares `f_table` (hybrid's and analytic's scattering).
+pub const AIRLIGHT_WGSL: &str = include_str!("../shaders/airlight.wgsl");
+
 /// The prelude of the passes after the shadow map.
 pub const PRELUDE: &[&str] = &[COMMON_WGSL, RAY_PLAN_WGSL];
 

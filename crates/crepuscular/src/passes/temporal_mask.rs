@@ -25,68 +25,10 @@ use super::compute::TileList;
 use super::frame::{FrameResources, PingPong};
 use super::hierarchy_changes::HierarchyChanges;
 use super::shader::{Shader, PRELUDE};
-use crate::core::ShadowFilter;
 use crate::gpu::pipeline::{self, Slot};
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::targets;
-
-/// Which mask selects the recomputed tiles.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum MaskKind {
-    /// Every tile.
-    All,
-    /// Exactly the pixels whose inputs changed.
-    Exact,
-    /// The thesis's: moving objects and their shadow volumes at both poses, depth test off.
-    Thesis,
-}
-
-crate::core::named_option!(MaskKind, "mask");
-crate::core::named_option!(Precision, "precision");
-
-impl MaskKind {
-    /// Every mask.
-    pub const ALL: [MaskKind; 3] = [MaskKind::All, MaskKind::Exact, MaskKind::Thesis];
-
-    /// Command-line name.
-    pub fn name(self) -> &'static str {
-        match self {
-            MaskKind::All => "all",
-            MaskKind::Exact => "exact",
-            MaskKind::Thesis => "thesis",
-        }
-    }
-}
-
-/// How tightly the exact mask tests a pixel. Every precision selects a superset of the pixels
-/// whose value changes (so each reuses bit-exactly); a tighter one recomputes fewer pixels but
-/// costs more to test. Which is cheaper overall depends on the adapter and the motion, so by
-/// default the renderer measures and picks (see `renderer`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Precision {
-    /// `ds`, `d_front`, `d_back` and the whole ray's light-space footprint.
-    Coarse,
-    /// And the planning lookups and 8 runs of marched samples' footprints.
-    Runs,
-    /// And each sample of a flagged run, looked up in both maps.
-    Fine,
-}
-
-impl Precision {
-    /// Every precision, coarsest first.
-    pub const ALL: [Precision; 3] = [Precision::Coarse, Precision::Runs, Precision::Fine];
-
-    /// Command-line name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Precision::Coarse => "coarse",
-            Precision::Runs => "runs",
-            Precision::Fine => "fine",
-        }
-    }
-}
+use crate::options::{MaskKind, MaskTile, Precision, ShadowFilter, TILE};
 
 const WGSL: &str = include_str!("../shaders/temporal_mask.wgsl");
 
@@ -116,25 +58,6 @@ const EXACT: [Shader; 9] = [
 #[cfg(test)]
 pub const SHADERS: &[Shader] =
     &[ALL, THESIS, EXACT[0], EXACT[1], EXACT[2], EXACT[3], EXACT[4], EXACT[5], EXACT[6], EXACT[7], EXACT[8]];
-
-/// Tile edge in scattering pixels.
-pub const TILE: u32 = 8;
-
-/// A listed tile: its position in the tile grid and the pixels of it that were recomputed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct MaskTile {
-    /// `[column, row]` in the grid of 8×8 tiles.
-    pub position: [u32; 2],
-    /// Bit `i` set: pixel `(i % 8, i / 8)` of the tile was recomputed.
-    pub pixels: u64,
-}
-
-impl MaskTile {
-    /// Whether pixel `(x, y)` of the tile (each in `0..8`) was recomputed.
-    pub fn has(&self, x: u32, y: u32) -> bool {
-        self.pixels >> (y * TILE + x) & 1 == 1
-    }
-}
 
 /// The inputs of the current frame the mask compares against the last one: pairs with history
 /// (this frame's slot against last frame's, see [`PingPong`]).

@@ -270,7 +270,7 @@ pub struct ShadowMapVisibility {
     pub depth: Vec<Vec<f32>>,
     /// Texel offset of the comparison: the texel compared is `floor(uv·size + offset)` per
     /// axis, clamped to the map. `[0, 0]` is the hard lookup; the box filter
-    /// ([`crate::renderer::ShadowFilter::Box`]) is by definition the mean of the four hard
+    /// ([`crate::options::ShadowFilter::Box`]) is by definition the mean of the four hard
     /// lookups at offsets `(±½, ±½)` ([`Self::box_offsets`]), so its reference is the mean of
     /// the four references.
     pub offset: [f64; 2],
@@ -375,9 +375,7 @@ impl ReferenceWorld {
             bounds: m.bounds,
             sun: scene.light.direction().map(|d| d.as_dvec3().normalize()),
             sun_texel: match scene.light.kind {
-                LightKind::Directional { direction } => {
-                    crate::passes::frame::directional_fit(scene, direction, 1.0).1 as f64
-                }
+                LightKind::Directional { direction } => crate::light::directional_fit(scene, direction, 1.0).1 as f64,
                 _ => 0.0,
             },
             all,

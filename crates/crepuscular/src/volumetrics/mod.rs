@@ -32,16 +32,18 @@ use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 
-use crate::core::{
-    Base, Core, DsSource, FrameStats, FrameTicket, HostView, MaskedPass, Method, Output, Poses, RenderOptions, Reuse,
-    ScatterScale, ShadowFilter, DEFAULT_FALLBACK_COVERAGE,
-};
+use crate::core::{Core, DsSource, HostView, Output, Poses};
 use crate::error::{Error, Result};
+use crate::options::{
+    Base, FrameStats, FrameTicket, MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale,
+    ShadowFilter, DEFAULT_FALLBACK_COVERAGE,
+};
 use crate::passes::geometry::ObjectDesc;
-use crate::passes::temporal_mask::{MaskKind, Precision};
-use crate::scene::loaders::MAX_TRIANGLES_CEILING;
-use crate::scene::{Camera, Light, Medium, Mesh, RenderSettings, Scene, Timeline, MAX_COORDINATE};
+use crate::scene::{Camera, Light, Medium, Mesh, RenderSettings, Scene, Timeline};
 use crate::slots::{Key, Miss, Slots};
+
+mod checks;
+use checks::{check_host_textures, check_mesh, check_placement, check_target_format};
 
 /// A mesh added by [`Volumetrics::add_mesh`]: valid in the instance that made it until
 /// [`Volumetrics::remove_mesh`].
@@ -256,7 +258,7 @@ impl Volumetrics {
     /// object's frame and shared by all its objects.
     ///
     /// Refused, with nothing added: a triangle index out of range, a non-finite vertex or one
-    /// outside ±[`MAX_COORDINATE`] m, more than [`MAX_TRIANGLES_CEILING`] triangles, and a mesh
+    /// outside ±[`MAX_COORDINATE`](crate::scene::MAX_COORDINATE) m, more than [`MAX_TRIANGLES_CEILING`](crate::scene::loaders::MAX_TRIANGLES_CEILING) triangles, and a mesh
     /// with no triangle left after welding (empty, or degenerate only). The error names the
     /// triangle or vertex.
     pub fn add_mesh(&mut self, mut mesh: Mesh) -> Result<MeshId> {
@@ -304,7 +306,7 @@ impl Volumetrics {
     /// Refused, with nothing moved: an unknown, removed or foreign object; a
     /// `world_from_object` with a non-finite element, that is not affine (last row
     /// `(0, 0, 0, 1)`), that is singular (`|det|` of its 3×3 part below 1e-18, a scale under
-    /// 1e-6 per axis), or that puts a corner of the mesh's bounds outside ±[`MAX_COORDINATE`]
+    /// 1e-6 per axis), or that puts a corner of the mesh's bounds outside ±[`MAX_COORDINATE`](crate::scene::MAX_COORDINATE)
     /// m (the scene files' bound). The error names the element or the corner.
     pub fn set_object_transform(&mut self, object: ObjectId, world_from_object: Mat4) -> Result<()> {
         self.check_instance("object", object.instance, object.key)?;
@@ -579,141 +581,4 @@ fn stale(what: &str, key: Key, miss: Miss) -> Error {
         Miss::Removed => "was removed",
     };
     Error::InvalidOption(format!("{what} handle (slot {}, generation {}) {why}", key.index, key.generation))
-}
-
-/// A host mesh's values: indices in range, finite vertices within the scene files' bound, a
-/// triangle count within the loaders' ceiling.
-fn check_mesh(mesh: &Mesh) -> Result<()> {
-    if mesh.triangles.len() > MAX_TRIANGLES_CEILING {
-        return Err(Error::InvalidOption(format!(
-            "mesh: {} triangles, at most {MAX_TRIANGLES_CEILING} (the loaders' ceiling)",
-            mesh.triangles.len()
-        )));
-    }
-    for (i, p) in mesh.positions.iter().enumerate() {
-        for (axis, v) in p.to_array().into_iter().enumerate() {
-            if !(v.is_finite() && v.abs() <= MAX_COORDINATE) {
-                return Err(Error::InvalidOption(format!(
-                    "mesh.positions[{i}][{axis}]: must be a finite number within ±{MAX_COORDINATE:e} m \
-                     (scene::MAX_COORDINATE), got {v}"
-                )));
-            }
-        }
-    }
-    let n = mesh.positions.len();
-    for (t, tri) in mesh.triangles.iter().enumerate() {
-        for (k, &i) in tri.iter().enumerate() {
-            if i as usize >= n {
-                return Err(Error::InvalidOption(format!(
-                    "mesh.triangles[{t}][{k}]: vertex index {i} is out of range (the mesh has {n} vertices)"
-                )));
-            }
-        }
-    }
-    Ok(())
-}
-
-fn check_matrix(m: &Mat4) -> Result<()> {
-    for (column, c) in m.to_cols_array_2d().iter().enumerate() {
-        for (row, v) in c.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(Error::InvalidOption(format!(
-                    "world_from_object: column {column}, row {row} must be a finite number, got {v}"
-                )));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// A placement of an object of mesh bounds `bounds`: finite, affine, invertible, and every
-/// corner of the placed bounds within ±[`MAX_COORDINATE`] m (as scene files bound their
-/// objects): past that f32 resolves no shadow-map depth, and the light's far plane would grow
-/// to hold it.
-fn check_placement(m: &Mat4, (lo, hi): (Vec3, Vec3)) -> Result<()> {
-    check_matrix(m)?;
-    let row3 = m.row(3);
-    if row3 != glam::Vec4::W {
-        return Err(Error::InvalidOption(format!(
-            "world_from_object: must be affine (last row 0, 0, 0, 1), got {}, {}, {}, {}",
-            row3.x, row3.y, row3.z, row3.w
-        )));
-    }
-    let det = glam::Mat3::from_mat4(*m).determinant();
-    if !(det.abs() >= 1e-18) {
-        return Err(Error::InvalidOption(format!(
-            "world_from_object: must be invertible (|det| of its 3x3 part at least 1e-18, a scale of 1e-6 per \
-             axis), got det {det:e}"
-        )));
-    }
-    for k in 0..8 {
-        let corner = Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1]);
-        let p = m.transform_point3(corner);
-        if !(p.is_finite() && p.abs().max_element() <= MAX_COORDINATE) {
-            return Err(Error::InvalidOption(format!(
-                "world_from_object: puts the mesh's bounds corner {corner} at {p}, outside ±{MAX_COORDINATE:e} m \
-                 (scene::MAX_COORDINATE, the scene files' bound)"
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// A host target format we can blend `L` into: blendable and renderable on this device.
-fn check_target_format(device: &wgpu::Device, format: wgpu::TextureFormat) -> Result<()> {
-    let features = format.guaranteed_format_features(device.features());
-    let usable = features.allowed_usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
-        && features.flags.contains(wgpu::TextureFormatFeatureFlags::BLENDABLE);
-    if !usable {
-        return Err(Error::InvalidOption(format!(
-            "target format {format:?}: the composite blends into the host's target, which needs a blendable \
-             colour format with RENDER_ATTACHMENT (e.g. Rgba16Float)"
-        )));
-    }
-    Ok(())
-}
-
-/// The host's `target` and `depth` against what [`Volumetrics::record`] binds and draws into.
-fn check_host_textures(view: &HostView<'_>, format: wgpu::TextureFormat) -> Result<()> {
-    let [w, h] = view.size;
-    let target = view.target.texture();
-    let depth = view.depth.texture();
-    let sized = |what: &str, t: &wgpu::Texture| -> Result<()> {
-        if (t.width(), t.height()) != (w, h) {
-            return Err(Error::InvalidOption(format!(
-                "HostView.{what}: its texture is {}x{}, HostView.size is {w}x{h} (they must be equal)",
-                t.width(),
-                t.height()
-            )));
-        }
-        if t.sample_count() != 1 {
-            return Err(Error::InvalidOption(format!(
-                "HostView.{what}: its texture has {} samples; resolve it first (single-sampled textures only)",
-                t.sample_count()
-            )));
-        }
-        Ok(())
-    };
-    if target.format() != format {
-        return Err(Error::InvalidOption(format!(
-            "HostView.target: its format is {:?}, Volumetrics::new was given {format:?}",
-            target.format()
-        )));
-    }
-    if !target.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
-        return Err(Error::InvalidOption("HostView.target: its texture needs RENDER_ATTACHMENT usage".into()));
-    }
-    sized("target", target)?;
-    if !depth.format().has_depth_aspect() {
-        return Err(Error::InvalidOption(format!(
-            "HostView.depth: its texture's format {:?} has no depth aspect (a depth buffer such as Depth32Float)",
-            depth.format()
-        )));
-    }
-    if !depth.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
-        return Err(Error::InvalidOption(
-            "HostView.depth: its texture needs TEXTURE_BINDING usage (ds is reconstructed from it)".into(),
-        ));
-    }
-    sized("depth", depth)
 }

@@ -1,0 +1,545 @@
+//! The engine-facing core: every pass of the volumetric shadows and nothing of the surface
+//! shading. [`Core`] owns, for one set of objects at one image size, the shadow map and its
+//! min/max depth hierarchy (analytic), the casters' silhouettes and shadow volumes (hybrid,
+//! adaptive), the scattering pass of each method (naive, raymarch, hybrid, analytic, froxel),
+//! the temporal state and mask (adaptive) with its schedule (`schedule.rs`), the upsample, the
+//! composite into a host's target, the pass timer and the statistics read-backs; and the
+//! `(Ls, ds)` target and depth buffer they read (`passes/surface_targets.rs`).
+//!
+//! Per frame it takes where `ds` comes from ([`DsSource`]: the host's depth buffer,
+//! reconstructed by `passes/host.rs`, or a harness's surface pass recorded into its targets)
+//! and where `L` goes ([`Output`]: the host's HDR target, or a harness's pass reading the
+//! targets). The frame, in order: shadow map → (its min/max depth hierarchy, analytic) → `ds`
+//! (the host's depth, or the harness's surface pass) → (shadow volumes) → (temporal mask) →
+//! scattering → (upsample) → the harness's output pass (its tone map) → read-back copies → the
+//! composite into the host's target. [`Core::record`] plans the frame, uploads what it reads
+//! and records its passes into the caller's encoder, with no submit and no wait;
+//! [`Core::collect`] hands the frames' statistics back a frame or more late, without stalling.
+//! It never builds the surface-shading pipeline nor the tone map and its LDR target: those are
+//! the harness's ([`crate::renderer`]); [`crate::Volumetrics`] is the handle API over it.
+//!
+//! `naive`, `hybrid` and `analytic` recompute everything every frame; `adaptive` (the thesis's
+//! method, on top of `hybrid`, or of `analytic`: [`RenderOptions::base`]) keeps last frame's
+//! `Lsctr` and recomputes only the tiles its mask selects (see [`MaskKind`]), with a full
+//! recompute on the first frame, when the camera, light, medium or render settings changed (not
+//! when an object moved: any object may move in any frame), and every `reuse` frames; otherwise
+//! the schedule (`schedule.rs`) picks the frame's way by measured cost: a full recompute (the
+//! automatic fallback) or the exact mask at one of its precisions.
+//!
+//! Follows the thesis (H.-Y. Lin, temporally adaptive sampling), over Wyman & Ramsey 2008
+//! (hybrid) and Sun et al. 2005 (airlight); the peers as in their passes' modules.
+
+mod build;
+mod debug;
+mod frame;
+mod keys;
+
+use keys::{render_settings, ConstantsKey, FrameConstants, HistoryKey, ReachKey, ViewKey};
+
+use crate::error::{Error, Result};
+use crate::gpu::profiling::PassTimer;
+use crate::gpu::{readback, GpuContext};
+use crate::light::{animated_reach, far_plane, fog_reach, light_faces_to, reach_origin, static_reach};
+use crate::options::{
+    Arm, FrameStats, FrameTicket, MaskKind, MaskedPass, Method, Precision, RenderOptions, ARM_PASSES, MASK_PASSES,
+};
+use crate::passes::analytic::AnalyticInputs;
+use crate::passes::compute;
+use crate::passes::depth_bounds::DepthBounds;
+use crate::passes::frame::{FrameResources, FrameUniform};
+use crate::passes::froxel::{FroxelPass, GridFrame};
+use crate::passes::geometry::{ObjectDesc, SceneGeometry};
+use crate::passes::host::{HostCompositePass, HostDepthPass};
+use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
+use crate::passes::shadow_map::ShadowMapPass;
+use crate::passes::shadow_volumes::ShadowVolumePass;
+use crate::passes::silhouettes::Silhouettes;
+use crate::passes::stencil::StencilPass;
+use crate::passes::surface_targets::SurfaceTargets;
+use crate::passes::temporal_mask::{coverage, parse_tiles, tile_coverage, MaskInputs, TemporalMask};
+use crate::passes::thesis_mask::ThesisMaskPass;
+use crate::passes::upsample::UpsamplePass;
+use crate::readbacks::{Readbacks, Recorded};
+use crate::scene::{LightKind, RenderSettings, Scene};
+use crate::schedule::Schedule;
+use crate::view::View;
+
+/// Near plane of the camera's projection (m): [`crate::Renderer::depth_view`] holds the depths of
+/// `Camera::clip_from_view(CAMERA_NEAR)`.
+pub const CAMERA_NEAR: f32 = crate::light::NEAR;
+
+/// The host's depth buffer for [`crate::Renderer::record_with_depth`]: `ds` is reconstructed from it
+/// instead of rasterising the scene.
+#[derive(Clone, Copy, Debug)]
+pub struct HostDepth<'a> {
+    /// A depth view (`texture_depth_2d`, e.g. `Depth32Float`) of the image's size, written by
+    /// the host's draws of the frame.
+    pub view: &'a wgpu::TextureView,
+    /// The projection the host drew it with (standard or reversed Z, finite or infinite far
+    /// plane: told apart from the matrix). Its view must be the scene camera's (same eye and
+    /// orientation); a host with view matrices of its own gives a [`HostView`].
+    pub clip_from_view: glam::Mat4,
+}
+
+/// A host's frame for [`crate::Renderer::record_view`] (and [`crate::Volumetrics::record`]): its
+/// view matrices, its depth buffer and its HDR colour target, all of the image's size.
+#[derive(Clone, Copy, Debug)]
+pub struct HostView<'a> {
+    /// World to the host's view space (right-handed, looking down −Z; any up vector).
+    pub view_from_world: glam::Mat4,
+    /// The host's perspective projection to wgpu clip space: standard or reversed Z, finite or
+    /// infinite far plane, symmetric or off-centre (told apart from the matrix). Orthographic
+    /// projections are refused.
+    pub clip_from_view: glam::Mat4,
+    /// Viewport size in pixels `[width, height]`: the size of `depth` and `target`.
+    pub size: [u32; 2],
+    /// The host's depth buffer of the frame (`texture_depth_2d`, e.g. `Depth32Float`, with
+    /// `TEXTURE_BINDING`), drawn with `clip_from_view · view_from_world`: `ds` is reconstructed
+    /// from it.
+    pub depth: &'a wgpu::TextureView,
+    /// The host's HDR colour target (blendable, `RENDER_ATTACHMENT`), holding its shaded
+    /// surfaces: `L = colour·e^{−σt·ds} + Lsctr` is blended into it.
+    pub target: &'a wgpu::TextureView,
+}
+
+struct Temporal {
+    mask: TemporalMask,
+    stencil: Option<StencilPass>,
+    thesis: Option<ThesisMaskPass>,
+    /// What the history belongs to (`None`: no history yet).
+    history: Option<HistoryKey>,
+    frames_since_full: u32,
+    schedule: Schedule,
+    /// Whether the masked arms' pipelines were warmed up (on the first frame recorded).
+    warmed: bool,
+}
+
+/// The froxel passes and what their history belongs to (`None`: no history yet), with the view
+/// depth the grid reaches (the scene's farthest point from the eye over the animation).
+struct Froxel {
+    pass: FroxelPass,
+    history: Option<(HistoryKey, f32)>,
+}
+
+/// The masked arms `options` allow: the exact mask at its precision (all three, coarsest
+/// first, when it is left to measurement) or the thesis mask.
+fn masked_arms(options: &RenderOptions) -> Vec<Arm> {
+    match options.mask {
+        MaskKind::Exact => match options.precision {
+            Some(p) => vec![Arm::Exact(p)],
+            None => Precision::ALL.map(Arm::Exact).to_vec(),
+        },
+        MaskKind::Thesis => vec![Arm::Thesis],
+        MaskKind::All => Vec::new(),
+    }
+}
+
+/// Where a frame's objects are.
+#[derive(Clone, Copy)]
+pub(crate) enum Poses {
+    /// At frame `index` of the scene's timeline (their transforms and motions): the scene's
+    /// object `i` is slot `i`.
+    At(u32),
+    /// Where [`Core::set_pose`] last put each slot's object (a host's placements).
+    Current,
+}
+
+/// What a harness records into the core's frame: its surface shading, which writes `ds`, and
+/// its use of the frame's result (the CLI's tone map). The core records them at their place in
+/// the frame, inside its timer's scopes.
+pub(crate) trait Harness {
+    /// Its surface pass, after the shadow map (which it may sample): `(Ls, ds)` and the depth
+    /// buffer into `targets`.
+    fn record_surface(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
+        geometry: &SceneGeometry,
+        targets: &SurfaceTargets,
+        timer: &mut PassTimer,
+    );
+
+    /// Its output pass, after the scattering and the upsample (reading the `(Ls, ds)` target and
+    /// `Lsctr` it was built with).
+    fn record_output(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer);
+}
+
+/// Where a frame's `ds` comes from.
+#[derive(Clone, Copy)]
+pub(crate) enum DsSource<'a> {
+    /// The harness's surface pass ([`Harness::record_surface`]), seen from the scene camera.
+    Harness(&'a dyn Harness),
+    /// The host's depth buffer, drawn with `clip_from_view`: `ds` reconstructed from it (`Ls`
+    /// = 0: the host has its colour).
+    Host {
+        /// Its depth buffer.
+        depth: &'a wgpu::TextureView,
+        /// Its projection.
+        clip_from_view: glam::Mat4,
+        /// Its view matrix (`None`: the scene camera's).
+        view_from_world: Option<glam::Mat4>,
+    },
+}
+
+/// Where a frame's `L = colour·e^{−σt·ds} + Lsctr` goes.
+#[derive(Clone, Copy)]
+pub(crate) enum Output<'a> {
+    /// The harness's output pass ([`Harness::record_output`]).
+    Harness(&'a dyn Harness),
+    /// The host's HDR `target` of `format`: blended into it after the frame's passes.
+    Host {
+        /// The host's target, holding its shaded surfaces.
+        target: &'a wgpu::TextureView,
+        /// Its format (blendable).
+        format: wgpu::TextureFormat,
+    },
+}
+
+/// The volumetric shadows of one set of objects at one image size: see the
+/// [module documentation](self).
+pub(crate) struct Core {
+    options: RenderOptions,
+    constants: Option<FrameConstants>,
+    /// Every slot's `world_from_object` at the last frame prepared, and at the one before
+    /// (`None`: the slot was empty).
+    poses: [Vec<Option<glam::Mat4>>; 2],
+    /// Whether an object was removed since the last frame prepared (the thesis mask cannot
+    /// draw it at its previous pose any more: its next frame is a full recompute).
+    despawned: bool,
+    scatter_size: [u32; 2],
+    geometry: SceneGeometry,
+    shadow_map: ShadowMapPass,
+    frame: FrameResources,
+    /// `(Ls, ds)` and the depth buffer, written by the harness's surface pass or from the
+    /// host's depth.
+    targets: SurfaceTargets,
+    /// Shadow volumes (hybrid and adaptive).
+    volumes: Option<Box<ShadowVolumePass>>,
+    /// The shadow map's min/max depth hierarchy (analytic).
+    depth_bounds: Option<DepthBounds>,
+    scatter: ScatterPass,
+    temporal: Option<Temporal>,
+    /// The froxel method's passes.
+    froxel: Option<Froxel>,
+    upsample: Option<UpsamplePass>,
+    timer: PassTimer,
+    /// The ring of statistics read-backs.
+    readbacks: Readbacks<FrameTicket>,
+    /// Frames recorded so far.
+    frames: u64,
+    /// The host's depth reconstruction (made on first use).
+    host_depth: Option<HostDepthPass>,
+    /// The composite into the host's target (made on first use, again when its format changes).
+    host_composite: Option<HostCompositePass>,
+    /// The animated objects' reach over the timeline, and what it was computed for.
+    reach: Option<(ReachKey, f32)>,
+    /// The airlight F table (hybrid and adaptive), built once and kept by [`Self::reconfigured`].
+    f_table: Option<wgpu::Texture>,
+}
+
+/// What [`Core::build`] may take from an earlier core instead of creating it: what does
+/// not depend on the image size or the method.
+#[derive(Default)]
+struct Kept {
+    /// The object slots, their mesh buffers and uniforms.
+    geometry: Option<SceneGeometry>,
+    /// The shadow map, the frame uniform bound to it, and the casters' silhouette edges bound to
+    /// both (same light faces, map size and history).
+    light: Option<(ShadowMapPass, FrameResources, Option<Silhouettes>)>,
+    f_table: Option<wgpu::Texture>,
+    timer: Option<PassTimer>,
+    /// Frames recorded so far (tickets keep counting).
+    frames: u64,
+}
+
+impl Core {
+    /// Builds the passes for `scene`.
+    pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
+        options.validate()?;
+        Self::supports(scene, options.scattering_method())?;
+        if options.method == Method::Froxel {
+            options.froxel.check_fits(options.size, &ctx.device.limits())?;
+        }
+        let blendable = wgpu::Features::FLOAT32_BLENDABLE;
+        if Self::required_features(options.scattering_method()).contains(blendable)
+            && !ctx.device.features().contains(blendable)
+        {
+            return Err(Error::Device(format!(
+                "the {} method needs blendable 32-bit float targets (FLOAT32_BLENDABLE), which {} lacks",
+                options.method.name(),
+                ctx.adapter.name
+            )));
+        }
+        ctx.scoped("renderer creation", || Self::build(&ctx.device, &ctx.queue, scene, options, Kept::default()))
+    }
+
+    /// The device features the `method` needs (hybrid and adaptive over it: blendable 32-bit float
+    /// targets, `FLOAT32_BLENDABLE`, for the shadow volumes' MIN/MAX distances). A host
+    /// requests them, and what its adapter has of [`Self::optional_features`], when it creates
+    /// its device.
+    pub fn required_features(method: Method) -> wgpu::Features {
+        match method {
+            Method::Naive | Method::Raymarch | Method::Froxel | Method::Analytic => wgpu::Features::empty(),
+            Method::Hybrid | Method::Adaptive => wgpu::Features::FLOAT32_BLENDABLE,
+        }
+    }
+
+    /// Whether `method` can render `scene`'s light and medium: a directional light needs a fog
+    /// box (scene files are checked on load; scenes built in code here); the froxel method
+    /// (its own grid and light falloff, `froxel.wgsl`) takes neither a directional light nor a
+    /// fog box yet, and says so; the analytic method takes a fog box only with a directional
+    /// light or a point or spot light inside it (its lit runs' closed form needs the light's
+    /// whole path in the medium), and says so otherwise. Every other method supports every
+    /// light and medium.
+    pub fn supports(scene: &Scene, method: Method) -> Result<()> {
+        let directional = matches!(scene.light.kind, LightKind::Directional { .. });
+        if directional && scene.medium.bounds.is_none() {
+            return Err(Error::InvalidOption(
+                "a directional light needs a bounded medium (medium.bounds): through a medium filling all \
+                 space its path would be infinitely long"
+                    .into(),
+            ));
+        }
+        // froxel has its own light falloff: it takes neither the fog box nor the orthographic map.
+        if method == Method::Froxel && (directional || scene.medium.bounds.is_some()) {
+            return Err(Error::InvalidOption(format!(
+                "the {} method does not support directional lights or fog boxes (medium.bounds) yet; \
+                 naive, raymarch, hybrid, adaptive and analytic do",
+                method.name()
+            )));
+        }
+        if let (Method::Analytic, Some(bounds), false) = (method, scene.medium.bounds, directional) {
+            if !bounds.contains(scene.light.position) {
+                return Err(Error::InvalidOption(
+                    "the analytic method needs a point or spot light inside the fog box (medium.bounds): \
+                     outside it, the light's path in the medium has no closed-form airlight; naive, \
+                     raymarch, hybrid and adaptive take it"
+                        .into(),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Features used when present: timestamp queries (per-pass GPU times in the statistics).
+    pub fn optional_features() -> wgpu::Features {
+        wgpu::Features::TIMESTAMP_QUERY
+    }
+
+    /// Builds the passes for `scene` on the host's `device` and `queue`: no instance, adapter,
+    /// error scope or error handler of ours, and nothing waits. Errors of wgpu go to the
+    /// host's handlers.
+    pub fn from_device(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        options: RenderOptions,
+    ) -> Result<Self> {
+        Self::check_options(device, scene, &options)?;
+        Ok(Self::build(device, queue, scene, options, Kept::default()))
+    }
+
+    /// This core with new `options`, rebuilding only what they change: a change of the
+    /// reuse, fallback coverage, precision, march step or sample bound is made in place (the
+    /// history stays valid but for a march step or sample bound change, which the next frame
+    /// notices); a new image size, method, mask, masked pass or scatter scale rebuilds the
+    /// passes that depend on them and keeps the mesh buffers, the silhouette edges, the shadow
+    /// map (when the method keeps the same history), the F table and the timer. The object
+    /// slots are kept as they are (a harness's `scene` must have the objects it was built
+    /// with). Statistics of frames still in flight are lost
+    /// on a rebuild. Also says whether it rebuilt (a harness then rebuilds its passes over the
+    /// new targets).
+    pub fn reconfigured(
+        mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        options: RenderOptions,
+    ) -> Result<(Self, bool)> {
+        self.check_reconfigure(device, scene, &options)?;
+        let faces = match scene.light.kind {
+            LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
+            LightKind::Point => 6,
+        };
+        let map = self.shadow_map.texture.slot(0);
+        let history = options.method == Method::Adaptive;
+        let keeps_light = self.shadow_map.texture.has_history() == history
+            && (map.width(), map.depth_or_array_layers()) == (scene.light.shadow_map_size, faces);
+        let old = self.options;
+        let tuning = |o: RenderOptions| RenderOptions {
+            reuse: old.reuse,
+            fallback_coverage: old.fallback_coverage,
+            precision: old.precision,
+            march_step: old.march_step,
+            max_samples: old.max_samples,
+            ..o
+        };
+        if tuning(options) == old && keeps_light {
+            self.options = options;
+            if (options.fallback_coverage, options.precision) != (old.fallback_coverage, old.precision) {
+                if let Some(t) = &mut self.temporal {
+                    t.schedule = Schedule::new(&masked_arms(&options), options.fallback_coverage);
+                }
+            }
+            return Ok((self, false));
+        }
+        let silhouettes = self.volumes.take().map(|v| v.silhouettes);
+        let kept = Kept {
+            geometry: Some(self.geometry),
+            light: keeps_light.then_some((self.shadow_map, self.frame, silhouettes)),
+            f_table: self.f_table,
+            timer: Some(self.timer),
+            frames: self.frames,
+        };
+        Ok((Self::build(device, queue, scene, options, kept), true))
+    }
+
+    /// Every reason [`Self::reconfigured`] can refuse `scene` and `options`, checked without
+    /// consuming `self`: options out of range, a scene the method does not support
+    /// ([`Self::supports`]), a froxel grid over the device's limits, missing device features.
+    /// When it passes, `reconfigured` cannot fail, so a caller that
+    /// checks first keeps its working core on a refusal.
+    pub fn check_reconfigure(&self, device: &wgpu::Device, scene: &Scene, options: &RenderOptions) -> Result<()> {
+        let _ = self;
+        Self::check_options(device, scene, options)
+    }
+
+    /// Every reason [`Self::from_device`] can refuse `scene` and `options` on `device`.
+    pub fn check_options(device: &wgpu::Device, scene: &Scene, options: &RenderOptions) -> Result<()> {
+        options.validate()?;
+        Self::supports(scene, options.scattering_method())?;
+        if options.method == Method::Froxel {
+            options.froxel.check_fits(options.size, &device.limits())?;
+        }
+        let missing = Self::required_features(options.scattering_method()) - device.features();
+        if !missing.is_empty() {
+            return Err(Error::Device(format!(
+                "the {} method needs the device features {missing:?}, which the device lacks",
+                options.method.name()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Fills object slot `slot` (emptied first if filled) with `desc` at `pose`, in place: the
+    /// mesh is uploaded on its first use, the uniform buffers double when `slot` is past them,
+    /// and the shadow volumes get the caster's silhouette list; no pass is rebuilt and the
+    /// history stays (the exact mask sees the new object in every pixel it changes). The mesh
+    /// must not be empty (checked by the callers).
+    pub(crate) fn set_object(&mut self, device: &wgpu::Device, slot: usize, desc: ObjectDesc, pose: glam::Mat4) {
+        if self.geometry.get(slot).is_some() {
+            self.remove_object(slot);
+        }
+        self.geometry.insert(device, slot, desc, pose);
+        if let Some(volumes) = &mut self.volumes {
+            volumes.silhouettes.insert(device, &self.geometry, slot);
+        }
+    }
+
+    /// Empties object slot `slot`, in place (see [`Self::set_object`]).
+    pub(crate) fn remove_object(&mut self, slot: usize) {
+        if self.geometry.remove(slot).is_none() {
+            return;
+        }
+        self.despawned = true;
+        if let Some(volumes) = &mut self.volumes {
+            volumes.silhouettes.remove(slot);
+        }
+        if let Some(Temporal { thesis: Some(thesis), .. }) = &mut self.temporal {
+            thesis.forget(slot);
+        }
+    }
+
+    /// Places the object of slot `slot` for the next [`Poses::Current`] frame (its uniform is
+    /// written only if the pose changed).
+    pub(crate) fn set_pose(&mut self, slot: usize, pose: glam::Mat4) {
+        self.geometry.set_pose(slot, pose);
+    }
+
+    /// The object slots (tests and benchmarks read their capacity and reallocations).
+    pub(crate) fn slots(&self) -> &SceneGeometry {
+        &self.geometry
+    }
+
+    /// Image size.
+    pub fn size(&self) -> [u32; 2] {
+        self.options.size
+    }
+
+    /// Size of the scattering grid (the image size divided by the scatter scale).
+    pub fn scatter_size(&self) -> [u32; 2] {
+        self.scatter_size
+    }
+
+    /// The options it was built with.
+    pub fn options(&self) -> RenderOptions {
+        self.options
+    }
+
+    /// Forgets the temporal history: the next adaptive frame is a full recompute.
+    pub fn reset_history(&mut self) {
+        if let Some(t) = &mut self.temporal {
+            t.history = None;
+        }
+        if let Some(f) = &mut self.froxel {
+            f.history = None;
+        }
+    }
+
+    /// Refuses a host viewport of another size than the image's.
+    pub fn check_viewport(&self, size: [u32; 2]) -> Result<()> {
+        if size != self.options.size {
+            return Err(Error::InvalidOption(format!(
+                "the host's viewport is {}x{}, the renderer's image {}x{} (resize it first)",
+                size[0], size[1], self.options.size[0], self.options.size[1]
+            )));
+        }
+        Ok(())
+    }
+
+    /// Composites the frame last recorded into the host's HDR `target` (of the image's size
+    /// and `format`, blendable): `L = colour·e^{−σt·ds} + Lsctr`, two blended full-screen
+    /// draws, after the host drew its colour into `target`.
+    pub fn composite_into(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+    ) {
+        if self.host_composite.as_ref().is_none_or(|c| c.format() != format) {
+            let lsctr = self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.scatter.view);
+            self.host_composite = Some(HostCompositePass::new(device, &self.frame, format, &self.targets.view, lsctr));
+        }
+        let composite = self.host_composite.as_ref().expect("made above");
+        composite.record(encoder, &self.frame, target);
+    }
+
+    /// In-scattered radiance `Lsctr` (`Rgba32Float`, rgb) of the frame last recorded at full
+    /// resolution, for hosts that composite themselves.
+    pub fn lsctr_view(&self) -> &wgpu::TextureView {
+        self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.scatter.view)
+    }
+
+    /// The texture behind [`Self::lsctr_view`] (`COPY_SRC`).
+    pub fn lsctr_texture(&self) -> &wgpu::Texture {
+        self.upsample.as_ref().map(|u| &u.texture).unwrap_or(&self.scatter.texture)
+    }
+
+    /// The `(Ls, ds)` target and the depth buffer (`Depth32Float`, reversed Z, the camera's
+    /// `clip_from_view(NEAR)`, sampled-capable) that the frame's `ds` source writes.
+    pub fn targets(&self) -> &SurfaceTargets {
+        &self.targets
+    }
+
+    /// The frame uniform, its bind group and the shadow map's view (what a harness's passes
+    /// bind).
+    pub fn frame(&self) -> &FrameResources {
+        &self.frame
+    }
+
+    /// The scene's mesh buffers and per-object uniforms.
+    pub fn geometry(&self) -> &SceneGeometry {
+        &self.geometry
+    }
+}
