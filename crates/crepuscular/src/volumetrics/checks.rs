@@ -70,7 +70,7 @@ pub(super) fn check_placement(m: &Mat4, (lo, hi): (Vec3, Vec3)) -> Result<()> {
         )));
     }
     let det = glam::Mat3::from_mat4(*m).determinant();
-    if !(det.abs() >= 1e-18) {
+    if det.is_nan() || det.abs() < 1e-18 {
         return Err(Error::InvalidOption(format!(
             "world_from_object: must be invertible (|det| of its 3x3 part at least 1e-18, a scale of 1e-6 per \
              axis), got det {det:e}"
