@@ -114,6 +114,5 @@ pub use options::{
     RenderOptions, Reuse, ScatterScale, ShadowFilter, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS, TILE,
 };
 pub use passes::shadow_volumes::NONE_FRONT;
-pub use passes::surface_targets::NO_SURFACE_DS;
 pub use renderer::{FrameTiming, HostDepth, HostView, Renderer};
 pub use volumetrics::{MeshId, ObjectFlags, ObjectId, Settings, Volumetrics};

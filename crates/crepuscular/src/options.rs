@@ -314,7 +314,7 @@ pub struct RenderOptions {
 /// Default [`RenderOptions::raymarch_steps`]: Bevy's `VolumetricFog::step_count`.
 pub const DEFAULT_RAYMARCH_STEPS: u32 = 64;
 
-/// The two forms of the masked scattering (DESIGN §4).
+/// The two forms of the masked scattering (docs/ALGORITHM.md, "Temporal reuse").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum MaskedPass {

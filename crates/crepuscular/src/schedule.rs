@@ -1,5 +1,5 @@
 //! Which way each adaptive frame is rendered, chosen by measured cost: a full recompute, or the
-//! mask at one of its precisions (DESIGN §4's automatic fallback, generalised). No paper: the
+//! mask at one of its precisions (the automatic fallback of docs/ALGORITHM.md, "Temporal reuse", generalised). No paper: the
 //! thesis predicts the fallback from coverage alone (§4.3); this measures it.
 //!
 //! The ways ("arms") are those a [`Schedule`] is built with: always [`Arm::Full`], and one

@@ -70,7 +70,7 @@ pub(super) fn bench_markdown(info: &RunInfo<'_>, rows: &[Row], figure: Option<&[
         "Speedup = hybrid median frame time / adaptive median frame time: a frame-time ratio in one run on one \
          adapter. \"thesis\" is Table 6.1's adaptive/hybrid frame-rate ratio, measured on the thesis's GPU. \
          Ideal = the adaptive cell's own fixed passes (median GPU time of every pass but scatter, mask, changed texels \
-         and stencil) + mean coverage × the hybrid cell's median scatter pass (DESIGN §8); actual/ideal = median frame \
+         and stencil) + mean coverage × the hybrid cell's median scatter pass; actual/ideal = median frame \
          time / ideal. Per-pass times come from timestamp queries, which on lavapipe (a CPU rasteriser) are \
          approximate, and frame times are wall times, so actual/ideal above 1 also holds CPU overhead. \
          \"frames\" counts the timed frames by how they were rendered: full recomputes (forced: the first frame, \

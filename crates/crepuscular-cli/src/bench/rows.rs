@@ -1,10 +1,10 @@
-//! `bench.json`: one [`Row`] per measured cell (the keys of DESIGN §6), the points of Figure 5.2,
-//! the run's [`RunInfo`], and the limit of DESIGN §8 ([`fill_ideal`]).
+//! `bench.json`: one [`Row`] per measured cell (the keys of README.md, "Command line"), the points of Figure 5.2,
+//! the run's [`RunInfo`], and the limit of docs/BENCHMARKS.md, "Adaptive against hybrid" ([`fill_ideal`]).
 //!
 //! No paper: command-line plumbing.
 
 use crepuscular::gpu::AdapterSummary;
-// The passes that are not part of an adaptive frame's fixed cost (the limit of DESIGN §8): those
+// The passes that are not part of an adaptive frame's fixed cost (the limit of docs/BENCHMARKS.md, "Adaptive against hybrid"): those
 // that depend on how the frame was rendered, as the schedule counts them ("stencil" is the
 // mask's stencil of the fragment form of the masked scattering, when that runs).
 use crepuscular::renderer::ARM_PASSES as VARIABLE_PASSES;
@@ -139,7 +139,7 @@ pub(super) fn summarize(
     }
 }
 
-/// The limit of DESIGN §8 for every adaptive row: its fixed passes plus its mean coverage times
+/// The limit of docs/BENCHMARKS.md, "Adaptive against hybrid" for every adaptive row: its fixed passes plus its mean coverage times
 /// its base method's row's scattering time (hybrid or analytic; same scene and scale).
 pub(super) fn fill_ideal(rows: &mut [Row]) {
     let base_scatter: Vec<(String, u32, &'static str, Option<f64>)> = rows

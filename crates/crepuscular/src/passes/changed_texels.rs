@@ -1,4 +1,4 @@
-//! The changed-texel pyramid of the exact temporal mask (ours, beyond the thesis; DESIGN §4),
+//! The changed-texel pyramid of the exact temporal mask (ours, beyond the thesis; docs/ALGORITHM.md, "Temporal reuse"),
 //! profiler scope "changed texels" (`shadow_diff.wgsl`): level 0 holds, for each shadow-map
 //! texel whose depth differs (bit-wise) from last frame's, the nearer and the farther of its two
 //! depths (an empty interval where unchanged); each further level the minimum and maximum of the

@@ -255,9 +255,28 @@ impl Silhouettes {
         for set in sets {
             pass.set_bind_group(1, objects, &[(set.object as u64 * UNIFORM_STRIDE) as u32]);
             pass.set_bind_group(2, &set.classify_group, &[]);
-            pass.dispatch_workgroups(set.edge_count.div_ceil(64), 1, 1);
+            let [x, y] = classify_groups(set.edge_count, ROW_GROUPS.load(std::sync::atomic::Ordering::Relaxed));
+            pass.dispatch_workgroups(x, y, 1);
         }
     }
+}
+
+/// Most workgroups along one dispatch dimension (WebGPU's `maxComputeWorkgroupsPerDimension`
+/// default, which every adapter offers).
+const MAX_GROUPS_PER_DIMENSION: u32 = 65_535;
+
+/// The row width the classify dispatch uses: [`MAX_GROUPS_PER_DIMENSION`], lowered by a unit
+/// test to run the many-row path on an ordinary mesh.
+static ROW_GROUPS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(MAX_GROUPS_PER_DIMENSION);
+
+/// The classify dispatch of `edges` edges (64 a workgroup): rows of at most `row` (at most
+/// [`MAX_GROUPS_PER_DIMENSION`]) workgroups, as many rows as needed (the shader's edge index is
+/// `x + y · 64 · row width`; the last row's extra invocations find no edge). A 1.5M-triangle
+/// soup has 4.5M edges: 70,313 workgroups, over one dimension's limit.
+fn classify_groups(edges: u32, row: u32) -> [u32; 2] {
+    let groups = edges.div_ceil(64).max(1);
+    let x = groups.min(row);
+    [x, groups.div_ceil(x)]
 }
 
 /// Buffers and bind groups of one silhouette list of a caster (`n` edges in `buffer`).
@@ -304,6 +323,48 @@ fn silhouette_set(
 mod tests {
     use super::*;
     use crate::scene::shapes::Shape;
+
+    #[test]
+    fn the_classify_dispatch_stays_within_the_per_dimension_limit() {
+        // Every edge gets an invocation (x·y·64 ≥ edges) and no dimension passes the limit,
+        // from one edge to the 4.5M edges of a 1.5M-triangle soup and the u32 maximum.
+        for edges in [1u32, 64, 65, 4_194_240, 4_194_241, 4_500_000, 100_000_000, u32::MAX] {
+            let [x, y] = classify_groups(edges, MAX_GROUPS_PER_DIMENSION);
+            assert!(x <= MAX_GROUPS_PER_DIMENSION && y <= MAX_GROUPS_PER_DIMENSION, "{edges}: {x}x{y}");
+            assert!(x as u64 * y as u64 * 64 >= edges as u64, "{edges}: {x}x{y} too few");
+            // No whole row is empty: the rows are as few as the limit allows.
+            assert!((x as u64 * (y as u64 - 1)) * 64 < edges as u64, "{edges}: {x}x{y} a row too many");
+        }
+        assert_eq!(classify_groups(4_500_000, MAX_GROUPS_PER_DIMENSION), [65_535, 2]);
+    }
+
+    #[test]
+    fn many_rows_of_workgroups_classify_the_same_edges_as_one() {
+        // The shader's edge index over several rows (`x + y · 64 · row width`): the dragon's
+        // 72k edges in rows of 7 workgroups (161 rows) give the shadow distances of one row,
+        // bit for bit. (Other tests running meanwhile take the same rows: same results.)
+        use crate::gpu::context::ContextOptions;
+        use crate::options::{Method, RenderOptions};
+        use crate::renderer::Renderer;
+        use std::sync::atomic::Ordering;
+        let ctx = crate::gpu::GpuContext::new(ContextOptions { validation: true })
+            .expect("GPU tests need an adapter and do not skip (CI installs lavapipe)");
+        let scene = crate::scene::builtin::resolve_scene("dragon").unwrap();
+        let distances = || {
+            let mut r = Renderer::new(&ctx, &scene, RenderOptions::new([64, 36], Method::Hybrid)).unwrap();
+            r.render(&ctx, &scene, 40).unwrap();
+            r.read_shadow_distances(&ctx).unwrap().unwrap()
+        };
+        let one_row = distances();
+        ROW_GROUPS.store(7, Ordering::Relaxed);
+        let rows = distances();
+        ROW_GROUPS.store(MAX_GROUPS_PER_DIMENSION, Ordering::Relaxed);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&one_row.0), bits(&rows.0), "d_front");
+        assert_eq!(bits(&one_row.1), bits(&rows.1), "d_back");
+        // Not vacuous: the dragon's shadow covers some pixels.
+        assert!(one_row.0.iter().any(|&d| d < crate::passes::shadow_volumes::NONE_FRONT));
+    }
 
     #[test]
     fn closed_meshes_have_only_manifold_edges() {

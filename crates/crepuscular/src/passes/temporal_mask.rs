@@ -1,4 +1,4 @@
-//! Temporal reuse masks (the thesis's contribution, and our exact mask beyond it; DESIGN §4):
+//! Temporal reuse masks (the thesis's contribution, and our exact mask beyond it; docs/ALGORITHM.md, "Temporal reuse"):
 //! which scattering pixels must be recomputed this frame, as a per-pixel mask grouped into 8×8
 //! tiles and a compact list of the tiles with any pixel set (each with its 64-bit pixel mask),
 //! with an indirect dispatch, so the scattering pass runs only there, only on the set pixels,

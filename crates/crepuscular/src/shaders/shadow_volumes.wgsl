@@ -38,11 +38,13 @@ struct DrawArgs {
 @group(2) @binding(3) var<storage, read_write> draw: DrawArgs;
 
 @compute @workgroup_size(64)
-fn classify(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= arrayLength(&edges) {
+fn classify(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    // Rows of at most 65,535 workgroups (the per-dimension limit): edge = x + y · row width.
+    let index = id.x + id.y * groups.x * 64u;
+    if index >= arrayLength(&edges) {
         return;
     }
-    let e = edges[id.x];
+    let e = edges[index];
     var silhouette = e.w == ALWAYS;
     if !silhouette {
         let p0 = world_position(e.x);
@@ -53,7 +55,7 @@ fn classify(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     if silhouette {
         let slot = atomicAdd(&draw.vertex_count, 6u) / 6u;
-        silhouettes[slot] = id.x;
+        silhouettes[slot] = index;
     }
 }
 #else

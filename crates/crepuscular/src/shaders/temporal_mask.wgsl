@@ -1,4 +1,4 @@
-// Temporal mask → compact tile list (DESIGN §4). One workgroup per 8×8 tile of scattering
+// Temporal mask → compact tile list (docs/ALGORITHM.md, "Temporal reuse"). One workgroup per 8×8 tile of scattering
 // pixels; each pixel that needs recomputing sets its bit in the tile's 64-bit pixel mask, and a
 // tile with any bit set is listed (the scattering pass then recomputes exactly those pixels):
 // ALL: every pixel (full recompute, and the reference path of `--check`);
