@@ -15,7 +15,9 @@
 //! the CPU time of the frame's `add_object`/`remove_object` calls, the frame's wall time
 //! (median, and the frames after the ramp over 3× the median), the exact mask's coverage, the
 //! object store's capacity and reallocations, and the GPU memory wgpu counts (buffers and
-//! textures) after the last reallocation (its spread must be 0: no growth per frame).
+//! textures) after the last reallocation (its spread must be 0: no growth per frame). The
+//! spawned objects share four meshes (uploaded once, by the host and by crepuscular), as a
+//! game's projectiles and debris do.
 //! Exits non-zero if the churning run's median `record` time is over 2× the static run's, if a
 //! frame after the ramp takes over 3× the median frame time, or if GPU memory moves after the
 //! last reallocation.
@@ -35,8 +37,20 @@ use host::Host;
 
 const HDR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
-/// The `n`-th spawned object: one of four small meshes in the beam; one in four spins.
-fn spawned(n: u32) -> Object {
+/// The four meshes spawned objects share (a game spawns many objects of few meshes): unit
+/// sizes, scaled by each object's transform.
+fn meshes() -> [std::sync::Arc<crepuscular::scene::Mesh>; 4] {
+    [
+        Shape::Sphere { radius: 1.0, segments: 10, rings: 5 },
+        Shape::Box { size: Vec3::splat(1.5) },
+        Shape::Torus { major_radius: 1.0, minor_radius: 0.35, segments: 10, sides: 6 },
+        Shape::Box { size: Vec3::new(3.0, 0.5, 1.0) },
+    ]
+    .map(|s| std::sync::Arc::new(s.mesh()))
+}
+
+/// The `n`-th spawned object: one of the four `meshes`, 6–14 cm, in the beam; one in four spins.
+fn spawned(n: u32, meshes: &[std::sync::Arc<crepuscular::scene::Mesh>; 4]) -> Object {
     let mut h = n.wrapping_mul(2_654_435_761).wrapping_add(0x9e37_79b9);
     let mut next = || {
         h ^= h << 13;
@@ -45,20 +59,14 @@ fn spawned(n: u32) -> Object {
         (h % 10_000) as f32 / 10_000.0
     };
     let (x, y, z, r) = (-3.0 + 5.0 * next(), 0.3 + 2.6 * next(), -1.5 + 3.0 * next(), 0.06 + 0.08 * next());
-    let shape = match n % 4 {
-        0 => Shape::Sphere { radius: r, segments: 10, rings: 5 },
-        1 => Shape::Box { size: Vec3::splat(1.5 * r) },
-        2 => Shape::Torus { major_radius: r, minor_radius: 0.35 * r, segments: 10, sides: 6 },
-        _ => Shape::Box { size: Vec3::new(3.0 * r, 0.5 * r, r) },
-    };
     let at = Vec3::new(x, y, z);
     let motion =
         (n % 4 == 3).then(|| Motion::Spin { axis: Vec3::new(0.2, 1.0, 0.4).normalize(), deg_per_s: 120.0, pivot: at });
     Object {
         name: format!("spawned {n}"),
-        mesh: std::sync::Arc::new(shape.mesh()),
+        mesh: meshes[(n % 4) as usize].clone(),
         albedo: Vec3::splat(0.8),
-        transform: Transform { translate: at, ..Transform::default() },
+        transform: Transform { translate: at, scale: Vec3::splat(r), ..Transform::default() },
         motion,
         casts_shadows: true,
     }
@@ -111,10 +119,11 @@ fn run(
     let mut scene = host::scene(size);
     scene.timeline.frames = frames.max(1);
     let fixed = scene.objects.len();
+    let meshes = meshes();
     let mut spawns = 0u32;
     if !churning {
         for _ in 0..alive {
-            scene.objects.push(spawned(spawns));
+            scene.objects.push(spawned(spawns, &meshes));
             spawns += 1;
         }
     }
@@ -141,7 +150,7 @@ fn run(
                 live -= 1;
             }
             for _ in 0..add {
-                h.add_object(spawned(spawns))?;
+                h.add_object(spawned(spawns, &meshes))?;
                 spawns += 1;
                 live += 1;
             }

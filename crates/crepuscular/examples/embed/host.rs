@@ -13,7 +13,7 @@ use bytemuck::{Pod, Zeroable};
 use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::{Camera, Light, LightKind, Medium, Motion, Object, Phase, RenderSettings, Scene, Timeline};
 use crepuscular::scene::{Mesh, Transform};
-use crepuscular::{FrameTicket, HostView, ObjectFlags, ObjectId, Settings, Volumetrics};
+use crepuscular::{FrameTicket, HostView, MeshId, ObjectFlags, ObjectId, Settings, Volumetrics};
 use glam::{Mat4, Vec3};
 use wgpu::util::DeviceExt;
 
@@ -197,8 +197,16 @@ struct GpuMesh {
 }
 
 struct Placed {
-    mesh: GpuMesh,
+    mesh: std::rc::Rc<GpuMesh>,
     id: ObjectId,
+}
+
+/// A mesh the host uploaded, and crepuscular's handle of it: objects of the same `Arc<Mesh>`
+/// share both (the cache keeps the `Arc`, so its address stays that mesh's).
+struct SharedMesh {
+    mesh: std::sync::Arc<Mesh>,
+    gpu: std::rc::Rc<GpuMesh>,
+    id: MeshId,
 }
 
 /// The host: its scene, pipelines, targets, and crepuscular's [`Volumetrics`].
@@ -211,6 +219,7 @@ pub struct Host {
     /// gives crepuscular).
     pub scene: Scene,
     placed: Vec<Placed>,
+    meshes: Vec<SharedMesh>,
     frame_uniform: wgpu::Buffer,
     object_uniforms: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
@@ -352,6 +361,7 @@ impl Host {
             hdr_format,
             scene: Scene { objects: Vec::new(), ..scene.clone() },
             placed: Vec::new(),
+            meshes: Vec::new(),
             frame_uniform,
             object_uniforms,
             frame_group,
@@ -372,21 +382,34 @@ impl Host {
         Ok(host)
     }
 
-    /// Adds an object: to the host's own draws and, by handle, to crepuscular.
+    /// Adds an object: to the host's own draws and, by handle, to crepuscular. Objects of the
+    /// same `Arc<Mesh>` share the host's buffers and crepuscular's mesh handle (uploaded once).
     pub fn add_object(&mut self, object: Object) -> crepuscular::Result<usize> {
         if self.placed.len() as u64 >= MAX_OBJECTS {
             return Err(crepuscular::Error::InvalidOption(format!("the host draws at most {MAX_OBJECTS} objects")));
         }
-        let Mesh { positions, triangles } = object.mesh.as_ref().clone();
-        let init = |label, contents: &[u8], usage| {
-            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        let shared = match self.meshes.iter().position(|m| std::sync::Arc::ptr_eq(&m.mesh, &object.mesh)) {
+            Some(k) => k,
+            None => {
+                let Mesh { positions, triangles } = object.mesh.as_ref().clone();
+                let init = |label, contents: &[u8], usage| {
+                    self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some(label),
+                        contents,
+                        usage,
+                    })
+                };
+                let gpu = GpuMesh {
+                    vertices: init("embed vertices", bytemuck::cast_slice(&positions), wgpu::BufferUsages::VERTEX),
+                    indices: init("embed indices", bytemuck::cast_slice(&triangles), wgpu::BufferUsages::INDEX),
+                    count: triangles.len() as u32 * 3,
+                };
+                let id = self.volumetrics.add_mesh(Mesh { positions, triangles })?;
+                self.meshes.push(SharedMesh { mesh: object.mesh.clone(), gpu: std::rc::Rc::new(gpu), id });
+                self.meshes.len() - 1
+            }
         };
-        let mesh = GpuMesh {
-            vertices: init("embed vertices", bytemuck::cast_slice(&positions), wgpu::BufferUsages::VERTEX),
-            indices: init("embed indices", bytemuck::cast_slice(&triangles), wgpu::BufferUsages::INDEX),
-            count: triangles.len() as u32 * 3,
-        };
-        let mesh_id = self.volumetrics.add_mesh(Mesh { positions, triangles })?;
+        let (mesh, mesh_id) = (self.meshes[shared].gpu.clone(), self.meshes[shared].id);
         let flags = if object.casts_shadows { ObjectFlags::CASTS_SHADOWS } else { ObjectFlags::NONE };
         let id = self.volumetrics.add_object(mesh_id, object.transform.matrix(), flags)?;
         self.scene.objects.push(object);

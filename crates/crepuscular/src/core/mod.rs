@@ -396,11 +396,11 @@ impl Core {
 
     /// Every reason [`Self::reconfigured`] can refuse `scene` and `options`, checked without
     /// consuming `self`: options out of range, a scene the method does not support
-    /// ([`Self::supports`]), a froxel grid over the device's limits, missing device features.
-    /// When it passes, `reconfigured` cannot fail, so a caller that
-    /// checks first keeps its working core on a refusal.
+    /// ([`Self::supports`]), a froxel grid over the device's limits, missing device features
+    /// (the object slots are kept as they are, so they give no reason). When it passes,
+    /// `reconfigured` cannot fail, so a caller that checks first keeps its working core on a
+    /// refusal.
     pub fn check_reconfigure(&self, device: &wgpu::Device, scene: &Scene, options: &RenderOptions) -> Result<()> {
-        let _ = self;
         Self::check_options(device, scene, options)
     }
 
