@@ -1,10 +1,10 @@
-//! `crepuscular bench` end to end: bench.json with the key names of DESIGN §6 and sane values,
+//! `crepuscular bench` end to end: bench.json with the key names of README.md, "Command line" and sane values,
 //! bench.md with the Table 6.1 layout, a decodable chart; an unknown method fails and writes
 //! nothing.
 
 mod common;
 
-use common::crepuscular;
+use common::{crepuscular, tiny_scene};
 
 #[test]
 fn bench_writes_json_table_and_chart() {
@@ -92,7 +92,7 @@ fn bench_writes_json_table_and_chart() {
     assert!(adaptive["full_frames"].as_u64().unwrap() >= 2, "{adaptive}");
     let change = adaptive["true_change_mean"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&change), "{adaptive}");
-    // The limit of DESIGN §8: needs per-pass timestamps, which lavapipe has.
+    // The limit of docs/BENCHMARKS.md, "Adaptive against hybrid": needs per-pass timestamps, which lavapipe has.
     let ideal = adaptive["ideal_ms"].as_f64().unwrap();
     assert!(ideal > 0.0, "{adaptive}");
     assert!(
@@ -248,4 +248,84 @@ fn pareto_writes_rows_front_table_and_chart() {
         std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     names.sort();
     assert_eq!(names, ["pareto-buddha.png", "pareto.json", "pareto.md"]);
+}
+
+// ---- Issue 24: methods a scene does not support --------------------------------------------
+
+/// A tiny scene of boxes whose medium is a fog box (`medium.bounds`), the point light at
+/// `light` (inside the box or not).
+fn fog_box_scene(dir: &std::path::Path, name: &str, light: &str) -> std::path::PathBuf {
+    let path = tiny_scene(dir, &format!("{name}.toml"), name, &["floor"]);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let text = text
+        .replace(
+            "sigma_s = [0.1, 0.1, 0.1]\n",
+            "sigma_s = [0.1, 0.1, 0.1]\nbounds = { min = [-3.0, -1.0, -3.0], max = [3.0, 3.0, 3.0] }\n",
+        )
+        .replace("position = [0.0, 2.5, 0.0]", &format!("position = {light}"));
+    assert!(text.contains("bounds = ") && text.contains(light), "{text}");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn pareto_on_a_fog_box_says_which_methods_it_skipped_and_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = fog_box_scene(dir.path(), "fog", "[0.0, 2.5, 0.0]");
+    let out = dir.path().join("pareto");
+    let output = crepuscular()
+        .args(["bench", "--pareto", "--temporal-only", "--scenes"])
+        .arg(&scene)
+        .args(["--size", "32x18", "--frames", "1", "--warmup", "0", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    // froxel takes no fog box: its rows (with and without history) used to vanish without a note.
+    let why = "does not support directional lights or fog boxes";
+    for family in ["froxel", "froxel history 0.9"] {
+        let line = format!("fog: skipped {family} (");
+        assert!(stderr.lines().any(|l| l.contains(&line) && l.contains(why)), "no `{line}` in:\n{stderr}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
+    let skipped = json["skipped"].as_array().unwrap_or_else(|| panic!("no `skipped` in pareto.json: {json}"));
+    let families: Vec<&str> = skipped.iter().map(|s| s["family"].as_str().unwrap()).collect();
+    // The temporal sweep has two configurations of each froxel family: four skipped.
+    assert_eq!(families, ["froxel", "froxel", "froxel history 0.9", "froxel history 0.9"], "{json}");
+    assert!(skipped.iter().all(|s| s["scene"] == "fog" && s["reason"].as_str().unwrap().contains(why)), "{json}");
+    let rows = json["results"].as_array().unwrap();
+    assert!(!rows.is_empty() && rows.iter().all(|r| !r["family"].as_str().unwrap().starts_with("froxel")));
+    let md = std::fs::read_to_string(out.join("pareto.md")).unwrap();
+    assert!(md.lines().any(|l| l.contains("Skipped") && l.contains("froxel") && l.contains(why)), "{md}");
+}
+
+#[test]
+fn a_method_a_scene_does_not_support_is_refused_before_any_cell_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let inside = fog_box_scene(dir.path(), "fog-inside", "[0.0, 2.5, 0.0]");
+    let outside = fog_box_scene(dir.path(), "fog-outside", "[0.0, 5.0, 0.0]");
+    let out = dir.path().join("bench");
+    let scenes = format!("dragon,{},{}", inside.display(), outside.display());
+    let started = std::time::Instant::now();
+    let output = crepuscular()
+        .args(["bench", "--scenes", &scenes, "--methods", "naive,froxel,analytic", "--scales", "1"])
+        .args(["--size", "32x18", "--frames", "1", "--warmup", "0", "--no-check", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "{stderr}");
+    // Every unsupported pair named at once (it used to fail at the first of them, after the
+    // dragon cells had run and written bench.partial.json).
+    for pair in ["fog-inside × froxel", "fog-outside × froxel", "fog-outside × analytic"] {
+        assert!(stderr.contains(pair), "no `{pair}` in:\n{stderr}");
+    }
+    assert!(!stderr.contains("fog-inside × analytic") && !stderr.contains("dragon ×"), "{stderr}");
+    assert!(stderr.contains("does not support directional lights or fog boxes"), "{stderr}");
+    assert!(stderr.contains("needs a point or spot light inside the fog box"), "{stderr}");
+    assert!(!out.exists(), "the bench wrote {:?}", std::fs::read_dir(&out).map(|d| d.count()));
+    // Refused before the GPU is touched for a cell: well under a cell's set-up (seconds).
+    eprintln!("refused in {:?}", started.elapsed());
 }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use clap::Args;
-use crepuscular::renderer::{Base, Method};
+use crepuscular::renderer::{Base, Method, Renderer};
 use crepuscular::scene::builtin::{resolve_scene, BUILTIN_SCENES, THESIS_SCENES};
 use crepuscular::scene::Scene;
 use crepuscular::{MaskKind, Precision, ShadowFilter};
@@ -136,6 +136,15 @@ impl MethodSpec {
 
     pub(super) fn is_adaptive(&self) -> bool {
         self.method == Method::Adaptive
+    }
+
+    /// The method that computes the in-scattering (an adaptive method's base).
+    pub(super) fn scattering_method(&self) -> Method {
+        if self.is_adaptive() {
+            self.base.method()
+        } else {
+            self.method
+        }
     }
 
     pub(super) fn reuse_json(&self) -> serde_json::Value {
@@ -356,6 +365,36 @@ impl Plan {
             MASK_NAMES.iter().copied().filter(|m| args.figure52 && mask_kind(m).is_some()).collect();
         if cells.is_empty() && figure_masks.is_empty() {
             bail!("nothing to measure: {}", notes.join(" "));
+        }
+        // Every (scene, method) pair the run would measure is checked before any cell runs (a
+        // pair the scene's light or medium rules out used to fail only when its turn came,
+        // after the earlier cells).
+        let mut pairs: Vec<(usize, String, Method)> = Vec::new();
+        for c in &cells {
+            let pair = (c.scene, c.spec.label(), c.spec.scattering_method());
+            if !pairs.contains(&pair) {
+                pairs.push(pair);
+            }
+        }
+        if let Some(i) = figure_scene.filter(|_| !figure_masks.is_empty()) {
+            // Figure 5.2: adaptive over hybrid.
+            pairs.push((i, "adaptive (--figure52)".into(), Method::Hybrid));
+        }
+        let unsupported: Vec<String> = pairs
+            .iter()
+            .filter_map(|(scene, label, method)| {
+                let why = Renderer::supports(&scenes[*scene], *method).err()?;
+                Some(format!("{} × {label}: {why}", crate::console::shown(&scenes[*scene].name)))
+            })
+            .collect();
+        if !unsupported.is_empty() {
+            bail!(
+                "{} (scene, method) pair{} cannot be measured, so nothing was run: {} (leave the method out of \
+                 --methods or the scene out of --scenes)",
+                unsupported.len(),
+                if unsupported.len() == 1 { "" } else { "s" },
+                unsupported.join("; ")
+            );
         }
         Ok(Plan {
             size,

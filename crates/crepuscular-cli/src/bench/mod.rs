@@ -1,6 +1,6 @@
 //! `crepuscular bench`: the thesis's Table 6.1 and more. Renders a matrix of scenes × methods ×
 //! scatter scales, times every frame, checks adaptive results against a full recompute of the
-//! same frames, and writes `bench.json` (keys of DESIGN §6), `bench.md` (tables laid out like
+//! same frames, and writes `bench.json` (keys of README.md, "Command line"), `bench.md` (tables laid out like
 //! Table 6.1) and `bench.png` (a bar chart); with `--figure52` also the thesis's Figure 5.2
 //! (frame rate against the reused frame number `N`) as rows in `bench.json` and `figure52.png`.
 //!
@@ -84,7 +84,7 @@ fn run_pareto(args: BenchArgs) -> anyhow::Result<()> {
     Renderer::check_size(&ctx, size)?;
     let mut out = OutputDir::open(&args.out, pareto_owns)?;
     out.clean()?;
-    let configs = scenes.first().map(|s| pareto::sweep(s, size, args.temporal_only).len()).unwrap_or(0);
+    let configs = scenes.first().map(|s| pareto::sweep(s, size, args.temporal_only).0.len()).unwrap_or(0);
     note!(
         "bench --pareto: {} scenes × {} configurations at {}x{}, {} frames each after {} warm-up, on {} ({})",
         scenes.len(),

@@ -51,13 +51,21 @@ pub(super) struct Config {
     pub(super) options: RenderOptions,
 }
 
+/// A configuration of the sweep that the scene's light or medium rules out, and why.
+#[derive(Clone, Debug, Serialize)]
+pub(super) struct Skipped {
+    pub(super) scene: String,
+    pub(super) family: String,
+    pub(super) knob: String,
+    pub(super) reason: String,
+}
+
 /// The sweep for `scene` at `size` (step = the scene's march step); `temporal_only`: the
-/// temporal configurations and their twins alone.
-pub(super) fn sweep(scene: &Scene, size: [u32; 2], temporal_only: bool) -> Vec<Config> {
+/// temporal configurations and their twins alone. A method (or adaptive base) that refuses the
+/// scene's light or medium (froxel: sunlight, fog boxes) is left out, and listed as skipped
+/// (its rows used to vanish without a word).
+pub(super) fn sweep(scene: &Scene, size: [u32; 2], temporal_only: bool) -> (Vec<Config>, Vec<Skipped>) {
     let mut all = full_sweep(scene, size);
-    // A method (or adaptive base) that refuses the scene's light or medium (froxel: sunlight,
-    // fog boxes) is left out.
-    all.retain(|c| Renderer::supports(scene, c.options.scattering_method()).is_ok());
     if temporal_only {
         let step = format!("step {:.3} m", scene.render.march_step);
         all.retain(|c| match c.family.as_str() {
@@ -70,7 +78,32 @@ pub(super) fn sweep(scene: &Scene, size: [u32; 2], temporal_only: bool) -> Vec<C
             _ => false,
         });
     }
-    all
+    let mut skipped = Vec::new();
+    all.retain(|c| match Renderer::supports(scene, c.options.scattering_method()) {
+        Ok(()) => true,
+        Err(e) => {
+            skipped.push(Skipped {
+                scene: scene.name.clone(),
+                family: c.family.clone(),
+                knob: c.knob.clone(),
+                reason: e.to_string(),
+            });
+            false
+        }
+    });
+    (all, skipped)
+}
+
+/// The skipped configurations of `scene`, one line per family: `family (knobs): reason`.
+pub(super) fn skipped_lines(skipped: &[Skipped], scene: &str) -> Vec<String> {
+    let mut lines: Vec<(String, Vec<&str>, &str)> = Vec::new();
+    for s in skipped.iter().filter(|s| s.scene == scene) {
+        match lines.iter_mut().find(|(f, _, r)| *f == s.family && *r == s.reason) {
+            Some((_, knobs, _)) => knobs.push(&s.knob),
+            None => lines.push((s.family.clone(), vec![&s.knob], &s.reason)),
+        }
+    }
+    lines.into_iter().map(|(family, knobs, reason)| format!("{family} ({}): {reason}", knobs.join("; "))).collect()
 }
 
 fn full_sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
@@ -348,6 +381,8 @@ pub(super) struct ParetoRun {
     pub(super) wall_s: f64,
     pub(super) references: Vec<SceneReference>,
     pub(super) results: Vec<ParetoRow>,
+    /// The configurations left out because the scene's light or medium rules them out.
+    pub(super) skipped: Vec<Skipped>,
 }
 
 /// Measures every scene: reference, then the sweep; `after_scene` gets the rows so far.
@@ -363,8 +398,13 @@ pub(super) fn run(
     mut after_scene: impl FnMut(&[SceneReference], &[ParetoRow]) -> anyhow::Result<()>,
 ) -> anyhow::Result<ParetoRun> {
     let started = Instant::now();
-    let (mut references, mut results) = (Vec::new(), Vec::new());
+    let (mut references, mut results, mut all_skipped) = (Vec::new(), Vec::new(), Vec::new());
     for scene in scenes {
+        let (configs, skipped) = sweep(scene, size, temporal_only);
+        for line in skipped_lines(&skipped, &scene.name) {
+            note!("{}: skipped {line}", scene.name);
+        }
+        all_skipped.extend(skipped);
         let frames = frames.min(scene.timeline.frames).max(1);
         let t = Instant::now();
         let (reference, summary) = render_reference(ctx, scene, size, frames, bar)?;
@@ -377,7 +417,7 @@ pub(super) fn run(
         );
         references.push(summary);
         let mut rows = Vec::new();
-        for config in sweep(scene, size, temporal_only) {
+        for config in configs {
             bar.set_message(format!("{} {} {}", scene.name, config.family, config.knob));
             let row = measure(ctx, scene, &config, &reference, size, warmup, frames, bar)?;
             note!(
@@ -404,6 +444,7 @@ pub(super) fn run(
         wall_s: started.elapsed().as_secs_f64(),
         references,
         results,
+        skipped: all_skipped,
     })
 }
 
@@ -613,6 +654,13 @@ pub(super) fn markdown(run: &ParetoRun) -> String {
                 opt_pct(r.flicker),
                 opt_pct(r.ghosting)
             ));
+        }
+        let skipped = skipped_lines(&run.skipped, &reference.scene);
+        if !skipped.is_empty() {
+            s.push('\n');
+        }
+        for line in skipped {
+            s.push_str(&format!("Skipped {line}\n"));
         }
     }
     s.push_str(
