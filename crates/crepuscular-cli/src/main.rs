@@ -7,6 +7,7 @@
 mod console;
 mod bench;
 mod export;
+mod interrupt;
 mod output;
 mod render;
 mod render_options;
@@ -52,6 +53,11 @@ fn main() {
         // The reader of stdout stopped reading (`crepuscular scenes | head -1`): not a failure.
         if e.downcast_ref::<console::ReaderGone>().is_some() {
             std::process::exit(0);
+        }
+        // SIGINT/SIGTERM: the run stopped cleanly and said so; the shell's status for the signal.
+        if let Some(interrupted) = e.downcast_ref::<interrupt::Interrupted>() {
+            note!("{}", console::error_message(&e));
+            std::process::exit(interrupted.exit_code());
         }
         note!("error: {}", console::error_message(&e));
         std::process::exit(1);

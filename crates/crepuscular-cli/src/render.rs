@@ -1,5 +1,5 @@
 //! `crepuscular render`: renders a scene's animation headless into a directory of frames and a
-//! `stats.json` (keys of DESIGN §6: a `frames` array with `index`, `full`, `coverage`,
+//! `stats.json` (keys of README.md, "Command line": a `frames` array with `index`, `full`, `coverage`,
 //! `frame_ms`, plus `true_change`, the fraction of pixels whose `Lsctr` changed since the
 //! previous frame).
 //!
@@ -222,6 +222,8 @@ pub fn median_p95(values: &[f64]) -> (f64, f64) {
 }
 
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    // SIGINT/SIGTERM from here on stop the run between frames (see `crate::interrupt`).
+    crate::interrupt::install()?;
     let scene = crate::scene_arg::resolve(&args.scene)?;
     let size = match args.size.as_deref() {
         None => DEFAULT_SIZE,
@@ -244,9 +246,14 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let scatter_scale = options.scatter_scale.divisor();
     let out_path =
         args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(crate::scene_arg::dir_name(&scene.name)));
-    // Locked from here on; removed again (if created) when the run fails before its first frame.
+    // An interruption before the first frame: nothing is kept.
+    let in_set_up = || crate::interrupt::check().context("render stopped during set-up, before its first frame");
+    in_set_up()?;
+    // Locked from here on; removed again (if created) when the run fails before its first
+    // frame, an interruption in set-up included (it is looked at after each step).
     let mut out = OutputDir::open(&out_path, owns)?;
     let mut renderer = Renderer::new(&ctx, &scene, options)?;
+    in_set_up()?;
     // The reference of --check: the same method and path with every tile recomputed every frame.
     let mut reference = if args.check {
         let full = RenderOptions { reuse: crepuscular::Reuse::ALWAYS, ..options };
@@ -254,6 +261,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     } else {
         None
     };
+    in_set_up()?;
     out.clean()?;
     let dir = out.path().to_path_buf();
     let adaptive = method == Method::Adaptive;
@@ -340,6 +348,18 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         Ok(())
     };
     for index in indices {
+        // A signal stops the run here, after the frame in flight: stats.json lists the frames
+        // written, the run marked incomplete; the lock goes with `out`.
+        if let Err(interrupted) = crate::interrupt::check() {
+            bar.abandon();
+            let why = interrupted.to_string();
+            write_atomic(&stats_path, stats_json(&head, &stats, false, Some(&why))?.as_bytes())?;
+            return Err(anyhow::Error::new(interrupted).context(format!(
+                "render stopped after {} of {frames} frames ({} lists them, marked incomplete)",
+                stats.len(),
+                shown_path(&stats_path)
+            )));
+        }
         if let Err(e) = frame(index, &mut stats) {
             bar.abandon();
             if !stats.is_empty() {

@@ -393,3 +393,96 @@ fn reuse_names_its_bound() {
     assert!(!ok && err.contains("[1, 4294967295]"), "{err}");
     assert!(!out.exists());
 }
+
+// ---- 7. Issue 24: interrupted runs ------------------------------------------------------------
+
+/// Sends `signal` (`INT`, `TERM`) to `child`.
+#[cfg(unix)]
+fn signal(child: &std::process::Child, signal: &str) {
+    let sent = Command::new("kill").arg(format!("-{signal}")).arg(child.id().to_string()).status().unwrap();
+    assert!(sent.success(), "kill -{signal} failed");
+}
+
+/// Waits for `child` at most `limit`: its exit status (killed and a failure after that).
+fn wait_at_most(child: &mut std::process::Child, limit: Duration) -> std::process::ExitStatus {
+    let start = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            panic!("crepuscular still running {limit:?} after the signal");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The frame files in `dir`, sorted.
+fn frame_files(dir: &Path) -> Vec<String> {
+    names(dir).into_iter().filter(|n| n.starts_with("frame_") && n.ends_with(".png")).collect()
+}
+
+#[cfg(unix)]
+#[test]
+fn sigint_or_sigterm_stop_a_render_after_its_frame_and_leave_a_consistent_directory() {
+    // (signal, exit status: 128 + the signal's number, as a shell reports a process the
+    // signal ended).
+    for (sig, code) in [("INT", 130), ("TERM", 143)] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let mut child = crepuscular()
+            .args(["render", "--size", "32x18", "--frames", "100000", "--out"])
+            .arg(&out)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        wait_for_file(&mut child, &out.join("frame_0002.png"), Duration::from_secs(300));
+        signal(&child, sig);
+        // Used to die by the signal: no exit code, stats.json listing 0 frames beside 3.
+        let status = wait_at_most(&mut child, Duration::from_secs(60));
+        let mut stderr = String::new();
+        std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+        assert_eq!(status.code(), Some(code), "SIG{sig}: {status}\n{stderr}");
+        assert!(stderr.contains(&format!("interrupted (SIG{sig})")), "{stderr}");
+        let s = stats(&out);
+        assert_eq!(s["complete"], false, "{s}");
+        assert!(s["error"].as_str().unwrap().contains(&format!("SIG{sig}")), "{s}");
+        // stats.json lists exactly the frames on disk, the frame in flight included.
+        let files = frame_files(&out);
+        let listed: Vec<String> = s["frames"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| format!("frame_{:04}.png", f["index"].as_u64().unwrap()))
+            .collect();
+        assert!(files.len() >= 3, "{files:?}");
+        assert_eq!(listed, files, "SIG{sig}");
+        assert!(!out.join(".crepuscular.lock").exists(), "the lock file was left: {:?}", names(&out));
+        assert_eq!(names(&out).len(), files.len() + 1, "{:?}", names(&out));
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn sigint_during_set_up_removes_the_directory_the_run_created() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("new").join("out");
+    // Adaptive with --check builds two renderers after locking the directory: seconds of
+    // set-up on lavapipe (10 s measured) in which to interrupt it.
+    let mut child = crepuscular()
+        .args(["render", "--size", "32x18", "--frames", "3", "--method", "adaptive", "--check", "--out"])
+        .arg(&out)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_file(&mut child, &out.join(".crepuscular.lock"), Duration::from_secs(60));
+    signal(&child, "INT");
+    let status = wait_at_most(&mut child, Duration::from_secs(120));
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(130), "{status}\n{stderr}");
+    assert!(!stderr.contains("wrote"), "{stderr}");
+    // Used to leave `new/out` holding only the lock file.
+    assert_eq!(names(dir.path()), Vec::<String>::new(), "{stderr}");
+}
