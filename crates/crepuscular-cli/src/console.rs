@@ -25,6 +25,19 @@ impl fmt::Display for ReaderGone {
 
 impl std::error::Error for ReaderGone {}
 
+/// Input that cannot be used, found only once the adapter or window system is known (a
+/// viewer window larger than the adapter's textures): exit status 2, as for a usage error.
+#[derive(Debug)]
+pub struct BadInput(pub String);
+
+impl fmt::Display for BadInput {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BadInput {}
+
 /// Writes one line to stdout; a closed pipe is [`ReaderGone`], any other failure an error.
 pub fn out_line(args: fmt::Arguments<'_>) -> anyhow::Result<()> {
     let mut stdout = io::stdout().lock();

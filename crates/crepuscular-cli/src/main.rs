@@ -60,7 +60,7 @@ fn main() {
             std::process::exit(interrupted.exit_code());
         }
         note!("error: {}", console::error_message(&e));
-        std::process::exit(1);
+        std::process::exit(if e.downcast_ref::<console::BadInput>().is_some() { 2 } else { 1 });
     }
 }
 

@@ -255,3 +255,50 @@ fn scripts_are_checked_before_a_window_opens() {
     let out = crepuscular().args(["view", "--help-script"]).output().unwrap();
     assert!(out.status.success() && String::from_utf8_lossy(&out.stdout).contains("wait-for"));
 }
+
+// ---- Issue 24: the window's size, scripts, settings, the watched file ------------------------
+
+/// Runs the viewer to its end, or kills it after `limit` (a window left open): its exit
+/// status (`None` when it had to be killed) and its stderr.
+fn run_for(cmd: &mut Command, limit: Duration) -> (Option<std::process::ExitStatus>, String) {
+    let mut child = cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut pipe = child.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut pipe, &mut s);
+        s
+    });
+    let deadline = Instant::now() + limit;
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break Some(status);
+        }
+        if Instant::now() > deadline {
+            // Killing xvfb-run alone would leave its children (Xvfb, the viewer) running:
+            // they go first, by their parent's pid.
+            let _ = Command::new("pkill").args(["-KILL", "-P", &child.id().to_string()]).status();
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    (status, reader.join().unwrap())
+}
+
+#[test]
+fn a_window_wider_than_the_adapter_allows_is_refused_by_name() {
+    let _turn = XVFB.lock().unwrap_or_else(|p| p.into_inner());
+    // 15900 px of view plus the two panels is a 16,444 px window: past lavapipe's 16384
+    // (max_texture_dimension_2d). Used to panic in Surface::configure (exit 101).
+    let (status, stderr) = run_for(
+        viewer().args(["--scene", "dragon", "--size", "15900x36", "--frames", "1", "--exit"]),
+        Duration::from_secs(120),
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(status.and_then(|s| s.code()), Some(2), "{stderr}");
+    assert!(stderr.contains("15900x36") && stderr.contains("16444x560"), "{stderr}");
+    assert!(stderr.contains("max_texture_dimension_2d") && stderr.contains("16384"), "{stderr}");
+    // The largest view width that fits is named: 16384 minus the panels' 544 px.
+    assert!(stderr.contains("15840"), "{stderr}");
+}

@@ -28,7 +28,7 @@ use super::settings::{Options, SceneValues};
 use super::ui::{self, Action};
 use super::watch::{Watcher, POLL_EVERY};
 use super::{View, ViewArgs};
-use crate::console::{error_message, shown, shown_path};
+use crate::console::{error_message, shown, shown_path, BadInput};
 
 /// Frames kept for the numbers panel and its plot.
 pub const HISTORY: usize = 300;
@@ -328,11 +328,40 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     }
 }
 
+/// Width of the side panels and height of the time bar around the 3D view (px).
+const AROUND_VIEW: [u32; 2] = [2 * ui::PANEL_WIDTH as u32 + 24, 80];
+
 /// Inner size of the window for a 3D view of `size`: room for the two side panels and the
 /// time bar.
 fn window_size(size: [u32; 2]) -> [u32; 2] {
-    let panels = 2 * ui::PANEL_WIDTH as u32 + 24;
-    [(size[0] + panels).max(960), (size[1] + 80).max(560)]
+    [(size[0] + AROUND_VIEW[0]).max(960), (size[1] + AROUND_VIEW[1]).max(560)]
+}
+
+/// The window for a view of `size` must fit in one texture of the adapter (`max` a side):
+/// the surface, and the frame it is drawn into, are the window's size.
+fn check_window_size(size: [u32; 2], max: u32, adapter: &str) -> Result<(), BadInput> {
+    let [w, h] = window_size(size);
+    if w <= max && h <= max {
+        return Ok(());
+    }
+    Err(BadInput(format!(
+        "--size {}x{}: the viewer's window would be {w}x{h} (the view and {} px of panels beside it, {} px of \
+         time bar below), larger than this adapter's max_texture_dimension_2d {max} ({adapter}); the largest view \
+         that fits is {}x{} (`crepuscular render` takes the size alone)",
+        size[0],
+        size[1],
+        AROUND_VIEW[0],
+        AROUND_VIEW[1],
+        max.saturating_sub(AROUND_VIEW[0]),
+        max.saturating_sub(AROUND_VIEW[1]),
+    )))
+}
+
+/// The surface's size for a window whose inner size is `inner`: the window system may make it
+/// other than asked (or the user larger), but a surface is at most `max` a side (wgpu panics
+/// past the device's limit), so it is clamped there.
+fn surface_size(inner: winit::dpi::PhysicalSize<u32>, max: u32) -> [u32; 2] {
+    [inner.width.clamp(1, max), inner.height.clamp(1, max)]
 }
 
 impl App {
@@ -370,7 +399,18 @@ impl App {
         })?;
         let (device, queue) = pollster::block_on(adapter.request_device(&super::engine::device_descriptor(&adapter)))
             .context("creating the GPU device")?;
-        let size = window.inner_size();
+        let max_side = device.limits().max_texture_dimension_2d;
+        check_window_size(self.model.size, max_side, &adapter.get_info().name)?;
+        let inner = window.inner_size();
+        let [width, height] = surface_size(inner, max_side);
+        if [width, height] != [inner.width.max(1), inner.height.max(1)] {
+            note!(
+                "view: the window system made the window {}x{}, past this adapter's max_texture_dimension_2d \
+                 {max_side}: its surface is clamped to {width}x{height}",
+                inner.width,
+                inner.height
+            );
+        }
         let caps = surface.get_capabilities(&adapter);
         // A UNORM swapchain takes the frame's sRGB-encoded bytes as they are.
         let format = caps
@@ -388,8 +428,8 @@ impl App {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             format,
             color_space: Default::default(),
-            width: size.width.max(1),
-            height: size.height.max(1),
+            width,
+            height,
             present_mode,
             desired_maximum_frame_latency: 2,
             alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
@@ -399,14 +439,13 @@ impl App {
         let engine = Engine::new(device.clone(), queue.clone(), &adapter);
         let egui_ctx = egui::Context::default();
         ui::install_fonts(&egui_ctx);
-        let max_side = device.limits().max_texture_dimension_2d as usize;
         let egui_state = egui_winit::State::new(
             egui_ctx,
             egui::ViewportId::ROOT,
             &window,
             Some(window.scale_factor() as f32),
             None,
-            Some(max_side),
+            Some(max_side as usize),
         );
         let egui_renderer = egui_wgpu::Renderer::new(
             &device,
@@ -854,8 +893,8 @@ impl ApplicationHandler for App {
             }
             WindowEvent::Resized(size) => {
                 let gpu = &mut open.gpu;
-                gpu.config.width = size.width.max(1);
-                gpu.config.height = size.height.max(1);
+                [gpu.config.width, gpu.config.height] =
+                    surface_size(*size, gpu.device.limits().max_texture_dimension_2d);
                 gpu.surface.configure(&gpu.device, &gpu.config);
                 open.presenter.resize(&gpu.device, [gpu.config.width, gpu.config.height]);
                 open.window.request_redraw();
