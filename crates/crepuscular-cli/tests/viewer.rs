@@ -302,3 +302,110 @@ fn a_window_wider_than_the_adapter_allows_is_refused_by_name() {
     // The largest view width that fits is named: 16384 minus the panels' 544 px.
     assert!(stderr.contains("15840"), "{stderr}");
 }
+
+#[test]
+fn a_screenshot_before_any_frames_shows_the_first_frame() {
+    let _turn = XVFB.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let first = dir.path().join("first.png");
+    let s = script(dir.path(), &format!("screenshot {}\nexit\n", first.display()));
+    let settings = ["--scene", "dragon", "--size", "320x180", "--method", "hybrid"];
+    let (status, stderr) = run_for(viewer().args(settings).arg("--script").arg(&s), Duration::from_secs(120));
+    assert!(status.is_some_and(|s| s.success()), "{status:?}:\n{stderr}");
+    // Used to write the never-drawn frame (all black) and report the view at 0,0.
+    let a = shot(&stderr, &first);
+    assert_eq!((a.view[2], a.view[3], a.frame), (320, 180, 0), "{a:?}");
+    assert!(a.view[0] > 0, "the view's rectangle is that of no drawn frame: {a:?}");
+    let reference = dir.path().join("render");
+    let (ok, err) = run(crepuscular().arg("render").args(settings).args(["--frames", "1", "--out"]).arg(&reference));
+    assert!(ok, "{err}");
+    let (w, _, window) = png(&first);
+    let (_, _, frame) = png(&reference.join("frame_0000.png"));
+    let d = mean_abs_diff(&crop(&window, w, a.view), &frame);
+    assert!(d <= VIEW_TOLERANCE, "the first screenshot differs from render's frame 0 by {d:.3} levels per channel");
+}
+
+#[test]
+fn out_of_range_exposure_and_march_step_are_refused_by_name_and_exit_ends_a_script() {
+    let _turn = XVFB.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let after = dir.path().join("after.png");
+    // No `exit` line: `--exit` closes the window once the script is done (it used to be
+    // ignored with --script, and the window stayed open).
+    let s = script(
+        dir.path(),
+        &format!("set exposure 0\nset exposure -1\nset march-step 0\nframes 2\nscreenshot {}\n", after.display()),
+    );
+    let settings = ["--scene", "dragon", "--size", "64x36", "--method", "hybrid"];
+    let (status, stderr) =
+        run_for(viewer().args(settings).arg("--script").arg(&s).arg("--exit"), Duration::from_secs(120));
+    assert!(status.is_some(), "--exit with --script left the window open:\n{stderr}");
+    assert!(status.unwrap().success(), "{stderr}");
+    // Each refusal named, with the value and the accepted range (exposure 0 and -1 gave a
+    // black view without a word; march-step 0 was clamped to 0.005 m silently).
+    for value in ["0", "-1"] {
+        let line = format!("exposure must be in [1e-6, 1e6], not {value}");
+        assert!(stderr.contains(&line), "no `{line}` in:\n{stderr}");
+    }
+    assert!(stderr.contains("march step must be in [0.005, 10] m, not 0"), "{stderr}");
+    assert_eq!(stderr.matches("settings not applied").count(), 3, "{stderr}");
+    // The previous values kept: the view is render's frame 1 at the scene's own settings.
+    let reference = dir.path().join("render");
+    let (ok, err) = run(crepuscular().arg("render").args(settings).args(["--frames", "2", "--out"]).arg(&reference));
+    assert!(ok, "{err}");
+    let a = shot(&stderr, &after);
+    assert_eq!(a.frame, 1);
+    let (w, _, window) = png(&after);
+    let (_, _, frame) = png(&reference.join("frame_0001.png"));
+    let d = mean_abs_diff(&crop(&window, w, a.view), &frame);
+    assert!(d <= VIEW_TOLERANCE, "after the refused settings the view differs from frame 1 by {d:.3}");
+}
+
+#[test]
+fn a_deleted_scene_file_is_reported() {
+    let _turn = XVFB.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(dir.path(), "boxes.toml", "boxes", &["floor"]);
+    let (shown, go) = (dir.path().join("shown.png"), dir.path().join("go"));
+    let s = script(dir.path(), &format!("frames 1\nscreenshot {}\nwait-for {}\nexit\n", shown.display(), go.display()));
+    let mut child = viewer()
+        .arg("--scene")
+        .arg(&scene)
+        .args(["--size", "64x36", "--method", "hybrid", "--script"])
+        .arg(&s)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // stderr as it comes, to see the report while the viewer still runs.
+    let seen = std::sync::Arc::new(Mutex::new(String::new()));
+    let mut pipe = child.stderr.take().unwrap();
+    let sink = seen.clone();
+    let reader = std::thread::spawn(move || {
+        let mut buf = [0u8; 4096];
+        while let Ok(n) = std::io::Read::read(&mut pipe, &mut buf) {
+            if n == 0 {
+                break;
+            }
+            sink.lock().unwrap().push_str(&String::from_utf8_lossy(&buf[..n]));
+        }
+    });
+    common::wait_for_file(&mut child, &shown, Duration::from_secs(60));
+    std::fs::remove_file(&scene).unwrap();
+    // The file is looked at every half second while the script waits: 20 s is room for a
+    // loaded machine, not a timing the test depends on.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while !seen.lock().unwrap().contains("is gone") && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::fs::write(&go, "").unwrap();
+    let status = child.wait().unwrap();
+    reader.join().unwrap();
+    let stderr = seen.lock().unwrap().clone();
+    assert!(status.success(), "{stderr}");
+    let name = scene.display().to_string();
+    assert!(
+        stderr.lines().any(|l| l.contains(&name) && l.contains("is gone") && l.contains("last loaded scene")),
+        "no report of the deleted scene file:\n{stderr}"
+    );
+}

@@ -26,7 +26,7 @@ use super::present::{Presenter, FRAME_FORMAT};
 use super::script::{self, Next, Script, Setting, Step};
 use super::settings::{Options, SceneValues};
 use super::ui::{self, Action};
-use super::watch::{Watcher, POLL_EVERY};
+use super::watch::{Seen, Watcher, POLL_EVERY};
 use super::{View, ViewArgs};
 use crate::console::{error_message, shown, shown_path, BadInput};
 
@@ -254,7 +254,13 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     let steps = match (&args.script, args.frames) {
         (Some(path), _) => {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading script {}", shown_path(path)))?;
-            Some(script::parse(&text, Path::new("")).map_err(|e| anyhow!("script {}: {e}", shown_path(path)))?)
+            let mut steps =
+                script::parse(&text, Path::new("")).map_err(|e| anyhow!("script {}: {e}", shown_path(path)))?;
+            // `--exit`: close the window once the script is done (was ignored with --script).
+            if args.exit {
+                steps.push(Step::Exit);
+            }
+            Some(steps)
         }
         (None, Some(n)) => {
             if n == 0 {
@@ -519,6 +525,28 @@ impl App {
         self.load(&arg, true);
     }
 
+    /// The watched scene file has disappeared: said in the window and on stderr (it used to
+    /// go unsaid); the scene stays, and the file is reloaded if it comes back.
+    fn scene_file_gone(&mut self) {
+        let Some(path) = self.watcher.as_ref().map(|w| w.path().to_path_buf()) else { return };
+        let message = format!(
+            "scene file {} is gone (deleted or moved): still showing the last loaded scene ({}); it is \
+             reloaded if the file comes back",
+            shown_path(&path),
+            shown(&self.model.base.name)
+        );
+        note!("view: {message}");
+        self.model.error = Some(message);
+        self.busy = true;
+    }
+
+    /// A script's setting refused before it reaches the panel: said as the renderer's refusals are.
+    fn refuse_setting(&mut self, why: String) {
+        let message = format!("settings not applied (kept the previous ones): {why}");
+        note!("view: {message}");
+        self.model.error = Some(message);
+    }
+
     /// Writes a screenshot of the last displayed frame (and the radiance as PFM if `hdr`).
     fn screenshot(&mut self, png: Option<PathBuf>, hdr: Option<PathBuf>) -> Result<(), String> {
         let Some(open) = &self.open else { return Err("no window".into()) };
@@ -600,6 +628,15 @@ impl App {
                             Ok(())
                         }
                         Step::Set(setting) => {
+                            let checked = match setting {
+                                Setting::Exposure(x) => super::settings::check_exposure(x),
+                                Setting::MarchStep(x) => super::settings::check_march_step(x),
+                                _ => Ok(()),
+                            };
+                            if let Err(why) = checked {
+                                self.refuse_setting(why);
+                                continue;
+                            }
                             let (o, v) = (&mut self.model.options, &mut self.model.values);
                             match setting {
                                 Setting::Method(x) => o.method = x,
@@ -917,8 +954,10 @@ impl ApplicationHandler for App {
     }
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
-        if self.watcher.as_mut().is_some_and(|w| w.poll()) {
-            self.reload();
+        match self.watcher.as_mut().map(Watcher::poll) {
+            Some(Seen::Changed) => self.reload(),
+            Some(Seen::Gone) => self.scene_file_gone(),
+            Some(Seen::Same) | None => {}
         }
         let Some(open) = &self.open else { return };
         let now = Instant::now();

@@ -22,17 +22,20 @@ Script lines (one per line; `#` starts a comment):
   view NAME           final, scattering, d-front, d-back or shadow-map
   help on|off         show or hide the keyboard help overlay (it fades in: visible from the
                       second frame displayed after `help on`)
-  screenshot PATH     write a PNG of the whole window as last displayed
-  hdr PATH            write the last frame's linear radiance as PFM
+  screenshot PATH     write a PNG of the whole window as last displayed (before any `frames`,
+                      one frame is displayed first, the index not advancing)
+  hdr PATH            write the last frame's linear radiance as PFM (likewise)
   open PATH           load another scene file (as if dropped on the window)
   set NAME VALUE      a setting, as in the panel: method naive|hybrid|adaptive|analytic, base hybrid|analytic,
                       mask exact|thesis,
                       reuse N|inf, scatter-scale N, precision auto|coarse|runs|fine,
-                      masked-pass tiles|stencil, fallback C, exposure X, march-step M (one the
-                      renderer refuses is reported and the previous one kept)
+                      masked-pass tiles|stencil, fallback C, exposure X (1e-6 to 1e6),
+                      march-step M (0.005 to 10 m) (one out of range or that the renderer
+                      refuses is reported and the previous one kept)
   reload              reload the scene file now
   wait-for PATH       keep displaying the same frame until PATH exists (at most 60 s)
-  exit                close the window (exit status 0 unless a step failed)
+  exit                close the window (exit status 0 unless a step failed); `--exit` adds
+                      one at the end of the script
 The window reports each screenshot on stderr with where the 3D view is in it.";
 
 /// A setting a script changes (applied from the next frame, checked as the panel's are).
@@ -190,6 +193,8 @@ pub struct Script {
     frames_left: u32,
     /// When the current `wait-for` began.
     waiting_since: Option<std::time::Instant>,
+    /// Whether a frame has been displayed (a screenshot before any shows the first one).
+    displayed: bool,
 }
 
 /// What the viewer must do before displaying the next frame.
@@ -207,11 +212,19 @@ pub const WAIT_LIMIT: std::time::Duration = std::time::Duration::from_secs(60);
 
 impl Script {
     pub fn new(steps: Vec<Step>) -> Self {
-        Self { steps: steps.into(), frames_left: 0, waiting_since: None }
+        Self { steps: steps.into(), frames_left: 0, waiting_since: None, displayed: false }
     }
 
     /// The next thing to do; `Err` when a `wait-for` timed out.
     pub fn next(&mut self) -> Result<Next, String> {
+        let next = self.step()?;
+        if let Next::Display { .. } = next {
+            self.displayed = true;
+        }
+        Ok(next)
+    }
+
+    fn step(&mut self) -> Result<Next, String> {
         if self.frames_left > 0 {
             self.frames_left -= 1;
             return Ok(Next::Display { advance: true });
@@ -227,7 +240,7 @@ impl Script {
                 if p.exists() {
                     self.waiting_since = None;
                     self.steps.pop_front();
-                    return self.next();
+                    return self.step();
                 }
                 let since = *self.waiting_since.get_or_insert_with(std::time::Instant::now);
                 if since.elapsed() > WAIT_LIMIT {
@@ -236,6 +249,8 @@ impl Script {
                 std::thread::sleep(std::time::Duration::from_millis(20));
                 Ok(Next::Display { advance: false })
             }
+            // Nothing drawn yet: the window's frame is blank and the view has no place.
+            Some(Step::Screenshot(_) | Step::Hdr(_)) if !self.displayed => Ok(Next::Display { advance: false }),
             Some(_) => Ok(Next::Do(self.steps.pop_front().expect("front exists"))),
         }
     }
@@ -303,5 +318,15 @@ mod tests {
             }
         }
         assert_eq!((displayed, overlay_after), (6, Some(4)));
+    }
+
+    #[test]
+    fn a_screenshot_before_any_frame_displays_one_first() {
+        let mut s = Script::new(vec![Step::Screenshot("a.png".into()), Step::Frames(1), Step::Hdr("b.pfm".into())]);
+        assert!(matches!(s.next(), Ok(Next::Display { advance: false })));
+        assert!(matches!(s.next(), Ok(Next::Do(Step::Screenshot(_)))));
+        assert!(matches!(s.next(), Ok(Next::Display { advance: true })));
+        assert!(matches!(s.next(), Ok(Next::Do(Step::Hdr(_)))));
+        assert!(matches!(s.next(), Ok(Next::Done)));
     }
 }

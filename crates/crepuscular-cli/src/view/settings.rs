@@ -102,6 +102,28 @@ pub struct SceneValues {
 /// Smallest march step the panel allows (m): finer steps make a frame take seconds.
 pub const MIN_MARCH_STEP: f32 = 0.005;
 
+/// Largest march step the panel allows (m).
+pub const MAX_MARCH_STEP: f32 = 10.0;
+
+/// A script's `set exposure X`: refused outside the range a scene file accepts (0 or less
+/// used to be clamped to 1e-6 silently: a black view).
+pub fn check_exposure(x: f32) -> Result<(), String> {
+    use crepuscular::scene::{MAX_EXPOSURE, MIN_EXPOSURE};
+    if !(MIN_EXPOSURE..=MAX_EXPOSURE).contains(&x) {
+        return Err(format!("exposure must be in [{MIN_EXPOSURE:e}, {MAX_EXPOSURE:e}], not {x}"));
+    }
+    Ok(())
+}
+
+/// A script's `set march-step M`: refused outside the panel's range (used to be clamped
+/// silently).
+pub fn check_march_step(m: f32) -> Result<(), String> {
+    if !(MIN_MARCH_STEP..=MAX_MARCH_STEP).contains(&m) {
+        return Err(format!("march step must be in [{MIN_MARCH_STEP}, {MAX_MARCH_STEP}] m, not {m}"));
+    }
+    Ok(())
+}
+
 impl SceneValues {
     pub fn of(scene: &Scene) -> Self {
         Self {
@@ -144,7 +166,7 @@ impl SceneValues {
             }
         }
         s.render.exposure = self.exposure.clamp(MIN_EXPOSURE, MAX_EXPOSURE);
-        s.render.march_step = self.march_step.clamp(MIN_MARCH_STEP, 10.0);
+        s.render.march_step = self.march_step.clamp(MIN_MARCH_STEP, MAX_MARCH_STEP);
         s
     }
 }
@@ -180,6 +202,15 @@ mod tests {
         assert_eq!(a.medium.phase, Phase::HenyeyGreenstein(0.99));
         assert!(a.render.exposure > 0.0 && a.render.march_step >= MIN_MARCH_STEP);
         assert!(matches!(a.light.kind, LightKind::Spot { cutoff_deg, .. } if cutoff_deg == 89.0));
+    }
+
+    #[test]
+    fn out_of_range_exposure_and_march_step_are_named() {
+        assert_eq!(check_exposure(0.0).unwrap_err(), "exposure must be in [1e-6, 1e6], not 0");
+        assert!(check_exposure(-1.0).unwrap_err().ends_with("not -1"));
+        assert!(check_exposure(1e-6).is_ok() && check_exposure(1e6).is_ok() && check_exposure(2e6).is_err());
+        assert_eq!(check_march_step(0.0).unwrap_err(), "march step must be in [0.005, 10] m, not 0");
+        assert!(check_march_step(0.005).is_ok() && check_march_step(10.5).is_err());
     }
 
     #[test]

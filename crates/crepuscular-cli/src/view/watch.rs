@@ -12,7 +12,20 @@ pub const POLL_EVERY: Duration = Duration::from_millis(500);
 pub struct Watcher {
     path: PathBuf,
     seen: Option<(SystemTime, u64)>,
+    /// The file was missing when last looked at (reported once, until it comes back).
+    gone: bool,
     polled: Instant,
+}
+
+/// What a look at the file found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Seen {
+    /// As before (or still missing).
+    Same,
+    /// Changed, or back after it was missing: reload it.
+    Changed,
+    /// It has just disappeared (deleted, or moved away): the viewer says so.
+    Gone,
 }
 
 fn stamp(path: &Path) -> Option<(SystemTime, u64)> {
@@ -23,29 +36,40 @@ fn stamp(path: &Path) -> Option<(SystemTime, u64)> {
 impl Watcher {
     /// Watches `path` from its current state on.
     pub fn new(path: &Path) -> Self {
-        Self { path: path.to_path_buf(), seen: stamp(path), polled: Instant::now() }
+        Self { path: path.to_path_buf(), seen: stamp(path), gone: false, polled: Instant::now() }
     }
 
-    /// Whether the file changed since it was last seen (at most one `stat` per [`POLL_EVERY`]).
-    /// A file that disappears is not a change (editors replace files by renaming): its
-    /// reappearance is.
-    pub fn poll(&mut self) -> bool {
+    /// What changed since the file was last seen (at most one `stat` per [`POLL_EVERY`]).
+    /// A file that disappears is [`Seen::Gone`] once, not a change (editors replace files by
+    /// renaming): its reappearance is a change.
+    pub fn poll(&mut self) -> Seen {
         if self.polled.elapsed() < POLL_EVERY {
-            return false;
+            return Seen::Same;
         }
         self.polled = Instant::now();
         self.check()
     }
 
     /// [`Watcher::poll`] without the rate limit.
-    pub fn check(&mut self) -> bool {
+    pub fn check(&mut self) -> Seen {
         match stamp(&self.path) {
-            Some(now) if Some(now) != self.seen => {
+            Some(now) if Some(now) != self.seen || self.gone => {
                 self.seen = Some(now);
-                true
+                self.gone = false;
+                Seen::Changed
             }
-            _ => false,
+            Some(_) => Seen::Same,
+            None if !self.gone => {
+                self.gone = true;
+                Seen::Gone
+            }
+            None => Seen::Same,
         }
+    }
+
+    /// The file watched.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 }
 
@@ -59,15 +83,22 @@ mod tests {
         let p = dir.path().join("s.toml");
         std::fs::write(&p, "a").unwrap();
         let mut w = Watcher::new(&p);
-        assert!(!w.check());
+        assert_eq!(w.check(), Seen::Same);
         // A longer file differs even where the clock's resolution hides the new time.
         std::fs::write(&p, "abc").unwrap();
-        assert!(w.check());
-        assert!(!w.check());
+        assert_eq!(w.check(), Seen::Changed);
+        assert_eq!(w.check(), Seen::Same);
         std::fs::remove_file(&p).unwrap();
-        assert!(!w.check(), "a missing file is no change");
+        assert_eq!(w.check(), Seen::Gone, "a missing file is reported");
+        assert_eq!(w.check(), Seen::Same, "once");
         std::fs::write(&p, "abcd").unwrap();
-        assert!(w.check());
-        assert!(!w.poll(), "rate-limited right after a check");
+        assert_eq!(w.check(), Seen::Changed);
+        assert_eq!(w.poll(), Seen::Same, "rate-limited right after a check");
+        // Moved away and back unchanged: back is a change (the report is taken back).
+        let aside = dir.path().join("aside.toml");
+        std::fs::rename(&p, &aside).unwrap();
+        assert_eq!(w.check(), Seen::Gone);
+        std::fs::rename(&aside, &p).unwrap();
+        assert_eq!(w.check(), Seen::Changed);
     }
 }
