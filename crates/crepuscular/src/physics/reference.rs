@@ -8,7 +8,9 @@
 //!   the Lambertian surface point `p` at distance `r` from the light;
 //! - `Lsctr = ∫₀^{ds} σs · ρ(θ(x)) · I0/d(x)² · e^{−σt·(d(x)+x)} · V(x) · cone(x) dx`, the
 //!   single-scattered light along the ray (Eq. 1 of the thesis), `d(x)` the distance from the
-//!   light to the ray point at distance `x` from the eye;
+//!   light to the ray point at distance `x` from the eye, over the points with
+//!   `d(x) ≥ `[`LIGHT_RADIUS`] (a point or spot light is a ball inside which the medium scatters
+//!   none of its light: along a ray through the light the integral would diverge);
 //! - `L = Ls · e^{−σt·ds} + Lsctr`.
 //!
 //! # Conventions (the GPU renderer follows exactly these)
@@ -44,7 +46,9 @@
 //! `x = t* ∓ h·cot β` (`t*` the ray parameter closest to the light, `h` the light's distance to
 //! the ray's line), split at `t*`. It turns the `1/d²` peak where the ray passes near the light
 //! into a bounded, smooth integrand (`dx/d² = dβ/h`), and is accurate however close the ray
-//! passes (the case `h = 0` falls back to plain `x`).
+//! passes (the case `h = 0` falls back to plain `x`). A ray passing within [`LIGHT_RADIUS`] of
+//! the light (`h < R`) first has its chord of the light's ball, `|x − t*| < √(R² − h²)`, cut
+//! out of its lit intervals.
 //!
 //! # Shadow-map visibility
 //!
@@ -89,6 +93,13 @@ const MAX_SEGMENTS: usize = 4000;
 /// sampled; past it the ray is taken as lit, to infinity: what it could miss is below
 /// `e^{−18.4} = 1e-8` of the light reaching that far.
 const SKY_OPTICAL_DEPTH: f64 = 18.4;
+
+/// Radius (m) of a point or spot light: the medium within it scatters none of the light, so a
+/// ray through the light, or from an eye at the light (a flashlight carried by the camera), has
+/// a finite `Lsctr` (docs/ALGORITHM.md, "A light at the eye"). It is the near plane of the
+/// light's shadow map (`light::NEAR`, as `f32`: the shaders' `LIGHT_RADIUS`, `common.wgsl`),
+/// which holds no visibility closer to the light.
+pub const LIGHT_RADIUS: f64 = crate::light::NEAR as f64;
 
 /// Sampling parameters of the reference renderer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -255,6 +266,8 @@ pub struct ReferenceWorld {
     albedo: Vec<[f64; 3]>,
     /// Visibility from a read-back shadow map instead of ray casts.
     shadow_map: Option<ShadowMapVisibility>,
+    /// A point or spot light's radius ([`LIGHT_RADIUS`] unless [`Self::with_light_radius`]).
+    light_radius: f64,
 }
 
 /// A shadow map as the GPU renderer drew it, read back: `V(p)` by the hard depth comparison
@@ -383,7 +396,14 @@ impl ReferenceWorld {
             first_triangle,
             albedo: scene.objects.iter().map(|o| o.albedo.as_dvec3().to_array()).collect(),
             shadow_map: None,
+            light_radius: LIGHT_RADIUS,
         }
+    }
+
+    /// The same world with a point or spot light of radius `radius` (m) instead of
+    /// [`LIGHT_RADIUS`]: for tests that must tell the definition apart.
+    pub fn with_light_radius(self, radius: f64) -> Self {
+        Self { light_radius: radius, ..self }
     }
 
     /// The same world with `V(p)` from `map` (see the module docs on shadow-map visibility).
@@ -712,7 +732,7 @@ impl ReferenceWorld {
 
     /// `∫ σs·ρ·I0/d²·e^{−σt·(d+x)} dx` over the given intervals of the ray from `origin` along
     /// `dir` (normalised here), with `V·cone` taken as 1 on them: the unshadowed in-scattering
-    /// over those intervals. Infinite when an interval contains the light itself.
+    /// over those intervals, outside the light's ball ([`LIGHT_RADIUS`]).
     pub fn integrate_in_scattering(&self, origin: DVec3, dir: DVec3, intervals: &[(f64, f64)]) -> [f64; 3] {
         self.integrate_from(origin, dir, intervals, 0.0)
     }
@@ -738,8 +758,15 @@ impl ReferenceWorld {
         let ts = -w.dot(dir);
         let h = w.cross(dir).length();
         let half_pi = std::f64::consts::FRAC_PI_2;
+        // The ray's chord of the light's ball, cut out of every interval (none where h ≥ R).
+        let q = (self.light_radius * self.light_radius - h * h).max(0.0).sqrt();
+        let outside: Vec<(f64, f64)> = if h < self.light_radius {
+            intervals.iter().flat_map(|&(x0, x1)| [(x0, x1.min(ts - q)), (x0.max(ts + q), x1)]).collect()
+        } else {
+            intervals.to_vec()
+        };
         let mut segs: Vec<(Var, f64, f64)> = Vec::new();
-        for &(x0, x1) in intervals {
+        for &(x0, x1) in &outside {
             if x1.is_nan() || x0.is_nan() || x1 <= x0 {
                 continue;
             }

@@ -11,7 +11,10 @@
 // where the table's error bound exceeds 1 % of the segment's own value, the same integral is
 // taken by 16-point Gauss–Legendre quadrature in θ = 2ξ − π/2, where it reads
 // K = (1/h)·∫ e^{−σt(d+x)} dθ: bounded, smooth, no cancellation (DESIGN §2). Henyey–Greenstein
-// segments have no closed form and always take the quadrature.
+// segments have no closed form and always take the quadrature. A ray passing within
+// LIGHT_RADIUS of the light (h < R; a light at the eye: every ray, with h = 0) has its chord of
+// the light's ball cut out and each side integrated in ln |x − c| (airlight_near), where the
+// θ form's 1/h is 0/0 (docs/ALGORITHM.md, "A light at the eye").
 
 const F_TABLE_U_MAX: f32 = 10.0;
 // Relative accuracy of the table (measured max 1.4e-4 at 256²; 1e-3 is the promised bound).
@@ -85,9 +88,84 @@ fn airlight_quadrature(ray: AirlightRay, x0: f32, x1: f32) -> vec3<f32> {
     return sum * half / ray.h;
 }
 
-// ∫_{x0}^{x1} ρ·e^{−σt(d+x)}/d² dx, isotropic by the closed form where it is well conditioned.
+// ∫ ρ·e^{−σt(d+x)}/d² dx over the points of one side of the light (side −1: x = c − s, before
+// the point closest to it; +1: x = c + s) at s = |x − c| ∈ [s0, s1], by quadrature in ln s, where
+// dx/d² = s/(s² + h²)·d(ln s): smooth and bounded for any h ≤ s (h = 0 included, the ray through
+// the light), where θ's range shrinks to nothing near ±π/2 and its 1/h is 0/0. A side after the
+// light that runs to infinity (a sky ray) is cut where its exponent has grown by 40 more than
+// at s0 (the least positive σt: e^{−40} of its start, as the exponent grows by 2σt per metre).
+fn airlight_log(ray: AirlightRay, side: f32, s0: f32, s1: f32) -> vec3<f32> {
+    let st = frame.sigma_t.rgb;
+    let least = min(min(select(FAR, st.r, st.r > 0.0), select(FAR, st.g, st.g > 0.0)), select(FAR, st.b, st.b > 0.0));
+    let top = select(s1, min(s1, s0 + 20.0 / least), side > 0.0 && least < FAR);
+    let u0 = log(s0);
+    let u1 = log(top);
+    let mid = 0.5 * (u0 + u1);
+    let half = 0.5 * (u1 - u0);
+    let h2 = ray.h * ray.h;
+    var sum = vec3<f32>(0.0);
+    for (var i = 0u; i < 8u; i = i + 1u) {
+        for (var k = 0u; k < 2u; k = k + 1u) {
+            let s = exp(mid + select(-1.0, 1.0, k == 0u) * half * GL_T[i]);
+            let x = ray.c + side * s;
+            let to_p = ray.eye + ray.dir * x - frame.light_position.xyz;
+            let d = length(to_p);
+            sum = sum + GL_W[i] * s / (s * s + h2) * phase(to_p / d, ray.dir) * exp(-st * (d + x - ray.entry));
+        }
+    }
+    return sum * half;
+}
+
+// airlight() for a ray passing within LIGHT_RADIUS of the light (h < R; a light at the eye: every
+// ray): the ray's chord of the light's ball, |x − c| < q = √(R² − h²), scatters nothing and is
+// cut out, leaving on each side of the light s = |x − c| ∈ [q, …]. Where s ≥ h each side is
+// integrated in ln s (airlight_log), where s < h (only when h > q, i.e. h > R/√2) in θ, which is
+// well conditioned there (|θ| < π/4, h ≥ 1.4 cm). (The closed form is never used here: as h → 0
+// its ξ(x) tends to 0 or π/2, where f32 rounding of ξ is of the order of the F difference.)
+fn airlight_near(ray: AirlightRay, x0: f32, x1: f32) -> vec3<f32> {
+    let q = sqrt(max(LIGHT_RADIUS * LIGHT_RADIUS - ray.h * ray.h, 0.0));
+    // The pieces, (form, side, from, to): form 0 in θ over x ∈ [from, to], 1 in ln s over
+    // s ∈ [from, to]. Listed first and integrated in one loop after: lavapipe runs every
+    // statement of a branch for every lane, but a loop only until its longest lane ends, so a
+    // ray far from the light (no pieces) pays nothing for the quadratures.
+    var pieces: array<vec4<f32>, 4>;
+    var count = 0u;
+    for (var k = 0u; k < 2u; k = k + 1u) {
+        let side = select(-1.0, 1.0, k == 1u);
+        // This side's part of [x0, x1] in s, outside the chord.
+        let lo = select(max(ray.c - x1, q), max(x0 - ray.c, q), k == 1u);
+        let hi = select(ray.c - x0, x1 - ray.c, k == 1u);
+        let split = clamp(ray.h, lo, hi);
+        if hi > lo && split > lo {
+            let a = ray.c + side * select(split, lo, k == 1u);
+            let b = ray.c + side * select(lo, split, k == 1u);
+            pieces[count] = vec4<f32>(0.0, side, a, b);
+            count = count + 1u;
+        }
+        if hi > lo && hi > split {
+            pieces[count] = vec4<f32>(1.0, side, split, hi);
+            count = count + 1u;
+        }
+    }
+    var sum = vec3<f32>(0.0);
+    for (var i = 0u; i < count; i = i + 1u) {
+        let p = pieces[i];
+        if p.x < 0.5 {
+            sum = sum + airlight_quadrature(ray, p.z, p.w);
+        } else {
+            sum = sum + airlight_log(ray, p.y, p.z, p.w);
+        }
+    }
+    return sum;
+}
+
+// ∫_{x0}^{x1} ρ·e^{−σt(d+x)}/d² dx outside the light's ball, isotropic by the closed form where it
+// is well conditioned.
 fn airlight(ray: AirlightRay, x0: f32, x1: f32) -> vec3<f32> {
-    if frame.phase.y > 0.5 || ray.h < 1e-6 {
+    if ray.h < LIGHT_RADIUS {
+        return airlight_near(ray, x0, x1);
+    }
+    if frame.phase.y > 0.5 {
         return airlight_quadrature(ray, x0, x1);
     }
     let xi0 = 0.25 * PI + 0.5 * theta(ray, x0);

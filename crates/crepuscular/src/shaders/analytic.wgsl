@@ -130,7 +130,8 @@ fn antiderivative(ray: AirlightRay, x: f32) -> vec3<f32> {
 // table's error bound against the F difference, no overflow, isotropic): then every lit run
 // inside it is summed by its F difference.
 fn closed_form_over(ray: AirlightRay, a: f32, b: f32) -> bool {
-    if frame.phase.y > 0.5 || ray.h < 1e-6 || b <= a || light_is_directional() {
+    // A ray through the light's ball (h < LIGHT_RADIUS) takes airlight(), which cuts the ball out.
+    if frame.phase.y > 0.5 || ray.h < LIGHT_RADIUS || b <= a || light_is_directional() {
         return false;
     }
     let f0 = antiderivative(ray, a);

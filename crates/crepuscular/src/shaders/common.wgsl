@@ -5,6 +5,14 @@
 
 const PI: f32 = 3.14159265358979;
 
+// Radius (m) of a point or spot light: a ball inside which the medium scatters none of its
+// light. Along a ray through a point light Eq. 1's ∫ e^{−σt(d+x)}/d² dx diverges (a light at the
+// eye: every ray); every method and the CPU reference (physics/reference.rs, LIGHT_RADIUS)
+// integrate only outside the ball. It is light::NEAR, the near plane of the light's shadow
+// map, which holds no visibility closer to the light (docs/ALGORITHM.md, "A light at the eye";
+// tests/light_at_eye.rs checks that the three agree).
+const LIGHT_RADIUS: f32 = 0.02;
+
 struct FrameUniform {
     // Camera: reversed Z, infinite far plane (depth 1 at the near plane, 0 at infinity).
     clip_from_world: mat4x4<f32>,
@@ -392,6 +400,18 @@ fn cone_interval(eye: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
     let axis = frame.spot_axis.xyz;
     let cs = frame.spot_axis.w;
     let w = eye - frame.light_position.xyz;
+    if dot(w, w) < 1e-30 {
+        // The eye at the apex (a flashlight carried by the camera): the ray is a ray of the cone
+        // or none (the quadratic below is identically zero at t = 0 and gave [0, 0]).
+        let va = dot(dir, axis);
+        if va >= cs {
+            return vec2<f32>(0.0, big);
+        }
+        if -va >= cs {
+            return vec2<f32>(-big, 0.0);
+        }
+        return vec2<f32>(big, -big);
+    }
     let va = dot(dir, axis);
     let wa = dot(w, axis);
     let a = va * va - cs * cs;

@@ -86,7 +86,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let d = sqrt(d2);
     let v = light_visibility(p);
     var s = vec3<f32>(0.0);
-    if v > 0.0 {
+    // Nothing is scattered inside the light's ball (LIGHT_RADIUS, common.wgsl).
+    if v > 0.0 && d >= LIGHT_RADIUS {
         // In-scattered radiance per metre of ray at p, before the eye-side attenuation (the
         // integration's): thesis Eq. 1's integrand times e^{σt·x}.
         s = v * phase(to_p / d, dir) / d2 * exp(-frame.sigma_t.rgb * d) * frame.sigma_s.rgb

@@ -147,7 +147,8 @@ fn march_cells(eye: vec3<f32>, dir: vec3<f32>, plan: RayPlan, jitter: f32) -> ve
         let d2 = dot(to_p, to_p);
         let d = sqrt(d2);
         let v = light_visibility(p);
-        if v > 0.0 {
+        // Nothing is scattered inside the light's ball (LIGHT_RADIUS, common.wgsl).
+        if v > 0.0 && d >= LIGHT_RADIUS {
             sum = sum + v * phase(to_p / d, dir) / d2 * exp(-frame.sigma_t.rgb * scatter_path(p, d, x, plan.t0));
         }
     }
