@@ -10,7 +10,7 @@
 // light behind the eye, a segment far past the light) and its prefactor e^{−σt·c} overflows; so
 // where the table's error bound exceeds 1 % of the segment's own value, the same integral is
 // taken by 16-point Gauss–Legendre quadrature in θ = 2ξ − π/2, where it reads
-// K = (1/h)·∫ e^{−σt(d+x)} dθ: bounded, smooth, no cancellation (DESIGN §2). Henyey–Greenstein
+// K = (1/h)·∫ e^{−σt(d+x)} dθ: bounded, smooth, no cancellation (docs/ALGORITHM.md, "Analytic airlight"). Henyey–Greenstein
 // segments have no closed form and always take the quadrature. A ray passing within
 // LIGHT_RADIUS of the light (h < R; a light at the eye: every ray, with h = 0) has its chord of
 // the light's ball cut out and each side integrated in ln |x − c| (airlight_near), where the
