@@ -15,12 +15,13 @@
 //! the CPU time of the frame's `add_object`/`remove_object` calls, the frame's wall time
 //! (median, and the frames after the ramp over 3× the median), the exact mask's coverage, the
 //! object store's capacity and reallocations, and the GPU memory wgpu counts (buffers and
-//! textures) after the last reallocation (its spread must be 0: no growth per frame). The
+//! textures) after the last reallocation (its spread must be 0: no growth per frame), and the
+//! process's resident size after the ramp and at the end (lavapipe's memory is the process's). The
 //! spawned objects share four meshes (uploaded once, by the host and by crepuscular), as a
 //! game's projectiles and debris do.
 //! Exits non-zero if the churning run's median `record` time is over 2× the static run's, if a
-//! frame after the ramp takes over 3× the median frame time, or if GPU memory moves after the
-//! last reallocation.
+//! frame after the ramp takes over 3× the median frame time, if GPU memory moves after the
+//! last reallocation, or if the resident size grows by over 10 % after the ramp.
 
 #[path = "embed/host.rs"]
 mod host;
@@ -80,7 +81,19 @@ struct Run {
     coverage: Vec<f64>,
     /// GPU bytes (buffers + textures) after each frame from the last reallocation on.
     memory_after_growth: Vec<isize>,
+    /// The process's resident size (bytes) at the first frame after the ramp and at the last.
+    resident: (u64, u64),
     capacity: (usize, u32),
+}
+
+/// The process's resident set size in bytes (`/proc/self/statm`; 0 where there is none). On a
+/// software adapter (lavapipe) the GPU's memory is the process's, so this is where a leak of
+/// the driver's shows.
+fn resident_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/statm")
+        .ok()
+        .and_then(|s| s.split_whitespace().nth(1).and_then(|p| p.parse::<u64>().ok()))
+        .map_or(0, |pages| pages * 4096)
 }
 
 fn gpu_bytes(ctx: &GpuContext) -> isize {
@@ -137,6 +150,7 @@ fn run(
         frame_ms: Vec::new(),
         coverage: Vec::new(),
         memory_after_growth: Vec::new(),
+        resident: (0, 0),
         capacity: (0, 0),
     };
     let mut reallocations = None;
@@ -164,6 +178,10 @@ fn run(
         ctx.queue.submit([encoder.finish()]);
         let stats = h.volumetrics.collect_all()?;
         let frame = started.elapsed().as_secs_f64() * 1e3;
+        if k == ramp {
+            out.resident.0 = resident_bytes();
+        }
+        out.resident.1 = resident_bytes();
         if k >= ramp {
             out.record_ms.push(record);
             out.churn_ms.push(churned);
@@ -218,7 +236,7 @@ fn main() -> anyhow::Result<()> {
     let still = run(&ctx, size, method, frames, alive, churn, false)?;
     let churning = run(&ctx, size, method, frames, alive, churn, true)?;
     println!(
-        "{:>9} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>9} {:>12} {:>10}",
+        "{:>9} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>9} {:>12} {:>10} {:>16}",
         "run",
         "record_md",
         "record_p99",
@@ -228,7 +246,8 @@ fn main() -> anyhow::Result<()> {
         "over_3x",
         "coverage",
         "capacity",
-        "gpu_spread"
+        "gpu_spread",
+        "resident MB"
     );
     let mut failed = Vec::new();
     for (name, r) in [("static", &still), ("churning", &churning)] {
@@ -237,7 +256,7 @@ fn main() -> anyhow::Result<()> {
         let spread =
             r.memory_after_growth.iter().max().unwrap_or(&0) - r.memory_after_growth.iter().min().unwrap_or(&0);
         println!(
-            "{name:>9} {:>8.3}ms {:>8.3}ms {:>8.3}ms {:>8.3}ms {:>8.1}ms {:>8} {:>8.1}% {:>6} ({}x2) {:>10}",
+            "{name:>9} {:>8.3}ms {:>8.3}ms {:>8.3}ms {:>8.3}ms {:>8.1}ms {:>8} {:>8.1}% {:>6} ({}x2) {:>10} {:>7.1} → {:>6.1}",
             median(&r.record_ms),
             percentile(&r.record_ms, 0.99),
             r.record_ms.iter().cloned().fold(0.0, f64::max),
@@ -247,8 +266,20 @@ fn main() -> anyhow::Result<()> {
             100.0 * r.coverage.iter().sum::<f64>() / r.coverage.len().max(1) as f64,
             r.capacity.0,
             r.capacity.1,
-            spread
+            spread,
+            r.resident.0 as f64 / 1e6,
+            r.resident.1 as f64 / 1e6
         );
+        // Resident size after the ramp: flat but for the allocator's and the driver's caches
+        // settling (measured +2.7 % over 40 more frames at 200 objects); the per-draw leak this
+        // guards against grew it 25 MB a frame (docs/BENCHMARKS.md, "Spawn and despawn").
+        if r.resident.1 as f64 > 1.1 * r.resident.0 as f64 {
+            failed.push(format!(
+                "{name}: resident size grew from {:.1} MB to {:.1} MB after the ramp",
+                r.resident.0 as f64 / 1e6,
+                r.resident.1 as f64 / 1e6
+            ));
+        }
         if over > 0 {
             failed.push(format!("{name}: {over} frames over 3x the median frame time"));
         }

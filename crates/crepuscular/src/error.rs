@@ -37,6 +37,10 @@ pub enum Error {
     /// The image does not fit the adapter's limits (found before any GPU object is made).
     #[error("{0}")]
     ImageTooBig(String),
+    /// The world does not fit the adapter's limits or a memory budget (what was asked, what
+    /// fits, and what to change); nothing was added.
+    #[error("{0}")]
+    OverBudget(String),
     /// A wgpu validation or out-of-memory error caught by an error scope.
     #[error("GPU error in {scope}: {message}")]
     Gpu {

@@ -17,7 +17,7 @@ use crepuscular::compare::compare_bits;
 use crepuscular::renderer::Method;
 use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::{Object, Transform};
-use crepuscular::{MaskKind, Reuse, Settings};
+use crepuscular::{MaskKind, Precision, Reuse, Settings};
 use glam::Vec3;
 use host::{copy_out, read_copy, Host};
 
@@ -70,7 +70,15 @@ fn exact_mask_is_bit_exact_across_spawns_and_despawns_and_recomputes_only_what_t
         o.motion = None;
     }
     let base = host::settings(&scene, Method::Adaptive);
-    let exact = Settings { mask: MaskKind::Exact, reuse: Reuse::Never, fallback_coverage: 2.0, ..base };
+    // The precision fixed (not the schedule's timing-driven choice, which makes the coverage
+    // differ from run to run): the tightest, the one whose coverage the bounds below are about.
+    let exact = Settings {
+        mask: MaskKind::Exact,
+        reuse: Reuse::Never,
+        fallback_coverage: 2.0,
+        precision: Some(Precision::Fine),
+        ..base
+    };
     let full = Settings { reuse: Reuse::ALWAYS, ..exact };
     let mut a = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, exact).unwrap();
     let mut b = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, full).unwrap();
@@ -129,7 +137,7 @@ fn exact_mask_is_bit_exact_across_spawns_and_despawns_and_recomputes_only_what_t
             assert_eq!(coverage, 0.0, "frame {k}: nothing changed, nothing may be recomputed");
         } else {
             // One to four objects of ≤ 0.3 m changing (their pixels and their shadows' in the
-            // haze): measured 2.4–24.5 % at 128×72; the whole screen would be 100 %.
+            // haze): measured 1.9–24.5 % at 128×72 (fine precision); the whole screen would be 100 %.
             assert!(
                 coverage < 0.35,
                 "frame {k}: {:.1} % recomputed for {added} spawns, {removed} despawns",
@@ -140,9 +148,10 @@ fn exact_mask_is_bit_exact_across_spawns_and_despawns_and_recomputes_only_what_t
     let mean = |f: fn(&(u32, u32, u32, f64, f64)) -> f64| rows.iter().map(f).sum::<f64>() / rows.len() as f64;
     let (covered, changed) = (mean(|r| r.3), mean(|r| r.4));
     eprintln!("mean coverage {:.2} %, mean changed {:.2} %", covered * 100.0, changed * 100.0);
-    // Tight as well as exact: measured 9.8 % recomputed for 8.4 % changed (1.17x); the issue's
-    // goal for a tight mask is 1.2x, the bound leaves room for the adapter's rounding.
-    assert!(covered <= 1.3 * changed, "the mask covers {covered} for {changed} changed");
+    // Tight as well as exact: measured 8.48 % recomputed for 8.37 % changed (1.01x) at fine
+    // precision; the goal for a tight mask is 1.2x, and 1.1x leaves room for another
+    // adapter's rounding moving a few edge pixels.
+    assert!(covered <= 1.1 * changed, "the mask covers {covered} for {changed} changed");
     // The object store grew from 16 slots at most once (6 fixed + 5 alive at the peak fit in 16).
     let (capacity, reallocations) = a.volumetrics.object_capacity().unwrap();
     assert_eq!((capacity, reallocations), (16, 0), "slots reused, no reallocation");
@@ -159,7 +168,15 @@ fn the_object_store_doubles_and_keeps_every_object() {
         o.motion = None;
     }
     let base = host::settings(&scene, Method::Adaptive);
-    let exact = Settings { mask: MaskKind::Exact, reuse: Reuse::Never, fallback_coverage: 2.0, ..base };
+    // The precision fixed (not the schedule's timing-driven choice, which makes the coverage
+    // differ from run to run): the tightest, the one whose coverage the bounds below are about.
+    let exact = Settings {
+        mask: MaskKind::Exact,
+        reuse: Reuse::Never,
+        fallback_coverage: 2.0,
+        precision: Some(Precision::Fine),
+        ..base
+    };
     let full = Settings { reuse: Reuse::ALWAYS, ..exact };
     let mut a = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, exact).unwrap();
     frame(&ctx, &mut a, 0);

@@ -10,24 +10,27 @@ impl Core {
         scene: &Scene,
         options: RenderOptions,
         kept: Kept,
-    ) -> Self {
+    ) -> Result<Self> {
         let size = options.size;
         let s = options.scatter_scale.divisor();
         let scatter_size = [size[0].div_ceil(s), size[1].div_ceil(s)];
-        let geometry = kept.geometry.unwrap_or_else(|| {
-            // A new core: the scene's object `i` in slot `i`, at its first frame's pose.
-            let mut geometry = SceneGeometry::new(device);
-            for (i, o) in scene.objects.iter().enumerate() {
-                let desc = ObjectDesc {
-                    mesh: o.mesh.clone(),
-                    albedo: o.albedo,
-                    casts_shadows: o.casts_shadows,
-                    animated: o.motion.is_some(),
-                };
-                geometry.insert(device, i, desc, scene.world_from_object(i, 0));
+        let geometry = match kept.geometry {
+            Some(g) => g,
+            None => {
+                // A new core: the scene's object `i` in slot `i`, at its first frame's pose.
+                let mut geometry = SceneGeometry::new(device);
+                for (i, o) in scene.objects.iter().enumerate() {
+                    let desc = ObjectDesc {
+                        mesh: o.mesh.clone(),
+                        albedo: o.albedo,
+                        casts_shadows: o.casts_shadows,
+                        animated: o.motion.is_some(),
+                    };
+                    geometry.insert(device, i, desc, scene.world_from_object(i, 0))?;
+                }
+                geometry
             }
-            geometry
-        });
+        };
         let faces = match scene.light.kind {
             LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
             LightKind::Point => 6,
@@ -116,7 +119,7 @@ impl Core {
         let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &targets.view, &scatter.view, size));
         let timer = kept.timer.unwrap_or_else(|| PassTimer::new(device, queue));
         let readbacks = Readbacks::new(device, &timer, temporal.as_ref().map(|t| t.mask.readback_size()));
-        Self {
+        Ok(Self {
             options,
             constants: None,
             poses: Default::default(),
@@ -139,7 +142,7 @@ impl Core {
             host_composite: None,
             reach: None,
             f_table,
-        }
+        })
     }
 
     /// Checks that a `size` image fits `ctx`'s device, before anything is created: each side

@@ -207,6 +207,9 @@ impl Core {
         }
         self.frame.advance();
         self.geometry.flush(queue);
+        if let Some(volumes) = &mut self.volumes {
+            volumes.silhouettes.sync(device, &self.geometry);
+        }
         let now: Vec<Option<glam::Mat4>> =
             (0..self.geometry.slot_count()).map(|i| self.geometry.get(i).map(|o| o.pose)).collect();
         self.poses[1] = std::mem::replace(&mut self.poses[0], now);
@@ -261,7 +264,7 @@ impl Core {
             DsSource::Harness(harness) => harness.record_surface(encoder, frame, geometry, &self.targets, timer),
         }
         if let Some(volumes) = &self.volumes {
-            volumes.record(queue, encoder, frame, geometry, &self.targets.depth_view, timer);
+            volumes.record(encoder, frame, geometry, &self.targets.depth_view, timer);
         }
         if let Some(froxel) = &mut self.froxel {
             let c = self.constants.as_ref().expect("prepared");
@@ -292,7 +295,7 @@ impl Core {
                 if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, kind) {
                     geometry.update_previous(queue, &self.poses[1]);
                     let volumes = self.volumes.as_ref().expect("the thesis mask has shadow volumes");
-                    thesis.record(queue, encoder, frame, geometry, volumes);
+                    thesis.record(encoder, frame, geometry, volumes);
                 }
                 t.mask.record(queue, encoder, frame, kind, precision, timer);
                 match &t.stencil {

@@ -270,7 +270,7 @@ impl Core {
                 ctx.adapter.name
             )));
         }
-        ctx.scoped("renderer creation", || Self::build(&ctx.device, &ctx.queue, scene, options, Kept::default()))
+        ctx.scoped("renderer creation", || Self::build(&ctx.device, &ctx.queue, scene, options, Kept::default()))?
     }
 
     /// The device features the `method` needs (hybrid and adaptive over it: blendable 32-bit float
@@ -336,7 +336,7 @@ impl Core {
         options: RenderOptions,
     ) -> Result<Self> {
         Self::check_options(device, scene, &options)?;
-        Ok(Self::build(device, queue, scene, options, Kept::default()))
+        Self::build(device, queue, scene, options, Kept::default())
     }
 
     /// This core with new `options`, rebuilding only what they change: a change of the
@@ -391,7 +391,7 @@ impl Core {
             timer: Some(self.timer),
             frames: self.frames,
         };
-        Ok((Self::build(device, queue, scene, options, kept), true))
+        Ok((Self::build(device, queue, scene, options, kept)?, true))
     }
 
     /// Every reason [`Self::reconfigured`] can refuse `scene` and `options`, checked without
@@ -426,14 +426,20 @@ impl Core {
     /// and the shadow volumes get the caster's silhouette list; no pass is rebuilt and the
     /// history stays (the exact mask sees the new object in every pixel it changes). The mesh
     /// must not be empty (checked by the callers).
-    pub(crate) fn set_object(&mut self, device: &wgpu::Device, slot: usize, desc: ObjectDesc, pose: glam::Mat4) {
+    ///
+    /// Refused, with the slot emptied, when a new caster mesh does not fit the caster arrays
+    /// ([`Error::OverBudget`]).
+    pub(crate) fn set_object(
+        &mut self,
+        device: &wgpu::Device,
+        slot: usize,
+        desc: ObjectDesc,
+        pose: glam::Mat4,
+    ) -> Result<()> {
         if self.geometry.get(slot).is_some() {
             self.remove_object(slot);
         }
-        self.geometry.insert(device, slot, desc, pose);
-        if let Some(volumes) = &mut self.volumes {
-            volumes.silhouettes.insert(device, &self.geometry, slot);
-        }
+        self.geometry.insert(device, slot, desc, pose)
     }
 
     /// Empties object slot `slot`, in place (see [`Self::set_object`]).
@@ -442,9 +448,6 @@ impl Core {
             return;
         }
         self.despawned = true;
-        if let Some(volumes) = &mut self.volumes {
-            volumes.silhouettes.remove(slot);
-        }
         if let Some(Temporal { thesis: Some(thesis), .. }) = &mut self.temporal {
             thesis.forget(slot);
         }

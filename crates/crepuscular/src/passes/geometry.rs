@@ -9,7 +9,15 @@
 //! the buffer flushed once per frame as one contiguous range. The passes that draw the objects
 //! walk the filled slots in slot order.
 //!
-//! No paper: the layout follows rend3's and Bevy's object stores (slots, dynamic offsets).
+//! The shadow casters' meshes are also kept in two shared arrays, the *caster arrays*: object-space
+//! positions and edge adjacency ([`crate::scene::edges`]) of every caster mesh, each at an offset
+//! its object's uniform names (`ObjectUniform::mesh`). With them the shadow volumes of every
+//! caster are one classification list and one indirect draw ([`super::silhouettes`]), whatever
+//! the number of casters. The arrays grow by doubling, like the slots; a mesh's ranges are freed
+//! once no live CPU mesh holds it, and reused first fit.
+//!
+//! No paper: the layout follows rend3's and Bevy's object stores (slots, dynamic offsets) and
+//! GPU-driven renderers' shared vertex arrays.
 
 use std::collections::HashMap;
 use std::ops::Range;
@@ -19,6 +27,8 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 use wgpu::util::DeviceExt;
 
+use crate::error::{Error, Result};
+use crate::scene::edges::build_edges;
 use crate::scene::Mesh;
 
 /// Per-object uniform, mirrored in WGSL as `ObjectUniform`.
@@ -29,6 +39,9 @@ pub struct ObjectUniform {
     pub world_from_object: [[f32; 4]; 4],
     /// Lambertian albedo (rgb), w unused.
     pub albedo: [f32; 4],
+    /// Where a caster's mesh lies in the caster arrays: first vertex, first edge, edge count,
+    /// and the slot itself; zero for an object that casts no shadow.
+    pub mesh: [u32; 4],
 }
 
 /// Stride between object uniform slots (the dynamic-offset alignment every adapter accepts).
@@ -45,9 +58,138 @@ pub struct GpuMesh {
     pub indices: wgpu::Buffer,
     /// Number of indices.
     pub index_count: u32,
-    /// The shadow volumes' edge list and its length, built on first need
-    /// ([`super::silhouettes`]) and shared by every caster of this mesh.
-    pub edges: OnceLock<(Arc<wgpu::Buffer>, u32)>,
+    /// Its ranges in the caster arrays, placed at its first caster and shared by all of them.
+    pub caster: OnceLock<CasterRanges>,
+}
+
+/// A caster mesh's place in the caster arrays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CasterRanges {
+    /// First vertex in the positions array, and the mesh's vertex count.
+    pub vertices: (u32, u32),
+    /// First edge in the edges array, and the mesh's edge count.
+    pub edges: (u32, u32),
+}
+
+/// Free ranges of an array, ascending and coalesced; taken first fit.
+#[derive(Debug, PartialEq, Eq)]
+struct FreeRanges(Vec<Range<u32>>);
+
+impl FreeRanges {
+    /// The start of the first free range of `n` elements, taken; None if none is long enough.
+    fn take(&mut self, n: u32) -> Option<u32> {
+        let k = self.0.iter().position(|r| r.len() as u64 >= n as u64)?;
+        let at = self.0[k].start;
+        self.0[k].start += n;
+        if self.0[k].is_empty() {
+            self.0.remove(k);
+        }
+        Some(at)
+    }
+
+    /// Gives back `range` (taken before), coalescing it with its neighbours.
+    fn give_back(&mut self, range: Range<u32>) {
+        if range.is_empty() {
+            return;
+        }
+        let k = self.0.partition_point(|r| r.start < range.start);
+        self.0.insert(k, range);
+        if k + 1 < self.0.len() && self.0[k].end == self.0[k + 1].start {
+            self.0[k].end = self.0.remove(k + 1).end;
+        }
+        if k > 0 && self.0[k - 1].end == self.0[k].start {
+            self.0[k - 1].end = self.0.remove(k).end;
+        }
+    }
+}
+
+/// A storage array on the GPU with a CPU mirror, handing out ranges first fit and growing by
+/// doubling (up to the adapter's largest storage binding).
+struct Arena {
+    label: &'static str,
+    /// Bytes per element.
+    element: usize,
+    capacity: u32,
+    /// Free ranges, in elements.
+    free: FreeRanges,
+    mirror: Vec<u8>,
+    dirty: Option<Range<usize>>,
+    buffer: wgpu::Buffer,
+    /// Largest capacity the adapter can bind.
+    limit: u32,
+}
+
+impl Arena {
+    fn new(device: &wgpu::Device, label: &'static str, element: usize, capacity: u32) -> Self {
+        let limit = (device.limits().max_storage_buffer_binding_size / element as u64).min(u32::MAX as u64) as u32;
+        let capacity = capacity.min(limit);
+        Self {
+            label,
+            element,
+            capacity,
+            free: FreeRanges(std::iter::once(0..capacity).collect()),
+            mirror: vec![0; element * capacity as usize],
+            dirty: None,
+            buffer: Self::buffer(device, label, element, capacity),
+            limit,
+        }
+    }
+
+    fn buffer(device: &wgpu::Device, label: &str, element: usize, capacity: u32) -> wgpu::Buffer {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: (element as u64 * capacity as u64).max(16),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    fn take(&mut self, n: u32) -> Option<u32> {
+        self.free.take(n)
+    }
+
+    fn give_back(&mut self, range: Range<u32>) {
+        self.free.give_back(range)
+    }
+
+    /// Doubles the capacity (or more) so that `n` more elements fit at the end: a new buffer,
+    /// the whole mirror uploaded at the next flush. Err if the adapter cannot bind that much.
+    fn grow(&mut self, device: &wgpu::Device, n: u32) -> Result<()> {
+        let tail = self.free.0.last().filter(|r| r.end == self.capacity).map_or(0, |r| r.len() as u32);
+        let needed = self.capacity as u64 + (n - n.min(tail)) as u64;
+        let capacity = needed.max(2 * self.capacity as u64).min(self.limit as u64);
+        if capacity < needed {
+            return Err(Error::OverBudget(format!(
+                "the shadow casters' {} need {needed} elements of {} bytes; the adapter binds at most {} \
+                 (max_storage_buffer_binding_size): fewer or smaller casters",
+                self.label, self.element, self.limit
+            )));
+        }
+        let capacity = capacity as u32;
+        let old = self.capacity;
+        self.buffer = Self::buffer(device, self.label, self.element, capacity);
+        self.mirror.resize(self.element * capacity as usize, 0);
+        self.capacity = capacity;
+        self.give_back(old..capacity);
+        self.dirty = Some(0..self.mirror.len());
+        Ok(())
+    }
+
+    fn write(&mut self, at: u32, bytes: &[u8]) {
+        let start = at as usize * self.element;
+        let end = start + bytes.len();
+        self.mirror[start..end].copy_from_slice(bytes);
+        self.dirty = Some(match self.dirty.take() {
+            Some(r) => r.start.min(start)..r.end.max(end),
+            None => start..end,
+        });
+    }
+
+    fn flush(&mut self, queue: &wgpu::Queue) {
+        if let Some(r) = self.dirty.take() {
+            queue.write_buffer(&self.buffer, r.start as u64, &self.mirror[r]);
+        }
+    }
 }
 
 /// What fills an object slot (its pose is set apart: [`SceneGeometry::set_pose`]).
@@ -76,6 +218,36 @@ pub struct GpuObject {
     pub pose: Mat4,
 }
 
+impl GpuObject {
+    /// Its uniform in `slot`, placed at `pose`.
+    fn uniform(&self, slot: usize, pose: Mat4) -> ObjectUniform {
+        let mesh = match (self.desc.casts_shadows, self.mesh.caster.get()) {
+            (true, Some(r)) => [r.vertices.0, r.edges.0, r.edges.1, slot as u32],
+            _ => [0; 4],
+        };
+        ObjectUniform {
+            world_from_object: pose.to_cols_array_2d(),
+            albedo: self.desc.albedo.extend(0.0).to_array(),
+            mesh,
+        }
+    }
+
+    /// The number of edges classified for its shadow volume (0 if it casts no shadow).
+    pub fn caster_edges(&self) -> u32 {
+        match (self.desc.casts_shadows, self.mesh.caster.get()) {
+            (true, Some(r)) => r.edges.1,
+            _ => 0,
+        }
+    }
+}
+
+/// Which caster array.
+#[derive(Clone, Copy)]
+enum Which {
+    Positions,
+    Edges,
+}
+
 /// Every object slot and its uniforms: see the [module documentation](self).
 pub struct SceneGeometry {
     slots: Vec<Option<GpuObject>>,
@@ -101,6 +273,17 @@ pub struct SceneGeometry {
     dirty: Option<Range<usize>>,
     /// Reallocations of the uniform buffers so far (the first allocation not counted).
     pub reallocations: u32,
+    /// Layout of the object uniforms bound whole, as a read-only storage array (the shadow
+    /// volumes' vertex stage reads the object of each quad).
+    pub object_array_layout: wgpu::BindGroupLayout,
+    /// `[objects, previous]`: [`Self::objects`] and [`Self::previous`] bound by
+    /// [`Self::object_array_layout`].
+    pub object_arrays: [wgpu::BindGroup; 2],
+    /// The caster arrays: positions (`vec3<f32>`, tightly packed) and edges (`vec4<u32>`).
+    positions: Arena,
+    edges: Arena,
+    /// Bumped whenever a caster array is reallocated (bind groups naming them are remade).
+    pub arrays_generation: u64,
 }
 
 /// Vertex layout of every geometry pass: one `vec3<f32>` position.
@@ -119,7 +302,7 @@ fn uniform_buffers(
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size: UNIFORM_STRIDE * capacity as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -138,6 +321,24 @@ fn uniform_buffers(
     })
 }
 
+/// The object uniform buffers bound whole by `layout` (see [`SceneGeometry::object_arrays`]).
+fn object_arrays(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    buffers: [&wgpu::Buffer; 2],
+) -> [wgpu::BindGroup; 2] {
+    buffers.map(|buffer| {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("object uniform array"),
+            layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+        })
+    })
+}
+
+/// Caster array elements of the first allocation (then doubling).
+const FIRST_ARRAY_CAPACITY: u32 = 4096;
+
 impl SceneGeometry {
     /// An empty world of [`FIRST_CAPACITY`] slots.
     pub fn new(device: &wgpu::Device) -> Self {
@@ -154,9 +355,23 @@ impl SceneGeometry {
                 count: None,
             }],
         });
+        let object_array_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("object uniform array layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: true },
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(UNIFORM_STRIDE),
+                },
+                count: None,
+            }],
+        });
         let capacity = FIRST_CAPACITY;
         let [(objects, object_bind_group), (previous, previous_bind_group)] =
             uniform_buffers(device, &object_layout, capacity);
+        let object_arrays = object_arrays(device, &object_array_layout, [&objects, &previous]);
         Self {
             slots: Vec::new(),
             uploaded: HashMap::new(),
@@ -170,7 +385,82 @@ impl SceneGeometry {
             mirror: vec![0; UNIFORM_STRIDE as usize * capacity],
             dirty: None,
             reallocations: 0,
+            object_array_layout,
+            object_arrays,
+            positions: Arena::new(device, "caster positions", 12, FIRST_ARRAY_CAPACITY),
+            edges: Arena::new(device, "caster edges", 16, FIRST_ARRAY_CAPACITY),
+            arrays_generation: 0,
         }
+    }
+
+    /// The caster arrays: positions (`array<f32>`, three per vertex) and edges
+    /// (`array<vec4<u32>>`), for the shadow volumes' bind groups (remade when
+    /// [`Self::arrays_generation`] moves).
+    pub fn caster_arrays(&self) -> [&wgpu::Buffer; 2] {
+        [&self.positions.buffer, &self.edges.buffer]
+    }
+
+    /// Places `mesh` (uploaded as `gpu`) in the caster arrays, at its first caster: its
+    /// positions and edge adjacency, built now.
+    fn place_caster(&mut self, device: &wgpu::Device, mesh: &Mesh, gpu: &GpuMesh) -> Result<CasterRanges> {
+        if let Some(r) = gpu.caster.get() {
+            return Ok(*r);
+        }
+        let (edges, _) = build_edges(mesh);
+        let (nv, ne) = (mesh.positions.len() as u32, edges.len() as u32);
+        let v = self.take(device, Which::Positions, nv)?;
+        let e = match self.take(device, Which::Edges, ne) {
+            Ok(e) => e,
+            Err(err) => {
+                self.positions.give_back(v..v + nv);
+                return Err(err);
+            }
+        };
+        self.positions.write(v, bytemuck::cast_slice(&mesh.positions));
+        self.edges.write(e, bytemuck::cast_slice(&edges));
+        let r = CasterRanges { vertices: (v, nv), edges: (e, ne) };
+        let _ = gpu.caster.set(r);
+        Ok(r)
+    }
+
+    /// `n` elements of caster array `which`: first fit, then after freeing the dead meshes'
+    /// ranges, then after growing the array.
+    fn take(&mut self, device: &wgpu::Device, which: Which, n: u32) -> Result<u32> {
+        if let Some(at) = self.arena(which).take(n) {
+            return Ok(at);
+        }
+        self.prune();
+        if let Some(at) = self.arena(which).take(n) {
+            return Ok(at);
+        }
+        self.arena(which).grow(device, n)?;
+        self.arrays_generation += 1;
+        Ok(self.arena(which).take(n).expect("a grown caster array holds the new range"))
+    }
+
+    fn arena(&mut self, which: Which) -> &mut Arena {
+        match which {
+            Which::Positions => &mut self.positions,
+            Which::Edges => &mut self.edges,
+        }
+    }
+
+    /// Forgets the uploaded meshes no live CPU mesh holds, giving back their caster ranges.
+    fn prune(&mut self) {
+        let dead: Vec<usize> = self
+            .uploaded
+            .iter()
+            .filter(|(_, (weak, gpu))| weak.strong_count() == 0 && Arc::strong_count(gpu) == 1)
+            .map(|(k, _)| *k)
+            .collect();
+        for k in dead {
+            let (_, gpu) = self.uploaded.remove(&k).expect("listed above");
+            if let Some(r) = gpu.caster.get() {
+                self.positions.give_back(r.vertices.0..r.vertices.0 + r.vertices.1);
+                self.edges.give_back(r.edges.0..r.edges.0 + r.edges.1);
+            }
+        }
+        self.pruned_at = self.uploaded.len();
     }
 
     /// Number of slots (filled or not): every slot index is below it.
@@ -203,36 +493,42 @@ impl SceneGeometry {
         }
         // Forget the meshes nobody holds any more, when the table has doubled since last time.
         if self.uploaded.len() >= 2 * self.pruned_at.max(8) {
-            self.uploaded.retain(|_, (weak, _)| weak.strong_count() > 0);
-            self.pruned_at = self.uploaded.len();
+            self.prune();
         }
         let gpu = Arc::new(GpuMesh {
             vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("mesh vertices"),
                 contents: bytemuck::cast_slice(&mesh.positions),
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE,
+                usage: wgpu::BufferUsages::VERTEX,
             }),
             indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("mesh indices"),
                 contents: bytemuck::cast_slice(&mesh.triangles),
-                usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::STORAGE,
+                usage: wgpu::BufferUsages::INDEX,
             }),
             index_count: (mesh.triangles.len() * 3) as u32,
-            edges: OnceLock::new(),
+            caster: OnceLock::new(),
         });
         self.uploaded.insert(key, (Arc::downgrade(mesh), gpu.clone()));
         gpu
     }
 
     /// Fills `slot` (emptied first if filled) with `desc` placed at `pose`; grows the uniform
-    /// buffers (doubling) when `slot` is past them. The mesh must not be empty (the callers
-    /// refuse empty meshes by name).
-    pub fn insert(&mut self, device: &wgpu::Device, slot: usize, desc: ObjectDesc, pose: Mat4) {
+    /// buffers (doubling) when `slot` is past them, and places a caster's mesh in the caster
+    /// arrays at its first caster. The mesh must not be empty (the callers refuse empty meshes
+    /// by name). Refused, with the slot left as it was, when the caster arrays would pass the
+    /// adapter's largest storage binding.
+    pub fn insert(&mut self, device: &wgpu::Device, slot: usize, desc: ObjectDesc, pose: Mat4) -> Result<()> {
         assert!(!desc.mesh.triangles.is_empty(), "an empty mesh reached the object slots");
+        let mesh = self.upload(device, &desc.mesh);
+        if desc.casts_shadows {
+            self.place_caster(device, &desc.mesh, &mesh)?;
+        }
         if slot >= self.capacity {
             let capacity = (slot + 1).max(2 * self.capacity);
             let [(objects, object_bind_group), (previous, previous_bind_group)] =
                 uniform_buffers(device, &self.object_layout, capacity);
+            self.object_arrays = object_arrays(device, &self.object_array_layout, [&objects, &previous]);
             (self.objects, self.object_bind_group, self.previous, self.previous_bind_group) =
                 (objects, object_bind_group, previous, previous_bind_group);
             self.mirror.resize(UNIFORM_STRIDE as usize * capacity, 0);
@@ -244,11 +540,10 @@ impl SceneGeometry {
         if self.slots.len() <= slot {
             self.slots.resize_with(slot + 1, || None);
         }
-        let mesh = self.upload(device, &desc.mesh);
         let bounds = desc.mesh.bounds();
-        let albedo = desc.albedo;
         self.slots[slot] = Some(GpuObject { desc, mesh, bounds, pose });
-        self.write_slot(slot, pose, albedo);
+        self.write_slot(slot);
+        Ok(())
     }
 
     /// Empties `slot` (nothing if it is empty). Its mesh stays uploaded while its CPU mesh lives.
@@ -267,8 +562,7 @@ impl SceneGeometry {
             return;
         }
         o.pose = pose;
-        let albedo = o.desc.albedo;
-        self.write_slot(slot, pose, albedo);
+        self.write_slot(slot);
     }
 
     /// Sets the albedo of the object of `slot` (no write when unchanged).
@@ -278,12 +572,13 @@ impl SceneGeometry {
             return;
         }
         o.desc.albedo = albedo;
-        let pose = o.pose;
-        self.write_slot(slot, pose, albedo);
+        self.write_slot(slot);
     }
 
-    fn write_slot(&mut self, slot: usize, pose: Mat4, albedo: Vec3) {
-        let u = ObjectUniform { world_from_object: pose.to_cols_array_2d(), albedo: albedo.extend(0.0).to_array() };
+    /// Writes the uniform of the filled `slot` into the mirror.
+    fn write_slot(&mut self, slot: usize) {
+        let o = self.slots[slot].as_ref().expect("a filled slot");
+        let u = o.uniform(slot, o.pose);
         let at = slot * UNIFORM_STRIDE as usize;
         let end = at + std::mem::size_of::<ObjectUniform>();
         self.mirror[at..end].copy_from_slice(bytemuck::bytes_of(&u));
@@ -293,9 +588,11 @@ impl SceneGeometry {
         });
     }
 
-    /// Uploads the uniforms written since the last flush (one contiguous range); returns the
-    /// bytes written.
+    /// Uploads the uniforms written since the last flush (one contiguous range) and the caster
+    /// arrays' new ranges; returns the uniform bytes written.
     pub fn flush(&mut self, queue: &wgpu::Queue) -> usize {
+        self.positions.flush(queue);
+        self.edges.flush(queue);
         match self.dirty.take() {
             Some(r) => {
                 queue.write_buffer(&self.objects, r.start as u64, &self.mirror[r.clone()]);
@@ -310,11 +607,7 @@ impl SceneGeometry {
     pub fn update_previous(&self, queue: &wgpu::Queue, poses: &[Option<Mat4>]) {
         let mut bytes = vec![0u8; UNIFORM_STRIDE as usize * self.slots.len()];
         for (i, o) in self.iter() {
-            let pose = poses.get(i).copied().flatten().unwrap_or(o.pose);
-            let u = ObjectUniform {
-                world_from_object: pose.to_cols_array_2d(),
-                albedo: o.desc.albedo.extend(0.0).to_array(),
-            };
+            let u = o.uniform(i, poses.get(i).copied().flatten().unwrap_or(o.pose));
             let at = i * UNIFORM_STRIDE as usize;
             bytes[at..at + std::mem::size_of::<ObjectUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
         }
@@ -334,5 +627,29 @@ impl SceneGeometry {
             pass.set_index_buffer(o.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..o.mesh.index_count, 0, 0..1);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FreeRanges;
+
+    #[test]
+    fn free_ranges_are_taken_first_fit_and_coalesce_when_given_back() {
+        let mut f = FreeRanges(vec![0..100]);
+        let (a, b, c) = (f.take(10).unwrap(), f.take(20).unwrap(), f.take(30).unwrap());
+        assert_eq!((a, b, c), (0, 10, 30));
+        assert_eq!(f, FreeRanges(vec![60..100]));
+        assert_eq!(f.take(41), None, "no range of 41 is free");
+        // A hole reused first fit: 15 fits where the 20 were.
+        f.give_back(10..30);
+        assert_eq!(f.take(15), Some(10));
+        // Giving back every piece, in any order, leaves one range again.
+        f.give_back(0..10);
+        f.give_back(30..60);
+        f.give_back(10..25);
+        assert_eq!(f, FreeRanges(vec![0..100]));
+        f.give_back(5..5);
+        assert_eq!(f, FreeRanges(vec![0..100]), "an empty range changes nothing");
     }
 }

@@ -12,8 +12,14 @@ pub const RAY_PLAN_WGSL: &str = include_str!("../shaders/ray_plan.wgsl");
 /// declares `f_table` (hybrid's and analytic's scattering).
 pub const AIRLIGHT_WGSL: &str = include_str!("../shaders/airlight.wgsl");
 
+/// The object slot's uniform (`object.wgsl`), declared once for every pass that draws objects.
+pub const OBJECT_WGSL: &str = include_str!("../shaders/object.wgsl");
+
 /// The prelude of the passes after the shadow map.
 pub const PRELUDE: &[&str] = &[COMMON_WGSL, RAY_PLAN_WGSL];
+
+/// The prelude of the passes after the shadow map that draw objects.
+pub const OBJECT_PRELUDE: &[&str] = &[COMMON_WGSL, RAY_PLAN_WGSL, OBJECT_WGSL];
 
 /// One WGSL program: `prelude` (each piece as is), then the variant of `wgsl` that `defines`
 /// select (see [`shader_variant`]).

@@ -10,14 +10,18 @@ use glam::Mat4;
 
 use super::frame::{FrameResources, PingPong};
 use super::geometry::{SceneGeometry, UNIFORM_STRIDE, VERTEX_LAYOUT};
-use super::shader::Shader;
+use super::shader::{Shader, OBJECT_WGSL};
 use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::targets;
 
-/// The depth-only shader (no prelude: it reads no frame uniform).
-const SHADER: Shader =
-    Shader { label: "shadow map", prelude: &[], wgsl: include_str!("../shaders/shadow_map.wgsl"), defines: &[] };
+/// The depth-only shader (its prelude is the object slot alone: it reads no frame uniform).
+const SHADER: Shader = Shader {
+    label: "shadow map",
+    prelude: &[OBJECT_WGSL],
+    wgsl: include_str!("../shaders/shadow_map.wgsl"),
+    defines: &[],
+};
 /// The pass's shaders.
 #[cfg(test)]
 pub const SHADERS: &[Shader] = &[SHADER];

@@ -9,7 +9,7 @@
 
 use super::frame::{FrameResources, PingPong};
 use super::geometry::SceneGeometry;
-use super::shader::{Shader, PRELUDE};
+use super::shader::{Shader, OBJECT_PRELUDE};
 use super::silhouettes::Silhouettes;
 use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
@@ -18,7 +18,7 @@ use crate::gpu::targets;
 const WGSL: &str = include_str!("../shaders/shadow_volumes.wgsl");
 /// Extrusion and rasterisation of the quads (vertex `vs_main`, fragments `fs_main` and, for the
 /// thesis mask, `fs_mask`).
-const DRAW: Shader = Shader { label: "shadow volumes", prelude: PRELUDE, wgsl: WGSL, defines: &[] };
+const DRAW: Shader = Shader { label: "shadow volumes", prelude: OBJECT_PRELUDE, wgsl: WGSL, defines: &[] };
 /// The pass's shaders.
 #[cfg(test)]
 pub const SHADERS: &[Shader] = &[DRAW];
@@ -74,7 +74,7 @@ impl ShadowVolumePass {
             &pipeline::RenderSpec {
                 label: "shadow volumes",
                 module: &shader,
-                groups: &[&frame.layout, &geometry.object_layout, silhouettes.draw_layout()],
+                groups: &[&frame.layout, &geometry.object_array_layout, silhouettes.draw_layout()],
                 vertex: "vs_main",
                 buffers: &[],
                 depth_stencil: Some(pipeline::depth_test(
@@ -108,15 +108,13 @@ impl ShadowVolumePass {
     /// Records the pass; `depth` is the surface pass's depth buffer.
     pub fn record(
         &self,
-        queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         frame: &FrameResources,
         geometry: &SceneGeometry,
         depth: &wgpu::TextureView,
         timer: &mut PassTimer,
     ) {
-        self.silhouettes.record(queue, encoder, frame, geometry, timer);
-        let objects = &geometry.object_bind_group;
+        self.silhouettes.record(encoder, frame, geometry, timer);
         let clear = |v: f64| wgpu::LoadOp::Clear(wgpu::Color { r: v, g: 0.0, b: 0.0, a: 0.0 });
         let colors = [
             targets::color(self.front_view.current(frame), clear(NONE_FRONT as f64)),
@@ -127,8 +125,6 @@ impl ShadowVolumePass {
             targets::render_pass(encoder, "shadow volumes pass", &colors, depth, timer.render("shadow volumes"));
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, frame.bind_group(), &[]);
-        for set in self.silhouettes.sets() {
-            set.draw(&mut pass, objects);
-        }
+        self.silhouettes.list().draw(&mut pass, &geometry.object_arrays[0]);
     }
 }

@@ -9,14 +9,14 @@
 
 use super::frame::FrameResources;
 use super::geometry::{SceneGeometry, VERTEX_LAYOUT};
-use super::shader::{Shader, PRELUDE};
+use super::shader::{Shader, OBJECT_PRELUDE};
 use super::surface_targets::{SurfaceTargets, DEPTH_FORMAT, FORMAT, NO_SURFACE_DS};
 use crate::gpu::pipeline;
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::targets;
 
 const SHADER: Shader =
-    Shader { label: "surface", prelude: PRELUDE, wgsl: include_str!("../shaders/surface.wgsl"), defines: &[] };
+    Shader { label: "surface", prelude: OBJECT_PRELUDE, wgsl: include_str!("../shaders/surface.wgsl"), defines: &[] };
 /// The pass's shaders.
 #[cfg(test)]
 pub const SHADERS: &[Shader] = &[SHADER];

@@ -11,13 +11,11 @@
 //! that never meet the drawn volumes (the depth test being off covers much of that). The
 //! reused frame number `N` repairs what it misses; the exact mask does not need it.
 
-use std::collections::BTreeMap;
-
 use super::frame::FrameResources;
 use super::geometry::{SceneGeometry, UNIFORM_STRIDE, VERTEX_LAYOUT};
-use super::shader::{Shader, PRELUDE};
+use super::shader::{Shader, OBJECT_PRELUDE};
 use super::shadow_volumes::ShadowVolumePass;
-use super::silhouettes::SilhouetteSet;
+use super::silhouettes::SilhouetteList;
 use crate::gpu::{pipeline, targets};
 
 const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
@@ -25,7 +23,7 @@ const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Unorm;
 /// The moving objects themselves, as coverage (their volumes use the shadow-volume pass's).
 const OBJECTS: Shader = Shader {
     label: "thesis mask objects",
-    prelude: PRELUDE,
+    prelude: OBJECT_PRELUDE,
     wgsl: include_str!("../shaders/thesis_mask.wgsl"),
     defines: &[],
 };
@@ -39,9 +37,8 @@ pub struct ThesisMaskPass {
     volumes: wgpu::RenderPipeline,
     /// This frame's moving objects, ascending (see [`Self::set_moving`]).
     moving: Vec<usize>,
-    /// Silhouette lists at the previous and current poses of every object that has moved so
-    /// far, by slot, made on first use (`None` for objects that cast no shadow).
-    sets: BTreeMap<usize, Option<[SilhouetteSet; 2]>>,
+    /// The moving casters' silhouettes at the previous and at the current pose.
+    lists: [SilhouetteList; 2],
     /// Coverage target, full resolution (owned here; the mask reads it through `view`).
     _texture: wgpu::Texture,
     view: wgpu::TextureView,
@@ -77,7 +74,7 @@ impl ThesisMaskPass {
             &pipeline::RenderSpec {
                 label: "thesis mask volumes",
                 module: volume_shader,
-                groups: &[&frame.layout, &geometry.object_layout, draw_layout],
+                groups: &[&frame.layout, &geometry.object_array_layout, draw_layout],
                 vertex: "vs_main",
                 buffers: &[],
                 depth_stencil: None,
@@ -88,7 +85,8 @@ impl ThesisMaskPass {
             objects,
             volumes: volumes_pipeline,
             moving: Vec::new(),
-            sets: BTreeMap::new(),
+            lists: ["thesis silhouettes (previous poses)", "thesis silhouettes"]
+                .map(|label| volumes.silhouettes.new_list(device, geometry, label)),
             _texture: texture,
             view,
         };
@@ -108,36 +106,29 @@ impl ThesisMaskPass {
         volumes: &ShadowVolumePass,
         moving: Vec<usize>,
     ) {
-        for &i in &moving {
-            self.sets.entry(i).or_insert_with(|| {
-                let silhouettes = &volumes.silhouettes;
-                silhouettes
-                    .new_set(device, geometry, i)
-                    .and_then(|a| silhouettes.new_set(device, geometry, i).map(|b| [a, b]))
-            });
+        let edges = moving.iter().filter_map(|&i| geometry.get(i)).map(|o| o.caster_edges() as u64).sum();
+        for list in &mut self.lists {
+            volumes.silhouettes.fit(device, geometry, list, edges);
         }
         self.moving = moving;
     }
 
-    /// Forgets the silhouette lists of `slot` (its object was removed or replaced).
+    /// Forgets `slot` (its object was removed or replaced).
     pub fn forget(&mut self, slot: usize) {
-        self.sets.remove(&slot);
         self.moving.retain(|&i| i != slot);
     }
 
     /// Records the mask: `geometry.previous` must hold the previous frame's poses.
     pub fn record(
         &self,
-        queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         frame: &FrameResources,
         geometry: &SceneGeometry,
         volumes: &ShadowVolumePass,
     ) {
         let poses = [&geometry.previous_bind_group, &geometry.object_bind_group];
-        for (k, objects) in poses.iter().enumerate() {
-            let sets: Vec<&SilhouetteSet> = self.moving_sets().map(|s| &s[k]).collect();
-            volumes.silhouettes.record_at(queue, encoder, frame, objects, &sets);
+        for (objects, list) in poses.iter().zip(&self.lists) {
+            volumes.silhouettes.record_at(encoder, frame, geometry, objects, list, &self.moving);
         }
         let color = targets::color(&self.view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
         let mut pass = targets::render_pass(encoder, "thesis mask pass", &[color], None, None);
@@ -154,16 +145,11 @@ impl ThesisMaskPass {
             }
         }
         pass.set_pipeline(&self.volumes);
-        for (k, objects) in poses.iter().enumerate() {
-            for sets in self.moving_sets() {
-                sets[k].draw(&mut pass, objects);
-            }
+        // The lists are at the previous, then the current poses: the arrays are [current, previous].
+        let [current, previous] = &geometry.object_arrays;
+        for (objects, list) in [previous, current].into_iter().zip(&self.lists) {
+            list.draw(&mut pass, objects);
         }
-    }
-
-    /// The silhouette lists of this frame's moving shadow casters, in object order.
-    fn moving_sets(&self) -> impl Iterator<Item = &[SilhouetteSet; 2]> {
-        self.moving.iter().filter_map(|i| self.sets.get(i).and_then(|s| s.as_ref()))
     }
 
     /// View of the coverage target.

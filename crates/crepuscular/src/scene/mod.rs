@@ -27,6 +27,7 @@
 
 pub mod builder;
 pub mod builtin;
+pub mod edges;
 pub mod file;
 pub mod loaders;
 pub mod mesh;

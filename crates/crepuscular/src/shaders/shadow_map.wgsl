@@ -3,11 +3,6 @@
 struct FaceUniform {
     light_clip_from_world: mat4x4<f32>,
 };
-struct ObjectUniform {
-    world_from_object: mat4x4<f32>,
-    albedo: vec4<f32>,
-};
-
 @group(0) @binding(0) var<uniform> face: FaceUniform;
 @group(1) @binding(0) var<uniform> object: ObjectUniform;
 

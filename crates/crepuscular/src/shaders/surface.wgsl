@@ -2,11 +2,6 @@
 // Ls = albedo/π · I0/r² · cosθ · V · e^{−σt ℓ} (Lambertian, two-sided; ℓ the light's path inside
 // the medium: r unless a fog box bounds it).
 
-struct ObjectUniform {
-    world_from_object: mat4x4<f32>,
-    albedo: vec4<f32>,
-};
-
 @group(1) @binding(0) var<uniform> object: ObjectUniform;
 
 struct VertexOut {

@@ -1,10 +1,6 @@
 // The thesis mask's moving objects themselves, as coverage (passes/thesis_mask.rs; their shadow
 // volumes are drawn with shadow_volumes.wgsl's fs_mask).
 
-struct ObjectUniform {
-    world_from_object: mat4x4<f32>,
-    albedo: vec4<f32>,
-};
 @group(1) @binding(0) var<uniform> object: ObjectUniform;
 
 @vertex

@@ -294,7 +294,10 @@ impl Volumetrics {
         check_placement(&world_from_object, m.bounds())?;
         let key = self.objects.insert(HostObject { mesh: m.clone(), flags, pose: world_from_object });
         if let Some(core) = &mut self.core {
-            core.set_object(&self.device, key.index as usize, desc(&m, flags), world_from_object);
+            if let Err(e) = core.set_object(&self.device, key.index as usize, desc(&m, flags), world_from_object) {
+                self.objects.remove(key).expect("inserted above");
+                return Err(e);
+            }
         }
         Ok(ObjectId { instance: self.instance, key })
     }
@@ -561,7 +564,7 @@ impl Volumetrics {
             let options = self.settings.options(size);
             let mut core = Core::from_device(&self.device, &self.queue, &self.scene, options)?;
             for (slot, o) in self.objects.iter() {
-                core.set_object(&self.device, slot as usize, desc(&o.mesh, o.flags), o.pose);
+                core.set_object(&self.device, slot as usize, desc(&o.mesh, o.flags), o.pose)?;
             }
             self.core = Some(core);
         }
