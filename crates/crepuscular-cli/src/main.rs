@@ -77,14 +77,14 @@ mod tests {
         };
         assert_eq!((args.scene.as_str(), args.start, args.frames), ("dragon", 0, None));
         let method = args.method.method();
-        assert_eq!(method, crepuscular::Method::Naive);
+        assert_eq!(method, crepuscular::options::DEFAULT_METHOD);
         let size = render::DEFAULT_SIZE;
         assert_eq!(args.options.to_options(size, method), crepuscular::RenderOptions::new(size, method));
         // And `view` shares the flags, with its own method default.
         let Some(Command::View(view)) = Cli::parse_from(["crepuscular", "view"]).command else {
             panic!("`view` did not parse as view");
         };
-        assert_eq!(view.method.method(), crepuscular::Method::Adaptive);
+        assert_eq!(view.method.method(), crepuscular::options::DEFAULT_METHOD);
         let options = view.options.to_options(size, crepuscular::Method::Adaptive);
         assert_eq!(options, crepuscular::RenderOptions::new(size, crepuscular::Method::Adaptive));
     }

@@ -33,8 +33,13 @@ pub struct RenderArgs {
     /// Built-in scene name (see `crepuscular scenes`) or path to a scene TOML file.
     #[arg(long, default_value = DEFAULT_SCENE)]
     pub scene: String,
-    /// How in-scattering is computed.
-    #[arg(long, value_enum, default_value = "naive")]
+    /// How in-scattering is computed: naive (ray march every pixel over [0, ds]), hybrid (shadow
+    /// volumes bound the march, analytic airlight elsewhere; Wyman & Ramsey 2008), adaptive (its
+    /// --base method on the pixels a temporal mask selects, last frame's scattering elsewhere;
+    /// the thesis), raymarch (Bevy's: --raymarch-steps samples per ray), froxel (the engines'
+    /// grid), analytic (exact over the shadow map, no march step). Default: adaptive over
+    /// analytic, the library's.
+    #[arg(long, default_value = "adaptive", value_parser = MethodArg::parser())]
     pub method: MethodArg,
     /// Number of frames (default: the scene's timeline from --start on).
     // Numeric flags take negative values (`allow_negative_numbers`) and `--size` any value

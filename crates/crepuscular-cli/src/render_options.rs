@@ -5,116 +5,78 @@
 //!
 //! No paper: command-line plumbing.
 
-use clap::{Args, ValueEnum};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use clap::Args;
 use crepuscular::{Base, MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale, ShadowFilter};
 
-#[derive(Clone, Copy, ValueEnum)]
-pub enum MethodArg {
-    /// Ray march every pixel over [0, ds].
-    Naive,
-    /// Shadow volumes bound the marched interval; analytic airlight elsewhere (Wyman & Ramsey 2008).
-    Hybrid,
-    /// Its --base method on the pixels a temporal mask selects, last frame's scattering elsewhere (the thesis).
-    Adaptive,
-    /// Bevy's volumetric fog: a fixed number of samples per ray (--raymarch-steps), per-pixel jitter.
-    Raymarch,
-    /// The engines' froxel grid (Wronski 2014, Hillaire 2015): --froxel-tile, --froxel-slices, --froxel-history.
-    Froxel,
-    /// Exact over the shadow map (hard visibility): texels walked, transitions solved, no march step.
-    Analytic,
+/// The clap parser of one of the library's named options: `names` (from the library's `ALL` and
+/// `name`) are the possible values help and errors list, and the library's `FromStr` parses
+/// them, so the command line declares no vocabulary of its own.
+fn named<T>(all: &[T], name: fn(T) -> &'static str) -> impl TypedValueParser<Value = T>
+where
+    T: Copy + std::str::FromStr<Err = crepuscular::Error> + Send + Sync + 'static,
+{
+    PossibleValuesParser::new(all.iter().map(|&t| name(t)).collect::<Vec<_>>()).try_map(|s| s.parse::<T>())
 }
+
+/// `--method`: the library's [`Method`] by its name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MethodArg(pub Method);
 
 impl MethodArg {
     /// The renderer's method.
     pub fn method(self) -> Method {
-        match self {
-            MethodArg::Naive => Method::Naive,
-            MethodArg::Hybrid => Method::Hybrid,
-            MethodArg::Adaptive => Method::Adaptive,
-            MethodArg::Raymarch => Method::Raymarch,
-            MethodArg::Froxel => Method::Froxel,
-            MethodArg::Analytic => Method::Analytic,
-        }
+        self.0
+    }
+
+    /// The clap parser: every method's name.
+    pub fn parser() -> impl TypedValueParser<Value = MethodArg> {
+        named(&Method::ALL, Method::name).map(MethodArg)
     }
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-pub enum BaseArg {
-    /// Hybrid (the thesis's).
-    Hybrid,
-    /// Analytic, with the exact mask made for its walk (exact mask and tiles only).
-    Analytic,
-}
-
-impl BaseArg {
-    /// The renderer's base method.
-    pub fn base(self) -> Base {
-        match self {
-            BaseArg::Hybrid => Base::Hybrid,
-            BaseArg::Analytic => Base::Analytic,
-        }
-    }
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum MaskedPassArg {
-    /// Compute pass over a compacted list of 8×8 tiles, indirect dispatch.
-    Tiles,
-    /// Stencil-tested full-screen fragment pass (the thesis's form).
-    Stencil,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum MaskArg {
-    /// Recompute exactly the pixels whose inputs changed: bit-exact reuse.
-    Exact,
-    /// The thesis's: moving objects and their shadow volumes at both poses, depth test off.
-    Thesis,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum PrecisionArg {
-    /// Measure the three and use the cheapest, re-measuring now and then.
-    Auto,
-    /// Depth, shadow-polygon distances and the whole ray's light-space footprint.
-    Coarse,
-    /// And the planning lookups and 8 runs of marched samples.
-    Runs,
-    /// And every sample of a flagged run: the tightest.
-    Fine,
-}
+/// `--precision`: `auto` (measured) or one of the library's [`Precision`]s by its name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PrecisionArg(pub Option<Precision>);
 
 impl PrecisionArg {
     /// The renderer's option (`None`: measured).
     pub fn precision(self) -> Option<Precision> {
-        match self {
-            PrecisionArg::Auto => None,
-            PrecisionArg::Coarse => Some(Precision::Coarse),
-            PrecisionArg::Runs => Some(Precision::Runs),
-            PrecisionArg::Fine => Some(Precision::Fine),
-        }
+        self.0
+    }
+
+    /// The clap parser: `auto` and every precision's name.
+    pub fn parser() -> impl TypedValueParser<Value = PrecisionArg> {
+        let names: Vec<&'static str> = std::iter::once("auto").chain(Precision::ALL.map(Precision::name)).collect();
+        PossibleValuesParser::new(names).try_map(|s| match s.as_str() {
+            "auto" => Ok(PrecisionArg(None)),
+            name => name.parse::<Precision>().map(|p| PrecisionArg(Some(p))),
+        })
     }
 }
 
-/// The render options of `render` and `view` (`--method` is each command's own: their
-/// defaults differ).
+/// The masks the command line offers (`all` is the library's full recompute, not a choice).
+const MASKS: [MaskKind; 2] = [MaskKind::Exact, MaskKind::Thesis];
+
+/// The render options of `render` and `view` (`--method` is each command's own, with the
+/// same default: the library's `DEFAULT_METHOD`).
 #[derive(Args, Clone, Copy)]
 pub struct RenderOptionArgs {
     /// Method the adaptive method recomputes its masked pixels with.
-    #[arg(long, value_enum, default_value = "hybrid")]
-    pub base: BaseArg,
+    #[arg(long, default_value = "analytic", value_parser = named(&Base::ALL, Base::name))]
+    pub base: Base,
     /// Scattering resolution divisor (1, 2 or 4), with depth-aware upsampling.
     #[arg(long, default_value = "1", value_parser = parse_scatter_scale, allow_negative_numbers = true)]
     pub scatter_scale: ScatterScale,
     /// Temporal mask of the adaptive method.
-    #[arg(long, value_enum, default_value = "exact")]
-    pub mask: MaskArg,
+    #[arg(long, default_value = "exact", value_parser = named(&MASKS, MaskKind::name))]
+    pub mask: MaskKind,
     /// Reused frame number N of the adaptive method: a full recompute every N frames, or `inf`.
     #[arg(long, default_value = "3", value_parser = parse_reuse, allow_negative_numbers = true)]
     pub reuse: Reuse,
     /// Form of the adaptive method's masked scattering.
-    #[arg(long, value_enum, default_value = "tiles")]
-    pub masked_pass: MaskedPassArg,
+    #[arg(long, default_value = "tiles", value_parser = named(&MaskedPass::ALL, MaskedPass::name))]
+    pub masked_pass: MaskedPass,
     /// Coverage above which the adaptive method recomputes everything instead (judged on the
     /// last masked frame; above 1 disables the fallback, the measured-cost rule included).
     /// A fraction in [0, 2].
@@ -123,7 +85,7 @@ pub struct RenderOptionArgs {
     pub fallback: f64,
     /// Precision of the exact mask: each reuses bit-exactly, a tighter one recomputes fewer
     /// pixels but costs more to test.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, default_value = "auto", value_parser = PrecisionArg::parser())]
     pub precision: PrecisionArg,
     /// Samples per ray of the raymarch method, whatever the ray's length (1 to 65536).
     #[arg(long, default_value_t = crepuscular::DEFAULT_RAYMARCH_STEPS, allow_negative_numbers = true)]
@@ -146,62 +108,24 @@ pub struct RenderOptionArgs {
     /// Shadow-map filter of the in-scattering: bilinear 2×2 PCF (the marching methods'
     /// default), hard (one comparison; analytic's default) or box (even 2×2 PCF, which analytic
     /// integrates exactly with four walks). Default: the method's own.
-    #[arg(long, value_enum)]
-    pub shadow_filter: Option<ShadowFilterArg>,
-}
-
-/// `--shadow-filter`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ShadowFilterArg {
-    /// 2×2 PCF weighted bilinearly (the comparison sampler).
-    Bilinear,
-    /// One comparison.
-    Hard,
-    /// 2×2 PCF weighted evenly.
-    Box,
-}
-
-impl ShadowFilterArg {
-    /// The library's filter.
-    pub fn filter(self) -> ShadowFilter {
-        match self {
-            ShadowFilterArg::Bilinear => ShadowFilter::Bilinear,
-            ShadowFilterArg::Hard => ShadowFilter::Hard,
-            ShadowFilterArg::Box => ShadowFilter::Box,
-        }
-    }
+    #[arg(long, value_parser = named(&ShadowFilter::ALL, ShadowFilter::name))]
+    pub shadow_filter: Option<ShadowFilter>,
 }
 
 impl RenderOptionArgs {
-    /// The temporal mask.
-    pub fn mask_kind(self) -> MaskKind {
-        match self.mask {
-            MaskArg::Exact => MaskKind::Exact,
-            MaskArg::Thesis => MaskKind::Thesis,
-        }
-    }
-
-    /// The masked pass's form.
-    pub fn masked_pass(self) -> MaskedPass {
-        match self.masked_pass {
-            MaskedPassArg::Tiles => MaskedPass::Tiles,
-            MaskedPassArg::Stencil => MaskedPass::Stencil,
-        }
-    }
-
     /// The renderer's options for an image of `size` (the scene's quality settings kept:
     /// `render` sets `march_step` and `max_samples` from its own flags).
     pub fn to_options(self, size: [u32; 2], method: Method) -> RenderOptions {
         RenderOptions {
             size,
             method,
-            base: self.base.base(),
+            base: self.base,
             scatter_scale: self.scatter_scale,
-            mask: self.mask_kind(),
+            mask: self.mask,
             reuse: self.reuse,
             fallback_coverage: self.fallback,
             precision: self.precision.precision(),
-            masked_pass: self.masked_pass(),
+            masked_pass: self.masked_pass,
             march_step: None,
             max_samples: None,
             raymarch_steps: self.raymarch_steps,
@@ -211,7 +135,7 @@ impl RenderOptionArgs {
                 depth_scale: self.froxel_depth_scale,
                 history: self.froxel_history,
             },
-            shadow_filter: self.shadow_filter.map(ShadowFilterArg::filter),
+            shadow_filter: self.shadow_filter,
         }
     }
 }

@@ -93,9 +93,10 @@ impl Method {
 #[serde(rename_all = "lowercase")]
 pub enum Base {
     /// [`Method::Hybrid`] (the thesis's; shadow volumes bound the march).
-    #[default]
     Hybrid,
-    /// [`Method::Analytic`] (exact over the shadow map), with the exact mask made for its walk.
+    /// [`Method::Analytic`] (exact over the shadow map), with the exact mask made for its walk;
+    /// the default ([`DEFAULT_BASE`]).
+    #[default]
     Analytic,
 }
 
@@ -325,18 +326,47 @@ pub enum MaskedPass {
     Stencil,
 }
 
+named_option!(MaskedPass, "masked pass");
+
+impl MaskedPass {
+    /// Both forms.
+    pub const ALL: [MaskedPass; 2] = [MaskedPass::Tiles, MaskedPass::Stencil];
+
+    /// Command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            MaskedPass::Tiles => "tiles",
+            MaskedPass::Stencil => "stencil",
+        }
+    }
+}
+
 /// Default [`RenderOptions::fallback_coverage`]: above it a masked frame is predicted to cost
 /// as much as a full one (mask work plus tile overhead; see docs/BENCHMARKS.md).
 pub const DEFAULT_FALLBACK_COVERAGE: f64 = 0.85;
 
+/// The method of every default (`crepuscular render`, `view`, [`RenderOptions::new`]'s base,
+/// the host API's settings): [`Method::Adaptive`] over [`DEFAULT_BASE`] with the exact mask.
+/// Chosen by measurement (docs/BENCHMARKS.md: "Analytic against hybrid and naive", "The
+/// adaptive method never loses"): `analytic` is the most accurate method per unit time on our
+/// charts (exact over the shadow map, no march step; faster than `hybrid` and `naive` at their
+/// default step on all six thesis scenes), and adaptive over it gives the same bits, within a
+/// few per cent of its frame time when everything moves and only the changed pixels' cost when
+/// little does.
+pub const DEFAULT_METHOD: Method = Method::Adaptive;
+
+/// The adaptive method's default base: [`Base::Analytic`] (see [`DEFAULT_METHOD`]). The
+/// thesis mask needs [`Base::Hybrid`] (it draws shadow volumes).
+pub const DEFAULT_BASE: Base = Base::Analytic;
+
 impl RenderOptions {
-    /// Full-resolution `method` at `size` (adaptive over hybrid), exact mask, `reuse` 3 (the
-    /// thesis's default), the scene's march step and sample bound.
+    /// Full-resolution `method` at `size` (adaptive over [`DEFAULT_BASE`]), exact mask,
+    /// `reuse` 3 (the thesis's default), the scene's march step and sample bound.
     pub fn new(size: [u32; 2], method: Method) -> Self {
         Self {
             size,
             method,
-            base: Base::Hybrid,
+            base: DEFAULT_BASE,
             scatter_scale: ScatterScale::Full,
             mask: MaskKind::Exact,
             reuse: Reuse::THESIS,
@@ -376,12 +406,15 @@ impl RenderOptions {
         if self.method == Method::Adaptive && self.base == Base::Analytic {
             if self.mask == MaskKind::Thesis {
                 return Err(Error::InvalidOption(
-                    "the thesis mask needs shadow volumes: adaptive over analytic takes the exact mask".into(),
+                    "the thesis mask draws hybrid's shadow volumes: set the base to hybrid (the default base, \
+                     analytic, takes the exact mask)"
+                        .into(),
                 ));
             }
             if self.masked_pass == MaskedPass::Stencil {
                 return Err(Error::InvalidOption(
-                    "the stencil-tested masked pass is hybrid's: adaptive over analytic takes --masked-pass tiles"
+                    "the stencil-tested masked pass is hybrid's fragment program: set the base to hybrid, or \
+                     the masked pass to tiles (adaptive over analytic takes tiles only)"
                         .into(),
                 ));
             }

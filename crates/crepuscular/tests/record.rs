@@ -60,7 +60,9 @@ fn recorded_frames_submitted_without_waiting_equal_the_render_path_and_stats_arr
         // never with the exact one. The fallback off: the arms then differ between the paths
         // only where the schedule's measurements do, and every exact arm gives the same bits.
         let reuse = if mask == MaskKind::Thesis { Reuse::THESIS } else { Reuse::Never };
-        let options = RenderOptions { mask, reuse, fallback_coverage: 2.0, ..RenderOptions::new(SIZE, method) };
+        // The default base (analytic) under the exact mask; the thesis mask needs hybrid's volumes.
+        let base = if mask == MaskKind::Thesis { crepuscular::Base::Hybrid } else { crepuscular::DEFAULT_BASE };
+        let options = RenderOptions { mask, reuse, base, fallback_coverage: 2.0, ..RenderOptions::new(SIZE, method) };
         let mut waited = Renderer::new(&ctx, &scene, options).unwrap();
         // Built as a host builds it: from its device and queue, no error scope of ours.
         let mut recorded = Renderer::from_device(device, queue, &scene, options).unwrap();

@@ -29,11 +29,13 @@ fn check(ctx: &GpuContext, scene: &Scene, frames: std::ops::Range<u32>, scale: u
     )
 }
 
-/// Exact mask, reuse `inf`, fallback off, precision measured: the schedule tries the coarse
-/// precision, a finer one where the coarser is the cheapest, and switches among them by cost
-/// (every precision is checked on its own on the built-in scenes).
+/// Over hybrid (the thesis's base; analytic's mask has tests of its own), exact mask, reuse
+/// `inf`, fallback off, precision measured: the schedule tries the coarse precision, a finer
+/// one where the coarser is the cheapest, and switches among them by cost (every precision is
+/// checked on its own on the built-in scenes).
 fn exact_inf() -> RenderOptions {
     RenderOptions {
+        base: crepuscular::Base::Hybrid,
         mask: MaskKind::Exact,
         reuse: Reuse::Never,
         fallback_coverage: 2.0,

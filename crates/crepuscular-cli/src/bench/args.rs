@@ -63,7 +63,7 @@ pub struct BenchArgs {
           value_parser = crate::render_options::parse_fallback, allow_negative_numbers = true)]
     pub fallback: f64,
     /// Precision of the exact mask in the adaptive-exact cells, as in `render --precision`.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, default_value = "auto", value_parser = crate::render_options::PrecisionArg::parser())]
     pub precision: crate::render_options::PrecisionArg,
     /// Image size WIDTHxHEIGHT.
     #[arg(long, default_value = DEFAULT_SIZE, allow_hyphen_values = true)]

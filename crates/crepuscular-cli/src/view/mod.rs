@@ -86,8 +86,12 @@ pub struct ViewArgs {
     /// reloaded when it changes; a scene file can also be dropped onto the window).
     #[arg(long, default_value = DEFAULT_SCENE)]
     pub scene: String,
-    /// How in-scattering is computed (changeable in the window).
-    #[arg(long, value_enum, default_value = "adaptive")]
+    /// How in-scattering is computed: naive (ray march every pixel over [0, ds]), hybrid (shadow
+    /// volumes bound the march, analytic airlight elsewhere; Wyman & Ramsey 2008), adaptive (its
+    /// --base method on the pixels a temporal mask selects, last frame's scattering elsewhere;
+    /// the thesis), raymarch (Bevy's: --raymarch-steps samples per ray), froxel (the engines'
+    /// grid), analytic (exact over the shadow map, no march step). Changeable in the window.
+    #[arg(long, default_value = "adaptive", value_parser = MethodArg::parser())]
     pub method: MethodArg,
     /// Size of the 3D view WIDTHxHEIGHT (default 480x270; the scene's own size with `scene`).
     #[arg(long, allow_hyphen_values = true)]

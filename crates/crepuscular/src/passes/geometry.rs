@@ -631,6 +631,8 @@ impl SceneGeometry {
 }
 
 #[cfg(test)]
+// A free list of one range is what these tests spell.
+#[allow(clippy::single_range_in_vec_init)]
 mod tests {
     use super::FreeRanges;
 

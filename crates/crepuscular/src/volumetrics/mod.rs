@@ -124,12 +124,13 @@ pub struct Settings {
 }
 
 impl Default for Settings {
-    /// The adaptive method (the thesis's, over hybrid) with the exact mask, `N = 3`, full resolution, a
-    /// 5 cm march step, at most 1024 samples (a scene file's defaults).
+    /// The library's default method ([`crate::options::DEFAULT_METHOD`]: adaptive over
+    /// analytic) with the exact mask, `N = 3`, full resolution, a 5 cm march step (for a
+    /// marching base), at most 1024 samples (a scene file's defaults).
     fn default() -> Self {
         Self {
-            method: Method::Adaptive,
-            base: Base::Hybrid,
+            method: crate::options::DEFAULT_METHOD,
+            base: crate::options::DEFAULT_BASE,
             scatter_scale: ScatterScale::Full,
             mask: MaskKind::Exact,
             reuse: Reuse::THESIS,
