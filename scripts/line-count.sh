@@ -7,9 +7,9 @@
 #   --exclude  leave out files whose path (relative to TREE) matches the Python regex
 #
 # What counts, precisely:
-# - files: every `*.rs` and `*.wgsl` under `crates/*/src/`, except files named `*_test.rs`
-#   (test modules kept in their own file). Nothing under `tests/`, `examples/`, `benches/`,
-#   `fuzz/` or `scripts/` counts.
+# - files: every `*.rs` and `*.wgsl` under `crates/*/src/`, except files named `*_test.rs` or
+#   `tests.rs` (test modules kept in their own file: `#[cfg(test)] mod tests;` beside a
+#   `foo/mod.rs`). Nothing under `tests/`, `examples/`, `benches/`, `fuzz/` or `scripts/` counts.
 # - in a file: a line counts when, after removing comments, it holds anything but white space.
 #   Comments are `//…` (so `///` and `//!` doc comments too) and `/* … */` (nested as in Rust).
 #   A line with code and a trailing comment counts once.
@@ -105,7 +105,7 @@ for crate in sorted(os.listdir(crates)):
     src = os.path.join(crates, crate, "src")
     for root, _, names in os.walk(src):
         for name in sorted(names):
-            if not (name.endswith(".rs") or name.endswith(".wgsl")) or name.endswith("_test.rs"):
+            if not (name.endswith(".rs") or name.endswith(".wgsl")) or name.endswith("_test.rs") or name == "tests.rs":
                 continue
             p = os.path.join(root, name)
             rel = os.path.relpath(p, tree)
