@@ -2,7 +2,7 @@
 //! (six faces) or directional light (one orthographic map fitted to the fog box), and the far
 //! plane that must enclose every object (the animated ones over the whole timeline, the static
 //! ones at their poses). Used by the GPU passes (`passes/frame.rs` writes the faces into the
-//! frame uniform) and by the CPU reference (`physics/reference.rs`), which must see the same
+//! frame uniform) and by the CPU reference (`physics/reference/`), which must see the same
 //! map: no GPU dependency here.
 //!
 //! No paper: standard shadow-map frustum fitting; the far-plane rule is ours (docs/ALGORITHM.md,

@@ -407,7 +407,7 @@ impl RenderOptions {
                 return Err(Error::InvalidOption(format!("--shadow-filter {}: {why}", filter.name())));
             }
         }
-        // The scene file's ranges (scene/file.rs): a positive step (the sample bound caps the
+        // The scene file's ranges (scene/file/): a positive step (the sample bound caps the
         // work of a tiny one) and 1..=65536 samples.
         if let Some(step) = self.march_step {
             if !(step.is_finite() && step > 0.0) {

@@ -3,7 +3,7 @@
 //   K(x0, x1) = ∫ e^{−σt(d(x)+x)} / d(x)² dx = 2·e^{−σt·c}/h · [F(A1, ξ(x1)) − F(A1, ξ(x0))],
 // c = Dsv·cosγ (the ray parameter closest to the light), h = Dsv·sinγ (the light's distance from
 // the ray's line), A1 = σt·h, ξ(x) = π/4 + ½·atan((x − c)/h), F(u, w) = ∫₀^w e^{−u·tan ξ} dξ.
-// F comes from a table of G = F/w (physics/airlight.rs: FTable, 256², u mapped by a square root),
+// F comes from a table of G = F/w (physics/airlight/: FTable, 256², u mapped by a square root),
 // read with a full-precision manual bilinear filter (hardware filtering may use 8-bit weights).
 //
 // The closed form cancels catastrophically when the F difference is small against F itself (the

@@ -7,7 +7,7 @@ const PI: f32 = 3.14159265358979;
 
 // Radius (m) of a point or spot light: a ball inside which the medium scatters none of its
 // light. Along a ray through a point light Eq. 1's ∫ e^{−σt(d+x)}/d² dx diverges (a light at the
-// eye: every ray); every method and the CPU reference (physics/reference.rs, LIGHT_RADIUS)
+// eye: every ray); every method and the CPU reference (physics/reference/, LIGHT_RADIUS)
 // integrate only outside the ball. It is light::NEAR, the near plane of the light's shadow
 // map, which holds no visibility closer to the light (docs/ALGORITHM.md, "A light at the eye";
 // tests/light_at_eye.rs checks that the three agree).
