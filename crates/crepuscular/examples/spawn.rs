@@ -3,9 +3,9 @@
 //! objects, through the handle API ([`crepuscular::Volumetrics`]) on the embed example's host
 //! (`embed/host.rs`: its own device, shader, depth buffer and HDR target).
 //!
-//! `cargo run --release --example spawn -- [--frames N] [--alive N] [--churn N] [--size WxH] [--method M]`
-//! (defaults: 1000 frames, 500 objects alive, 5 spawned and 5 despawned a frame, 320×180,
-//! `adaptive`). The churning run ramps up to `--alive` objects over its first tenth (spawning
+//! `cargo run --release --example spawn -- [--frames N] [--alive N] [--churn N] [--size WxH] [--method M]
+//! [--base B]` (defaults: 1000 frames, 500 objects alive, 5 spawned and 5 despawned a frame,
+//! 320×180, the library's default method: `adaptive` over `analytic`). The churning run ramps up to `--alive` objects over its first tenth (spawning
 //! only), then spawns and despawns `--churn` a frame; one spawned object in four spins (its
 //! shadow moves). The static run starts with `--alive` objects, the same share of them
 //! spinning, and adds or removes none. Both wait for the GPU after each frame, so a frame's
@@ -33,6 +33,7 @@ use crepuscular::gpu::GpuContext;
 use crepuscular::renderer::Method;
 use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::{Motion, Object, Transform};
+use crepuscular::Base;
 use glam::Vec3;
 use host::Host;
 
@@ -123,7 +124,7 @@ fn percentile(v: &[f64], p: f64) -> f64 {
 fn run(
     ctx: &GpuContext,
     size: [u32; 2],
-    method: Method,
+    (method, base): (Method, Base),
     frames: u32,
     alive: u32,
     churn: u32,
@@ -140,7 +141,7 @@ fn run(
             spawns += 1;
         }
     }
-    let settings = host::settings(&scene, method);
+    let settings = crepuscular::Settings { base, ..host::settings(&scene, method) };
     let mut h = Host::new(&ctx.device, &ctx.queue, scene, size, HDR, settings)?;
     let ramp = frames / 10;
     let per_ramp_frame = alive.div_ceil(ramp.max(1));
@@ -203,6 +204,7 @@ fn run(
 fn main() -> anyhow::Result<()> {
     let (mut frames, mut alive, mut churn, mut size, mut method) =
         (1000u32, 500u32, 5u32, [320u32, 180], Method::Adaptive);
+    let mut base = crepuscular::DEFAULT_BASE;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or_else(|| anyhow::anyhow!("{a} needs a value"));
@@ -211,6 +213,7 @@ fn main() -> anyhow::Result<()> {
             "--alive" => alive = value()?.parse()?,
             "--churn" => churn = value()?.parse()?,
             "--method" => method = value()?.parse().map_err(|e: crepuscular::Error| anyhow::anyhow!("{e}"))?,
+            "--base" => base = value()?.parse().map_err(|e: crepuscular::Error| anyhow::anyhow!("{e}"))?,
             "--size" => {
                 let v = value()?;
                 let (w, h) = v.split_once('x').ok_or_else(|| anyhow::anyhow!("--size WxH"))?;
@@ -230,11 +233,11 @@ fn main() -> anyhow::Result<()> {
         "spawn: {}x{}, {frames} frames, {alive} objects alive, {churn} spawned and {churn} despawned a frame, {}, on {}",
         size[0],
         size[1],
-        method.name(),
+        if method == Method::Adaptive { format!("adaptive over {}", base.name()) } else { method.name().to_string() },
         ctx.adapter.name
     );
-    let still = run(&ctx, size, method, frames, alive, churn, false)?;
-    let churning = run(&ctx, size, method, frames, alive, churn, true)?;
+    let still = run(&ctx, size, (method, base), frames, alive, churn, false)?;
+    let churning = run(&ctx, size, (method, base), frames, alive, churn, true)?;
     println!(
         "{:>9} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>9} {:>12} {:>10} {:>16}",
         "run",
@@ -281,7 +284,11 @@ fn main() -> anyhow::Result<()> {
             ));
         }
         if over > 0 {
-            failed.push(format!("{name}: {over} frames over 3x the median frame time"));
+            let slow: Vec<String> = (r.frame_ms.iter().enumerate())
+                .filter(|&(_, &f)| f > 3.0 * frame_md)
+                .map(|(k, f)| format!("{} ({f:.0} ms)", k as u32 + frames / 10))
+                .collect();
+            failed.push(format!("{name}: {over} frames over 3x the median frame time: {}", slow.join(", ")));
         }
         if spread != 0 {
             failed.push(format!("{name}: GPU memory moved by {spread} bytes after the last reallocation"));

@@ -14,7 +14,7 @@ impl Core {
         let size = options.size;
         let s = options.scatter_scale.divisor();
         let scatter_size = [size[0].div_ceil(s), size[1].div_ceil(s)];
-        let geometry = match kept.geometry {
+        let mut geometry = match kept.geometry {
             Some(g) => g,
             None => {
                 // A new core: the scene's object `i` in slot `i`, at its first frame's pose.
@@ -46,6 +46,10 @@ impl Core {
         let tiles_layout = compute::tiles_layout(device);
         let method = options.scattering_method();
         let filter = options.shadow_filter();
+        if method == Method::Hybrid {
+            // Only the shadow volumes read the caster arrays: placed (edges built) from now on.
+            geometry.use_caster_arrays(device)?;
+        }
         let volumes = (method == Method::Hybrid)
             .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, silhouettes, size, history)));
         // With history (adaptive over analytic) the hierarchy is a pair, as the shadow map is.

@@ -464,6 +464,13 @@ impl Core {
         &self.geometry
     }
 
+    /// How many times the object store's buffers grew: the slots' uniforms, the caster arrays
+    /// and the silhouette lists (each growth a doubling or more).
+    pub(crate) fn store_growths(&self) -> u32 {
+        let lists = self.volumes.as_ref().map_or(0, |v| v.silhouettes.growths());
+        self.geometry.reallocations + self.geometry.array_growths() + lists
+    }
+
     /// Image size.
     pub fn size(&self) -> [u32; 2] {
         self.options.size

@@ -4,9 +4,9 @@
 //! No paper: plumbing (the builders after rend3's layout builders).
 
 pub mod context;
-pub mod pipeline;
-pub mod profiling;
+pub(crate) mod pipeline;
+pub(crate) mod profiling;
 pub mod readback;
-pub mod targets;
+pub(crate) mod targets;
 
 pub use context::{AdapterSummary, GpuContext};

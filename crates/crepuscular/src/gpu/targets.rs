@@ -14,9 +14,6 @@ pub const STORAGE: wgpu::TextureUsages = wgpu::TextureUsages::STORAGE_BINDING
     .union(wgpu::TextureUsages::TEXTURE_BINDING)
     .union(wgpu::TextureUsages::COPY_SRC);
 
-/// Usage of a copy of another texture kept to be sampled later (last frame's inputs).
-pub const HISTORY: wgpu::TextureUsages = wgpu::TextureUsages::COPY_DST.union(wgpu::TextureUsages::TEXTURE_BINDING);
-
 /// One layer of `size`.
 pub fn extent(size: [u32; 2]) -> wgpu::Extent3d {
     wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 }
@@ -61,11 +58,6 @@ pub fn storage_texture(
 /// A depth or stencil attachment of `size`, used by render passes alone.
 pub fn depth_target(device: &wgpu::Device, label: &str, size: [u32; 2], format: wgpu::TextureFormat) -> wgpu::Texture {
     texture(device, label, extent(size), 1, format, wgpu::TextureUsages::RENDER_ATTACHMENT)
-}
-
-/// A texture of `like`'s size (layers included) and format to copy it into ([`HISTORY`]).
-pub fn history_of(device: &wgpu::Device, label: &str, like: &wgpu::Texture) -> wgpu::Texture {
-    texture(device, label, like.size(), 1, like.format(), HISTORY)
 }
 
 /// Begins a render pass drawing into `colors` and `depth_stencil`, timed by `timestamps`.

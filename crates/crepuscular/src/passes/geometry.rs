@@ -284,6 +284,9 @@ pub struct SceneGeometry {
     edges: Arena,
     /// Bumped whenever a caster array is reallocated (bind groups naming them are remade).
     pub arrays_generation: u64,
+    /// Whether casters are placed in the caster arrays (once shadow volumes need them:
+    /// [`Self::use_caster_arrays`]; the other methods never build edge adjacency).
+    casters_placed: bool,
 }
 
 /// Vertex layout of every geometry pass: one `vec3<f32>` position.
@@ -390,7 +393,33 @@ impl SceneGeometry {
             positions: Arena::new(device, "caster positions", 12, FIRST_ARRAY_CAPACITY),
             edges: Arena::new(device, "caster edges", 16, FIRST_ARRAY_CAPACITY),
             arrays_generation: 0,
+            casters_placed: false,
         }
+    }
+
+    /// Places every caster in the caster arrays now and every new one from now on (the
+    /// shadow volumes' need; a no-op once done). Refused as [`Self::insert`] refuses, with the
+    /// casters placed so far kept.
+    pub fn use_caster_arrays(&mut self, device: &wgpu::Device) -> Result<()> {
+        if self.casters_placed {
+            return Ok(());
+        }
+        let casters: Vec<usize> = self.iter().filter(|(_, o)| o.desc.casts_shadows).map(|(i, _)| i).collect();
+        for i in casters {
+            let (mesh, gpu) = {
+                let o = self.slots[i].as_ref().expect("listed above");
+                (o.desc.mesh.clone(), o.mesh.clone())
+            };
+            self.place_caster(device, &mesh, &gpu)?;
+            self.write_slot(i);
+        }
+        self.casters_placed = true;
+        Ok(())
+    }
+
+    /// Growths of the caster arrays so far (each a doubling or more).
+    pub fn array_growths(&self) -> u32 {
+        self.arrays_generation as u32
     }
 
     /// The caster arrays: positions (`array<f32>`, three per vertex) and edges
@@ -515,13 +544,13 @@ impl SceneGeometry {
 
     /// Fills `slot` (emptied first if filled) with `desc` placed at `pose`; grows the uniform
     /// buffers (doubling) when `slot` is past them, and places a caster's mesh in the caster
-    /// arrays at its first caster. The mesh must not be empty (the callers refuse empty meshes
+    /// arrays at its first caster once they are in use ([`Self::use_caster_arrays`]). The mesh must not be empty (the callers refuse empty meshes
     /// by name). Refused, with the slot left as it was, when the caster arrays would pass the
     /// adapter's largest storage binding.
     pub fn insert(&mut self, device: &wgpu::Device, slot: usize, desc: ObjectDesc, pose: Mat4) -> Result<()> {
         assert!(!desc.mesh.triangles.is_empty(), "an empty mesh reached the object slots");
         let mesh = self.upload(device, &desc.mesh);
-        if desc.casts_shadows {
+        if desc.casts_shadows && self.casters_placed {
             self.place_caster(device, &desc.mesh, &mesh)?;
         }
         if slot >= self.capacity {

@@ -64,10 +64,11 @@ impl SilhouetteList {
 }
 
 /// Layouts of a list's bind groups: classification (group 2 of `classify`) and drawing (group 2
-/// of the extrusion's vertex stage).
+/// of the extrusion's vertex stage), and how many times a list grew.
 struct ListLayouts {
     classify: wgpu::BindGroupLayout,
     draw: wgpu::BindGroupLayout,
+    growths: std::sync::atomic::AtomicU32,
 }
 
 /// The classification pass and the list of every caster at this frame's poses.
@@ -95,6 +96,7 @@ impl Silhouettes {
                 wgpu::ShaderStages::VERTEX,
                 &[read, read, read],
             ),
+            growths: Default::default(),
         };
         let classify = pipeline::compute(
             device,
@@ -130,6 +132,11 @@ impl Silhouettes {
     /// ([`SilhouetteList`]'s draw group).
     pub fn draw_layout(&self) -> &wgpu::BindGroupLayout {
         &self.layouts.draw
+    }
+
+    /// How many times a silhouette list (this one or another made by [`Self::new_list`]) grew.
+    pub fn growths(&self) -> u32 {
+        self.layouts.growths.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// The list of every caster at this frame's poses.
@@ -200,6 +207,9 @@ impl ListLayouts {
     /// Makes `list` hold `edges` entries (doubling) and name `geometry`'s caster arrays of now.
     fn fit(&self, device: &wgpu::Device, geometry: &SceneGeometry, list: &mut SilhouetteList, edges: u64) {
         if edges > list.capacity as u64 || list.generation != geometry.arrays_generation {
+            if edges > list.capacity as u64 {
+                self.growths.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
             let mut capacity = list.capacity.max(1) as u64;
             while capacity < edges {
                 capacity *= 2;

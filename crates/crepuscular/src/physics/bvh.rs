@@ -45,6 +45,7 @@ pub struct Hit {
 /// Möller–Trumbore: the ray parameter `t` where `origin + t·dir` crosses triangle `tri`, if the
 /// ray's line crosses it (any sign of `t`; callers restrict the range). Edges and vertices count
 /// as inside; rays parallel to the triangle's plane (determinant exactly 0) miss.
+#[cfg(test)]
 pub fn intersect_triangle(origin: DVec3, dir: DVec3, tri: &[DVec3; 3]) -> Option<f64> {
     moller_trumbore(origin, dir, tri[0], tri[1] - tri[0], tri[2] - tri[0])
 }
@@ -157,16 +158,19 @@ impl Bvh {
     }
 
     /// Number of triangles.
+    #[cfg(test)]
     pub fn len(&self) -> usize {
         self.tris.len()
     }
 
     /// Whether there are no triangles.
+    #[cfg(test)]
     pub fn is_empty(&self) -> bool {
         self.tris.is_empty()
     }
 
     /// Depth of the tree (1 for a single leaf, 0 when empty); for diagnostics.
+    #[cfg(test)]
     pub fn depth(&self) -> usize {
         if self.nodes.is_empty() {
             return 0;

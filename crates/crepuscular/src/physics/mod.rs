@@ -5,8 +5,8 @@
 //! Follows the thesis's Eq. 1 (Lin), Sun et al. 2005 for the airlight and QUADPACK (Piessens et al.
 //! 1983) for the quadrature; the sunlight closed form is ours (docs/ALGORITHM.md).
 
-pub mod airlight;
-pub mod bvh;
-pub mod quadrature;
+pub(crate) mod airlight;
+pub(crate) mod bvh;
+pub(crate) mod quadrature;
 pub mod reference;
-pub mod sunlight;
+pub(crate) mod sunlight;

@@ -24,6 +24,7 @@ use glam::DVec3;
 use crate::scene::FogBox;
 
 /// `φ(z) = (1 − e^{−z})/z` for `z ≥ 0`, by its series near 0.
+#[cfg(test)]
 fn phi(z: f64) -> f64 {
     if z < 1e-5 {
         1.0 - 0.5 * z + z * z / 6.0
@@ -33,6 +34,7 @@ fn phi(z: f64) -> f64 {
 }
 
 /// `∫_a^b e^{−σt(A + B·x)} dx`.
+#[cfg(test)]
 fn exp_piece(sigma_t: f64, big_a: f64, big_b: f64, a: f64, b: f64) -> f64 {
     let len = b - a;
     let z = sigma_t * big_b * len;
@@ -44,6 +46,7 @@ fn exp_piece(sigma_t: f64, big_a: f64, big_b: f64, a: f64, b: f64) -> f64 {
 }
 
 /// The lines `ℓ_k(x) = α_k + β_k·x` whose least is the light's path in the box (module docs).
+#[cfg(test)]
 fn lines(fog: &FogBox, travel: DVec3, eye: DVec3, dir: DVec3) -> Vec<(f64, f64)> {
     let (lo, hi) = (fog.min.as_dvec3(), fog.max.as_dvec3());
     let l = -travel;
@@ -57,6 +60,7 @@ fn lines(fog: &FogBox, travel: DVec3, eye: DVec3, dir: DVec3) -> Vec<(f64, f64)>
 }
 
 /// Where two of the `lines` cross inside `(x0, x1)`: the possible breaks of `ℓ`.
+#[cfg(test)]
 fn crossings(lines: &[(f64, f64)], x0: f64, x1: f64) -> Vec<f64> {
     let mut out = Vec::new();
     for i in 0..lines.len() {
@@ -82,6 +86,7 @@ pub fn light_path(fog: &FogBox, travel: DVec3, p: DVec3) -> f64 {
 
 /// An eye ray `eye + x·dir` (unit `dir`) that entered the fog box at `entry`.
 #[derive(Clone, Copy, Debug)]
+#[cfg(test)]
 pub struct EyeRay {
     /// Origin.
     pub eye: DVec3,
@@ -94,6 +99,7 @@ pub struct EyeRay {
 /// `∫_{x0}^{x1} e^{−σt(ℓ(x) + x − entry)} dx` along `ray`, `[x0, x1]` inside the fog box `fog`,
 /// for parallel light travelling along `travel` (unit): the closed form of the module docs.
 /// Multiply by `σs·E·ρ` for the in-scattered radiance.
+#[cfg(test)]
 pub fn segment(fog: &FogBox, travel: DVec3, ray: &EyeRay, x0: f64, x1: f64, sigma_t: f64) -> f64 {
     let EyeRay { eye, dir, entry } = *ray;
     if x1 <= x0 {

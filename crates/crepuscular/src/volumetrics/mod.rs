@@ -342,10 +342,11 @@ impl Volumetrics {
         self.objects.len()
     }
 
-    /// Object slots the core's buffers hold now and how many times they were reallocated
-    /// (doubling) since the first frame: `None` before the first frame.
+    /// Object slots the core's buffers hold now, and how many times the object store's buffers
+    /// grew (doubling) since the first frame: the slots', and with shadow volumes the casters'
+    /// meshes and silhouette lists. `None` before the first frame.
     pub fn object_capacity(&self) -> Option<(usize, u32)> {
-        self.core.as_ref().map(|c| (c.slots().capacity(), c.slots().reallocations))
+        self.core.as_ref().map(|c| (c.slots().capacity(), c.store_growths()))
     }
 
     fn check_instance(&self, what: &str, instance: u32, key: Key) -> Result<()> {

@@ -119,8 +119,11 @@
 //! filtering rounds the weights to 8 fractional bits; the tests show the table stays within
 //! `1e-3` with such weights too.
 
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+use std::f64::consts::FRAC_PI_2;
+#[cfg(test)]
+use std::f64::consts::FRAC_PI_4;
 
+#[cfg(test)]
 use glam::DVec3;
 
 use super::quadrature::integrate;
@@ -130,6 +133,7 @@ const REL_TOL: f64 = 1e-12;
 
 /// The geometry of a camera ray relative to a point light, as the airlight model needs it.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg(test)]
 pub struct RayGeometry {
     /// `Dsv = |S − E|`, the distance from the eye to the light.
     pub dsv: f64,
@@ -139,6 +143,7 @@ pub struct RayGeometry {
     pub sin_gamma: f64,
 }
 
+#[cfg(test)]
 impl RayGeometry {
     /// The geometry of the ray from `eye` along the unit vector `dir`, for a light at `light`.
     /// `sinγ` comes from the cross product, so it is accurate for rays nearly through the light.
@@ -193,6 +198,7 @@ pub fn f_exact(u: f64, w: f64) -> f64 {
 /// reference. The interval is split at the closest point and at `c ± h·4^k`, so the `1/d²`
 /// peak of width `h` is resolved however narrow it is. `0` for `x1 ≤ x0`; `f64::INFINITY` when
 /// the segment passes through the light.
+#[cfg(test)]
 pub fn segment_quadrature(geom: &RayGeometry, sigma_t: f64, x0: f64, x1: f64) -> f64 {
     if x1 <= x0 {
         return 0.0;
@@ -226,6 +232,7 @@ pub fn segment_quadrature(geom: &RayGeometry, sigma_t: f64, x0: f64, x1: f64) ->
 /// with [`f_exact`], exactly as written in the paper. Ill-conditioned where `Tsv·(1 − cosγ)` is
 /// large (worst with the light behind, `cosγ < 0`) and for `sinγ → 0` (see the module doc for
 /// the measured failures); non-finite at `sinγ = 0`.
+#[cfg(test)]
 pub fn segment_analytic(geom: &RayGeometry, sigma_t: f64, x0: f64, x1: f64) -> f64 {
     let h = geom.height();
     let u = sigma_t * h;
@@ -237,6 +244,7 @@ pub fn segment_analytic(geom: &RayGeometry, sigma_t: f64, x0: f64, x1: f64) -> f
 /// the nearer end of `[0, π/2]` (see the module doc), integrated by adaptive Gauss–Kronrod to
 /// relative `1e-12`. `0` for `x1 ≤ x0`; `f64::INFINITY` exactly when the segment passes through
 /// the light (`sinγ = 0` and the light's ray parameter in `[x0, x1]`).
+#[cfg(test)]
 pub fn segment_stable(geom: &RayGeometry, sigma_t: f64, x0: f64, x1: f64) -> f64 {
     if x1 <= x0 {
         return 0.0;
@@ -322,6 +330,7 @@ impl FTable {
 
     /// The normalised texture coordinates of `(u, w)`:
     /// `[(sqrt(u/u_max)·(nu−1) + 0.5)/nu, (w/(π/2)·(nw−1) + 0.5)/nw]`.
+    #[cfg(test)]
     pub fn texcoord(&self, u: f64, w: f64) -> [f64; 2] {
         let s = (u.max(0.0) / self.u_max).sqrt();
         let (nu, nw) = (f64::from(self.nu), f64::from(self.nw));
@@ -330,11 +339,13 @@ impl FTable {
 
     /// The table sampled as a GPU linear sampler with clamp-to-edge does it, at normalised
     /// texture coordinates `tex` (texel centres at `(i + 0.5)/n`): returns the interpolated `G`.
+    #[cfg(test)]
     pub fn sample(&self, tex: [f64; 2]) -> f64 {
         self.sample_with(tex, |f| f)
     }
 
     /// `F(u, w)` as the GPU gets it: `w · sample(texcoord(u, w))`.
+    #[cfg(test)]
     pub fn lookup(&self, u: f64, w: f64) -> f64 {
         w * self.sample(self.texcoord(u, w))
     }
@@ -342,12 +353,14 @@ impl FTable {
     /// The largest `|lookup − F|/F` (against [`f_exact`]) over a `samples × samples` grid,
     /// uniform in the table's coordinates: `s = sqrt(u/u_max)` over `u ∈ u_range` and `w` over
     /// `(0, π/2)`, at the centres `(k + 0.5)/samples` of the grid cells (so off the nodes).
+    #[cfg(test)]
     pub fn max_relative_error(&self, u_range: [f64; 2], samples: u32) -> f64 {
         self.max_relative_error_with(u_range, samples, |f| f)
     }
 
     /// [`Self::sample`] with the interpolation weights passed through `weight` (the tests model
     /// hardware filtering's 8-bit weights with it).
+    #[cfg(test)]
     fn sample_with(&self, tex: [f64; 2], weight: impl Fn(f64) -> f64) -> f64 {
         let axis = |t: f64, n: u32| {
             let p = t * f64::from(n) - 0.5;
@@ -363,6 +376,7 @@ impl FTable {
     }
 
     /// [`Self::max_relative_error`] with the weights passed through `weight`.
+    #[cfg(test)]
     fn max_relative_error_with(&self, u_range: [f64; 2], samples: u32, weight: impl Fn(f64) -> f64) -> f64 {
         let s_lo = (u_range[0].max(0.0) / self.u_max).sqrt();
         let s_hi = (u_range[1].max(0.0) / self.u_max).sqrt();
