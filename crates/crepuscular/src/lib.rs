@@ -10,7 +10,7 @@
 //! The frame: animate → shadow map → surface pass (`ds`, `Ls`) → scattering (`Lsctr`, Eq. 1 of
 //! the thesis) → composite `Ls·e^{−σt·ds} + Lsctr` → tone map.
 //!
-//! Three layers. The core (`core.rs`, crate-private) holds every volumetric pass — shadow map
+//! Three layers. The core (`core/`, crate-private) holds every volumetric pass — shadow map
 //! and its hierarchy, silhouettes and shadow volumes, the scattering of each method, the
 //! temporal state, mask and schedule, upsample, the composite into a host's target, timers and
 //! read-backs — and no surface shading: per frame it takes where `ds` comes from (a host's
@@ -19,9 +19,18 @@
 //! is the harness over it for scene files (the CLI, the tests, the viewer): it owns the surface
 //! pass and the tone map with its LDR target, which a host never builds.
 //!
+//! The public modules, each item documented:
+//!
+//! - [`options`]: the vocabulary a caller sets and reads, with no GPU in it — methods, bases,
+//!   masks, precisions, filters, froxel options, arms, frame statistics — each named option
+//!   parsed and printed by the names the command line and scene files use (`FromStr`,
+//!   `Display`), and the one default, [`DEFAULT_METHOD`] over [`DEFAULT_BASE`]; re-exported here.
 //! - [`scene`]: the scene model, TOML scene files, mesh loaders, built-in scenes.
-//! - [`physics`]: the CPU f64 reference integrator (ground truth for tests).
-//! - [`gpu`]: headless wgpu context and read-back helpers.
+//! - [`physics`]: [`physics::reference`], the CPU f64 reference integrator (ground truth for
+//!   tests); its airlight, BVH, quadrature and sunlight parts are crate-private.
+//! - [`gpu`]: headless wgpu context ([`GpuContext`], [`ContextOptions`], the features and limits
+//!   it asks for) and read-back helpers ([`gpu::readback`]); the pipeline, target and profiling
+//!   builders the passes use are crate-private.
 //! - `passes` (crate-private): one module per GPU pass; `schedule` (crate-private): how the
 //!   adaptive method picks each frame's way by measured cost.
 //! - [`renderer`]: the harness, [`Renderer`]; the types a caller sets ([`RenderOptions`], [`Method`],
@@ -30,6 +39,7 @@
 //! - [`volumetrics`]: the engine-facing handle API over the core, [`Volumetrics`] (below).
 //! - [`image`]: PNG and PFM output.
 //! - [`compare`]: bit-exact comparison of two images.
+//! - [`error`]: [`Error`], one enum whose every variant says what to change.
 //!
 //! # Use as a library: shafts in your own wgpu frame
 //!

@@ -427,28 +427,30 @@ impl Plan {
     }
 
     /// Whether `name` at `scale` is the reference Figure 5.2 reuses (dragon at scale 1).
-    pub(super) fn is_figure_reference(&self, name: &str, scale: u32) -> bool {
-        self.figure_scene.is_some_and(|i| self.scenes[i].name == name) && scale == 1
+    pub(super) fn is_figure_reference(&self, name: &str, scale: u32, base: Base) -> bool {
+        self.figure_scene.is_some_and(|i| self.scenes[i].name == name) && scale == 1 && base == Base::Hybrid
     }
 
     /// Every frame the run renders (warm-up and references included), for the progress bar.
     pub(super) fn total_frames(&self) -> u64 {
         let mut total: u64 = 0;
-        let mut references_needed: Vec<(usize, u32)> = Vec::new();
+        // One reference per scene, scale and base method of the adaptive cells checked.
+        let mut references_needed: Vec<(usize, u32, Base)> = Vec::new();
         for c in &self.cells {
             total += self.warmup as u64 + self.frames_of(&self.scenes[c.scene]) as u64;
-            if self.check && c.spec.is_adaptive() && !references_needed.contains(&(c.scene, c.scale)) {
-                references_needed.push((c.scene, c.scale));
+            let key = (c.scene, c.scale, c.spec.base);
+            if self.check && c.spec.is_adaptive() && !references_needed.contains(&key) {
+                references_needed.push(key);
             }
         }
         if let Some(fs) = self.figure_scene.filter(|_| !self.figure_masks.is_empty()) {
             let n = self.frames_of(&self.scenes[fs]) as u64;
             total += (self.figure_masks.len() * FIGURE52_REUSE.len()) as u64 * (self.warmup as u64 + n);
-            if self.check && !references_needed.contains(&(fs, 1)) {
+            if self.check && !references_needed.contains(&(fs, 1, Base::Hybrid)) {
                 total += n;
             }
         }
-        total + references_needed.iter().map(|&(s, _)| self.frames_of(&self.scenes[s]) as u64).sum::<u64>()
+        total + references_needed.iter().map(|&(s, _, _)| self.frames_of(&self.scenes[s]) as u64).sum::<u64>()
     }
 }
 

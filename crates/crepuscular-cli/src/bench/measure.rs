@@ -35,6 +35,8 @@ pub(super) struct FrameRecord {
 pub(super) struct Reference {
     pub(super) scene: String,
     pub(super) scale: u32,
+    /// The adaptive cells' base method it is the full recompute of.
+    pub(super) base: Base,
     pub(super) scatter: Vec<Vec<[f32; 3]>>,
     pub(super) true_change: Vec<Option<f64>>,
 }
@@ -46,19 +48,25 @@ impl Reference {
     }
 }
 
-/// Renders the reference of `scene` at `scale` (adaptive path, every tile every frame).
+/// Renders the reference of `scene` at `scale` over `base` (adaptive path, every tile every
+/// frame).
 fn render_reference(
     ctx: &GpuContext,
     scene: &Scene,
     size: [u32; 2],
-    scale: u32,
+    (scale, base): (u32, Base),
     frames: u32,
     bar: &ProgressBar,
 ) -> anyhow::Result<Reference> {
-    bar.set_message(format!("{} / reference (full recompute) / scale {scale}", shown(&scene.name)));
+    bar.set_message(format!(
+        "{} / reference (full recompute over {}) / scale {scale}",
+        shown(&scene.name),
+        base.name()
+    ));
     let options = RenderOptions {
         scatter_scale: ScatterScale::from_divisor(scale)?,
         reuse: Reuse::ALWAYS,
+        base,
         ..RenderOptions::new(size, Method::Adaptive)
     };
     let mut renderer = Renderer::new(ctx, scene, options)?;
@@ -72,7 +80,7 @@ fn render_reference(
         scatter.push(now);
         bar.inc(1);
     }
-    Ok(Reference { scene: scene.name.clone(), scale, scatter, true_change })
+    Ok(Reference { scene: scene.name.clone(), scale, base, scatter, true_change })
 }
 
 /// Times one cell: warm-up, history reset, frames `0..frames`; compares against `reference`.
@@ -171,7 +179,8 @@ pub(super) fn matrix(
 ) -> anyhow::Result<(Vec<Row>, Option<Reference>)> {
     let mut rows: Vec<Row> = Vec::new();
     let mut kept_reference: Option<Reference> = None;
-    let mut reference: Option<Reference> = None;
+    // The references of the current scene and scale, one per base method checked.
+    let mut references: Vec<Reference> = Vec::new();
     // Cells run one by one, or with --interleave the cells of one scene and scale together
     // (the plan lists them next to each other).
     let groups: Vec<&[super::args::Cell]> = if plan.interleave {
@@ -183,27 +192,32 @@ pub(super) fn matrix(
         let (scene_index, scale) = (group[0].scene, group[0].scale);
         let scene = &plan.scenes[scene_index];
         let frames = plan.frames_of(scene);
-        let needs_ref = plan.check && group.iter().any(|c| c.spec.is_adaptive());
-        let have_ref = reference.as_ref().is_some_and(|r| r.scene == scene.name && r.scale == scale);
-        if needs_ref && !have_ref {
+        if references.first().is_some_and(|r| r.scene != scene.name || r.scale != scale) {
+            // Figure 5.2 reuses dragon's reference at scale 1 over hybrid.
+            for old in references.drain(..) {
+                if plan.is_figure_reference(&old.scene, old.scale, old.base) {
+                    kept_reference = Some(old);
+                }
+            }
+        }
+        for cell in group.iter().filter(|c| plan.check && c.spec.is_adaptive()) {
+            if references.iter().any(|r| r.base == cell.spec.base) {
+                continue;
+            }
             let t = Instant::now();
-            let r = render_reference(ctx, scene, plan.size, scale, frames, bar)?;
+            let r = render_reference(ctx, scene, plan.size, (scale, cell.spec.base), frames, bar)?;
             say(
                 bar,
                 format!(
-                    "{} reference scale {}: {} frames in {:.1} s",
+                    "{} reference scale {} over {}: {} frames in {:.1} s",
                     scene.name,
                     scale,
+                    cell.spec.base.name(),
                     frames,
                     t.elapsed().as_secs_f64()
                 ),
             );
-            // Figure 5.2 reuses dragon's reference at scale 1.
-            if let Some(old) = reference.replace(r) {
-                if plan.is_figure_reference(&old.scene, old.scale) {
-                    kept_reference = Some(old);
-                }
-            }
+            references.push(r);
         }
         let labels: Vec<String> = group.iter().map(|c| c.spec.label()).collect();
         bar.set_message(format!("{} / {} / scale {}", shown(&scene.name), labels.join(", "), scale));
@@ -219,7 +233,11 @@ pub(super) fn matrix(
                 shadow_filter: cell.spec.filter,
                 ..RenderOptions::new(plan.size, cell.spec.method)
             };
-            let used_ref = if plan.check && cell.spec.is_adaptive() { reference.as_ref() } else { None };
+            let used_ref = if plan.check && cell.spec.is_adaptive() {
+                references.iter().find(|r| r.base == cell.spec.base)
+            } else {
+                None
+            };
             cells.push((options, used_ref));
         }
         let measured = run_cells(ctx, scene, &cells, plan.warmup, frames, bar)?;
@@ -243,8 +261,8 @@ pub(super) fn matrix(
         }
         after_cell(&rows)?;
     }
-    if let Some(r) = reference.take() {
-        if plan.is_figure_reference(&r.scene, r.scale) {
+    for r in references {
+        if plan.is_figure_reference(&r.scene, r.scale, r.base) {
             kept_reference = Some(r);
         }
     }
@@ -265,7 +283,7 @@ pub(super) fn figure52(
     let reference = match (plan.check, reference) {
         (false, _) => None,
         (true, Some(r)) => Some(r),
-        (true, None) => Some(render_reference(ctx, scene, plan.size, 1, frames, bar)?),
+        (true, None) => Some(render_reference(ctx, scene, plan.size, (1, Base::Hybrid), frames, bar)?),
     };
     for &mask in &plan.figure_masks {
         for &reuse in &FIGURE52_REUSE {
@@ -273,6 +291,7 @@ pub(super) fn figure52(
                 MethodSpec { method: Method::Adaptive, base: Base::Hybrid, mask: Some(mask), reuse, filter: None };
             bar.set_message(format!("figure 5.2: {} / {} / scale 1", shown(&scene.name), spec.label()));
             let options = RenderOptions {
+                base: spec.base,
                 mask: mask_kind(mask).unwrap_or(MaskKind::Exact),
                 reuse: reuse_of(reuse)?,
                 fallback_coverage: 2.0,
