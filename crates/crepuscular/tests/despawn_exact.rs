@@ -10,8 +10,11 @@
 
 mod common;
 
-#[path = "../examples/embed/host.rs"]
-mod host;
+#[path = "common/hosted.rs"]
+mod hosted;
+
+use hosted::frame;
+use hosted::host;
 
 use crepuscular::compare::compare_bits;
 use crepuscular::renderer::Method;
@@ -19,22 +22,10 @@ use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::{Object, Transform};
 use crepuscular::{Base, MaskKind, Precision, Reuse, Settings};
 use glam::Vec3;
-use host::{copy_out, read_copy, Host};
+use host::Host;
 
 const SIZE: [u32; 2] = [128, 72];
 const HDR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
-
-/// The host's `Lsctr`, its composite (bytes) and its ticket at frame `k`.
-fn frame(ctx: &crepuscular::GpuContext, host: &mut Host, k: u32) -> (Vec<[f32; 3]>, Vec<u8>, crepuscular::FrameTicket) {
-    let device = &ctx.device;
-    let mut encoder = device.create_command_encoder(&Default::default());
-    let ticket = host.frame(&mut encoder, k).unwrap();
-    let (lsctr, lp) = copy_out(device, &mut encoder, host.volumetrics.lsctr_texture().unwrap(), 16);
-    let (out, op) = copy_out(device, &mut encoder, &host.hdr, 16);
-    ctx.queue.submit([encoder.finish()]);
-    let rgba: Vec<[f32; 4]> = bytemuck::cast_slice(&read_copy(device, &lsctr, lp, SIZE[0] * 16)).to_vec();
-    (rgba.iter().map(|p| [p[0], p[1], p[2]]).collect(), read_copy(device, &out, op, SIZE[0] * 16), ticket)
-}
 
 /// The `n`-th spawned object: one of three meshes, 0.15–0.3 m, at a pseudo-random place in the
 /// beam (between the light at x = −5.5 and the pillars).

@@ -10,8 +10,11 @@
 
 mod common;
 
-#[path = "../examples/embed/host.rs"]
-mod host;
+#[path = "common/hosted.rs"]
+mod hosted;
+
+use hosted::frame;
+use hosted::host;
 
 use crepuscular::compare::compare_bits;
 use crepuscular::renderer::{Method, RenderOptions, Renderer};
@@ -156,18 +159,6 @@ fn example_frames_match_the_harness_render_of_the_same_scene() {
     // The composite within the f32 bound above (a wrong transmittance or a missing Lsctr is
     // off by orders of magnitude more).
     assert!(worst_composite <= 1.0, "composite off by {worst_composite} of its bound");
-}
-
-/// The host's Lsctr and HDR output of frame `k` (after submitting and waiting).
-fn frame(ctx: &crepuscular::GpuContext, host: &mut Host, k: u32) -> (Vec<[f32; 3]>, Vec<u8>, crepuscular::FrameTicket) {
-    let device = &ctx.device;
-    let mut encoder = device.create_command_encoder(&Default::default());
-    let ticket = host.frame(&mut encoder, k).unwrap();
-    let (lsctr, lp) = copy_out(device, &mut encoder, host.volumetrics.lsctr_texture().unwrap(), 16);
-    let (out, op) = copy_out(device, &mut encoder, &host.hdr, 16);
-    ctx.queue.submit([encoder.finish()]);
-    let [w, _] = host.size();
-    (rgb(&rgba32(&read_copy(device, &lsctr, lp, w * 16))), read_copy(device, &out, op, w * 16), ticket)
 }
 
 #[test]

@@ -9,59 +9,21 @@
 
 mod common;
 
-#[path = "../examples/embed/host.rs"]
-mod host;
+#[path = "common/hosted.rs"]
+mod hosted;
 
-use crepuscular::compare::compare_bits;
+use hosted::host;
+use hosted::{refused, same_frames};
+
 use crepuscular::renderer::Method;
 use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::{FogBox, Light, LightKind, Medium, Phase};
 use crepuscular::{Base, MaskKind, ObjectFlags, Settings, ShadowFilter};
 use glam::{Mat4, Vec3};
-use host::{copy_out, read_copy, Host};
+use host::Host;
 
 const SIZE: [u32; 2] = [128, 72];
 const HDR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
-
-/// Frame `k` of `host`: its `Lsctr`, its composite (bytes) and its ticket.
-fn frame(ctx: &crepuscular::GpuContext, host: &mut Host, k: u32) -> (Vec<[f32; 3]>, Vec<u8>, crepuscular::FrameTicket) {
-    let device = &ctx.device;
-    let mut encoder = device.create_command_encoder(&Default::default());
-    let ticket = host.frame(&mut encoder, k).unwrap();
-    let (lsctr, lp) = copy_out(device, &mut encoder, host.volumetrics.lsctr_texture().unwrap(), 16);
-    let (out, op) = copy_out(device, &mut encoder, &host.hdr, 16);
-    ctx.queue.submit([encoder.finish()]);
-    let rgba: Vec<[f32; 4]> = bytemuck::cast_slice(&read_copy(device, &lsctr, lp, SIZE[0] * 16)).to_vec();
-    let lsctr = rgba.iter().map(|p| [p[0], p[1], p[2]]).collect();
-    (lsctr, read_copy(device, &out, op, SIZE[0] * 16), ticket)
-}
-
-/// `result` is a refusal whose message names every one of `needles` (the field, the range).
-fn refused<T: std::fmt::Debug>(what: &str, result: crepuscular::Result<T>, needles: &[&str]) {
-    let message = match result {
-        Ok(v) => panic!("{what}: accepted ({v:?}), should be refused"),
-        Err(e) => e.to_string(),
-    };
-    for needle in needles {
-        assert!(message.contains(needle), "{what}: the error «{message}» does not say «{needle}»");
-    }
-}
-
-/// Frames `from..from + 2` of the host that made refused calls and of its twin that did not:
-/// the same bits, the same reuse of the history.
-fn same_frames(ctx: &crepuscular::GpuContext, a: &mut Host, b: &mut Host, from: u32) {
-    for k in from..from + 2 {
-        let (lsctr_a, out_a, ticket_a) = frame(ctx, a, k);
-        let (lsctr_b, out_b, ticket_b) = frame(ctx, b, k);
-        assert!(lsctr_b.iter().flatten().any(|&v| v > 0.0), "frame {k}: no in-scattering at all");
-        assert_eq!(compare_bits(&lsctr_a, &lsctr_b).differing, 0, "frame {k}: Lsctr differs");
-        assert_eq!(out_a, out_b, "frame {k}: the composite differs");
-        assert_eq!((ticket_a.full, ticket_a.arm), (ticket_b.full, ticket_b.arm), "frame {k}");
-    }
-    a.volumetrics.collect_all().unwrap();
-    b.volumetrics.collect_all().unwrap();
-    ctx.take_uncaptured().unwrap();
-}
 
 #[test]
 fn bad_values_are_refused_by_name_and_the_next_frames_are_unchanged() {
@@ -70,7 +32,7 @@ fn bad_values_are_refused_by_name_and_the_next_frames_are_unchanged() {
     let settings = host::settings(&scene, Method::Adaptive);
     let mut a = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
     let mut b = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
-    same_frames(&ctx, &mut a, &mut b, 0);
+    same_frames(&ctx, &mut a, &mut b, 0, true, true);
 
     let v = &mut a.volumetrics;
     let light = scene.light.clone();
@@ -141,7 +103,7 @@ fn bad_values_are_refused_by_name_and_the_next_frames_are_unchanged() {
     );
     assert_eq!(v.settings(), settings);
 
-    same_frames(&ctx, &mut a, &mut b, 2);
+    same_frames(&ctx, &mut a, &mut b, 2, true, true);
 }
 
 #[test]
@@ -151,14 +113,14 @@ fn a_light_or_medium_the_method_cannot_render_is_refused_and_changes_nothing() {
     let settings = host::settings(&scene, Method::Analytic);
     let mut a = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
     let mut b = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
-    same_frames(&ctx, &mut a, &mut b, 0);
+    same_frames(&ctx, &mut a, &mut b, 0, true, true);
 
     // The spot light is at (-5.5, 4.5, -1.4): this box leaves it outside, which analytic's
     // closed form cannot take.
     let small = FogBox { min: Vec3::new(-4.0, -0.5, -7.0), max: Vec3::new(4.0, 6.0, 4.0) };
     let outside = Medium { bounds: Some(small), ..scene.medium };
     refused("box without the light", a.volumetrics.set_medium(outside), &["analytic", "inside the fog box"]);
-    same_frames(&ctx, &mut a, &mut b, 2);
+    same_frames(&ctx, &mut a, &mut b, 2, true, true);
 
     // A box holding it is taken by both; then moving the light out of it is refused.
     let room = FogBox { min: Vec3::new(-7.0, -0.5, -7.0), max: Vec3::new(7.0, 7.0, 7.0) };
@@ -171,7 +133,7 @@ fn a_light_or_medium_the_method_cannot_render_is_refused_and_changes_nothing() {
     let froxel = Settings { method: Method::Froxel, ..settings };
     refused("froxel in a box", a.volumetrics.set_settings(froxel), &["froxel", "fog boxes"]);
     assert_eq!(a.volumetrics.settings(), settings);
-    same_frames(&ctx, &mut a, &mut b, 4);
+    same_frames(&ctx, &mut a, &mut b, 4, true, true);
 }
 
 #[test]
@@ -202,7 +164,7 @@ fn changes_between_adding_an_object_and_the_next_frame_are_checked_and_kept() {
     let settings = host::settings(&scene, Method::Adaptive);
     let mut a = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
     let mut b = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
-    same_frames(&ctx, &mut a, &mut b, 0);
+    same_frames(&ctx, &mut a, &mut b, 0, true, true);
     let ball = crepuscular::scene::Object {
         name: "ball".into(),
         mesh: std::sync::Arc::new(Shape::Sphere { radius: 0.4, rings: 12, segments: 24 }.mesh()),
@@ -225,5 +187,5 @@ fn changes_between_adding_an_object_and_the_next_frame_are_checked_and_kept() {
     refused("cone 85°", a.volumetrics.set_light(wide), &["light.cutoff_deg"]);
     a.volumetrics.set_light(brighter.clone()).unwrap();
     b.volumetrics.set_light(brighter).unwrap();
-    same_frames(&ctx, &mut a, &mut b, 2);
+    same_frames(&ctx, &mut a, &mut b, 2, true, true);
 }

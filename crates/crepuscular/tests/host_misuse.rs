@@ -7,8 +7,11 @@
 
 mod common;
 
-#[path = "../examples/embed/host.rs"]
-mod host;
+#[path = "common/hosted.rs"]
+mod hosted;
+
+use hosted::host;
+use hosted::{frame, refused, same_frames};
 
 use crepuscular::compare::compare_bits;
 use crepuscular::renderer::Method;
@@ -20,43 +23,6 @@ use host::{copy_out, read_copy, Host};
 
 const SIZE: [u32; 2] = [128, 72];
 const HDR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
-
-fn frame(ctx: &crepuscular::GpuContext, host: &mut Host, k: u32) -> (Vec<[f32; 3]>, crepuscular::FrameTicket) {
-    let device = &ctx.device;
-    let mut encoder = device.create_command_encoder(&Default::default());
-    let ticket = host.frame(&mut encoder, k).unwrap();
-    let (lsctr, lp) = copy_out(device, &mut encoder, host.volumetrics.lsctr_texture().unwrap(), 16);
-    ctx.queue.submit([encoder.finish()]);
-    let rgba: Vec<[f32; 4]> = bytemuck::cast_slice(&read_copy(device, &lsctr, lp, SIZE[0] * 16)).to_vec();
-    (rgba.iter().map(|p| [p[0], p[1], p[2]]).collect(), ticket)
-}
-
-fn refused<T: std::fmt::Debug>(what: &str, result: crepuscular::Result<T>, needles: &[&str]) {
-    let message = match result {
-        Ok(v) => panic!("{what}: accepted ({v:?}), should be refused"),
-        Err(e) => e.to_string(),
-    };
-    for needle in needles {
-        assert!(message.contains(needle), "{what}: the error «{message}» does not say «{needle}»");
-    }
-}
-
-/// Frames `from..from + 2` of `a` (which made refused calls) and its twin `b`: the same bits
-/// and, when `arms`, the same reuse of the history.
-fn same_frames(ctx: &crepuscular::GpuContext, a: &mut Host, b: &mut Host, from: u32, arms: bool) {
-    for k in from..from + 2 {
-        let (la, ta) = frame(ctx, a, k);
-        let (lb, tb) = frame(ctx, b, k);
-        assert!(lb.iter().flatten().any(|&v| v > 0.0), "frame {k}: no in-scattering at all");
-        assert_eq!(compare_bits(&la, &lb).differing, 0, "frame {k}: Lsctr differs from the twin's");
-        if arms {
-            assert_eq!((ta.full, ta.arm), (tb.full, tb.arm), "frame {k}");
-        }
-    }
-    a.volumetrics.collect_all().unwrap();
-    b.volumetrics.collect_all().unwrap();
-    ctx.take_uncaptured().unwrap();
-}
 
 fn texture(
     device: &wgpu::Device,
@@ -104,7 +70,7 @@ fn meshes_and_placements_are_checked_before_anything_is_made() {
     let settings = host::settings(&scene, Method::Adaptive);
     let mut a = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
     let mut b = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
-    same_frames(&ctx, &mut a, &mut b, 0, true);
+    same_frames(&ctx, &mut a, &mut b, 0, false, true);
     let v = &mut a.volumetrics;
     // 1. A triangle index out of range (was a panic in weld).
     let bad = Mesh { positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y], triangles: vec![[0, 1, 7]] };
@@ -137,7 +103,7 @@ fn meshes_and_placements_are_checked_before_anything_is_made() {
     b.volumetrics.remove_mesh(foreign).unwrap();
     refused("removed mesh", b.volumetrics.remove_mesh(foreign), &["was removed"]);
     v.remove_mesh(ball).unwrap();
-    same_frames(&ctx, &mut a, &mut b, 2, true);
+    same_frames(&ctx, &mut a, &mut b, 2, false, true);
 }
 
 #[test]
@@ -156,15 +122,15 @@ fn an_object_sent_far_away_and_back_renders_what_a_fresh_instance_does() {
     let object_a = a.volumetrics.add_object(mesh_a, here, ObjectFlags::CASTS_SHADOWS).unwrap();
     let mesh_b = b.volumetrics.add_mesh(cube).unwrap();
     b.volumetrics.add_object(mesh_b, here, ObjectFlags::CASTS_SHADOWS).unwrap();
-    same_frames(&ctx, &mut a, &mut b, 0, true);
+    same_frames(&ctx, &mut a, &mut b, 0, false, true);
     a.volumetrics.set_object_transform(object_a, Mat4::from_translation(Vec3::new(5e5, 0.0, 0.0))).unwrap();
-    let (far_frame, _) = frame(&ctx, &mut a, 2);
+    let (far_frame, _, _) = frame(&ctx, &mut a, 2);
     a.volumetrics.set_object_transform(object_a, here).unwrap();
     // The far frame lost the shafts' shadows (its depth range spans 5e5 m); the frames after
     // the return are the twin's again, bit for bit.
-    let (twin, _) = frame(&ctx, &mut b, 2);
+    let (twin, _, _) = frame(&ctx, &mut b, 2);
     assert!(compare_bits(&far_frame, &twin).differing > 0, "the far frame should differ from the twin's");
-    same_frames(&ctx, &mut a, &mut b, 3, false);
+    same_frames(&ctx, &mut a, &mut b, 3, false, false);
 }
 
 #[test]
@@ -192,7 +158,7 @@ fn targets_and_depth_buffers_are_checked_before_recording() {
     // Within the limit but not the textures' size: named as such (was 32-34 validation errors).
     let wide = [9000, 10];
     refused("9000x10 first", record_with(&ctx, &mut a, &depth, &hdr, wide), &["HostView.target", "9000x10"]);
-    same_frames(&ctx, &mut a, &mut b, 0, true);
+    same_frames(&ctx, &mut a, &mut b, 0, false, true);
     let (hdr, depth) = (a.hdr.create_view(&Default::default()), a.depth.create_view(&Default::default()));
     let attach = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
     // 3. A target of another format than `new` was given.
@@ -216,7 +182,7 @@ fn targets_and_depth_buffers_are_checked_before_recording() {
     refused("unbound depth", record_with(&ctx, &mut a, &unbound, &hdr, SIZE), &["TEXTURE_BINDING"]);
     let msaa = texture(device, SIZE, wgpu::TextureFormat::Depth32Float, attach, 4).create_view(&Default::default());
     refused("4x depth", record_with(&ctx, &mut a, &msaa, &hdr, SIZE), &["HostView.depth", "4 samples"]);
-    same_frames(&ctx, &mut a, &mut b, 2, true);
+    same_frames(&ctx, &mut a, &mut b, 2, false, true);
 }
 
 #[test]
@@ -230,7 +196,7 @@ fn a_depth_stencil_buffer_works_through_its_default_view() {
     let scene = host::scene(SIZE);
     let settings = host::settings(&scene, Method::Hybrid);
     let mut a = Host::new(device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
-    let (reference, _) = frame(&ctx, &mut a, 0);
+    let (reference, _, _) = frame(&ctx, &mut a, 0);
     // The same depth, copied into a depth-stencil texture by a depth-writing draw is more
     // than this test needs: clear it to the far plane (every ray a sky ray) and compare with
     // the Depth32Float buffer cleared the same way.
@@ -292,7 +258,7 @@ fn statistics_come_only_from_frames_that_ran() {
     drop(encoder);
     ctx.wait_idle().unwrap();
     assert!(a.volumetrics.collect().unwrap().is_empty(), "the dropped frame never ran");
-    let (_, ran) = frame(&ctx, &mut a, 2);
+    let (_, _, ran) = frame(&ctx, &mut a, 2);
     let stats = a.volumetrics.collect_all().unwrap();
     let frames: Vec<u64> = stats.iter().map(|s| s.ticket.frame).collect();
     assert_eq!(frames, vec![ran.frame], "only the frame that ran (the dropped one was {})", dropped.frame);
