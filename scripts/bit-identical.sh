@@ -11,7 +11,8 @@
 #        scripts/bit-identical.sh /tmp/base target/release/crepuscular /tmp/bitcheck
 # Covers the spot (dragon) and point (buddha) lights; every method (naive, hybrid, adaptive over
 # hybrid and over analytic, raymarch, froxel, analytic); scatter scale 2; the adaptive method's
-# thesis mask and stencil masked pass. Exits 1 on any difference.
+# thesis mask and stencil masked pass. Every base is named, so builds whose default base differs
+# compare the same work. Exits 1 on any difference.
 # Both builds read the built-in scenes from this checkout's crates/crepuscular/assets (unless
 # CREPUSCULAR_ASSETS says otherwise): a build from before they moved there (the top-level
 # assets/ of older commits) finds them too.
@@ -24,10 +25,10 @@ configs=(
   "hybrid|--method hybrid"
   "hybrid-s2|--method hybrid --scatter-scale 2"
   "naive-s2|--method naive --scatter-scale 2"
-  "adaptive|--method adaptive"
-  "adaptive-s2|--method adaptive --scatter-scale 2"
-  "adaptive-thesis|--method adaptive --mask thesis"
-  "adaptive-stencil|--method adaptive --masked-pass stencil"
+  "adaptive|--method adaptive --base hybrid"
+  "adaptive-s2|--method adaptive --base hybrid --scatter-scale 2"
+  "adaptive-thesis|--method adaptive --base hybrid --mask thesis"
+  "adaptive-stencil|--method adaptive --base hybrid --masked-pass stencil"
   "raymarch|--method raymarch"
   "froxel|--method froxel"
   "analytic|--method analytic"
@@ -41,8 +42,10 @@ for scene in ${SCENES:-dragon buddha}; do
     for side in base new; do
       bin=$base; [ "$side" = new ] && bin=$new
       # shellcheck disable=SC2086
+      log="$out/$side/$scene-$name.log"
       "$bin" render --scene "$scene" $args --frames "$frames" --start "$start" --size "$size" \
-        --hdr --out "$out/$side/$scene-$name" >/dev/null 2>&1
+        --hdr --out "$out/$side/$scene-$name" >"$log" 2>&1 \
+        || { echo "failed ($side build): $scene $name"; grep -v XDG_RUNTIME "$log" | tail -3; exit 1; }
     done
   done
 done
