@@ -111,7 +111,8 @@ pub use gpu::context::ContextOptions;
 pub use gpu::{AdapterSummary, GpuContext};
 pub use options::{
     Arm, Base, FrameStats, FrameTicket, FroxelOptions, MaskKind, MaskTile, MaskedPass, Method, Precision,
-    RenderOptions, Reuse, ScatterScale, ShadowFilter, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS, TILE,
+    RenderOptions, Reuse, ScatterScale, ShadowFilter, DEFAULT_FALLBACK_COVERAGE, DEFAULT_MEMORY_BUDGET,
+    DEFAULT_RAYMARCH_STEPS, TILE,
 };
 pub use passes::shadow_volumes::NONE_FRONT;
 pub use renderer::{FrameTiming, HostDepth, HostView, Renderer};

@@ -309,7 +309,21 @@ pub struct RenderOptions {
     pub froxel: FroxelOptions,
     /// The in-scattering's shadow-map filter; `None`: the method's own ([`Self::shadow_filter`]).
     pub shadow_filter: Option<ShadowFilter>,
+    /// The GPU memory the passes may allocate (bytes; default [`DEFAULT_MEMORY_BUDGET`]):
+    /// computed from the light, the options and the image size before anything is made (an
+    /// upper-bound estimate of every texture and buffer), and a configuration over it refused
+    /// with [`Error::OverBudget`], which says what to change (the largest `shadow_map_size`
+    /// that fits). Each texture is also checked against the device's limits (side, layers,
+    /// largest allocation) whatever the budget.
+    pub memory_budget: u64,
 }
+
+/// Default [`RenderOptions::memory_budget`] (bytes): 768 MiB of GPU memory. On a software
+/// adapter (lavapipe) GPU memory is the process's own and the process needs about 120–160 MB
+/// besides (the Vulkan driver, LLVM, the compiled shaders), so this keeps every accepted input
+/// under 1 GB resident (docs/RELIABILITY.md, item 13). Raise it for larger shadow maps or
+/// images on a device that has the memory.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 768 << 20;
 
 /// Default [`RenderOptions::raymarch_steps`]: Bevy's `VolumetricFog::step_count`.
 pub const DEFAULT_RAYMARCH_STEPS: u32 = 64;
@@ -348,6 +362,7 @@ impl RenderOptions {
             raymarch_steps: DEFAULT_RAYMARCH_STEPS,
             froxel: FroxelOptions::default(),
             shadow_filter: None,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
         }
     }
 
@@ -430,6 +445,9 @@ impl RenderOptions {
         self.froxel.validate()?;
         if self.fallback_coverage.is_nan() {
             return Err(Error::InvalidOption("the fallback coverage must be a number".into()));
+        }
+        if self.memory_budget == 0 {
+            return Err(Error::InvalidOption("the memory budget must be at least 1 byte, got 0".into()));
         }
         Ok(())
     }

@@ -31,7 +31,8 @@ use crate::scene::Scene;
 pub use crate::core::{HostDepth, HostView, CAMERA_NEAR};
 pub use crate::options::{
     Arm, Base, FrameStats, FrameTicket, FroxelOptions, MaskTile, MaskedPass, Method, RenderOptions, Reuse,
-    ScatterScale, ShadowFilter, ARM_PASSES, DEFAULT_FALLBACK_COVERAGE, DEFAULT_RAYMARCH_STEPS, MASK_PASSES,
+    ScatterScale, ShadowFilter, ARM_PASSES, DEFAULT_FALLBACK_COVERAGE, DEFAULT_MEMORY_BUDGET, DEFAULT_RAYMARCH_STEPS,
+    MASK_PASSES,
 };
 
 /// What one frame cost and did.
@@ -99,6 +100,7 @@ pub struct Renderer {
 impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
+        Self::check_memory(&ctx.device, scene, &options)?;
         let core = Core::new(ctx, scene, options)?;
         let own = ctx.scoped("renderer creation", || OwnPasses::new(&ctx.device, &core))?;
         Ok(Self { core, own })
@@ -135,6 +137,7 @@ impl Renderer {
         scene: &Scene,
         options: RenderOptions,
     ) -> Result<Self> {
+        Self::check_memory(device, scene, &options)?;
         let core = Core::from_device(device, queue, scene, options)?;
         let own = OwnPasses::new(device, &core);
         Ok(Self { core, own })
@@ -155,9 +158,21 @@ impl Renderer {
         scene: &Scene,
         options: RenderOptions,
     ) -> Result<Self> {
+        Self::check_memory(device, scene, &options)?;
         let (core, rebuilt) = self.core.reconfigured(device, queue, scene, options)?;
         let own = if rebuilt { OwnPasses::new(device, &core) } else { self.own };
         Ok(Self { core, own })
+    }
+
+    /// The memory check of the core and this harness's own targets together (see
+    /// [`RenderOptions::memory_budget`]), before anything is made. Options out of range are
+    /// left to the core's checks, which name them.
+    fn check_memory(device: &wgpu::Device, scene: &Scene, options: &RenderOptions) -> Result<()> {
+        if options.validate().is_err() || Core::supports(scene, options.scattering_method()).is_err() {
+            return Ok(());
+        }
+        let geometry = Core::scene_geometry(scene);
+        crate::core::budget::check(&device.limits(), scene, options, geometry, Some(options.size))
     }
 
     /// Checks that a `size` image fits `ctx`'s device, before anything is created: each side

@@ -26,6 +26,8 @@ pub struct Options {
     pub froxel: crepuscular::FroxelOptions,
     /// The in-scattering's shadow-map filter; `None`: the method's own.
     pub shadow_filter: Option<ShadowFilter>,
+    /// GPU memory budget (bytes; command line only).
+    pub memory_budget: u64,
 }
 
 impl Options {
@@ -43,6 +45,7 @@ impl Options {
             raymarch_steps: options.raymarch_steps,
             froxel: options.froxel,
             shadow_filter: options.shadow_filter,
+            memory_budget: options.memory_budget,
         }
     }
 
@@ -64,6 +67,7 @@ impl Options {
             raymarch_steps: self.raymarch_steps,
             froxel: self.froxel,
             shadow_filter: self.shadow_filter,
+            memory_budget: self.memory_budget,
         }
     }
 
@@ -227,6 +231,7 @@ mod tests {
             raymarch_steps: 64,
             froxel: crepuscular::FroxelOptions::default(),
             shadow_filter: None,
+            memory_budget: crepuscular::DEFAULT_MEMORY_BUDGET,
         };
         assert!(o.check().unwrap_err().contains("scatter scale"));
         assert!(Options { scatter_scale: 2, ..o }.check().unwrap_err().contains("at least 1"));

@@ -29,6 +29,7 @@
 //! Follows the thesis (H.-Y. Lin, temporally adaptive sampling), over Wyman & Ramsey 2008
 //! (hybrid) and Sun et al. 2005 (airlight); the peers as in their passes' modules.
 
+pub(crate) mod budget;
 mod build;
 mod debug;
 mod frame;
@@ -260,6 +261,7 @@ impl Core {
         if options.method == Method::Froxel {
             options.froxel.check_fits(options.size, &ctx.device.limits())?;
         }
+        budget::check(&ctx.device.limits(), scene, &options, Self::scene_geometry(scene), None)?;
         let blendable = wgpu::Features::FLOAT32_BLENDABLE;
         if Self::required_features(options.scattering_method()).contains(blendable)
             && !ctx.device.features().contains(blendable)
@@ -404,8 +406,28 @@ impl Core {
         Self::check_options(device, scene, options)
     }
 
-    /// Every reason [`Self::from_device`] can refuse `scene` and `options` on `device`.
+    /// Every reason [`Self::from_device`] can refuse `scene` and `options` on `device`: those
+    /// of [`Self::check_options_with`] for `scene`'s objects.
     pub fn check_options(device: &wgpu::Device, scene: &Scene, options: &RenderOptions) -> Result<()> {
+        Self::check_options_with(device, scene, options, Self::scene_geometry(scene))
+    }
+
+    /// The objects' GPU buffers of `scene` for the memory estimate ([`budget::geometry_bytes`]).
+    pub(crate) fn scene_geometry(scene: &Scene) -> u64 {
+        budget::geometry_bytes(scene.objects.iter().map(|o| (&o.mesh, o.casts_shadows)))
+    }
+
+    /// Every reason to refuse `scene`'s light and medium with `options` on `device`, the objects'
+    /// buffers being `geometry` bytes ([`budget::geometry_bytes`]): options out of range, a
+    /// scene the method does not support ([`Self::supports`]), a froxel grid over the device's
+    /// limits, missing device features, and a texture over the device's limits or the whole
+    /// over [`RenderOptions::memory_budget`] ([`Error::OverBudget`], see `budget.rs`).
+    pub(crate) fn check_options_with(
+        device: &wgpu::Device,
+        scene: &Scene,
+        options: &RenderOptions,
+        geometry: u64,
+    ) -> Result<()> {
         options.validate()?;
         Self::supports(scene, options.scattering_method())?;
         if options.method == Method::Froxel {
@@ -418,7 +440,7 @@ impl Core {
                 options.method.name()
             )));
         }
-        Ok(())
+        budget::check(&device.limits(), scene, options, geometry, None)
     }
 
     /// Fills object slot `slot` (emptied first if filled) with `desc` at `pose`, in place: the

@@ -36,7 +36,7 @@ use crate::core::{Core, DsSource, HostView, Output, Poses};
 use crate::error::{Error, Result};
 use crate::options::{
     Base, FrameStats, FrameTicket, MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale,
-    ShadowFilter, DEFAULT_FALLBACK_COVERAGE,
+    ShadowFilter, DEFAULT_FALLBACK_COVERAGE, DEFAULT_MEMORY_BUDGET,
 };
 use crate::passes::geometry::ObjectDesc;
 use crate::scene::{Camera, Light, Medium, Mesh, RenderSettings, Scene, Timeline};
@@ -121,6 +121,9 @@ pub struct Settings {
     /// The in-scattering's shadow-map filter; `None`: the method's own (see
     /// [`RenderOptions::shadow_filter`]).
     pub shadow_filter: Option<ShadowFilter>,
+    /// The GPU memory the passes and the objects' buffers may take (bytes; see
+    /// [`RenderOptions::memory_budget`], default [`DEFAULT_MEMORY_BUDGET`]).
+    pub memory_budget: u64,
 }
 
 impl Default for Settings {
@@ -139,6 +142,7 @@ impl Default for Settings {
             march_step: 0.05,
             max_samples: 1024,
             shadow_filter: None,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
         }
     }
 }
@@ -158,6 +162,7 @@ impl Settings {
             march_step: Some(self.march_step),
             max_samples: Some(self.max_samples),
             shadow_filter: self.shadow_filter,
+            memory_budget: self.memory_budget,
             // The peers' knobs (raymarch steps, the froxel grid) at their defaults.
             ..RenderOptions::new(size, self.method)
         }
@@ -292,6 +297,11 @@ impl Volumetrics {
         self.check_instance("mesh", mesh.instance, mesh.key)?;
         let m = self.meshes.get(mesh.key).map_err(|miss| stale("mesh", mesh.key, miss))?.clone();
         check_placement(&world_from_object, m.bounds())?;
+        if let Some(size) = self.size() {
+            // The objects' buffers grow with it: the memory budget with the new object.
+            let geometry = self.geometry(Some((&m, flags.casts_shadows)));
+            Core::check_options_with(&self.device, &self.scene, &self.settings.options(size), geometry)?;
+        }
         let key = self.objects.insert(HostObject { mesh: m.clone(), flags, pose: world_from_object });
         if let Some(core) = &mut self.core {
             if let Err(e) = core.set_object(&self.device, key.index as usize, desc(&m, flags), world_from_object) {
@@ -536,10 +546,13 @@ impl Volumetrics {
     /// before the first frame, any size): checked before anything changes.
     fn check(&self, scene: &Scene, settings: &Settings, size: Option<[u32; 2]>) -> Result<()> {
         let options = settings.options(size.unwrap_or([1, 1]));
-        match &self.core {
-            Some(c) => c.check_reconfigure(&self.device, scene, &options),
-            None => Core::check_options(&self.device, scene, &options),
-        }
+        Core::check_options_with(&self.device, scene, &options, self.geometry(None))
+    }
+
+    /// The objects' GPU buffers for the memory estimate, with `extra` added.
+    fn geometry(&self, extra: Option<(&Arc<Mesh>, bool)>) -> u64 {
+        let objects = self.objects.iter().map(|(_, o)| (&o.mesh, o.flags.casts_shadows));
+        crate::core::budget::geometry_bytes(objects.chain(extra))
     }
 
     /// Checks `scene` and `settings` (see [`Self::check`]), then makes them the handle's,
@@ -561,6 +574,9 @@ impl Volumetrics {
     fn ensure_built(&mut self, size: [u32; 2]) -> Result<()> {
         self.check_size(size)?;
         if self.core.is_none() {
+            // Every refusal (the memory budget with the objects added so far among them)
+            // before anything is made.
+            self.check(&self.scene, &self.settings, Some(size))?;
             let options = self.settings.options(size);
             let mut core = Core::from_device(&self.device, &self.queue, &self.scene, options)?;
             for (slot, o) in self.objects.iter() {
