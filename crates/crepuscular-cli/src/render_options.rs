@@ -148,7 +148,7 @@ pub struct RenderOptionArgs {
     /// integrates exactly with four walks). Default: the method's own.
     #[arg(long, value_enum)]
     pub shadow_filter: Option<ShadowFilterArg>,
-    /// GPU memory the passes may allocate, in MiB (1 to 1048576; default 768, which keeps any
+    /// GPU memory the passes may allocate, in MiB (1 to 1048576; default 640, which keeps any
     /// accepted input under 1 GB resident on lavapipe). Computed before anything is made: a
     /// shadow map or image over it is refused, with the largest shadow_map_size that fits.
     #[arg(long, default_value_t = crepuscular::DEFAULT_MEMORY_BUDGET >> 20,

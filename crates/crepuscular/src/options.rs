@@ -318,12 +318,13 @@ pub struct RenderOptions {
     pub memory_budget: u64,
 }
 
-/// Default [`RenderOptions::memory_budget`] (bytes): 768 MiB of GPU memory. On a software
-/// adapter (lavapipe) GPU memory is the process's own and the process needs about 120–160 MB
-/// besides (the Vulkan driver, LLVM, the compiled shaders), so this keeps every accepted input
-/// under 1 GB resident (docs/RELIABILITY.md, item 13). Raise it for larger shadow maps or
-/// images on a device that has the memory.
-pub const DEFAULT_MEMORY_BUDGET: u64 = 768 << 20;
+/// Default [`RenderOptions::memory_budget`] (bytes): 640 MiB of GPU memory. On a software
+/// adapter (lavapipe) GPU memory is the process's own, and the process needs 115–160 MB
+/// besides (the Vulkan driver, LLVM, the compiled shaders; up to 80 MB more from run to run),
+/// so this keeps every accepted input under 1 GB resident with a margin (docs/RELIABILITY.md,
+/// item 13; measured at the largest accepted shadow maps: 0.78–0.86 GB). Raise it for larger
+/// shadow maps or images on a device that has the memory.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 640 << 20;
 
 /// Default [`RenderOptions::raymarch_steps`]: Bevy's `VolumetricFog::step_count`.
 pub const DEFAULT_RAYMARCH_STEPS: u32 = 64;

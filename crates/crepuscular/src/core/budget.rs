@@ -92,7 +92,7 @@ impl MemoryEstimate {
     }
 }
 
-/// `bytes` for a message: `805.3 MB (768 MiB)` style, decimal with the binary in brackets
+/// `bytes` for a message: `671.1 MB (640 MiB)` style, decimal with the binary in brackets
 /// when it is a round number of MiB.
 pub fn bytes(b: u64) -> String {
     let decimal = if b >= 1_000_000_000 {
@@ -155,7 +155,7 @@ pub(crate) fn harness(size: [u32; 2]) -> (Vec<PlannedTexture>, Vec<(&'static str
 
 /// The estimate for a light of `kind` with a `map`² shadow map and `options` (its image size
 /// among them), with the objects' buffers given as `geometry` bytes ([`geometry_bytes`]).
-fn estimate_at(kind: LightKind, map: u32, options: &RenderOptions, geometry: u64) -> MemoryEstimate {
+pub(crate) fn estimate_at(kind: LightKind, map: u32, options: &RenderOptions, geometry: u64) -> MemoryEstimate {
     let faces = match kind {
         LightKind::Point => 6,
         LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
@@ -323,7 +323,7 @@ pub(crate) fn check(
         Some(why) => why.clone(),
         None if e.total() > options.memory_budget => format!(
             "the passes would allocate about {} of GPU memory (an upper-bound estimate; largest parts: {}), over \
-             the memory budget of {} (RenderOptions::memory_budget)",
+             the memory budget of {} (memory_budget)",
             bytes(e.total()),
             e.largest_parts(4),
             bytes(options.memory_budget)
@@ -524,7 +524,7 @@ mod tests {
         for (method, largest) in [(Method::Naive, "at most 5"), (Method::Analytic, "at most 4")] {
             let options = RenderOptions::new([480, 270], method);
             let m = check(&limits, &point(8192), &options, geometry, Some([480, 270])).unwrap_err().to_string();
-            for needle in ["GPU memory", "shadow map", "805.3 MB (768 MiB)", "memory_budget", largest] {
+            for needle in ["GPU memory", "shadow map", "671.1 MB (640 MiB)", "memory_budget", largest] {
                 assert!(m.contains(needle), "{method:?}: «{m}» does not say «{needle}»");
             }
         }

@@ -291,8 +291,11 @@ impl Volumetrics {
     /// history stays, and the exact mask recomputes only the pixels the new object changes
     /// (itself and its shadow).
     ///
-    /// Refused, with nothing added: an unknown, removed or foreign `mesh`, and a
-    /// `world_from_object` that [`Self::set_object_transform`] refuses.
+    /// Refused, with nothing added: an unknown, removed or foreign `mesh`, a
+    /// `world_from_object` that [`Self::set_object_transform`] refuses, and (after the first
+    /// frame) an object whose buffers would take the passes and objects over
+    /// [`Settings::memory_budget`] ([`Error::OverBudget`]; before the first frame the first
+    /// [`Self::record`] checks every object added).
     pub fn add_object(&mut self, mesh: MeshId, world_from_object: Mat4, flags: ObjectFlags) -> Result<ObjectId> {
         self.check_instance("mesh", mesh.instance, mesh.key)?;
         let m = self.meshes.get(mesh.key).map_err(|miss| stale("mesh", mesh.key, miss))?.clone();
@@ -351,6 +354,16 @@ impl Volumetrics {
         self.objects.len()
     }
 
+    /// The GPU memory (bytes) the passes at a viewport of `size` and the objects' buffers take
+    /// with the current light and settings: the upper-bound estimate that
+    /// [`Settings::memory_budget`] is checked against (see [`RenderOptions::memory_budget`]).
+    pub fn memory_estimate(&self, size: [u32; 2]) -> u64 {
+        let light = &self.scene.light;
+        let options = self.settings.options(size);
+        crate::core::budget::estimate_at(light.kind.clone(), light.shadow_map_size, &options, self.geometry(None))
+            .total()
+    }
+
     /// Object slots the core's buffers hold now and how many times they were reallocated
     /// (doubling) since the first frame: `None` before the first frame.
     pub fn object_capacity(&self) -> Option<(usize, u32)> {
@@ -377,7 +390,10 @@ impl Volumetrics {
     /// direction that is not a unit vector), and a light the method cannot render with the
     /// current medium (`Core::supports`: a directional light in a medium without bounds; under
     /// `analytic`, a point or spot light outside the fog box). The error names the field and
-    /// the allowed range.
+    /// the allowed range. A shadow map whose passes (at the built viewport, or at any before
+    /// the first frame) would be over [`Settings::memory_budget`] or a texture over the
+    /// device's limits is refused with [`Error::OverBudget`], naming the largest
+    /// `shadow_map_size` that fits.
     pub fn set_light(&mut self, light: Light) -> Result<()> {
         light.check()?;
         let candidate = Scene { light, ..self.scene.clone() };
@@ -420,8 +436,9 @@ impl Volumetrics {
     /// Refused, with the handle unchanged: a method whose device features the device lacks,
     /// values out of range (a march step that is not a positive number of metres, a sample
     /// bound outside 1..=65536, a NaN fallback coverage, the thesis mask or the stencil pass
-    /// over `analytic`), and a method that cannot render the current light and medium
-    /// (`Core::supports`).
+    /// over `analytic`), a method that cannot render the current light and medium
+    /// (`Core::supports`), and settings whose passes would be over their
+    /// [`Settings::memory_budget`] or over the device's limits ([`Error::OverBudget`]).
     pub fn set_settings(&mut self, settings: Settings) -> Result<()> {
         let mut candidate = self.scene.clone();
         candidate.render.march_step = settings.march_step;
@@ -441,8 +458,9 @@ impl Volumetrics {
     /// are kept. [`Self::record`] resizes by itself when the host's viewport changed.
     ///
     /// Refused, with the handle unchanged: a side of 0 pixels or over the device's
-    /// `max_texture_dimension_2d`, and a size the method cannot take (a froxel grid over the
-    /// device's limits).
+    /// `max_texture_dimension_2d`, a size the method cannot take (a froxel grid over the
+    /// device's limits), and a size whose passes would be over [`Settings::memory_budget`]
+    /// ([`Error::OverBudget`]).
     pub fn resize(&mut self, size: [u32; 2]) -> Result<()> {
         self.check_size(size)?;
         if self.size().is_some_and(|built| built != size) {
@@ -476,7 +494,9 @@ impl Volumetrics {
     /// than `view.size`; a `depth` view whose texture has no depth aspect (e.g. `R32Float`),
     /// no `TEXTURE_BINDING`, is multisampled, or is of another size than `view.size`. A
     /// depth-stencil texture works through any view of it: its depth aspect is read (mip 0,
-    /// layer 0 of the texture behind `depth`).
+    /// layer 0 of the texture behind `depth`). The first frame (and one at a new size) is
+    /// refused with [`Error::OverBudget`] when the passes at `view.size` with the objects
+    /// would be over [`Settings::memory_budget`] (see [`Self::resize`]).
     pub fn record(&mut self, encoder: &mut wgpu::CommandEncoder, view: &HostView<'_>) -> Result<FrameTicket> {
         self.check_size(view.size)?;
         check_host_textures(view, self.target_format)?;
