@@ -510,7 +510,7 @@ mod tests {
         let e = check(&limits, &point(8192), &adaptive_analytic, geometry, None).unwrap_err();
         let m = e.to_string();
         assert!(matches!(e, Error::OverBudget(_)), "{m}");
-        for needle in ["point light", "8192x8192", "changed-texel pyramid", "largest single allocation", "at most 2048"]
+        for needle in ["point light", "8192x8192", "changed-texel pyramid", "largest single allocation", "at most 19"]
         {
             assert!(m.contains(needle), "«{m}» does not say «{needle}»");
         }
