@@ -178,6 +178,25 @@ def scenes():
     return out
 
 
+def handle_api():
+    """Byte programs for the handle_api target (see fuzz_targets/handle_api.rs for the decoding):
+    a ball added and placed, a spot light, then for each method its settings and two frames."""
+    f = lambda x: int(round(x * 16 + 135))  # a float byte: (b - 135) / 16
+    ball = [0, 1, 9, 4]  # add_mesh: a sphere of 12 segments and 6 rings
+    place = [3, 0, 4, 0, f(0), f(1), f(0), f(0), f(0), f(1.5), f(0), 1]  # add_object at (0, 1.5, 0)
+    light = [7, 1, f(0), f(0), f(0), 0, 0, 0, f(0), f(3), f(0)]  # a spot light at (0, 3, 0)
+    frame = [12, 2, 16, 8, 0, 2, 1]  # a 32x24 frame, submitted
+    seeds = {}
+    for k, method in enumerate(["naive", "hybrid", "adaptive", "raymarch", "froxel", "analytic"]):
+        settings = [9, k, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]
+        seeds[f"{method}.bin"] = bytes(ball + place + light + settings + frame + frame)
+    # Adaptive over analytic; a move between the frames; a removal.
+    settings = [9, 2, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]
+    move = [6, 0, 4, 0, f(0), f(1), f(0), f(0), f(0.5), f(1.5), f(0)]
+    seeds["adaptive-analytic.bin"] = bytes(ball + place + light + settings + frame + move + frame + [5, 0] + frame)
+    return seeds
+
+
 def main():
     v, f = small_mesh()
     seeds = {
@@ -189,6 +208,7 @@ def main():
         "gltf": {"piece.gltf": gltf(v, f)},
         "glb": {"piece.glb": glb(v, f)},
         "scene": {f"{name}.toml": text for name, text in scenes().items()},
+        "handle_api": handle_api(),
     }
     binary = ply_binary(v, f, False)
     ascii_ply = ply_ascii(v, f)

@@ -11,6 +11,10 @@
 # The 1 s timeout is wall-clock time: on a busy machine, a low priority (`nice`) can starve the
 # fuzzer long enough for a spurious timeout; rerun such an input alone (`cargo +nightly fuzz run
 # TARGET fuzz/artifacts/TARGET/timeout-...`) before taking it for a hang.
+# The handle_api target (the `Volumetrics` calls on lavapipe) gets its own limits: -timeout=60
+# (an input's first frame builds the passes: up to seconds on lavapipe), -rss_limit_mb=2048 (the
+# Vulkan driver, LLVM and ASan's quarantine come on top of the inputs' GPU memory, which its
+# decoded budgets cap at 64 MiB) and no leak detection (lavapipe leaves allocations at exit).
 # Each target's log is $FUZZ_LOGS/<target>.log (default fuzz/logs); its last lines give
 # executions, coverage and peak RSS. With -jobs=1 libFuzzer runs the fuzzing in one child
 # process that logs to fuzz-0.log; that log is appended to the target's log.
@@ -25,7 +29,7 @@ seconds=$1
 shift
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-    targets=(scene obj ply_ascii ply_binary ply_gz stl gltf glb)
+    targets=(scene obj ply_ascii ply_binary ply_gz stl gltf glb handle_api)
 fi
 
 python3 fuzz/make_seeds.py || exit 1
@@ -36,8 +40,12 @@ failed=()
 for target in "${targets[@]}"; do
     echo "== $target: $seconds s"
     start=$(date +%s)
-    cargo +nightly fuzz run --release "$target" "fuzz/corpus/$target" -- \
-        -max_total_time="$seconds" -rss_limit_mb=1024 -timeout=1 -jobs=1 -workers=1 -print_final_stats=1 \
+    case $target in
+        handle_api) limits=(-rss_limit_mb=2048 -timeout=60) asan=detect_leaks=0 ;;
+        *) limits=(-rss_limit_mb=1024 -timeout=1) asan=${ASAN_OPTIONS:-} ;;
+    esac
+    ASAN_OPTIONS=$asan cargo +nightly fuzz run --release "$target" "fuzz/corpus/$target" -- \
+        -max_total_time="$seconds" "${limits[@]}" -jobs=1 -workers=1 -print_final_stats=1 \
         >"$logs/$target.log" 2>&1
     status=$?
     if [ -f fuzz-0.log ]; then
