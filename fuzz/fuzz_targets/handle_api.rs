@@ -90,7 +90,12 @@ fn view_matrices(size: [u32; 2]) -> (Mat4, Mat4) {
     (view, proj)
 }
 
-fn texture(device: &wgpu::Device, size: [u32; 2], format: wgpu::TextureFormat, usage: wgpu::TextureUsages) -> wgpu::Texture {
+fn texture(
+    device: &wgpu::Device,
+    size: [u32; 2],
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some("fuzz host"),
         size: wgpu::Extent3d { width: size[0].max(1), height: size[1].max(1), depth_or_array_layers: 1 },
@@ -157,7 +162,11 @@ fn canonical_frame(ctx: &GpuContext, v: &mut Volumetrics) -> Vec<u16> {
         t.as_image_copy(),
         wgpu::TexelCopyBufferInfo {
             buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(size[1]) },
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(size[1]),
+            },
         },
         wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
     );
@@ -224,18 +233,21 @@ impl Input<'_> {
     fn mesh(&mut self) -> Mesh {
         match self.byte() % 7 {
             0 => Shape::Box { size: Vec3::splat(self.positive().abs().clamp(0.01, 3.0)) }.mesh(),
-            1 => Shape::Sphere { radius: 0.3, segments: 3 + self.byte() as u32 % 12, rings: 2 + self.byte() as u32 % 6 }.mesh(),
+            1 => {
+                Shape::Sphere { radius: 0.3, segments: 3 + self.byte() as u32 % 12, rings: 2 + self.byte() as u32 % 6 }
+                    .mesh()
+            }
             2 => Mesh::default(),
             3 => Mesh { positions: vec![Vec3::ZERO, Vec3::ZERO, Vec3::X], triangles: vec![[0, 1, 2]] },
-            4 => Mesh { positions: vec![Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 0.0), Vec3::Y], triangles: vec![[0, 1, 2]] },
+            4 => {
+                Mesh { positions: vec![Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 0.0), Vec3::Y], triangles: vec![[0, 1, 2]] }
+            }
             _ => {
                 // A soup from the input: up to 8 vertices, 8 triangles, indices a little past the end.
                 let n = 1 + self.byte() as usize % 8;
                 let positions = (0..n).map(|_| self.vec3()).collect();
                 let t = self.byte() as usize % 9;
-                let triangles = (0..t)
-                    .map(|_| [0; 3].map(|_: u32| self.byte() as u32 % (n as u32 + 2)))
-                    .collect();
+                let triangles = (0..t).map(|_| [0; 3].map(|_: u32| self.byte() as u32 % (n as u32 + 2))).collect();
                 Mesh { positions, triangles }
             }
         }
@@ -260,15 +272,22 @@ impl Input<'_> {
     fn light(&mut self) -> Light {
         let kind = match self.byte() % 3 {
             0 => LightKind::Point,
-            1 => LightKind::Spot { target: self.vec3(), cutoff_deg: self.pick(&[30.0, 1.0, 80.0, 0.5, 89.0, f32::NAN]) },
-            _ => LightKind::Directional { direction: self.pick(&[Vec3::NEG_Y, Vec3::new(0.3, -1.0, 0.2).normalize(), Vec3::ZERO, Vec3::X * 2.0]) },
+            1 => {
+                LightKind::Spot { target: self.vec3(), cutoff_deg: self.pick(&[30.0, 1.0, 80.0, 0.5, 89.0, f32::NAN]) }
+            }
+            _ => LightKind::Directional {
+                direction: self.pick(&[Vec3::NEG_Y, Vec3::new(0.3, -1.0, 0.2).normalize(), Vec3::ZERO, Vec3::X * 2.0]),
+            },
         };
         let shadow_map_size = self.pick(&[256, 16, 100, 512, 1024, 2048, 4096, 8192, 15, 0, 9000]);
-        let intensity = self.pick(&[Vec3::splat(20.0), Vec3::ZERO, Vec3::splat(-1.0), Vec3::splat(1e9), Vec3::splat(f32::NAN)]);
+        let intensity =
+            self.pick(&[Vec3::splat(20.0), Vec3::ZERO, Vec3::splat(-1.0), Vec3::splat(1e9), Vec3::splat(f32::NAN)]);
         Light { kind, position: self.vec3(), intensity, shadow_map_size }
     }
     fn medium(&mut self) -> Medium {
-        let sigma = |i: &mut Self| i.pick(&[Vec3::splat(0.1), Vec3::ZERO, Vec3::splat(-0.1), Vec3::splat(1e5), Vec3::splat(f32::NAN)]);
+        let sigma = |i: &mut Self| {
+            i.pick(&[Vec3::splat(0.1), Vec3::ZERO, Vec3::splat(-0.1), Vec3::splat(1e5), Vec3::splat(f32::NAN)])
+        };
         let phase = match self.byte() % 3 {
             0 => Phase::Isotropic,
             _ => Phase::HenyeyGreenstein(self.pick(&[0.4, -0.5, 0.99, -1.5, f32::NAN])),
@@ -283,7 +302,11 @@ impl Input<'_> {
         Settings {
             method: self.pick(&Method::ALL),
             base: self.pick(&[Base::Hybrid, Base::Analytic]),
-            scatter_scale: self.pick(&[ScatterScale::Full, ScatterScale::from_divisor(2).unwrap(), ScatterScale::from_divisor(4).unwrap()]),
+            scatter_scale: self.pick(&[
+                ScatterScale::Full,
+                ScatterScale::from_divisor(2).unwrap(),
+                ScatterScale::from_divisor(4).unwrap(),
+            ]),
             mask: self.pick(&[MaskKind::Exact, MaskKind::Thesis, MaskKind::All]),
             reuse: self.pick(&[Reuse::THESIS, Reuse::Never, Reuse::ALWAYS]),
             fallback_coverage: self.pick(&[0.85, 2.0, 0.0, f64::NAN]),
@@ -291,7 +314,12 @@ impl Input<'_> {
             masked_pass: self.pick(&[MaskedPass::Tiles, MaskedPass::Stencil]),
             march_step: self.pick(&[0.05, 0.2, 0.0, -0.05, f32::NAN, 1e-4]),
             max_samples: self.pick(&[256, 16, 1, 0, 70000]),
-            shadow_filter: self.pick(&[None, Some(ShadowFilter::Bilinear), Some(ShadowFilter::Hard), Some(ShadowFilter::Box)]),
+            shadow_filter: self.pick(&[
+                None,
+                Some(ShadowFilter::Bilinear),
+                Some(ShadowFilter::Hard),
+                Some(ShadowFilter::Box),
+            ]),
             // Never the default (640 MiB): the fuzzer's RSS limit is 1 GB.
             memory_budget: self.pick(&[64 << 20, 16 << 20, 4 << 20, 1 << 20, 0]),
         }
@@ -426,5 +454,8 @@ fuzz_target!(|data: &[u8]| {
     v.reset_history();
     let frame = canonical_frame(ctx, &mut v);
     let differing = frame.iter().zip(&w.reference).filter(|(a, b)| a != b).count();
-    assert_eq!(differing, 0, "the canonical frame after the calls differs from a fresh instance's in {differing} values");
+    assert_eq!(
+        differing, 0,
+        "the canonical frame after the calls differs from a fresh instance's in {differing} values"
+    );
 });

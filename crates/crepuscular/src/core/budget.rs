@@ -87,7 +87,7 @@ impl MemoryEstimate {
             })
             .chain(self.buffers.iter().map(|(w, b)| (w.to_string(), *b)))
             .collect();
-        parts.sort_by(|a, b| b.1.cmp(&a.1));
+        parts.sort_by_key(|p| std::cmp::Reverse(p.1));
         parts.iter().take(n).map(|(w, b)| format!("{w} {}", bytes(*b))).collect::<Vec<_>>().join(", ")
     }
 }
@@ -102,7 +102,7 @@ pub fn bytes(b: u64) -> String {
     } else {
         format!("{:.1} kB", b as f64 / 1e3)
     };
-    if b >= 1 << 20 && b % (1 << 20) == 0 {
+    if b >= 1 << 20 && b.is_multiple_of(1 << 20) {
         format!("{decimal} ({} MiB)", b >> 20)
     } else {
         decimal
@@ -510,8 +510,7 @@ mod tests {
         let e = check(&limits, &point(8192), &adaptive_analytic, geometry, None).unwrap_err();
         let m = e.to_string();
         assert!(matches!(e, Error::OverBudget(_)), "{m}");
-        for needle in ["point light", "8192x8192", "changed-texel pyramid", "largest single allocation", "at most 19"]
-        {
+        for needle in ["point light", "8192x8192", "changed-texel pyramid", "largest single allocation", "at most 19"] {
             assert!(m.contains(needle), "«{m}» does not say «{needle}»");
         }
         // Raising the budget does not lift a device limit.

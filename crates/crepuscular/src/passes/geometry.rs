@@ -631,6 +631,7 @@ impl SceneGeometry {
 }
 
 #[cfg(test)]
+#[allow(clippy::single_range_in_vec_init)] // the free list holding one range is what is tested
 mod tests {
     use super::FreeRanges;
 
