@@ -310,7 +310,22 @@ pub struct RenderOptions {
     pub froxel: FroxelOptions,
     /// The in-scattering's shadow-map filter; `None`: the method's own ([`Self::shadow_filter`]).
     pub shadow_filter: Option<ShadowFilter>,
+    /// The GPU memory the passes may allocate (bytes; default [`DEFAULT_MEMORY_BUDGET`]):
+    /// computed from the light, the options and the image size before anything is made (an
+    /// upper-bound estimate of every texture and buffer), and a configuration over it refused
+    /// with [`Error::OverBudget`], which says what to change (the largest `shadow_map_size`
+    /// that fits). Each texture is also checked against the device's limits (side, layers,
+    /// largest allocation) whatever the budget.
+    pub memory_budget: u64,
 }
+
+/// Default [`RenderOptions::memory_budget`] (bytes): 640 MiB of GPU memory. On a software
+/// adapter (lavapipe) GPU memory is the process's own, and the process needs 115–160 MB
+/// besides (the Vulkan driver, LLVM, the compiled shaders; up to 80 MB more from run to run),
+/// so this keeps every accepted input under 1 GB resident with a margin (docs/RELIABILITY.md,
+/// item 13; measured at the largest accepted shadow maps: 0.78–0.86 GB). Raise it for larger
+/// shadow maps or images on a device that has the memory.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 640 << 20;
 
 /// Default [`RenderOptions::raymarch_steps`]: Bevy's `VolumetricFog::step_count`.
 pub const DEFAULT_RAYMARCH_STEPS: u32 = 64;
@@ -378,6 +393,7 @@ impl RenderOptions {
             raymarch_steps: DEFAULT_RAYMARCH_STEPS,
             froxel: FroxelOptions::default(),
             shadow_filter: None,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
         }
     }
 
@@ -463,6 +479,9 @@ impl RenderOptions {
         self.froxel.validate()?;
         if self.fallback_coverage.is_nan() {
             return Err(Error::InvalidOption("the fallback coverage must be a number".into()));
+        }
+        if self.memory_budget == 0 {
+            return Err(Error::InvalidOption("the memory budget must be at least 1 byte, got 0".into()));
         }
         Ok(())
     }

@@ -36,7 +36,7 @@ use crate::core::{Core, DsSource, HostView, Output, Poses};
 use crate::error::{Error, Result};
 use crate::options::{
     Base, FrameStats, FrameTicket, MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale,
-    ShadowFilter, DEFAULT_FALLBACK_COVERAGE,
+    ShadowFilter, DEFAULT_FALLBACK_COVERAGE, DEFAULT_MEMORY_BUDGET,
 };
 use crate::passes::geometry::ObjectDesc;
 use crate::scene::{Camera, Light, Medium, Mesh, RenderSettings, Scene, Timeline};
@@ -121,6 +121,9 @@ pub struct Settings {
     /// The in-scattering's shadow-map filter; `None`: the method's own (see
     /// [`RenderOptions::shadow_filter`]).
     pub shadow_filter: Option<ShadowFilter>,
+    /// The GPU memory the passes and the objects' buffers may take (bytes; see
+    /// [`RenderOptions::memory_budget`], default [`DEFAULT_MEMORY_BUDGET`]).
+    pub memory_budget: u64,
 }
 
 impl Default for Settings {
@@ -140,6 +143,7 @@ impl Default for Settings {
             march_step: 0.05,
             max_samples: 1024,
             shadow_filter: None,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
         }
     }
 }
@@ -159,6 +163,7 @@ impl Settings {
             march_step: Some(self.march_step),
             max_samples: Some(self.max_samples),
             shadow_filter: self.shadow_filter,
+            memory_budget: self.memory_budget,
             // The peers' knobs (raymarch steps, the froxel grid) at their defaults.
             ..RenderOptions::new(size, self.method)
         }
@@ -287,12 +292,20 @@ impl Volumetrics {
     /// history stays, and the exact mask recomputes only the pixels the new object changes
     /// (itself and its shadow).
     ///
-    /// Refused, with nothing added: an unknown, removed or foreign `mesh`, and a
-    /// `world_from_object` that [`Self::set_object_transform`] refuses.
+    /// Refused, with nothing added: an unknown, removed or foreign `mesh`, a
+    /// `world_from_object` that [`Self::set_object_transform`] refuses, and (after the first
+    /// frame) an object whose buffers would take the passes and objects over
+    /// [`Settings::memory_budget`] ([`Error::OverBudget`]; before the first frame the first
+    /// [`Self::record`] checks every object added).
     pub fn add_object(&mut self, mesh: MeshId, world_from_object: Mat4, flags: ObjectFlags) -> Result<ObjectId> {
         self.check_instance("mesh", mesh.instance, mesh.key)?;
         let m = self.meshes.get(mesh.key).map_err(|miss| stale("mesh", mesh.key, miss))?.clone();
         check_placement(&world_from_object, m.bounds())?;
+        if let Some(size) = self.size() {
+            // The objects' buffers grow with it: the memory budget with the new object.
+            let geometry = self.geometry(Some((&m, flags.casts_shadows)));
+            Core::check_options_with(&self.device, &self.scene, &self.settings.options(size), geometry)?;
+        }
         let key = self.objects.insert(HostObject { mesh: m.clone(), flags, pose: world_from_object });
         if let Some(core) = &mut self.core {
             if let Err(e) = core.set_object(&self.device, key.index as usize, desc(&m, flags), world_from_object) {
@@ -342,6 +355,16 @@ impl Volumetrics {
         self.objects.len()
     }
 
+    /// The GPU memory (bytes) the passes at a viewport of `size` and the objects' buffers take
+    /// with the current light and settings: the upper-bound estimate that
+    /// [`Settings::memory_budget`] is checked against (see [`RenderOptions::memory_budget`]).
+    pub fn memory_estimate(&self, size: [u32; 2]) -> u64 {
+        let light = &self.scene.light;
+        let options = self.settings.options(size);
+        crate::core::budget::estimate_at(light.kind.clone(), light.shadow_map_size, &options, self.geometry(None))
+            .total()
+    }
+
     /// Object slots the core's buffers hold now, and how many times the object store's buffers
     /// grew (doubling) since the first frame: the slots', and with shadow volumes the casters'
     /// meshes and silhouette lists. `None` before the first frame.
@@ -369,7 +392,10 @@ impl Volumetrics {
     /// direction that is not a unit vector), and a light the method cannot render with the
     /// current medium (`Core::supports`: a directional light in a medium without bounds; under
     /// `analytic`, a point or spot light outside the fog box). The error names the field and
-    /// the allowed range.
+    /// the allowed range. A shadow map whose passes (at the built viewport, or at any before
+    /// the first frame) would be over [`Settings::memory_budget`] or a texture over the
+    /// device's limits is refused with [`Error::OverBudget`], naming the largest
+    /// `shadow_map_size` that fits.
     pub fn set_light(&mut self, light: Light) -> Result<()> {
         light.check()?;
         let candidate = Scene { light, ..self.scene.clone() };
@@ -412,8 +438,9 @@ impl Volumetrics {
     /// Refused, with the handle unchanged: a method whose device features the device lacks,
     /// values out of range (a march step that is not a positive number of metres, a sample
     /// bound outside 1..=65536, a NaN fallback coverage, the thesis mask or the stencil pass
-    /// over `analytic`), and a method that cannot render the current light and medium
-    /// (`Core::supports`).
+    /// over `analytic`), a method that cannot render the current light and medium
+    /// (`Core::supports`), and settings whose passes would be over their
+    /// [`Settings::memory_budget`] or over the device's limits ([`Error::OverBudget`]).
     pub fn set_settings(&mut self, settings: Settings) -> Result<()> {
         let mut candidate = self.scene.clone();
         candidate.render.march_step = settings.march_step;
@@ -433,8 +460,9 @@ impl Volumetrics {
     /// are kept. [`Self::record`] resizes by itself when the host's viewport changed.
     ///
     /// Refused, with the handle unchanged: a side of 0 pixels or over the device's
-    /// `max_texture_dimension_2d`, and a size the method cannot take (a froxel grid over the
-    /// device's limits).
+    /// `max_texture_dimension_2d`, a size the method cannot take (a froxel grid over the
+    /// device's limits), and a size whose passes would be over [`Settings::memory_budget`]
+    /// ([`Error::OverBudget`]).
     pub fn resize(&mut self, size: [u32; 2]) -> Result<()> {
         self.check_size(size)?;
         if self.size().is_some_and(|built| built != size) {
@@ -468,7 +496,9 @@ impl Volumetrics {
     /// than `view.size`; a `depth` view whose texture has no depth aspect (e.g. `R32Float`),
     /// no `TEXTURE_BINDING`, is multisampled, or is of another size than `view.size`. A
     /// depth-stencil texture works through any view of it: its depth aspect is read (mip 0,
-    /// layer 0 of the texture behind `depth`).
+    /// layer 0 of the texture behind `depth`). The first frame (and one at a new size) is
+    /// refused with [`Error::OverBudget`] when the passes at `view.size` with the objects
+    /// would be over [`Settings::memory_budget`] (see [`Self::resize`]).
     pub fn record(&mut self, encoder: &mut wgpu::CommandEncoder, view: &HostView<'_>) -> Result<FrameTicket> {
         self.check_size(view.size)?;
         check_host_textures(view, self.target_format)?;
@@ -538,10 +568,13 @@ impl Volumetrics {
     /// before the first frame, any size): checked before anything changes.
     fn check(&self, scene: &Scene, settings: &Settings, size: Option<[u32; 2]>) -> Result<()> {
         let options = settings.options(size.unwrap_or([1, 1]));
-        match &self.core {
-            Some(c) => c.check_reconfigure(&self.device, scene, &options),
-            None => Core::check_options(&self.device, scene, &options),
-        }
+        Core::check_options_with(&self.device, scene, &options, self.geometry(None))
+    }
+
+    /// The objects' GPU buffers for the memory estimate, with `extra` added.
+    fn geometry(&self, extra: Option<(&Arc<Mesh>, bool)>) -> u64 {
+        let objects = self.objects.iter().map(|(_, o)| (&o.mesh, o.flags.casts_shadows));
+        crate::core::budget::geometry_bytes(objects.chain(extra))
     }
 
     /// Checks `scene` and `settings` (see [`Self::check`]), then makes them the handle's,
@@ -563,6 +596,9 @@ impl Volumetrics {
     fn ensure_built(&mut self, size: [u32; 2]) -> Result<()> {
         self.check_size(size)?;
         if self.core.is_none() {
+            // Every refusal (the memory budget with the objects added so far among them)
+            // before anything is made.
+            self.check(&self.scene, &self.settings, Some(size))?;
             let options = self.settings.options(size);
             let mut core = Core::from_device(&self.device, &self.queue, &self.scene, options)?;
             for (slot, o) in self.objects.iter() {
