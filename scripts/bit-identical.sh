@@ -39,14 +39,23 @@ rm -rf "$out"; mkdir -p "$out/base" "$out/new"
 for scene in ${SCENES:-dragon buddha}; do
   for c in "${configs[@]}"; do
     name=${c%%|*}; args=${c#*|}
+    failed=()
     for side in base new; do
       bin=$base; [ "$side" = new ] && bin=$new
-      # shellcheck disable=SC2086
       log="$out/$side/$scene-$name.log"
+      # shellcheck disable=SC2086
       "$bin" render --scene "$scene" $args --frames "$frames" --start "$start" --size "$size" \
-        --hdr --out "$out/$side/$scene-$name" >"$log" 2>&1 \
-        || { echo "failed ($side build): $scene $name"; grep -v XDG_RUNTIME "$log" | tail -3; exit 1; }
+        --hdr --out "$out/$side/$scene-$name" >"$log" 2>&1 || failed+=("$side")
     done
+    # A configuration both builds refuse (e.g. froxel under a directional light) is skipped, with
+    # the refusal shown; one build alone failing is a difference.
+    if [ "${#failed[@]}" -eq 2 ]; then
+      echo "refused by both: $scene $name: $(grep -v XDG_RUNTIME "$out/new/$scene-$name.log" | tail -1)"
+      rm -rf "$out/base/$scene-$name" "$out/new/$scene-$name"
+    elif [ "${#failed[@]}" -eq 1 ]; then
+      echo "failed (${failed[0]} build only): $scene $name"; grep -v XDG_RUNTIME "$out/${failed[0]}/$scene-$name.log" | tail -3
+      exit 1
+    fi
   done
 done
 compared=0; differ=0
