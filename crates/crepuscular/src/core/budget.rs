@@ -410,7 +410,8 @@ mod tests {
 
     fn options() -> Vec<RenderOptions> {
         let o = |method| RenderOptions::new(SIZE, method);
-        let adaptive = o(Method::Adaptive);
+        // Over hybrid: the thesis mask and the stencil form below need its shadow volumes.
+        let adaptive = RenderOptions { base: Base::Hybrid, ..o(Method::Adaptive) };
         vec![
             o(Method::Naive),
             o(Method::Hybrid),
