@@ -189,3 +189,55 @@ fn changes_between_adding_an_object_and_the_next_frame_are_checked_and_kept() {
     b.volumetrics.set_light(brighter).unwrap();
     same_frames(&ctx, &mut a, &mut b, 2, true, true);
 }
+
+#[test]
+fn settings_prepared_ahead_are_swapped_in_and_render_what_a_plain_change_renders() {
+    // Issue 24: `set_settings` to another method builds (and compiles) its passes on the spot.
+    // `prepare` builds them ahead; meanwhile the host adds, moves and removes objects, and
+    // the prepared passes follow; the swap then renders exactly what the plain change renders.
+    let ctx = common::gpu();
+    let scene = host::scene(SIZE);
+    let hybrid = Settings { base: Base::Hybrid, ..host::settings(&scene, Method::Adaptive) };
+    let analytic = Settings { method: Method::Analytic, ..hybrid };
+    let mut a = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, hybrid).unwrap();
+    let mut b = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, hybrid).unwrap();
+    same_frames(&ctx, &mut a, &mut b, 0, true, true);
+    let t = std::time::Instant::now();
+    a.volumetrics.prepare(analytic).unwrap();
+    let prepare_s = t.elapsed().as_secs_f64();
+    assert_eq!(a.volumetrics.prepared(), Some(analytic));
+    let ball = crepuscular::scene::Object {
+        name: "ball".into(),
+        mesh: std::sync::Arc::new(Shape::Sphere { radius: 0.3, rings: 12, segments: 24 }.mesh()),
+        albedo: Vec3::splat(0.7),
+        transform: crepuscular::scene::Transform { translate: Vec3::new(-1.0, 2.0, 0.5), ..Default::default() },
+        motion: None,
+        casts_shadows: true,
+    };
+    for h in [&mut a, &mut b] {
+        let added = h.add_object(ball.clone()).unwrap();
+        h.remove_object(added - 1).unwrap();
+    }
+    // Frames 2 and 3 move the host's animated objects (their transforms reach both cores).
+    same_frames(&ctx, &mut a, &mut b, 2, true, true);
+    assert_eq!(a.volumetrics.prepared(), Some(analytic), "object changes keep what was prepared");
+    let t = std::time::Instant::now();
+    a.volumetrics.set_settings(analytic).unwrap();
+    let swap_s = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    b.volumetrics.set_settings(analytic).unwrap();
+    let plain_s = t.elapsed().as_secs_f64();
+    eprintln!("prepare {prepare_s:.3} s, then set_settings {swap_s:.4} s; plain set_settings {plain_s:.3} s");
+    assert_eq!(a.volumetrics.prepared(), None, "swapped in");
+    assert_eq!(a.volumetrics.settings(), analytic);
+    same_frames(&ctx, &mut a, &mut b, 4, true, true);
+    // A new light drops what was prepared; so does preparing something else.
+    a.volumetrics.prepare(hybrid).unwrap();
+    a.volumetrics.set_light(Light { intensity: scene.light.intensity * 1.5, ..scene.light.clone() }).unwrap();
+    assert_eq!(a.volumetrics.prepared(), None, "a new light drops the prepared passes");
+    // What set_settings refuses, prepare refuses, preparing nothing.
+    let thesis_over_analytic = Settings { mask: MaskKind::Thesis, base: Base::Analytic, ..hybrid };
+    refused("prepare thesis over analytic", a.volumetrics.prepare(thesis_over_analytic), &["thesis mask"]);
+    assert_eq!(a.volumetrics.prepared(), None);
+    ctx.take_uncaptured().unwrap();
+}

@@ -187,6 +187,9 @@ pub struct Volumetrics {
     scene: Scene,
     /// The core, built at the first frame (with every object added so far).
     core: Option<Core>,
+    /// A core built ahead for other settings ([`Self::prepare`]), kept in step with the
+    /// objects until [`Self::set_settings`] swaps it in.
+    prepared: Option<(Settings, Core)>,
 }
 
 impl Volumetrics {
@@ -256,6 +259,7 @@ impl Volumetrics {
             objects: Slots::default(),
             scene,
             core: None,
+            prepared: None,
         })
     }
 
@@ -313,6 +317,13 @@ impl Volumetrics {
                 return Err(e);
             }
         }
+        if let Some((_, prepared)) = &mut self.prepared {
+            // The prepared passes follow; if they cannot take the object, they are dropped
+            // (the object is added: the settings in use took it).
+            if prepared.set_object(&self.device, key.index as usize, desc(&m, flags), world_from_object).is_err() {
+                self.prepared = None;
+            }
+        }
         Ok(ObjectId { instance: self.instance, key })
     }
 
@@ -330,7 +341,7 @@ impl Volumetrics {
         let o = self.objects.get_mut(object.key).map_err(|m| stale("object", object.key, m))?;
         check_placement(&world_from_object, o.mesh.bounds())?;
         o.pose = world_from_object;
-        if let Some(core) = &mut self.core {
+        for core in self.core.iter_mut().chain(self.prepared.iter_mut().map(|(_, c)| c)) {
             core.set_pose(object.key.index as usize, world_from_object);
         }
         Ok(())
@@ -344,7 +355,7 @@ impl Volumetrics {
     pub fn remove_object(&mut self, object: ObjectId) -> Result<()> {
         self.check_instance("object", object.instance, object.key)?;
         self.objects.remove(object.key).map_err(|m| stale("object", object.key, m))?;
-        if let Some(core) = &mut self.core {
+        for core in self.core.iter_mut().chain(self.prepared.iter_mut().map(|(_, c)| c)) {
             core.remove_object(object.key.index as usize);
         }
         Ok(())
@@ -441,13 +452,58 @@ impl Volumetrics {
     /// over `analytic`), a method that cannot render the current light and medium
     /// (`Core::supports`), and settings whose passes would be over their
     /// [`Settings::memory_budget`] or over the device's limits ([`Error::OverBudget`]).
+    ///
+    /// Settings prepared ahead with [`Self::prepare`] are swapped in: nothing is built.
     pub fn set_settings(&mut self, settings: Settings) -> Result<()> {
-        let mut candidate = self.scene.clone();
-        candidate.render.march_step = settings.march_step;
-        candidate.render.max_samples = settings.max_samples;
+        let candidate = self.with_quality(&settings);
+        if self.prepared.as_ref().is_some_and(|(p, _)| *p == settings) {
+            self.check(&candidate, &settings, self.size())?;
+            let (_, core) = self.prepared.take().expect("matched above");
+            self.scene = candidate;
+            self.core = Some(core);
+            self.settings = settings;
+            return Ok(());
+        }
         self.replace(candidate, settings)?;
         self.settings = settings;
         Ok(())
+    }
+
+    /// Builds now what [`Self::set_settings`] with `settings` would build (another method's,
+    /// mask's or scale's passes and pipelines: making them is what stalls such a change, 1–2 s
+    /// on lavapipe for `analytic`), so that the later `set_settings(settings)` swaps them in
+    /// with nothing built. The prepared passes follow the objects meanwhile (added, moved,
+    /// removed); a new light, a resize or other settings drop them; they hold their own GPU
+    /// memory (each set checked against its [`Settings::memory_budget`]) until swapped in or
+    /// dropped. Before the first frame nothing is built, so there is nothing to prepare (`Ok`).
+    /// (lavapipe also compiles each shader variant at its first dispatch: that part of the
+    /// stall comes with the first frame after the swap.)
+    ///
+    /// Refused, with nothing prepared, for what `set_settings(settings)` would refuse.
+    pub fn prepare(&mut self, settings: Settings) -> Result<()> {
+        self.prepared = None;
+        let Some(size) = self.size() else { return Ok(()) };
+        let candidate = self.with_quality(&settings);
+        self.check(&candidate, &settings, Some(size))?;
+        let mut core = Core::from_device(&self.device, &self.queue, &candidate, settings.options(size))?;
+        for (slot, o) in self.objects.iter() {
+            core.set_object(&self.device, slot as usize, desc(&o.mesh, o.flags), o.pose)?;
+        }
+        self.prepared = Some((settings, core));
+        Ok(())
+    }
+
+    /// The settings prepared ahead ([`Self::prepare`]) and not yet swapped in or dropped.
+    pub fn prepared(&self) -> Option<Settings> {
+        self.prepared.as_ref().map(|(s, _)| *s)
+    }
+
+    /// The scene with `settings`' march step and sample bound.
+    fn with_quality(&self, settings: &Settings) -> Scene {
+        let mut candidate = self.scene.clone();
+        candidate.render.march_step = settings.march_step;
+        candidate.render.max_samples = settings.max_samples;
+        candidate
     }
 
     /// The settings.
@@ -467,6 +523,7 @@ impl Volumetrics {
         self.check_size(size)?;
         if self.size().is_some_and(|built| built != size) {
             self.check(&self.scene, &self.settings, Some(size))?;
+            self.prepared = None;
             let c = self.core.take().expect("checked above");
             let options = self.settings.options(size);
             self.core = Some(c.reconfigured(&self.device, &self.queue, &self.scene, options).expect("checked").0);
@@ -582,6 +639,8 @@ impl Volumetrics {
     /// only what `check_reconfigure` does, so the core is never lost half-way.
     fn replace(&mut self, scene: Scene, settings: Settings) -> Result<()> {
         self.check(&scene, &settings, self.size())?;
+        // Passes prepared for another light or other settings no longer fit.
+        self.prepared = None;
         self.scene = scene;
         if let Some(c) = self.core.take() {
             let options = settings.options(c.size());
