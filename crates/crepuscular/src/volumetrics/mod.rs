@@ -609,7 +609,9 @@ impl Volumetrics {
         }
     }
 
-    /// Forgets the temporal history: the next adaptive frame is a full recompute.
+    /// Forgets the temporal history: the next adaptive frame is a full recompute. Call it after
+    /// dropping an encoder [`Self::record`] recorded into (the history is booked at `record`,
+    /// and a dropped frame cannot be told from one still in flight without waiting).
     pub fn reset_history(&mut self) {
         if let Some(r) = &mut self.core {
             r.reset_history();
