@@ -53,7 +53,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
             positions: o.mesh.positions.iter().map(|p| m.transform_point3(*p)).collect(),
             triangles: o.mesh.triangles.clone(),
         };
-        let file = format!("{:02}_{}.obj", i, o.name.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_"));
+        let file = object_file_name(i, &o.name);
         let mut bytes = Vec::new();
         write_obj(&world, &mut bytes)?;
         write_atomic(&dir.join(&file), &bytes)?;
@@ -99,4 +99,32 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
         shown_path(&args.out)
     );
     Ok(())
+}
+
+/// Longest object name kept in an export's file name (characters; scene.json keeps the whole
+/// name, and the index prefix keeps the files apart).
+const MAX_FILE_NAME_CHARS: usize = 64;
+
+/// The OBJ file of object `i` named `name`: `NN_name.obj`, the name's characters other than
+/// `[A-Za-z0-9-]` as `_`, at most [`MAX_FILE_NAME_CHARS`] of them (a 5,000-character name is
+/// a valid scene object name but no file system's file name).
+fn object_file_name(i: usize, name: &str) -> String {
+    let safe: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' })
+        .take(MAX_FILE_NAME_CHARS)
+        .collect();
+    format!("{i:02}_{safe}.obj")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::object_file_name;
+
+    #[test]
+    fn object_file_names_are_safe_and_bounded() {
+        assert_eq!(object_file_name(3, "left pillar/2"), "03_left_pillar_2.obj");
+        let long = object_file_name(12, &"é".repeat(5000));
+        assert_eq!(long, format!("12_{}.obj", "_".repeat(64)));
+    }
 }

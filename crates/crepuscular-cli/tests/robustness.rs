@@ -221,17 +221,39 @@ fn a_write_error_names_the_file_and_the_os_error_once() {
 }
 
 #[test]
-fn export_is_all_or_nothing() {
+fn a_long_object_name_exports_under_a_bounded_file_name() {
+    // Issue 24, item 23: a 5,000-character object name (valid in a scene file, and `render`
+    // takes it) failed the export with "File name too long".
     let dir = tempfile::tempdir().unwrap();
-    // The second object's file name is too long: used to leave the first object's file behind.
-    let long = "x".repeat(300);
+    let long = "x".repeat(5000);
     let scene = tiny_scene(dir.path(), "long.toml", "long", &["floor", &long]);
     let target = dir.path().join("export");
+    let (ok, err) = run(crepuscular().args(["export", "--scene"]).arg(&scene).arg("--out").arg(&target));
+    assert!(ok, "{err}");
+    assert_eq!(names(&target), ["00_floor.obj".to_string(), format!("01_{}.obj", "x".repeat(64)), "scene.json".into()]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(target.join("scene.json")).unwrap()).unwrap();
+    assert_eq!(json["objects"][1]["name"], long.as_str(), "scene.json keeps the whole name");
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn export_is_all_or_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    // The second object's path is too long (PATH_MAX 4096) where the first's is not: used to
+    // leave the first object's file behind. Beside --out, the staging directory
+    // `.export.tmpPID` (at most 18 bytes): `00_floor.obj` ends at most 32 bytes past `parent`,
+    // `01_` + 64 x + `.obj` at least 89.
+    let parent = path_of_length(&dir.path().join("deep"), 4036);
+    std::fs::create_dir_all(&parent).unwrap();
+    let scene = tiny_scene(dir.path(), "long.toml", "long", &["floor", &"x".repeat(64)]);
+    let target = parent.join("export");
     let (ok, err) = run(crepuscular().args(["export", "--scene"]).arg(&scene).arg("--out").arg(&target));
     assert!(!ok);
     assert!(err.contains("File name too long"), "{err}");
     assert!(!target.exists());
-    assert_eq!(names(dir.path()), ["long.toml"], "a temporary directory was left behind");
+    assert_eq!(names(&parent), Vec::<String>::new(), "a temporary directory was left behind");
+    let target = dir.path().join("export");
 
     // An earlier export is replaced as a whole: its files that the new one lacks go.
     let scene = tiny_scene(dir.path(), "two.toml", "two", &["floor", "shelf"]);
@@ -241,7 +263,7 @@ fn export_is_all_or_nothing() {
     let (ok, err) = run(crepuscular().args(["export", "--scene"]).arg(&scene).arg("--out").arg(&target));
     assert!(ok, "{err}");
     assert_eq!(names(&target), ["00_floor.obj", "01_shelf.obj", "scene.json"]);
-    assert_eq!(names(dir.path()), ["export", "long.toml", "two.toml"]);
+    assert_eq!(names(dir.path()), ["deep", "export", "long.toml", "two.toml"]);
 
     // A directory with anything else in it is not export's to replace.
     std::fs::write(target.join("notes.txt"), "mine").unwrap();
