@@ -72,6 +72,21 @@ fn over_analytic_too() {
     spawns_and_despawns(Base::Analytic, 0.85, 3.5);
 }
 
+/// Adaptive over `base` with the exact mask, reuse `inf` and the fallback off, at a fixed
+/// precision (not the schedule's timing-driven choice, which makes the coverage differ from run
+/// to run): the tightest; and its full-recompute twin.
+fn exact_and_full(scene: &crepuscular::scene::Scene, base: Base) -> (Settings, Settings) {
+    let exact = Settings {
+        base,
+        mask: MaskKind::Exact,
+        reuse: Reuse::Never,
+        fallback_coverage: 2.0,
+        precision: Some(Precision::Fine),
+        ..host::settings(scene, Method::Adaptive)
+    };
+    (exact, Settings { reuse: Reuse::ALWAYS, ..exact })
+}
+
 /// 30 frames of spawns and despawns over `base_method`, checked bit-exact against the full
 /// recompute on every frame, each frame's coverage under `per_frame`, the mean coverage within
 /// `tight` times the pixels that really changed.
@@ -81,17 +96,7 @@ fn spawns_and_despawns(base_method: Base, per_frame: f64, tight: f64) {
     for o in &mut scene.objects {
         o.motion = None;
     }
-    let base = Settings { base: base_method, ..host::settings(&scene, Method::Adaptive) };
-    // The precision fixed (not the schedule's timing-driven choice, which makes the coverage
-    // differ from run to run): the tightest, the one whose coverage the bounds below are about.
-    let exact = Settings {
-        mask: MaskKind::Exact,
-        reuse: Reuse::Never,
-        fallback_coverage: 2.0,
-        precision: Some(Precision::Fine),
-        ..base
-    };
-    let full = Settings { reuse: Reuse::ALWAYS, ..exact };
+    let (exact, full) = exact_and_full(&scene, base_method);
     let mut a = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, exact).unwrap();
     let mut b = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, full).unwrap();
     let fixed = scene.objects.len();
@@ -178,17 +183,7 @@ fn the_object_store_doubles_and_keeps_every_object() {
     for o in &mut scene.objects {
         o.motion = None;
     }
-    let base = host::settings(&scene, Method::Adaptive);
-    // The precision fixed (not the schedule's timing-driven choice, which makes the coverage
-    // differ from run to run): the tightest, the one whose coverage the bounds below are about.
-    let exact = Settings {
-        mask: MaskKind::Exact,
-        reuse: Reuse::Never,
-        fallback_coverage: 2.0,
-        precision: Some(Precision::Fine),
-        ..base
-    };
-    let full = Settings { reuse: Reuse::ALWAYS, ..exact };
+    let (exact, full) = exact_and_full(&scene, crepuscular::DEFAULT_BASE);
     let mut a = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, exact).unwrap();
     frame(&ctx, &mut a, 0);
     let mut with_all = scene.clone();
