@@ -13,7 +13,7 @@ mod common;
 mod hosted;
 
 use hosted::host;
-use hosted::{refused, same_frames};
+use hosted::{frame, refused, same_frames};
 
 use crepuscular::renderer::Method;
 use crepuscular::scene::shapes::Shape;
@@ -231,6 +231,10 @@ fn settings_prepared_ahead_are_swapped_in_and_render_what_a_plain_change_renders
     assert_eq!(a.volumetrics.prepared(), None, "swapped in");
     assert_eq!(a.volumetrics.settings(), analytic);
     same_frames(&ctx, &mut a, &mut b, 4, true, true);
+    // The tickets go on numbering the frames as the rebuilt core's do.
+    let (_, _, ta) = frame(&ctx, &mut a, 6);
+    let (_, _, tb) = frame(&ctx, &mut b, 6);
+    assert_eq!((ta.frame, ta.index), (tb.frame, tb.index), "frame numbering continues across the swap");
     // A new light drops what was prepared; so does preparing something else.
     a.volumetrics.prepare(hybrid).unwrap();
     a.volumetrics.set_light(Light { intensity: scene.light.intensity * 1.5, ..scene.light.clone() }).unwrap();

@@ -486,6 +486,12 @@ impl Core {
         &self.geometry
     }
 
+    /// Continues `from`'s frame numbering (tickets, the froxel jitter's sequence): for a core
+    /// built ahead and swapped in for `from` (`Volumetrics::prepare`), as a rebuilt one would.
+    pub(crate) fn continue_numbering(&mut self, from: &Core) {
+        self.frames = from.frames;
+    }
+
     /// How many times the object store's buffers grew: the slots' uniforms, the caster arrays
     /// and the silhouette lists (each growth a doubling or more).
     pub(crate) fn store_growths(&self) -> u32 {

@@ -458,7 +458,10 @@ impl Volumetrics {
         let candidate = self.with_quality(&settings);
         if self.prepared.as_ref().is_some_and(|(p, _)| *p == settings) {
             self.check(&candidate, &settings, self.size())?;
-            let (_, core) = self.prepared.take().expect("matched above");
+            let (_, mut core) = self.prepared.take().expect("matched above");
+            if let Some(old) = &self.core {
+                core.continue_numbering(old);
+            }
             self.scene = candidate;
             self.core = Some(core);
             self.settings = settings;
