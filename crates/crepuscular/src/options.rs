@@ -89,15 +89,21 @@ impl Method {
 }
 
 /// What the adaptive method recomputes its masked pixels with ([`RenderOptions::base`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Base {
     /// [`Method::Hybrid`] (the thesis's; shadow volumes bound the march).
     Hybrid,
     /// [`Method::Analytic`] (exact over the shadow map), with the exact mask made for its walk;
     /// the default ([`DEFAULT_BASE`]).
-    #[default]
     Analytic,
+}
+
+impl Default for Base {
+    /// [`DEFAULT_BASE`].
+    fn default() -> Self {
+        DEFAULT_BASE
+    }
 }
 
 impl Base {

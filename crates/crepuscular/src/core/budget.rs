@@ -179,34 +179,22 @@ pub(crate) fn estimate_at(kind: LightKind, map: u32, options: &RenderOptions, ge
         texel_bytes: 4,
         copies: history,
     }];
+    // A pyramid over the faces, `side` at its base.
+    let pyramid = |what, side, copies| PlannedTexture {
+        what,
+        size: [side, side],
+        layers: faces,
+        mips: levels(side),
+        texel_bytes: 8,
+        copies,
+    };
     if method == Method::Analytic {
-        textures.push(PlannedTexture {
-            what: "min/max depth hierarchy",
-            size: [q, q],
-            layers: faces,
-            mips: levels(q),
-            texel_bytes: 8,
-            copies: history,
-        });
+        textures.push(pyramid("min/max depth hierarchy", q, history));
     }
     if adaptive {
-        textures.push(PlannedTexture {
-            what: "changed-texel pyramid",
-            size: [p, p],
-            layers: faces,
-            mips: levels(p),
-            texel_bytes: 8,
-            copies: 1,
-        });
+        textures.push(pyramid("changed-texel pyramid", p, 1));
         if method == Method::Analytic {
-            textures.push(PlannedTexture {
-                what: "hierarchy changes",
-                size: [q, q],
-                layers: faces,
-                mips: levels(q),
-                texel_bytes: 8,
-                copies: 1,
-            });
+            textures.push(pyramid("hierarchy changes", q, 1));
         }
     }
     textures.push(image("surface (Ls, ds)", 16, history));

@@ -221,10 +221,7 @@ pub struct GpuObject {
 impl GpuObject {
     /// Its uniform in `slot`, placed at `pose`.
     fn uniform(&self, slot: usize, pose: Mat4) -> ObjectUniform {
-        let mesh = match (self.desc.casts_shadows, self.mesh.caster.get()) {
-            (true, Some(r)) => [r.vertices.0, r.edges.0, r.edges.1, slot as u32],
-            _ => [0; 4],
-        };
+        let mesh = self.caster().map_or([0; 4], |r| [r.vertices.0, r.edges.0, r.edges.1, slot as u32]);
         ObjectUniform {
             world_from_object: pose.to_cols_array_2d(),
             albedo: self.desc.albedo.extend(0.0).to_array(),
@@ -234,10 +231,12 @@ impl GpuObject {
 
     /// The number of edges classified for its shadow volume (0 if it casts no shadow).
     pub fn caster_edges(&self) -> u32 {
-        match (self.desc.casts_shadows, self.mesh.caster.get()) {
-            (true, Some(r)) => r.edges.1,
-            _ => 0,
-        }
+        self.caster().map_or(0, |r| r.edges.1)
+    }
+
+    /// Its mesh's place in the caster arrays, if it casts shadows and the mesh is placed.
+    fn caster(&self) -> Option<CasterRanges> {
+        self.mesh.caster.get().copied().filter(|_| self.desc.casts_shadows)
     }
 }
 
