@@ -11,16 +11,18 @@
 
 mod common;
 
-#[path = "../examples/embed/host.rs"]
-mod host;
+#[path = "common/hosted.rs"]
+mod hosted;
 
-use crepuscular::compare::compare_bits;
+use hosted::host;
+
 use crepuscular::renderer::{Base, Method, RenderOptions, Renderer};
 use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::{Light, LightKind};
 use crepuscular::{Error, ObjectFlags, Settings};
 use glam::{Mat4, Vec3};
 use host::{copy_out, read_copy, Host};
+use hosted::same_frames;
 
 const SIZE: [u32; 2] = [128, 72];
 const HDR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
@@ -108,17 +110,6 @@ fn frame(ctx: &crepuscular::GpuContext, host: &mut Host, k: u32) -> crepuscular:
     Ok(rgba.iter().map(|p| [p[0], p[1], p[2]]).collect())
 }
 
-fn same_frames(ctx: &crepuscular::GpuContext, a: &mut Host, b: &mut Host, from: u32) {
-    for k in from..from + 2 {
-        let (la, lb) = (frame(ctx, a, k).unwrap(), frame(ctx, b, k).unwrap());
-        assert!(lb.iter().flatten().any(|&v| v > 0.0), "frame {k}: no in-scattering at all");
-        assert_eq!(compare_bits(&la, &lb).differing, 0, "frame {k}: Lsctr differs from the twin's");
-    }
-    a.volumetrics.collect_all().unwrap();
-    b.volumetrics.collect_all().unwrap();
-    ctx.take_uncaptured().unwrap();
-}
-
 #[test]
 fn the_handle_api_refuses_what_is_over_the_budget_and_the_next_frames_are_the_twins() {
     let ctx = common::gpu();
@@ -130,7 +121,7 @@ fn the_handle_api_refuses_what_is_over_the_budget_and_the_next_frames_are_the_tw
     let needles = ["point light", "8192x8192", "shadow_map_size of at most"];
     over_budget("point 8192 before the first frame", a.volumetrics.set_light(point(8192)), &needles);
     ctx.take_uncaptured().unwrap();
-    same_frames(&ctx, &mut a, &mut b, 0);
+    same_frames(&ctx, &mut a, &mut b, 0, false, false);
     // After it, the same, and settings whose own budget is too small.
     over_budget("point 8192", a.volumetrics.set_light(point(8192)), &needles);
     let m = over_budget(
@@ -140,7 +131,7 @@ fn the_handle_api_refuses_what_is_over_the_budget_and_the_next_frames_are_the_tw
     );
     eprintln!("{m}");
     assert_eq!(a.volumetrics.settings(), settings, "a refused call changes nothing");
-    same_frames(&ctx, &mut a, &mut b, 2);
+    same_frames(&ctx, &mut a, &mut b, 2, false, false);
     // The budget is the host's: set to what the frames take now and a little more, a larger
     // map is refused by it, and a mesh whose buffers would pass it.
     let now = a.volumetrics.memory_estimate(SIZE);
@@ -159,12 +150,12 @@ fn the_handle_api_refuses_what_is_over_the_budget_and_the_next_frames_are_the_tw
     );
     assert_eq!(a.volumetrics.object_count(), objects, "a refused object is not added");
     a.volumetrics.remove_mesh(big).unwrap();
-    same_frames(&ctx, &mut a, &mut b, 4);
+    same_frames(&ctx, &mut a, &mut b, 4, false, false);
     // A viewport whose targets would pass it: refused at the frame, before anything is
     // recorded; back at the old size the frames are the twin's.
     over_budget("resize to 1024x576", a.resize([1024, 576]), &["at 1024x576", "GPU memory"]);
     // The host's own targets are 1024x576 now: the frame's viewport is that size.
     over_budget("a 1024x576 frame", frame(&ctx, &mut a, 6), &["at 1024x576", "GPU memory"]);
     a.resize(SIZE).unwrap();
-    same_frames(&ctx, &mut a, &mut b, 6);
+    same_frames(&ctx, &mut a, &mut b, 6, false, false);
 }
