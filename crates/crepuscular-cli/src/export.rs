@@ -62,7 +62,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
             "casts_shadows": o.casts_shadows, "triangles": o.mesh.triangles.len(),
         }));
     }
-    let light = &scene.light;
+    let light = &scene.lights[0].light;
     let light_json = match &light.kind {
         LightKind::Point => {
             json!({"kind": "point", "position": light.position.to_array(), "intensity": light.intensity.to_array()})

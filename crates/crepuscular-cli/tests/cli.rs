@@ -109,8 +109,8 @@ fn export_carries_the_directional_light_and_the_fog_box() {
     let floats = |v: &serde_json::Value| -> Vec<f32> {
         v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect()
     };
-    assert_eq!(floats(&light["direction"]), scene.light.direction().unwrap().to_array());
-    assert_eq!(floats(&light["irradiance"]), scene.light.intensity.to_array());
+    assert_eq!(floats(&light["direction"]), scene.lights[0].light.direction().unwrap().to_array());
+    assert_eq!(floats(&light["irradiance"]), scene.lights[0].light.intensity.to_array());
     assert!(light.get("position").is_none() && light.get("intensity").is_none());
     let fog = scene.medium.bounds.unwrap();
     assert_eq!(floats(&doc["medium"]["bounds"]["min"]), fog.min.to_array());

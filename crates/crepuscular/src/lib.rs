@@ -70,7 +70,8 @@
 //!     let mut shafts = Volumetrics::new(device, queue, format, Settings::default())?;
 //!     let kind = LightKind::Spot { target: Vec3::ZERO, cutoff_deg: 35.0 };
 //!     let position = Vec3::new(-5.0, 4.5, -1.0);
-//!     shafts.set_light(Light { kind, position, intensity: Vec3::splat(250.0), shadow_map_size: 1024 })?;
+//!     let lamp = Light { kind, position, intensity: Vec3::splat(250.0), shadow_map_size: 1024, volumetric: true };
+//!     let _lamp = shafts.add_light(lamp)?; // any number of lights: add_light each
 //!     let haze = Medium { sigma_a: Vec3::splat(0.02), sigma_s: Vec3::splat(0.2), phase: Phase::Isotropic, bounds: None };
 //!     shafts.set_medium(haze)?;
 //!     let pillar = shafts.add_mesh(Shape::Box { size: Vec3::new(0.4, 3.0, 0.4) }.mesh())?;
@@ -126,4 +127,4 @@ pub use options::{
 };
 pub use passes::shadow_volumes::NONE_FRONT;
 pub use renderer::{FrameTiming, HostDepth, HostView, Renderer};
-pub use volumetrics::{MeshId, ObjectFlags, ObjectId, Settings, Volumetrics};
+pub use volumetrics::{LightId, MeshId, ObjectFlags, ObjectId, Settings, Volumetrics};

@@ -1,4 +1,4 @@
-//! The light's frustum, on the CPU: the shadow-map faces of a spot (one perspective map), point
+//! A light's frustum, on the CPU (each light of a scene has its own): the shadow-map faces of a spot (one perspective map), point
 //! (six faces) or directional light (one orthographic map fitted to the fog box), and the far
 //! plane that must enclose every object (the animated ones over the whole timeline, the static
 //! ones at their poses). Used by the GPU passes (`passes/frame.rs` writes the faces into the
@@ -10,7 +10,7 @@
 
 use glam::{Mat4, Vec3};
 
-use crate::scene::{LightKind, Scene};
+use crate::scene::{Light, LightKind, Scene};
 
 /// Near plane of the camera and of the light's shadow-map projections (m).
 pub const NEAR: f32 = 0.02;
@@ -76,17 +76,17 @@ fn corner_reach(m: Mat4, (lo, hi): (Vec3, Vec3), from: Vec3) -> f32 {
 /// The point the light's reach is measured from ([`animated_reach`], [`static_reach`]): a point
 /// or spot light's position; for a directional light the fog box's centre, around which its
 /// orthographic map's depth range is the reach on either side ([`directional_fit`]).
-pub fn reach_origin(scene: &Scene) -> Vec3 {
-    match (&scene.light.kind, scene.medium.bounds) {
+pub fn reach_origin(scene: &Scene, light: &Light) -> Vec3 {
+    match (&light.kind, scene.medium.bounds) {
         (LightKind::Directional { .. }, Some(b)) => 0.5 * (b.min + b.max),
-        _ => scene.light.position,
+        _ => light.position,
     }
 }
 
 /// How far from [`reach_origin`] the light's depth range must reach for the medium alone: a
 /// directional light's fog box corners (its map must hold the whole box); 0 for the others.
-pub fn fog_reach(scene: &Scene) -> f32 {
-    match (&scene.light.kind, scene.medium.bounds) {
+pub fn fog_reach(scene: &Scene, light: &Light) -> f32 {
+    match (&light.kind, scene.medium.bounds) {
         (LightKind::Directional { .. }, Some(b)) => 0.5 * (b.max - b.min).length(),
         _ => 0.0,
     }
@@ -99,7 +99,7 @@ pub fn fog_reach(scene: &Scene) -> f32 {
 /// that square are unshadowed). It depends on the box, the direction and `far` alone, so, as the
 /// other lights' far planes, it stays while objects move inside the reach and temporal reuse
 /// sees unchanged inputs.
-pub fn directional_fit(scene: &Scene, direction: Vec3, far: f32) -> (Mat4, f32) {
+pub fn directional_fit(scene: &Scene, light: &Light, direction: Vec3, far: f32) -> (Mat4, f32) {
     let b = scene.medium.bounds.expect("a directional light needs a fog box (checked on load)");
     let centre = 0.5 * (b.min + b.max);
     let up = if direction.cross(Vec3::Y).length() < 1e-3 { Vec3::Z } else { Vec3::Y };
@@ -113,15 +113,14 @@ pub fn directional_fit(scene: &Scene, direction: Vec3, far: f32) -> (Mat4, f32) 
     }
     let half = half * 1.01 + 0.01;
     let proj = Mat4::orthographic_rh(-half, half, -half, half, -far, far);
-    (proj * basis, 2.0 * half / scene.light.shadow_map_size as f32)
+    (proj * basis, 2.0 * half / light.shadow_map_size as f32)
 }
 
 /// Clip-from-world matrices of the shadow-map faces (1 for a spot light, 6 for a point light)
 /// and the texel angle (tangent units per texel at unit distance), with the light's far plane
 /// `far` (see [`far_plane`]); for a directional light its one orthographic map
 /// ([`directional_fit`]) and its texel size (m).
-pub fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
-    let light = &scene.light;
+pub fn light_faces_to(scene: &Scene, light: &Light, far: f32) -> (Vec<Mat4>, f32) {
     match &light.kind {
         LightKind::Spot { target, cutoff_deg } => {
             let axis = (*target - light.position).normalize();
@@ -143,7 +142,7 @@ pub fn light_faces_to(scene: &Scene, far: f32) -> (Vec<Mat4>, f32) {
             (faces, 2.0 / light.shadow_map_size as f32)
         }
         LightKind::Directional { direction } => {
-            let (m, texel) = directional_fit(scene, *direction, far);
+            let (m, texel) = directional_fit(scene, light, *direction, far);
             (vec![m], texel)
         }
     }

@@ -23,8 +23,8 @@ pub struct Recorded<T> {
     pub frame: T,
     /// The timestamp labels, in recorded order (empty: no times).
     pub labels: Vec<&'static str>,
-    /// Whether the tile list was copied.
-    pub tiles: bool,
+    /// Bytes of tile lists copied (0: none).
+    pub tiles: u64,
 }
 
 /// What came back for one frame.
@@ -35,7 +35,7 @@ pub struct Arrived<T> {
     pub labels: Vec<&'static str>,
     /// Begin and end ticks of each label's pass.
     pub ticks: Vec<u64>,
-    /// The tile list's words, when it was copied.
+    /// The tile lists' words, when they were copied.
     pub tiles: Option<Vec<u32>>,
 }
 
@@ -71,16 +71,28 @@ fn read<W: bytemuck::Pod>(buffer: &wgpu::Buffer, n: u64, what: &str) -> Result<V
 }
 
 impl<T> Readbacks<T> {
-    /// Timestamp buffers when `timer` measures, tile-list buffers of `tile_bytes` when given.
-    pub fn new(device: &wgpu::Device, timer: &PassTimer, tile_bytes: Option<u64>) -> Self {
+    /// Timestamp buffers when `timer` measures; tile-list buffers made as frames need them
+    /// ([`Self::ensure_tiles`]).
+    pub fn new(device: &wgpu::Device, timer: &PassTimer) -> Self {
         let slots = (0..SLOTS)
             .map(|_| Slot {
                 timestamps: timer.enabled().then(|| buffer(device, "pass timestamps readback", PassTimer::BYTES)),
-                tiles: tile_bytes.map(|size| buffer(device, "temporal::tiles readback", size)),
+                tiles: None,
                 frame: None,
             })
             .collect();
         Self { slots, recorded: 0 }
+    }
+
+    /// Gives free slot `k` a tile-list buffer of at least `bytes` (doubled past its size: a frame
+    /// with more lights masked than before).
+    pub fn ensure_tiles(&mut self, device: &wgpu::Device, k: usize, bytes: u64) {
+        let slot = &mut self.slots[k];
+        debug_assert!(slot.frame.is_none(), "only a free slot's buffer is replaced");
+        let size = slot.tiles.as_ref().map_or(0, wgpu::Buffer::size);
+        if size < bytes {
+            slot.tiles = Some(buffer(device, "temporal::tiles readback", bytes.max(2 * size)));
+        }
     }
 
     /// A free slot, if any.
@@ -107,8 +119,8 @@ impl<T> Readbacks<T> {
         if let (Some(b), n @ 1..) = (&slot.timestamps, recorded.labels.len() as u64 * 16) {
             maps.push(map_on_submit(encoder, b, n));
         }
-        if let (Some(b), true) = (&slot.tiles, recorded.tiles) {
-            maps.push(map_on_submit(encoder, b, b.size()));
+        if let (Some(b), n @ 1..) = (&slot.tiles, recorded.tiles) {
+            maps.push(map_on_submit(encoder, b, n));
         }
         slot.frame = Some((self.recorded, recorded, maps));
         self.recorded += 1;
@@ -139,7 +151,7 @@ impl<T> Readbacks<T> {
                 _ => Vec::new(),
             };
             let tiles = match (&slot.tiles, r.tiles) {
-                (Some(b), true) => Some(read(b, b.size(), "the tile list")?),
+                (Some(b), n @ 1..) => Some(read(b, n, "the tile lists")?),
                 _ => None,
             };
             out.push(Arrived { frame: r.frame, labels: r.labels, ticks, tiles });

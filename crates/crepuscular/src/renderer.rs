@@ -77,12 +77,13 @@ impl Harness for OwnPasses {
     fn record_surface(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        frame: &FrameResources,
+        camera: &FrameResources,
+        lights: &[&FrameResources],
         geometry: &SceneGeometry,
         targets: &SurfaceTargets,
         timer: &mut PassTimer,
     ) {
-        self.surface.record(encoder, frame, geometry, targets, timer);
+        self.surface.record(encoder, camera, lights, geometry, targets, timer);
     }
 
     fn record_output(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
@@ -138,7 +139,7 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self> {
         Self::check_memory(device, scene, &options)?;
-        let core = Core::from_device(device, queue, scene, options)?;
+        let core = Core::from_device(device, queue, scene, &Core::scene_lights(scene, 0), options)?;
         let own = OwnPasses::new(device, &core);
         Ok(Self { core, own })
     }
@@ -252,7 +253,16 @@ impl Renderer {
         index: u32,
     ) -> Result<FrameTicket> {
         let own = &self.own;
-        self.core.record(device, queue, encoder, scene, Poses::At(index), DsSource::Harness(own), Output::Harness(own))
+        self.core.record(
+            device,
+            queue,
+            encoder,
+            scene,
+            &Core::scene_lights(scene, index),
+            Poses::At(index),
+            DsSource::Harness(own),
+            Output::Harness(own),
+        )
     }
 
     /// [`Self::record`] with `ds` reconstructed from the host's depth buffer instead of our
@@ -268,7 +278,16 @@ impl Renderer {
         depth: &HostDepth<'_>,
     ) -> Result<FrameTicket> {
         let ds = DsSource::Host { depth: depth.view, clip_from_view: depth.clip_from_view, view_from_world: None };
-        self.core.record(device, queue, encoder, scene, Poses::At(index), ds, Output::Harness(&self.own))
+        self.core.record(
+            device,
+            queue,
+            encoder,
+            scene,
+            &Core::scene_lights(scene, index),
+            Poses::At(index),
+            ds,
+            Output::Harness(&self.own),
+        )
     }
 
     /// Records frame `index` of `scene` seen from the host's `view` into the host's `encoder`
@@ -295,7 +314,7 @@ impl Renderer {
             view_from_world: Some(view.view_from_world),
         };
         let output = Output::Host { target: view.target, format };
-        self.core.record(device, queue, encoder, scene, Poses::At(index), ds, output)
+        self.core.record(device, queue, encoder, scene, &Core::scene_lights(scene, index), Poses::At(index), ds, output)
     }
 
     /// Composites the frame last recorded into the host's HDR `target` (of the image's size
@@ -386,14 +405,23 @@ impl Renderer {
         self.core.read_shadow_map(ctx)
     }
 
-    /// Every face of the light's shadow map of the last frame with the matrices it was drawn
-    /// with: the CPU reference's shadow-map visibility
+    /// Every face of the first light's shadow map of the last frame with the matrices it was
+    /// drawn with: the CPU reference's shadow-map visibility
     /// ([`crate::physics::reference::ReferenceWorld::with_shadow_map`]).
     pub fn read_shadow_map_visibility(
         &self,
         ctx: &GpuContext,
     ) -> Result<crate::physics::reference::ShadowMapVisibility> {
-        self.core.read_shadow_map_visibility(ctx)
+        self.core.read_shadow_map_visibility(ctx, None)
+    }
+
+    /// [`Self::read_shadow_map_visibility`] of the scene's light `light`.
+    pub fn read_light_shadow_map_visibility(
+        &self,
+        ctx: &GpuContext,
+        light: usize,
+    ) -> Result<crate::physics::reference::ShadowMapVisibility> {
+        self.core.read_shadow_map_visibility(ctx, Some(light))
     }
 
     /// The tone-mapped sRGB target (`Rgba8Unorm`, copyable) of the last frame, so that a viewer

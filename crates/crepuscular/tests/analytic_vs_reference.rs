@@ -156,7 +156,7 @@ fn analytic_matches_the_shadow_map_reference_on_small_shadow_maps() {
     let ctx = common::gpu();
     for (name, size) in [("dragon", 17u32), ("dragon", 64), ("buddha", 129)] {
         let mut scene = resolve_scene(name).unwrap();
-        scene.light.shadow_map_size = size;
+        scene.lights[0].light.shadow_map_size = size;
         let hard = check(&ctx, &format!("{name}, {size}²"), &scene, 0, ScatterScale::Full);
         let e = relative_l1(&hard.lsctr, &hard.reference);
         // Measured 0.0018-0.0023 %, as at 1024²; 0.02 % is ten times that and fails the swapped
@@ -179,7 +179,7 @@ fn analytic_matches_the_shadow_map_reference_in_fog_boxes() {
     {
         let mut scene = resolve_scene(name).unwrap();
         let fog = FogBox { min: min.into(), max: max.into() };
-        assert!(fog.contains(scene.light.position), "{name}: the light must be inside");
+        assert!(fog.contains(scene.lights[0].light.position), "{name}: the light must be inside");
         assert!(!fog.contains(scene.camera.position), "{name}: the eye must be outside");
         scene.medium.bounds = Some(fog);
         let f = check(&ctx, &format!("{name} in a fog box"), &scene, 0, ScatterScale::Full);
@@ -198,7 +198,7 @@ fn analytic_matches_the_shadow_map_reference_in_fog_boxes() {
 fn analytic_refuses_a_light_outside_the_fog_box() {
     let mut scene = resolve_scene("dragon").unwrap();
     scene.medium.bounds = Some(FogBox { min: [-1.0, 0.0, -1.0].into(), max: [1.0, 1.0, 1.0].into() });
-    assert!(!scene.medium.bounds.unwrap().contains(scene.light.position));
+    assert!(!scene.medium.bounds.unwrap().contains(scene.lights[0].light.position));
     let refused = Renderer::supports(&scene, Method::Analytic).unwrap_err().to_string();
     assert!(refused.contains("analytic method needs a point or spot light inside the fog box"), "{refused}");
     assert!(Renderer::supports(&scene, Method::Hybrid).is_ok());

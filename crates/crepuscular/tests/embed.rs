@@ -76,7 +76,7 @@ fn example_frames_match_the_harness_render_of_the_same_scene() {
         let peak = want.iter().flatten().fold(0f32, |m, v| m.max(*v));
         assert!(peak > 0.0);
         // The scene is open: sky rays (no surface) are integrated to infinity (issue 14).
-        let l = clip_from_view * host.view().0 * scene.light.position.extend(1.0);
+        let l = clip_from_view * host.view().0 * scene.lights[0].light.position.extend(1.0);
         let light_px = ((l.x / l.w + 1.0) * 0.5 * SIZE[0] as f32, (1.0 - l.y / l.w) * 0.5 * SIZE[1] as f32);
         let surface_peak = want
             .iter()

@@ -34,29 +34,42 @@ fn bad_values_are_refused_by_name_and_the_next_frames_are_unchanged() {
     let mut b = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
     same_frames(&ctx, &mut a, &mut b, 0, true, true);
 
+    let id = a.lights[0];
     let v = &mut a.volumetrics;
-    let light = scene.light.clone();
+    let light = scene.lights[0].light.clone();
     let LightKind::Spot { target, .. } = light.kind else { panic!("the embed scene has a spot light") };
     let spot = |cutoff_deg: f32| Light { kind: LightKind::Spot { target, cutoff_deg }, ..light.clone() };
-    refused("cone 89°", v.set_light(spot(89.0)), &["light.cutoff_deg", "[1, 80] degrees", "got 89"]);
-    refused("cone 0°", v.set_light(spot(0.0)), &["light.cutoff_deg", "[1, 80] degrees", "got 0"]);
-    refused("cone NaN", v.set_light(spot(f32::NAN)), &["light.cutoff_deg", "finite", "NaN"]);
+    refused("cone 89°", v.set_light(id, spot(89.0)), &["light.cutoff_deg", "[1, 80] degrees", "got 89"]);
+    refused("cone 0°", v.set_light(id, spot(0.0)), &["light.cutoff_deg", "[1, 80] degrees", "got 0"]);
+    refused("cone NaN", v.set_light(id, spot(f32::NAN)), &["light.cutoff_deg", "finite", "NaN"]);
     let at = |position: Vec3| Light { position, ..light.clone() };
-    refused("NaN position", v.set_light(at(Vec3::new(f32::NAN, 1.0, 0.0))), &["light.position[0]", "finite"]);
-    refused("infinite position", v.set_light(at(Vec3::new(0.0, f32::INFINITY, 0.0))), &["light.position[1]", "finite"]);
-    refused("far position", v.set_light(at(Vec3::new(0.0, 0.0, 2e7))), &["light.position[2]", " m ", "got 2e7"]);
-    refused("position on the target", v.set_light(at(target)), &["light.target", "must differ from light.position"]);
+    refused("NaN position", v.set_light(id, at(Vec3::new(f32::NAN, 1.0, 0.0))), &["light.position[0]", "finite"]);
+    refused(
+        "infinite position",
+        v.set_light(id, at(Vec3::new(0.0, f32::INFINITY, 0.0))),
+        &["light.position[1]", "finite"],
+    );
+    refused("far position", v.set_light(id, at(Vec3::new(0.0, 0.0, 2e7))), &["light.position[2]", " m ", "got 2e7"]);
+    refused(
+        "position on the target",
+        v.set_light(id, at(target)),
+        &["light.target", "must differ from light.position"],
+    );
     let intensity = Light { intensity: Vec3::new(0.0, -1.0, 0.0), ..light.clone() };
-    refused("negative intensity", v.set_light(intensity), &["light.intensity[1]", "must be in [0, ", "W/sr", "got -1"]);
+    refused(
+        "negative intensity",
+        v.set_light(id, intensity),
+        &["light.intensity[1]", "must be in [0, ", "W/sr", "got -1"],
+    );
     for texels in [0, 15, 8193, 100_000] {
         let map = Light { shadow_map_size: texels, ..light.clone() };
-        refused("shadow map", v.set_light(map), &["light.shadow_map_size", "16..=8192", &format!("got {texels}")]);
+        refused("shadow map", v.set_light(id, map), &["light.shadow_map_size", "16..=8192", &format!("got {texels}")]);
     }
     let sun = |direction: Vec3| Light { kind: LightKind::Directional { direction }, ..light.clone() };
-    refused("sun of zero direction", v.set_light(sun(Vec3::ZERO)), &["light.direction", "non-zero"]);
-    refused("sun of length 2", v.set_light(sun(Vec3::new(0.0, -2.0, 0.0))), &["light.direction", "unit vector"]);
+    refused("sun of zero direction", v.set_light(id, sun(Vec3::ZERO)), &["light.direction", "non-zero"]);
+    refused("sun of length 2", v.set_light(id, sun(Vec3::new(0.0, -2.0, 0.0))), &["light.direction", "unit vector"]);
     // Valid values, but sunlight through a medium filling all space: Core::supports refuses it.
-    refused("sun in open haze", v.set_light(sun(Vec3::NEG_Y)), &["directional light needs a bounded medium"]);
+    refused("sun in open haze", v.set_light(id, sun(Vec3::NEG_Y)), &["directional light needs a bounded medium"]);
 
     let medium = scene.medium;
     let sigma_a = Medium { sigma_a: Vec3::new(-0.1, 0.02, 0.02), ..medium };
@@ -127,8 +140,8 @@ fn a_light_or_medium_the_method_cannot_render_is_refused_and_changes_nothing() {
     let inside = Medium { bounds: Some(room), ..scene.medium };
     a.volumetrics.set_medium(inside).unwrap();
     b.volumetrics.set_medium(inside).unwrap();
-    let away = Light { position: Vec3::new(-8.0, 4.5, -1.4), ..scene.light.clone() };
-    refused("light out of the box", a.volumetrics.set_light(away), &["analytic", "inside the fog box"]);
+    let away = Light { position: Vec3::new(-8.0, 4.5, -1.4), ..scene.lights[0].light.clone() };
+    refused("light out of the box", a.volumetrics.set_light(a.lights[0], away), &["analytic", "inside the fog box"]);
     // froxel takes no fog box: refused as settings, with the box kept.
     let froxel = Settings { method: Method::Froxel, ..settings };
     refused("froxel in a box", a.volumetrics.set_settings(froxel), &["froxel", "fog boxes"]);
@@ -139,7 +152,7 @@ fn a_light_or_medium_the_method_cannot_render_is_refused_and_changes_nothing() {
 #[test]
 fn the_handle_and_the_scene_file_refuse_with_the_same_words() {
     // One rule, two paths: the file's error is the model's refusal placed at a file and line.
-    let light = host::scene(SIZE).light;
+    let light = host::scene(SIZE).lights.remove(0).light;
     let LightKind::Spot { target, .. } = light.kind else { panic!("a spot light") };
     let wide = Light { kind: LightKind::Spot { target, cutoff_deg: 89.0 }, ..light };
     let refusal = wide.check().unwrap_err();
@@ -177,16 +190,16 @@ fn changes_between_adding_an_object_and_the_next_frame_are_checked_and_kept() {
     b.add_object(ball).unwrap();
     a.volumetrics.resize([64, 36]).unwrap();
     b.volumetrics.resize([64, 36]).unwrap();
-    let brighter = Light { intensity: scene.light.intensity * 1.5, ..scene.light.clone() };
+    let brighter = Light { intensity: scene.lights[0].light.intensity * 1.5, ..scene.lights[0].light.clone() };
     let wide = match brighter.kind {
         LightKind::Spot { target, .. } => {
             Light { kind: LightKind::Spot { target, cutoff_deg: 85.0 }, ..brighter.clone() }
         }
         _ => unreachable!("a spot light"),
     };
-    refused("cone 85°", a.volumetrics.set_light(wide), &["light.cutoff_deg"]);
-    a.volumetrics.set_light(brighter.clone()).unwrap();
-    b.volumetrics.set_light(brighter).unwrap();
+    refused("cone 85°", a.volumetrics.set_light(a.lights[0], wide), &["light.cutoff_deg"]);
+    a.volumetrics.set_light(a.lights[0], brighter.clone()).unwrap();
+    b.volumetrics.set_light(b.lights[0], brighter).unwrap();
     same_frames(&ctx, &mut a, &mut b, 2, true, true);
 }
 
@@ -237,7 +250,12 @@ fn settings_prepared_ahead_are_swapped_in_and_render_what_a_plain_change_renders
     assert_eq!((ta.frame, ta.index), (tb.frame, tb.index), "frame numbering continues across the swap");
     // A new light drops what was prepared; so does preparing something else.
     a.volumetrics.prepare(hybrid).unwrap();
-    a.volumetrics.set_light(Light { intensity: scene.light.intensity * 1.5, ..scene.light.clone() }).unwrap();
+    a.volumetrics
+        .set_light(
+            a.lights[0],
+            Light { intensity: scene.lights[0].light.intensity * 1.5, ..scene.lights[0].light.clone() },
+        )
+        .unwrap();
     assert_eq!(a.volumetrics.prepared(), None, "a new light drops the prepared passes");
     // What set_settings refuses, prepare refuses, preparing nothing.
     let thesis_over_analytic = Settings { mask: MaskKind::Thesis, base: Base::Analytic, ..hybrid };

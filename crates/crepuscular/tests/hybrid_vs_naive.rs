@@ -81,7 +81,7 @@ fn hybrid_matches_naive_in_fog_boxes() {
     {
         let mut scene = resolve_scene(name).unwrap();
         let fog = crepuscular::scene::FogBox { min: min.into(), max: max.into() };
-        assert!(fog.contains(scene.light.position), "{name}: the light must be inside");
+        assert!(fog.contains(scene.lights[0].light.position), "{name}: the light must be inside");
         assert!(!fog.contains(scene.camera.position), "{name}: the eye must be outside");
         scene.medium.bounds = Some(fog);
         assert_close(&format!("{name} in a fog box"), &compare(&ctx, &scene, 45));

@@ -236,7 +236,7 @@ fn a_point_light_at_the_eye_matches_the_reference_and_is_continuous() {
     // off (h ≤ 1e-9, EYE.x = 0 holds it exactly in f32) in the angle β. They differ by the
     // offset's 1e-9/R = 5e-8 and the quadrature's 1e-9 tolerance.
     let nearly = scene(point_at(EYE + Vec3::new(1e-9, 0.0, 0.0)));
-    assert_ne!(nearly.light.position, EYE);
+    assert_ne!(nearly.lights[0].light.position, EYE);
     let e = relative_l1(&as_f32(&reference(&ReferenceWorld::new(&nearly, 0), &at.surface, 2048)), &at.exact);
     eprintln!("point: the reference 1e-9 m off against at the eye: {e:.2e}");
     // 1e-6: the f32 rounding of the compared values (6e-8) and the above, with margin.

@@ -40,7 +40,7 @@ fn over_budget<T: std::fmt::Debug>(what: &str, result: crepuscular::Result<T>, n
 }
 
 fn point(size: u32) -> Light {
-    let spot = host::scene(SIZE).light;
+    let spot = host::scene(SIZE).lights.remove(0).light;
     Light { kind: LightKind::Point, shadow_map_size: size, ..spot }
 }
 
@@ -48,7 +48,7 @@ fn point(size: u32) -> Light {
 fn a_scene_over_the_budget_is_refused_before_any_gpu_object_and_a_frame_renders_after() {
     let ctx = common::gpu();
     let mut scene = host::scene(SIZE);
-    scene.light = point(8192);
+    scene.lights[0].light = point(8192);
     let adaptive_analytic = RenderOptions { base: Base::Analytic, ..RenderOptions::new(SIZE, Method::Adaptive) };
     // The validation error: the changed-texel pyramid of a 6-face 8192² map (over the
     // largest allocation on lavapipe; over the budget on an adapter with larger allocations).
@@ -71,7 +71,7 @@ fn a_scene_over_the_budget_is_refused_before_any_gpu_object_and_a_frame_renders_
         ctx.take_uncaptured().unwrap();
     }
     // A budget set lower refuses what the default takes (the host path's `from_device` too).
-    scene.light = point(256);
+    scene.lights[0].light = point(256);
     let tight = RenderOptions { memory_budget: 4 << 20, ..adaptive_analytic };
     over_budget("4 MiB", Renderer::new(&ctx, &scene, tight).map(drop), &["4.2 MB (4 MiB)"]);
     over_budget(
@@ -119,11 +119,11 @@ fn the_handle_api_refuses_what_is_over_the_budget_and_the_next_frames_are_the_tw
     let mut b = Host::new(&ctx.device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
     // Before the first frame (checked at any viewport): the point light at 8192.
     let needles = ["point light", "8192x8192", "shadow_map_size of at most"];
-    over_budget("point 8192 before the first frame", a.volumetrics.set_light(point(8192)), &needles);
+    over_budget("point 8192 before the first frame", a.volumetrics.set_light(a.lights[0], point(8192)), &needles);
     ctx.take_uncaptured().unwrap();
     same_frames(&ctx, &mut a, &mut b, 0, false, false);
     // After it, the same, and settings whose own budget is too small.
-    over_budget("point 8192", a.volumetrics.set_light(point(8192)), &needles);
+    over_budget("point 8192", a.volumetrics.set_light(a.lights[0], point(8192)), &needles);
     let m = over_budget(
         "a 4 MiB budget",
         a.volumetrics.set_settings(Settings { memory_budget: 4 << 20, ..settings }),
@@ -138,8 +138,8 @@ fn the_handle_api_refuses_what_is_over_the_budget_and_the_next_frames_are_the_tw
     let tight = Settings { memory_budget: now + (4 << 20), ..settings };
     a.volumetrics.set_settings(tight).unwrap();
     b.volumetrics.set_settings(tight).unwrap();
-    let spot = |size| Light { shadow_map_size: size, ..scene.light.clone() };
-    over_budget("spot 2048", a.volumetrics.set_light(spot(2048)), &["spot light", "2048x2048", "at most"]);
+    let spot = |size| Light { shadow_map_size: size, ..scene.lights[0].light.clone() };
+    over_budget("spot 2048", a.volumetrics.set_light(a.lights[0], spot(2048)), &["spot light", "2048x2048", "at most"]);
     let big = a.volumetrics.add_mesh(Shape::Sphere { radius: 0.2, segments: 500, rings: 200 }.mesh()).unwrap();
     let objects = a.volumetrics.object_count();
     let placed = Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0));

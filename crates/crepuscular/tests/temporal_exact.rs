@@ -297,7 +297,7 @@ fn exact_mask_is_bit_exact_for_every_shadow_map_size() {
         let s = if light == "spot" { &mut spot } else { &mut point };
         let frames = if light == "spot" { 40..46 } else { 0..6 };
         for &size in sizes {
-            s.light.shadow_map_size = size;
+            s.lights[0].light.shadow_map_size = size;
             for precision in Precision::ALL {
                 let options = RenderOptions { precision: Some(precision), ..exact_inf() };
                 let (differing, _) = check_with(&ctx, s, frames.clone(), options);
@@ -529,7 +529,7 @@ fn exact_masks_are_bit_exact_with_the_hard_and_box_shadow_filters() {
         ("knot, spot", knot_room(), 0..4, 17),
         ("ball, point", ball_room(point()), 8..12, 129),
     ] {
-        scene.light.shadow_map_size = size;
+        scene.lights[0].light.shadow_map_size = size;
         for base in [Base::Hybrid, Base::Analytic] {
             let options =
                 RenderOptions { shadow_filter: Some(ShadowFilter::Box), ..RenderOptions { base, ..analytic_inf() } };
@@ -576,13 +576,13 @@ fn exact_mask_over_analytic_is_bit_exact_for_odd_shadow_map_sizes_and_under_an_o
     // walk and the mask must agree on every cell, edges included).
     let mut spot_scene = resolve_scene("dragon").unwrap();
     for size in [255u32, 1000, 17] {
-        spot_scene.light.shadow_map_size = size;
+        spot_scene.lights[0].light.shadow_map_size = size;
         let (differing, _) = check_with(&ctx, &spot_scene, 40..43, analytic_inf());
         eprintln!("dragon over analytic, {size}²: {differing} differing pixels");
         assert_eq!(differing, 0, "shadow map {size}²");
     }
     let mut point_scene = room(point(), default_camera(), [spinning_knot(128, 12, 240.0)]);
-    point_scene.light.shadow_map_size = 129;
+    point_scene.lights[0].light.shadow_map_size = 129;
     let (differing, _) = check_with(&ctx, &point_scene, 0..4, analytic_inf());
     assert_eq!(differing, 0, "point light, shadow map 129²");
     // Sky rays walked to the far plane (analytic: a medium filling all space).

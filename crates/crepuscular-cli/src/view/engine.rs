@@ -105,8 +105,8 @@ impl Engine {
     pub fn prepare(&mut self, scene: &Scene, scene_id: u64, options: RenderOptions) -> Result<bool, String> {
         let build = Build {
             scene_id,
-            spot: matches!(scene.light.kind, LightKind::Spot { .. }),
-            shadow_map_size: scene.light.shadow_map_size,
+            spot: matches!(scene.lights[0].light.kind, LightKind::Spot { .. }),
+            shadow_map_size: scene.lights[0].light.shadow_map_size,
             options,
         };
         if self.built.as_ref() == Some(&build) && self.renderer.is_some() {

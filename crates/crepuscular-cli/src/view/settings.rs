@@ -137,13 +137,13 @@ impl SceneValues {
                 Phase::Isotropic => None,
                 Phase::HenyeyGreenstein(g) => Some(g),
             },
-            intensity: scene.light.intensity,
-            light_position: scene.light.position,
-            cone_deg: match scene.light.kind {
+            intensity: scene.lights[0].light.intensity,
+            light_position: scene.lights[0].light.position,
+            cone_deg: match scene.lights[0].light.kind {
                 LightKind::Spot { cutoff_deg, .. } => Some(cutoff_deg),
                 LightKind::Point | LightKind::Directional { .. } => None,
             },
-            directional: matches!(scene.light.kind, LightKind::Directional { .. }),
+            directional: matches!(scene.lights[0].light.kind, LightKind::Directional { .. }),
             exposure: scene.render.exposure,
             march_step: scene.render.march_step,
         }
@@ -160,13 +160,14 @@ impl SceneValues {
         if let Some(g) = self.phase_g {
             s.medium.phase = Phase::HenyeyGreenstein(g.clamp(-0.99, 0.99));
         }
-        s.light.intensity = self.intensity.clamp(Vec3::ZERO, Vec3::splat(MAX_INTENSITY));
-        s.light.position = self.light_position.clamp(Vec3::splat(-MAX_COORDINATE), Vec3::splat(MAX_COORDINATE));
-        if let (LightKind::Spot { cutoff_deg, target }, Some(c)) = (&mut s.light.kind, self.cone_deg) {
+        s.lights[0].light.intensity = self.intensity.clamp(Vec3::ZERO, Vec3::splat(MAX_INTENSITY));
+        s.lights[0].light.position =
+            self.light_position.clamp(Vec3::splat(-MAX_COORDINATE), Vec3::splat(MAX_COORDINATE));
+        if let (LightKind::Spot { cutoff_deg, target }, Some(c)) = (&mut s.lights[0].light.kind, self.cone_deg) {
             *cutoff_deg = c.clamp(1.0, 89.0);
             // A spot light on its own target has no axis: keep the old position then.
-            if (*target - s.light.position).length() < 1e-4 {
-                s.light.position = base.light.position;
+            if (*target - s.lights[0].light.position).length() < 1e-4 {
+                s.lights[0].light.position = base.lights[0].light.position;
             }
         }
         s.render.exposure = self.exposure.clamp(MIN_EXPOSURE, MAX_EXPOSURE);
@@ -188,7 +189,7 @@ mod tests {
         let s = scene();
         let applied = SceneValues::of(&s).apply(&s);
         assert_eq!(applied.medium, s.medium);
-        assert_eq!(applied.light, s.light);
+        assert_eq!(applied.lights[0].light, s.lights[0].light);
         assert_eq!(applied.render, s.render);
     }
 
@@ -205,7 +206,7 @@ mod tests {
         assert_eq!(a.medium.sigma_s, Vec3::new(0.0, crepuscular::scene::MAX_SIGMA, 0.1));
         assert_eq!(a.medium.phase, Phase::HenyeyGreenstein(0.99));
         assert!(a.render.exposure > 0.0 && a.render.march_step >= MIN_MARCH_STEP);
-        assert!(matches!(a.light.kind, LightKind::Spot { cutoff_deg, .. } if cutoff_deg == 89.0));
+        assert!(matches!(a.lights[0].light.kind, LightKind::Spot { cutoff_deg, .. } if cutoff_deg == 89.0));
     }
 
     #[test]

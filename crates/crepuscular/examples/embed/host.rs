@@ -12,8 +12,8 @@
 use bytemuck::{Pod, Zeroable};
 use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::{Camera, Light, LightKind, Medium, Motion, Object, Phase, RenderSettings, Scene, Timeline};
-use crepuscular::scene::{Mesh, Transform};
-use crepuscular::{FrameTicket, HostView, MeshId, ObjectFlags, ObjectId, Settings, Volumetrics};
+use crepuscular::scene::{Mesh, SceneLight, Transform};
+use crepuscular::{FrameTicket, HostView, LightId, MeshId, ObjectFlags, ObjectId, Settings, Volumetrics};
 use glam::{Mat4, Vec3};
 use wgpu::util::DeviceExt;
 
@@ -161,12 +161,13 @@ pub fn scene(size: [u32; 2]) -> Scene {
     Scene {
         name: "embed".into(),
         camera: Camera { position: Vec3::new(0.5, 1.7, 5.5), target: Vec3::new(0.0, 1.2, -0.5), fov_y_deg: 55.0, size },
-        light: Light {
+        lights: vec![SceneLight::from(Light {
             kind: LightKind::Spot { target: Vec3::new(1.5, 0.0, -0.6), cutoff_deg: 35.0 },
             position: Vec3::new(-5.5, 4.5, -1.4),
             intensity: Vec3::new(260.0, 245.0, 215.0),
             shadow_map_size: 512,
-        },
+            volumetric: true,
+        })],
         medium: Medium {
             sigma_a: Vec3::splat(0.02),
             sigma_s: Vec3::splat(0.2),
@@ -235,6 +236,8 @@ pub struct Host {
     pub depth: wgpu::Texture,
     /// crepuscular, through the handle API.
     pub volumetrics: Volumetrics,
+    /// The scene's lights in crepuscular, in the scene's order.
+    pub lights: Vec<LightId>,
 }
 
 impl Host {
@@ -374,8 +377,14 @@ impl Host {
             hdr,
             depth,
             volumetrics,
+            lights: Vec::new(),
         };
-        host.volumetrics.set_light_and_medium(scene.light.clone(), scene.medium)?;
+        host.volumetrics.set_medium(scene.medium)?;
+        // Every light scatters in crepuscular's passes; the host's own shading here takes the
+        // first (an example's simplification).
+        for light in &scene.lights {
+            host.lights.push(host.volumetrics.add_light(light.light.clone())?);
+        }
         for object in scene.objects {
             host.add_object(object)?;
         }
@@ -436,7 +445,7 @@ impl Host {
     /// crepuscular's objects to the same poses (`set_object_transform`).
     pub fn draw(&mut self, encoder: &mut wgpu::CommandEncoder, index: u32) -> crepuscular::Result<()> {
         let (view_from_world, clip_from_view) = self.view();
-        let light = &self.scene.light;
+        let light = &self.scene.lights[0].light;
         let (axis, cos_cutoff) = match light.kind {
             LightKind::Spot { target, cutoff_deg } => {
                 ((target - light.position).normalize(), cutoff_deg.to_radians().cos())

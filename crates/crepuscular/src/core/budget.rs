@@ -155,62 +155,98 @@ pub(crate) fn harness(size: [u32; 2]) -> (Vec<PlannedTexture>, Vec<(&'static str
 
 /// The estimate for a light of `kind` with a `map`² shadow map and `options` (its image size
 /// among them), with the objects' buffers given as `geometry` bytes ([`geometry_bytes`]).
+#[cfg(test)]
 pub(crate) fn estimate_at(kind: LightKind, map: u32, options: &RenderOptions, geometry: u64) -> MemoryEstimate {
-    let faces = match kind {
-        LightKind::Point => 6,
-        LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
-    };
+    estimate(&[(kind, map, true)], options, geometry)
+}
+
+/// The estimate for `lights` (each its kind, shadow-map side and whether it is volumetric),
+/// `options` and the objects' `geometry` bytes: each light's parts, and the shared ones once.
+pub(crate) fn estimate(lights: &[(LightKind, u32, bool)], options: &RenderOptions, geometry: u64) -> MemoryEstimate {
     let adaptive = options.method == Method::Adaptive;
     let history = if adaptive { 2 } else { 1 };
     let method = options.scattering_method();
     let size = options.size;
     let s = options.scatter_scale.divisor();
     let scatter = [size[0].div_ceil(s), size[1].div_ceil(s)];
-    // Level 0 of the changed-texel pyramid: the map rounded up to a power of two; of the
-    // min/max hierarchy: half that (passes/changed_texels.rs, passes/depth_bounds.rs).
-    let p = map.next_power_of_two();
-    let q = (p / 2).max(1);
     let image = |what, texel_bytes, copies| PlannedTexture { what, size, layers: 1, mips: 1, texel_bytes, copies };
-    let mut textures = vec![PlannedTexture {
-        what: "shadow map",
-        size: [map, map],
-        layers: faces,
-        mips: 1,
-        texel_bytes: 4,
-        copies: history,
-    }];
-    // A pyramid over the faces, `side` at its base.
-    let pyramid = |what, side, copies| PlannedTexture {
-        what,
-        size: [side, side],
-        layers: faces,
-        mips: levels(side),
-        texel_bytes: 8,
-        copies,
-    };
-    if method == Method::Analytic {
-        textures.push(pyramid("min/max depth hierarchy", q, history));
-    }
-    if adaptive {
-        textures.push(pyramid("changed-texel pyramid", p, 1));
+    let grid = |what, copies| PlannedTexture { what, size: scatter, layers: 1, mips: 1, texel_bytes: 16, copies };
+    let mut textures = Vec::new();
+    let mut buffers = vec![("objects", geometry)];
+    for (kind, map, volumetric) in lights {
+        let (map, volumetric) = (*map, *volumetric);
+        let faces = match kind {
+            LightKind::Point => 6,
+            LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
+        };
+        // Level 0 of the changed-texel pyramid: the map rounded up to a power of two; of the
+        // min/max hierarchy: half that (passes/changed_texels.rs, passes/depth_bounds.rs).
+        let p = map.next_power_of_two();
+        let q = (p / 2).max(1);
+        textures.push(PlannedTexture {
+            what: "shadow map",
+            size: [map, map],
+            layers: faces,
+            mips: 1,
+            texel_bytes: 4,
+            copies: history,
+        });
+        if !volumetric {
+            continue;
+        }
+        // A pyramid over the faces, `side` at its base.
+        let pyramid = |what, side, copies| PlannedTexture {
+            what,
+            size: [side, side],
+            layers: faces,
+            mips: levels(side),
+            texel_bytes: 8,
+            copies,
+        };
         if method == Method::Analytic {
-            textures.push(pyramid("hierarchy changes", q, 1));
+            textures.push(pyramid("min/max depth hierarchy", q, history));
+        }
+        if adaptive {
+            textures.push(pyramid("changed-texel pyramid", p, 1));
+            if method == Method::Analytic {
+                textures.push(pyramid("hierarchy changes", q, 1));
+            }
+        }
+        if method == Method::Hybrid {
+            textures.push(image("shadow-volume distances", 4, 2 * history));
+        }
+        textures.push(grid("Lsctr", 1));
+        if adaptive && method == Method::Hybrid && options.mask == MaskKind::Thesis {
+            textures.push(image("thesis mask", 4, 1));
+        }
+        if adaptive && options.masked_pass == MaskedPass::Stencil {
+            textures.push(PlannedTexture {
+                what: "stencil",
+                size: scatter,
+                layers: 1,
+                mips: 1,
+                texel_bytes: 4,
+                copies: 1,
+            });
+        }
+        if adaptive {
+            let tiles = (scatter[0].div_ceil(crate::options::TILE) * scatter[1].div_ceil(crate::options::TILE)) as u64;
+            // The tile list and its pixel masks, and the ring of three read-backs of the list.
+            buffers.push(("tile lists", 20 * tiles + 3 * (12 + 12 * tiles)));
+        }
+        if options.method == Method::Froxel {
+            let grid = options.froxel.grid(size).iter().map(|&n| n as u64).product::<u64>() * 16;
+            let copies = if options.froxel.history > 0.0 { 3 } else { 2 };
+            buffers.push(("froxel grids", copies * grid));
         }
     }
     textures.push(image("surface (Ls, ds)", 16, history));
     textures.push(image("surface depth", 4, 1));
-    if method == Method::Hybrid {
-        textures.push(image("shadow-volume distances", 4, 2 * history));
-    }
-    textures.push(PlannedTexture { what: "Lsctr", size: scatter, layers: 1, mips: 1, texel_bytes: 16, copies: 1 });
+    // The lights' sum, and its two scratch targets from three volumetric lights on.
+    let summed = if lights.iter().filter(|l| l.2).count() > 2 { 3 } else { 1 };
+    textures.push(grid("Lsctr sum", summed));
     if s > 1 {
         textures.push(image("upsampled Lsctr", 16, 1));
-    }
-    if adaptive && method == Method::Hybrid && options.mask == MaskKind::Thesis {
-        textures.push(image("thesis mask", 4, 1));
-    }
-    if adaptive && options.masked_pass == MaskedPass::Stencil {
-        textures.push(PlannedTexture { what: "stencil", size: scatter, layers: 1, mips: 1, texel_bytes: 4, copies: 1 });
     }
     if matches!(method, Method::Hybrid | Method::Analytic) {
         let table = [FTable::DEFAULT_NU, FTable::DEFAULT_NW];
@@ -222,17 +258,6 @@ pub(crate) fn estimate_at(kind: LightKind, map: u32, options: &RenderOptions, ge
             texel_bytes: 4,
             copies: 1,
         });
-    }
-    let mut buffers = vec![("objects", geometry)];
-    if adaptive {
-        let tiles = (scatter[0].div_ceil(crate::options::TILE) * scatter[1].div_ceil(crate::options::TILE)) as u64;
-        // The tile list and its pixel masks, and the ring of three read-backs of the list.
-        buffers.push(("tile lists", 20 * tiles + 3 * (12 + 12 * tiles)));
-    }
-    if options.method == Method::Froxel {
-        let grid = options.froxel.grid(size).iter().map(|&n| n as u64).product::<u64>() * 16;
-        let copies = if options.froxel.history > 0.0 { 3 } else { 2 };
-        buffers.push(("froxel grids", copies * grid));
     }
     MemoryEstimate { textures, buffers }
 }
@@ -284,9 +309,10 @@ fn over_limits(e: &MemoryEstimate, limits: &wgpu::Limits) -> Option<String> {
     None
 }
 
-/// Checks `scene`'s light with `options` (its image size among them) against `limits` and
+/// Checks `scene`'s lights with `options` (its image size among them) against `limits` and
 /// `options.memory_budget`, before anything is made; `geometry` is the objects' buffers
-/// ([`geometry_bytes`]) and `harness` adds the [`crate::Renderer`]'s own targets.
+/// ([`geometry_bytes`]) and `harness` adds the [`crate::Renderer`]'s own targets. Past it, the
+/// error names the largest shadow-map size that fits every light (each light's map at most it).
 pub(crate) fn check(
     limits: &wgpu::Limits,
     scene: &Scene,
@@ -294,8 +320,11 @@ pub(crate) fn check(
     geometry: u64,
     harness_at: Option<[u32; 2]>,
 ) -> Result<()> {
-    let of = |map: u32| {
-        let mut e = estimate_at(scene.light.kind.clone(), map, options, geometry);
+    let lights: Vec<&crate::scene::Light> = scene.lights.iter().map(|l| &l.light).collect();
+    let map = lights.iter().map(|l| l.shadow_map_size).max().unwrap_or(*SHADOW_MAP_SIZES.start());
+    let of = |cap: u32| {
+        let at: Vec<_> = lights.iter().map(|l| (l.kind.clone(), l.shadow_map_size.min(cap), l.volumetric)).collect();
+        let mut e = estimate(&at, options, geometry);
         if let Some(size) = harness_at {
             let (t, b) = harness(size);
             e.textures.extend(t);
@@ -304,7 +333,6 @@ pub(crate) fn check(
         e
     };
     let fits = |e: &MemoryEstimate| over_limits(e, limits).is_none() && e.total() <= options.memory_budget;
-    let map = scene.light.shadow_map_size;
     let e = of(map);
     let limit = over_limits(&e, limits);
     let problem = match &limit {
@@ -332,10 +360,13 @@ pub(crate) fn check(
         }
         lo
     });
-    let kind = match scene.light.kind {
-        LightKind::Point => "point light (6 faces)",
-        LightKind::Spot { .. } => "spot light",
-        LightKind::Directional { .. } => "directional light",
+    let kind = match lights.as_slice() {
+        [one] => match one.kind {
+            LightKind::Point => "point light (6 faces)".to_string(),
+            LightKind::Spot { .. } => "spot light".to_string(),
+            LightKind::Directional { .. } => "directional light".to_string(),
+        },
+        many => format!("scene of {} lights, the largest", many.len()),
     };
     let method = match options.method {
         Method::Adaptive => format!("adaptive over {}", options.base.name()),
@@ -438,8 +469,10 @@ mod tests {
                 if Core::supports(&scene, options.scattering_method()).is_err() {
                     continue;
                 }
-                let what =
-                    format!("{:?} {:?} base {:?} {:?}", scene.light.kind, options.method, options.base, options.mask);
+                let what = format!(
+                    "{:?} {:?} base {:?} {:?}",
+                    scene.lights[0].light.kind, options.method, options.base, options.mask
+                );
                 let before = allocated(&ctx);
                 let mut r = Renderer::new(&ctx, &scene, options).unwrap_or_else(|e| panic!("{what}: {e}"));
                 for k in 0..3 {
@@ -448,8 +481,8 @@ mod tests {
                 r.read_radiance(&ctx).unwrap();
                 let used = allocated(&ctx) - before;
                 let mut e = estimate_at(
-                    scene.light.kind.clone(),
-                    scene.light.shadow_map_size,
+                    scene.lights[0].light.kind.clone(),
+                    scene.lights[0].light.shadow_map_size,
                     &options,
                     Core::scene_geometry(&scene),
                 );
@@ -459,7 +492,7 @@ mod tests {
                 let ratio = used as f64 / e.total() as f64;
                 eprintln!("{what}: allocated {used}, estimate {} ({ratio:.2})", e.total());
                 assert!(used <= e.total(), "{what}: allocated {used} bytes, over the estimate {}", e.total());
-                if scene.light.shadow_map_size >= 1000 {
+                if scene.lights[0].light.shadow_map_size >= 1000 {
                     assert!(ratio > 0.6, "{what}: allocated {used} bytes, under 60 % of the estimate {}", e.total());
                 }
             }

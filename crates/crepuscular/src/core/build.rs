@@ -8,13 +8,14 @@ impl Core {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         scene: &Scene,
+        lights: &[Option<Light>],
         options: RenderOptions,
-        kept: Kept,
+        mut kept: Kept,
     ) -> Result<Self> {
         let size = options.size;
         let s = options.scatter_scale.divisor();
         let scatter_size = [size[0].div_ceil(s), size[1].div_ceil(s)];
-        let mut geometry = match kept.geometry {
+        let mut geometry = match kept.geometry.take() {
             Some(g) => g,
             None => {
                 // A new core: the scene's object `i` in slot `i`, at its first frame's pose.
@@ -31,122 +32,102 @@ impl Core {
                 geometry
             }
         };
-        let faces = match scene.light.kind {
-            LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
-            LightKind::Point => 6,
-        };
         // The targets the temporal mask compares with last frame's keep that frame's too.
         let history = options.method == Method::Adaptive;
-        let (shadow_map, frame, silhouettes) = kept.light.unwrap_or_else(|| {
-            let shadow_map = ShadowMapPass::new(device, &geometry, faces, scene.light.shadow_map_size, history);
-            let frame = FrameResources::new(device, &shadow_map.array_view);
-            (shadow_map, frame, None)
-        });
+        let camera = FrameResources::camera(device, history);
         let targets = SurfaceTargets::new(device, size, history);
-        let tiles_layout = compute::tiles_layout(device);
         let method = options.scattering_method();
-        let filter = options.shadow_filter();
         if method == Method::Hybrid {
             // Only the shadow volumes read the caster arrays: placed (edges built) from now on.
             geometry.use_caster_arrays(device)?;
         }
-        let volumes = (method == Method::Hybrid)
-            .then(|| Box::new(ShadowVolumePass::new(device, &frame, &geometry, silhouettes, size, history)));
-        // With history (adaptive over analytic) the hierarchy is a pair, as the shadow map is.
-        let depth_bounds = (method == Method::Analytic).then(|| DepthBounds::new(device, &shadow_map.texture));
-        let f_table = match (volumes.is_some() || depth_bounds.is_some(), kept.f_table) {
+        let f_table = match (matches!(method, Method::Hybrid | Method::Analytic), kept.f_table.take()) {
             (false, kept) => kept,
             (true, Some(t)) => Some(t),
             (true, None) => Some(f_table_texture(device, queue)),
         };
-        let scatter = match (&volumes, &depth_bounds) {
-            (_, Some(bounds)) => {
-                let f_table = f_table.as_ref().expect("made for the analytic method");
-                let inputs = ScatterInputs::Analytic(AnalyticInputs {
-                    surface: &targets.view,
-                    f_table: &f_table.create_view(&Default::default()),
-                    depth_bounds: bounds.view(),
-                });
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false, filter)
-            }
-            // The froxel method writes the naive pass's target (its own passes do the work).
-            (None, None) if options.method != Method::Raymarch => {
-                let inputs = ScatterInputs::Naive { surface: &targets.view };
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false, filter)
-            }
-            (None, None) => {
-                let inputs = ScatterInputs::Raymarch { surface: &targets.view };
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, false, filter)
-            }
-            (Some(volumes), None) => {
-                let f_table = f_table.as_ref().expect("made with the volumes");
-                let inputs = ScatterInputs::Hybrid(HybridInputs {
-                    surface: &targets.view,
-                    front: volumes.front_view(),
-                    back: volumes.back_view(),
-                    f_table: &f_table.create_view(&Default::default()),
-                });
-                let stencilled = history && options.masked_pass == MaskedPass::Stencil;
-                ScatterPass::new(device, &frame, &inputs, &tiles_layout, scatter_size, stencilled, filter)
-            }
-        };
-        let temporal = history.then(|| {
-            // The thesis mask exists over hybrid only (validate refuses it over analytic).
-            let thesis = volumes
-                .as_ref()
-                .filter(|_| options.mask == MaskKind::Thesis)
-                .map(|volumes| ThesisMaskPass::new(device, &frame, &geometry, volumes, size));
-            let inputs = MaskInputs {
-                surface: &targets.texture,
-                distances: volumes.as_ref().map(|v| (&v.front, &v.back)),
-                hierarchy: depth_bounds.as_ref().map(|b| b.pyramid()),
-                shadow_map: &shadow_map.texture,
-                thesis: thesis.as_ref().map(|t| t.view()),
-            };
-            let mask = TemporalMask::new(device, &frame, &tiles_layout, &inputs, scatter_size, filter);
-            let stencil = (options.masked_pass == MaskedPass::Stencil)
-                .then(|| StencilPass::new(device, &frame, mask.tile_flags(), scatter_size));
-            Temporal {
-                mask,
-                stencil,
-                thesis,
-                history: None,
-                frames_since_full: 0,
-                schedule: Schedule::new(&masked_arms(&options), options.fallback_coverage),
-                warmed: false,
-            }
-        });
-        let froxel = (options.method == Method::Froxel).then(|| Froxel {
-            pass: FroxelPass::new(device, &frame, &targets.view, &scatter.view, size, scatter_size, options.froxel),
-            history: None,
-        });
-        let upsample = (s > 1).then(|| UpsamplePass::new(device, &frame, &targets.view, &scatter.view, size));
-        let timer = kept.timer.unwrap_or_else(|| PassTimer::new(device, queue));
-        let readbacks = Readbacks::new(device, &timer, temporal.as_ref().map(|t| t.mask.readback_size()));
-        Ok(Self {
+        let schedule = history.then(|| Schedule::new(&masked_arms(&options), options.fallback_coverage));
+        let sum = LightSum::new(device, &camera, scatter_size);
+        let timer = kept.timer.take().unwrap_or_else(|| PassTimer::new(device, queue));
+        let readbacks = Readbacks::new(device, &timer);
+        let mut core = Self {
             options,
-            constants: None,
+            camera,
+            view: None,
+            lights: Vec::new(),
+            lights_built: 0,
             poses: Default::default(),
             despawned: false,
             scatter_size,
             geometry,
-            shadow_map,
-            frame,
             targets,
-            volumes,
-            depth_bounds,
-            scatter,
-            temporal,
-            froxel,
-            upsample,
+            sum,
+            schedule,
+            upsample: None,
+            upsampled: None,
             timer,
             readbacks,
             frames: kept.frames,
             host_depth: None,
             host_composite: None,
-            reach: None,
             f_table,
-        })
+        };
+        core.sync_lights(device, lights, &mut kept.lights);
+        let low = core.upsample_input().0;
+        core.upsample = (s > 1).then(|| UpsamplePass::new(device, &core.camera, &core.targets.view, low, size));
+        core.upsampled = Some(core.upsample_input().1);
+        Ok(core)
+    }
+
+    /// Makes the light slots those of `lights`: a slot's passes are kept when they fit its light
+    /// ([`LightPasses::fits`]), built anew otherwise (from `kept`'s shadow map and frame for
+    /// that slot when they fit), dropped for an empty slot. Nothing else is rebuilt.
+    pub(super) fn sync_lights(
+        &mut self,
+        device: &wgpu::Device,
+        lights: &[Option<Light>],
+        kept: &mut Vec<Option<KeptLight>>,
+    ) {
+        self.lights.resize_with(lights.len().max(self.lights.len()), || None);
+        self.lights.truncate(lights.len());
+        let history = self.options.method == Method::Adaptive;
+        for (i, light) in lights.iter().enumerate() {
+            let Some(light) = light else {
+                self.lights[i] = None;
+                continue;
+            };
+            if self.lights[i].as_ref().is_some_and(|l| l.fits(light)) {
+                continue;
+            }
+            let reuse = |k: &KeptLight| {
+                let map = k.0.texture.slot(0);
+                k.0.texture.has_history() == history
+                    && (map.width(), map.depth_or_array_layers()) == (light.shadow_map_size, lights::faces(light))
+            };
+            let old =
+                self.lights[i].take().map(LightPasses::into_kept).or_else(|| kept.get_mut(i).and_then(Option::take));
+            let shared = Shared {
+                device,
+                options: &self.options,
+                geometry: &self.geometry,
+                targets: &self.targets,
+                camera: &self.camera,
+                f_table: self.f_table.as_ref(),
+                scatter_size: self.scatter_size,
+            };
+            self.lights_built += 1;
+            self.lights[i] = Some(LightPasses::new(&shared, light, self.lights_built, old.filter(reuse)));
+        }
+    }
+
+    /// What the upsample reads: the one volumetric light's target, or the sum of the others
+    /// (and that light's passes' id, `None` for the sum).
+    pub(super) fn upsample_input(&self) -> (&wgpu::TextureView, Option<u64>) {
+        let mut volumetric = self.lights.iter().flatten().filter(|l| l.scattering.is_some());
+        match (volumetric.next(), volumetric.next()) {
+            (Some(l), None) => (&l.scattering.as_ref().expect("volumetric").scatter.view, Some(l.id)),
+            _ => (&self.sum.view, None),
+        }
     }
 
     /// Checks that a `size` image fits `ctx`'s device, before anything is created: each side

@@ -1,21 +1,26 @@
 //! A frame of the core: `Core::record` uploads what the frame reads (`prepare`), decides it
-//! (`plan`: the adaptive method's arm, after the thesis, temporally adaptive sampling), records
-//! its passes in frame order (`record_passes`) and books the history; `collect` turns the
-//! statistics read back late into [`FrameStats`] and teaches the schedule.
+//! (`plan`: the adaptive method's arm, after the thesis, temporally adaptive sampling, and per
+//! light whether its history holds), records its passes in frame order (`record_passes`) and
+//! books each light's history; `collect` turns the statistics read back late into
+//! [`FrameStats`] and teaches the schedule.
 
 use super::*;
 
 impl Core {
-    /// Records a frame of `scene` into the caller's `encoder`: its objects at `poses`, `ds` from
-    /// `ds`, `L` into `output`. Uploads what the frame reads (through `queue`), plans it,
-    /// records its passes and the copies of its statistics. It neither submits nor waits: the
-    /// caller submits `encoder` when it likes, then calls [`Self::collect`], which hands back
-    /// the statistics of earlier frames as they arrive. The history (what the adaptive method
-    /// reuses) is booked here, so frames may be recorded back to back.
+    /// Records a frame of `scene` lit by `lights` (light slot `i` is `lights[i]`; `None`: an
+    /// empty slot) into the caller's `encoder`: its objects at `poses`, `ds` from `ds`, `L` into
+    /// `output`. Uploads what the frame reads (through `queue`), plans it, records its passes and
+    /// the copies of its statistics. It neither submits nor waits: the caller submits `encoder`
+    /// when it likes, then calls [`Self::collect`], which hands back the statistics of earlier
+    /// frames as they arrive. The history (what the adaptive method reuses) is booked here, per
+    /// light, so frames may be recorded back to back.
     ///
     /// Any object may move between frames (by its motion, its `transform` or its given pose):
-    /// the adaptive method keeps its history, and the exact mask stays bit-exact. The objects
-    /// themselves (their number, meshes, shadow casting) are those `self` was built with.
+    /// the adaptive method keeps its history, and the exact mask stays bit-exact. Lights may
+    /// change, come and go: a light whose passes fit the new one (same faces, map size and
+    /// scattering) keeps them (and, unchanged, its history); any other is built anew, alone.
+    /// The objects themselves (their number, meshes, shadow casting) are those `self` was built
+    /// with.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &mut self,
@@ -23,6 +28,7 @@ impl Core {
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         scene: &Scene,
+        lights: &[Option<Light>],
         poses: Poses,
         ds: DsSource<'_>,
         output: Output<'_>,
@@ -40,32 +46,47 @@ impl Core {
             DsSource::Host { clip_from_view, view_from_world: Some(v), .. } => Some((v, clip_from_view)),
             _ => None,
         };
-        self.prepare(device, queue, scene, poses, host_view)?;
+        self.prepare(device, queue, scene, lights, poses, host_view)?;
         let plan = self.plan();
         let slot = self.readbacks.free();
         if matches!(ds, DsSource::Host { .. }) && self.host_depth.is_none() {
-            self.host_depth = Some(HostDepthPass::new(device, &self.frame));
+            self.host_depth = Some(HostDepthPass::new(device, &self.camera));
         }
-        let labels = self.record_passes(device, queue, encoder, scene, plan.arm, slot, ds, output);
-        let full = plan.arm == Arm::Full;
+        // Per volumetric light, in slot order: whether its tile list is read back.
+        let masked: Vec<bool> = plan.lights.iter().flatten().map(|l| l.arm != Arm::Full).collect();
+        let segment = self.tile_segment();
+        let tile_bytes = masked.iter().filter(|m| **m).count() as u64 * segment;
+        if let (Some(k), 1..) = (slot, tile_bytes) {
+            self.readbacks.ensure_tiles(device, k, tile_bytes);
+        }
+        let labels = self.record_passes(device, queue, encoder, scene, &plan, slot, ds, output);
+        let any_masked = masked.contains(&true);
         let index = match poses {
             Poses::At(index) => index,
             Poses::Current => 0,
         };
-        let ticket = FrameTicket { frame: self.frames, index, arm: plan.arm, full, stats: slot.is_some() };
+        let arm = if any_masked { plan.arm } else { Arm::Full };
+        let ticket = FrameTicket { frame: self.frames, index, arm, full: !any_masked, stats: slot.is_some() };
         self.frames += 1;
         if let Some(k) = slot {
-            let tiles = self.temporal.is_some() && !full;
-            self.readbacks.recorded(k, Recorded { frame: ticket, labels, tiles }, encoder);
+            let frame = RecordedFrame { ticket, masked };
+            self.readbacks.recorded(k, Recorded { frame, labels, tiles: tile_bytes }, encoder);
         }
-        if let (Some(t), Some((key, keep_history))) = (&mut self.temporal, plan.adaptive) {
-            t.history = keep_history.then_some(key);
-            t.frames_since_full = if full { 0 } else { t.frames_since_full + 1 };
+        for (l, p) in self.lights.iter_mut().zip(&plan.lights) {
+            let (Some(l), Some(LightPlan { arm, history: Some((key, keep)) })) = (l, p) else { continue };
+            let Some(t) = l.scattering.as_mut().and_then(|s| s.temporal.as_mut()) else { continue };
+            t.history = keep.then(|| key.clone());
+            t.frames_since_full = if *arm == Arm::Full { 0 } else { t.frames_since_full + 1 };
         }
         if let Output::Host { target, format } = output {
             self.composite_into(device, encoder, target, format);
         }
         Ok(ticket)
+    }
+
+    /// Bytes of one light's tile-list read-back (0 without a temporal mask).
+    fn tile_segment(&self) -> u64 {
+        self.scatterings().find_map(|s| s.temporal.as_ref()).map_or(0, |t| t.mask.readback_size())
     }
 
     /// The statistics of the frames recorded so far that have arrived, oldest first, without
@@ -94,21 +115,36 @@ impl Core {
     }
 
     /// Turns the arrived read-backs into statistics, oldest first, and gives the schedule its
-    /// measurements (frame `wall.0`'s cost is the wall time `wall.1` when given).
+    /// measurements (frame `wall.0`'s cost is the wall time `wall.1` when given). A frame's
+    /// coverage is the mean over its volumetric lights (a light recomputed in full covers
+    /// everything), its tiles the union of theirs.
     pub(super) fn take_stats(&mut self, wall: Option<(u64, f64)>) -> Result<Vec<FrameStats>> {
         let mut arrived = self.readbacks.take_ready()?;
-        arrived.sort_by_key(|a| a.frame.frame);
+        arrived.sort_by_key(|a| a.frame.ticket.frame);
+        let words = (self.tile_segment() / 4) as usize;
         let mut out = Vec::with_capacity(arrived.len());
         for a in arrived {
-            let ticket = a.frame;
+            let ticket = a.frame.ticket;
             let passes_ms = if a.ticks.is_empty() { Vec::new() } else { self.timer.times(&a.labels, &a.ticks) };
-            let tiles = a.tiles.map(|w| parse_tiles(&w)).unwrap_or_default();
-            let (covered, tiles_covered) = if ticket.full {
-                (1.0, 1.0)
+            let all = a.tiles.unwrap_or_default();
+            let mut segments = all.chunks_exact(words.max(1)).map(parse_tiles);
+            let per_light: Vec<(f64, f64, Vec<MaskTile>)> = a
+                .frame
+                .masked
+                .iter()
+                .map(|&masked| match segments.next().filter(|_| masked) {
+                    Some(t) => (coverage(&t, self.scatter_size), tile_coverage(&t, self.scatter_size), t),
+                    None => (1.0, 1.0, Vec::new()),
+                })
+                .collect();
+            let (covered, tiles_covered, tiles) = if ticket.full || per_light.is_empty() {
+                (1.0, 1.0, Vec::new())
             } else {
-                (coverage(&tiles, self.scatter_size), tile_coverage(&tiles, self.scatter_size))
+                let n = per_light.len() as f64;
+                let mean = |f: fn(&(f64, f64, Vec<MaskTile>)) -> f64| per_light.iter().map(f).sum::<f64>() / n;
+                (mean(|l| l.0), mean(|l| l.1), union(per_light.iter().map(|l| &l.2)))
             };
-            if let Some(t) = &mut self.temporal {
+            if let Some(schedule) = &mut self.schedule {
                 let timed = |names: &[&str]| -> f64 {
                     passes_ms.iter().filter(|(l, _)| names.contains(l)).map(|(_, ms)| ms).sum()
                 };
@@ -121,108 +157,120 @@ impl Core {
                     _ => tiles_covered,
                 };
                 let mask_ms = (!passes_ms.is_empty()).then(|| timed(&MASK_PASSES));
-                t.schedule.record(ticket.arm, cost, mask_ms, covered);
+                schedule.record(ticket.arm, cost, mask_ms, covered);
             }
             out.push(FrameStats { ticket, passes_ms, coverage: covered, tile_coverage: tiles_covered, tiles });
         }
         Ok(out)
     }
 
-    /// Decides the frame: an adaptive frame is a full recompute when its history does not
-    /// belong to this scene state or the reused frame number is reached, otherwise what the
-    /// schedule picks.
+    /// Decides the frame: the schedule's arm (adaptive), and per volumetric light a full
+    /// recompute when its history does not belong to this frame's state or its reused frame
+    /// number is reached, otherwise that arm.
     pub(super) fn plan(&self) -> FramePlan {
-        let Some(t) = &self.temporal else { return FramePlan { arm: Arm::Full, adaptive: None } };
-        let c = self.constants.as_ref().expect("prepared");
-        let key = c.key.history(c.light_far);
-        let valid = t.history.as_ref() == Some(&key);
-        let reuse_reached = self.options.reuse.frames().is_some_and(|n| t.frames_since_full + 1 >= n);
-        let arm = if !valid || reuse_reached { Arm::Full } else { t.schedule.next() };
-        FramePlan { arm, adaptive: Some((key, t.schedule.needs_history(arm))) }
+        let arm = self.schedule.as_ref().map_or(Arm::Full, Schedule::next);
+        let lights = self
+            .lights
+            .iter()
+            .map(|l| {
+                let l = l.as_ref()?;
+                let s = l.scattering.as_ref()?;
+                let Some(t) = &s.temporal else { return Some(LightPlan { arm: Arm::Full, history: None }) };
+                let schedule = self.schedule.as_ref().expect("made with the temporal state");
+                let key = l.history_key();
+                let valid = t.history.as_ref() == Some(&key);
+                let reuse_reached = self.options.reuse.frames().is_some_and(|n| t.frames_since_full + 1 >= n);
+                let arm = if !valid || reuse_reached { Arm::Full } else { arm };
+                Some(LightPlan { arm, history: Some((key, schedule.needs_history(arm))) })
+            })
+            .collect();
+        FramePlan { arm, lights }
     }
 
-    /// Uploads what the frame reads: the frame uniform and shadow-map faces when the scene's
-    /// constant part changed or the light's far plane must grow, the objects' poses at `index`
-    /// (and the previous frame's, for the thesis mask, with the objects whose pose changed);
-    /// swaps the history pairs. `host_view`: the host's `(view_from_world, clip_from_view)`
-    /// (`None`: the scene camera).
+    /// Uploads what the frame reads: the camera's frame uniform, each light's frame uniform and
+    /// shadow-map faces when its constant part changed or its far plane must grow (see
+    /// [`LightPasses::prepare`]), the objects' poses at `index` (and the previous frame's, for
+    /// the thesis mask, with the objects whose pose changed); makes the light slots those of
+    /// `lights` ([`Self::sync_lights`]); swaps the history pairs. `host_view`: the host's
+    /// `(view_from_world, clip_from_view)` (`None`: the scene camera).
     ///
-    /// The far plane encloses every object: the animated ones over the whole timeline (a walk
-    /// redone only when a motion, the timeline or the light changes) and the static ones at
-    /// their current poses (eight corners each, every frame: a host may move any of them). It
-    /// stays while the rest of the constants stay and the objects need between half of it and
-    /// all of it, so that objects moving inside it keep the history; past either bound it is
-    /// made anew (a full recompute).
+    /// Each light's far plane encloses every object: the animated ones over the whole timeline
+    /// (a walk redone only when a motion, the timeline or the light changes) and the static ones
+    /// at their current poses (eight corners each, every frame: a host may move any of them).
+    /// It stays while the rest of the light's constants stay and the objects need between half
+    /// of it and all of it, so that objects moving inside it keep the history; past either bound
+    /// it is made anew (a full recompute of that light).
     pub(super) fn prepare(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         scene: &Scene,
+        lights: &[Option<Light>],
         poses: Poses,
         host_view: Option<(glam::Mat4, glam::Mat4)>,
     ) -> Result<()> {
         // A scene edited since the renderer was built (a host's set_medium) may have lost the
         // fog box its directional light needs: an error, never a panic.
-        Self::supports(scene, self.options.scattering_method())?;
+        Self::supports_lights(scene, lights.iter().flatten(), self.options.scattering_method())?;
         let settings = render_settings(&self.options, scene);
-        let view_key = match host_view {
-            None => ViewKey::Camera(scene.camera.clone()),
-            Some((v, p)) => ViewKey::host(v, p),
+        let (size, scale) = (self.options.size, self.options.scatter_scale.divisor());
+        let (view_key, view) = match host_view {
+            None => (ViewKey::Camera(scene.camera.clone()), View::of_camera(&scene.camera, size)),
+            Some((v, p)) => (ViewKey::host(v, p), View::from_host(v, p)?),
         };
-        let key = ConstantsKey::of(scene, view_key, settings);
         if let Poses::At(index) = poses {
             for (i, o) in scene.objects.iter().enumerate() {
                 self.geometry.set_pose(i, scene.world_from_object(i, index));
                 self.geometry.set_albedo(i, o.albedo);
             }
         }
-        let from = reach_origin(scene);
-        let reach_key = ReachKey::of(scene);
-        let animated = match &self.reach {
-            Some((k, reach)) if *k == reach_key => *reach,
-            _ => {
-                let reach = animated_reach(scene, from);
-                self.reach = Some((reach_key, reach));
-                reach
-            }
-        };
-        let statics = self.geometry.iter().filter(|(_, o)| !o.desc.animated).map(|(_, o)| (o.pose, o.bounds));
-        let needed = far_plane(animated.max(static_reach(statics, from)).max(fog_reach(scene)));
-        // Kept while the objects fit inside it and it is less than twice what they need: an
-        // object that went far and came back (or a removed one) shrinks it again, so the frame is
-        // what a fresh core would render.
-        let light_far = match &self.constants {
-            Some(c) if c.key == key && needed <= c.light_far && 2.0 * needed >= c.light_far => c.light_far,
-            _ => needed,
-        };
-        if self.constants.as_ref().is_none_or(|c| c.key != key || c.light_far != light_far) {
-            let view = match host_view {
-                None => View::of_camera(&scene.camera, self.options.size),
-                Some((v, p)) => View::from_host(v, p)?,
-            };
-            let (size, scale) = (self.options.size, self.options.scatter_scale.divisor());
-            let uniform = FrameUniform::new(scene, &view, &settings, size, scale, light_far);
-            self.frame.update(queue, &uniform);
-            self.constants = Some(FrameConstants { key, light_far, faces: light_faces_to(scene, light_far).0, view });
+        self.sync_lights(device, lights, &mut Vec::new());
+        let input = self.upsample_input();
+        if self.upsample.is_some() && self.upsampled != Some(input.1) {
+            let (low, id) = (input.0.clone(), input.1);
+            self.upsample.as_mut().expect("checked").rebind(device, &self.targets.view, &low);
+            self.upsampled = Some(id);
+            // The host's composite reads the upsampled target, which stays.
         }
-        self.frame.advance();
+        // The camera's uniform: the passes every light shares read only its view, medium and
+        // settings (the light terms are the first light's, or none).
+        let none = Light {
+            kind: LightKind::Point,
+            position: glam::Vec3::ZERO,
+            intensity: glam::Vec3::ZERO,
+            shadow_map_size: 1,
+            volumetric: false,
+        };
+        let first = lights.iter().flatten().next().unwrap_or(&none);
+        self.camera.update(queue, &FrameUniform::new(scene, first, &view, &settings, size, scale, 1.0));
+        self.camera.advance();
+        for (l, light) in self.lights.iter_mut().zip(lights) {
+            if let (Some(l), Some(light)) = (l, light) {
+                l.prepare(queue, scene, light, &view_key, &view, settings, &self.options, &self.geometry);
+            }
+        }
+        self.view = Some(view);
         self.geometry.flush(queue);
-        if let Some(volumes) = &mut self.volumes {
-            volumes.silhouettes.sync(device, &self.geometry);
+        for l in self.lights.iter_mut().flatten() {
+            if let Some(volumes) = l.scattering.as_mut().and_then(|s| s.volumes.as_mut()) {
+                volumes.silhouettes.sync(device, &self.geometry);
+            }
         }
         let now: Vec<Option<glam::Mat4>> =
             (0..self.geometry.slot_count()).map(|i| self.geometry.get(i).map(|o| o.pose)).collect();
         self.poses[1] = std::mem::replace(&mut self.poses[0], now);
-        if let Some(Temporal { thesis: Some(thesis), history, .. }) = &mut self.temporal {
-            let before = &self.poses[1];
-            let bits = |m: &glam::Mat4| m.to_cols_array().map(f32::to_bits);
-            // Spawned objects (no pose before) move, drawn at their current pose twice.
-            let moved = |i: usize, o: &crate::passes::geometry::GpuObject| {
-                o.desc.animated || before.get(i).copied().flatten().is_none_or(|b| bits(&b) != bits(&o.pose))
-            };
-            let moving = self.geometry.iter().filter(|&(i, o)| moved(i, o)).map(|(i, _)| i).collect();
-            let volumes = self.volumes.as_ref().expect("the thesis mask has shadow volumes");
-            thesis.set_moving(device, &self.geometry, volumes, moving);
+        let before = &self.poses[1];
+        let bits = |m: &glam::Mat4| m.to_cols_array().map(f32::to_bits);
+        // Spawned objects (no pose before) move, drawn at their current pose twice.
+        let moved = |i: usize, o: &crate::passes::geometry::GpuObject| {
+            o.desc.animated || before.get(i).copied().flatten().is_none_or(|b| bits(&b) != bits(&o.pose))
+        };
+        let moving: Vec<usize> = self.geometry.iter().filter(|&(i, o)| moved(i, o)).map(|(i, _)| i).collect();
+        for l in self.lights.iter_mut().flatten() {
+            let Some(s) = &mut l.scattering else { continue };
+            let Some(Temporal { thesis: Some(thesis), history, .. }) = &mut s.temporal else { continue };
+            let volumes = s.volumes.as_ref().expect("the thesis mask has shadow volumes");
+            thesis.set_moving(device, &self.geometry, volumes, moving.clone());
             // A removed object's previous pose can no longer be drawn: a full recompute.
             if self.despawned {
                 *history = None;
@@ -232,8 +280,10 @@ impl Core {
         Ok(())
     }
 
-    /// Records the frame's passes, in frame order, and the copies of its statistics into
-    /// read-back slot `slot` (if any); returns the timestamp labels copied.
+    /// Records the frame's passes, in frame order — every light's shadow map (and hierarchy),
+    /// `ds`, then per volumetric light its shadow volumes, mask and scattering, then the sum,
+    /// the upsample and the harness's output — and the copies of its statistics into read-back
+    /// slot `slot` (if any); returns the timestamp labels copied.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn record_passes(
         &mut self,
@@ -241,98 +291,146 @@ impl Core {
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         scene: &Scene,
-        arm: Arm,
+        plan: &FramePlan,
         slot: Option<usize>,
         ds: DsSource<'_>,
         output: Output<'_>,
     ) -> Vec<&'static str> {
-        let constants = self.constants.as_ref().expect("prepared");
-        let faces = &constants.faces;
-        let (frame, geometry, timer) = (&self.frame, &self.geometry, &mut self.timer);
+        let segment_bytes = self.tile_segment();
+        let (camera, geometry, timer) = (&self.camera, &self.geometry, &mut self.timer);
+        let view = self.view.as_ref().expect("prepared");
         timer.begin_frame();
-        self.shadow_map.record(queue, encoder, frame, geometry, faces, timer);
-        if let Some(bounds) = &self.depth_bounds {
-            bounds.record(encoder, frame, timer);
+        // A light that only lights surfaces needs its shadow map for the harness's shading alone.
+        let shaded = matches!(ds, DsSource::Harness(_));
+        for l in self.lights.iter().flatten().filter(|l| shaded || l.scattering.is_some()) {
+            let faces = &l.constants.as_ref().expect("prepared").faces;
+            l.shadow_map.record(queue, encoder, &l.frame, geometry, faces, timer);
+            if let Some(bounds) = l.scattering.as_ref().and_then(|s| s.depth_bounds.as_ref()) {
+                bounds.record(encoder, &l.frame, timer);
+            }
         }
         match ds {
             DsSource::Host { depth: host, clip_from_view, .. } => {
                 let pass = self.host_depth.as_ref().expect("made before recording");
-                let ours = constants.view.clip_from_view;
-                let (surface, depth) = (self.targets.view.current(frame), &self.targets.depth_view);
-                pass.record(device, queue, encoder, frame, host, clip_from_view, ours, surface, depth, timer);
+                let ours = view.clip_from_view;
+                let (surface, depth) = (self.targets.view.current(camera), &self.targets.depth_view);
+                pass.record(device, queue, encoder, camera, host, clip_from_view, ours, surface, depth, timer);
             }
-            DsSource::Harness(harness) => harness.record_surface(encoder, frame, geometry, &self.targets, timer),
+            DsSource::Harness(harness) => {
+                let frames: Vec<&FrameResources> = self.lights.iter().flatten().map(|l| &l.frame).collect();
+                harness.record_surface(encoder, camera, &frames, geometry, &self.targets, timer)
+            }
         }
-        if let Some(volumes) = &self.volumes {
-            volumes.record(encoder, frame, geometry, &self.targets.depth_view, timer);
-        }
-        if let Some(froxel) = &mut self.froxel {
-            let c = self.constants.as_ref().expect("prepared");
-            let key = c.key.history(c.light_far);
-            let kept = froxel.history.as_ref().filter(|(k, _)| *k == key).map(|(_, far)| *far);
-            // The grid reaches the scene's farthest point from the eye over the animation.
-            let eye = c.view.eye;
-            let far = kept.unwrap_or_else(|| {
-                let statics = geometry.iter().filter(|(_, o)| !o.desc.animated).map(|(_, o)| (o.pose, o.bounds));
-                far_plane(animated_reach(scene, eye).max(static_reach(statics, eye)))
-            });
-            let grid = GridFrame { far, history: kept.is_some(), sequence: self.frames };
-            froxel.pass.record(queue, encoder, frame, grid, timer);
-            froxel.history = Some((key, far));
-        }
-        match (&self.temporal, arm) {
-            _ if self.froxel.is_some() => {}
-            // Naive, hybrid, and a full adaptive frame of the compute form: the plain
-            // full-screen dispatch (the same per-pixel function, so the same bits, with no mask
-            // or tile list to pay for).
-            (None, _) | (Some(Temporal { stencil: None, .. }), Arm::Full) => self.scatter.record(encoder, frame, timer),
-            (Some(t), arm) => {
-                let (kind, precision) = match arm {
-                    Arm::Full => (MaskKind::All, Precision::Coarse),
-                    Arm::Exact(p) => (MaskKind::Exact, p),
-                    Arm::Thesis => (MaskKind::Thesis, Precision::Coarse),
-                };
-                if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, kind) {
-                    geometry.update_previous(queue, &self.poses[1]);
-                    let volumes = self.volumes.as_ref().expect("the thesis mask has shadow volumes");
-                    thesis.record(encoder, frame, geometry, volumes);
+        // The froxel grid reaches the scene's farthest point from the eye over the animation.
+        let froxel_far = || {
+            let statics = geometry.iter().filter(|(_, o)| !o.desc.animated).map(|(_, o)| (o.pose, o.bounds));
+            far_plane(animated_reach(scene, view.eye).max(static_reach(statics, view.eye)))
+        };
+        let mut segment = 0u64;
+        for (l, p) in self.lights.iter_mut().zip(&plan.lights) {
+            let (Some(l), Some(p)) = (l, p) else { continue };
+            let key = l.history_key();
+            let (frame, s) = (&l.frame, l.scattering.as_mut().expect("planned for volumetric lights"));
+            if let Some(volumes) = &s.volumes {
+                volumes.record(encoder, frame, geometry, &self.targets.depth_view, timer);
+            }
+            if let Some(froxel) = &mut s.froxel {
+                let kept = froxel.history.as_ref().filter(|(k, _)| *k == key).map(|(_, far)| *far);
+                let far = kept.unwrap_or_else(froxel_far);
+                let grid = GridFrame { far, history: kept.is_some(), sequence: self.frames };
+                froxel.pass.record(queue, encoder, frame, grid, timer);
+                froxel.history = Some((key, far));
+                continue;
+            }
+            match (&s.temporal, p.arm) {
+                // Naive, hybrid, and a full adaptive frame of the compute form: the plain
+                // full-screen dispatch (the same per-pixel function, so the same bits, with no
+                // mask or tile list to pay for).
+                (None, _) | (Some(Temporal { stencil: None, .. }), Arm::Full) => {
+                    s.scatter.record(encoder, frame, timer)
                 }
-                t.mask.record(queue, encoder, frame, kind, precision, timer);
-                match &t.stencil {
-                    None => self.scatter.record_tiles(encoder, frame, &t.mask.tile_list(), timer),
-                    Some(s) => {
-                        s.record(encoder, frame, kind == MaskKind::All, timer);
-                        self.scatter.record_stencilled(encoder, frame, s, timer)
+                (Some(t), arm) => {
+                    let (kind, precision) = match arm {
+                        Arm::Full => (MaskKind::All, Precision::Coarse),
+                        Arm::Exact(p) => (MaskKind::Exact, p),
+                        Arm::Thesis => (MaskKind::Thesis, Precision::Coarse),
+                    };
+                    if let (Some(thesis), MaskKind::Thesis) = (&t.thesis, kind) {
+                        geometry.update_previous(queue, &self.poses[1]);
+                        let volumes = s.volumes.as_ref().expect("the thesis mask has shadow volumes");
+                        thesis.record(encoder, frame, geometry, volumes);
+                    }
+                    t.mask.record(queue, encoder, frame, kind, precision, timer);
+                    match &t.stencil {
+                        None => s.scatter.record_tiles(encoder, frame, &t.mask.tile_list(), timer),
+                        Some(st) => {
+                            st.record(encoder, frame, kind == MaskKind::All, timer);
+                            s.scatter.record_stencilled(encoder, frame, st, timer)
+                        }
+                    }
+                    if let (false, Some(buffer)) = (arm == Arm::Full, slot.and_then(|k| self.readbacks.tiles(k))) {
+                        t.mask.record_tile_readback(encoder, buffer, segment * segment_bytes);
+                        segment += 1;
                     }
                 }
-                if let (false, Some(buffer)) = (arm == Arm::Full, slot.and_then(|k| self.readbacks.tiles(k))) {
-                    t.mask.record_tile_readback(encoder, buffer);
-                }
+            }
+            // On the first frame, the masked arms' pipelines, over no work (compute form: the
+            // stencil form's fragment pipelines are the thesis's comparison, not warmed).
+            if let Some(t @ Temporal { stencil: None, warmed: false, .. }) = &mut s.temporal {
+                t.mask.record_warm_up(encoder, frame);
+                s.scatter.record_warm_up(encoder, frame, &t.mask.idle_tiles());
+                t.warmed = true;
             }
         }
-        // On the first frame, the masked arms' pipelines, over no work (compute form: the
-        // stencil form's fragment pipelines are the thesis's comparison, not warmed).
-        if let Some(t @ Temporal { stencil: None, warmed: false, .. }) = &mut self.temporal {
-            t.mask.record_warm_up(encoder, frame);
-            self.scatter.record_warm_up(encoder, frame, &t.mask.idle_tiles());
-            t.warmed = true;
+        // The frame's Lsctr: one light's target as it is (copied to the stable total at full
+        // scale; the upsample reads it), none or several summed.
+        let totals: Vec<&ScatterPass> =
+            self.lights.iter().flatten().filter_map(|l| l.scattering.as_ref()).map(|s| &s.scatter).collect();
+        match (totals.as_slice(), &self.upsample) {
+            ([one], None) => encoder.copy_texture_to_texture(
+                one.texture.as_image_copy(),
+                self.sum.texture.as_image_copy(),
+                one.texture.size(),
+            ),
+            ([_], Some(_)) => {}
+            (many, _) => {
+                let views: Vec<&wgpu::TextureView> = many.iter().map(|s| &s.view).collect();
+                self.sum.record(device, encoder, camera, &views, timer);
+            }
         }
         if let Some(u) = &self.upsample {
-            u.record(encoder, frame, timer);
+            u.record(encoder, camera, timer);
         }
         // The harness's tone map (a host composites into its own target, after the read-backs).
         if let Output::Harness(harness) = output {
-            harness.record_output(encoder, frame, timer);
+            harness.record_output(encoder, camera, timer);
         }
         timer.resolve(encoder, slot.and_then(|k| self.readbacks.timestamps(k)))
     }
 }
 
+/// The union of tile lists: each tile once, its pixel masks or-ed.
+fn union<'a>(lists: impl Iterator<Item = &'a Vec<MaskTile>>) -> Vec<MaskTile> {
+    let mut tiles = std::collections::BTreeMap::<[u32; 2], u64>::new();
+    for t in lists.flatten() {
+        *tiles.entry(t.position).or_default() |= t.pixels;
+    }
+    tiles.into_iter().map(|(position, pixels)| MaskTile { position, pixels }).collect()
+}
+
+/// One volumetric light's part of a frame's plan.
+pub(super) struct LightPlan {
+    /// How its scattering is computed.
+    arm: Arm,
+    /// Adaptive: what its history will belong to, and whether this frame keeps its targets as
+    /// history (a masked frame may follow).
+    history: Option<(HistoryKey, bool)>,
+}
+
 /// A frame's decisions, taken before anything is recorded.
 pub(super) struct FramePlan {
-    /// How the scattering is computed: [`Arm::Full`] for naive, hybrid and full adaptive frames.
+    /// The schedule's arm ([`Arm::Full`] but for adaptive frames).
     arm: Arm,
-    /// Adaptive frames: what the history will belong to, and whether this frame keeps its
-    /// targets as history (a masked frame may follow).
-    adaptive: Option<(HistoryKey, bool)>,
+    /// Per light slot (`None`: empty, or a light without scattering).
+    lights: Vec<Option<LightPlan>>,
 }

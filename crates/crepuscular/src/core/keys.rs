@@ -6,8 +6,8 @@
 
 use super::*;
 
-/// What decides whether history may be reused at all: the camera, the light, the medium, the
-/// render settings and the light's far plane (everything in the frame uniform). Not the
+/// What decides whether a light's history may be reused at all: the camera, the light, the
+/// medium, the render settings and the light's far plane (everything in its frame uniform). Not the
 /// objects: any object may move in any frame (by its motion or by a new `transform`), and the
 /// exact mask compares each pixel's inputs, so it catches every motion; the thesis mask draws
 /// every object whose pose changed.
@@ -54,8 +54,8 @@ pub(super) struct ConstantsKey {
 }
 
 impl ConstantsKey {
-    pub(super) fn of(scene: &Scene, view: ViewKey, settings: RenderSettings) -> Self {
-        Self { view, light: scene.light.clone(), medium: scene.medium, settings, timeline: scene.timeline }
+    pub(super) fn of(scene: &Scene, light: &crate::scene::Light, view: ViewKey, settings: RenderSettings) -> Self {
+        Self { view, light: light.clone(), medium: scene.medium, settings, timeline: scene.timeline }
     }
 
     pub(super) fn history(&self, light_far: f32) -> HistoryKey {
@@ -80,14 +80,14 @@ pub(super) struct ReachKey {
 }
 
 impl ReachKey {
-    pub(super) fn of(scene: &Scene) -> Self {
+    pub(super) fn of(scene: &Scene, light: &crate::scene::Light) -> Self {
         let animated = scene
             .objects
             .iter()
             .enumerate()
             .filter_map(|(i, o)| o.motion.clone().map(|m| (i, o.transform.matrix().to_cols_array(), m)))
             .collect();
-        Self { from: reach_origin(scene).to_array().map(f32::to_bits), timeline: scene.timeline, animated }
+        Self { from: reach_origin(scene, light).to_array().map(f32::to_bits), timeline: scene.timeline, animated }
     }
 }
 
@@ -100,7 +100,6 @@ pub(super) struct FrameConstants {
     pub(super) key: ConstantsKey,
     pub(super) light_far: f32,
     pub(super) faces: Vec<glam::Mat4>,
-    pub(super) view: View,
 }
 
 /// The scene's render settings with these options' overrides. For [`Method::Raymarch`]

@@ -34,15 +34,18 @@ mod build;
 mod debug;
 mod frame;
 mod keys;
+mod lights;
 
 use keys::{render_settings, ConstantsKey, FrameConstants, HistoryKey, ReachKey, ViewKey};
+use lights::{KeptLight, LightPasses, Scattering, Shared, Temporal};
 
 use crate::error::{Error, Result};
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
 use crate::light::{animated_reach, far_plane, fog_reach, light_faces_to, reach_origin, static_reach};
 use crate::options::{
-    Arm, FrameStats, FrameTicket, MaskKind, MaskedPass, Method, Precision, RenderOptions, ARM_PASSES, MASK_PASSES,
+    Arm, FrameStats, FrameTicket, MaskKind, MaskTile, MaskedPass, Method, Precision, RenderOptions, ARM_PASSES,
+    MASK_PASSES,
 };
 use crate::passes::analytic::AnalyticInputs;
 use crate::passes::compute;
@@ -51,6 +54,7 @@ use crate::passes::frame::{FrameResources, FrameUniform};
 use crate::passes::froxel::{FroxelPass, GridFrame};
 use crate::passes::geometry::{ObjectDesc, SceneGeometry};
 use crate::passes::host::{HostCompositePass, HostDepthPass};
+use crate::passes::light_sum::LightSum;
 use crate::passes::scatter::{f_table_texture, HybridInputs, ScatterInputs, ScatterPass};
 use crate::passes::shadow_map::ShadowMapPass;
 use crate::passes::shadow_volumes::ShadowVolumePass;
@@ -61,7 +65,7 @@ use crate::passes::temporal_mask::{coverage, parse_tiles, tile_coverage, MaskInp
 use crate::passes::thesis_mask::ThesisMaskPass;
 use crate::passes::upsample::UpsamplePass;
 use crate::readbacks::{Readbacks, Recorded};
-use crate::scene::{LightKind, RenderSettings, Scene};
+use crate::scene::{Light, LightKind, RenderSettings, Scene};
 use crate::schedule::Schedule;
 use crate::view::View;
 
@@ -103,25 +107,6 @@ pub struct HostView<'a> {
     pub target: &'a wgpu::TextureView,
 }
 
-struct Temporal {
-    mask: TemporalMask,
-    stencil: Option<StencilPass>,
-    thesis: Option<ThesisMaskPass>,
-    /// What the history belongs to (`None`: no history yet).
-    history: Option<HistoryKey>,
-    frames_since_full: u32,
-    schedule: Schedule,
-    /// Whether the masked arms' pipelines were warmed up (on the first frame recorded).
-    warmed: bool,
-}
-
-/// The froxel passes and what their history belongs to (`None`: no history yet), with the view
-/// depth the grid reaches (the scene's farthest point from the eye over the animation).
-struct Froxel {
-    pass: FroxelPass,
-    history: Option<(HistoryKey, f32)>,
-}
-
 /// The masked arms `options` allow: the exact mask at its precision (all three, coarsest
 /// first, when it is left to measurement) or the thesis mask.
 fn masked_arms(options: &RenderOptions) -> Vec<Arm> {
@@ -149,12 +134,14 @@ pub(crate) enum Poses {
 /// its use of the frame's result (the CLI's tone map). The core records them at their place in
 /// the frame, inside its timer's scopes.
 pub(crate) trait Harness {
-    /// Its surface pass, after the shadow map (which it may sample): `(Ls, ds)` and the depth
-    /// buffer into `targets`.
+    /// Its surface pass, after the lights' shadow maps (which it may sample, through each
+    /// light's frame in `lights`, in slot order): `(Ls, ds)` and the depth buffer into `targets`,
+    /// whose pair slot `camera` selects.
     fn record_surface(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        frame: &FrameResources,
+        camera: &FrameResources,
+        lights: &[&FrameResources],
         geometry: &SceneGeometry,
         targets: &SurfaceTargets,
         timer: &mut PassTimer,
@@ -196,11 +183,19 @@ pub(crate) enum Output<'a> {
     },
 }
 
-/// The volumetric shadows of one set of objects at one image size: see the
+/// The volumetric shadows of one set of objects and lights at one image size: see the
 /// [module documentation](self).
 pub(crate) struct Core {
     options: RenderOptions,
-    constants: Option<FrameConstants>,
+    /// The camera's frame: its uniform (the view, the medium, the settings; the first light's
+    /// terms, unused) bound by the passes every light shares.
+    camera: FrameResources,
+    /// The view of the frame last prepared.
+    view: Option<View>,
+    /// Each light slot's passes (`None`: an empty slot).
+    lights: Vec<Option<LightPasses>>,
+    /// Light passes built so far (their ids).
+    lights_built: u64,
     /// Every slot's `world_from_object` at the last frame prepared, and at the one before
     /// (`None`: the slot was empty).
     poses: [Vec<Option<glam::Mat4>>; 2],
@@ -209,33 +204,35 @@ pub(crate) struct Core {
     despawned: bool,
     scatter_size: [u32; 2],
     geometry: SceneGeometry,
-    shadow_map: ShadowMapPass,
-    frame: FrameResources,
     /// `(Ls, ds)` and the depth buffer, written by the harness's surface pass or from the
     /// host's depth.
     targets: SurfaceTargets,
-    /// Shadow volumes (hybrid and adaptive).
-    volumes: Option<Box<ShadowVolumePass>>,
-    /// The shadow map's min/max depth hierarchy (analytic).
-    depth_bounds: Option<DepthBounds>,
-    scatter: ScatterPass,
-    temporal: Option<Temporal>,
-    /// The froxel method's passes.
-    froxel: Option<Froxel>,
+    /// The lights' `Lsctr` summed (the frame's, at full scale; the upsample's input otherwise
+    /// when the lights are not exactly one).
+    sum: LightSum,
+    /// The adaptive method's schedule (one arm a frame, for every light with history).
+    schedule: Option<Schedule>,
     upsample: Option<UpsamplePass>,
+    /// The light whose target the upsample reads (`None`: the sum), by its passes' id.
+    upsampled: Option<Option<u64>>,
     timer: PassTimer,
     /// The ring of statistics read-backs.
-    readbacks: Readbacks<FrameTicket>,
+    readbacks: Readbacks<RecordedFrame>,
     /// Frames recorded so far.
     frames: u64,
     /// The host's depth reconstruction (made on first use).
     host_depth: Option<HostDepthPass>,
     /// The composite into the host's target (made on first use, again when its format changes).
     host_composite: Option<HostCompositePass>,
-    /// The animated objects' reach over the timeline, and what it was computed for.
-    reach: Option<(ReachKey, f32)>,
-    /// The airlight F table (hybrid and adaptive), built once and kept by [`Self::reconfigured`].
+    /// The airlight F table (hybrid and analytic), built once and kept by [`Self::reconfigured`].
     f_table: Option<wgpu::Texture>,
+}
+
+/// A frame in the read-back ring: its ticket and, per volumetric light in slot order, whether
+/// its tile list was copied (a masked arm; the copies in that order).
+pub(crate) struct RecordedFrame {
+    ticket: FrameTicket,
+    masked: Vec<bool>,
 }
 
 /// What [`Core::build`] may take from an earlier core instead of creating it: what does
@@ -244,9 +241,8 @@ pub(crate) struct Core {
 struct Kept {
     /// The object slots, their mesh buffers and uniforms.
     geometry: Option<SceneGeometry>,
-    /// The shadow map, the frame uniform bound to it, and the casters' silhouette edges bound to
-    /// both (same light faces, map size and history).
-    light: Option<(ShadowMapPass, FrameResources, Option<Silhouettes>)>,
+    /// Per light slot, its shadow map, frame and silhouettes (same faces, map size, history).
+    lights: Vec<Option<KeptLight>>,
     f_table: Option<wgpu::Texture>,
     timer: Option<PassTimer>,
     /// Frames recorded so far (tickets keep counting).
@@ -272,7 +268,10 @@ impl Core {
                 ctx.adapter.name
             )));
         }
-        ctx.scoped("renderer creation", || Self::build(&ctx.device, &ctx.queue, scene, options, Kept::default()))?
+        let lights = Self::scene_lights(scene, 0);
+        ctx.scoped("renderer creation", || {
+            Self::build(&ctx.device, &ctx.queue, scene, &lights, options, Kept::default())
+        })?
     }
 
     /// The device features the `method` needs (hybrid and adaptive over it: blendable 32-bit float
@@ -286,15 +285,37 @@ impl Core {
         }
     }
 
-    /// Whether `method` can render `scene`'s light and medium: a directional light needs a fog
+    /// Whether `method` can render `scene`'s lights and medium ([`Self::supports_lights`]).
+    pub fn supports(scene: &Scene, method: Method) -> Result<()> {
+        Self::supports_lights(scene, scene.lights.iter().map(|l| &l.light), method)
+    }
+
+    /// Whether `method` can render `lights` in `scene`'s medium: a directional light needs a fog
     /// box (scene files are checked on load; scenes built in code here); the froxel method
     /// (its own grid and light falloff, `froxel.wgsl`) takes neither a directional light nor a
     /// fog box yet, and says so; the analytic method takes a fog box only with a directional
     /// light or a point or spot light inside it (its lit runs' closed form needs the light's
     /// whole path in the medium), and says so otherwise. Every other method supports every
-    /// light and medium.
-    pub fn supports(scene: &Scene, method: Method) -> Result<()> {
-        let directional = matches!(scene.light.kind, LightKind::Directional { .. });
+    /// light and medium. The error names the light (`light[i]`, slot order) when there are
+    /// several.
+    pub fn supports_lights<'a>(
+        scene: &Scene,
+        lights: impl IntoIterator<Item = &'a Light>,
+        method: Method,
+    ) -> Result<()> {
+        let lights: Vec<&Light> = lights.into_iter().collect();
+        let several = lights.len() > 1;
+        for (i, light) in lights.into_iter().enumerate() {
+            Self::supports_light(scene, light, method).map_err(|e| match (e, several) {
+                (Error::InvalidOption(m), true) => Error::InvalidOption(format!("light[{i}]: {m}")),
+                (e, _) => e,
+            })?;
+        }
+        Ok(())
+    }
+
+    fn supports_light(scene: &Scene, light: &Light, method: Method) -> Result<()> {
+        let directional = matches!(light.kind, LightKind::Directional { .. });
         if directional && scene.medium.bounds.is_none() {
             return Err(Error::InvalidOption(
                 "a directional light needs a bounded medium (medium.bounds): through a medium filling all \
@@ -310,8 +331,10 @@ impl Core {
                 method.name()
             )));
         }
-        if let (Method::Analytic, Some(bounds), false) = (method, scene.medium.bounds, directional) {
-            if !bounds.contains(scene.light.position) {
+        if let (Method::Analytic, Some(bounds), false, true) =
+            (method, scene.medium.bounds, directional, light.volumetric)
+        {
+            if !bounds.contains(light.position) {
                 return Err(Error::InvalidOption(
                     "the analytic method needs a point or spot light inside the fog box (medium.bounds): \
                      outside it, the light's path in the medium has no closed-form airlight; naive, \
@@ -330,15 +353,21 @@ impl Core {
 
     /// Builds the passes for `scene` on the host's `device` and `queue`: no instance, adapter,
     /// error scope or error handler of ours, and nothing waits. Errors of wgpu go to the
-    /// host's handlers.
+    /// host's handlers. `lights`: the light slots (see [`Self::record`]).
     pub fn from_device(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         scene: &Scene,
+        lights: &[Option<Light>],
         options: RenderOptions,
     ) -> Result<Self> {
         Self::check_options(device, scene, &options)?;
-        Self::build(device, queue, scene, options, Kept::default())
+        Self::build(device, queue, scene, lights, options, Kept::default())
+    }
+
+    /// `scene`'s lights at frame `index` as light slots (light `i` in slot `i`).
+    pub(crate) fn scene_lights(scene: &Scene, index: u32) -> Vec<Option<Light>> {
+        scene.lights_at(index).into_iter().map(Some).collect()
     }
 
     /// This core with new `options`, rebuilding only what they change: a change of the
@@ -346,11 +375,10 @@ impl Core {
     /// history stays valid but for a march step or sample bound change, which the next frame
     /// notices); a new image size, method, mask, masked pass or scatter scale rebuilds the
     /// passes that depend on them and keeps the mesh buffers, the silhouette edges, the shadow
-    /// map (when the method keeps the same history), the F table and the timer. The object
+    /// maps (when the method keeps the same history), the F table and the timer. The object
     /// slots are kept as they are (a harness's `scene` must have the objects it was built
-    /// with). Statistics of frames still in flight are lost
-    /// on a rebuild. Also says whether it rebuilt (a harness then rebuilds its passes over the
-    /// new targets).
+    /// with). Statistics of frames still in flight are lost on a rebuild. Also says whether it
+    /// rebuilt (a harness then rebuilds its passes over the new targets).
     pub fn reconfigured(
         mut self,
         device: &wgpu::Device,
@@ -359,14 +387,6 @@ impl Core {
         options: RenderOptions,
     ) -> Result<(Self, bool)> {
         self.check_reconfigure(device, scene, &options)?;
-        let faces = match scene.light.kind {
-            LightKind::Spot { .. } | LightKind::Directional { .. } => 1,
-            LightKind::Point => 6,
-        };
-        let map = self.shadow_map.texture.slot(0);
-        let history = options.method == Method::Adaptive;
-        let keeps_light = self.shadow_map.texture.has_history() == history
-            && (map.width(), map.depth_or_array_layers()) == (scene.light.shadow_map_size, faces);
         let old = self.options;
         let tuning = |o: RenderOptions| RenderOptions {
             reuse: old.reuse,
@@ -376,24 +396,29 @@ impl Core {
             max_samples: old.max_samples,
             ..o
         };
-        if tuning(options) == old && keeps_light {
+        if tuning(options) == old {
             self.options = options;
             if (options.fallback_coverage, options.precision) != (old.fallback_coverage, old.precision) {
-                if let Some(t) = &mut self.temporal {
-                    t.schedule = Schedule::new(&masked_arms(&options), options.fallback_coverage);
+                if let Some(s) = &mut self.schedule {
+                    *s = Schedule::new(&masked_arms(&options), options.fallback_coverage);
                 }
             }
             return Ok((self, false));
         }
-        let silhouettes = self.volumes.take().map(|v| v.silhouettes);
+        let history = options.method == Method::Adaptive;
+        let slots: Vec<Option<Light>> = self.lights.iter().map(|l| l.as_ref().map(|l| l.light.clone())).collect();
+        let lights = std::mem::take(&mut self.lights)
+            .into_iter()
+            .map(|l| l.filter(|l| l.keeps_map(&l.light, history)).map(LightPasses::into_kept))
+            .collect();
         let kept = Kept {
             geometry: Some(self.geometry),
-            light: keeps_light.then_some((self.shadow_map, self.frame, silhouettes)),
+            lights,
             f_table: self.f_table,
             timer: Some(self.timer),
             frames: self.frames,
         };
-        Ok((Self::build(device, queue, scene, options, kept)?, true))
+        Ok((Self::build(device, queue, scene, &slots, options, kept)?, true))
     }
 
     /// Every reason [`Self::reconfigured`] can refuse `scene` and `options`, checked without
@@ -417,11 +442,11 @@ impl Core {
         budget::geometry_bytes(scene.objects.iter().map(|o| (&o.mesh, o.casts_shadows)))
     }
 
-    /// Every reason to refuse `scene`'s light and medium with `options` on `device`, the objects'
-    /// buffers being `geometry` bytes ([`budget::geometry_bytes`]): options out of range, a
-    /// scene the method does not support ([`Self::supports`]), a froxel grid over the device's
-    /// limits, missing device features, and a texture over the device's limits or the whole
-    /// over [`RenderOptions::memory_budget`] ([`Error::OverBudget`], see `budget.rs`).
+    /// Every reason to refuse `scene`'s lights and medium with `options` on `device`, the
+    /// objects' buffers being `geometry` bytes ([`budget::geometry_bytes`]): options out of
+    /// range, a scene the method does not support ([`Self::supports`]), a froxel grid over the
+    /// device's limits, missing device features, and a texture over the device's limits or the
+    /// whole over [`RenderOptions::memory_budget`] ([`Error::OverBudget`], see `budget.rs`).
     pub(crate) fn check_options_with(
         device: &wgpu::Device,
         scene: &Scene,
@@ -445,9 +470,9 @@ impl Core {
 
     /// Fills object slot `slot` (emptied first if filled) with `desc` at `pose`, in place: the
     /// mesh is uploaded on its first use, the uniform buffers double when `slot` is past them,
-    /// and the shadow volumes get the caster's silhouette list; no pass is rebuilt and the
-    /// history stays (the exact mask sees the new object in every pixel it changes). The mesh
-    /// must not be empty (checked by the callers).
+    /// and every light's shadow volumes get the caster's silhouette list; no pass is rebuilt
+    /// and the history stays (the exact mask sees the new object in every pixel it changes).
+    /// The mesh must not be empty (checked by the callers).
     ///
     /// Refused, with the slot emptied, when a new caster mesh does not fit the caster arrays
     /// ([`Error::OverBudget`]).
@@ -470,9 +495,21 @@ impl Core {
             return;
         }
         self.despawned = true;
-        if let Some(Temporal { thesis: Some(thesis), .. }) = &mut self.temporal {
-            thesis.forget(slot);
+        for t in self.temporals_mut() {
+            if let Some(thesis) = &mut t.thesis {
+                thesis.forget(slot);
+            }
         }
+    }
+
+    /// Every volumetric light's temporal state.
+    fn temporals_mut(&mut self) -> impl Iterator<Item = &mut Temporal> {
+        self.lights.iter_mut().flatten().filter_map(|l| l.scattering.as_mut()).filter_map(|s| s.temporal.as_mut())
+    }
+
+    /// Every volumetric light's scattering passes, in slot order.
+    fn scatterings(&self) -> impl Iterator<Item = &Scattering> {
+        self.lights.iter().flatten().filter_map(|l| l.scattering.as_ref())
     }
 
     /// Places the object of slot `slot` for the next [`Poses::Current`] frame (its uniform is
@@ -493,9 +530,9 @@ impl Core {
     }
 
     /// How many times the object store's buffers grew: the slots' uniforms, the caster arrays
-    /// and the silhouette lists (each growth a doubling or more).
+    /// and the silhouette lists of every light (each growth a doubling or more).
     pub(crate) fn store_growths(&self) -> u32 {
-        let lists = self.volumes.as_ref().map_or(0, |v| v.silhouettes.growths());
+        let lists: u32 = self.scatterings().filter_map(|s| s.volumes.as_ref()).map(|v| v.silhouettes.growths()).sum();
         self.geometry.reallocations + self.geometry.array_growths() + lists
     }
 
@@ -516,11 +553,8 @@ impl Core {
 
     /// Forgets the temporal history: the next adaptive frame is a full recompute.
     pub fn reset_history(&mut self) {
-        if let Some(t) = &mut self.temporal {
-            t.history = None;
-        }
-        if let Some(f) = &mut self.froxel {
-            f.history = None;
+        for l in self.lights.iter_mut().flatten() {
+            l.reset_history();
         }
     }
 
@@ -546,22 +580,23 @@ impl Core {
         format: wgpu::TextureFormat,
     ) {
         if self.host_composite.as_ref().is_none_or(|c| c.format() != format) {
-            let lsctr = self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.scatter.view);
-            self.host_composite = Some(HostCompositePass::new(device, &self.frame, format, &self.targets.view, lsctr));
+            let lsctr = self.lsctr_view();
+            self.host_composite = Some(HostCompositePass::new(device, &self.camera, format, &self.targets.view, lsctr));
         }
         let composite = self.host_composite.as_ref().expect("made above");
-        composite.record(encoder, &self.frame, target);
+        composite.record(encoder, &self.camera, target);
     }
 
     /// In-scattered radiance `Lsctr` (`Rgba32Float`, rgb) of the frame last recorded at full
-    /// resolution, for hosts that composite themselves.
+    /// resolution, every light's summed, for hosts that composite themselves. The same texture
+    /// every frame, whatever the lights.
     pub fn lsctr_view(&self) -> &wgpu::TextureView {
-        self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.scatter.view)
+        self.upsample.as_ref().map(|u| &u.view).unwrap_or(&self.sum.view)
     }
 
     /// The texture behind [`Self::lsctr_view`] (`COPY_SRC`).
     pub fn lsctr_texture(&self) -> &wgpu::Texture {
-        self.upsample.as_ref().map(|u| &u.texture).unwrap_or(&self.scatter.texture)
+        self.upsample.as_ref().map(|u| &u.texture).unwrap_or(&self.sum.texture)
     }
 
     /// The `(Ls, ds)` target and the depth buffer (`Depth32Float`, reversed Z, the camera's
@@ -570,10 +605,10 @@ impl Core {
         &self.targets
     }
 
-    /// The frame uniform, its bind group and the shadow map's view (what a harness's passes
-    /// bind).
+    /// The camera's frame uniform and its bind group (what a harness's passes bind; its layout
+    /// is every light's).
     pub fn frame(&self) -> &FrameResources {
-        &self.frame
+        &self.camera
     }
 
     /// The scene's mesh buffers and per-object uniforms.

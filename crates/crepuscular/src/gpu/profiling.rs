@@ -9,7 +9,7 @@
 //! there are no times.
 
 /// Most timestamped passes per frame.
-const CAPACITY: u32 = 32;
+const CAPACITY: u32 = 256;
 
 /// Timestamp queries of one frame's passes.
 pub struct PassTimer {

@@ -8,7 +8,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Vec3, Vec4};
 
 use crate::light::light_faces_to;
-use crate::scene::{LightKind, Phase, RenderSettings, Scene};
+use crate::scene::{Light, LightKind, Phase, RenderSettings, Scene};
 use crate::view::View;
 
 /// Mirrored in `common.wgsl` as `FrameUniform`; field comments there.
@@ -54,10 +54,11 @@ pub struct FrameUniform {
 pub const NORMAL_OFFSET_TEXELS: f32 = 1.5;
 
 impl FrameUniform {
-    /// The uniform seen from `view` at image size `size` with the light's far plane
+    /// The uniform of `light` (one of `scene`'s) seen from `view` at image size `size` with the light's far plane
     /// `light_far` (see [`far_plane`]; nothing in it depends on the frame index).
     pub fn new(
         scene: &Scene,
+        light: &Light,
         view: &View,
         render: &RenderSettings,
         size: [u32; 2],
@@ -66,12 +67,11 @@ impl FrameUniform {
     ) -> Self {
         let clip_from_world = view.clip_from_world;
         let [right, up, forward] = view.ray_basis;
-        let (faces, texel_angle) = light_faces_to(scene, light_far);
+        let (faces, texel_angle) = light_faces_to(scene, light, light_far);
         let mut light_clip_from_world = [[[0.0; 4]; 4]; 6];
         for (k, f) in faces.iter().enumerate() {
             light_clip_from_world[k] = f.to_cols_array_2d();
         }
-        let light = &scene.light;
         let (kind, axis, cos_cutoff) = match &light.kind {
             LightKind::Point => (0.0, Vec3::Z, -1.0),
             LightKind::Spot { target, cutoff_deg } => {
@@ -160,14 +160,43 @@ pub struct FrameResources {
 impl FrameResources {
     /// Creates the buffer and binds `shadow_map` (depth 2D-array views).
     pub fn new(device: &wgpu::Device, shadow_map: &PingPong<wgpu::TextureView>) -> Self {
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame uniform"),
-            size: std::mem::size_of::<FrameUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
+        Self::with_layout(device, Self::make_layout(device), shadow_map)
+    }
+
+    /// A frame (another light's) with `other`'s layout, so that a pipeline built over either
+    /// binds both, and its parity.
+    pub fn sharing(device: &wgpu::Device, other: &FrameResources, shadow_map: &PingPong<wgpu::TextureView>) -> Self {
+        let mut frame = Self::with_layout(device, other.layout.clone(), shadow_map);
+        frame.parity = other.parity;
+        frame
+    }
+
+    /// Takes `other`'s parity: both write the same slot of their pairs this frame.
+    pub fn follow(&mut self, other: &FrameResources) {
+        self.parity = other.parity;
+    }
+
+    /// The camera's frame of a scene without a shadow map of its own (the passes shared by every
+    /// light: the host's depth, the upsample, the composites): a 1×1 placeholder bound.
+    pub fn camera(device: &wgpu::Device, history: bool) -> Self {
+        let texture = crate::gpu::targets::texture(
+            device,
+            "camera frame placeholder shadow map",
+            crate::gpu::targets::extent([1, 1]),
+            1,
+            wgpu::TextureFormat::Depth32Float,
+            wgpu::TextureUsages::TEXTURE_BINDING,
+        );
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
         });
+        Self::new(device, &PingPong::new(history, |_| view.clone()))
+    }
+
+    fn make_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame layout"),
             entries: &[
                 wgpu::BindGroupLayoutEntry {
@@ -197,6 +226,19 @@ impl FrameResources {
                     count: None,
                 },
             ],
+        })
+    }
+
+    fn with_layout(
+        device: &wgpu::Device,
+        layout: wgpu::BindGroupLayout,
+        shadow_map: &PingPong<wgpu::TextureView>,
+    ) -> Self {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame uniform"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
         });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow comparison sampler"),

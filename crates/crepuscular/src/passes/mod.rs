@@ -39,6 +39,7 @@ pub mod froxel;
 pub mod geometry;
 pub mod hierarchy_changes;
 pub mod host;
+pub mod light_sum;
 pub mod scatter;
 pub mod shader;
 pub mod shadow_map;
@@ -70,6 +71,7 @@ pub fn all_shaders() -> Vec<Shader> {
         silhouettes::SHADERS,
         shadow_volumes::SHADERS,
         scatter::SHADERS,
+        light_sum::SHADERS,
         analytic::SHADERS,
         depth_bounds::SHADERS,
         froxel::SHADERS,

@@ -380,10 +380,11 @@ impl TemporalMask {
         12 + self.tiles.size()
     }
 
-    /// Records the copy of the tile list into `readback` (see [`parse_tiles`]).
-    pub fn record_tile_readback(&self, encoder: &mut wgpu::CommandEncoder, readback: &wgpu::Buffer) {
-        encoder.copy_buffer_to_buffer(&self.dispatch, 0, readback, 0, 12);
-        encoder.copy_buffer_to_buffer(&self.tiles, 0, readback, 12, self.tiles.size());
+    /// Records the copy of the tile list into `readback` at byte `offset` ([`Self::readback_size`]
+    /// bytes; see [`parse_tiles`]).
+    pub fn record_tile_readback(&self, encoder: &mut wgpu::CommandEncoder, readback: &wgpu::Buffer, offset: u64) {
+        encoder.copy_buffer_to_buffer(&self.dispatch, 0, readback, offset, 12);
+        encoder.copy_buffer_to_buffer(&self.tiles, 0, readback, offset + 12, self.tiles.size());
     }
 }
 

@@ -21,6 +21,7 @@ pub const SHADERS: &[Shader] = &[SHADER];
 /// The upsampling pass and its full-resolution `Lsctr` target.
 pub struct UpsamplePass {
     pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
     bind_group: PingPong<wgpu::BindGroup>,
     size: [u32; 2],
     /// Full-resolution `Lsctr`.
@@ -45,7 +46,15 @@ impl UpsamplePass {
             compute::texture_groups(device, "upsample", surface, |k| vec![surface.slot(k), low], &[(&view, format)]);
         let groups: &[_] = &[&frame.layout, &layout];
         let pipeline = pipeline::compute(device, "upsample", &SHADER.module(device), Some(groups), "main");
-        Self { pipeline, bind_group, size, texture, view }
+        Self { pipeline, layout, bind_group, size, texture, view }
+    }
+
+    /// Reads `low` from now on (another light's target, or the lights' sum), into the same
+    /// full-resolution target.
+    pub fn rebind(&mut self, device: &wgpu::Device, surface: &PingPong<wgpu::TextureView>, low: &wgpu::TextureView) {
+        self.bind_group = PingPong::like(surface, |k| {
+            pipeline::bind_views(device, "upsample", &self.layout, &[surface.slot(k), low, &self.view])
+        });
     }
 
     /// Records the pass.

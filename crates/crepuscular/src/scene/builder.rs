@@ -51,12 +51,13 @@ impl Light {
             position,
             intensity,
             shadow_map_size: DEFAULT_SHADOW_MAP_SIZE,
+            volumetric: true,
         }
     }
 
     /// A point light at `position`.
     pub fn point(position: Vec3, intensity: Vec3) -> Self {
-        Self { kind: LightKind::Point, position, intensity, shadow_map_size: DEFAULT_SHADOW_MAP_SIZE }
+        Self { kind: LightKind::Point, position, intensity, shadow_map_size: DEFAULT_SHADOW_MAP_SIZE, volumetric: true }
     }
 
     /// A directional light (the sun) travelling along `direction` (normalised here) with
@@ -67,7 +68,13 @@ impl Light {
             position: Vec3::ZERO,
             intensity: irradiance,
             shadow_map_size: DEFAULT_SHADOW_MAP_SIZE,
+            volumetric: true,
         }
+    }
+
+    /// This light lighting the surfaces only, adding no in-scattering.
+    pub fn not_volumetric(self) -> Self {
+        Self { volumetric: false, ..self }
     }
 
     /// This light with `size`² shadow-map texels per face.
@@ -138,12 +145,26 @@ impl Scene {
         Self {
             name: name.into(),
             camera,
-            light,
+            lights: vec![light.into()],
             medium,
             timeline: Timeline::default(),
             render: RenderSettings::default(),
             objects: Vec::new(),
         }
+    }
+
+    /// This scene with `light` added last.
+    pub fn with_light(mut self, light: Light) -> Self {
+        self.lights.push(light.into());
+        self
+    }
+
+    /// This scene with its last light moving by `motion`.
+    pub fn light_moving(mut self, motion: Motion) -> Self {
+        if let Some(l) = self.lights.last_mut() {
+            l.motion = Some(motion);
+        }
+        self
     }
 
     /// This scene with `object` added last.

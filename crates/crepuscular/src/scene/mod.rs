@@ -1,4 +1,5 @@
-//! The scene model: camera, one light, a homogeneous medium, objects with rigid motions.
+//! The scene model: camera, any number of lights (each possibly moving), a homogeneous medium,
+//! objects with rigid motions.
 //!
 //! A [`Scene`] is what a TOML scene file (see [`mod@file`]) or a built-in scene ([`builtin`])
 //! describes, already validated and with meshes loaded. Everything time-dependent is a pure
@@ -183,7 +184,7 @@ pub enum LightKind {
     },
 }
 
-/// The single light of a scene.
+/// A light: its kind, placement, power and shadow map.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Light {
     /// Point, spot or directional.
@@ -194,9 +195,31 @@ pub struct Light {
     pub intensity: Vec3,
     /// Shadow-map resolution per face (texels).
     pub shadow_map_size: u32,
+    /// Whether it scatters in the medium (adds in-scattering `Lsctr`); a light that does not
+    /// only lights the surfaces (the harness's surface shading; a host shades its own).
+    pub volumetric: bool,
 }
 
 impl Light {
+    /// This light moved by the rigid motion `world_from_rest`: its position and a spot's target
+    /// transformed as points, a directional light's direction as a vector (renormalised).
+    pub fn moved(&self, world_from_rest: Mat4) -> Light {
+        let kind = match self.kind {
+            LightKind::Point => LightKind::Point,
+            LightKind::Spot { target, cutoff_deg } => {
+                LightKind::Spot { target: world_from_rest.transform_point3(target), cutoff_deg }
+            }
+            LightKind::Directional { direction } => {
+                LightKind::Directional { direction: world_from_rest.transform_vector3(direction).normalize() }
+            }
+        };
+        let position = match self.kind {
+            LightKind::Directional { .. } => self.position,
+            _ => world_from_rest.transform_point3(self.position),
+        };
+        Light { kind, position, ..self.clone() }
+    }
+
     /// Unit cone axis of a spot light.
     pub fn spot_axis(&self) -> Option<Vec3> {
         match &self.kind {
@@ -353,6 +376,23 @@ pub struct Object {
     pub casts_shadows: bool,
 }
 
+/// One light of a scene: its rest state and an optional motion (a swinging lamp, a flashlight
+/// carried along), which moves it as a rigid body moves an object whose rest transform is the
+/// identity ([`Light::moved`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneLight {
+    /// The light at rest.
+    pub light: Light,
+    /// Motion over time; `None` for a light that stays.
+    pub motion: Option<Motion>,
+}
+
+impl From<Light> for SceneLight {
+    fn from(light: Light) -> Self {
+        SceneLight { light, motion: None }
+    }
+}
+
 /// A complete, validated scene.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -360,8 +400,9 @@ pub struct Scene {
     pub name: String,
     /// The camera.
     pub camera: Camera,
-    /// The light.
-    pub light: Light,
+    /// The lights (at least one; the CLI's harness shades surfaces with all of them, and the
+    /// volumetric ones add in-scattering).
+    pub lights: Vec<SceneLight>,
     /// The medium.
     pub medium: Medium,
     /// Timing.
@@ -385,6 +426,25 @@ impl Scene {
             None => object.transform.matrix(),
             Some(m) => m.world_from_object(&object.transform, self.time(frame)),
         }
+    }
+
+    /// Light `index` at frame `frame` (its motion applied).
+    pub fn light_at(&self, index: usize, frame: u32) -> Light {
+        let l = &self.lights[index];
+        match &l.motion {
+            None => l.light.clone(),
+            Some(m) => l.light.moved(m.world_from_object(&Transform::default(), self.time(frame))),
+        }
+    }
+
+    /// Every light at frame `frame`.
+    pub fn lights_at(&self, frame: u32) -> Vec<Light> {
+        (0..self.lights.len()).map(|i| self.light_at(i, frame)).collect()
+    }
+
+    /// Whether any light moves.
+    pub fn has_light_motion(&self) -> bool {
+        self.lights.iter().any(|l| l.motion.is_some())
     }
 
     /// Total triangle count.

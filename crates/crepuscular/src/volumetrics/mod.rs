@@ -62,6 +62,14 @@ pub struct ObjectId {
     key: Key,
 }
 
+/// A light added by [`Volumetrics::add_light`]: valid in the instance that made it until
+/// [`Volumetrics::remove_light`] (generation-checked, as objects are).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct LightId {
+    instance: u32,
+    key: Key,
+}
+
 /// Instances made so far (each handle carries its instance's number).
 static INSTANCES: AtomicU32 = AtomicU32::new(0);
 
@@ -182,8 +190,10 @@ pub struct Volumetrics {
     meshes: Slots<Arc<Mesh>>,
     /// The objects; an object's slot index is its slot in the core's object store.
     objects: Slots<HostObject>,
-    /// The light, the medium and the render settings (no objects: they are `objects`); its
-    /// camera is never used (the host's view is).
+    /// The lights; a light's slot index is its slot in the core.
+    lights: Slots<Light>,
+    /// The medium, the render settings and the lights (in slot order, for the checks; no
+    /// objects: they are `objects`); its camera is never used (the host's view is).
     scene: Scene,
     /// The core, built at the first frame (with every object added so far).
     core: Option<Core>,
@@ -212,7 +222,7 @@ impl Volumetrics {
 
     /// The core on the host's `device` and `queue` (kept: they are reference-counted handles),
     /// compositing into host targets of `target_format` (blendable, e.g. `Rgba16Float`), with
-    /// no object, a white spot light at the origin pointing down −Y and a light haze. No
+    /// no object, no light ([`Self::add_light`]) and a light haze. No
     /// instance, adapter or error handler of ours; nothing is created on the GPU before the
     /// first frame. Refused: settings out of range or whose method needs device features the
     /// device lacks (as [`Self::set_settings`] refuses them).
@@ -225,12 +235,7 @@ impl Volumetrics {
         let scene = Scene {
             name: "host".into(),
             camera: Camera { position: Vec3::Z, target: Vec3::ZERO, fov_y_deg: 60.0, size: [1, 1] },
-            light: Light {
-                kind: crate::scene::LightKind::Spot { target: Vec3::NEG_Y, cutoff_deg: 30.0 },
-                position: Vec3::ZERO,
-                intensity: Vec3::splat(10.0),
-                shadow_map_size: 1024,
-            },
+            lights: Vec::new(),
             medium: Medium {
                 sigma_a: Vec3::splat(0.01),
                 sigma_s: Vec3::splat(0.05),
@@ -257,6 +262,7 @@ impl Volumetrics {
             instance: INSTANCES.fetch_add(1, Ordering::Relaxed),
             meshes: Slots::default(),
             objects: Slots::default(),
+            lights: Slots::default(),
             scene,
             core: None,
             prepared: None,
@@ -370,10 +376,10 @@ impl Volumetrics {
     /// with the current light and settings: the upper-bound estimate that
     /// [`Settings::memory_budget`] is checked against (see [`RenderOptions::memory_budget`]).
     pub fn memory_estimate(&self, size: [u32; 2]) -> u64 {
-        let light = &self.scene.light;
+        let lights: Vec<_> =
+            self.lights.iter().map(|(_, l)| (l.kind.clone(), l.shadow_map_size, l.volumetric)).collect();
         let options = self.settings.options(size);
-        crate::core::budget::estimate_at(light.kind.clone(), light.shadow_map_size, &options, self.geometry(None))
-            .total()
+        crate::core::budget::estimate(&lights, &options, self.geometry(None)).total()
     }
 
     /// Object slots the core's buffers hold now, and how many times the object store's buffers
@@ -393,24 +399,70 @@ impl Volumetrics {
         Ok(())
     }
 
-    /// Sets the light (its position, cone, intensity: the next frame is a full recompute; a new
-    /// kind or shadow-map size also rebuilds the shadow map).
+    /// Adds a light (of any kind; `volumetric: false` adds no in-scattering and costs only its
+    /// shadow map): its passes are built at the next frame, alone — no other light's or
+    /// object's pass is rebuilt, and the other lights keep their history.
     ///
-    /// Refused, with the handle unchanged (the same light, the same GPU state, the same next
-    /// frame): any value outside the scene file's rules ([`Light::check`]: a spot cone outside
-    /// [1°, 80°], a non-finite or out-of-range position or target, a negative or overflowing
-    /// intensity component, a shadow map outside 16..=8192 texels, a directional light's
-    /// direction that is not a unit vector), and a light the method cannot render with the
-    /// current medium (`Core::supports`: a directional light in a medium without bounds; under
-    /// `analytic`, a point or spot light outside the fog box). The error names the field and
-    /// the allowed range. A shadow map whose passes (at the built viewport, or at any before
-    /// the first frame) would be over [`Settings::memory_budget`] or a texture over the
-    /// device's limits is refused with [`Error::OverBudget`], naming the largest
-    /// `shadow_map_size` that fits.
-    pub fn set_light(&mut self, light: Light) -> Result<()> {
+    /// Refused, with nothing added: any value outside the scene file's rules ([`Light::check`]:
+    /// a spot cone outside [1°, 80°], a non-finite or out-of-range position or target, a
+    /// negative or overflowing intensity component, a shadow map outside 16..=8192 texels, a
+    /// directional light's direction that is not a unit vector), and a light the method cannot
+    /// render with the current medium (`Core::supports`: a directional light in a medium
+    /// without bounds; under `analytic`, a point or spot light outside the fog box). The error
+    /// names the field and the allowed range. A light whose passes (at the built viewport, or
+    /// at any before the first frame) would take the whole over [`Settings::memory_budget`] or
+    /// a texture over the device's limits is refused with [`Error::OverBudget`], naming the
+    /// largest `shadow_map_size` that fits.
+    pub fn add_light(&mut self, light: Light) -> Result<LightId> {
         light.check()?;
-        let candidate = Scene { light, ..self.scene.clone() };
-        self.replace(candidate, self.settings)
+        let mut candidate = self.scene.clone();
+        candidate.lights.push(light.clone().into());
+        self.check(&candidate, &self.settings, self.size())?;
+        let key = self.lights.insert(light);
+        self.sync_scene_lights();
+        Ok(LightId { instance: self.instance, key })
+    }
+
+    /// Sets a light (its position, cone, intensity: that light's next frame is a full
+    /// recompute, the others keep their history; a new kind, shadow-map size or `volumetric`
+    /// rebuilds that light's passes alone).
+    ///
+    /// Refused, with the handle unchanged (the same lights, the same GPU state, the same next
+    /// frame): an unknown, removed or foreign handle, and what [`Self::add_light`] refuses.
+    pub fn set_light(&mut self, id: LightId, light: Light) -> Result<()> {
+        self.set_light_and_medium(id, light, self.scene.medium)
+    }
+
+    /// Removes a light: its passes are dropped at the next frame; the others keep theirs and
+    /// their history. Refused for an unknown, removed or foreign handle.
+    pub fn remove_light(&mut self, id: LightId) -> Result<()> {
+        self.check_instance("light", id.instance, id.key)?;
+        self.lights.remove(id.key).map_err(|miss| stale("light", id.key, miss))?;
+        self.sync_scene_lights();
+        Ok(())
+    }
+
+    /// Lights in use.
+    pub fn light_count(&self) -> usize {
+        self.lights.len()
+    }
+
+    /// The scene's lights made the slots' (in slot order).
+    fn sync_scene_lights(&mut self) {
+        self.scene.lights = self.lights.iter().map(|(_, l)| l.clone().into()).collect();
+    }
+
+    /// The light slots for the core (slot `i` is the light of key index `i`).
+    fn light_slots(&self) -> Vec<Option<Light>> {
+        let mut slots = Vec::new();
+        for (i, l) in self.lights.iter() {
+            let i = i as usize;
+            if slots.len() <= i {
+                slots.resize(i + 1, None);
+            }
+            slots[i] = Some(l.clone());
+        }
+        slots
     }
 
     /// Sets the medium (the next frame is a full recompute; nothing is rebuilt).
@@ -430,15 +482,22 @@ impl Volumetrics {
         Ok(())
     }
 
-    /// Sets the light and the medium together, checked as a pair: for a change that neither
+    /// Sets a light and the medium together, checked as a pair: for a change that neither
     /// call alone could make (under `analytic`, moving the light and its fog box at once; a
     /// spot light in an open medium becoming sunlight in a fog box). Refused, with the handle
     /// unchanged, for what [`Self::set_light`] or [`Self::set_medium`] refuse.
-    pub fn set_light_and_medium(&mut self, light: Light, medium: Medium) -> Result<()> {
+    pub fn set_light_and_medium(&mut self, id: LightId, light: Light, medium: Medium) -> Result<()> {
+        self.check_instance("light", id.instance, id.key)?;
+        self.lights.get(id.key).map_err(|miss| stale("light", id.key, miss))?;
         light.check()?;
         medium.check()?;
-        let candidate = Scene { light, medium, ..self.scene.clone() };
-        self.replace(candidate, self.settings)
+        let mut candidate = Scene { medium, ..self.scene.clone() };
+        candidate.lights =
+            self.lights.iter().map(|(i, l)| if i == id.key.index { light.clone() } else { l.clone() }.into()).collect();
+        self.check(&candidate, &self.settings, self.size())?;
+        *self.lights.get_mut(id.key).expect("checked above") = light;
+        self.scene = candidate;
+        Ok(())
     }
 
     /// Changes the settings, rebuilding only what they change: reuse, fallback, precision,
@@ -488,7 +547,8 @@ impl Volumetrics {
         let Some(size) = self.size() else { return Ok(()) };
         let candidate = self.with_quality(&settings);
         self.check(&candidate, &settings, Some(size))?;
-        let mut core = Core::from_device(&self.device, &self.queue, &candidate, settings.options(size))?;
+        let lights = self.light_slots();
+        let mut core = Core::from_device(&self.device, &self.queue, &candidate, &lights, settings.options(size))?;
         for (slot, o) in self.objects.iter() {
             core.set_object(&self.device, slot as usize, desc(&o.mesh, o.flags), o.pose)?;
         }
@@ -573,15 +633,16 @@ impl Volumetrics {
             ..Default::default()
         });
         self.ensure_built(view.size)?;
-        let core = self.core.as_mut().expect("built above");
-        core.check_viewport(view.size)?;
+        self.core.as_ref().expect("built above").check_viewport(view.size)?;
         let ds = DsSource::Host {
             depth: &depth_only,
             clip_from_view: view.clip_from_view,
             view_from_world: Some(view.view_from_world),
         };
         let output = Output::Host { target: view.target, format: self.target_format };
-        core.record(&self.device, &self.queue, encoder, &self.scene, Poses::Current, ds, output)
+        let lights = self.light_slots();
+        let core = self.core.as_mut().expect("built above");
+        core.record(&self.device, &self.queue, encoder, &self.scene, &lights, Poses::Current, ds, output)
     }
 
     /// `Lsctr` (`Rgba32Float`, rgb, full resolution) of the last frame recorded, for hosts
@@ -664,7 +725,8 @@ impl Volumetrics {
             // before anything is made.
             self.check(&self.scene, &self.settings, Some(size))?;
             let options = self.settings.options(size);
-            let mut core = Core::from_device(&self.device, &self.queue, &self.scene, options)?;
+            let lights = self.light_slots();
+            let mut core = Core::from_device(&self.device, &self.queue, &self.scene, &lights, options)?;
             for (slot, o) in self.objects.iter() {
                 core.set_object(&self.device, slot as usize, desc(&o.mesh, o.flags), o.pose)?;
             }

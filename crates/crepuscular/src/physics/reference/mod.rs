@@ -288,8 +288,8 @@ impl ReferenceWorld {
         let forward = (cam.target.as_dvec3() - eye).normalize();
         let right = forward.cross(DVec3::Y).normalize();
         let up = right.cross(forward);
-        let light = scene.light.position.as_dvec3();
-        let spot = match &scene.light.kind {
+        let light = scene.lights[0].light.position.as_dvec3();
+        let spot = match &scene.lights[0].light.kind {
             LightKind::Point | LightKind::Directional { .. } => None,
             LightKind::Spot { target, cutoff_deg } => {
                 let c = (*cutoff_deg as f64).to_radians();
@@ -306,8 +306,8 @@ impl ReferenceWorld {
             up,
             tan_half_fov: ((cam.fov_y_deg as f64).to_radians() * 0.5).tan(),
             light,
-            intensity: scene.light.intensity.as_dvec3().to_array(),
-            shadow_map_size: scene.light.shadow_map_size,
+            intensity: scene.lights[0].light.intensity.as_dvec3().to_array(),
+            shadow_map_size: scene.lights[0].light.shadow_map_size,
             spot,
             sigma_s,
             sigma_t,
@@ -316,9 +316,11 @@ impl ReferenceWorld {
                 Phase::HenyeyGreenstein(g) => Some(g as f64),
             },
             bounds: m.bounds,
-            sun: scene.light.direction().map(|d| d.as_dvec3().normalize()),
-            sun_texel: match scene.light.kind {
-                LightKind::Directional { direction } => crate::light::directional_fit(scene, direction, 1.0).1 as f64,
+            sun: scene.lights[0].light.direction().map(|d| d.as_dvec3().normalize()),
+            sun_texel: match scene.lights[0].light.kind {
+                LightKind::Directional { direction } => {
+                    crate::light::directional_fit(scene, &scene.lights[0].light, direction, 1.0).1 as f64
+                }
                 _ => 0.0,
             },
             all,

@@ -59,7 +59,7 @@ fn scene(light: Light, medium: Medium, objects: Vec<Object>) -> Scene {
     Scene {
         name: "test".into(),
         camera: Camera { position: Vec3::new(0.5, 1.0, 12.0), target: Vec3::ZERO, fov_y_deg: 50.0, size: [64, 36] },
-        light,
+        lights: vec![light.into()],
         medium,
         timeline: Timeline { fps: 30.0, frames: 1 },
         render: RenderSettings { march_step: 0.1, max_samples: 512, exposure: 1.0 },
@@ -68,7 +68,13 @@ fn scene(light: Light, medium: Medium, objects: Vec<Object>) -> Scene {
 }
 
 fn point_light(position: Vec3) -> Light {
-    Light { kind: LightKind::Point, position, intensity: Vec3::new(10.0, 20.0, 5.0), shadow_map_size: 1024 }
+    Light {
+        kind: LightKind::Point,
+        position,
+        intensity: Vec3::new(10.0, 20.0, 5.0),
+        shadow_map_size: 1024,
+        volumetric: true,
+    }
 }
 
 fn medium(sigma_a: Vec3, sigma_s: Vec3, phase: Phase) -> Medium {
@@ -313,6 +319,7 @@ fn spot_cone_edges_match_the_analytic_interval() {
         position: Vec3::new(0.0, 8.0, -2.0),
         intensity: Vec3::new(30.0, 30.0, 60.0),
         shadow_map_size: 1024,
+        volumetric: true,
     };
     let s = scene(light, medium(Vec3::splat(0.03), Vec3::new(0.04, 0.06, 0.08), Phase::HenyeyGreenstein(0.5)), vec![]);
     let world = ReferenceWorld::new(&s, 0);
@@ -350,6 +357,7 @@ fn tiny_cone_sliver_is_not_missed() {
         position: Vec3::new(0.0, 8.0, 0.0),
         intensity: Vec3::ONE,
         shadow_map_size: 512,
+        volumetric: true,
     };
     let s = scene(light, medium(Vec3::ZERO, Vec3::splat(0.1), Phase::Isotropic), vec![]);
     let world = ReferenceWorld::new(&s, 0);

@@ -116,7 +116,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         (_, Some(i), _) => Vec3::from(i),
         (_, None, _) => return c.fail("light", "missing field `intensity`"),
     };
-    let light = Light { kind, position, intensity, shadow_map_size: file.light.shadow_map_size };
+    let light = Light { kind, position, intensity, shadow_map_size: file.light.shadow_map_size, volumetric: true };
     c.at(light.check())?;
 
     let medium = Medium {
@@ -289,5 +289,5 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
     let name = file.name.unwrap_or_else(|| {
         path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into())
     });
-    Ok(Scene { name, camera, light, medium, timeline, render, objects })
+    Ok(Scene { name, camera, lights: vec![light.into()], medium, timeline, render, objects })
 }

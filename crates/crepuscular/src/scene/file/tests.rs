@@ -25,7 +25,7 @@ fn a_good_scene_parses_with_defaults() {
     let s = parse_scene(GOOD, Path::new("scenes/test.toml")).unwrap();
     assert_eq!(s.name, "test");
     assert_eq!(s.timeline.frames, 90);
-    assert_eq!(s.light.shadow_map_size, 1024);
+    assert_eq!(s.lights[0].light.shadow_map_size, 1024);
     assert_eq!(s.objects[0].mesh.triangles.len(), 2 * 48 * 23);
     // Axes are normalised on load.
     assert!(matches!(s.objects[0].motion, Some(Motion::Spin { axis, .. }) if (axis.length() - 1.0).abs() < 1e-6));
@@ -80,8 +80,8 @@ fn directional_lights_parse_and_need_a_fog_box() {
     );
     let s = parse_scene(&boxed, Path::new("t.toml")).unwrap();
     let d = Vec3::new(2.0, -1.0, 0.0).normalize();
-    assert!(matches!(s.light.kind, LightKind::Directional { direction } if (direction - d).length() < 1e-6));
-    assert_eq!(s.light.intensity, Vec3::new(3.0, 2.0, 1.0));
+    assert!(matches!(s.lights[0].light.kind, LightKind::Directional { direction } if (direction - d).length() < 1e-6));
+    assert_eq!(s.lights[0].light.intensity, Vec3::new(3.0, 2.0, 1.0));
     let e = err(&sun);
     assert!(e.contains("light.kind") && e.contains("bounded medium"), "{e}");
     let e =
