@@ -270,6 +270,9 @@ pub struct FrameStats {
     pub coverage: f64,
     /// Fraction of scattering pixels inside the dispatched 8×8 tiles (≥ `coverage`).
     pub tile_coverage: f64,
+    /// Per volumetric light, in slot order: the fraction of its scattering pixels recomputed
+    /// (1 for a light recomputed in full: a new, moved or changed light, or a full frame).
+    pub light_coverage: Vec<f64>,
     /// The dispatched tiles (masked adaptive frames only).
     pub tiles: Vec<MaskTile>,
 }

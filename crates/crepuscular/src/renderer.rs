@@ -51,6 +51,8 @@ pub struct FrameTiming {
     pub coverage: f64,
     /// Fraction of scattering pixels inside the dispatched 8×8 tiles (≥ `coverage`).
     pub tile_coverage: f64,
+    /// Per volumetric light, in slot order: the fraction of its scattering pixels recomputed.
+    pub light_coverage: Vec<f64>,
     /// The dispatched 8×8 tiles of scattering pixels and their recomputed pixels (masked
     /// adaptive frames only; empty for full ones).
     pub tiles: Vec<MaskTile>,
@@ -226,15 +228,26 @@ impl Renderer {
         let frame_ms = start.elapsed().as_secs_f64() * 1e3;
         let stats = self.core.collect_with(&ctx.device, Some((ticket.frame, frame_ms)))?;
         let stats = stats.into_iter().find(|s| s.ticket.frame == ticket.frame);
-        let FrameStats { passes_ms, coverage, tile_coverage, tiles, .. } = stats.unwrap_or_else(|| FrameStats {
-            // No read-back slot was free (frames recorded by `record` and not collected).
-            ticket,
-            passes_ms: Vec::new(),
-            coverage: if ticket.full { 1.0 } else { f64::NAN },
-            tile_coverage: if ticket.full { 1.0 } else { f64::NAN },
-            tiles: Vec::new(),
-        });
-        Ok(FrameTiming { frame_ms, passes_ms, full: ticket.full, arm: ticket.arm, coverage, tile_coverage, tiles })
+        let FrameStats { passes_ms, coverage, tile_coverage, light_coverage, tiles, .. } =
+            stats.unwrap_or_else(|| FrameStats {
+                // No read-back slot was free (frames recorded by `record` and not collected).
+                ticket,
+                passes_ms: Vec::new(),
+                coverage: if ticket.full { 1.0 } else { f64::NAN },
+                tile_coverage: if ticket.full { 1.0 } else { f64::NAN },
+                light_coverage: Vec::new(),
+                tiles: Vec::new(),
+            });
+        Ok(FrameTiming {
+            frame_ms,
+            passes_ms,
+            full: ticket.full,
+            arm: ticket.arm,
+            coverage,
+            tile_coverage,
+            light_coverage,
+            tiles,
+        })
     }
 
     /// Records frame `index` of `scene` into the host's `encoder`: the core's passes with our

@@ -248,7 +248,8 @@ fn settings_prepared_ahead_are_swapped_in_and_render_what_a_plain_change_renders
     let (_, _, ta) = frame(&ctx, &mut a, 6);
     let (_, _, tb) = frame(&ctx, &mut b, 6);
     assert_eq!((ta.frame, ta.index), (tb.frame, tb.index), "frame numbering continues across the swap");
-    // A new light drops what was prepared; so does preparing something else.
+    // A changed light keeps what was prepared (its passes follow the lights at the swap, as a
+    // built core's do at the next frame); preparing something else drops it.
     a.volumetrics.prepare(hybrid).unwrap();
     a.volumetrics
         .set_light(
@@ -256,7 +257,7 @@ fn settings_prepared_ahead_are_swapped_in_and_render_what_a_plain_change_renders
             Light { intensity: scene.lights[0].light.intensity * 1.5, ..scene.lights[0].light.clone() },
         )
         .unwrap();
-    assert_eq!(a.volumetrics.prepared(), None, "a new light drops the prepared passes");
+    assert_eq!(a.volumetrics.prepared(), Some(hybrid), "a changed light keeps the prepared passes");
     // What set_settings refuses, prepare refuses, preparing nothing.
     let thesis_over_analytic = Settings { mask: MaskKind::Thesis, base: Base::Analytic, ..hybrid };
     refused("prepare thesis over analytic", a.volumetrics.prepare(thesis_over_analytic), &["thesis mask"]);

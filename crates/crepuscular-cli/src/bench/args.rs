@@ -94,6 +94,12 @@ pub struct BenchArgs {
     /// hybrid at the scene's step; froxel with and without history), for long animations.
     #[arg(long)]
     pub temporal_only: bool,
+    /// Instead of the matrix: frame and per-pass time against the number of lights, at each of
+    /// these comma-separated counts (1..=16), in a street of lamps each lighting a small part of
+    /// the view (lights.json, lights.md, lights.png); uses --size, --frames, --warmup and --out
+    /// only.
+    #[arg(long, value_name = "COUNTS")]
+    pub lights: Option<String>,
 }
 
 /// One benchmarked method: a [`Method`] and, for `adaptive`, its base method, mask and reused

@@ -20,6 +20,7 @@
 
 mod args;
 mod chart;
+mod lights;
 mod measure;
 mod pareto;
 mod pareto_chart;
@@ -123,9 +124,67 @@ fn run_pareto(args: BenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The names `bench --lights` writes.
+fn lights_owns(name: &str) -> bool {
+    matches!(name, "lights.json" | "lights.md" | "lights.png")
+}
+
+/// `bench --lights` (see [`lights`]).
+fn run_lights(args: BenchArgs, counts: &str) -> anyhow::Result<()> {
+    let size = crate::render::parse_size(&args.size)?;
+    let counts: Vec<usize> = counts
+        .split(',')
+        .map(|c| {
+            let n: usize =
+                c.trim().parse().map_err(|_| anyhow::anyhow!("--lights: «{c}» is not a number of lights"))?;
+            if !(1..=lights::MAX_LAMPS).contains(&n) {
+                anyhow::bail!("--lights: {n} lights; the lamp street has 1 to {}", lights::MAX_LAMPS);
+            }
+            Ok(n)
+        })
+        .collect::<anyhow::Result<_>>()?;
+    if args.frames == 0 {
+        anyhow::bail!("--frames must be at least 1");
+    }
+    let ctx = GpuContext::new(ContextOptions::default())?;
+    Renderer::check_size(&ctx, size)?;
+    let mut out = OutputDir::open(&args.out, lights_owns)?;
+    out.clean()?;
+    note!(
+        "bench --lights: {:?} lights at {}x{}, {} frames each after {} warm-up, on {} ({})",
+        counts,
+        size[0],
+        size[1],
+        args.frames,
+        args.warmup,
+        ctx.adapter.name,
+        ctx.adapter.backend
+    );
+    let bar = ProgressBar::new(lights::total_frames(&counts, args.warmup, args.frames));
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} frames  {elapsed_precise} (eta {eta})  {msg}")
+            .expect("static progress template"),
+    );
+    let started = Instant::now();
+    let run = lights::run(&ctx, &counts, size, args.warmup, args.frames, &bar)?;
+    bar.finish_and_clear();
+    out.keep();
+    let dir = out.path().to_path_buf();
+    lights::write(&dir, &run)?;
+    note!(
+        "bench --lights: {:.1} s; wrote lights.json, lights.md, lights.png to {}",
+        started.elapsed().as_secs_f64(),
+        shown_path(&dir)
+    );
+    Ok(())
+}
+
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     if args.pareto {
         return run_pareto(args);
+    }
+    if let Some(counts) = args.lights.clone() {
+        return run_lights(args, &counts);
     }
     let plan = Plan::new(&args)?;
     let ctx = GpuContext::new(ContextOptions::default())?;

@@ -93,14 +93,37 @@ pub struct SceneValues {
     pub sigma_s: Vec3,
     /// Henyey–Greenstein asymmetry; `None` while the scene's isotropic phase is untouched.
     pub phase_g: Option<f32>,
-    pub intensity: Vec3,
-    pub light_position: Vec3,
-    /// Cone half-angle of a spot light.
-    pub cone_deg: Option<f32>,
-    /// A directional light: `intensity` is its irradiance (W/m²) and `light_position` unused.
-    pub directional: bool,
+    /// Every light of the scene, in its order.
+    pub lights: Vec<LightValues>,
+    /// The light the panel edits.
+    pub selected: usize,
     pub exposure: f32,
     pub march_step: f32,
+}
+
+/// One light's values the panel overrides.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightValues {
+    pub intensity: Vec3,
+    pub position: Vec3,
+    /// Cone half-angle of a spot light.
+    pub cone_deg: Option<f32>,
+    /// A directional light: `intensity` is its irradiance (W/m²) and `position` unused.
+    pub directional: bool,
+    /// Whether it scatters in the medium.
+    pub volumetric: bool,
+}
+
+impl LightValues {
+    /// The panel's name of light `i` (its kind).
+    pub fn label(&self, i: usize) -> String {
+        let kind = match (self.directional, self.cone_deg) {
+            (true, _) => "sun",
+            (false, Some(_)) => "spot",
+            (false, None) => "point",
+        };
+        format!("light {i} ({kind}{})", if self.volumetric { "" } else { ", surfaces only" })
+    }
 }
 
 /// Smallest march step the panel allows (m): finer steps make a frame take seconds.
@@ -137,13 +160,21 @@ impl SceneValues {
                 Phase::Isotropic => None,
                 Phase::HenyeyGreenstein(g) => Some(g),
             },
-            intensity: scene.lights[0].light.intensity,
-            light_position: scene.lights[0].light.position,
-            cone_deg: match scene.lights[0].light.kind {
-                LightKind::Spot { cutoff_deg, .. } => Some(cutoff_deg),
-                LightKind::Point | LightKind::Directional { .. } => None,
-            },
-            directional: matches!(scene.lights[0].light.kind, LightKind::Directional { .. }),
+            lights: scene
+                .lights
+                .iter()
+                .map(|l| LightValues {
+                    intensity: l.light.intensity,
+                    position: l.light.position,
+                    cone_deg: match l.light.kind {
+                        LightKind::Spot { cutoff_deg, .. } => Some(cutoff_deg),
+                        LightKind::Point | LightKind::Directional { .. } => None,
+                    },
+                    directional: matches!(l.light.kind, LightKind::Directional { .. }),
+                    volumetric: l.light.volumetric,
+                })
+                .collect(),
+            selected: 0,
             exposure: scene.render.exposure,
             march_step: scene.render.march_step,
         }
@@ -160,14 +191,17 @@ impl SceneValues {
         if let Some(g) = self.phase_g {
             s.medium.phase = Phase::HenyeyGreenstein(g.clamp(-0.99, 0.99));
         }
-        s.lights[0].light.intensity = self.intensity.clamp(Vec3::ZERO, Vec3::splat(MAX_INTENSITY));
-        s.lights[0].light.position =
-            self.light_position.clamp(Vec3::splat(-MAX_COORDINATE), Vec3::splat(MAX_COORDINATE));
-        if let (LightKind::Spot { cutoff_deg, target }, Some(c)) = (&mut s.lights[0].light.kind, self.cone_deg) {
-            *cutoff_deg = c.clamp(1.0, 89.0);
-            // A spot light on its own target has no axis: keep the old position then.
-            if (*target - s.lights[0].light.position).length() < 1e-4 {
-                s.lights[0].light.position = base.lights[0].light.position;
+        for ((light, v), old) in s.lights.iter_mut().zip(&self.lights).zip(&base.lights) {
+            let light = &mut light.light;
+            light.intensity = v.intensity.clamp(Vec3::ZERO, Vec3::splat(MAX_INTENSITY));
+            light.position = v.position.clamp(Vec3::splat(-MAX_COORDINATE), Vec3::splat(MAX_COORDINATE));
+            light.volumetric = v.volumetric;
+            if let (LightKind::Spot { cutoff_deg, target }, Some(c)) = (&mut light.kind, v.cone_deg) {
+                *cutoff_deg = c.clamp(1.0, 80.0);
+                // A spot light on its own target has no axis: keep the old position then.
+                if (*target - light.position).length() < 1e-4 {
+                    light.position = old.light.position;
+                }
             }
         }
         s.render.exposure = self.exposure.clamp(MIN_EXPOSURE, MAX_EXPOSURE);
@@ -201,12 +235,12 @@ mod tests {
         v.phase_g = Some(1.5);
         v.exposure = 0.0;
         v.march_step = 0.0;
-        v.cone_deg = Some(120.0);
+        v.lights[0].cone_deg = Some(120.0);
         let a = v.apply(&s);
         assert_eq!(a.medium.sigma_s, Vec3::new(0.0, crepuscular::scene::MAX_SIGMA, 0.1));
         assert_eq!(a.medium.phase, Phase::HenyeyGreenstein(0.99));
         assert!(a.render.exposure > 0.0 && a.render.march_step >= MIN_MARCH_STEP);
-        assert!(matches!(a.lights[0].light.kind, LightKind::Spot { cutoff_deg, .. } if cutoff_deg == 89.0));
+        assert!(matches!(a.lights[0].light.kind, LightKind::Spot { cutoff_deg, .. } if cutoff_deg == 80.0));
     }
 
     #[test]

@@ -378,15 +378,26 @@ fn settings_panel(ui: &mut egui::Ui, m: &mut Model, actions: &mut Vec<Action>) {
             v.phase_g = Some(g);
         }
     });
-    if v.directional {
-        // The sun has no position; its strength is an irradiance.
-        vec3_edit(ui, "irradiance", &mut v.intensity, 0.5, 0.0..=crepuscular::scene::MAX_INTENSITY);
-    } else {
-        vec3_edit(ui, "intensity", &mut v.intensity, 0.5, 0.0..=crepuscular::scene::MAX_INTENSITY);
-        vec3_edit(ui, "light at", &mut v.light_position, 0.02, -1e6..=1e6);
+    if v.lights.len() > 1 {
+        let selected = v.selected.min(v.lights.len() - 1);
+        egui::ComboBox::from_label("edit light").selected_text(v.lights[selected].label(selected)).show_ui(ui, |ui| {
+            for (i, l) in v.lights.iter().enumerate() {
+                ui.selectable_value(&mut v.selected, i, l.label(i));
+            }
+        });
     }
-    if let Some(c) = &mut v.cone_deg {
-        ui.add(egui::Slider::new(c, 1.0..=89.0).text("spot cone °"));
+    if let Some(l) = v.lights.get_mut(v.selected) {
+        if l.directional {
+            // The sun has no position; its strength is an irradiance.
+            vec3_edit(ui, "irradiance", &mut l.intensity, 0.5, 0.0..=crepuscular::scene::MAX_INTENSITY);
+        } else {
+            vec3_edit(ui, "intensity", &mut l.intensity, 0.5, 0.0..=crepuscular::scene::MAX_INTENSITY);
+            vec3_edit(ui, "light at", &mut l.position, 0.02, -1e6..=1e6);
+        }
+        if let Some(c) = &mut l.cone_deg {
+            ui.add(egui::Slider::new(c, 1.0..=80.0).text("spot cone °"));
+        }
+        ui.checkbox(&mut l.volumetric, "scatters in the medium (volumetric)");
     }
     ui.add(egui::Slider::new(&mut v.exposure, 0.01..=100.0).logarithmic(true).text("exposure"));
     if ui.button("scene values from the file").clicked() {

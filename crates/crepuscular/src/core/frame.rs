@@ -132,7 +132,7 @@ impl Core {
                 .frame
                 .masked
                 .iter()
-                .map(|&masked| match segments.next().filter(|_| masked) {
+                .map(|&masked| match masked.then(|| segments.next()).flatten() {
                     Some(t) => (coverage(&t, self.scatter_size), tile_coverage(&t, self.scatter_size), t),
                     None => (1.0, 1.0, Vec::new()),
                 })
@@ -159,7 +159,15 @@ impl Core {
                 let mask_ms = (!passes_ms.is_empty()).then(|| timed(&MASK_PASSES));
                 schedule.record(ticket.arm, cost, mask_ms, covered);
             }
-            out.push(FrameStats { ticket, passes_ms, coverage: covered, tile_coverage: tiles_covered, tiles });
+            let light_coverage = per_light.iter().map(|l| if ticket.full { 1.0 } else { l.0 }).collect();
+            out.push(FrameStats {
+                ticket,
+                passes_ms,
+                coverage: covered,
+                tile_coverage: tiles_covered,
+                light_coverage,
+                tiles,
+            });
         }
         Ok(out)
     }

@@ -37,7 +37,7 @@ pub struct LightSum {
 }
 
 fn target(device: &wgpu::Device, label: &str, size: [u32; 2]) -> wgpu::Texture {
-    let usage = targets::STORAGE | wgpu::TextureUsages::RENDER_ATTACHMENT;
+    let usage = targets::STORAGE | wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_DST;
     targets::texture(device, label, targets::extent(size), 1, FORMAT, usage)
 }
 

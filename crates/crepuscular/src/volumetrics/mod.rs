@@ -535,7 +535,8 @@ impl Volumetrics {
     /// mask's or scale's passes and pipelines: making them is what stalls such a change, 1–2 s
     /// on lavapipe for `analytic`), so that the later `set_settings(settings)` swaps them in
     /// with nothing built. The prepared passes follow the objects meanwhile (added, moved,
-    /// removed); a new light, a resize or other settings drop them; they hold their own GPU
+    /// removed) and the lights (each light's passes made to fit it at the first frame after the
+    /// swap, as a built core's are at its next frame); a resize or other settings drop them; they hold their own GPU
     /// memory (each set checked against its [`Settings::memory_budget`]) until swapped in or
     /// dropped. Before the first frame nothing is built, so there is nothing to prepare (`Ok`).
     /// (lavapipe also compiles each shader variant at its first dispatch: that part of the
@@ -705,7 +706,7 @@ impl Volumetrics {
     /// only what `check_reconfigure` does, so the core is never lost half-way.
     fn replace(&mut self, scene: Scene, settings: Settings) -> Result<()> {
         self.check(&scene, &settings, self.size())?;
-        // Passes prepared for another light or other settings no longer fit.
+        // Passes prepared for other settings no longer fit.
         self.prepared = None;
         self.scene = scene;
         if let Some(c) = self.core.take() {

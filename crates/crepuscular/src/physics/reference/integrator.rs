@@ -34,6 +34,9 @@ impl ReferenceWorld {
     /// `Lsctr` along the ray from `origin` along `dir` (normalised here) over `[0, t_end]`
     /// (its part inside the fog box, if any; `t_end` may be infinite: a ray into the sky).
     pub fn in_scattering(&self, origin: DVec3, dir: DVec3, t_end: f64, options: &ReferenceOptions) -> [f64; 3] {
+        if !self.volumetric {
+            return [0.0; 3];
+        }
         let dir = dir.normalize();
         let (a, b) = self.medium_stretch(origin, dir, t_end);
         if a.is_nan() || b.is_nan() || b <= a {

@@ -140,6 +140,25 @@ pub struct ReferenceImage {
 }
 
 impl ReferenceImage {
+    /// Adds another light's image of the same rays (radiances summed; a pixel near a shadow
+    /// boundary of either light is near one).
+    pub fn add(&mut self, other: &ReferenceImage) {
+        assert_eq!((self.width, self.height), (other.width, other.height), "images of different sizes");
+        let add = |a: &mut [[f64; 3]], b: &[[f64; 3]]| {
+            for (a, b) in a.iter_mut().zip(b) {
+                for c in 0..3 {
+                    a[c] += b[c];
+                }
+            }
+        };
+        add(&mut self.lsctr, &other.lsctr);
+        add(&mut self.surface, &other.surface);
+        add(&mut self.radiance, &other.radiance);
+        for (a, b) in self.near_shadow_boundary.iter_mut().zip(&other.near_shadow_boundary) {
+            *a |= *b;
+        }
+    }
+
     /// Index of pixel `(x, y)` in the buffers.
     pub fn index(&self, x: u32, y: u32) -> usize {
         y as usize * self.width as usize + x as usize
@@ -185,9 +204,15 @@ impl PixelSample {
 }
 
 /// Renders the reference image of `scene` at frame `frame` and size `size` (which may differ
-/// from the camera's own size), in parallel over rows.
+/// from the camera's own size), in parallel over rows: the sum of each light's
+/// ([`ReferenceWorld::of_light`]; only volumetric lights scatter).
 pub fn render_reference(scene: &Scene, frame: u32, size: [u32; 2], options: &ReferenceOptions) -> ReferenceImage {
-    ReferenceWorld::new(scene, frame).render(size, options)
+    let world = ReferenceWorld::new(scene, frame);
+    let mut image = world.render(size, options);
+    for i in 1..scene.lights.len() {
+        image.add(&world.relit(scene, frame, i).render(size, options));
+    }
+    image
 }
 
 /// The reference values of one pixel (builds the acceleration structures for this call; use
@@ -259,16 +284,30 @@ pub struct ReferenceWorld {
     shadow_map: Option<ShadowMapVisibility>,
     /// A point or spot light's radius ([`LIGHT_RADIUS`] unless [`Self::with_light_radius`]).
     light_radius: f64,
+    /// Whether the light scatters in the medium (`false`: `Lsctr` is 0, the surfaces lit).
+    volumetric: bool,
 }
 
 impl ReferenceWorld {
-    /// Prepares frame `frame` of `scene`.
+    /// Prepares frame `frame` of `scene` lit by its first light.
     ///
     /// # Panics
     ///
     /// If the light is directional and the medium has no fog box (scene files reject that on
     /// load, [`crate::Renderer::supports`] for scenes built in code).
     pub fn new(scene: &Scene, frame: u32) -> ReferenceWorld {
+        Self::of_light(scene, frame, 0)
+    }
+
+    /// Prepares frame `frame` of `scene` lit by its light `index` alone (at that frame: its
+    /// motion applied). Single scattering and the surface term are linear in the lights, so a
+    /// scene's reference is the sum of its lights' (the volumetric ones' for `Lsctr`).
+    ///
+    /// # Panics
+    ///
+    /// As [`Self::new`], and if the scene has no light `index`.
+    pub fn of_light(scene: &Scene, frame: u32, index: usize) -> ReferenceWorld {
+        let lit_by = scene.light_at(index, frame);
         let (tris, first_triangle) = world_triangles(scene, frame);
         let all = Bvh::new(&tris);
         let casters = if scene.objects.iter().all(|o| o.casts_shadows) {
@@ -288,8 +327,8 @@ impl ReferenceWorld {
         let forward = (cam.target.as_dvec3() - eye).normalize();
         let right = forward.cross(DVec3::Y).normalize();
         let up = right.cross(forward);
-        let light = scene.lights[0].light.position.as_dvec3();
-        let spot = match &scene.lights[0].light.kind {
+        let light = lit_by.position.as_dvec3();
+        let spot = match &lit_by.kind {
             LightKind::Point | LightKind::Directional { .. } => None,
             LightKind::Spot { target, cutoff_deg } => {
                 let c = (*cutoff_deg as f64).to_radians();
@@ -306,8 +345,8 @@ impl ReferenceWorld {
             up,
             tan_half_fov: ((cam.fov_y_deg as f64).to_radians() * 0.5).tan(),
             light,
-            intensity: scene.lights[0].light.intensity.as_dvec3().to_array(),
-            shadow_map_size: scene.lights[0].light.shadow_map_size,
+            intensity: lit_by.intensity.as_dvec3().to_array(),
+            shadow_map_size: lit_by.shadow_map_size,
             spot,
             sigma_s,
             sigma_t,
@@ -316,10 +355,10 @@ impl ReferenceWorld {
                 Phase::HenyeyGreenstein(g) => Some(g as f64),
             },
             bounds: m.bounds,
-            sun: scene.lights[0].light.direction().map(|d| d.as_dvec3().normalize()),
-            sun_texel: match scene.lights[0].light.kind {
+            sun: lit_by.direction().map(|d| d.as_dvec3().normalize()),
+            sun_texel: match lit_by.kind {
                 LightKind::Directional { direction } => {
-                    crate::light::directional_fit(scene, &scene.lights[0].light, direction, 1.0).1 as f64
+                    crate::light::directional_fit(scene, &lit_by, direction, 1.0).1 as f64
                 }
                 _ => 0.0,
             },
@@ -329,6 +368,30 @@ impl ReferenceWorld {
             albedo: scene.objects.iter().map(|o| o.albedo.as_dvec3().to_array()).collect(),
             shadow_map: None,
             light_radius: LIGHT_RADIUS,
+            volumetric: lit_by.volumetric,
+        }
+    }
+
+    /// The same world (its triangles and acceleration structures kept) lit by `scene`'s light
+    /// `index` at frame `frame` instead, with ray-cast visibility (no shadow map).
+    pub fn relit(&self, scene: &Scene, frame: u32, index: usize) -> ReferenceWorld {
+        let lit = Self::of_light(&Scene { objects: Vec::new(), ..scene.clone() }, frame, index);
+        ReferenceWorld {
+            light: lit.light,
+            intensity: lit.intensity,
+            shadow_map_size: lit.shadow_map_size,
+            spot: lit.spot,
+            sun: lit.sun,
+            // The orthographic fit frames the objects: taken with them.
+            sun_texel: match scene.light_at(index, frame).kind {
+                LightKind::Directional { direction } => {
+                    crate::light::directional_fit(scene, &scene.light_at(index, frame), direction, 1.0).1 as f64
+                }
+                _ => 0.0,
+            },
+            volumetric: lit.volumetric,
+            shadow_map: None,
+            ..self.clone()
         }
     }
 
