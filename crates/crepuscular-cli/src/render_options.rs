@@ -116,6 +116,10 @@ pub struct RenderOptionArgs {
     #[arg(long, default_value_t = crepuscular::DEFAULT_MEMORY_BUDGET >> 20,
           value_parser = clap::value_parser!(u64).range(1..=1 << 20), allow_negative_numbers = true)]
     pub memory_budget: u64,
+    /// Scatter every light over the whole grid instead of over its cull rectangle (the screen
+    /// part where its rays can meet its cone or fog box): the same bits, slower; for comparison.
+    #[arg(long)]
+    pub no_light_culling: bool,
 }
 
 impl RenderOptionArgs {
@@ -143,6 +147,7 @@ impl RenderOptionArgs {
             },
             shadow_filter: self.shadow_filter,
             memory_budget: self.memory_budget << 20,
+            cull_lights: !self.no_light_culling,
         }
     }
 }

@@ -326,6 +326,13 @@ pub struct RenderOptions {
     /// that fits). Each texture is also checked against the device's limits (side, layers,
     /// largest allocation) whatever the budget.
     pub memory_budget: u64,
+    /// Per-light culling of the scattering grid (on by default): each light's scattering is
+    /// dispatched only over the screen rectangle where its rays can meet the light's lit
+    /// region (a spot's cone inside the fog box; a point or directional light's fog box),
+    /// the rest of its target zero. Exact by construction: a ray outside that rectangle misses
+    /// the region, where the light's integrand is exactly zero (docs/ALGORITHM.md, "Many
+    /// lights"). Off: every light over the whole grid (the comparison of the tests).
+    pub cull_lights: bool,
 }
 
 /// Default [`RenderOptions::memory_budget`] (bytes): 640 MiB of GPU memory. On a software
@@ -403,6 +410,7 @@ impl RenderOptions {
             froxel: FroxelOptions::default(),
             shadow_filter: None,
             memory_budget: DEFAULT_MEMORY_BUDGET,
+            cull_lights: true,
         }
     }
 

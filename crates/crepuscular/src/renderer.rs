@@ -196,6 +196,12 @@ impl Renderer {
         self.core.scatter_size()
     }
 
+    /// Per volumetric light of the last frame, in slot order: the fraction of the scattering
+    /// grid inside its cull rectangle (what its full recompute dispatches).
+    pub fn light_cull_coverage(&self) -> Vec<f64> {
+        self.core.light_cull_coverage()
+    }
+
     /// The options it was built with.
     pub fn options(&self) -> RenderOptions {
         self.core.options()

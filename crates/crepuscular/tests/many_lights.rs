@@ -13,7 +13,7 @@ use crepuscular::gpu::GpuContext;
 use crepuscular::renderer::{Base, Method, RenderOptions, Renderer};
 use crepuscular::scene::shapes::Shape;
 use crepuscular::scene::{Camera, Light, Medium, Motion, Object, Scene, SceneLight};
-use crepuscular::{MaskKind, Precision, Reuse, Settings, ShadowFilter};
+use crepuscular::{MaskKind, Precision, Reuse, ScatterScale, Settings, ShadowFilter};
 use glam::Vec3;
 use hosted::frame;
 use hosted::host::{self, Host};
@@ -148,6 +148,31 @@ fn every_method_sums_its_single_light_renders() {
             assert!(e <= 1e-5, "{name}, frame {k}: mean relative {e:.2e} from the sum of the single-light renders");
         }
     }
+}
+
+#[test]
+fn culling_each_light_to_its_rectangle_changes_no_bit() {
+    let ctx = common::gpu();
+    for (name, options, open) in methods() {
+        let scene = room(&lights(!open), !open);
+        for scale in [1, 2] {
+            let options = RenderOptions { scatter_scale: ScatterScale::from_divisor(scale).unwrap(), ..options };
+            let culled = render(&ctx, &scene, options, 0..3);
+            let whole = render(&ctx, &scene, RenderOptions { cull_lights: false, ..options }, 0..3);
+            for (k, (a, b)) in culled.iter().zip(&whole).enumerate() {
+                assert!(b.iter().flatten().any(|&v| v > 0.0), "{name}: no in-scattering");
+                assert_eq!(compare_bits(a, b).differing, 0, "{name} scale {scale}, frame {k}: culling changed Lsctr");
+            }
+        }
+    }
+    // The lamps do cull: a narrow spot high in a corner is scattered over a small rectangle.
+    let narrow = Light::spot(Vec3::new(-4.0, 4.5, -5.0), Vec3::new(-4.0, 0.0, -5.0), 10.0, Vec3::splat(50.0));
+    let scene = room(&[narrow], true);
+    let mut r = Renderer::new(&ctx, &scene, RenderOptions::new(SIZE, Method::Analytic)).unwrap();
+    r.render(&ctx, &scene, 0).unwrap();
+    let covered = r.light_cull_coverage()[0];
+    eprintln!("a 10° spot in the corner: its rectangle covers {:.1} % of the grid", 100.0 * covered);
+    assert!(covered < 0.35, "the corner spot's rectangle covers {:.1} % of the grid", 100.0 * covered);
 }
 
 #[test]

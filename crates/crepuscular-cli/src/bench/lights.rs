@@ -1,8 +1,9 @@
 //! `bench --lights 1,2,4,8,16`: frame time and per-pass time against the number of lights, in
 //! a street of lamps where each lamp lights a small part of the view (narrow spots and a few
-//! point lamps in a fog box, boxes and balls moving through the cones, the first lamp swinging),
-//! the first `n` of its 16 lamps for each count. Writes `lights.json`, `lights.md` and
-//! `lights.png` (frame time against lights, one line per method, both axes log scale).
+//! point lamps in a fog box, boxes and balls moving through the cones, the second lamp
+//! swinging), the first `n` of its 16 lamps for each count. Writes `lights.json`, `lights.md`,
+//! `lights.png` (frame time against lights, one line per method, both axes log scale) and
+//! `lights-<n>.png` (the last timed frame of `analytic` at each count).
 //!
 //! Timing as the matrix's (`mod.rs`): each cell its own [`Renderer`], `--warmup` frames
 //! discarded, then frames `0..frames` timed by wall time with the GPU finished; the median.
@@ -46,9 +47,10 @@ pub(super) fn lamp_street(n: usize, size: [u32; 2]) -> Scene {
     };
     let mut scene = Scene::new(format!("lamp-street-{n}"), camera, lamp(0), medium).with_march_step(0.1);
     scene.lights = (0..n).map(|i| SceneLight::from(lamp(i))).collect();
-    // The first lamp swings about a point above it, 20°/s.
-    scene.lights[0].motion =
-        Some(Motion::Spin { axis: Vec3::Z, deg_per_s: 20.0, pivot: scene.lights[0].light.position + Vec3::Y });
+    // The second lamp swings about a point above it, 20°/s (one lamp alone stays still).
+    if let Some(l) = scene.lights.get_mut(1) {
+        l.motion = Some(Motion::Spin { axis: Vec3::Z, deg_per_s: 20.0, pivot: l.light.position + Vec3::Y });
+    }
     scene = scene.with_object(
         Object::new("ground", Shape::Box { size: Vec3::new(16.0, 0.2, 38.0) }).at(Vec3::new(0.0, -0.1, -11.0)),
     );
@@ -104,6 +106,9 @@ pub(super) struct LightsRun {
     pub(super) frames: u32,
     pub(super) warmup: u32,
     pub(super) results: Vec<LightsRow>,
+    /// `analytic`'s last timed frame at each light count (sRGB).
+    #[serde(skip)]
+    pub(super) images: Vec<(usize, Vec<[u8; 4]>)>,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -129,6 +134,7 @@ pub(super) fn run(
     bar: &ProgressBar,
 ) -> anyhow::Result<LightsRun> {
     let mut results: Vec<LightsRow> = Vec::new();
+    let mut images = Vec::new();
     for &n in counts {
         let scene = lamp_street(n, size);
         for (name, options) in methods(size) {
@@ -160,6 +166,10 @@ pub(super) fn run(
                     }
                 }
             }
+            if name == "analytic" {
+                let ldr = renderer.read_ldr(ctx)?;
+                images.push((n, ldr));
+            }
             let frame_ms_median = median(wall);
             let one = results.iter().find(|r| r.method == name && r.lights == counts[0]).map(|r| r.frame_ms_median);
             results.push(LightsRow {
@@ -172,7 +182,7 @@ pub(super) fn run(
             });
         }
     }
-    Ok(LightsRun { adapter: ctx.adapter.clone(), size, frames, warmup, results })
+    Ok(LightsRun { adapter: ctx.adapter.clone(), size, frames, warmup, results, images })
 }
 
 /// `lights.md`: per method, the median frame time at each light count, its ratio to one light,
@@ -270,5 +280,8 @@ pub(super) fn write(dir: &Path, run: &LightsRun) -> anyhow::Result<()> {
     write_atomic(&dir.join("lights.md"), markdown(run).as_bytes())?;
     let image = chart(run)?;
     write_png(&dir.join("lights.png"), image.w, image.h, &image.px)?;
+    for (n, px) in &run.images {
+        write_png(&dir.join(format!("lights-{n}.png")), run.size[0], run.size[1], px)?;
+    }
     Ok(())
 }

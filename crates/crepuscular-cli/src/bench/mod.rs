@@ -127,6 +127,7 @@ fn run_pareto(args: BenchArgs) -> anyhow::Result<()> {
 /// The names `bench --lights` writes.
 fn lights_owns(name: &str) -> bool {
     matches!(name, "lights.json" | "lights.md" | "lights.png")
+        || name.strip_prefix("lights-").is_some_and(|n| n.ends_with(".png"))
 }
 
 /// `bench --lights` (see [`lights`]).

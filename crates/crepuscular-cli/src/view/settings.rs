@@ -68,6 +68,7 @@ impl Options {
             froxel: self.froxel,
             shadow_filter: self.shadow_filter,
             memory_budget: self.memory_budget,
+            cull_lights: true,
         }
     }
 

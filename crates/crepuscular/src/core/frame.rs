@@ -157,7 +157,13 @@ impl Core {
                     _ => tiles_covered,
                 };
                 let mask_ms = (!passes_ms.is_empty()).then(|| timed(&MASK_PASSES));
-                schedule.record(ticket.arm, cost, mask_ms, covered);
+                // The arm's coverage: over the lights that took it (a light recomputed in full
+                // whatever the arm, being new or changed, says nothing of the arm).
+                let on_arm: Vec<f64> =
+                    a.frame.masked.iter().zip(&per_light).filter(|(m, _)| **m).map(|(_, l)| l.0).collect();
+                let arm_coverage =
+                    if on_arm.is_empty() { covered } else { on_arm.iter().sum::<f64>() / on_arm.len() as f64 };
+                schedule.record(ticket.arm, cost, mask_ms, arm_coverage);
             }
             let light_coverage = per_light.iter().map(|l| if ticket.full { 1.0 } else { l.0 }).collect();
             out.push(FrameStats {
@@ -338,7 +344,7 @@ impl Core {
         for (l, p) in self.lights.iter_mut().zip(&plan.lights) {
             let (Some(l), Some(p)) = (l, p) else { continue };
             let key = l.history_key();
-            let (frame, s) = (&l.frame, l.scattering.as_mut().expect("planned for volumetric lights"));
+            let (frame, cull, s) = (&l.frame, l.cull, l.scattering.as_mut().expect("planned for volumetric lights"));
             if let Some(volumes) = &s.volumes {
                 volumes.record(encoder, frame, geometry, &self.targets.depth_view, timer);
             }
@@ -355,7 +361,7 @@ impl Core {
                 // full-screen dispatch (the same per-pixel function, so the same bits, with no
                 // mask or tile list to pay for).
                 (None, _) | (Some(Temporal { stencil: None, .. }), Arm::Full) => {
-                    s.scatter.record(encoder, frame, timer)
+                    s.scatter.record_culled(encoder, frame, cull, timer)
                 }
                 (Some(t), arm) => {
                     let (kind, precision) = match arm {

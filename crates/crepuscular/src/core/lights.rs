@@ -49,6 +49,9 @@ pub(super) struct LightPasses {
     /// The light of the frame last prepared.
     pub(super) light: Light,
     pub(super) constants: Option<FrameConstants>,
+    /// Its cull rectangle `[x0, y0, x1, y1)` on the scattering grid ([`cull_rect`]), with the
+    /// constants.
+    pub(super) cull: [u32; 4],
     /// The animated objects' reach from this light over the timeline, and what it was for.
     reach: Option<(ReachKey, f32)>,
     pub(super) shadow_map: ShadowMapPass,
@@ -114,7 +117,8 @@ impl LightPasses {
         });
         frame.follow(shared.camera);
         let scattering = light.volumetric.then(|| Scattering::new(shared, &frame, &shadow_map, silhouettes));
-        Self { id, light: light.clone(), constants: None, reach: None, shadow_map, frame, scattering }
+        let cull = [0, 0, shared.scatter_size[0], shared.scatter_size[1]];
+        Self { id, light: light.clone(), constants: None, cull, reach: None, shadow_map, frame, scattering }
     }
 
     /// Uploads this light's frame uniform and shadow-map faces when its constant part changed
@@ -154,7 +158,14 @@ impl LightPasses {
         };
         if self.constants.as_ref().is_none_or(|c| c.key != key || c.light_far != light_far) {
             let (size, scale) = (options.size, options.scatter_scale.divisor());
-            let uniform = FrameUniform::new(scene, light, view, &settings, size, scale, light_far);
+            let grid = [size[0].div_ceil(scale), size[1].div_ceil(scale)];
+            // Culled on the compute forms only (the froxel grid and the stencil-tested fragment
+            // form compute every pixel).
+            let culls = options.cull_lights
+                && options.method != Method::Froxel
+                && !(options.method == Method::Adaptive && options.masked_pass == MaskedPass::Stencil);
+            self.cull = if culls { cull_rect(scene, light, view, size, scale) } else { [0, 0, grid[0], grid[1]] };
+            let uniform = FrameUniform::new(scene, light, view, &settings, size, scale, light_far).with_cull(self.cull);
             self.frame.update(queue, &uniform);
             let faces = light_faces_to(scene, light, light_far).0;
             self.constants = Some(FrameConstants { key, light_far, faces });
@@ -253,4 +264,82 @@ impl Scattering {
         });
         Self { volumes, depth_bounds, scatter, temporal, froxel }
     }
+}
+
+/// A tile's side on the scattering grid: the cull rectangle's margin and alignment.
+const CULL_TILE: i64 = 8;
+
+/// The rectangle `[x0, y0, x1, y1)` of the scattering grid (of an image of `size` at scatter
+/// scale `scale`) outside which every ray from `view` misses `light`'s lit region: a spot's cone
+/// inside the fog box, a point or directional light's fog box. Conservative: the region's
+/// bounding box projected through the rays' own basis, widened by a tile each side and
+/// aligned to tiles; the whole grid without a fog box (the light reaches to infinity), with the
+/// eye inside the region's box or a corner of it behind the eye; empty for a spot whose cone
+/// misses the box. Outside it the light's integrand is exactly zero on every ray (each method
+/// clips its rays to the fog box and to the cone), so culling changes no bit.
+pub(super) fn cull_rect(scene: &Scene, light: &Light, view: &View, size: [u32; 2], scale: u32) -> [u32; 4] {
+    let grid = [size[0].div_ceil(scale), size[1].div_ceil(scale)];
+    let whole = [0, 0, grid[0], grid[1]];
+    let Some(bounds) = scene.medium.bounds else { return whole };
+    let (mut lo, mut hi) = (bounds.min, bounds.max);
+    if let LightKind::Spot { target, cutoff_deg } = light.kind {
+        // The cone inside the box lies within the cone cut at the box's farthest axial reach L:
+        // the apex and the cap disc of radius L·tan(cutoff) at apex + axis·L.
+        let axis = (target - light.position).normalize();
+        let corners = (0..8)
+            .map(|k| glam::Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1]));
+        let reach = corners.map(|c| (c - light.position).dot(axis)).fold(f32::MIN, f32::max);
+        if reach <= 0.0 {
+            return [0, 0, 0, 0];
+        }
+        let centre = light.position + axis * reach;
+        let radius = reach * cutoff_deg.to_radians().tan();
+        let extent = (glam::Vec3::ONE - axis * axis).max(glam::Vec3::ZERO).powf(0.5) * radius;
+        let (cone_lo, cone_hi) = ((centre - extent).min(light.position), (centre + extent).max(light.position));
+        lo = lo.max(cone_lo);
+        hi = hi.min(cone_hi);
+        if lo.cmpgt(hi).any() {
+            return [0, 0, 0, 0];
+        }
+    }
+    // A margin of a thousandth of the box (and a centimetre): f32 rounding of the rays.
+    let pad = (hi - lo) * 1e-3 + glam::Vec3::splat(0.01);
+    let (lo, hi) = (lo - pad, hi + pad);
+    if view.eye.cmpge(lo).all() && view.eye.cmple(hi).all() {
+        return whole;
+    }
+    // Through the rays' basis: the ray through NDC (x, y) points along x·x' + y·y' + forward.
+    let [bx, by, bf] = view.ray_basis;
+    let to_basis = glam::Mat3::from_cols(bx, by, bf).inverse();
+    let (mut ndc_lo, mut ndc_hi) = (glam::Vec2::splat(f32::MAX), glam::Vec2::splat(f32::MIN));
+    for k in 0..8 {
+        let c = glam::Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1]);
+        let v = to_basis * (c - view.eye);
+        if !v.is_finite() || v.z <= 1e-4 * (c - view.eye).length() {
+            return whole;
+        }
+        let ndc = glam::Vec2::new(v.x / v.z, v.y / v.z);
+        ndc_lo = ndc_lo.min(ndc);
+        ndc_hi = ndc_hi.max(ndc);
+    }
+    // NDC to full-resolution pixels (x right, y down), then to the scattering pixels whose ray
+    // (at full-resolution pixel i·s + s/2) can fall inside, a tile wider each side.
+    let (w, h, s) = (size[0] as f32, size[1] as f32, scale as f32);
+    let px = [(ndc_lo.x + 1.0) * 0.5 * w, (ndc_hi.x + 1.0) * 0.5 * w];
+    let py = [(1.0 - ndc_hi.y) * 0.5 * h, (1.0 - ndc_lo.y) * 0.5 * h];
+    let first = |p: f32| ((p - s) / s).floor().clamp(-1e6, 1e6) as i64;
+    let last = |p: f32| (p / s).ceil().clamp(-1e6, 1e6) as i64 + 1;
+    let align_down = |v: i64| (v - CULL_TILE).div_euclid(CULL_TILE) * CULL_TILE;
+    let align_up = |v: i64| (v + CULL_TILE + CULL_TILE - 1).div_euclid(CULL_TILE) * CULL_TILE;
+    let clamp = |v: i64, n: u32| v.clamp(0, n as i64) as u32;
+    let rect = [
+        clamp(align_down(first(px[0])), grid[0]),
+        clamp(align_down(first(py[0])), grid[1]),
+        clamp(align_up(last(px[1])), grid[0]),
+        clamp(align_up(last(py[1])), grid[1]),
+    ];
+    if rect[2] <= rect[0] || rect[3] <= rect[1] {
+        return [0, 0, 0, 0];
+    }
+    rect
 }

@@ -546,6 +546,14 @@ impl Core {
         self.scatter_size
     }
 
+    /// Per volumetric light, in slot order: the fraction of the scattering grid inside its
+    /// cull rectangle.
+    pub fn light_cull_coverage(&self) -> Vec<f64> {
+        let area = (self.scatter_size[0] as f64) * (self.scatter_size[1] as f64);
+        let lights = self.lights.iter().flatten().filter(|l| l.scattering.is_some());
+        lights.map(|l| ((l.cull[2] - l.cull[0]) as f64) * ((l.cull[3] - l.cull[1]) as f64) / area).collect()
+    }
+
     /// The options it was built with.
     pub fn options(&self) -> RenderOptions {
         self.options

@@ -38,7 +38,9 @@ pub struct FrameUniform {
     pub size: [f32; 4],
     /// March step (m), max samples, exposure, shadow-volume extrusion length (m).
     pub march: [f32; 4],
-    /// Scattering resolution divisor.
+    /// Scattering resolution divisor; the light's cull rectangle on the scattering grid,
+    /// `[lo, hi)` packed `x | y << 16` in y (lo) and z (hi) (the whole grid unless
+    /// [`Self::with_cull`]).
     pub scatter: [u32; 4],
     /// Faces, texels per side, texel angle, normal offset in texels.
     pub shadow: [f32; 4],
@@ -99,12 +101,21 @@ impl FrameUniform {
             phase,
             size: [size[0] as f32, size[1] as f32, 1.0 / size[0] as f32, 1.0 / size[1] as f32],
             march: [render.march_step, render.max_samples as f32, render.exposure, extrude],
-            scatter: [scatter_scale, 0, 0, 0],
+            scatter: [scatter_scale, 0, 0xffff | 0xffff << 16, 0],
             shadow: [faces.len() as f32, light.shadow_map_size as f32, texel_angle, NORMAL_OFFSET_TEXELS],
             light_clip_from_world,
             medium_min: scene.medium.bounds.map_or([0.0; 4], |b| v4(b.min, 1.0)),
             medium_max: scene.medium.bounds.map_or([0.0; 4], |b| v4(b.max, 0.0)),
         }
+    }
+}
+
+impl FrameUniform {
+    /// The uniform with the cull rectangle `[x0, y0, x1, y1)` on the scattering grid.
+    pub fn with_cull(mut self, rect: [u32; 4]) -> Self {
+        self.scatter[1] = rect[0] | rect[1] << 16;
+        self.scatter[2] = rect[2] | rect[3] << 16;
+        self
     }
 }
 

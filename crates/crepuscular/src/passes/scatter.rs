@@ -137,15 +137,15 @@ impl ScatterPass {
         stencilled: bool,
         filter: ShadowFilter,
     ) -> Self {
-        let (method, surface, shaders, usage) = match inputs {
-            ScatterInputs::Naive { surface } => ("naive", surface, &NAIVE, targets::STORAGE),
-            ScatterInputs::Raymarch { surface } => ("raymarch", surface, &RAYMARCH, targets::STORAGE),
-            // Render attachment too: the stencil-tested fragment form writes it.
-            ScatterInputs::Hybrid(h) => {
-                ("hybrid", &h.surface, &HYBRID, targets::STORAGE | wgpu::TextureUsages::RENDER_ATTACHMENT)
-            }
-            ScatterInputs::Analytic(a) => ("analytic", &a.surface, &analytic::SCATTER, targets::STORAGE),
+        let (method, surface, shaders) = match inputs {
+            ScatterInputs::Naive { surface } => ("naive", surface, &NAIVE),
+            ScatterInputs::Raymarch { surface } => ("raymarch", surface, &RAYMARCH),
+            ScatterInputs::Hybrid(h) => ("hybrid", &h.surface, &HYBRID),
+            ScatterInputs::Analytic(a) => ("analytic", &a.surface, &analytic::SCATTER),
         };
+        // Render attachment too: the stencil-tested fragment form writes it, and a culled light
+        // clears it (`record_culled`).
+        let usage = targets::STORAGE | wgpu::TextureUsages::RENDER_ATTACHMENT;
         let views = |k| match inputs {
             ScatterInputs::Naive { surface } | ScatterInputs::Raymarch { surface } => vec![surface.slot(k)],
             ScatterInputs::Hybrid(h) => h.views(k).to_vec(),
@@ -195,10 +195,25 @@ impl ScatterPass {
         Self { pipeline, tiled, bind_group, stencilled, size, texture, view }
     }
 
-    /// Records the pass.
-    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
+    /// Records the pass over the cull rectangle `[x0, y0, x1, y1)` of `frame`'s uniform alone,
+    /// the rest of the target cleared to zero first (the light's `Lsctr` there, by construction).
+    pub fn record_culled(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources,
+        rect: [u32; 4],
+        timer: &mut PassTimer,
+    ) {
+        let [x0, y0, x1, y1] = rect;
+        if rect != [0, 0, self.size[0], self.size[1]] {
+            let color = targets::color(&self.view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
+            drop(targets::render_pass(encoder, "scatter cull clear", &[color], None, None));
+        }
+        if x1 <= x0 || y1 <= y0 {
+            return;
+        }
         let groups = [frame.bind_group(), self.bind_group.current(frame)];
-        compute::dispatch(encoder, "scatter", &self.pipeline, groups, Over::Pixels(self.size), timer);
+        compute::dispatch(encoder, "scatter", &self.pipeline, groups, Over::Pixels([x1 - x0, y1 - y0]), timer);
     }
 
     /// Records the pass over the listed tiles only; the other pixels keep their value.
