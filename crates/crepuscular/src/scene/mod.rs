@@ -377,14 +377,38 @@ pub struct Object {
 }
 
 /// One light of a scene: its rest state and an optional motion (a swinging lamp, a flashlight
-/// carried along), which moves it as a rigid body moves an object whose rest transform is the
-/// identity ([`Light::moved`]).
+/// carried along), which moves it as a rigid body, placed at the light's position with no
+/// rotation, moves an object whose rest transform is that placement ([`Light::moved`],
+/// [`SceneLight::world_from_rest`]). A motion so means for a light what it means for an object
+/// whose `translate` is the light's position: an orbit circles the position about the centre, a
+/// keyframe's `translate` is where the light is then and its rotation turns a spot's target about
+/// the light; a spin and a linear motion are the same for any rest placement.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneLight {
     /// The light at rest.
     pub light: Light,
     /// Motion over time; `None` for a light that stays.
     pub motion: Option<Motion>,
+}
+
+impl SceneLight {
+    /// The rigid motion from the light's rest state to time `t` (s): `Light::moved` of it is
+    /// the light then (the identity without a motion).
+    pub fn world_from_rest(&self, t: f32) -> Mat4 {
+        match &self.motion {
+            None => Mat4::IDENTITY,
+            Some(m) => {
+                // A directional light's position is not used (and not checked): it rests at
+                // the origin.
+                let at = match self.light.kind {
+                    LightKind::Directional { .. } => Vec3::ZERO,
+                    _ => self.light.position,
+                };
+                let rest = Transform { translate: at, ..Transform::default() };
+                m.world_from_object(&rest, t) * Mat4::from_translation(-at)
+            }
+        }
+    }
 }
 
 impl From<Light> for SceneLight {
@@ -433,7 +457,7 @@ impl Scene {
         let l = &self.lights[index];
         match &l.motion {
             None => l.light.clone(),
-            Some(m) => l.light.moved(m.world_from_object(&Transform::default(), self.time(frame))),
+            Some(_) => l.light.moved(l.world_from_rest(self.time(frame))),
         }
     }
 

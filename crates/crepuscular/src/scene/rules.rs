@@ -137,27 +137,34 @@ impl Light {
     /// [`SHADOW_MAP_SIZES`] texels. The error names the field (`light.cutoff_deg`,
     /// `light.position[0]`, …) and the allowed range.
     pub fn check(&self) -> Checked<()> {
+        self.check_as("light")
+    }
+
+    /// [`Self::check`] with the light named `name` in the error's field (`light[2]` gives
+    /// `light[2].cutoff_deg`), as a scene file of several lights names them.
+    pub fn check_as(&self, name: &str) -> Checked<()> {
+        let field = |f: &str| format!("{name}.{f}");
         match &self.kind {
             LightKind::Directional { direction } => {
-                axis("light.direction", direction.to_array())?;
+                axis(&field("direction"), direction.to_array())?;
                 // A unit vector within f32 rounding of a normalisation (a few ulps), far
                 // above it: the shaders take it as given.
                 if (direction.length() - 1.0).abs() > 1e-4 {
                     return refuse(
-                        "light.direction",
+                        &field("direction"),
                         format!("must be a unit vector (normalise it), got length {}", direction.length()),
                     );
                 }
-                range3("light.irradiance", self.intensity.to_array(), 0.0, MAX_INTENSITY, " W/m²", WHY_IRRADIANCE)?;
+                range3(&field("irradiance"), self.intensity.to_array(), 0.0, MAX_INTENSITY, " W/m²", WHY_IRRADIANCE)?;
             }
             LightKind::Point | LightKind::Spot { .. } => {
-                point("light.position", self.position.to_array())?;
+                point(&field("position"), self.position.to_array())?;
                 if let LightKind::Spot { target, cutoff_deg } = self.kind {
-                    point("light.target", target.to_array())?;
-                    let cutoff = finite("light.cutoff_deg", cutoff_deg)?;
+                    point(&field("target"), target.to_array())?;
+                    let cutoff = finite(&field("cutoff_deg"), cutoff_deg)?;
                     if !CUTOFF_DEG.contains(&cutoff) {
                         return refuse(
-                            "light.cutoff_deg",
+                            &field("cutoff_deg"),
                             format!(
                                 "must be in [{}, {}] degrees (one perspective shadow map), got {cutoff}",
                                 CUTOFF_DEG.start(),
@@ -166,13 +173,13 @@ impl Light {
                         );
                     }
                     if target.distance(self.position) < 1e-6 {
-                        return refuse("light.target", "must differ from light.position");
+                        return refuse(&field("target"), format!("must differ from {}", field("position")));
                     }
                 }
-                range3("light.intensity", self.intensity.to_array(), 0.0, MAX_INTENSITY, " W/sr", WHY_INTENSITY)?;
+                range3(&field("intensity"), self.intensity.to_array(), 0.0, MAX_INTENSITY, " W/sr", WHY_INTENSITY)?;
             }
         }
-        range_u32("light.shadow_map_size", self.shadow_map_size, *SHADOW_MAP_SIZES.start(), *SHADOW_MAP_SIZES.end())?;
+        range_u32(&field("shadow_map_size"), self.shadow_map_size, *SHADOW_MAP_SIZES.start(), *SHADOW_MAP_SIZES.end())?;
         Ok(())
     }
 }

@@ -11,19 +11,21 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::check::{describe, Check};
-use super::objects::{builtin_shape, check_reach, scale};
-use super::{MotionFile, PhaseFile, SceneFile, WHY_DEG_PER_S, WHY_EXPOSURE, WHY_FPS, WHY_SPEED, WHY_TIME};
+use super::lights;
+use super::motion::motion;
+use super::objects::{builtin_shape, check_object_reach, scale};
+use super::{PhaseFile, SceneFile, WHY_EXPOSURE, WHY_FPS};
 use crate::error::Result;
-use crate::scene::motion::Keyframe;
 use crate::scene::{
-    Camera, FogBox, Light, LightKind, Medium, Mesh, Motion, Object, Phase, RenderSettings, Scene, Timeline, Transform,
-    MAX_DEG_PER_S, MAX_EXPOSURE, MAX_FPS, MAX_FRAMES, MAX_SPEED, MAX_TIME_S, MIN_EXPOSURE, MIN_FPS,
+    Camera, FogBox, Medium, Mesh, Object, Phase, RenderSettings, Scene, Timeline, Transform, MAX_EXPOSURE, MAX_FPS,
+    MAX_FRAMES, MIN_EXPOSURE, MIN_FPS,
 };
 
 /// Parses scene TOML `text`; `path` names the file in errors and anchors relative mesh paths.
 pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
     let c = Check::new(path, text);
-    let file: SceneFile = toml::from_str(text).map_err(|e| c.toml_error(&e))?;
+    let file: SceneFile =
+        toml::from_str(text).map_err(|e| lights::mixed_tables(path, text).unwrap_or_else(|| c.toml_error(&e)))?;
     let base = path.parent().unwrap_or(Path::new("."));
 
     let camera = Camera {
@@ -45,79 +47,13 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         return c.fail("camera.target", "the view direction must not be vertical (+Y is up)");
     }
 
-    let l = &file.light;
-    let kind_name = l.kind.as_str();
-    // The kind first: what is missing or misplaced depends on it.
-    if !matches!(kind_name, "spot" | "point" | "directional") {
-        return c.fail("light.kind", format!("must be \"spot\", \"point\" or \"directional\", got \"{kind_name}\""));
+    // Each light at rest (what is missing or misplaced, then its values); its motion once the
+    // timeline is known.
+    let mut lights = Vec::new();
+    for (name, l) in lights::entries(&c, file.light)? {
+        let light = lights::light(&c, &name, &l)?;
+        lights.push((name, light, l.motion));
     }
-    if kind_name == "directional" {
-        for (given, name) in [
-            (l.position.is_some(), "position"),
-            (l.target.is_some(), "target"),
-            (l.cutoff_deg.is_some(), "cutoff_deg"),
-            (l.intensity.is_some(), "intensity"),
-        ] {
-            if given {
-                return c.fail(
-                    &format!("light.{name}"),
-                    "is not for a directional light (it has `direction` and `irradiance`)",
-                );
-            }
-        }
-    } else if matches!(kind_name, "point" | "spot") {
-        for (given, name) in [(l.direction.is_some(), "direction"), (l.irradiance.is_some(), "irradiance")] {
-            if given {
-                return c.fail(
-                    &format!("light.{name}"),
-                    format!("is for directional lights only; this light is `{kind_name}`"),
-                );
-            }
-        }
-    }
-    // The values are checked by the model's rules (`Light::check`, `Medium::check`), shared
-    // with the host's handle API; here only what is missing or misplaced.
-    let position = match (kind_name, l.position) {
-        ("directional", _) => Vec3::ZERO,
-        (_, Some(p)) => Vec3::from(p),
-        (_, None) => return c.fail("light", format!("missing field `position` (a {kind_name} light needs one)")),
-    };
-    let kind = match file.light.kind.as_str() {
-        "point" => {
-            if file.light.target.is_some() || file.light.cutoff_deg.is_some() {
-                return c
-                    .fail("light.kind", "`target` and `cutoff_deg` are for spot lights only; this light is `point`");
-            }
-            LightKind::Point
-        }
-        "spot" => {
-            let Some(target) = file.light.target else { return c.fail("light.target", "a spot light needs a target") };
-            let Some(cutoff) = file.light.cutoff_deg else {
-                return c.fail("light.cutoff_deg", "a spot light needs a cone half-angle");
-            };
-            LightKind::Spot { target: Vec3::from(target), cutoff_deg: cutoff }
-        }
-        "directional" => {
-            let Some(direction) = l.direction else {
-                return c.fail("light", "missing field `direction` (where a directional light travels)");
-            };
-            // Any non-zero direction: normalised here (the model takes a unit vector).
-            LightKind::Directional { direction: c.axis("light.direction", direction)? }
-        }
-        other => {
-            return c.fail("light.kind", format!("must be \"spot\", \"point\" or \"directional\", got \"{other}\""))
-        }
-    };
-    let intensity = match (&kind, l.intensity, l.irradiance) {
-        (LightKind::Directional { .. }, _, Some(e)) => Vec3::from(e),
-        (LightKind::Directional { .. }, _, None) => {
-            return c.fail("light", "missing field `irradiance` (W/m², RGB, of a directional light)")
-        }
-        (_, Some(i), _) => Vec3::from(i),
-        (_, None, _) => return c.fail("light", "missing field `intensity`"),
-    };
-    let light = Light { kind, position, intensity, shadow_map_size: file.light.shadow_map_size, volumetric: true };
-    c.at(light.check())?;
 
     let medium = Medium {
         sigma_a: Vec3::from(file.medium.sigma_a),
@@ -129,12 +65,8 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
         bounds: file.medium.bounds.as_ref().map(|b| FogBox { min: Vec3::from(b.min), max: Vec3::from(b.max) }),
     };
     c.at(medium.check())?;
-    if matches!(light.kind, LightKind::Directional { .. }) && medium.bounds.is_none() {
-        return c.fail(
-            "light.kind",
-            "a directional light needs a bounded medium: give `[medium] bounds = { min = [..], max = [..] }` \
-             (sunlight through a medium filling all space would cross infinitely much of it)",
-        );
+    for (name, light, _) in &lights {
+        lights::check_medium(&c, name, light, &medium)?;
     }
 
     let timeline = Timeline {
@@ -149,6 +81,10 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
     c.range("render.exposure", render.exposure, MIN_EXPOSURE, MAX_EXPOSURE, "", WHY_EXPOSURE)?;
     // Time of the last frame: how far a linear motion gets.
     let last_time = (timeline.frames - 1) as f64 / timeline.fps as f64;
+    let lights = lights
+        .into_iter()
+        .map(|(name, light, m)| lights::with_motion(&c, &name, light, m, last_time))
+        .collect::<Result<Vec<_>>>()?;
     let ceiling = crate::scene::loaders::MAX_TRIANGLES_CEILING as u64;
     if !(1..=ceiling).contains(&file.render.max_triangles) {
         return c.fail("render.max_triangles", format!("must be in 1..={ceiling}, got {}", file.render.max_triangles));
@@ -228,66 +164,14 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
             rotate_deg: c.angles(&f("transform.rotate_deg"), o.transform.rotate_deg.unwrap_or([0.0; 3]))?,
             scale: scale(&c, &f("transform.scale"), o.transform.scale.as_ref())?,
         };
-        // A spin's or an orbit's axis, angular speed and point on the axis.
-        let turning = |kind: &str, point_name: &str, axis, deg_per_s, point| -> Result<(Vec3, f32, Vec3)> {
-            let g = |n: &str| f(&format!("motion.{kind}.{n}"));
-            let axis = c.axis(&g("axis"), axis)?;
-            let speed = c.range(&g("deg_per_s"), deg_per_s, -MAX_DEG_PER_S, MAX_DEG_PER_S, "°/s", WHY_DEG_PER_S)?;
-            Ok((axis, speed, c.point(&g(point_name), point)?))
-        };
-        let motion = match o.motion {
-            None => None,
-            Some(MotionFile::Linear { velocity, duration_s }) => Some(Motion::Linear {
-                velocity: c.range3(&f("motion.linear.velocity"), velocity, -MAX_SPEED, MAX_SPEED, " m/s", WHY_SPEED)?,
-                duration_s: c.range_above(
-                    &f("motion.linear.duration_s"),
-                    duration_s,
-                    0.0,
-                    MAX_TIME_S,
-                    " s",
-                    WHY_TIME,
-                )?,
-            }),
-            Some(MotionFile::Spin { axis, deg_per_s, pivot }) => {
-                let (axis, deg_per_s, pivot) = turning("spin", "pivot", axis, deg_per_s, pivot)?;
-                Some(Motion::Spin { axis, deg_per_s, pivot })
-            }
-            Some(MotionFile::Orbit { axis, deg_per_s, center }) => {
-                let (axis, deg_per_s, center) = turning("orbit", "center", axis, deg_per_s, center)?;
-                Some(Motion::Orbit { axis, deg_per_s, center })
-            }
-            Some(MotionFile::Keyframes(keys)) => {
-                if keys.is_empty() {
-                    return c.fail(&f("motion.keyframes"), "needs at least one keyframe");
-                }
-                let mut out: Vec<Keyframe> = Vec::with_capacity(keys.len());
-                for (k, key) in keys.iter().enumerate() {
-                    let g = |n: &str| f(&format!("motion.keyframes[{k}].{n}"));
-                    let time_s = c.range(&g("time_s"), key.time_s, -MAX_TIME_S, MAX_TIME_S, " s", WHY_TIME)?;
-                    if let Some(prev) = out.last() {
-                        if time_s <= prev.time_s {
-                            return c.fail(
-                                &g("time_s"),
-                                format!("keyframe times must increase, {time_s} ≤ {}", prev.time_s),
-                            );
-                        }
-                    }
-                    out.push(Keyframe {
-                        time_s,
-                        translate: c.point(&g("translate"), key.translate)?,
-                        rotate_deg: c.angles(&g("rotate_deg"), key.rotate_deg)?,
-                    });
-                }
-                Some(Motion::Keyframes(out))
-            }
-        };
+        let motion = o.motion.map(|m| motion(&c, &f, m)).transpose()?;
         let object = Object { name: o.name, mesh, albedo, transform, motion, casts_shadows: o.casts_shadows };
-        check_reach(&c, &f, &object, last_time)?;
+        check_object_reach(&c, &f, &object, last_time)?;
         objects.push(object);
     }
 
     let name = file.name.unwrap_or_else(|| {
         path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into())
     });
-    Ok(Scene { name, camera, lights: vec![light.into()], medium, timeline, render, objects })
+    Ok(Scene { name, camera, lights, medium, timeline, render, objects })
 }

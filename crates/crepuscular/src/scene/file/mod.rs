@@ -12,11 +12,17 @@
 //!
 //! - `check`: the validation context, which places every refusal at its line, field and object.
 //! - `convert`: [`parse_scene`], the parsed file checked field by field and turned into a [`Scene`].
+//! - `lights`: each light (`[light]`, or any number of `[[light]]`) checked and turned into a
+//!   [`super::SceneLight`], its motion included.
 //! - `objects`: what an object needs beyond a range check: its scale, its builtin mesh, and the
 //!   reach of its motion.
+//! - `motion`: a motion table (objects' and lights' alike) checked and converted, and the reach
+//!   of a moving body over the timeline.
 
 mod check;
 mod convert;
+mod lights;
+mod motion;
 mod objects;
 
 use std::path::Path;
@@ -33,7 +39,8 @@ pub use convert::parse_scene;
 struct SceneFile {
     name: Option<String>,
     camera: CameraFile,
-    light: LightFile,
+    /// `[light]` (one light) or `[[light]]` (any number); `None` when the file has neither.
+    light: Option<LightsFile>,
     medium: MediumFile,
     #[serde(default)]
     timeline: TimelineFile,
@@ -64,6 +71,35 @@ struct LightFile {
     irradiance: Option<[f32; 3]>,
     #[serde(default = "default_shadow_map_size")]
     shadow_map_size: u32,
+    /// Whether it scatters in the medium (a light that does not only lights surfaces).
+    #[serde(default = "default_true")]
+    volumetric: bool,
+    motion: Option<MotionFile>,
+}
+
+/// The lights of a file: one `[light]` table, or an array of `[[light]]` tables.
+enum LightsFile {
+    One(LightFile),
+    Many(Vec<LightFile>),
+}
+
+impl<'de> Deserialize<'de> for LightsFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = LightsFile;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a `[light]` table or an array of `[[light]]` tables")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> std::result::Result<LightsFile, A::Error> {
+                LightFile::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(LightsFile::One)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> std::result::Result<LightsFile, A::Error> {
+                Vec::deserialize(serde::de::value::SeqAccessDeserializer::new(seq)).map(LightsFile::Many)
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 fn default_shadow_map_size() -> u32 {
     super::DEFAULT_SHADOW_MAP_SIZE

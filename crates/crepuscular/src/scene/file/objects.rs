@@ -1,17 +1,17 @@
 //! The parts of an object that need more than a range check: its scale (a number or three),
 //! its builtin mesh table (the shape and the parameters that shape takes), and the reach of its
-//! motion (every vertex within the representable range at every frame).
+//! motion (every vertex within the representable range at every frame, [`check_reach`]).
 //!
 //! No paper: the scene format is ours (README, "Scene format").
 
 use glam::{DVec3, Vec3};
 
 use super::check::{describe, number, Check};
+use super::motion::{check_reach, Body};
 use super::{WHY_SCALE, WHY_SIZE};
 use crate::error::Result;
-use crate::scene::rules::{num, num64, WHY_COORDINATE};
 use crate::scene::shapes::{Shape, MAX_COUNT};
-use crate::scene::{Motion, Object, MAX_COORDINATE, MAX_SCALE, MIN_SCALE};
+use crate::scene::{Object, MAX_COORDINATE, MAX_SCALE, MIN_SCALE};
 
 /// A transform's scale: a number (uniform) or an array of 3 numbers, each in
 /// `[MIN_SCALE, MAX_SCALE]`.
@@ -128,18 +128,15 @@ pub(super) fn builtin_shape(c: &Check, field: &str, t: &toml::Table) -> Result<S
 }
 
 /// Checks that every vertex of `o` stays within ±[`MAX_COORDINATE`] on every axis at every frame
-/// up to `last_time` (s). Each pose is bounded by a box around a centre: the mesh's bounds,
-/// scaled and rotated, around the translation for a static object and both ends of a linear
-/// motion (its extreme positions); the mesh's bounding sphere swept around the pivot or centre
-/// for a spin or an orbit, and around each keyframe (whose rotations vary).
-pub(super) fn check_reach(c: &Check, f: &dyn Fn(&str) -> String, o: &Object, last_time: f64) -> Result<()> {
+/// up to `last_time` (s) ([`check_reach`]): its mesh's bounds, scaled and rotated, about its
+/// translation at rest, its bounding sphere when it turns.
+pub(super) fn check_object_reach(c: &Check, f: &dyn Fn(&str) -> String, o: &Object, last_time: f64) -> Result<()> {
     if let Some(p) = o.mesh.positions.iter().find(|p| !p.is_finite()) {
         return c.fail(&f("mesh"), format!("has a vertex at {p}: positions must be finite"));
     }
     let scale = o.transform.scale.as_dvec3();
     // Object-space radius of the mesh's bounding sphere about its origin, scaled.
     let radius = o.mesh.positions.iter().map(|p| p.as_dvec3().length()).fold(0.0, f64::max) * scale.max_element();
-    let sphere = DVec3::splat(radius);
     // Half-extent of the rest pose's world bounding box about the object origin.
     let (lo, hi) = o.mesh.bounds();
     let rotation = o.transform.rotation().as_dquat();
@@ -152,65 +149,14 @@ pub(super) fn check_reach(c: &Check, f: &dyn Fn(&str) -> String, o: &Object, las
         );
         rest_box = rest_box.max((rotation * (corner * scale)).abs());
     }
-    let rest = o.transform.translate.as_dvec3();
-    // (field at fault, which pose, centre, half-extent about it)
-    let poses: Vec<(String, String, DVec3, DVec3)> = match &o.motion {
-        None => vec![(f("transform"), "at rest".into(), rest, rest_box)],
-        Some(Motion::Linear { velocity, duration_s }) => {
-            let s = (*duration_s as f64).min(last_time);
-            vec![
-                (f("transform"), "at rest".into(), rest, rest_box),
-                (
-                    f("motion.linear"),
-                    format!(
-                        "at the far end of its motion (translate + velocity × {} s, the shorter of duration_s and \
-                         the last frame's time)",
-                        num64(s)
-                    ),
-                    rest + velocity.as_dvec3() * s,
-                    rest_box,
-                ),
-            ]
-        }
-        Some(Motion::Spin { pivot, .. }) => {
-            let p = pivot.as_dvec3();
-            vec![(f("motion.spin"), "spinning about its pivot".into(), p, sphere + (rest - p).length())]
-        }
-        Some(Motion::Orbit { center, .. }) => {
-            let p = center.as_dvec3();
-            vec![(f("motion.orbit"), "orbiting its center".into(), p, sphere + (rest - p).length())]
-        }
-        Some(Motion::Keyframes(keys)) => keys
-            .iter()
-            .enumerate()
-            .map(|(k, key)| {
-                (
-                    f(&format!("motion.keyframes[{k}].translate")),
-                    "at this keyframe".into(),
-                    key.translate.as_dvec3(),
-                    sphere,
-                )
-            })
-            .collect(),
+    let body = Body {
+        what: "the object's mesh",
+        rest_field: "transform",
+        rest_name: "translate",
+        extent_name: "mesh extent",
+        rest: o.transform.translate.as_dvec3(),
+        rest_box,
+        radius,
     };
-    for (field, pose, centre, extent) in poses {
-        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
-            let reach = centre[axis].abs() + extent[axis];
-            if reach.is_nan() || reach > MAX_COORDINATE as f64 {
-                return c.fail(
-                    &field,
-                    format!(
-                        "{pose}, the object's mesh reaches |{name}| = {} m (centre {name} = {} m, mesh extent {} m); \
-                         every point of the scene must stay in [{}, {}] m at every frame ({WHY_COORDINATE})",
-                        num64(reach),
-                        num64(centre[axis]),
-                        num64(extent[axis]),
-                        num(-MAX_COORDINATE),
-                        num(MAX_COORDINATE)
-                    ),
-                );
-            }
-        }
-    }
-    Ok(())
+    check_reach(c, f, &body, o.motion.as_ref(), last_time)
 }
