@@ -1,5 +1,5 @@
-//! The built-in scenes: the thesis's six scenes (its Table 6.1) and `sun-hall` (sunlight, past
-//! the thesis), as TOML files in this crate's `assets/scenes/`, their meshes in `assets/meshes/`.
+//! The built-in scenes: the thesis's six scenes (its Table 6.1), `sun-hall` (sunlight, past
+//! the thesis) and `hall-night` (many lights, one of them moving), as TOML files in this crate's `assets/scenes/`, their meshes in `assets/meshes/`.
 //!
 //! Each is an ordinary scene file a user can copy and edit. They are found in the directory named
 //! by `CREPUSCULAR_ASSETS` if set, else in this crate's own `assets/` folder (part of the
@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 
 /// Name and one-line description of every built-in scene: Table 6.1's, in its order
 /// (the first [`THESIS_SCENES`]), then ours.
-pub const BUILTIN_SCENES: [(&str, &str); 7] = [
+pub const BUILTIN_SCENES: [(&str, &str); 8] = [
     ("dragon", "the Stanford dragon (48k triangles, non-manifold) moving through shafts cut by pillars"),
     ("bunny", "the Stanford bunny (75k triangles) moving through shafts cut by a window lattice"),
     ("buddha", "the Stanford armadillo (52k, standing in for the Happy Buddha) spinning in the shafts"),
@@ -22,6 +22,10 @@ pub const BUILTIN_SCENES: [(&str, &str); 7] = [
     (
         "sun-hall",
         "a low sun through four windows into a fog-filled hall; a wind wheel turns and a sign swings in the shafts",
+    ),
+    (
+        "hall-night",
+        "a pillared hall at night: eight warm and cold lamps, one swinging, and moonlight; things move in the cones",
     ),
 ];
 
