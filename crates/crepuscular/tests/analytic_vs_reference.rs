@@ -4,7 +4,8 @@
 //! ([`ReferenceWorld::with_shadow_map`]), along the same camera rays over the GPU's `ds`. What
 //! is left in the difference is the analytic method's own error (the airlight table, `f32`),
 //! not the shadow map's discretisation: on every built-in scene (spot, point and, in
-//! `sun-hall`, directional lights), at scatter scales 1, 2 and 4; in fog boxes; and in open
+//! `sun-hall`, directional lights; in `hall-night` nine of them, summed), at scatter scales
+//! 1, 2 and 4; in fog boxes; and in open
 //! scenes, where sky rays run to infinity (or the fog box's far side) past the light's far plane.
 //! Then against `naive` as its march step shrinks: the gap falls toward the shadow map's
 //! filtering difference (naive's 2×2 PCF against the hard comparison).
@@ -57,7 +58,9 @@ fn render(ctx: &crepuscular::gpu::GpuContext, scene: &Scene, frame: u32, scale: 
 
 /// [`render`] with the shadow filter `filter` (hard or box), and the reference made to use it:
 /// for the box filter the mean of the hard references at texel offsets (±½, ±½), its definition
-/// ([`ShadowMapVisibility::box_offsets`]).
+/// ([`ShadowMapVisibility::box_offsets`]). With several lights (`hall-night`) the reference is
+/// the sum of each volumetric light's, each over its own shadow map (single scattering is
+/// linear in the lights; the reference integrator takes one light at a time).
 fn render_filtered(
     ctx: &crepuscular::gpu::GpuContext,
     scene: &Scene,
@@ -74,16 +77,13 @@ fn render_filtered(
     renderer.render(ctx, scene, frame).unwrap();
     let lsctr = renderer.read_scatter(ctx).unwrap();
     let surface = renderer.read_surface(ctx).unwrap();
-    let map = renderer.read_shadow_map_visibility(ctx).unwrap();
-    assert_eq!(map.clip_from_world.len(), map.depth.len());
-    let lit_map = ShadowMapVisibility { depth: map.depth.iter().map(|d| vec![1.0; d.len()]).collect(), ..map.clone() };
-    let world = ReferenceWorld::new(scene, frame);
+    let camera = ReferenceWorld::new(scene, frame);
     let options = ReferenceOptions { visibility_samples: SAMPLES, ..Default::default() };
     let [gw, gh] = renderer.scatter_size();
     let s = scale.divisor();
     let rays: Vec<_> = (0..gh)
         .flat_map(|y| (0..gw).map(move |x| [(x * s + s / 2).min(SIZE[0] - 1), (y * s + s / 2).min(SIZE[1] - 1)]))
-        .map(|p| (world.camera_dir(SIZE, p), surface[(p[1] * SIZE[0] + p[0]) as usize][3] as f64))
+        .map(|p| (camera.camera_dir(SIZE, p), surface[(p[1] * SIZE[0] + p[0]) as usize][3] as f64))
         // A sky ray (ds at the surface pass's clear value, NO_SURFACE_DS = 3e38) goes on to the
         // fog box's far side or to infinity.
         .map(|(dir, ds)| (dir, if ds >= 1e38 { f64::INFINITY } else { ds }))
@@ -94,15 +94,39 @@ fn render_filtered(
             .map(|&(dir, ds)| if ds > 0.0 { world.in_scattering(world.eye(), dir, ds, &options) } else { [0.0; 3] })
             .collect()
     };
-    let unshadowed = integrate(&world.clone().with_shadow_map(lit_map));
-    let reference = match filter {
-        ShadowFilter::Box => {
-            let parts: Vec<Vec<[f64; 3]>> =
-                map.box_offsets().into_iter().map(|m| integrate(&world.clone().with_shadow_map(m))).collect();
-            (0..rays.len()).map(|i| [0, 1, 2].map(|c| parts.iter().map(|p| p[i][c]).sum::<f64>() / 4.0)).collect()
+    let add = |sum: &mut Vec<[f64; 3]>, part: Vec<[f64; 3]>| {
+        for (s, p) in sum.iter_mut().zip(part) {
+            for c in 0..3 {
+                s[c] += p[c];
+            }
         }
-        _ => integrate(&world.with_shadow_map(map)),
     };
+    let (mut reference, mut unshadowed) = (vec![[0.0; 3]; rays.len()], vec![[0.0; 3]; rays.len()]);
+    let mut volumetric = 0;
+    for (i, light) in scene.lights_at(frame).into_iter().enumerate() {
+        if !light.volumetric {
+            continue;
+        }
+        volumetric += 1;
+        // The light as it is at this frame (its motion applied), alone.
+        let alone = Scene { lights: vec![light.into()], ..scene.clone() };
+        let world = ReferenceWorld::new(&alone, frame);
+        let map = renderer.read_light_shadow_map_visibility(ctx, i).unwrap();
+        assert_eq!(map.clip_from_world.len(), map.depth.len());
+        let lit_map =
+            ShadowMapVisibility { depth: map.depth.iter().map(|d| vec![1.0; d.len()]).collect(), ..map.clone() };
+        add(&mut unshadowed, integrate(&world.clone().with_shadow_map(lit_map)));
+        let part = match filter {
+            ShadowFilter::Box => {
+                let parts: Vec<Vec<[f64; 3]>> =
+                    map.box_offsets().into_iter().map(|m| integrate(&world.clone().with_shadow_map(m))).collect();
+                (0..rays.len()).map(|i| [0, 1, 2].map(|c| parts.iter().map(|p| p[i][c]).sum::<f64>() / 4.0)).collect()
+            }
+            _ => integrate(&world.with_shadow_map(map)),
+        };
+        add(&mut reference, part);
+    }
+    assert!(volumetric > 0, "no volumetric light: the comparison would prove nothing");
     Frame { lsctr, sky, reference, unshadowed }
 }
 
@@ -128,16 +152,27 @@ fn check(ctx: &crepuscular::gpu::GpuContext, label: &str, scene: &Scene, frame: 
     f
 }
 
+/// The frame of built-in scene `name` compared: one with its moving things in the shafts.
+fn frame_of(name: &str) -> u32 {
+    match name {
+        "sun-hall" => 30,
+        // The swinging lamp at -24° (t = 1.5 s), the ball half-way back across the aisle.
+        "hall-night" => 45,
+        _ => 0,
+    }
+}
+
 #[test]
 fn analytic_matches_the_shadow_map_reference_on_every_builtin_scene() {
     let ctx = common::gpu();
     // Every built-in scene: the thesis's six (spot and point lights) and ours (sun-hall: a
     // directional light through windows into a fog box, at a frame with the wheel and the sign
-    // in the shafts).
-    assert_eq!(BUILTIN_SCENES.len(), THESIS_SCENES + 1, "a new built-in scene: give it a case here");
+    // in the shafts; hall-night: nine lights, spot, point and directional, at a frame with the
+    // swinging lamp at the far end of its swing).
+    assert_eq!(BUILTIN_SCENES.len(), THESIS_SCENES + 2, "a new built-in scene: give it a case here");
     for &(name, _) in &BUILTIN_SCENES {
         let scene = resolve_scene(name).unwrap();
-        let frame = if name == "sun-hall" { 30 } else { 0 };
+        let frame = frame_of(name);
         let scales: &[ScatterScale] =
             if name == "dragon" || name == "buddha" { &ScatterScale::ALL } else { &[ScatterScale::Full] };
         for &scale in scales {
@@ -356,7 +391,7 @@ fn analytic_box_matches_the_box_filtered_reference_on_every_builtin_scene() {
     let ctx = common::gpu();
     for &(name, _) in &BUILTIN_SCENES {
         let scene = resolve_scene(name).unwrap();
-        let frame = if name == "sun-hall" { 30 } else { 0 };
+        let frame = frame_of(name);
         let hard = render(&ctx, &scene, frame, ScatterScale::Full);
         check_box(&ctx, name, &scene, frame, &hard);
     }

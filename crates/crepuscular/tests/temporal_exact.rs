@@ -446,8 +446,9 @@ fn exact_mask_over_analytic_is_bit_exact_on_the_builtin_scenes_at_every_precisio
     let mut checked = 0;
     for (name, _) in BUILTIN_SCENES {
         let scene = resolve_scene(name).unwrap();
-        // Every built-in scene analytic takes: all seven (sun-hall: a directional light in a
-        // fog box, walked over its orthographic map).
+        // Every built-in scene analytic takes: all eight (sun-hall: a directional light in a
+        // fog box, walked over its orthographic map; hall-night: nine lights in one, every lamp
+        // inside its fog box).
         if Renderer::supports(&scene, Method::Analytic).is_err() {
             continue;
         }
@@ -467,8 +468,9 @@ fn exact_mask_over_analytic_is_bit_exact_on_the_builtin_scenes_at_every_precisio
         }
         checked += 1;
     }
-    // dragon, bunny, buddha (point light), donuts-dragon, yeah-right, big-scene, sun-hall.
-    assert!(checked >= 7, "only {checked} built-in scenes take the analytic method");
+    // dragon, bunny, buddha (point light), donuts-dragon, yeah-right, big-scene, sun-hall,
+    // hall-night.
+    assert!(checked >= 8, "only {checked} built-in scenes take the analytic method");
 }
 
 /// A knot turning 720°/s in the room under a spot light.
