@@ -95,4 +95,37 @@ mod tests {
         // knot and everything else are built-in shapes): the test must have looked at them.
         assert_eq!(meshes, 5, "mesh files named by the built-in scenes");
     }
+
+    /// `hall-night`: eight lamps, spot and point, and the moon; one lamp swinging ±24°, and every
+    /// lamp inside the fog box at every frame (the analytic method takes a point or spot light
+    /// only inside it).
+    #[test]
+    fn hall_night_has_eight_lamps_and_the_moon_inside_its_fog_box() {
+        use crate::scene::LightKind;
+        let s = resolve_scene("hall-night").unwrap();
+        let count = |f: fn(&LightKind) -> bool| s.lights.iter().filter(|l| f(&l.light.kind)).count();
+        assert_eq!(s.lights.len(), 9);
+        assert_eq!(count(|k| matches!(k, LightKind::Directional { .. })), 1);
+        assert_eq!(count(|k| matches!(k, LightKind::Spot { .. })), 5);
+        assert_eq!(count(|k| matches!(k, LightKind::Point)), 3);
+        assert!(s.lights.iter().all(|l| l.light.volumetric));
+        let moving: Vec<usize> = (0..s.lights.len()).filter(|&i| s.lights[i].motion.is_some()).collect();
+        assert_eq!(moving, [2]);
+        let fog = s.medium.bounds.expect("a fog box, for the moon");
+        for frame in 0..s.timeline.frames {
+            for (i, l) in s.lights_at(frame).iter().enumerate() {
+                if !matches!(l.kind, LightKind::Directional { .. }) {
+                    assert!(fog.contains(l.position), "light {i} at frame {frame}: {} is outside", l.position);
+                }
+            }
+        }
+        // The swing: the cone hangs straight down at rest and tilts 24° either way, at a quarter
+        // and three quarters of its 2 s period (frames 15 and 45 at 30 frames/s).
+        let tilt = |frame| {
+            let axis = s.light_at(2, frame).spot_axis().unwrap();
+            axis.x.atan2(-axis.y).to_degrees()
+        };
+        assert!(tilt(0).abs() < 1e-3, "{}", tilt(0));
+        assert!((tilt(15) - 24.0).abs() < 0.01 && (tilt(45) + 24.0).abs() < 0.01, "{} {}", tilt(15), tilt(45));
+    }
 }

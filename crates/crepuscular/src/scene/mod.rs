@@ -13,8 +13,8 @@
 //! outside the range below, because outside it the renderer's products and sums stop being
 //! representable (NaN or infinity in the output) or lose all precision:
 //!
-//! - every world-space point of the scene: the camera, the light, every object's vertices at
-//!   every frame of the timeline (motions included): `|x|, |y|, |z| ≤` [`MAX_COORDINATE`]. The
+//! - every world-space point of the scene: the camera, each light (its position and a spot's
+//!   target), every object's vertices, at every frame of the timeline (motions included): `|x|, |y|, |z| ≤` [`MAX_COORDINATE`]. The
 //!   renderer may rely on this bound (near/far planes, shadow-volume extrusion, light range).
 //! - `σa`, `σs`: `[0,` [`MAX_SIGMA`]`]`; intensity: `[0,` [`MAX_INTENSITY`]`]`;
 //! - `fps`: `[`[`MIN_FPS`]`,` [`MAX_FPS`]`]`, `frames`: `[1,` [`MAX_FRAMES`]`]`, hence every frame
@@ -46,10 +46,11 @@ pub use motion::Motion;
 pub use rules::{Checked, FieldError};
 
 /// Largest `|x|`, `|y|`, `|z|` (m) of any world-space point of a scene loaded from a file: the
-/// camera position and target, the light position and target, and every vertex of every object
-/// at every frame of the timeline (checked conservatively: with the mesh's scaled and rotated
-/// bounding box for static objects and linear motions, with its bounding sphere swept around
-/// the pivot, centre or keyframes otherwise). `f32` has a 24-bit significand: at 1e6 m
+/// camera position and target, each light's position and target, and every vertex of every
+/// object, at every frame of the timeline (checked conservatively: with the mesh's scaled and
+/// rotated bounding box for static objects and linear motions, with its bounding sphere swept
+/// around the pivot, centre or keyframes otherwise; a moving light as a body of its target's
+/// distance about its position). `f32` has a 24-bit significand: at 1e6 m
 /// adjacent values are 0.0625 m apart, so geometry there is resolved to about 0.1 m, which is
 /// as coarse as a scene of human-sized objects tolerates; the squared distances the renderer
 /// forms (up to `3·(2e6)² ≈ 1.2e13`) stay far below `f32::MAX`.
