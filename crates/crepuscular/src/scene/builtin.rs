@@ -1,5 +1,5 @@
-//! The built-in scenes: the thesis's six scenes (its Table 6.1) and `sun-hall` (sunlight, past
-//! the thesis), as TOML files in this crate's `assets/scenes/`, their meshes in `assets/meshes/`.
+//! The built-in scenes: the thesis's six scenes (its Table 6.1), `sun-hall` (sunlight, past
+//! the thesis) and `hall-night` (many lights, one of them moving), as TOML files in this crate's `assets/scenes/`, their meshes in `assets/meshes/`.
 //!
 //! Each is an ordinary scene file a user can copy and edit. They are found in the directory named
 //! by `CREPUSCULAR_ASSETS` if set, else in this crate's own `assets/` folder (part of the
@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 
 /// Name and one-line description of every built-in scene: Table 6.1's, in its order
 /// (the first [`THESIS_SCENES`]), then ours.
-pub const BUILTIN_SCENES: [(&str, &str); 7] = [
+pub const BUILTIN_SCENES: [(&str, &str); 8] = [
     ("dragon", "the Stanford dragon (48k triangles, non-manifold) moving through shafts cut by pillars"),
     ("bunny", "the Stanford bunny (75k triangles) moving through shafts cut by a window lattice"),
     ("buddha", "the Stanford armadillo (52k, standing in for the Happy Buddha) spinning in the shafts"),
@@ -22,6 +22,10 @@ pub const BUILTIN_SCENES: [(&str, &str); 7] = [
     (
         "sun-hall",
         "a low sun through four windows into a fog-filled hall; a wind wheel turns and a sign swings in the shafts",
+    ),
+    (
+        "hall-night",
+        "a pillared hall at night: eight warm and cold lamps, one swinging, and moonlight; things move in the cones",
     ),
 ];
 
@@ -90,5 +94,38 @@ mod tests {
         // One mesh file each in dragon, bunny, buddha, donuts-dragon and big-scene (yeah-right's
         // knot and everything else are built-in shapes): the test must have looked at them.
         assert_eq!(meshes, 5, "mesh files named by the built-in scenes");
+    }
+
+    /// `hall-night`: eight lamps, spot and point, and the moon; one lamp swinging ±24°, and every
+    /// lamp inside the fog box at every frame (the analytic method takes a point or spot light
+    /// only inside it).
+    #[test]
+    fn hall_night_has_eight_lamps_and_the_moon_inside_its_fog_box() {
+        use crate::scene::LightKind;
+        let s = resolve_scene("hall-night").unwrap();
+        let count = |f: fn(&LightKind) -> bool| s.lights.iter().filter(|l| f(&l.light.kind)).count();
+        assert_eq!(s.lights.len(), 9);
+        assert_eq!(count(|k| matches!(k, LightKind::Directional { .. })), 1);
+        assert_eq!(count(|k| matches!(k, LightKind::Spot { .. })), 5);
+        assert_eq!(count(|k| matches!(k, LightKind::Point)), 3);
+        assert!(s.lights.iter().all(|l| l.light.volumetric));
+        let moving: Vec<usize> = (0..s.lights.len()).filter(|&i| s.lights[i].motion.is_some()).collect();
+        assert_eq!(moving, [2]);
+        let fog = s.medium.bounds.expect("a fog box, for the moon");
+        for frame in 0..s.timeline.frames {
+            for (i, l) in s.lights_at(frame).iter().enumerate() {
+                if !matches!(l.kind, LightKind::Directional { .. }) {
+                    assert!(fog.contains(l.position), "light {i} at frame {frame}: {} is outside", l.position);
+                }
+            }
+        }
+        // The swing: the cone hangs straight down at rest and tilts 24° either way, at a quarter
+        // and three quarters of its 2 s period (frames 15 and 45 at 30 frames/s).
+        let tilt = |frame| {
+            let axis = s.light_at(2, frame).spot_axis().unwrap();
+            axis.x.atan2(-axis.y).to_degrees()
+        };
+        assert!(tilt(0).abs() < 1e-3, "{}", tilt(0));
+        assert!((tilt(15) - 24.0).abs() < 0.01 && (tilt(45) + 24.0).abs() < 0.01, "{} {}", tilt(15), tilt(45));
     }
 }

@@ -13,8 +13,8 @@
 //! outside the range below, because outside it the renderer's products and sums stop being
 //! representable (NaN or infinity in the output) or lose all precision:
 //!
-//! - every world-space point of the scene: the camera, the light, every object's vertices at
-//!   every frame of the timeline (motions included): `|x|, |y|, |z| ≤` [`MAX_COORDINATE`]. The
+//! - every world-space point of the scene: the camera, each light (its position and a spot's
+//!   target), every object's vertices, at every frame of the timeline (motions included): `|x|, |y|, |z| ≤` [`MAX_COORDINATE`]. The
 //!   renderer may rely on this bound (near/far planes, shadow-volume extrusion, light range).
 //! - `σa`, `σs`: `[0,` [`MAX_SIGMA`]`]`; intensity: `[0,` [`MAX_INTENSITY`]`]`;
 //! - `fps`: `[`[`MIN_FPS`]`,` [`MAX_FPS`]`]`, `frames`: `[1,` [`MAX_FRAMES`]`]`, hence every frame
@@ -46,10 +46,11 @@ pub use motion::Motion;
 pub use rules::{Checked, FieldError};
 
 /// Largest `|x|`, `|y|`, `|z|` (m) of any world-space point of a scene loaded from a file: the
-/// camera position and target, the light position and target, and every vertex of every object
-/// at every frame of the timeline (checked conservatively: with the mesh's scaled and rotated
-/// bounding box for static objects and linear motions, with its bounding sphere swept around
-/// the pivot, centre or keyframes otherwise). `f32` has a 24-bit significand: at 1e6 m
+/// camera position and target, each light's position and target, and every vertex of every
+/// object, at every frame of the timeline (checked conservatively: with the mesh's scaled and
+/// rotated bounding box for static objects and linear motions, with its bounding sphere swept
+/// around the pivot, centre or keyframes otherwise; a moving light as a body of its target's
+/// distance about its position). `f32` has a 24-bit significand: at 1e6 m
 /// adjacent values are 0.0625 m apart, so geometry there is resolved to about 0.1 m, which is
 /// as coarse as a scene of human-sized objects tolerates; the squared distances the renderer
 /// forms (up to `3·(2e6)² ≈ 1.2e13`) stay far below `f32::MAX`.
@@ -377,14 +378,38 @@ pub struct Object {
 }
 
 /// One light of a scene: its rest state and an optional motion (a swinging lamp, a flashlight
-/// carried along), which moves it as a rigid body moves an object whose rest transform is the
-/// identity ([`Light::moved`]).
+/// carried along), which moves it as a rigid body, placed at the light's position with no
+/// rotation, moves an object whose rest transform is that placement ([`Light::moved`],
+/// [`SceneLight::world_from_rest`]). A motion so means for a light what it means for an object
+/// whose `translate` is the light's position: an orbit circles the position about the centre, a
+/// keyframe's `translate` is where the light is then and its rotation turns a spot's target about
+/// the light; a spin and a linear motion are the same for any rest placement.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneLight {
     /// The light at rest.
     pub light: Light,
     /// Motion over time; `None` for a light that stays.
     pub motion: Option<Motion>,
+}
+
+impl SceneLight {
+    /// The rigid motion from the light's rest state to time `t` (s): `Light::moved` of it is
+    /// the light then (the identity without a motion).
+    pub fn world_from_rest(&self, t: f32) -> Mat4 {
+        match &self.motion {
+            None => Mat4::IDENTITY,
+            Some(m) => {
+                // A directional light's position is not used (and not checked): it rests at
+                // the origin.
+                let at = match self.light.kind {
+                    LightKind::Directional { .. } => Vec3::ZERO,
+                    _ => self.light.position,
+                };
+                let rest = Transform { translate: at, ..Transform::default() };
+                m.world_from_object(&rest, t) * Mat4::from_translation(-at)
+            }
+        }
+    }
 }
 
 impl From<Light> for SceneLight {
@@ -433,7 +458,7 @@ impl Scene {
         let l = &self.lights[index];
         match &l.motion {
             None => l.light.clone(),
-            Some(m) => l.light.moved(m.world_from_object(&Transform::default(), self.time(frame))),
+            Some(_) => l.light.moved(l.world_from_rest(self.time(frame))),
         }
     }
 
