@@ -33,11 +33,11 @@ pub(super) fn lamp_street(n: usize, size: [u32; 2]) -> Scene {
         .in_box(Vec3::new(-8.0, 0.0, -30.0), Vec3::new(8.0, 7.0, 8.0));
     let lamp = |i: usize| -> Light {
         // Two rows, 3 m apart along the street, alternating sides, every fourth a point lamp.
-        let side = if i % 2 == 0 { -3.0 } else { 3.0 };
+        let side = if i.is_multiple_of(2) { -3.0 } else { 3.0 };
         let z = 2.0 - 3.0 * (i / 2) as f32;
         let warm = Vec3::new(1.0, 0.75, 0.45);
         let cold = Vec3::new(0.5, 0.7, 1.0);
-        let colour = if (i / 2) % 2 == 0 { warm } else { cold };
+        let colour = if (i / 2).is_multiple_of(2) { warm } else { cold };
         let position = Vec3::new(side, 5.0, z);
         if i % 4 == 3 {
             Light::point(position, colour * 6.0).with_shadow_map_size(256)

@@ -86,7 +86,7 @@ impl Core {
         &mut self,
         device: &wgpu::Device,
         lights: &[Option<Light>],
-        kept: &mut Vec<Option<KeptLight>>,
+        kept: &mut [Option<KeptLight>],
     ) {
         self.lights.resize_with(lights.len().max(self.lights.len()), || None);
         self.lights.truncate(lights.len());

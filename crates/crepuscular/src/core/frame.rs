@@ -238,13 +238,13 @@ impl Core {
                 self.geometry.set_albedo(i, o.albedo);
             }
         }
-        self.sync_lights(device, lights, &mut Vec::new());
-        let input = self.upsample_input();
-        if self.upsample.is_some() && self.upsampled != Some(input.1) {
-            let (low, id) = (input.0.clone(), input.1);
-            self.upsample.as_mut().expect("checked").rebind(device, &self.targets.view, &low);
-            self.upsampled = Some(id);
+        self.sync_lights(device, lights, &mut []);
+        let (low, id) = self.upsample_input();
+        let low = (self.upsampled != Some(id)).then(|| low.clone());
+        if let (Some(upsample), Some(low)) = (&mut self.upsample, low) {
             // The host's composite reads the upsampled target, which stays.
+            upsample.rebind(device, &self.targets.view, &low);
+            self.upsampled = Some(id);
         }
         // The camera's uniform: the passes every light shares read only its view, medium and
         // settings (the light terms are the first light's, or none).
