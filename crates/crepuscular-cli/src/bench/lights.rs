@@ -68,7 +68,8 @@ pub(super) fn lamp_street(n: usize, size: [u32; 2]) -> Scene {
     scene
 }
 
-/// The methods timed: the exact methods and adaptive (exact mask, reuse never) over each.
+/// The methods timed: the exact methods and adaptive (exact mask, reuse never) over each, and
+/// analytic without the per-light culling (the same bits) for its gain.
 fn methods(size: [u32; 2]) -> Vec<(&'static str, RenderOptions)> {
     let adaptive = |base| RenderOptions {
         base,
@@ -81,6 +82,7 @@ fn methods(size: [u32; 2]) -> Vec<(&'static str, RenderOptions)> {
         ("adaptive over hybrid", adaptive(Base::Hybrid)),
         ("analytic", RenderOptions::new(size, Method::Analytic)),
         ("adaptive over analytic", adaptive(Base::Analytic)),
+        ("analytic, no culling", RenderOptions { cull_lights: false, ..RenderOptions::new(size, Method::Analytic) }),
     ]
 }
 

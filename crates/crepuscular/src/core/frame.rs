@@ -344,7 +344,8 @@ impl Core {
         for (l, p) in self.lights.iter_mut().zip(&plan.lights) {
             let (Some(l), Some(p)) = (l, p) else { continue };
             let key = l.history_key();
-            let (frame, cull, s) = (&l.frame, l.cull, l.scattering.as_mut().expect("planned for volumetric lights"));
+            let (frame, cull, zeroed, s) =
+                (&l.frame, l.cull, &mut l.zeroed, l.scattering.as_mut().expect("planned for volumetric lights"));
             if let Some(volumes) = &s.volumes {
                 volumes.record(encoder, frame, geometry, &self.targets.depth_view, timer);
             }
@@ -361,7 +362,8 @@ impl Core {
                 // full-screen dispatch (the same per-pixel function, so the same bits, with no
                 // mask or tile list to pay for).
                 (None, _) | (Some(Temporal { stencil: None, .. }), Arm::Full) => {
-                    s.scatter.record_culled(encoder, frame, cull, timer)
+                    s.scatter.record_culled(encoder, frame, cull, *zeroed != Some(cull), timer);
+                    *zeroed = Some(cull);
                 }
                 (Some(t), arm) => {
                     let (kind, precision) = match arm {

@@ -52,6 +52,10 @@ pub(super) struct LightPasses {
     /// Its cull rectangle `[x0, y0, x1, y1)` on the scattering grid ([`cull_rect`]), with the
     /// constants.
     pub(super) cull: [u32; 4],
+    /// The cull rectangle outside which its scattering target is known to hold zeros (set by a
+    /// full recompute over it; masked frames store zeros outside it too), so that a full
+    /// recompute over the same rectangle need not clear it again.
+    pub(super) zeroed: Option<[u32; 4]>,
     /// The animated objects' reach from this light over the timeline, and what it was for.
     reach: Option<(ReachKey, f32)>,
     pub(super) shadow_map: ShadowMapPass,
@@ -118,7 +122,17 @@ impl LightPasses {
         frame.follow(shared.camera);
         let scattering = light.volumetric.then(|| Scattering::new(shared, &frame, &shadow_map, silhouettes));
         let cull = [0, 0, shared.scatter_size[0], shared.scatter_size[1]];
-        Self { id, light: light.clone(), constants: None, cull, reach: None, shadow_map, frame, scattering }
+        Self {
+            id,
+            light: light.clone(),
+            constants: None,
+            cull,
+            zeroed: None,
+            reach: None,
+            shadow_map,
+            frame,
+            scattering,
+        }
     }
 
     /// Uploads this light's frame uniform and shadow-map faces when its constant part changed

@@ -195,17 +195,20 @@ impl ScatterPass {
         Self { pipeline, tiled, bind_group, stencilled, size, texture, view }
     }
 
-    /// Records the pass over the cull rectangle `[x0, y0, x1, y1)` of `frame`'s uniform alone,
-    /// the rest of the target cleared to zero first (the light's `Lsctr` there, by construction).
+    /// Records the pass over the cull rectangle `[x0, y0, x1, y1)` of `frame`'s uniform alone;
+    /// with `clear`, the rest of the target is cleared to zero first (the light's `Lsctr` there,
+    /// by construction; a caller whose target is already zero outside `rect` skips it: a clear
+    /// costs as much as a light's scattering on lavapipe).
     pub fn record_culled(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         frame: &FrameResources,
         rect: [u32; 4],
+        clear: bool,
         timer: &mut PassTimer,
     ) {
         let [x0, y0, x1, y1] = rect;
-        if rect != [0, 0, self.size[0], self.size[1]] {
+        if clear && rect != [0, 0, self.size[0], self.size[1]] {
             let color = targets::color(&self.view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT));
             drop(targets::render_pass(encoder, "scatter cull clear", &[color], None, None));
         }
