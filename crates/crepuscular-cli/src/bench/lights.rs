@@ -262,7 +262,15 @@ pub(super) fn chart(run: &LightsRun) -> anyhow::Result<Image> {
             .axis_desc_style(font(17))
             .x_desc("lights (log scale)")
             .y_desc("median frame time (ms, log scale)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
+            // Powers of two only (the counts benchmarked; 9 and 10 ran into one another).
+            .x_label_formatter(&|v| {
+                let n = v.round() as u32;
+                if (v - n as f64).abs() < 1e-6 && n.is_power_of_two() {
+                    format!("{n}")
+                } else {
+                    String::new()
+                }
+            })
             .y_label_formatter(&|v| format!("{v:.0}"))
             .draw()?;
         for (i, m) in methods.iter().enumerate() {
