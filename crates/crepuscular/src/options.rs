@@ -273,6 +273,9 @@ pub struct FrameStats {
     /// Per volumetric light, in slot order: the fraction of its scattering pixels recomputed
     /// (1 for a light recomputed in full: a new, moved or changed light, or a full frame).
     pub light_coverage: Vec<f64>,
+    /// Volumetric lights that recomputed nothing at all, no mask either: no object that moved
+    /// reached their shadow map or their part of the screen (adaptive over analytic).
+    pub skipped_lights: usize,
     /// The dispatched tiles (masked adaptive frames only).
     pub tiles: Vec<MaskTile>,
 }

@@ -53,6 +53,8 @@ pub struct FrameTiming {
     pub tile_coverage: f64,
     /// Per volumetric light, in slot order: the fraction of its scattering pixels recomputed.
     pub light_coverage: Vec<f64>,
+    /// Volumetric lights that recomputed nothing, no mask either (see [`FrameStats::skipped_lights`]).
+    pub skipped_lights: usize,
     /// The dispatched 8×8 tiles of scattering pixels and their recomputed pixels (masked
     /// adaptive frames only; empty for full ones).
     pub tiles: Vec<MaskTile>,
@@ -234,14 +236,15 @@ impl Renderer {
         let frame_ms = start.elapsed().as_secs_f64() * 1e3;
         let stats = self.core.collect_with(&ctx.device, Some((ticket.frame, frame_ms)))?;
         let stats = stats.into_iter().find(|s| s.ticket.frame == ticket.frame);
-        let FrameStats { passes_ms, coverage, tile_coverage, light_coverage, tiles, .. } =
-            stats.unwrap_or_else(|| FrameStats {
+        let FrameStats { passes_ms, coverage, tile_coverage, light_coverage, skipped_lights, tiles, .. } = stats
+            .unwrap_or_else(|| FrameStats {
                 // No read-back slot was free (frames recorded by `record` and not collected).
                 ticket,
                 passes_ms: Vec::new(),
                 coverage: if ticket.full { 1.0 } else { f64::NAN },
                 tile_coverage: if ticket.full { 1.0 } else { f64::NAN },
                 light_coverage: Vec::new(),
+                skipped_lights: 0,
                 tiles: Vec::new(),
             });
         Ok(FrameTiming {
@@ -252,6 +255,7 @@ impl Renderer {
             coverage,
             tile_coverage,
             light_coverage,
+            skipped_lights,
             tiles,
         })
     }

@@ -192,13 +192,13 @@ fn a_light_that_only_lights_surfaces_adds_no_in_scattering() {
 
 /// Adaptive (exact mask, reuse never) against the full recompute of every frame, both through
 /// the harness: differing pixels of the scattering grid over all frames, and each reused
-/// frame's per-light coverage.
+/// frame's per-light coverage and lights skipped.
 fn exact_against_full(
     ctx: &GpuContext,
     scene: &Scene,
     base: Base,
     frames: std::ops::Range<u32>,
-) -> (usize, Vec<Vec<f64>>) {
+) -> (usize, Vec<Vec<f64>>, Vec<usize>) {
     let options = RenderOptions {
         base,
         mask: MaskKind::Exact,
@@ -208,17 +208,18 @@ fn exact_against_full(
     };
     let mut adaptive = Renderer::new(ctx, scene, options).unwrap();
     let mut full = Renderer::new(ctx, scene, RenderOptions { reuse: Reuse::ALWAYS, ..options }).unwrap();
-    let (mut differing, mut coverage) = (0, Vec::new());
+    let (mut differing, mut coverage, mut skipped) = (0, Vec::new(), Vec::new());
     for k in frames {
         let t = adaptive.render(ctx, scene, k).unwrap();
         full.render(ctx, scene, k).unwrap();
         if !t.full {
             coverage.push(t.light_coverage.clone());
+            skipped.push(t.skipped_lights);
         }
         differing += compare_bits(&adaptive.read_scatter(ctx).unwrap(), &full.read_scatter(ctx).unwrap()).differing;
     }
     assert!(!coverage.is_empty(), "no frame reused anything: the test would prove nothing");
-    (differing, coverage)
+    (differing, coverage, skipped)
 }
 
 #[test]
@@ -229,8 +230,8 @@ fn the_exact_mask_is_bit_exact_with_lights_and_objects_moving() {
     scene.lights[0].motion =
         Some(Motion::Spin { axis: Vec3::Z, deg_per_s: 30.0, pivot: scene.lights[0].light.position + Vec3::Y });
     for base in [Base::Hybrid, Base::Analytic] {
-        let (differing, coverage) = exact_against_full(&ctx, &scene, base, 0..8);
-        eprintln!("{base:?}: per-light coverage of the reused frames {coverage:.3?}");
+        let (differing, coverage, skipped) = exact_against_full(&ctx, &scene, base, 0..8);
+        eprintln!("{base:?}: per-light coverage of the reused frames {coverage:.3?}, lights skipped {skipped:?}");
         assert_eq!(differing, 0, "{base:?}");
         // The swinging light is recomputed whole every frame; the others only where things move.
         for c in &coverage {
@@ -250,12 +251,15 @@ fn a_light_that_does_not_change_costs_no_recompute() {
     }
     scene.lights[0].motion =
         Some(Motion::Spin { axis: Vec3::Z, deg_per_s: 30.0, pivot: scene.lights[0].light.position + Vec3::Y });
-    let (differing, coverage) = exact_against_full(&ctx, &scene, Base::Analytic, 0..5);
+    let (differing, coverage, skipped) = exact_against_full(&ctx, &scene, Base::Analytic, 0..5);
     assert_eq!(differing, 0);
     for c in &coverage {
         assert_eq!(c[0], 1.0);
         assert!(c[1..].iter().all(|&c| c == 0.0), "a light that did not change recomputed pixels: {c:?}");
     }
+    // With nothing moving, the spot and the point lamp run no mask at all (the sun, whose map
+    // covers the whole box, always masks).
+    assert!(skipped.iter().all(|&n| n == 2), "lights skipped per reused frame: {skipped:?}");
 }
 
 #[test]

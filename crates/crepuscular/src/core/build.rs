@@ -71,6 +71,7 @@ impl Core {
             host_depth: None,
             host_composite: None,
             f_table,
+            moved: None,
         };
         core.sync_lights(device, lights, &mut kept.lights);
         let low = core.upsample_input().0;

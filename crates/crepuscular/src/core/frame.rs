@@ -46,21 +46,22 @@ impl Core {
             DsSource::Host { clip_from_view, view_from_world: Some(v), .. } => Some((v, clip_from_view)),
             _ => None,
         };
-        self.prepare(device, queue, scene, lights, poses, host_view)?;
+        self.prepare(device, queue, scene, lights, poses, host_view, matches!(ds, DsSource::Harness(_)))?;
         let plan = self.plan();
         let slot = self.readbacks.free();
         if matches!(ds, DsSource::Host { .. }) && self.host_depth.is_none() {
             self.host_depth = Some(HostDepthPass::new(device, &self.camera));
         }
-        // Per volumetric light, in slot order: whether its tile list is read back.
-        let masked: Vec<bool> = plan.lights.iter().flatten().map(|l| l.arm != Arm::Full).collect();
+        // Per volumetric light, in slot order: how it is computed (a masked one's tile list read
+        // back).
+        let runs: Vec<LightRun> = plan.lights.iter().flatten().map(LightPlan::run).collect();
         let segment = self.tile_segment();
-        let tile_bytes = masked.iter().filter(|m| **m).count() as u64 * segment;
+        let tile_bytes = runs.iter().filter(|r| **r == LightRun::Masked).count() as u64 * segment;
         if let (Some(k), 1..) = (slot, tile_bytes) {
             self.readbacks.ensure_tiles(device, k, tile_bytes);
         }
         let labels = self.record_passes(device, queue, encoder, scene, &plan, slot, ds, output);
-        let any_masked = masked.contains(&true);
+        let any_masked = runs.iter().any(|r| *r != LightRun::Full);
         let index = match poses {
             Poses::At(index) => index,
             Poses::Current => 0,
@@ -69,11 +70,11 @@ impl Core {
         let ticket = FrameTicket { frame: self.frames, index, arm, full: !any_masked, stats: slot.is_some() };
         self.frames += 1;
         if let Some(k) = slot {
-            let frame = RecordedFrame { ticket, masked };
+            let frame = RecordedFrame { ticket, runs };
             self.readbacks.recorded(k, Recorded { frame, labels, tiles: tile_bytes }, encoder);
         }
         for (l, p) in self.lights.iter_mut().zip(&plan.lights) {
-            let (Some(l), Some(LightPlan { arm, history: Some((key, keep)) })) = (l, p) else { continue };
+            let (Some(l), Some(LightPlan { arm, history: Some((key, keep)), .. })) = (l, p) else { continue };
             let Some(t) = l.scattering.as_mut().and_then(|s| s.temporal.as_mut()) else { continue };
             t.history = keep.then(|| key.clone());
             t.frames_since_full = if *arm == Arm::Full { 0 } else { t.frames_since_full + 1 };
@@ -82,6 +83,27 @@ impl Core {
             self.composite_into(device, encoder, target, format);
         }
         Ok(ticket)
+    }
+
+    /// Whether light `l`'s scattering of the frame prepared is last frame's, bit for bit, with
+    /// nothing recomputed: adaptive over analytic (its inputs are its shadow map, with the
+    /// hierarchy built from it, and `ds`), `ds` from our own surface pass, no object removed, a
+    /// point or spot light, and every object that moved (at its previous and its current pose)
+    /// outside every face of the light's shadow map (so the map, and its hierarchy, hold the same
+    /// bits) and projecting outside the light's cull rectangle (so `ds` is unchanged wherever the
+    /// light scatters). Its history key held (checked by the caller), nothing else it reads can
+    /// have changed. Hybrid's shadow volumes reach past the light's frustum: it never skips.
+    fn quiet(&self, l: &LightPasses) -> bool {
+        let (Some(moved), Some(c), Some(view)) = (&self.moved, &l.constants, &self.view) else { return false };
+        if self.options.scattering_method() != Method::Analytic || matches!(l.light.kind, LightKind::Directional { .. })
+        {
+            return false;
+        }
+        let (size, scale) = (self.options.size, self.options.scatter_scale.divisor());
+        moved.iter().all(|&(lo, hi)| {
+            lights::outside_faces(lo, hi, &c.faces)
+                && lights::project_box(lo, hi, view, size, scale).is_some_and(|r| !lights::overlaps(r, l.cull))
+        })
     }
 
     /// Bytes of one light's tile-list read-back (0 without a temporal mask).
@@ -130,13 +152,15 @@ impl Core {
             let mut segments = all.chunks_exact(words.max(1)).map(parse_tiles);
             let per_light: Vec<(f64, f64, Vec<MaskTile>)> = a
                 .frame
-                .masked
+                .runs
                 .iter()
-                .map(|&masked| match masked.then(|| segments.next()).flatten() {
-                    Some(t) => (coverage(&t, self.scatter_size), tile_coverage(&t, self.scatter_size), t),
-                    None => (1.0, 1.0, Vec::new()),
+                .map(|run| match (run, (*run == LightRun::Masked).then(|| segments.next()).flatten()) {
+                    (_, Some(t)) => (coverage(&t, self.scatter_size), tile_coverage(&t, self.scatter_size), t),
+                    (LightRun::Skipped, None) => (0.0, 0.0, Vec::new()),
+                    _ => (1.0, 1.0, Vec::new()),
                 })
                 .collect();
+            let skipped_lights = a.frame.runs.iter().filter(|r| **r == LightRun::Skipped).count();
             let (covered, tiles_covered, tiles) = if ticket.full || per_light.is_empty() {
                 (1.0, 1.0, Vec::new())
             } else {
@@ -159,8 +183,14 @@ impl Core {
                 let mask_ms = (!passes_ms.is_empty()).then(|| timed(&MASK_PASSES));
                 // The arm's coverage: over the lights that took it (a light recomputed in full
                 // whatever the arm, being new or changed, says nothing of the arm).
-                let on_arm: Vec<f64> =
-                    a.frame.masked.iter().zip(&per_light).filter(|(m, _)| **m).map(|(_, l)| l.0).collect();
+                let on_arm: Vec<f64> = a
+                    .frame
+                    .runs
+                    .iter()
+                    .zip(&per_light)
+                    .filter(|(r, _)| **r != LightRun::Full)
+                    .map(|(_, l)| l.0)
+                    .collect();
                 let arm_coverage =
                     if on_arm.is_empty() { covered } else { on_arm.iter().sum::<f64>() / on_arm.len() as f64 };
                 schedule.record(ticket.arm, cost, mask_ms, arm_coverage);
@@ -172,6 +202,7 @@ impl Core {
                 coverage: covered,
                 tile_coverage: tiles_covered,
                 light_coverage,
+                skipped_lights,
                 tiles,
             });
         }
@@ -189,13 +220,16 @@ impl Core {
             .map(|l| {
                 let l = l.as_ref()?;
                 let s = l.scattering.as_ref()?;
-                let Some(t) = &s.temporal else { return Some(LightPlan { arm: Arm::Full, history: None }) };
+                let Some(t) = &s.temporal else {
+                    return Some(LightPlan { arm: Arm::Full, skip: false, history: None });
+                };
                 let schedule = self.schedule.as_ref().expect("made with the temporal state");
                 let key = l.history_key();
                 let valid = t.history.as_ref() == Some(&key);
                 let reuse_reached = self.options.reuse.frames().is_some_and(|n| t.frames_since_full + 1 >= n);
                 let arm = if !valid || reuse_reached { Arm::Full } else { arm };
-                Some(LightPlan { arm, history: Some((key, schedule.needs_history(arm))) })
+                let skip = arm != Arm::Full && self.quiet(l);
+                Some(LightPlan { arm, skip, history: Some((key, schedule.needs_history(arm))) })
             })
             .collect();
         FramePlan { arm, lights }
@@ -205,8 +239,10 @@ impl Core {
     /// shadow-map faces when its constant part changed or its far plane must grow (see
     /// [`LightPasses::prepare`]), the objects' poses at `index` (and the previous frame's, for
     /// the thesis mask, with the objects whose pose changed); makes the light slots those of
-    /// `lights` ([`Self::sync_lights`]); swaps the history pairs. `host_view`: the host's
-    /// `(view_from_world, clip_from_view)` (`None`: the scene camera).
+    /// `lights` ([`Self::sync_lights`]); swaps the history pairs; notes where the moved objects
+    /// were and are (for [`Self::quiet`]). `host_view`: the host's `(view_from_world,
+    /// clip_from_view)` (`None`: the scene camera); `harness`: whether `ds` comes from our own
+    /// surface pass.
     ///
     /// Each light's far plane encloses every object: the animated ones over the whole timeline
     /// (a walk redone only when a motion, the timeline or the light changes) and the static ones
@@ -214,6 +250,7 @@ impl Core {
     /// It stays while the rest of the light's constants stay and the objects need between half
     /// of it and all of it, so that objects moving inside it keep the history; past either bound
     /// it is made anew (a full recompute of that light).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn prepare(
         &mut self,
         device: &wgpu::Device,
@@ -222,6 +259,7 @@ impl Core {
         lights: &[Option<Light>],
         poses: Poses,
         host_view: Option<(glam::Mat4, glam::Mat4)>,
+        harness: bool,
     ) -> Result<()> {
         // A scene edited since the renderer was built (a host's set_medium) may have lost the
         // fog box its directional light needs: an error, never a panic.
@@ -280,6 +318,29 @@ impl Core {
             o.desc.animated || before.get(i).copied().flatten().is_none_or(|b| bits(&b) != bits(&o.pose))
         };
         let moving: Vec<usize> = self.geometry.iter().filter(|&(i, o)| moved(i, o)).map(|(i, _)| i).collect();
+        // Where they were and are, for the lights that skip (the previous pose of a spawned
+        // object: none).
+        let world_box = |pose: &glam::Mat4, (lo, hi): (glam::Vec3, glam::Vec3)| {
+            let corners = (0..8).map(|k| {
+                pose.transform_point3(glam::Vec3::new(
+                    [lo.x, hi.x][k & 1],
+                    [lo.y, hi.y][(k >> 1) & 1],
+                    [lo.z, hi.z][(k >> 2) & 1],
+                ))
+            });
+            corners.fold((glam::Vec3::MAX, glam::Vec3::MIN), |(a, b), c| (a.min(c), b.max(c)))
+        };
+        self.moved = (harness && !self.despawned).then(|| {
+            let mut boxes = Vec::new();
+            for &i in &moving {
+                let o = self.geometry.get(i).expect("a moving object is in its slot");
+                boxes.push(world_box(&o.pose, o.bounds));
+                if let Some(before) = before.get(i).copied().flatten() {
+                    boxes.push(world_box(&before, o.bounds));
+                }
+            }
+            boxes
+        });
         for l in self.lights.iter_mut().flatten() {
             let Some(s) = &mut l.scattering else { continue };
             let Some(Temporal { thesis: Some(thesis), history, .. }) = &mut s.temporal else { continue };
@@ -358,6 +419,8 @@ impl Core {
                 continue;
             }
             match (&s.temporal, p.arm) {
+                // Nothing it reads changed: its target is this frame's already.
+                (Some(_), _) if p.skip => {}
                 // Naive, hybrid, and a full adaptive frame of the compute form: the plain
                 // full-screen dispatch (the same per-pixel function, so the same bits, with no
                 // mask or tile list to pay for).
@@ -438,9 +501,21 @@ fn union<'a>(lists: impl Iterator<Item = &'a Vec<MaskTile>>) -> Vec<MaskTile> {
 pub(super) struct LightPlan {
     /// How its scattering is computed.
     arm: Arm,
+    /// A masked arm with nothing to recompute: no mask, no scattering (see [`Core::quiet`]).
+    skip: bool,
     /// Adaptive: what its history will belong to, and whether this frame keeps its targets as
     /// history (a masked frame may follow).
     history: Option<(HistoryKey, bool)>,
+}
+
+impl LightPlan {
+    fn run(&self) -> LightRun {
+        match (self.arm, self.skip) {
+            (Arm::Full, _) => LightRun::Full,
+            (_, true) => LightRun::Skipped,
+            (_, false) => LightRun::Masked,
+        }
+    }
 }
 
 /// A frame's decisions, taken before anything is recorded.

@@ -316,11 +316,19 @@ pub(super) fn cull_rect(scene: &Scene, light: &Light, view: &View, size: [u32; 2
             return [0, 0, 0, 0];
         }
     }
-    // A margin of a thousandth of the box (and a centimetre): f32 rounding of the rays.
+    project_box(lo, hi, view, size, scale).unwrap_or(whole)
+}
+
+/// The scattering-grid rectangle `[x0, y0, x1, y1)` (an image of `size` at scatter scale
+/// `scale`) holding every ray from `view` that can meet the box `[lo, hi]`, widened by a tile
+/// each side (and the box by a thousandth and a centimetre, against rounding) and aligned to
+/// tiles; `None` when it cannot be bounded (the eye inside the box, a corner behind the eye).
+pub(super) fn project_box(lo: glam::Vec3, hi: glam::Vec3, view: &View, size: [u32; 2], scale: u32) -> Option<[u32; 4]> {
+    let grid = [size[0].div_ceil(scale), size[1].div_ceil(scale)];
     let pad = (hi - lo) * 1e-3 + glam::Vec3::splat(0.01);
     let (lo, hi) = (lo - pad, hi + pad);
     if view.eye.cmpge(lo).all() && view.eye.cmple(hi).all() {
-        return whole;
+        return None;
     }
     // Through the rays' basis: the ray through NDC (x, y) points along x·x' + y·y' + forward.
     let [bx, by, bf] = view.ray_basis;
@@ -330,7 +338,7 @@ pub(super) fn cull_rect(scene: &Scene, light: &Light, view: &View, size: [u32; 2
         let c = glam::Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1]);
         let v = to_basis * (c - view.eye);
         if !v.is_finite() || v.z <= 1e-4 * (c - view.eye).length() {
-            return whole;
+            return None;
         }
         let ndc = glam::Vec2::new(v.x / v.z, v.y / v.z);
         ndc_lo = ndc_lo.min(ndc);
@@ -353,7 +361,29 @@ pub(super) fn cull_rect(scene: &Scene, light: &Light, view: &View, size: [u32; 2
         clamp(align_up(last(py[1])), grid[1]),
     ];
     if rect[2] <= rect[0] || rect[3] <= rect[1] {
-        return [0, 0, 0, 0];
+        return Some([0, 0, 0, 0]);
     }
-    rect
+    Some(rect)
+}
+
+/// Whether the box `[lo, hi]` lies outside every face of `faces` (clip-from-world matrices of a
+/// shadow map, wgpu depth range): all its corners beyond one plane of each face's frustum. Such a
+/// box draws nothing into the map.
+pub(super) fn outside_faces(lo: glam::Vec3, hi: glam::Vec3, faces: &[glam::Mat4]) -> bool {
+    faces.iter().all(|face| {
+        let clip: Vec<glam::Vec4> = (0..8)
+            .map(|k| {
+                let c = glam::Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1]);
+                *face * c.extend(1.0)
+            })
+            .collect();
+        let planes: [fn(glam::Vec4) -> f32; 6] =
+            [|c| c.w + c.x, |c| c.w - c.x, |c| c.w + c.y, |c| c.w - c.y, |c| c.z, |c| c.w - c.z];
+        planes.iter().any(|plane| clip.iter().all(|&c| plane(c) < 0.0))
+    })
+}
+
+/// Whether two rectangles `[x0, y0, x1, y1)` overlap.
+pub(super) fn overlaps(a: [u32; 4], b: [u32; 4]) -> bool {
+    a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3]
 }

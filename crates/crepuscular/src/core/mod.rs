@@ -226,13 +226,29 @@ pub(crate) struct Core {
     host_composite: Option<HostCompositePass>,
     /// The airlight F table (hybrid and analytic), built once and kept by [`Self::reconfigured`].
     f_table: Option<wgpu::Texture>,
+    /// The world boxes of the objects that moved into the frame prepared (each at its previous
+    /// and its current pose), for the lights that skip their mask when none of them reaches what
+    /// the light reads ([`Self::quiet`]); `None` when that cannot be told (an object removed, `ds`
+    /// from a host's depth, which may hold what we never saw).
+    moved: Option<Vec<(glam::Vec3, glam::Vec3)>>,
 }
 
-/// A frame in the read-back ring: its ticket and, per volumetric light in slot order, whether
-/// its tile list was copied (a masked arm; the copies in that order).
+/// A frame in the read-back ring: its ticket and, per volumetric light in slot order, how it
+/// was computed (a masked light's tile list copied, in that order).
 pub(crate) struct RecordedFrame {
     ticket: FrameTicket,
-    masked: Vec<bool>,
+    runs: Vec<LightRun>,
+}
+
+/// How one volumetric light's scattering was computed in a frame.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(crate) enum LightRun {
+    /// Every pixel (of its cull rectangle).
+    Full,
+    /// The tiles its mask selected.
+    Masked,
+    /// Nothing: no input it reads changed (see [`Core::quiet`]).
+    Skipped,
 }
 
 /// What [`Core::build`] may take from an earlier core instead of creating it: what does
