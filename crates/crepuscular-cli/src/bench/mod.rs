@@ -60,6 +60,16 @@ fn thesis_ratio(scene: &str) -> Option<f64> {
 /// Rows measured so far, while the bench runs.
 const PARTIAL: &str = "bench.partial.json";
 
+/// The progress bar of a run of `len` frames.
+fn frames_bar(len: u64) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} frames  {elapsed_precise} (eta {eta})  {msg}")
+            .expect("static progress template"),
+    );
+    bar
+}
+
 /// The names `bench` writes, and so removes at start as an earlier bench's.
 fn owns(name: &str) -> bool {
     matches!(name, "bench.json" | "bench.md" | "bench.png" | "figure52.png" | PARTIAL)
@@ -98,11 +108,7 @@ fn run_pareto(args: BenchArgs) -> anyhow::Result<()> {
         ctx.adapter.backend
     );
     let per_scene = pareto::frames_per_scene(configs, args.warmup, args.frames);
-    let bar = ProgressBar::new(per_scene * scenes.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} frames  {elapsed_precise} (eta {eta})  {msg}")
-            .expect("static progress template"),
-    );
+    let bar = frames_bar(per_scene * scenes.len() as u64);
     let dir = out.path().to_path_buf();
     let run =
         pareto::run(&ctx, &scenes, size, args.temporal_only, args.warmup, args.frames, &bar, |references, rows| {
@@ -161,11 +167,7 @@ fn run_lights(args: BenchArgs, counts: &str) -> anyhow::Result<()> {
         ctx.adapter.name,
         ctx.adapter.backend
     );
-    let bar = ProgressBar::new(lights::total_frames(&counts, args.warmup, args.frames));
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} frames  {elapsed_precise} (eta {eta})  {msg}")
-            .expect("static progress template"),
-    );
+    let bar = frames_bar(lights::total_frames(&counts, args.warmup, args.frames));
     let started = Instant::now();
     let run = lights::run(&ctx, &counts, size, args.warmup, args.frames, &bar)?;
     bar.finish_and_clear();
@@ -208,11 +210,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         note!("note: {n}");
     }
     // Progress: every frame rendered, warm-up and references included.
-    let bar = ProgressBar::new(plan.total_frames());
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} frames  {elapsed_precise} (eta {eta})  {msg}")
-            .expect("static progress template"),
-    );
+    let bar = frames_bar(plan.total_frames());
     let started = Instant::now();
     // A long run that is interrupted keeps what it measured: the rows so far, rewritten
     // atomically after every cell and removed once the final outputs are written.
