@@ -59,15 +59,21 @@ pub fn static_reach(objects: impl Iterator<Item = (Mat4, (Vec3, Vec3))>, from: V
     far
 }
 
+/// The eight corners of the axis-aligned box `[lo, hi]`.
+pub fn box_corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
+    std::array::from_fn(|k| Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1]))
+}
+
+/// The world box `(lo, hi)` holding the box `bounds` placed by `m`.
+pub fn placed_box(m: &Mat4, (lo, hi): (Vec3, Vec3)) -> (Vec3, Vec3) {
+    let placed = box_corners(lo, hi).map(|c| m.transform_point3(c));
+    placed.iter().fold((Vec3::MAX, Vec3::MIN), |(a, b), c| (a.min(*c), b.max(*c)))
+}
+
 /// The farthest corner from `from` of the box `(lo, hi)` placed by `m`.
 fn corner_reach(m: Mat4, (lo, hi): (Vec3, Vec3), from: Vec3) -> f32 {
     let mut far: f32 = 0.0;
-    for k in 0..8 {
-        let c = Vec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        );
+    for c in box_corners(lo, hi) {
         far = far.max(m.transform_point3(c).distance(from));
     }
     far
@@ -105,9 +111,7 @@ pub fn directional_fit(scene: &Scene, light: &Light, direction: Vec3, far: f32) 
     let up = if direction.cross(Vec3::Y).length() < 1e-3 { Vec3::Z } else { Vec3::Y };
     let basis = Mat4::look_at_rh(centre, centre + direction, up);
     let mut half = 0.0f32;
-    for k in 0..8 {
-        let c =
-            Vec3::new([b.min.x, b.max.x][k & 1], [b.min.y, b.max.y][(k >> 1) & 1], [b.min.z, b.max.z][(k >> 2) & 1]);
+    for c in box_corners(b.min, b.max) {
         let v = basis.transform_point3(c);
         half = half.max(v.x.abs()).max(v.y.abs());
     }

@@ -100,11 +100,7 @@ impl Core {
             if self.lights[i].as_ref().is_some_and(|l| l.fits(light)) {
                 continue;
             }
-            let reuse = |k: &KeptLight| {
-                let map = k.0.texture.slot(0);
-                k.0.texture.has_history() == history
-                    && (map.width(), map.depth_or_array_layers()) == (light.shadow_map_size, lights::faces(light))
-            };
+            let reuse = |k: &KeptLight| lights::map_fits(&k.0, light, Some(history));
             let old =
                 self.lights[i].take().map(LightPasses::into_kept).or_else(|| kept.get_mut(i).and_then(Option::take));
             let shared = Shared {

@@ -320,23 +320,13 @@ impl Core {
         let moving: Vec<usize> = self.geometry.iter().filter(|&(i, o)| moved(i, o)).map(|(i, _)| i).collect();
         // Where they were and are, for the lights that skip (the previous pose of a spawned
         // object: none).
-        let world_box = |pose: &glam::Mat4, (lo, hi): (glam::Vec3, glam::Vec3)| {
-            let corners = (0..8).map(|k| {
-                pose.transform_point3(glam::Vec3::new(
-                    [lo.x, hi.x][k & 1],
-                    [lo.y, hi.y][(k >> 1) & 1],
-                    [lo.z, hi.z][(k >> 2) & 1],
-                ))
-            });
-            corners.fold((glam::Vec3::MAX, glam::Vec3::MIN), |(a, b), c| (a.min(c), b.max(c)))
-        };
         self.moved = (harness && !self.despawned).then(|| {
             let mut boxes = Vec::new();
             for &i in &moving {
                 let o = self.geometry.get(i).expect("a moving object is in its slot");
-                boxes.push(world_box(&o.pose, o.bounds));
+                boxes.push(crate::light::placed_box(&o.pose, o.bounds));
                 if let Some(before) = before.get(i).copied().flatten() {
-                    boxes.push(world_box(&before, o.bounds));
+                    boxes.push(crate::light::placed_box(&before, o.bounds));
                 }
             }
             boxes

@@ -80,6 +80,13 @@ pub(super) struct Shared<'a> {
 /// bound to it and the casters' silhouette edges bound to both (same faces, map size, history).
 pub(super) type KeptLight = (ShadowMapPass, FrameResources, Option<Silhouettes>);
 
+/// Whether `map` has `light`'s side and faces (and, when given, history: a pair or one).
+pub(super) fn map_fits(map: &ShadowMapPass, light: &Light, history: Option<bool>) -> bool {
+    let texture = map.texture.slot(0);
+    (texture.width(), texture.depth_or_array_layers()) == (light.shadow_map_size, faces(light))
+        && history.is_none_or(|h| map.texture.has_history() == h)
+}
+
 /// Shadow-map faces of `light`: a point light's cube has six, a spot's or the sun's map one.
 pub(super) fn faces(light: &Light) -> u32 {
     match light.kind {
@@ -91,16 +98,7 @@ pub(super) fn faces(light: &Light) -> u32 {
 impl LightPasses {
     /// Whether these passes can render `light` (the same faces, map size and scattering).
     pub(super) fn fits(&self, light: &Light) -> bool {
-        let map = self.shadow_map.texture.slot(0);
-        (map.width(), map.depth_or_array_layers()) == (light.shadow_map_size, faces(light))
-            && self.scattering.is_some() == light.volumetric
-    }
-
-    /// Whether its shadow map and frame can be kept by a core with history `history`.
-    pub(super) fn keeps_map(&self, light: &Light, history: bool) -> bool {
-        let map = self.shadow_map.texture.slot(0);
-        self.shadow_map.texture.has_history() == history
-            && (map.width(), map.depth_or_array_layers()) == (light.shadow_map_size, faces(light))
+        map_fits(&self.shadow_map, light, None) && self.scattering.is_some() == light.volumetric
     }
 
     /// What a rebuilt core keeps of these passes.
@@ -300,9 +298,8 @@ pub(super) fn cull_rect(scene: &Scene, light: &Light, view: &View, size: [u32; 2
         // The cone inside the box lies within the cone cut at the box's farthest axial reach L:
         // the apex and the cap disc of radius L·tan(cutoff) at apex + axis·L.
         let axis = (target - light.position).normalize();
-        let corners = (0..8)
-            .map(|k| glam::Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1]));
-        let reach = corners.map(|c| (c - light.position).dot(axis)).fold(f32::MIN, f32::max);
+        let corners = crate::light::box_corners(lo, hi);
+        let reach = corners.iter().map(|c| (*c - light.position).dot(axis)).fold(f32::MIN, f32::max);
         if reach <= 0.0 {
             return [0, 0, 0, 0];
         }
@@ -334,8 +331,7 @@ pub(super) fn project_box(lo: glam::Vec3, hi: glam::Vec3, view: &View, size: [u3
     let [bx, by, bf] = view.ray_basis;
     let to_basis = glam::Mat3::from_cols(bx, by, bf).inverse();
     let (mut ndc_lo, mut ndc_hi) = (glam::Vec2::splat(f32::MAX), glam::Vec2::splat(f32::MIN));
-    for k in 0..8 {
-        let c = glam::Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1]);
+    for c in crate::light::box_corners(lo, hi) {
         let v = to_basis * (c - view.eye);
         if !v.is_finite() || v.z <= 1e-4 * (c - view.eye).length() {
             return None;
@@ -371,12 +367,7 @@ pub(super) fn project_box(lo: glam::Vec3, hi: glam::Vec3, view: &View, size: [u3
 /// box draws nothing into the map.
 pub(super) fn outside_faces(lo: glam::Vec3, hi: glam::Vec3, faces: &[glam::Mat4]) -> bool {
     faces.iter().all(|face| {
-        let clip: Vec<glam::Vec4> = (0..8)
-            .map(|k| {
-                let c = glam::Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1]);
-                *face * c.extend(1.0)
-            })
-            .collect();
+        let clip = crate::light::box_corners(lo, hi).map(|c| *face * c.extend(1.0));
         let planes: [fn(glam::Vec4) -> f32; 6] =
             [|c| c.w + c.x, |c| c.w - c.x, |c| c.w + c.y, |c| c.w - c.y, |c| c.z, |c| c.w - c.z];
         planes.iter().any(|plane| clip.iter().all(|&c| plane(c) < 0.0))

@@ -425,7 +425,7 @@ impl Core {
         let slots: Vec<Option<Light>> = self.lights.iter().map(|l| l.as_ref().map(|l| l.light.clone())).collect();
         let lights = std::mem::take(&mut self.lights)
             .into_iter()
-            .map(|l| l.filter(|l| l.keeps_map(&l.light, history)).map(LightPasses::into_kept))
+            .map(|l| l.filter(|l| lights::map_fits(&l.shadow_map, &l.light, Some(history))).map(LightPasses::into_kept))
             .collect();
         let kept = Kept {
             geometry: Some(self.geometry),

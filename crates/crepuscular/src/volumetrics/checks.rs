@@ -76,8 +76,7 @@ pub(super) fn check_placement(m: &Mat4, (lo, hi): (Vec3, Vec3)) -> Result<()> {
              axis), got det {det:e}"
         )));
     }
-    for k in 0..8 {
-        let corner = Vec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][(k >> 2) & 1]);
+    for corner in crate::light::box_corners(lo, hi) {
         let p = m.transform_point3(corner);
         if !(p.is_finite() && p.abs().max_element() <= MAX_COORDINATE) {
             return Err(Error::InvalidOption(format!(
