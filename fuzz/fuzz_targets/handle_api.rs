@@ -173,7 +173,7 @@ fn canonical_frame(ctx: &GpuContext, v: &mut Volumetrics) -> Vec<u16> {
     ctx.queue.submit([encoder.finish()]);
     buffer.slice(..).map_async(wgpu::MapMode::Read, |r| r.expect("mapping"));
     device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-    let data = buffer.slice(..).get_mapped_range().unwrap();
+    let data = buffer.slice(..).get_mapped_range();
     let out = data
         .chunks_exact(padded as usize)
         .flat_map(|row| bytemuck::cast_slice::<u8, u16>(&row[..size[0] as usize * 8]).to_vec())

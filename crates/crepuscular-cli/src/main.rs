@@ -7,6 +7,7 @@
 mod console;
 mod bench;
 mod export;
+mod hdr;
 mod interrupt;
 mod output;
 mod render;

@@ -13,7 +13,7 @@ use clap::Args;
 use crepuscular::compare::compare_bits;
 use crepuscular::gpu::context::ContextOptions;
 use crepuscular::gpu::GpuContext;
-use crepuscular::image::{write_atomic, write_pfm, write_png};
+use crepuscular::image::{write_atomic, write_png};
 use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::builtin::DEFAULT_SCENE;
 use crepuscular::{MaskTile, TILE};
@@ -21,6 +21,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use crate::console::{shown, shown_path};
+use crate::hdr::{write_frame, HdrFormat, HdrFrame};
 use crate::output::{numbered, OutputDir};
 use crate::render_options::{MethodArg, RenderOptionArgs};
 
@@ -72,9 +73,13 @@ pub struct RenderArgs {
     /// Write mask overlays mask_NNNN.png: the recomputed tiles in red (the thesis's Fig. 4.5).
     #[arg(long)]
     pub overlay: bool,
-    /// Also write linear float images: frame_NNNN.pfm (radiance) and lsctr_NNNN.pfm (in-scattering alone).
-    #[arg(long)]
-    pub hdr: bool,
+    /// Also write linear float images. `--hdr` or `--hdr pfm`: frame_NNNN.pfm (radiance) and
+    /// lsctr_NNNN.pfm (in-scattering alone). `--hdr exr` (f32) or `--hdr exr-half` (f16): one
+    /// OpenEXR file per frame, frame_NNNN.exr, with the radiance (R, G, B), the in-scattering
+    /// (lsctr.R, lsctr.G, lsctr.B), the view-ray length ds (m; infinity where no surface is met)
+    /// and, for adaptive, the mask (1 recomputed, 0 reused).
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "pfm", value_name = "FORMAT")]
+    pub hdr: Option<HdrFormat>,
 }
 
 #[derive(Serialize)]
@@ -330,9 +335,21 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             let overlay = mask_overlay(&ldr, size, scatter_scale, &timing.tiles, timing.full);
             write_png(&dir.join(format!("mask_{index:04}.png")), size[0], size[1], &overlay)?;
         }
-        if args.hdr {
-            write_pfm(&dir.join(format!("frame_{index:04}.pfm")), size[0], size[1], &renderer.read_radiance(&ctx)?)?;
-            write_pfm(&dir.join(format!("lsctr_{index:04}.pfm")), size[0], size[1], &lsctr)?;
+        if let Some(format) = args.hdr {
+            let radiance = renderer.read_radiance(&ctx)?;
+            let ds: Vec<f32> = match format {
+                HdrFormat::Pfm => Vec::new(),
+                // A ray that meets no surface (the pass's 3e38) is written as infinity.
+                _ => renderer
+                    .read_surface(&ctx)?
+                    .iter()
+                    .map(|p| if p[3] >= 1.0e38 { f32::INFINITY } else { p[3] })
+                    .collect(),
+            };
+            let mask = (method == Method::Adaptive && format != HdrFormat::Pfm)
+                .then(|| recomputed(size, scatter_scale, &timing.tiles, timing.full));
+            let frame = HdrFrame { size, radiance: &radiance, lsctr: &lsctr, ds: &ds, mask: mask.as_deref() };
+            write_frame(&dir, index, format, &frame)?;
         }
         previous = Some(full_lsctr);
         bar.set_message(format!("{:.1} ms/frame", timing.frame_ms));
@@ -408,7 +425,21 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
 /// The frame with its recomputed pixels tinted red (the whole frame when it was a full
 /// recompute; at scatter scale s each scattering pixel is an s×s block).
 pub fn mask_overlay(ldr: &[[u8; 4]], size: [u32; 2], scale: u32, tiles: &[MaskTile], full: bool) -> Vec<[u8; 4]> {
-    let mut hit = vec![full; ldr.len()];
+    let hit = recomputed_pixels(size, scale, tiles, full);
+    ldr.iter()
+        .zip(&hit)
+        .map(|(p, h)| if *h { [((p[0] as u16 + 255) / 2) as u8, p[1] / 2, p[2] / 2, 255] } else { *p })
+        .collect()
+}
+
+/// The pixels an adaptive frame recomputed, 1.0 or 0.0 (the EXR's `mask` channel).
+fn recomputed(size: [u32; 2], scale: u32, tiles: &[MaskTile], full: bool) -> Vec<f32> {
+    recomputed_pixels(size, scale, tiles, full).into_iter().map(|h| if h { 1.0 } else { 0.0 }).collect()
+}
+
+/// Whether each pixel lies in a recomputed scattering texel of the dispatched tiles.
+fn recomputed_pixels(size: [u32; 2], scale: u32, tiles: &[MaskTile], full: bool) -> Vec<bool> {
+    let mut hit = vec![full; (size[0] * size[1]) as usize];
     if !full {
         for t in tiles {
             for y in (t.position[1] * TILE * scale)..((t.position[1] + 1) * TILE * scale).min(size[1]) {
@@ -420,10 +451,7 @@ pub fn mask_overlay(ldr: &[[u8; 4]], size: [u32; 2], scale: u32, tiles: &[MaskTi
             }
         }
     }
-    ldr.iter()
-        .zip(&hit)
-        .map(|(p, h)| if *h { [((p[0] as u16 + 255) / 2) as u8, p[1] / 2, p[2] / 2, 255] } else { *p })
-        .collect()
+    hit
 }
 
 #[cfg(test)]

@@ -63,11 +63,11 @@ fn buffer(device: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
 }
 
 /// The first `n` bytes of mapped `buffer` as `W`s; unmaps it.
-fn read<W: bytemuck::Pod>(buffer: &wgpu::Buffer, n: u64, what: &str) -> Result<Vec<W>> {
+fn read<W: bytemuck::Pod>(buffer: &wgpu::Buffer, n: u64) -> Vec<W> {
     let slice = buffer.slice(..n);
-    let out = slice.get_mapped_range().map(|data| bytemuck::cast_slice(&data).to_vec());
+    let out = bytemuck::cast_slice(&slice.get_mapped_range()).to_vec();
     buffer.unmap();
-    out.map_err(|e| Error::Device(format!("reading {what}: {e:?}")))
+    out
 }
 
 impl<T> Readbacks<T> {
@@ -147,11 +147,11 @@ impl<T> Readbacks<T> {
             }
             let n = r.labels.len() as u64 * 16;
             let ticks = match (&slot.timestamps, n) {
-                (Some(b), 1..) => read(b, n, "timestamps")?,
+                (Some(b), 1..) => read(b, n),
                 _ => Vec::new(),
             };
             let tiles = match (&slot.tiles, r.tiles) {
-                (Some(b), n @ 1..) => Some(read(b, n, "the tile lists")?),
+                (Some(b), n @ 1..) => Some(read(b, n)),
                 _ => None,
             };
             out.push(Arrived { frame: r.frame, labels: r.labels, ticks, tiles });

@@ -174,15 +174,130 @@ fn targets_and_depth_buffers_are_checked_before_recording() {
         texture(device, [64, 36], wgpu::TextureFormat::Depth32Float, attach, 1).create_view(&Default::default());
     refused("small depth", record_with(&ctx, &mut a, &small_depth, &hdr, SIZE), &["HostView.depth", "64x36"]);
     refused("small size", record_with(&ctx, &mut a, &depth, &hdr, [64, 36]), &["HostView.target", "64x36"]);
-    // 5. Depth buffers we cannot bind: no depth aspect, no TEXTURE_BINDING, multisampled.
+    // 5. Depth buffers we cannot bind: no depth aspect, no TEXTURE_BINDING (a multisampled one
+    // is read at its sample 0: `a_multisampled_depth_reads_as_its_sample_0`).
     let r32 = texture(device, SIZE, wgpu::TextureFormat::R32Float, attach, 1).create_view(&Default::default());
     refused("R32Float depth", record_with(&ctx, &mut a, &r32, &hdr, SIZE), &["HostView.depth", "no depth aspect"]);
     let unbound = texture(device, SIZE, wgpu::TextureFormat::Depth32Float, wgpu::TextureUsages::RENDER_ATTACHMENT, 1)
         .create_view(&Default::default());
     refused("unbound depth", record_with(&ctx, &mut a, &unbound, &hdr, SIZE), &["TEXTURE_BINDING"]);
-    let msaa = texture(device, SIZE, wgpu::TextureFormat::Depth32Float, attach, 4).create_view(&Default::default());
-    refused("4x depth", record_with(&ctx, &mut a, &msaa, &hdr, SIZE), &["HostView.depth", "4 samples"]);
+    // A multisampled target: the composite blends into the resolved colour.
+    let msaa = texture(device, SIZE, wgpu::TextureFormat::Rgba16Float, attach, 4).create_view(&Default::default());
+    refused("4x target", record_with(&ctx, &mut a, &depth, &msaa, SIZE), &["HostView.target", "4 samples"]);
     same_frames(&ctx, &mut a, &mut b, 2, false, true);
+}
+
+#[test]
+fn a_multisampled_depth_reads_as_its_sample_0() {
+    // A host with MSAA (Bevy's default 4x) passes its multisampled depth: `ds` comes from
+    // sample 0. A 4x buffer whose every sample holds the host's single-sampled depth (written
+    // by a multisampled draw of `frag_depth`) must give the single-sampled buffer's `Lsctr`
+    // bit for bit: the resolve copies f32 depths exactly.
+    let ctx = common::gpu();
+    let device = &ctx.device;
+    let scene = host::scene(SIZE);
+    let settings = host::settings(&scene, Method::Hybrid);
+    let mut a = Host::new(device, &ctx.queue, scene.clone(), SIZE, HDR, settings).unwrap();
+    let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+    let ms = texture(device, SIZE, wgpu::TextureFormat::Depth32Float, usage, 4);
+    let hdr = a.hdr.create_view(&Default::default());
+    let lsctr = |a: &mut Host, depth: &wgpu::TextureView| {
+        record_with(&ctx, a, depth, &hdr, SIZE).unwrap();
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let (buffer, padded) = copy_out(device, &mut encoder, a.volumetrics.lsctr_texture().unwrap(), 16);
+        ctx.queue.submit([encoder.finish()]);
+        let rgba: Vec<[f32; 4]> = bytemuck::cast_slice(&read_copy(device, &buffer, padded, SIZE[0] * 16)).to_vec();
+        rgba
+    };
+    let own_depth = a.depth.create_view(&Default::default());
+    let single = lsctr(&mut a, &own_depth);
+    // The host's depth (frame 0, as `record_with` draws it) into every sample of `ms`.
+    copy_into_samples(&ctx, &a.depth, &ms);
+    let multi = lsctr(&mut a, &ms.create_view(&Default::default()));
+    assert!(single.iter().any(|p| p[0] > 0.0), "no in-scattering at all");
+    let surfaces = single.iter().zip(&multi).filter(|(x, y)| x != y).count();
+    assert_eq!(surfaces, 0, "{surfaces} pixels differ between the 4x depth and the single-sampled one");
+    // And it is the depth that is read: a 4x buffer holding a zero-initialised depth gives
+    // other rays on most pixels.
+    let far = texture(device, SIZE, wgpu::TextureFormat::Depth32Float, usage, 4);
+    copy_into_samples(&ctx, &texture(device, SIZE, wgpu::TextureFormat::Depth32Float, usage, 1), &far);
+    let sky = lsctr(&mut a, &far.create_view(&Default::default()));
+    assert!(sky.iter().zip(&single).filter(|(x, y)| x != y).count() > (SIZE[0] * SIZE[1] / 10) as usize);
+    ctx.take_uncaptured().unwrap();
+}
+
+/// Writes `from` (single-sampled `Depth32Float`) into every sample of `to` (4x): a
+/// full-screen draw writing `frag_depth`.
+fn copy_into_samples(ctx: &crepuscular::GpuContext, from: &wgpu::Texture, to: &wgpu::Texture) {
+    let device = &ctx.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("depth into samples"),
+        source: wgpu::ShaderSource::Wgsl(
+            "@group(0) @binding(0) var depth: texture_depth_2d;
+             @vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+                 let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+                 return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+             }
+             @fragment fn fs(@builtin(position) p: vec4<f32>) -> @builtin(frag_depth) f32 {
+                 return textureLoad(depth, vec2<i32>(p.xy), 0);
+             }"
+            .into(),
+        ),
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("depth into samples"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: wgpu::TextureFormat::Depth32Float,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Always),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState { count: 4, ..Default::default() },
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs"),
+            compilation_options: Default::default(),
+            targets: &[],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let source = from.create_view(&Default::default());
+    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("depth into samples"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&source) }],
+    });
+    let target = to.create_view(&Default::default());
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("depth into samples"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &target,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.draw(0..3, 0..1);
+    }
+    ctx.queue.submit([encoder.finish()]);
+    ctx.wait_idle().unwrap();
 }
 
 #[test]

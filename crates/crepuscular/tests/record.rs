@@ -38,7 +38,7 @@ fn copy_out(device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, texture: 
 fn rgb(device: &wgpu::Device, buffer: &wgpu::Buffer, w: u32) -> Vec<[f32; 3]> {
     buffer.slice(..).map_async(wgpu::MapMode::Read, |r| r.unwrap());
     device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-    let data = buffer.slice(..).get_mapped_range().unwrap();
+    let data = buffer.slice(..).get_mapped_range();
     let padded = data.len() / (data.len() / ((w * 16).div_ceil(256) * 256) as usize);
     let mut out = Vec::new();
     for row in data.chunks_exact(padded) {

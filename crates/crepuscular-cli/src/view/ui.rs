@@ -65,13 +65,16 @@ pub fn install_fonts(ctx: &egui::Context) {
     for (name, bytes) in [
         ("Ubuntu-Light", epaint_default_fonts::UBUNTU_LIGHT),
         ("Hack", epaint_default_fonts::HACK_REGULAR),
-        ("egui-icons", epaint_default_fonts::EGUI_ICONS),
+        ("NotoEmoji-Regular", epaint_default_fonts::NOTO_EMOJI_REGULAR),
+        ("emoji-icon-font", epaint_default_fonts::EMOJI_ICON),
     ] {
         fonts.font_data.insert(name.to_owned(), Arc::new(FontData::from_static(bytes)));
     }
     let family = |names: &[&str]| names.iter().map(|n| n.to_string()).collect::<Vec<_>>();
-    fonts.families.insert(FontFamily::Proportional, family(&["Ubuntu-Light", "egui-icons"]));
-    fonts.families.insert(FontFamily::Monospace, family(&["Hack", "Ubuntu-Light", "egui-icons"]));
+    fonts.families.insert(FontFamily::Proportional, family(&["Ubuntu-Light", "NotoEmoji-Regular", "emoji-icon-font"]));
+    fonts
+        .families
+        .insert(FontFamily::Monospace, family(&["Hack", "Ubuntu-Light", "NotoEmoji-Regular", "emoji-icon-font"]));
     ctx.set_fonts(fonts);
     // The panels are not filled by egui: the frame is cleared to their colour first, so that
     // egui only draws widgets and text (on a software rasteriser such as lavapipe, filling the

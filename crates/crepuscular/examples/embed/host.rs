@@ -330,11 +330,11 @@ impl Host {
                 module: &module,
                 entry_point: Some("vs_scene"),
                 compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
+                buffers: &[wgpu::VertexBufferLayout {
                     array_stride: 12,
                     step_mode: wgpu::VertexStepMode::Vertex,
                     attributes: &wgpu::vertex_attr_array![0 => Float32x3],
-                })],
+                }],
             },
             primitive: wgpu::PrimitiveState::default(),
             depth_stencil: Some(wgpu::DepthStencilState {
@@ -679,7 +679,7 @@ pub fn copy_out(
 pub fn read_copy(device: &wgpu::Device, buffer: &wgpu::Buffer, padded: u32, row: u32) -> Vec<u8> {
     buffer.slice(..).map_async(wgpu::MapMode::Read, |r| r.expect("mapping the copy"));
     device.poll(wgpu::PollType::wait_indefinitely()).expect("waiting for the GPU");
-    let data = buffer.slice(..).get_mapped_range().expect("mapped");
+    let data = buffer.slice(..).get_mapped_range();
     let out = data.chunks_exact(padded as usize).flat_map(|r| r[..row as usize].to_vec()).collect();
     drop(data);
     buffer.unmap();

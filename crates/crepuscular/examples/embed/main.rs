@@ -135,7 +135,6 @@ impl App {
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             format,
-            color_space: Default::default(),
             width: size.width.max(1),
             height: size.height.max(1),
             present_mode: wgpu::PresentMode::Fifo,
@@ -171,7 +170,7 @@ impl App {
         open.host.tone_map(&mut encoder, &view, open.config.format);
         open.queue.submit([encoder.finish()]);
         open.window.pre_present_notify();
-        open.queue.present(surface_texture);
+        surface_texture.present();
         open.host.volumetrics.collect()?;
         open.frame += 1;
         if let (Some(path), Some(n)) = (&self.args.screenshot, self.args.frames) {

@@ -98,12 +98,16 @@ pub struct HostView<'a> {
     pub clip_from_view: glam::Mat4,
     /// Viewport size in pixels `[width, height]`: the size of `depth` and `target`.
     pub size: [u32; 2],
-    /// The host's depth buffer of the frame (`texture_depth_2d`, e.g. `Depth32Float`, with
-    /// `TEXTURE_BINDING`), drawn with `clip_from_view · view_from_world`: `ds` is reconstructed
-    /// from it.
+    /// The host's depth buffer of the frame (e.g. `Depth32Float`, with `TEXTURE_BINDING`),
+    /// drawn with `clip_from_view · view_from_world`: `ds` is reconstructed from it, one depth
+    /// per pixel. A multisampled buffer (MSAA) is read at its sample 0, copied into a
+    /// single-sampled depth each frame by [`crate::Volumetrics::record`]
+    /// (`Renderer::record_view` takes single-sampled buffers only): at a silhouette pixel `ds`
+    /// is then sample 0's surface, not the mean of the pixel's samples.
     pub depth: &'a wgpu::TextureView,
-    /// The host's HDR colour target (blendable, `RENDER_ATTACHMENT`), holding its shaded
-    /// surfaces: `L = colour·e^{−σt·ds} + Lsctr` is blended into it.
+    /// The host's HDR colour target (blendable, `RENDER_ATTACHMENT`, single-sampled: with MSAA
+    /// the resolved colour), holding its shaded surfaces: `L = colour·e^{−σt·ds} + Lsctr` is
+    /// blended into it.
     pub target: &'a wgpu::TextureView,
 }
 

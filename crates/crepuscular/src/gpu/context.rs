@@ -90,7 +90,6 @@ impl GpuContext {
                 power_preference: wgpu::PowerPreference::HighPerformance,
                 force_fallback_adapter: false,
                 compatible_surface: None,
-                ..Default::default()
             })
             .await
             .map_err(|e| Error::NoAdapter(e.to_string()))?;

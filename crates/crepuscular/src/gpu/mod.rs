@@ -1,5 +1,5 @@
 //! Headless wgpu: device creation, error capture, read-back, and the builders the passes make
-//! their textures ([`targets`]), layouts and pipelines ([`pipeline`]) with.
+//! their textures (`targets`), layouts and pipelines (`pipeline`) with.
 //!
 //! No paper: plumbing (the builders after rend3's layout builders).
 

@@ -150,7 +150,7 @@ pub struct RenderSpec<'a> {
     /// Vertex entry point.
     pub vertex: &'a str,
     /// Vertex buffers.
-    pub buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    pub buffers: &'a [wgpu::VertexBufferLayout<'a>],
     /// Depth (and stencil) state, if there is a depth-stencil attachment.
     pub depth_stencil: Option<wgpu::DepthStencilState>,
     /// Fragment entry point and colour targets (`None`: no fragment stage).

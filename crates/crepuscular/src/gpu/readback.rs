@@ -26,9 +26,9 @@ pub fn map_read<T>(
     rx.recv()
         .map_err(|e| Error::Device(format!("reading {what}: {e}")))?
         .map_err(|e| Error::Device(format!("mapping {what}: {e}")))?;
-    let out = slice.get_mapped_range().map(|data| read(&data));
+    let out = read(&slice.get_mapped_range());
     slice.buffer().unmap();
-    out.map_err(|e| Error::Device(format!("reading {what}: {e:?}")))
+    Ok(out)
 }
 
 /// Reads a whole 2D `Rgba32Float` texture (layer 0, mip 0) as RGBA `f32`, row-major, no padding.

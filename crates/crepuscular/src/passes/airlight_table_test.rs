@@ -97,7 +97,7 @@ fn gpu_f_table_matches_exact_f() {
             ctx.queue.submit([encoder.finish()]);
             readback.slice(..).map_async(wgpu::MapMode::Read, |r| r.unwrap());
             ctx.wait_idle().unwrap();
-            let v: Vec<f32> = bytemuck::cast_slice(&readback.slice(..).get_mapped_range().unwrap()).to_vec();
+            let v: Vec<f32> = bytemuck::cast_slice(&readback.slice(..).get_mapped_range()).to_vec();
             v
         })
         .unwrap();

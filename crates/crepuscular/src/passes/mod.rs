@@ -6,7 +6,8 @@
 //!    point: six 90° faces).
 //! 2. [`surface`] (the harness's): per pixel the distance `ds` to the visible surface and its
 //!    direct light `Ls`, into the core's [`surface_targets`]; on a host's frame [`host`]
-//!    reconstructs `ds` from the host's depth instead.
+//!    reconstructs `ds` from the host's depth instead (a multisampled one made single-sampled
+//!    by [`depth_resolve`] first).
 //! 3. [`silhouettes`] and [`shadow_volumes`] (hybrid only): the casters' silhouette edges, then
 //!    the front-most and back-most shadow-polygon distances (Wyman & Ramsey 2008).
 //! 4. (adaptive only) [`changed_texels`] (and over analytic [`hierarchy_changes`]) and
@@ -34,6 +35,7 @@ pub mod changed_texels;
 pub mod composite;
 pub mod compute;
 pub mod depth_bounds;
+pub mod depth_resolve;
 pub mod frame;
 pub mod froxel;
 pub mod geometry;
@@ -68,6 +70,7 @@ pub fn all_shaders() -> Vec<Shader> {
         shadow_map::SHADERS,
         surface::SHADERS,
         host::SHADERS,
+        depth_resolve::SHADERS,
         silhouettes::SHADERS,
         shadow_volumes::SHADERS,
         scatter::SHADERS,

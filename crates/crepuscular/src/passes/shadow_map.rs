@@ -106,7 +106,7 @@ impl ShadowMapPass {
                 module: &SHADER.module(device),
                 groups: &[&face_layout, &geometry.object_layout],
                 vertex: "vs_main",
-                buffers: &[Some(VERTEX_LAYOUT)],
+                buffers: &[VERTEX_LAYOUT],
                 depth_stencil: Some(wgpu::DepthStencilState {
                     bias: wgpu::DepthBiasState { constant: 4, slope_scale: 2.0, clamp: 0.0 },
                     ..pipeline::depth_test(FORMAT, true, wgpu::CompareFunction::Less)

@@ -58,7 +58,7 @@ impl SurfacePass {
                     module: &module,
                     groups: &[&frame.layout, &geometry.object_layout],
                     vertex: "vs_main",
-                    buffers: &[Some(VERTEX_LAYOUT)],
+                    buffers: &[VERTEX_LAYOUT],
                     depth_stencil: Some(depth_stencil),
                     fragment: Some(("fs_main", targets)),
                 },

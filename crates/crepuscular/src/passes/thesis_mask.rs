@@ -63,7 +63,7 @@ impl ThesisMaskPass {
                 module: &OBJECTS.module(device),
                 groups: &[&frame.layout, &geometry.object_layout],
                 vertex: "vs_main",
-                buffers: &[Some(VERTEX_LAYOUT)],
+                buffers: &[VERTEX_LAYOUT],
                 depth_stencil: None,
                 fragment: Some(("fs_main", &target)),
             },

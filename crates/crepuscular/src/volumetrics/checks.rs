@@ -115,14 +115,17 @@ pub(super) fn check_host_textures(view: &HostView<'_>, format: wgpu::TextureForm
                 t.height()
             )));
         }
-        if t.sample_count() != 1 {
-            return Err(Error::InvalidOption(format!(
-                "HostView.{what}: its texture has {} samples; resolve it first (single-sampled textures only)",
-                t.sample_count()
-            )));
-        }
         Ok(())
     };
+    // The composite blends into the resolved colour (a multisampled depth is fine: sample 0 is
+    // read, see passes/depth_resolve.rs).
+    if target.sample_count() != 1 {
+        return Err(Error::InvalidOption(format!(
+            "HostView.target: its texture has {} samples; pass the resolved (single-sampled) colour target, \
+             as after the host's MSAA resolve",
+            target.sample_count()
+        )));
+    }
     if target.format() != format {
         return Err(Error::InvalidOption(format!(
             "HostView.target: its format is {:?}, Volumetrics::new was given {format:?}",

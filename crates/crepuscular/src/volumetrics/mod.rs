@@ -38,6 +38,7 @@ use crate::options::{
     Base, FrameStats, FrameTicket, MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale,
     ShadowFilter, DEFAULT_FALLBACK_COVERAGE, DEFAULT_MEMORY_BUDGET,
 };
+use crate::passes::depth_resolve::DepthResolve;
 use crate::passes::geometry::ObjectDesc;
 use crate::scene::{Camera, Light, Medium, Mesh, RenderSettings, Scene, Timeline};
 use crate::slots::{Key, Miss, Slots};
@@ -200,6 +201,8 @@ pub struct Volumetrics {
     /// A core built ahead for other settings ([`Self::prepare`]), kept in step with the
     /// objects until [`Self::set_settings`] swaps it in.
     prepared: Option<(Settings, Core)>,
+    /// Sample 0 of a multisampled host depth (made at the first such frame).
+    depth_resolve: Option<DepthResolve>,
 }
 
 impl Volumetrics {
@@ -266,6 +269,7 @@ impl Volumetrics {
             scene,
             core: None,
             prepared: None,
+            depth_resolve: None,
         })
     }
 
@@ -635,13 +639,17 @@ impl Volumetrics {
         });
         self.ensure_built(view.size)?;
         self.core.as_ref().expect("built above").check_viewport(view.size)?;
-        let ds = DsSource::Host {
-            depth: &depth_only,
-            clip_from_view: view.clip_from_view,
-            view_from_world: Some(view.view_from_world),
-        };
-        let output = Output::Host { target: view.target, format: self.target_format };
         let lights = self.light_slots();
+        // `ds` is reconstructed from one depth per pixel: a multisampled buffer's sample 0.
+        let depth = if view.depth.texture().sample_count() > 1 {
+            let resolve = self.depth_resolve.get_or_insert_with(|| DepthResolve::new(&self.device));
+            resolve.record(&self.device, encoder, &depth_only, view.size)
+        } else {
+            &depth_only
+        };
+        let ds =
+            DsSource::Host { depth, clip_from_view: view.clip_from_view, view_from_world: Some(view.view_from_world) };
+        let output = Output::Host { target: view.target, format: self.target_format };
         let core = self.core.as_mut().expect("built above");
         core.record(&self.device, &self.queue, encoder, &self.scene, &lights, Poses::Current, ds, output)
     }

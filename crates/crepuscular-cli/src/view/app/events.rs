@@ -34,7 +34,6 @@ impl App {
             power_preference: wgpu::PowerPreference::HighPerformance,
             force_fallback_adapter: false,
             compatible_surface: Some(&surface),
-            ..Default::default()
         }))
         .map_err(|e| {
             anyhow!(
@@ -73,7 +72,6 @@ impl App {
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             format,
-            color_space: Default::default(),
             width,
             height,
             present_mode,

@@ -192,10 +192,8 @@ impl App {
             .map_err(|e| anyhow!("drawing the view: {e}"))?;
         let ppp = full.pixels_per_point;
         let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: open.presenter.size(), pixels_per_point: ppp };
-        for (id, deltas) in &full.textures_delta.set {
-            for delta in deltas {
-                open.egui_renderer.update_texture(&gpu.device, &gpu.queue, *id, delta);
-            }
+        for (id, delta) in &full.textures_delta.set {
+            open.egui_renderer.update_texture(&gpu.device, &gpu.queue, *id, delta);
         }
         let mut extra = Vec::new();
         if redraw_ui {
@@ -232,7 +230,7 @@ impl App {
         gpu.queue.submit(extra.into_iter().chain([encoder.finish()]));
         if let Some(t) = surface_texture {
             open.window.pre_present_notify();
-            gpu.queue.present(t);
+            t.present();
         }
         for id in &full.textures_delta.free {
             open.egui_renderer.free_texture(id);

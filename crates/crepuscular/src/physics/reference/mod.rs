@@ -41,7 +41,7 @@
 //! missed (by design: they are as invisible to any ray marcher).
 //!
 //! On each lit interval the smooth integrand is integrated by globally adaptive 15-point
-//! Gauss–Kronrod quadrature ([`super::quadrature::integrate_segments`]) to a relative tolerance
+//! Gauss–Kronrod quadrature (`quadrature::integrate_segments`) to a relative tolerance
 //! of `1e-9`, after the substitution
 //! `x = t* ∓ h·cot β` (`t*` the ray parameter closest to the light, `h` the light's distance to
 //! the ray's line), split at `t*`. It turns the `1/d²` peak where the ray passes near the light

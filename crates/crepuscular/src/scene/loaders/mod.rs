@@ -2,7 +2,7 @@
 //!
 //! [`load_mesh`] picks the format from the file extension (case-insensitive), parses the file
 //! into a [`Mesh`], welds it by position ([`Mesh::weld`]), drops triangles without area (see
-//! [`is_degenerate`]) and rejects meshes without triangles.
+//! `is_degenerate`) and rejects meshes without triangles.
 //! Only geometry is read: positions and triangles. Normals, texture coordinates, colours and
 //! materials are ignored, since shadow casting needs none of them.
 //!
