@@ -97,12 +97,13 @@ pub struct RenderOptionArgs {
     #[arg(long, default_value_t = 64, allow_negative_numbers = true)]
     pub froxel_slices: u32,
     /// View depth c (m) of the froxel slices' distribution ln(1 + z/c): even below, exponential
-    /// beyond (default: the scene's farthest distance from the eye / 16). In [0.02, 1.6e6 /
+    /// beyond (default: the grid's far end, the objects' deepest visible point, / 16). In [0.02, 1.6e6 /
     /// slices] m: from the near plane to where the slices stop being distinct in f32.
     #[arg(long, allow_negative_numbers = true)]
     pub froxel_depth_scale: Option<f32>,
-    /// Weight of last frame's froxel grid, in [0, 1) (0: none; engines use about 0.9); with
-    /// history the jitter changes every frame.
+    /// Weight of last frame's froxel grid, in [0, 1) (0: none, each froxel sampled at its
+    /// centre; engines use 0.9); with history one Halton point a frame, the same in every froxel
+    /// (four where there is no history yet).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub froxel_history: f32,
     /// Shadow-map filter of the in-scattering: bilinear 2×2 PCF (the marching methods'

@@ -203,8 +203,15 @@ fn pareto_writes_rows_front_table_and_chart() {
         "analytic",
         "analytic box",
         "raymarch",
-        "froxel",
-        "froxel history 0.9",
+        "naive ×2",
+        "naive ×4",
+        "raymarch ×2",
+        "raymarch ×4",
+        "froxel 16 px",
+        "froxel 8 px",
+        "froxel 4 px",
+        "froxel 16 px history 0.9",
+        "froxel 8 px history 0.9",
     ] {
         assert!(families.contains(f), "{f} missing: {families:?}");
     }
@@ -226,7 +233,7 @@ fn pareto_writes_rows_front_table_and_chart() {
     let error = |family: &str, knob: &str| {
         rows.iter().find(|r| r["family"] == family && r["knob"] == knob).map(|r| point(r).1).unwrap()
     };
-    assert!(error("froxel", "16 px, 32 slices") > 2.0 * error("raymarch", "256 steps"));
+    assert!(error("froxel 16 px", "32 slices") > 2.0 * error("raymarch", "256 steps"));
     let md = std::fs::read_to_string(out.join("pareto.md")).unwrap();
     assert!(md.contains("### buddha") && md.contains("★") && md.contains("Temporal artefacts"), "{md}");
     // Analytic against hybrid at equal or lower error: one line per analytic configuration
@@ -284,7 +291,7 @@ fn pareto_on_a_fog_box_says_which_methods_it_skipped_and_why() {
     assert!(output.status.success(), "{stderr}");
     // froxel takes no fog box: its rows (with and without history) used to vanish without a note.
     let why = "does not support directional lights or fog boxes";
-    for family in ["froxel", "froxel history 0.9"] {
+    for family in ["froxel 16 px", "froxel 8 px", "froxel 16 px history 0.9", "froxel 8 px history 0.9"] {
         let line = format!("fog: skipped {family} (");
         assert!(stderr.lines().any(|l| l.contains(&line) && l.contains(why)), "no `{line}` in:\n{stderr}");
     }
@@ -292,8 +299,12 @@ fn pareto_on_a_fog_box_says_which_methods_it_skipped_and_why() {
         serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
     let skipped = json["skipped"].as_array().unwrap_or_else(|| panic!("no `skipped` in pareto.json: {json}"));
     let families: Vec<&str> = skipped.iter().map(|s| s["family"].as_str().unwrap()).collect();
-    // The temporal sweep has two configurations of each froxel family: four skipped.
-    assert_eq!(families, ["froxel", "froxel", "froxel history 0.9", "froxel history 0.9"], "{json}");
+    // The temporal sweep has the engines' two temporal grids and their twins: four skipped.
+    assert_eq!(
+        families,
+        ["froxel 16 px", "froxel 8 px", "froxel 16 px history 0.9", "froxel 8 px history 0.9"],
+        "{json}"
+    );
     assert!(skipped.iter().all(|s| s["scene"] == "fog" && s["reason"].as_str().unwrap().contains(why)), "{json}");
     let rows = json["results"].as_array().unwrap();
     assert!(!rows.is_empty() && rows.iter().all(|r| !r["family"].as_str().unwrap().starts_with("froxel")));

@@ -1,14 +1,15 @@
 //! A light's frustum, on the CPU (each light of a scene has its own): the shadow-map faces of a spot (one perspective map), point
 //! (six faces) or directional light (one orthographic map fitted to the fog box), and the far
 //! plane that must enclose every object (the animated ones over the whole timeline, the static
-//! ones at their poses). Used by the GPU passes (`passes/frame.rs` writes the faces into the
+//! ones at their poses), and the depth a froxel grid must reach (the farthest visible point of
+//! the objects). Used by the GPU passes (`passes/frame.rs` writes the faces into the
 //! frame uniform) and by the CPU reference (`physics/reference/`), which must see the same
 //! map: no GPU dependency here.
 //!
 //! No paper: standard shadow-map frustum fitting; the far-plane rule is ours (docs/ALGORITHM.md,
 //! "Temporal reuse": the far plane stays while the objects fit so that history stays valid).
 
-use glam::{Mat4, Vec3};
+use glam::{DMat3, DVec3, DVec4, Mat4, Vec3};
 
 use crate::scene::{Light, LightKind, Scene};
 
@@ -27,6 +28,14 @@ pub fn far_plane(reach: f32) -> f32 {
 /// motion over the whole animation (sampled at up to 257 frames), at least 1 m. A walk over the
 /// timeline: computed again only when the timeline, the light or a motion changes.
 pub fn animated_reach(scene: &Scene, from: Vec3) -> f32 {
+    let mut far: f32 = 1.0;
+    over_timeline(scene, |m, bounds| far = far.max(corner_reach(m, bounds, from)));
+    far
+}
+
+/// Calls `f` with the pose and object-space bounds of every object of `scene` with a motion, at
+/// up to 257 frames of the animation (every frame of a short one, the last always).
+fn over_timeline(scene: &Scene, mut f: impl FnMut(Mat4, (Vec3, Vec3))) {
     let last = scene.timeline.frames.saturating_sub(1);
     let stride = (last / 256).max(1);
     let frames = (0..=last).step_by(stride as usize).chain(std::iter::once(last));
@@ -37,16 +46,97 @@ pub fn animated_reach(scene: &Scene, from: Vec3) -> f32 {
         .filter(|(_, o)| o.motion.is_some())
         .map(|(i, o)| (i, o.mesh.bounds()))
         .collect();
-    let mut far: f32 = 1.0;
     if animated.is_empty() {
-        return far;
+        return;
     }
     for frame in frames {
         for &(i, bounds) in &animated {
-            far = far.max(corner_reach(scene.world_from_object(i, frame), bounds, from));
+            f(scene.world_from_object(i, frame), bounds);
         }
     }
-    far
+}
+
+/// The view depth a froxel grid must reach: the farthest point, in view depth along the unit
+/// `forward` from `eye`, of the objects' boxes inside the view pyramid of `clip_from_world` (the
+/// animated objects over the timeline, the static ones at their poses; see [`visible_depth`]),
+/// with a 1 % margin and at least [`far_plane`]`(0)`. Where every pixel sees an object this is
+/// the visible depth, not the scene's extent behind or beside the camera; a sky ray ends there
+/// too (as before at the farthest corner: a grid has a far end).
+pub fn visible_far(
+    scene: &Scene,
+    statics: impl Iterator<Item = (Mat4, (Vec3, Vec3))>,
+    clip_from_world: Mat4,
+    eye: Vec3,
+    forward: Vec3,
+) -> f32 {
+    let mut far: f32 = 0.0;
+    let mut take = |m: Mat4, bounds| {
+        if let Some(d) = visible_depth(clip_from_world, eye, forward, m, bounds) {
+            far = far.max(d);
+        }
+    };
+    over_timeline(scene, &mut take);
+    for (m, bounds) in statics {
+        take(m, bounds);
+    }
+    (far * 1.01 + 0.01).max(far_plane(0.0))
+}
+
+/// The largest view depth (`forward · (p − eye)`, `forward` a unit vector) over the part of the
+/// box `(lo, hi)` placed by the affine `m` that lies inside the four side planes of
+/// `clip_from_world`'s view pyramid, or `None` when none of it does. The part is the convex
+/// intersection of the box's six planes and the pyramid's four (x ≥ −w, x ≤ w, y ≥ −w, y ≤ w of
+/// clip space), so its deepest point is one of its vertices: every point where three of the
+/// ten planes meet and that no other plane cuts off, in f64, in object space.
+pub fn visible_depth(clip_from_world: Mat4, eye: Vec3, forward: Vec3, m: Mat4, (lo, hi): (Vec3, Vec3)) -> Option<f32> {
+    let clip = (clip_from_world * m).as_dmat4();
+    let (r0, r1, r3) = (clip.row(0), clip.row(1), clip.row(3));
+    let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+    // Planes (n, d) with the inside at n·p + d ≥ 0.
+    let planes: [DVec4; 10] = [
+        r3 + r0,
+        r3 - r0,
+        r3 + r1,
+        r3 - r1,
+        DVec4::new(1.0, 0.0, 0.0, -lo.x),
+        DVec4::new(-1.0, 0.0, 0.0, hi.x),
+        DVec4::new(0.0, 1.0, 0.0, -lo.y),
+        DVec4::new(0.0, -1.0, 0.0, hi.y),
+        DVec4::new(0.0, 0.0, 1.0, -lo.z),
+        DVec4::new(0.0, 0.0, -1.0, hi.z),
+    ];
+    let m = m.as_dmat4();
+    let f = forward.as_dvec3();
+    let depth = DVec4::new(
+        f.dot(m.x_axis.truncate()),
+        f.dot(m.y_axis.truncate()),
+        f.dot(m.z_axis.truncate()),
+        f.dot(m.w_axis.truncate()) - f.dot(eye.as_dvec3()),
+    );
+    let scale = lo.abs().max(hi.abs()).max_element().max(1.0);
+    let mut deepest: Option<f64> = None;
+    for a in 0..planes.len() {
+        for b in a + 1..planes.len() {
+            for c in b + 1..planes.len() {
+                let (pa, pb, pc) = (planes[a], planes[b], planes[c]);
+                let rows = DMat3::from_cols(pa.truncate(), pb.truncate(), pc.truncate()).transpose();
+                let size = pa.truncate().length() * pb.truncate().length() * pc.truncate().length();
+                if rows.determinant().abs() <= 1e-12 * size {
+                    continue;
+                }
+                let p = rows.inverse() * DVec3::new(-pa.w, -pb.w, -pc.w);
+                let inside = planes.iter().all(|q| {
+                    let n = q.truncate();
+                    n.dot(p) + q.w >= -1e-9 * (n.length() * scale + q.w.abs())
+                });
+                if inside {
+                    let d = depth.truncate().dot(p) + depth.w;
+                    deepest = Some(deepest.map_or(d, |e| e.max(d)));
+                }
+            }
+        }
+    }
+    deepest.map(|d| d as f32)
 }
 
 /// The farthest corner from `from` of the static objects' bounds at their poses (this frame's:
@@ -149,5 +239,45 @@ pub fn light_faces_to(scene: &Scene, light: &Light, far: f32) -> (Vec<Mat4>, f32
             let (m, texel) = directional_fit(scene, light, *direction, far);
             (vec![m], texel)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A camera at `eye` looking down −Z with a 90° vertical field of view, square.
+    fn camera(eye: Vec3) -> Mat4 {
+        let clip_from_view = Mat4::perspective_infinite_reverse_rh(std::f32::consts::FRAC_PI_2, 1.0, NEAR);
+        clip_from_view * Mat4::look_at_rh(eye, eye + Vec3::NEG_Z, Vec3::Y)
+    }
+
+    #[test]
+    fn visible_depth_is_the_deepest_point_of_the_box_inside_the_view() {
+        let (eye, forward) = (Vec3::ZERO, Vec3::NEG_Z);
+        let depth = |m: Mat4, lo: Vec3, hi: Vec3| visible_depth(camera(eye), eye, forward, m, (lo, hi));
+        // Inside a room [-5, 5]³ at its centre, at 90°: the back wall at 5 m bounds the view
+        // (its corners at (±5, ±5, −5) on the pyramid's edges); the corners behind the eye
+        // (8.66 m away, what the farthest-corner rule gave) are not seen.
+        let room = depth(Mat4::IDENTITY, Vec3::splat(-5.0), Vec3::splat(5.0)).unwrap();
+        assert!((room - 5.0).abs() < 1e-4, "{room}");
+        assert!(corner_reach(Mat4::IDENTITY, (Vec3::splat(-5.0), Vec3::splat(5.0)), eye) > 8.66);
+        // Wider than the view: its back face where the pyramid meets it, 20 m.
+        let wide = depth(Mat4::IDENTITY, Vec3::new(-100.0, -100.0, -20.0), Vec3::new(100.0, 100.0, -5.0)).unwrap();
+        assert!((wide - 20.0).abs() < 1e-3, "{wide}");
+        // Behind the eye, or beside the view: nothing seen.
+        assert_eq!(depth(Mat4::IDENTITY, Vec3::new(-1.0, -1.0, 2.0), Vec3::new(1.0, 1.0, 4.0)), None);
+        assert_eq!(depth(Mat4::IDENTITY, Vec3::new(30.0, -1.0, -10.0), Vec3::new(31.0, 1.0, -8.0)), None);
+        // Half in view: a long box along x from −50 to 50 at y ∈ [−1, 1], z ∈ [−12, −10]. Its
+        // deepest visible point is at z = −12 (the view is 24 m wide there): 12 m.
+        let half = depth(Mat4::IDENTITY, Vec3::new(-50.0, -1.0, -12.0), Vec3::new(50.0, 1.0, -10.0)).unwrap();
+        assert!((half - 12.0).abs() < 1e-3, "{half}");
+        // Placed by a pose: a unit box scaled by 2 and moved to z = −30 reaches 32 m.
+        let m = Mat4::from_translation(Vec3::new(0.0, 0.0, -30.0)) * Mat4::from_scale(Vec3::splat(2.0));
+        let placed = depth(m, Vec3::splat(-1.0), Vec3::splat(1.0)).unwrap();
+        assert!((placed - 32.0).abs() < 1e-3, "{placed}");
+        // A flat box (a floor quad, no thickness) is still seen: y = −1 from z = −1 to −9.
+        let floor = depth(Mat4::IDENTITY, Vec3::new(-10.0, -1.0, -9.0), Vec3::new(10.0, -1.0, -1.0)).unwrap();
+        assert!((floor - 9.0).abs() < 1e-3, "{floor}");
     }
 }

@@ -615,10 +615,12 @@ pub struct FroxelOptions {
     pub slices: u32,
     /// View depth `c` (m) of the slice distribution `w(z) = ln(1 + z/c) / ln(1 + far/c)`: even
     /// spacing well below `c`, exponential well beyond; `None`: far / 16, far being the
-    /// farthest point of the scene from the eye over the animation.
+    /// grid's far end, the deepest visible point of the objects over the animation
+    /// (docs/ALGORITHM.md, "Scattering, froxel").
     pub depth_scale: Option<f32>,
-    /// Weight of last frame's grid in each froxel, in [0, 1) (0: no history; the engines use
-    /// about 0.9).
+    /// Weight of last frame's grid in each froxel, in [0, 1) (0: no history, every froxel
+    /// sampled at its centre; the engines use 0.9, with one Halton point a frame, the same in
+    /// every froxel, and four where the history is missing).
     pub history: f32,
 }
 
@@ -641,8 +643,8 @@ pub const MIN_DEPTH_SCALE: f32 = 0.02;
 /// WGSL's `log` is accurate to 2^-21 absolute on [0.5, 2], and each f32 sum 1 + z/c and
 /// 1 + far/c rounds by up to 2^-24, so s is off by up to about N (c/far) 1.25·2^-21. The
 /// slices stay distinct (every depth off by under half a slice) while that is at most 1/2:
-/// c N ≤ 0.4·2^21 far. The grid's `far` is at least 2.05 m (`light::far_plane` of the 1 m
-/// least reach), giving 1.72e6 m; rounded down to 1.6e6 m: `c` up to 25 km at the default 64
+/// c N ≤ 0.4·2^21 far. The grid's `far` is at least 2.05 m (`light::visible_far`'s least,
+/// `light::far_plane` of the 1 m least reach), giving 1.72e6 m; rounded down to 1.6e6 m: `c` up to 25 km at the default 64
 /// slices, 1.5625 km at 1024. Past c ≈ 100 far the slices are already even to 1 %, so a
 /// larger `c` would buy nothing; at 1e8 m, 1 + far/c rounds to 1 and the grid was all zeros.
 pub const MAX_DEPTH_SCALE_TIMES_SLICES: f32 = 1.6e6;

@@ -101,11 +101,14 @@ fn froxel_converges_with_grid() {
                 (format!("tile {tile} px, {slices} slices"), relative_l1(&lsctr(&ctx, &scene, options), &reference))
             })
             .collect();
-        // Bound 2 % at 2-pixel froxels and 512 slices (measured here 1.1–1.5 % on dragon,
-        // 0.5–0.8 % on buddha): what no grid removes is its sampling, one injected point per
-        // froxel interpolated linearly across a shaft's edge in x, y and depth, where the
-        // reference resolves the edge per pixel and per 5 mm sample. Slack 1.15 as for raymarch.
-        assert_converges(name, &errors, 1.15, 0.02);
+        // Bound 1 % at 2-pixel froxels and 512 slices (measured here 0.54 % on dragon, 0.22 %
+        // on buddha, with every froxel sampled at its centre and the grid's far end at the
+        // visible depth; 1.1–1.5 % and 0.5–0.8 % with a random point per froxel and the
+        // farthest box corner as the far end): what no grid removes is its sampling, one
+        // injected point per froxel interpolated linearly across a shaft's edge in x, y and
+        // depth, where the reference resolves the edge per pixel and per 5 mm sample. Slack
+        // 1.15 as for raymarch.
+        assert_converges(name, &errors, 1.15, 0.01);
     }
 }
 

@@ -13,6 +13,8 @@ use super::pareto::{ParetoRow, ParetoRun, Side};
 fn colour(family: &str) -> RGBColor {
     match family {
         "naive" => PALETTE[0],
+        "naive ×2" => RGBColor(190, 190, 190),
+        "naive ×4" => RGBColor(100, 100, 100),
         "hybrid" => PALETTE[1],
         "hybrid ×2" => PALETTE[6],
         "hybrid ×4" => PALETTE[7],
@@ -20,9 +22,15 @@ fn colour(family: &str) -> RGBColor {
         // Outside the shared palette (its eight colours are taken here): magenta.
         "analytic" => RGBColor(215, 45, 140),
         "analytic box" => RGBColor(120, 20, 90),
+        // The peers in their own hues, a shade per scale or froxel size.
         "raymarch" => PALETTE[2],
-        "froxel" => PALETTE[5],
-        "froxel history 0.9" => PALETTE[4],
+        "raymarch ×2" => RGBColor(245, 185, 95),
+        "raymarch ×4" => RGBColor(170, 95, 10),
+        "froxel 16 px" => PALETTE[5],
+        "froxel 8 px" => RGBColor(235, 130, 130),
+        "froxel 4 px" => RGBColor(130, 25, 25),
+        "froxel 16 px history 0.9" => PALETTE[4],
+        "froxel 8 px history 0.9" => RGBColor(195, 150, 225),
         _ => RGBColor(0, 0, 0),
     }
 }

@@ -386,10 +386,11 @@ impl Core {
                 harness.record_surface(encoder, camera, &frames, geometry, &self.targets, timer)
             }
         }
-        // The froxel grid reaches the scene's farthest point from the eye over the animation.
+        // The froxel grid reaches the farthest visible point of the objects over the animation.
         let froxel_far = || {
             let statics = geometry.iter().filter(|(_, o)| !o.desc.animated).map(|(_, o)| (o.pose, o.bounds));
-            far_plane(animated_reach(scene, view.eye).max(static_reach(statics, view.eye)))
+            let forward = view.ray_basis[2].normalize();
+            crate::light::visible_far(scene, statics, view.clip_from_world, view.eye, forward)
         };
         let mut segment = 0u64;
         for (l, p) in self.lights.iter_mut().zip(&plan.lights) {

@@ -5,20 +5,23 @@
 //! [`FroxelOptions::depth_scale`], exponential beyond), in three compute passes
 //! (`froxel.wgsl`):
 //!
-//! 1. `froxel inject`: per froxel, the in-scattered radiance per metre at one point jittered
-//!    inside it, from the shadow map, with the light, phase and attenuation functions of the
-//!    other methods (`common.wgsl`); with [`FroxelOptions::history`] > 0 blended with last
-//!    frame's grid, the jitter changing every frame (the engines' temporal reprojection; the
-//!    camera is that of last frame whenever the history is kept, so the reprojection is the
-//!    identity, and the history is dropped when the camera, light, medium or settings change);
+//! 1. `froxel inject`: per froxel, the in-scattered radiance per metre at its centre, from the
+//!    shadow map, with the light, phase and attenuation functions of the other methods
+//!    (`common.wgsl`); with [`FroxelOptions::history`] > 0 at one point a frame, the same Halton
+//!    (2, 3, 5) offset in every froxel (Unreal's `VolumetricFogTemporalRandom`, Godot's
+//!    per-frame jitter), blended with last frame's grid, and where there is no history the mean
+//!    of [`HISTORY_MISS_SAMPLES`] such points (Unreal's history-miss supersampling) (the
+//!    engines' temporal reprojection; the camera is that of last frame whenever the history is
+//!    kept, so the reprojection is the identity, and the history is dropped when the camera,
+//!    light, medium or settings change);
 //! 2. `froxel integrate`: per column, front to back, in-scattering and transmittance
 //!    (Hillaire's energy-conserving integral over each slice);
 //! 3. `froxel lookup`: per scattering pixel, trilinear interpolation of the integrated grid at
 //!    the pixel's depth into the `Lsctr` target (the naive pass's), so that upsampling,
 //!    composite and read-backs are those of every method.
 //!
-//! Without history the jitter is fixed per froxel, so a frame is a deterministic function of
-//! the scene state, as with the other methods.
+//! Without history every froxel is sampled at its centre, so a frame is a deterministic function
+//! of the scene state, as with the other methods.
 
 use bytemuck::{Pod, Zeroable};
 
@@ -70,7 +73,7 @@ pub struct GridFrame {
     /// Whether last frame's grid belongs to this camera, light, medium and settings (blended in
     /// only then, with the options' weight).
     pub history: bool,
-    /// The renderer's frame sequence number: seeds the jitter when there is history.
+    /// The renderer's frame sequence number: picks the Halton point when there is history.
     pub sequence: u64,
 }
 
@@ -80,7 +83,32 @@ pub struct GridFrame {
 struct FroxelParams {
     grid: [u32; 4],
     depth: [f32; 4],
-    seed: [u32; 4],
+    samples: [u32; 4],
+    offsets: [[f32; 4]; HISTORY_MISS_SAMPLES],
+}
+
+/// Points injected per froxel where a temporal grid has no history (Unreal's
+/// r.VolumetricFog.HistoryMissSupersampleCount default): the Halton points of this frame and the
+/// three before it, so that the first frame after a reset is not one noisy sample.
+pub const HISTORY_MISS_SAMPLES: usize = 4;
+
+/// Element `index` of the Halton sequence in `base` (radical inverse; 0 at index 0).
+pub fn halton(mut index: u32, base: u32) -> f32 {
+    let (mut f, mut r) = (1.0f64, 0.0f64);
+    while index > 0 {
+        f /= base as f64;
+        r += f * (index % base) as f64;
+        index /= base;
+    }
+    r as f32
+}
+
+/// The offset inside a froxel that frame `sequence` of a temporal grid samples, the same for
+/// every froxel (as Unreal's `VolumetricFogTemporalRandom`): the Halton (2, 3, 5) point of index
+/// `1 + sequence mod 1024` (index 0, the cell's corner, is skipped).
+pub fn temporal_offset(sequence: u64) -> [f32; 3] {
+    let index = 1 + (sequence % 1024) as u32;
+    [halton(index, 2), halton(index, 3), halton(index, 5)]
 }
 
 /// The three passes, the grids and the parameters.
@@ -209,10 +237,29 @@ impl FroxelPass {
         let temporal = self.options.history > 0.0;
         let weight = if temporal && history { self.options.history } else { 0.0 };
         let [gx, gy, gz] = self.grid;
+        // Without history the cell centre (what the engines take with their jitter off); with it
+        // this frame's Halton point, or the mean of the last four where the history is missing.
+        let mut offsets = [[0.5f32; 4]; HISTORY_MISS_SAMPLES];
+        let samples = match (temporal, history) {
+            (false, _) => 1,
+            (true, true) => {
+                let [x, y, z] = temporal_offset(sequence);
+                offsets[0] = [x, y, z, 0.0];
+                1
+            }
+            (true, false) => {
+                for (n, o) in offsets.iter_mut().enumerate() {
+                    let [x, y, z] = temporal_offset(sequence.wrapping_sub(n as u64));
+                    *o = [x, y, z, 0.0];
+                }
+                HISTORY_MISS_SAMPLES as u32
+            }
+        };
         let params = FroxelParams {
             grid: [gx, gy, gz, self.options.tile],
             depth: [far, c, 1.0 / (1.0 + far / c).ln(), weight],
-            seed: [if temporal { sequence as u32 } else { 0 }, 0, 0, 0],
+            samples: [samples, 0, 0, 0],
+            offsets,
         };
         queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
         let g0 = frame.bind_group();
@@ -228,6 +275,29 @@ impl FroxelPass {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn halton_points_are_the_radical_inverses_and_fill_the_cell() {
+        // Base 2: 1/2, 1/4, 3/4, 1/8; base 3: 1/3, 2/3, 1/9.
+        let b2: Vec<f32> = (1..=4).map(|i| halton(i, 2)).collect();
+        assert_eq!(b2, [0.5, 0.25, 0.75, 0.125]);
+        let b3: Vec<f32> = (1..=3).map(|i| halton(i, 3)).collect();
+        assert!(
+            (b3[0] - 1.0 / 3.0).abs() < 1e-7 && (b3[1] - 2.0 / 3.0).abs() < 1e-7 && (b3[2] - 1.0 / 9.0).abs() < 1e-7
+        );
+        // 64 frames' points: inside the cell, each octant of it visited (a low-discrepancy
+        // sequence, not one corner over and over), and no two alike.
+        let points: Vec<[f32; 3]> = (0..64).map(temporal_offset).collect();
+        assert!(points.iter().flatten().all(|v| (0.0..1.0).contains(v)));
+        let octants: std::collections::BTreeSet<u32> = points
+            .iter()
+            .map(|p| (p[0] >= 0.5) as u32 | ((p[1] >= 0.5) as u32) << 1 | ((p[2] >= 0.5) as u32) << 2)
+            .collect();
+        assert_eq!(octants.len(), 8);
+        for (a, p) in points.iter().enumerate() {
+            assert!(points[a + 1..].iter().all(|q| q != p), "point {a} repeats");
+        }
+    }
 
     fn with_scale(depth_scale: f32, slices: u32) -> FroxelOptions {
         FroxelOptions { depth_scale: Some(depth_scale), slices, ..FroxelOptions::default() }

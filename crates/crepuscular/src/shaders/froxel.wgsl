@@ -2,9 +2,11 @@
 // Unified Volumetric Rendering in Frostbite", SIGGRAPH 2015): a grid over the view frustum,
 // `grid.w` pixels per froxel in x and y, `grid.z` slices in view depth z spaced by
 // w(z) = ln(1 + z/c) / ln(1 + far/c) (even below c, exponential beyond), three passes:
-// INJECT: per froxel, the in-scattered radiance per metre at one point jittered inside it
-//   (light visibility through the shadow map, phase, light fall-off and attenuation: the very
-//   functions the other methods use); with HISTORY blended with last frame's grid;
+// INJECT: per froxel, the in-scattered radiance per metre at its centre, or with HISTORY at one
+//   point a frame (the same Halton offset in every froxel, as Unreal's and Godot's), blended
+//   with last frame's grid, and the mean of several points where there is no history yet (light
+//   visibility through the shadow map, phase, light fall-off and attenuation: the very
+//   functions the other methods use);
 // INTEGRATE: per column, front to back, Hillaire's energy-conserving step
 //   ∫ e^{-σt t} S dt = S (1 − e^{-σt ℓ}) / σt over each slice of ray length ℓ, times the
 //   transmittance so far; the grid then holds Lsctr from the eye to each slice's far boundary;
@@ -19,8 +21,11 @@ struct FroxelParams {
     // x: far (m, view depth of the last boundary); y: c (m); z: 1 / ln(1 + far/c);
     // w: history weight (0: no history).
     depth: vec4<f32>,
-    // x: jitter seed (changes each frame with history, fixed without).
-    seed: vec4<u32>,
+    // x: the number of points injected per froxel (1, or HISTORY_MISS_SAMPLES on a history miss).
+    samples: vec4<u32>,
+    // The points' offsets inside a froxel, in [0, 1)³ of its x, y and slice, the same for every
+    // froxel: the cell centre without history, one Halton (2, 3, 5) point a frame with it.
+    offsets: array<vec4<f32>, 4>,
 };
 
 @group(1) @binding(0) var<uniform> froxels: FroxelParams;
@@ -50,19 +55,24 @@ fn forward() -> vec3<f32> {
 @group(1) @binding(2) var<storage, read> last_injected: array<vec4<f32>>;
 #endif
 
-fn mix_bits(x: u32) -> u32 {
-    var h = x;
-    h = (h ^ (h >> 16u)) * 0x7feb352du;
-    h = (h ^ (h >> 15u)) * 0x846ca68bu;
-    return h ^ (h >> 16u);
-}
-
-// Three numbers in [0, 1) per froxel and seed.
-fn froxel_jitter(i: u32, j: u32, k: u32, seed: u32) -> vec3<f32> {
-    let h = mix_bits(i * 1973u + j * 9277u + k * 26699u + seed * 0x9e3779b9u + 7u);
-    let a = mix_bits(h ^ 0x68bc21ebu);
-    let b = mix_bits(h ^ 0x02e5be93u);
-    return vec3<f32>(f32(h >> 8u), f32(a >> 8u), f32(b >> 8u)) * (1.0 / 16777216.0);
+// In-scattered radiance per metre of ray at the point of froxel (i, j, k) at offset r, before
+// the eye-side attenuation (the integration's): thesis Eq. 1's integrand times e^{σt·x}.
+fn inscattered(i: u32, j: u32, k: u32, r: vec3<f32>) -> vec3<f32> {
+    let g = froxels.grid;
+    let pixel = (vec2<f32>(f32(i), f32(j)) + r.xy) * f32(g.w);
+    let dir = camera_ray(pixel);
+    let z = depth_at((f32(k) + r.z) / f32(g.z));
+    let x = z / dot(dir, forward());
+    let p = frame.eye.xyz + dir * x;
+    let to_p = p - frame.light_position.xyz;
+    let d2 = dot(to_p, to_p);
+    let d = sqrt(d2);
+    let v = light_visibility(p);
+    // Nothing is scattered inside the light's ball (LIGHT_RADIUS, common.wgsl).
+    if v <= 0.0 || d < LIGHT_RADIUS {
+        return vec3<f32>(0.0);
+    }
+    return v * phase(to_p / d, dir) / d2 * exp(-frame.sigma_t.rgb * d) * frame.sigma_s.rgb * frame.light_intensity.rgb;
 }
 
 @compute @workgroup_size(8, 8, 1)
@@ -74,25 +84,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.x;
     let j = id.y % g.y;
     let k = id.y / g.y;
-    let r = froxel_jitter(i, j, k, froxels.seed.x);
-    let pixel = (vec2<f32>(f32(i), f32(j)) + r.xy) * f32(g.w);
-    let dir = camera_ray(pixel);
-    let z = depth_at((f32(k) + r.z) / f32(g.z));
-    let x = z / dot(dir, forward());
-    let eye = frame.eye.xyz;
-    let p = eye + dir * x;
-    let to_p = p - frame.light_position.xyz;
-    let d2 = dot(to_p, to_p);
-    let d = sqrt(d2);
-    let v = light_visibility(p);
     var s = vec3<f32>(0.0);
-    // Nothing is scattered inside the light's ball (LIGHT_RADIUS, common.wgsl).
-    if v > 0.0 && d >= LIGHT_RADIUS {
-        // In-scattered radiance per metre of ray at p, before the eye-side attenuation (the
-        // integration's): thesis Eq. 1's integrand times e^{σt·x}.
-        s = v * phase(to_p / d, dir) / d2 * exp(-frame.sigma_t.rgb * d) * frame.sigma_s.rgb
-            * frame.light_intensity.rgb;
+    for (var n = 0u; n < froxels.samples.x; n = n + 1u) {
+        s = s + inscattered(i, j, k, froxels.offsets[n].xyz);
     }
+    s = s / f32(froxels.samples.x);
     let index = froxel_index(i, j, k);
 #ifdef HISTORY
     s = mix(s, last_injected[index].rgb, froxels.depth.w);

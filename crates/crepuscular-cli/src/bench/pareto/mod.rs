@@ -13,8 +13,9 @@
 //!   whose reference changed, during motion (history blending shows here).
 //! - Cost: median frame time (wall, GPU finished) and median GPU time per pass.
 //! - The sweep: each method's quality knob (march step for naive, hybrid and adaptive; steps for
-//!   raymarch; grid and slices for froxel, and its history; scatter scale for hybrid and for
-//!   analytic, which has no step).
+//!   raymarch; tile and slices for froxel, Unreal's and Godot's defaults named, and its history
+//!   at steady state; scatter scale for every marching method and for analytic, which has no
+//!   step).
 //!
 //! Writes `pareto.json`, `pareto.md` (a table per scene, the Pareto-optimal configurations
 //! marked, the closing comparison, and analytic against the cheapest hybrid configuration at
@@ -74,10 +75,11 @@ pub(super) fn sweep(scene: &Scene, size: [u32; 2], temporal_only: bool) -> (Vec<
     let mut all = full_sweep(scene, size);
     if temporal_only {
         let step = format!("step {:.3} m", scene.render.march_step);
+        let twins: Vec<(String, String)> =
+            all.iter().filter_map(|c| Some((twin(&c.family)?.to_string(), c.knob.clone()))).collect();
         all.retain(|c| match c.family.as_str() {
             "hybrid" | "adaptive-exact-inf" => c.knob == step,
-            "froxel" => c.knob == "8 px, 64 slices" || c.knob == "4 px, 128 slices",
-            "froxel history 0.9" => true,
+            f if f.starts_with("froxel") => twin(f).is_some() || twins.iter().any(|(tf, tk)| tf == f && *tk == c.knob),
             // No history: their frame-to-frame artefacts are the shadow map's (aliasing of the
             // hard comparison at moving shaft edges against the box filter's).
             "analytic" | "analytic box" => c.knob == "scale 1",
@@ -112,6 +114,55 @@ pub(super) fn skipped_lines(skipped: &[Skipped], scene: &str) -> Vec<String> {
     lines.into_iter().map(|(family, knobs, reason)| format!("{family} ({}): {reason}", knobs.join("; "))).collect()
 }
 
+/// The configuration that differs from a temporal one only by its reuse of last frame: hybrid
+/// for the adaptive method (whose full recompute it is), froxel without history for froxel
+/// with history (the same grid).
+pub(super) fn twin(family: &str) -> Option<&str> {
+    match family {
+        "adaptive-exact-inf" => Some("hybrid"),
+        f => f.strip_suffix(" history 0.9").filter(|f| f.starts_with("froxel")),
+    }
+}
+
+/// Unreal's default froxel grid: r.VolumetricFog.GridPixelSize 16, r.VolumetricFog.GridSizeZ 64.
+pub(super) const UNREAL_DEFAULT: (u32, u32) = (16, 64);
+/// Godot 4's default grid (volumetric_fog/volume_size 64, volume_depth 64) in square tiles:
+/// Godot sizes its grid by count, 64·r × 64/r columns with r = w / ((w + h) / 2), which at
+/// 640×360 is 81×50 (7.9 × 7.2 px); 8 px tiles make 80×45.
+pub(super) const GODOT_DEFAULT: (u32, u32) = (8, 64);
+/// The history weight of the temporal froxel configurations (both engines' default).
+const FROXEL_HISTORY: f32 = 0.9;
+/// The froxel grids of the sweep: tiles of 16, 8 and 4 px, each at 32 to 256 slices (512 too
+/// at 4 px, the finest).
+const FROXEL_GRIDS: [(u32, u32); 13] = [
+    (16, 32),
+    (16, 64),
+    (16, 128),
+    (16, 256),
+    (8, 32),
+    (8, 64),
+    (8, 128),
+    (8, 256),
+    (4, 32),
+    (4, 64),
+    (4, 128),
+    (4, 256),
+    (4, 512),
+];
+/// Frames a temporal froxel configuration renders of its first frame before it is measured, so
+/// that its history is at steady state (at weight 0.9 the history holds about 1 / (1 − 0.9²)
+/// ≈ 5 effective samples after 20 frames, within 2 % of its limit; no reset before measuring).
+pub(super) const HISTORY_WARMUP: u32 = 20;
+
+/// The knob of a froxel configuration: its slices, and the engine whose default it is.
+fn froxel_knob(tile: u32, slices: u32) -> String {
+    match (tile, slices) {
+        UNREAL_DEFAULT => format!("{slices} slices (Unreal's default)"),
+        GODOT_DEFAULT => format!("{slices} slices (≈ Godot's default)"),
+        _ => format!("{slices} slices"),
+    }
+}
+
 fn full_sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
     let step = scene.render.march_step;
     let mut out = Vec::new();
@@ -125,6 +176,19 @@ fn full_sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
     };
     for m in [0.5, 1.0, 2.0] {
         push("naive", format!("step {:.3} m", step * m), Side::Ours, stepped(Method::Naive, m));
+    }
+    // Every ray-marching method gets the scatter scales hybrid and analytic get (the same
+    // depth-aware upsampler), so that a coarser grid is no advantage of ours alone.
+    for (scale, label) in [(ScatterScale::Half, "×2"), (ScatterScale::Quarter, "×4")] {
+        for m in [1.0, 2.0] {
+            let options = RenderOptions { scatter_scale: scale, ..stepped(Method::Naive, m) };
+            push(
+                &format!("naive {label}"),
+                format!("step {:.3} m, scale {}", step * m, scale.divisor()),
+                Side::Ours,
+                options,
+            );
+        }
     }
     for m in [0.5, 1.0, 2.0] {
         push("hybrid", format!("step {:.3} m", step * m), Side::Ours, stepped(Method::Hybrid, m));
@@ -160,15 +224,34 @@ fn full_sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
         let options = RenderOptions { raymarch_steps: steps, ..RenderOptions::new(size, Method::Raymarch) };
         push("raymarch", format!("{steps} steps"), Side::Peer, options);
     }
-    for (tile, slices) in [(16, 32), (8, 64), (4, 128), (4, 256), (4, 512)] {
+    for (scale, label) in [(ScatterScale::Half, "×2"), (ScatterScale::Quarter, "×4")] {
+        for steps in [64, 128, 256] {
+            let options = RenderOptions {
+                raymarch_steps: steps,
+                scatter_scale: scale,
+                ..RenderOptions::new(size, Method::Raymarch)
+            };
+            push(
+                &format!("raymarch {label}"),
+                format!("{steps} steps, scale {}", scale.divisor()),
+                Side::Peer,
+                options,
+            );
+        }
+    }
+    // The grid in two dimensions: a family per froxel size, slices as its knob (the error is
+    // depth-limited at small tiles, so one knob for both hid the better corners).
+    for (tile, slices) in FROXEL_GRIDS {
         let froxel = FroxelOptions { tile, slices, ..FroxelOptions::default() };
         let options = RenderOptions { froxel, ..RenderOptions::new(size, Method::Froxel) };
-        push("froxel", format!("{tile} px, {slices} slices"), Side::Peer, options);
+        push(&format!("froxel {tile} px"), froxel_knob(tile, slices), Side::Peer, options);
     }
-    for (tile, slices) in [(8, 64), (4, 128)] {
-        let froxel = FroxelOptions { tile, slices, history: 0.9, ..FroxelOptions::default() };
+    // The engines' temporal configurations at their defaults: history weight 0.9 (Unreal's
+    // r.VolumetricFog.HistoryWeight, Godot's temporal_reprojection_amount).
+    for (tile, slices) in [UNREAL_DEFAULT, GODOT_DEFAULT] {
+        let froxel = FroxelOptions { tile, slices, history: FROXEL_HISTORY, ..FroxelOptions::default() };
         let options = RenderOptions { froxel, ..RenderOptions::new(size, Method::Froxel) };
-        push("froxel history 0.9", format!("{tile} px, {slices} slices"), Side::Peer, options);
+        push(&format!("froxel {tile} px history 0.9"), froxel_knob(tile, slices), Side::Peer, options);
     }
     out
 }
@@ -279,8 +362,9 @@ fn render_reference(
     Ok((Reference { lsctr, ldr }, summary))
 }
 
-/// Renders `config` (warm-up frames, history reset, then frames `0..frames`) and measures it
-/// against `reference`.
+/// Renders `config` (warm-up frames, history reset, then frames `0..frames`; a temporal froxel
+/// configuration renders frame 0 [`HISTORY_WARMUP`] times instead, keeping its history) and
+/// measures it against `reference`.
 #[allow(clippy::too_many_arguments)]
 fn measure(
     ctx: &GpuContext,
@@ -294,11 +378,19 @@ fn measure(
 ) -> anyhow::Result<ParetoRow> {
     let mut r = Renderer::new(ctx, scene, config.options)
         .with_context(|| format!("{} {} {}", scene.name, config.family, config.knob))?;
-    for index in 0..warmup {
-        r.render(ctx, scene, index)?;
-        bar.inc(1);
+    if config.options.method == Method::Froxel && config.options.froxel.history > 0.0 {
+        // The engines' history at steady state: the first frame over and over, no reset.
+        for _ in 0..warmup.max(HISTORY_WARMUP) {
+            r.render(ctx, scene, 0)?;
+        }
+        bar.inc(warmup as u64);
+    } else {
+        for index in 0..warmup {
+            r.render(ctx, scene, index)?;
+            bar.inc(1);
+        }
+        r.reset_history();
     }
-    r.reset_history();
     let (mut times, mut passes, mut errors, mut flips) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut flicker, mut flicker_sum) = (0.0, 0.0);
     let (mut ghost_err, mut ghost_sum) = (0.0, 0.0);

@@ -8,7 +8,7 @@
 
 use crepuscular::renderer::Method;
 
-use super::{skipped_lines, ParetoRow, ParetoRun, SceneReference, Side};
+use super::{skipped_lines, twin, ParetoRow, ParetoRun, SceneReference, Side};
 
 fn pct(v: f64) -> String {
     let p = v * 100.0;
@@ -23,19 +23,18 @@ fn opt_pct(v: Option<f64>) -> String {
     v.map(pct).unwrap_or_else(|| "–".into())
 }
 
-/// Where peers stand on the Pareto front below `limit` error, per scene, in words.
+/// Where peers stand on the Pareto front below `limit` error (infinite: the whole front), per
+/// scene, in words.
 pub(super) fn closing_note(run: &ParetoRun, limit: f64) -> Vec<String> {
+    let scope =
+        if limit.is_finite() { format!("below {:.0} % error", limit * 100.0) } else { "at any error".to_string() };
     let mut lines = Vec::new();
     for reference in &run.references {
         let rows: Vec<&ParetoRow> = run.results.iter().filter(|r| r.scene == reference.scene).collect();
         let peers_on_front: Vec<&&ParetoRow> =
             rows.iter().filter(|r| r.pareto && r.side == Side::Peer && r.lsctr_error_mean < limit).collect();
         if peers_on_front.is_empty() {
-            lines.push(format!(
-                "**{}**: below {:.0} % error the Pareto front is ours alone.",
-                reference.scene,
-                limit * 100.0
-            ));
+            lines.push(format!("**{}**: {scope} the Pareto front is ours alone.", reference.scene));
             continue;
         }
         let mut parts = Vec::new();
@@ -66,12 +65,7 @@ pub(super) fn closing_note(run: &ParetoRun, limit: f64) -> Vec<String> {
                 ),
             });
         }
-        lines.push(format!(
-            "**{}**: a peer beats us below {:.0} % error: {}.",
-            reference.scene,
-            limit * 100.0,
-            parts.join("; ")
-        ));
+        lines.push(format!("**{}**: a peer is on the front {scope}: {}.", reference.scene, parts.join("; ")));
     }
     lines
 }
@@ -126,17 +120,6 @@ pub(super) fn analytic_note(references: &[SceneReference], results: &[ParetoRow]
     lines
 }
 
-/// The configuration that differs from a temporal one only by its reuse of last frame: hybrid
-/// for the adaptive method (whose full recompute it is), froxel without history for froxel
-/// with history.
-fn twin(family: &str) -> Option<&'static str> {
-    match family {
-        "adaptive-exact-inf" => Some("hybrid"),
-        "froxel history 0.9" => Some("froxel"),
-        _ => None,
-    }
-}
-
 /// Flicker and ghosting of the temporal configurations beside their twins': what reusing last
 /// frame adds.
 fn temporal_table(run: &ParetoRun) -> String {
@@ -168,7 +151,7 @@ fn temporal_table(run: &ParetoRun) -> String {
 pub(in crate::bench) fn markdown(run: &ParetoRun) -> String {
     let mut s = String::new();
     s.push_str(&format!(
-        "- adapter: {} ({}, {:?}, {})\n- size: {}x{}\n- frames: {} per configuration (frames 0–{} of each scene), after {} warm-up frame(s) and a history reset\n- run time: {:.0} s ({:.1} min)\n\n",
+        "- adapter: {} ({}, {:?}, {})\n- size: {}x{}\n- frames: {} per configuration (frames 0–{} of each scene), after {} warm-up frame(s) and a history reset (a temporal froxel configuration: its first frame {} times, its history kept)\n- run time: {:.0} s ({:.1} min)\n\n",
         run.adapter.name,
         run.adapter.backend,
         run.adapter.device_type,
@@ -178,6 +161,7 @@ pub(in crate::bench) fn markdown(run: &ParetoRun) -> String {
         run.frames,
         run.frames.saturating_sub(1),
         run.warmup,
+        run.warmup.max(super::HISTORY_WARMUP),
         run.wall_s,
         run.wall_s / 60.0
     ));
@@ -230,6 +214,10 @@ pub(in crate::bench) fn markdown(run: &ParetoRun) -> String {
     );
     s.push_str(&temporal_table(run));
     for line in closing_note(run, 0.02) {
+        s.push_str(&format!("- {line}\n"));
+    }
+    s.push_str("\nThe whole front, the fast end included:\n\n");
+    for line in closing_note(run, f64::INFINITY) {
         s.push_str(&format!("- {line}\n"));
     }
     let analytic = analytic_note(&run.references, &run.results);

@@ -63,3 +63,59 @@ fn relative_l1_over_selected_pixels() {
     assert!((relative_l1(&a, &r, None) - 0.5 / 9.0).abs() < 1e-12);
     assert_eq!(relative_l1(&a, &r, Some(&[false, true])), 0.0);
 }
+
+#[test]
+fn every_marching_method_gets_the_scales_and_froxel_a_grid_in_two_dimensions() {
+    let scene = crepuscular::scene::builtin::resolve_scene("dragon").unwrap();
+    let (configs, skipped) = sweep(&scene, [64, 36], false);
+    assert!(skipped.is_empty(), "{}", skipped.len());
+    let scales = |family: &str| -> Vec<u32> {
+        configs.iter().filter(|c| c.family == family).map(|c| c.options.scatter_scale.divisor()).collect()
+    };
+    for (family, scale) in [("naive ×2", 2), ("naive ×4", 4), ("raymarch ×2", 2), ("raymarch ×4", 4)] {
+        let s = scales(family);
+        assert!(!s.is_empty() && s.iter().all(|&d| d == scale), "{family}: {s:?}");
+    }
+    // Every tile at several slice counts, the engines' defaults named by their knob.
+    for tile in [16, 8, 4] {
+        let slices: Vec<u32> = configs
+            .iter()
+            .filter(|c| c.family == format!("froxel {tile} px"))
+            .map(|c| c.options.froxel.slices)
+            .collect();
+        assert!(
+            slices.len() >= 4
+                && configs
+                    .iter()
+                    .filter(|c| c.family == format!("froxel {tile} px"))
+                    .all(|c| c.options.froxel.tile == tile),
+            "{tile}: {slices:?}"
+        );
+    }
+    let knob = |family: &str, slices: u32| {
+        configs.iter().find(|c| c.family == family && c.options.froxel.slices == slices).map(|c| c.knob.clone())
+    };
+    assert_eq!(knob("froxel 16 px", 64).as_deref(), Some("64 slices (Unreal's default)"));
+    assert_eq!(knob("froxel 8 px", 64).as_deref(), Some("64 slices (≈ Godot's default)"));
+    // The temporal configurations: history 0.9, each with its twin recomputed every frame.
+    for c in configs.iter().filter(|c| c.options.froxel.history > 0.0) {
+        let t = twin(&c.family).unwrap_or_else(|| panic!("{} has no twin", c.family));
+        assert!(configs.iter().any(|o| o.family == t && o.knob == c.knob && o.options.froxel.history == 0.0), "{t}");
+    }
+    // --temporal-only keeps the temporal configurations and their twins, nothing else of froxel.
+    let (temporal, _) = sweep(&scene, [64, 36], true);
+    let froxels: Vec<(&str, &str)> = temporal
+        .iter()
+        .filter(|c| c.family.starts_with("froxel"))
+        .map(|c| (c.family.as_str(), c.knob.as_str()))
+        .collect();
+    assert_eq!(froxels.len(), 4, "{froxels:?}");
+}
+
+#[test]
+fn twins_are_the_same_configuration_without_reuse() {
+    assert_eq!(twin("adaptive-exact-inf"), Some("hybrid"));
+    assert_eq!(twin("froxel 16 px history 0.9"), Some("froxel 16 px"));
+    assert_eq!(twin("froxel 8 px"), None);
+    assert_eq!(twin("raymarch history 0.9"), None);
+}
