@@ -200,6 +200,7 @@ fn pareto_writes_rows_front_table_and_chart() {
         "naive",
         "hybrid",
         "adaptive-exact-inf",
+        "adaptive-exact-inf hybrid",
         "analytic",
         "analytic box",
         "raymarch",

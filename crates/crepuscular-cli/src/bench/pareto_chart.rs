@@ -19,6 +19,7 @@ fn colour(family: &str) -> RGBColor {
         "hybrid ×2" => PALETTE[6],
         "hybrid ×4" => PALETTE[7],
         "adaptive-exact-inf" => PALETTE[3],
+        "adaptive-exact-inf hybrid" => RGBColor(30, 100, 45),
         // Outside the shared palette (its eight colours are taken here): magenta.
         "analytic" => RGBColor(215, 45, 140),
         "analytic box" => RGBColor(120, 20, 90),

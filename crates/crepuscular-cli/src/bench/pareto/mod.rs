@@ -31,7 +31,7 @@ use anyhow::Context;
 use crepuscular::gpu::GpuContext;
 use crepuscular::renderer::{Method, RenderOptions, Renderer};
 use crepuscular::scene::Scene;
-use crepuscular::{FroxelOptions, MaskKind, Reuse, ScatterScale, ShadowFilter};
+use crepuscular::{Base, FroxelOptions, MaskKind, Reuse, ScatterScale, ShadowFilter};
 use indicatif::ProgressBar;
 use serde::Serialize;
 
@@ -78,7 +78,8 @@ pub(super) fn sweep(scene: &Scene, size: [u32; 2], temporal_only: bool) -> (Vec<
         let twins: Vec<(String, String)> =
             all.iter().filter_map(|c| Some((twin(&c.family)?.to_string(), c.knob.clone()))).collect();
         all.retain(|c| match c.family.as_str() {
-            "hybrid" | "adaptive-exact-inf" => c.knob == step,
+            "hybrid" | "adaptive-exact-inf hybrid" => c.knob == step,
+            "adaptive-exact-inf" => c.knob == "scale 1",
             f if f.starts_with("froxel") => twin(f).is_some() || twins.iter().any(|(tf, tk)| tf == f && *tk == c.knob),
             // No history: their frame-to-frame artefacts are the shadow map's (aliasing of the
             // hard comparison at moving shaft edges against the box filter's).
@@ -114,12 +115,13 @@ pub(super) fn skipped_lines(skipped: &[Skipped], scene: &str) -> Vec<String> {
     lines.into_iter().map(|(family, knobs, reason)| format!("{family} ({}): {reason}", knobs.join("; "))).collect()
 }
 
-/// The configuration that differs from a temporal one only by its reuse of last frame: hybrid
-/// for the adaptive method (whose full recompute it is), froxel without history for froxel
-/// with history (the same grid).
+/// The configuration that differs from a temporal one only by its reuse of last frame: the
+/// adaptive method's base (whose full recompute it is: analytic, or hybrid), froxel without
+/// history for froxel with history (the same grid).
 pub(super) fn twin(family: &str) -> Option<&str> {
     match family {
-        "adaptive-exact-inf" => Some("hybrid"),
+        "adaptive-exact-inf" => Some("analytic"),
+        "adaptive-exact-inf hybrid" => Some("hybrid"),
         f => f.strip_suffix(" history 0.9").filter(|f| f.starts_with("froxel")),
     }
 }
@@ -215,11 +217,22 @@ fn full_sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
         };
         push("analytic box", format!("scale {}", scale.divisor()), Side::Ours, options);
     }
-    for m in [0.5, 1.0] {
-        // The exact mask, never a forced full frame: bit-exact reuse of hybrid.
-        let options = RenderOptions { mask: MaskKind::Exact, reuse: Reuse::Never, ..stepped(Method::Adaptive, m) };
-        push("adaptive-exact-inf", format!("step {:.3} m", step * m), Side::Ours, options);
+    for scale in ScatterScale::ALL {
+        // The exact mask, never a forced full frame: bit-exact reuse of analytic (the default
+        // base), at each of its scales.
+        let options = RenderOptions {
+            mask: MaskKind::Exact,
+            reuse: Reuse::Never,
+            base: Base::Analytic,
+            scatter_scale: scale,
+            ..RenderOptions::new(size, Method::Adaptive)
+        };
+        push("adaptive-exact-inf", format!("scale {}", scale.divisor()), Side::Ours, options);
     }
+    // The thesis's pairing: bit-exact reuse of hybrid, at the scene's step.
+    let options =
+        RenderOptions { mask: MaskKind::Exact, reuse: Reuse::Never, base: Base::Hybrid, ..stepped(Method::Adaptive, 1.0) };
+    push("adaptive-exact-inf hybrid", format!("step {step:.3} m"), Side::Ours, options);
     for steps in [32, 64, 128, 256] {
         let options = RenderOptions { raymarch_steps: steps, ..RenderOptions::new(size, Method::Raymarch) };
         push("raymarch", format!("{steps} steps"), Side::Peer, options);

@@ -114,7 +114,8 @@ fn every_marching_method_gets_the_scales_and_froxel_a_grid_in_two_dimensions() {
 
 #[test]
 fn twins_are_the_same_configuration_without_reuse() {
-    assert_eq!(twin("adaptive-exact-inf"), Some("hybrid"));
+    assert_eq!(twin("adaptive-exact-inf"), Some("analytic"));
+    assert_eq!(twin("adaptive-exact-inf hybrid"), Some("hybrid"));
     assert_eq!(twin("froxel 16 px history 0.9"), Some("froxel 16 px"));
     assert_eq!(twin("froxel 8 px"), None);
     assert_eq!(twin("raymarch history 0.9"), None);
