@@ -230,8 +230,12 @@ fn full_sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
         push("adaptive-exact-inf", format!("scale {}", scale.divisor()), Side::Ours, options);
     }
     // The thesis's pairing: bit-exact reuse of hybrid, at the scene's step.
-    let options =
-        RenderOptions { mask: MaskKind::Exact, reuse: Reuse::Never, base: Base::Hybrid, ..stepped(Method::Adaptive, 1.0) };
+    let options = RenderOptions {
+        mask: MaskKind::Exact,
+        reuse: Reuse::Never,
+        base: Base::Hybrid,
+        ..stepped(Method::Adaptive, 1.0)
+    };
     push("adaptive-exact-inf hybrid", format!("step {step:.3} m"), Side::Ours, options);
     for steps in [32, 64, 128, 256] {
         let options = RenderOptions { raymarch_steps: steps, ..RenderOptions::new(size, Method::Raymarch) };
