@@ -90,8 +90,9 @@ pub struct BenchArgs {
     /// --frames, --warmup and --out only.
     #[arg(long)]
     pub pareto: bool,
-    /// With --pareto: only the temporal configurations and their twins (adaptive-exact-inf and
-    /// hybrid at the scene's step; froxel with and without history), for long animations.
+    /// With --pareto: only the temporal configurations and their twins (adaptive-exact-inf over
+    /// analytic at scale 1 and over hybrid at the scene's step, beside analytic and hybrid;
+    /// froxel at Unreal's and Godot's defaults with and without history), for long animations.
     #[arg(long)]
     pub temporal_only: bool,
     /// Instead of the matrix: frame and per-pass time against the number of lights, at each of
