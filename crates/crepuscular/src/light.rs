@@ -87,7 +87,8 @@ pub fn visible_far(
 /// `clip_from_world`'s view pyramid, or `None` when none of it does. The part is the convex
 /// intersection of the box's six planes and the pyramid's four (x ≥ −w, x ≤ w, y ≥ −w, y ≤ w of
 /// clip space), so its deepest point is one of its vertices: every point where three of the
-/// ten planes meet and that no other plane cuts off, in f64, in object space.
+/// ten planes meet and that no other plane cuts off, in f64, in object space (a box wholly
+/// inside or wholly beside the pyramid is decided from its corners alone).
 pub fn visible_depth(clip_from_world: Mat4, eye: Vec3, forward: Vec3, m: Mat4, (lo, hi): (Vec3, Vec3)) -> Option<f32> {
     let clip = (clip_from_world * m).as_dmat4();
     let (r0, r1, r3) = (clip.row(0), clip.row(1), clip.row(3));
@@ -113,6 +114,18 @@ pub fn visible_depth(clip_from_world: Mat4, eye: Vec3, forward: Vec3, m: Mat4, (
         f.dot(m.z_axis.truncate()),
         f.dot(m.w_axis.truncate()) - f.dot(eye.as_dvec3()),
     );
+    // The common cases without the enumeration (a camera move recomputes this for every
+    // object): a box wholly outside one side plane is not seen; a box wholly inside all four is
+    // its own intersection, whose deepest point is its deepest corner.
+    let corners = box_corners(Vec3::ZERO, Vec3::ONE).map(|k| lo + (hi - lo) * k.as_dvec3());
+    let side = |q: &DVec4, c: &DVec3| q.truncate().dot(*c) + q.w;
+    if planes[..4].iter().any(|q| corners.iter().all(|c| side(q, c) < 0.0)) {
+        return None;
+    }
+    if planes[..4].iter().all(|q| corners.iter().all(|c| side(q, c) >= 0.0)) {
+        let d = corners.iter().map(|c| depth.truncate().dot(*c) + depth.w).fold(f64::MIN, f64::max);
+        return Some(d as f32);
+    }
     let scale = lo.abs().max(hi.abs()).max_element().max(1.0);
     let mut deepest: Option<f64> = None;
     for a in 0..planes.len() {
@@ -272,6 +285,9 @@ mod tests {
         // deepest visible point is at z = −12 (the view is 24 m wide there): 12 m.
         let half = depth(Mat4::IDENTITY, Vec3::new(-50.0, -1.0, -12.0), Vec3::new(50.0, 1.0, -10.0)).unwrap();
         assert!((half - 12.0).abs() < 1e-3, "{half}");
+        // Wholly in view (decided from its corners): its deepest corner, 12 m.
+        let inside = depth(Mat4::IDENTITY, Vec3::new(-1.0, -1.0, -12.0), Vec3::new(1.0, 1.0, -10.0)).unwrap();
+        assert!((inside - 12.0).abs() < 1e-4, "{inside}");
         // Placed by a pose: a unit box scaled by 2 and moved to z = −30 reaches 32 m.
         let m = Mat4::from_translation(Vec3::new(0.0, 0.0, -30.0)) * Mat4::from_scale(Vec3::splat(2.0));
         let placed = depth(m, Vec3::splat(-1.0), Vec3::splat(1.0)).unwrap();
