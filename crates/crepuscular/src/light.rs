@@ -92,6 +92,7 @@ pub fn visible_far(
 pub fn visible_depth(clip_from_world: Mat4, eye: Vec3, forward: Vec3, m: Mat4, (lo, hi): (Vec3, Vec3)) -> Option<f32> {
     let clip = (clip_from_world * m).as_dmat4();
     let (r0, r1, r3) = (clip.row(0), clip.row(1), clip.row(3));
+    let corners = box_corners(lo, hi).map(Vec3::as_dvec3);
     let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
     // Planes (n, d) with the inside at n·p + d ≥ 0.
     let planes: [DVec4; 10] = [
@@ -117,7 +118,6 @@ pub fn visible_depth(clip_from_world: Mat4, eye: Vec3, forward: Vec3, m: Mat4, (
     // The common cases without the enumeration (a camera move recomputes this for every
     // object): a box wholly outside one side plane is not seen; a box wholly inside all four is
     // its own intersection, whose deepest point is its deepest corner.
-    let corners = box_corners(Vec3::ZERO, Vec3::ONE).map(|k| lo + (hi - lo) * k.as_dvec3());
     let side = |q: &DVec4, c: &DVec3| q.truncate().dot(*c) + q.w;
     if planes[..4].iter().any(|q| corners.iter().all(|c| side(q, c) < 0.0)) {
         return None;
@@ -138,10 +138,7 @@ pub fn visible_depth(clip_from_world: Mat4, eye: Vec3, forward: Vec3, m: Mat4, (
                     continue;
                 }
                 let p = rows.inverse() * DVec3::new(-pa.w, -pb.w, -pc.w);
-                let inside = planes.iter().all(|q| {
-                    let n = q.truncate();
-                    n.dot(p) + q.w >= -1e-9 * (n.length() * scale + q.w.abs())
-                });
+                let inside = planes.iter().all(|q| side(q, &p) >= -1e-9 * (q.truncate().length() * scale + q.w.abs()));
                 if inside {
                     let d = depth.truncate().dot(p) + depth.w;
                     deepest = Some(deepest.map_or(d, |e| e.max(d)));

@@ -50,7 +50,7 @@ pub(super) enum Side {
 /// One point of the sweep.
 #[derive(Clone, Debug)]
 pub(super) struct Config {
-    /// The family drawn as one line (`naive`, `hybrid ×2`, `froxel history 0.9`, …).
+    /// The family drawn as one line (`naive`, `hybrid ×2`, `froxel 16 px history 0.9`, …).
     pub(super) family: String,
     /// The knob's value, as the table shows it.
     pub(super) knob: String,
@@ -122,7 +122,7 @@ pub(super) fn twin(family: &str) -> Option<&str> {
     match family {
         "adaptive-exact-inf" => Some("analytic"),
         "adaptive-exact-inf hybrid" => Some("hybrid"),
-        f => f.strip_suffix(" history 0.9").filter(|f| f.starts_with("froxel")),
+        f => f.strip_suffix(HISTORY_SUFFIX).filter(|f| f.starts_with("froxel")),
     }
 }
 
@@ -134,6 +134,8 @@ pub(super) const UNREAL_DEFAULT: (u32, u32) = (16, 64);
 pub(super) const GODOT_DEFAULT: (u32, u32) = (8, 64);
 /// The history weight of the temporal froxel configurations (both engines' default).
 const FROXEL_HISTORY: f32 = 0.9;
+/// What a temporal froxel family's name adds to its twin's (`froxel 16 px history 0.9`).
+const HISTORY_SUFFIX: &str = " history 0.9";
 /// The froxel grids of the sweep: tiles of 16, 8 and 4 px, each at 32 to 256 slices (512 too
 /// at 4 px, the finest).
 const FROXEL_GRIDS: [(u32, u32); 13] = [
@@ -152,8 +154,9 @@ const FROXEL_GRIDS: [(u32, u32); 13] = [
     (4, 512),
 ];
 /// Frames a temporal froxel configuration renders of its first frame before it is measured, so
-/// that its history is at steady state (at weight 0.9 the history holds about 1 / (1 − 0.9²)
-/// ≈ 5 effective samples after 20 frames, within 2 % of its limit; no reset before measuring).
+/// that its history is at steady state: at weight h = 0.9 an exponential history tends to
+/// (1 + h) / (1 − h) = 19 effective samples, and after 20 frames (the first of four points)
+/// holds 18.0 of them; no reset before measuring.
 pub(super) const HISTORY_WARMUP: u32 = 20;
 
 /// The knob of a froxel configuration: its slices, and the engine whose default it is.
@@ -268,7 +271,7 @@ fn full_sweep(scene: &Scene, size: [u32; 2]) -> Vec<Config> {
     for (tile, slices) in [UNREAL_DEFAULT, GODOT_DEFAULT] {
         let froxel = FroxelOptions { tile, slices, history: FROXEL_HISTORY, ..FroxelOptions::default() };
         let options = RenderOptions { froxel, ..RenderOptions::new(size, Method::Froxel) };
-        push(&format!("froxel {tile} px history 0.9"), froxel_knob(tile, slices), Side::Peer, options);
+        push(&format!("froxel {tile} px{HISTORY_SUFFIX}"), froxel_knob(tile, slices), Side::Peer, options);
     }
     out
 }
