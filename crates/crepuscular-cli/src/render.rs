@@ -80,6 +80,11 @@ pub struct RenderArgs {
     /// and, for adaptive, the mask (1 recomputed, 0 reused).
     #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "pfm", value_name = "FORMAT")]
     pub hdr: Option<HdrFormat>,
+    /// Anti-aliasing: K×K surface samples per pixel (1 to 8; 1: one at the pixel centre), and
+    /// at depth edges the in-scattering averaged over the pixel's area. The final image
+    /// (frame_NNNN.png, the radiance of --hdr) is the area's mean; lsctr stays the centre's.
+    #[arg(long, default_value_t = 1, value_name = "K", allow_negative_numbers = true)]
+    pub aa: u32,
 }
 
 #[derive(Serialize)]
@@ -110,6 +115,8 @@ struct Head<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     reuse: Option<String>,
     scatter_scale: u32,
+    /// Surface samples per pixel side (`--aa`).
+    antialias: u32,
     /// The in-scattering's shadow-map filter in effect (bilinear, hard or box).
     shadow_filter: &'static str,
     size: [u32; 2],
@@ -262,12 +269,13 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     // Locked from here on; removed again (if created) when the run fails before its first
     // frame, an interruption in set-up included (it is looked at after each step).
     let mut out = OutputDir::open(&out_path, owns)?;
-    let mut renderer = Renderer::new(&ctx, &scene, options)?;
+    let mut renderer =
+        Renderer::new(&ctx, &scene, options)?.with_antialias(&ctx.device, &ctx.queue, &scene, args.aa)?;
     in_set_up()?;
     // The reference of --check: the same method and path with every tile recomputed every frame.
     let mut reference = if args.check {
         let full = RenderOptions { reuse: crepuscular::Reuse::ALWAYS, ..options };
-        Some(Renderer::new(&ctx, &scene, full)?)
+        Some(Renderer::new(&ctx, &scene, full)?.with_antialias(&ctx.device, &ctx.queue, &scene, args.aa)?)
     } else {
         None
     };
@@ -281,6 +289,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         mask: adaptive.then_some(options.mask.name()),
         reuse: adaptive.then(|| options.reuse.frames().map_or("inf".into(), |n| n.to_string())),
         scatter_scale,
+        antialias: args.aa,
         shadow_filter: options.shadow_filter().name(),
         size,
         adapter: &ctx.adapter,

@@ -21,6 +21,7 @@ use crate::core::{Core, DsSource, Harness, Output, Poses};
 use crate::error::Result;
 use crate::gpu::profiling::PassTimer;
 use crate::gpu::{readback, GpuContext};
+use crate::passes::antialias::AntialiasPass;
 use crate::passes::composite::CompositePass;
 use crate::passes::frame::FrameResources;
 use crate::passes::geometry::SceneGeometry;
@@ -29,6 +30,8 @@ use crate::passes::surface_targets::SurfaceTargets;
 use crate::scene::Scene;
 
 pub use crate::core::{HostDepth, HostView, CAMERA_NEAR};
+/// The largest [`Renderer::with_antialias`] factor (samples per pixel side).
+pub const MAX_ANTIALIAS: u32 = crate::passes::antialias::MAX_FACTOR;
 pub use crate::options::{
     Arm, Base, FrameStats, FrameTicket, FroxelOptions, MaskTile, MaskedPass, Method, RenderOptions, Reuse,
     ScatterScale, ShadowFilter, ARM_PASSES, DEFAULT_FALLBACK_COVERAGE, DEFAULT_MEMORY_BUDGET, DEFAULT_RAYMARCH_STEPS,
@@ -64,16 +67,30 @@ pub struct FrameTiming {
 struct OwnPasses {
     surface: SurfacePass,
     tone_map: CompositePass,
+    /// The supersampled surfaces and the edges' in-scattering (factor ≥ 2 only).
+    antialias: Option<AntialiasPass>,
 }
 
 impl OwnPasses {
-    /// The passes over `core`'s frame uniform, mesh buffers, `(Ls, ds)` target and `Lsctr`.
-    fn new(device: &wgpu::Device, core: &Core) -> Self {
+    /// The passes over `core`'s frame uniform, mesh buffers, `(Ls, ds)` target and `Lsctr`, at
+    /// `antialias` samples per pixel side (1: the pixel centres alone).
+    fn new(device: &wgpu::Device, queue: &wgpu::Queue, core: &Core, antialias: u32) -> Self {
         let (frame, targets) = (core.frame(), core.targets());
-        Self {
-            surface: SurfacePass::new(device, frame, core.geometry()),
-            tone_map: CompositePass::new(device, frame, &targets.view, core.lsctr_view(), core.size()),
+        let surface = SurfacePass::new(device, frame, core.geometry());
+        if antialias < 2 {
+            let tone_map = CompositePass::new(device, frame, &targets.view, core.lsctr_view(), core.size());
+            return Self { surface, tone_map, antialias: None };
         }
+        let filter = core.options().shadow_filter();
+        let aa =
+            AntialiasPass::new(device, queue, frame, &targets.view, core.lsctr_view(), core.size(), antialias, filter);
+        let tone_map = CompositePass::antialiased(device, frame, &aa, core.lsctr_view(), core.size());
+        Self { surface, tone_map, antialias: Some(aa) }
+    }
+
+    /// Samples per pixel side.
+    fn factor(&self) -> u32 {
+        self.antialias.as_ref().map_or(1, |a| a.factor)
     }
 }
 
@@ -87,11 +104,23 @@ impl Harness for OwnPasses {
         targets: &SurfaceTargets,
         timer: &mut PassTimer,
     ) {
-        self.surface.record(encoder, camera, lights, geometry, targets, timer);
+        self.surface.record(encoder, "surface", camera, lights, geometry, targets, timer);
+        if let Some(aa) = &self.antialias {
+            aa.record_samples(encoder, &self.surface, camera, lights, geometry, timer);
+        }
     }
 
-    fn record_output(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer) {
-        self.tone_map.record(encoder, frame, timer);
+    fn record_output(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        camera: &FrameResources,
+        volumetric: &[&FrameResources],
+        timer: &mut PassTimer,
+    ) {
+        if let Some(aa) = &self.antialias {
+            aa.record_edges(encoder, camera, volumetric, timer);
+        }
+        self.tone_map.record(encoder, camera, timer);
     }
 }
 
@@ -105,9 +134,9 @@ pub struct Renderer {
 impl Renderer {
     /// Builds the passes for `scene`.
     pub fn new(ctx: &GpuContext, scene: &Scene, options: RenderOptions) -> Result<Self> {
-        Self::check_memory(&ctx.device, scene, &options)?;
+        Self::check_memory(&ctx.device, scene, &options, 1)?;
         let core = Core::new(ctx, scene, options)?;
-        let own = ctx.scoped("renderer creation", || OwnPasses::new(&ctx.device, &core))?;
+        let own = ctx.scoped("renderer creation", || OwnPasses::new(&ctx.device, &ctx.queue, &core, 1))?;
         Ok(Self { core, own })
     }
 
@@ -142,9 +171,9 @@ impl Renderer {
         scene: &Scene,
         options: RenderOptions,
     ) -> Result<Self> {
-        Self::check_memory(device, scene, &options)?;
+        Self::check_memory(device, scene, &options, 1)?;
         let core = Core::from_device(device, queue, scene, &Core::scene_lights(scene, 0), options)?;
-        let own = OwnPasses::new(device, &core);
+        let own = OwnPasses::new(device, queue, &core, 1);
         Ok(Self { core, own })
     }
 
@@ -163,21 +192,50 @@ impl Renderer {
         scene: &Scene,
         options: RenderOptions,
     ) -> Result<Self> {
-        Self::check_memory(device, scene, &options)?;
+        let factor = self.own.factor();
+        Self::check_memory(device, scene, &options, factor)?;
         let (core, rebuilt) = self.core.reconfigured(device, queue, scene, options)?;
-        let own = if rebuilt { OwnPasses::new(device, &core) } else { self.own };
+        let own = if rebuilt { OwnPasses::new(device, queue, &core, factor) } else { self.own };
         Ok(Self { core, own })
+    }
+
+    /// This renderer with its surfaces supersampled at `factor`×`factor` samples per pixel
+    /// (1: one sample at the pixel centre, as built; at most [`MAX_ANTIALIAS`]) and the
+    /// in-scattering at depth edges averaged over the pixel's area (`passes/antialias.rs`,
+    /// docs/ALGORITHM.md "Anti-aliased edges"): the final image (`read_radiance`, `read_ldr`)
+    /// is the pixel's area mean; `Lsctr` and every other read-back stay the centre's. Kept
+    /// through [`Self::reconfigured`]. `scene` is the one it was built for (the memory check).
+    pub fn with_antialias(
+        self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        factor: u32,
+    ) -> Result<Self> {
+        if !(1..=MAX_ANTIALIAS).contains(&factor) {
+            return Err(crate::Error::InvalidOption(format!(
+                "antialias must be in [1, {MAX_ANTIALIAS}] samples per pixel side, got {factor}"
+            )));
+        }
+        Self::check_memory(device, scene, &self.core.options(), factor)?;
+        let own = OwnPasses::new(device, queue, &self.core, factor);
+        Ok(Self { own, ..self })
+    }
+
+    /// Samples per pixel side of the surfaces (see [`Self::with_antialias`]).
+    pub fn antialias(&self) -> u32 {
+        self.own.factor()
     }
 
     /// The memory check of the core and this harness's own targets together (see
     /// [`RenderOptions::memory_budget`]), before anything is made. Options out of range are
     /// left to the core's checks, which name them.
-    fn check_memory(device: &wgpu::Device, scene: &Scene, options: &RenderOptions) -> Result<()> {
+    fn check_memory(device: &wgpu::Device, scene: &Scene, options: &RenderOptions, antialias: u32) -> Result<()> {
         if options.validate().is_err() || Core::supports(scene, options.scattering_method()).is_err() {
             return Ok(());
         }
         let geometry = Core::scene_geometry(scene);
-        crate::core::budget::check(&device.limits(), scene, options, geometry, Some(options.size))
+        crate::core::budget::check(&device.limits(), scene, options, geometry, Some((options.size, antialias)))
     }
 
     /// Checks that a `size` image fits `ctx`'s device, before anything is created: each side

@@ -145,12 +145,22 @@ pub(crate) fn geometry_bytes<'a>(objects: impl IntoIterator<Item = (&'a Arc<Mesh
     meshes + casters + lists + 2 * 256 * slots + 4096 * (12 + 16)
 }
 
-/// The harness's (the [`crate::Renderer`]'s) own allocations at `size`: its tone map's HDR and
-/// LDR targets and the read-back of the HDR one (a staging buffer and the copy in memory).
-pub(crate) fn harness(size: [u32; 2]) -> (Vec<PlannedTexture>, Vec<(&'static str, u64)>) {
+/// The harness's (the [`crate::Renderer`]'s) own allocations at `size` with `antialias` samples
+/// per pixel side: its tone map's HDR and LDR targets, the read-back of the HDR one (a staging
+/// buffer and the copy in memory) and, antialiased, the samples' targets and the edges' buffers.
+pub(crate) fn harness(size: [u32; 2], antialias: u32) -> (Vec<PlannedTexture>, Vec<(&'static str, u64)>) {
     let target = |what, texel_bytes| PlannedTexture { what, size, layers: 1, mips: 1, texel_bytes, copies: 1 };
     let padded = (size[0] as u64 * 16).div_ceil(256) * 256 * size[1] as u64;
-    (vec![target("tone map HDR", 16), target("tone map LDR", 4)], vec![("HDR read-back", 2 * padded)])
+    let mut textures = vec![target("tone map HDR", 16), target("tone map LDR", 4)];
+    let mut buffers = vec![("HDR read-back", 2 * padded)];
+    if antialias > 1 {
+        let samples = [size[0] * antialias, size[1] * antialias];
+        let sampled =
+            |what, texel_bytes| PlannedTexture { what, size: samples, layers: 1, mips: 1, texel_bytes, copies: 1 };
+        textures.extend([sampled("antialias samples (Ls, ds)", 16), sampled("antialias samples depth", 4)]);
+        buffers.push(("antialias spans and corrections", size[0] as u64 * size[1] as u64 * (8 + 16)));
+    }
+    (textures, buffers)
 }
 
 /// The estimate for a light of `kind` with a `map`² shadow map and `options` (its image size
@@ -318,15 +328,15 @@ pub(crate) fn check(
     scene: &Scene,
     options: &RenderOptions,
     geometry: u64,
-    harness_at: Option<[u32; 2]>,
+    harness_at: Option<([u32; 2], u32)>,
 ) -> Result<()> {
     let lights: Vec<&crate::scene::Light> = scene.lights.iter().map(|l| &l.light).collect();
     let map = lights.iter().map(|l| l.shadow_map_size).max().unwrap_or(*SHADOW_MAP_SIZES.start());
     let of = |cap: u32| {
         let at: Vec<_> = lights.iter().map(|l| (l.kind.clone(), l.shadow_map_size.min(cap), l.volumetric)).collect();
         let mut e = estimate(&at, options, geometry);
-        if let Some(size) = harness_at {
-            let (t, b) = harness(size);
+        if let Some((size, antialias)) = harness_at {
+            let (t, b) = harness(size, antialias);
             e.textures.extend(t);
             e.buffers.extend(b);
         }
@@ -465,16 +475,21 @@ mod tests {
             .expect("GPU tests need an adapter and do not skip (CI installs lavapipe)");
         for light in lights() {
             let scene = scene(light);
-            for options in options() {
+            // The harness's antialiased targets too (`Renderer::with_antialias`).
+            let antialiased =
+                [(RenderOptions::new(SIZE, Method::Analytic), 4), (RenderOptions::new(SIZE, Method::Naive), 2)];
+            for (options, antialias) in options().into_iter().map(|o| (o, 1)).chain(antialiased) {
                 if Core::supports(&scene, options.scattering_method()).is_err() {
                     continue;
                 }
                 let what = format!(
-                    "{:?} {:?} base {:?} {:?}",
+                    "{:?} {:?} base {:?} {:?} antialias {antialias}",
                     scene.lights[0].light.kind, options.method, options.base, options.mask
                 );
                 let before = allocated(&ctx);
-                let mut r = Renderer::new(&ctx, &scene, options).unwrap_or_else(|e| panic!("{what}: {e}"));
+                let mut r = Renderer::new(&ctx, &scene, options)
+                    .and_then(|r| r.with_antialias(&ctx.device, &ctx.queue, &scene, antialias))
+                    .unwrap_or_else(|e| panic!("{what}: {e}"));
                 for k in 0..3 {
                     r.render(&ctx, &scene, k).unwrap();
                 }
@@ -486,7 +501,7 @@ mod tests {
                     &options,
                     Core::scene_geometry(&scene),
                 );
-                let (t, b) = harness(options.size);
+                let (t, b) = harness(options.size, antialias);
                 e.textures.extend(t);
                 e.buffers.extend(b);
                 let ratio = used as f64 / e.total() as f64;
@@ -544,17 +559,18 @@ mod tests {
         // Within the limits, over the budget: the estimate, the budget and what fits.
         for (method, largest) in [(Method::Naive, "at most 5"), (Method::Analytic, "at most 4")] {
             let options = RenderOptions::new([480, 270], method);
-            let m = check(&limits, &point(8192), &options, geometry, Some([480, 270])).unwrap_err().to_string();
+            let m = check(&limits, &point(8192), &options, geometry, Some(([480, 270], 1))).unwrap_err().to_string();
             for needle in ["GPU memory", "shadow map", "671.1 MB (640 MiB)", "memory_budget", largest] {
                 assert!(m.contains(needle), "{method:?}: «{m}» does not say «{needle}»");
             }
         }
         // The size it names fits, one more does not.
-        let m = check(&limits, &point(8192), &adaptive_analytic, geometry, Some([480, 270])).unwrap_err().to_string();
+        let m =
+            check(&limits, &point(8192), &adaptive_analytic, geometry, Some(([480, 270], 1))).unwrap_err().to_string();
         let n: u32 =
             m.split("at most ").nth(1).unwrap().split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap();
-        assert!(check(&limits, &point(n), &adaptive_analytic, geometry, Some([480, 270])).is_ok());
-        assert!(check(&limits, &point(n + 1), &adaptive_analytic, geometry, Some([480, 270])).is_err());
+        assert!(check(&limits, &point(n), &adaptive_analytic, geometry, Some(([480, 270], 1))).is_ok());
+        assert!(check(&limits, &point(n + 1), &adaptive_analytic, geometry, Some(([480, 270], 1))).is_err());
         // A larger budget takes it.
         let big = RenderOptions { memory_budget: 16 << 30, ..RenderOptions::new([480, 270], Method::Analytic) };
         assert!(check(&limits, &point(8192), &big, geometry, None).is_ok());

@@ -473,7 +473,9 @@ impl Core {
         }
         // The harness's tone map (a host composites into its own target, after the read-backs).
         if let Output::Harness(harness) = output {
-            harness.record_output(encoder, camera, timer);
+            let volumetric: Vec<&FrameResources> =
+                self.lights.iter().flatten().filter(|l| l.scattering.is_some()).map(|l| &l.frame).collect();
+            harness.record_output(encoder, camera, &volumetric, timer);
         }
         timer.resolve(encoder, slot.and_then(|k| self.readbacks.timestamps(k)))
     }

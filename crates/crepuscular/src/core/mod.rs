@@ -152,8 +152,15 @@ pub(crate) trait Harness {
     );
 
     /// Its output pass, after the scattering and the upsample (reading the `(Ls, ds)` target and
-    /// `Lsctr` it was built with).
-    fn record_output(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources, timer: &mut PassTimer);
+    /// `Lsctr` it was built with); `volumetric`: the frames of the lights that scatter, in slot
+    /// order.
+    fn record_output(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        camera: &FrameResources,
+        volumetric: &[&FrameResources],
+        timer: &mut PassTimer,
+    );
 }
 
 /// Where a frame's `ds` comes from.

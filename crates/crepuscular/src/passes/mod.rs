@@ -1,6 +1,6 @@
 //! The GPU passes, one module each, in frame order (see `core.rs` for the sequence); each
-//! module is named after the profiler scope it records. All but [`surface`] and [`composite`]
-//! are the core's; those two are the harness's ([`crate::renderer`]), which a host never builds:
+//! module is named after the profiler scope it records. All but [`surface`], [`antialias`] and
+//! [`composite`] are the core's; those three are the harness's ([`crate::renderer`]), which a host never builds:
 //!
 //! 1. [`shadow_map`]: depth of the shadow casters from the light (spot: one perspective map;
 //!    point: six 90° faces).
@@ -20,7 +20,10 @@
 //!    hierarchy built after the shadow map), over every pixel, the tile list or the stencil;
 //!    at full or reduced resolution, then [`upsample`]d; or the engines' froxel grid
 //!    ([`froxel`]: inject, integrate, look up) into the same target.
-//! 6. [`composite`] (the harness's): `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding; on a
+//! 6. [`antialias`] (the harness's, when it antialiases): the surface pass at k×k samples per
+//!    pixel (after step 2), then the in-scattering over each depth edge's pixel area as a
+//!    correction to the centre's `Lsctr`, per light.
+//! 7. [`composite`] (the harness's): `Ls·e^{−σt·ds} + Lsctr`, tone mapping, sRGB encoding; on a
 //!    host's frame [`host`] blends `colour·e^{−σt·ds} + Lsctr` into the host's target instead.
 //!
 //! Shared pieces: [`frame`] (the per-frame uniform and its bind group, used by every pass after
@@ -31,6 +34,7 @@
 //! by the tests. The builders of textures, layouts and pipelines are in [`crate::gpu`].
 
 pub mod analytic;
+pub mod antialias;
 pub mod changed_texels;
 pub mod composite;
 pub mod compute;
@@ -85,6 +89,7 @@ pub fn all_shaders() -> Vec<Shader> {
         thesis_mask::SHADERS,
         upsample::SHADERS,
         composite::SHADERS,
+        antialias::SHADERS,
     ]
     .concat()
 }

@@ -80,10 +80,12 @@ impl SurfacePass {
     }
 
     /// Records the pass into `into` (the pair slot of `camera`'s parity), lit by each of
-    /// `lights` (their frames; none: black surfaces, `ds` still written).
+    /// `lights` (their frames; none: black surfaces, `ds` still written), timed as `label`.
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
+        label: &'static str,
         camera: &FrameResources,
         lights: &[&FrameResources],
         geometry: &SceneGeometry,
@@ -94,7 +96,7 @@ impl SurfacePass {
         let clear = wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: NO_SURFACE_DS as f64 };
         let color = targets::color(into.view.current(camera), wgpu::LoadOp::Clear(clear));
         let depth = targets::depth(&into.depth_view, wgpu::LoadOp::Clear(0.0));
-        let mut pass = targets::render_pass(encoder, "surface pass", &[color], depth, timer.render("surface"));
+        let mut pass = targets::render_pass(encoder, label, &[color], depth, timer.render(label));
         // Without a light the camera's uniform (zero intensity) shades the surfaces black.
         let first = lights.first().copied().unwrap_or(camera);
         pass.set_pipeline(&self.pipeline);
