@@ -33,7 +33,8 @@
 //!   builders the passes use are crate-private.
 //! - `passes` (crate-private): one module per GPU pass; `schedule` (crate-private): how the
 //!   adaptive method picks each frame's way by measured cost.
-//! - [`renderer`]: the harness, [`Renderer`]; the types a caller sets ([`RenderOptions`], [`Method`],
+//! - [`renderer`]: the harness, [`Renderer`] (with its anti-aliased edges,
+//!   [`Renderer::with_antialias`] up to [`renderer::MAX_ANTIALIAS`] samples per pixel side); the types a caller sets ([`RenderOptions`], [`Method`],
 //!   [`MaskKind`], [`Precision`], [`ScatterScale`], [`Reuse`], [`MaskedPass`], [`FroxelOptions`], [`ShadowFilter`]) are re-exported
 //!   here at the crate root.
 //! - [`volumetrics`]: the engine-facing handle API over the core, [`Volumetrics`] (below).
@@ -95,8 +96,8 @@
 //! }
 //! ```
 //!
-//! The CLI's [`Renderer`] (TOML scenes, its own surface pass and tone map, `--check`) is the
-//! harness over the same core.
+//! The CLI's [`Renderer`] (TOML scenes, its own surface pass, anti-aliasing and tone map,
+//! `--check`) is the harness over the same core.
 
 #![deny(missing_docs)]
 

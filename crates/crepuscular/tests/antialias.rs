@@ -6,7 +6,7 @@
 mod common;
 
 use crepuscular::gpu::GpuContext;
-use crepuscular::renderer::{Base, Method, RenderOptions, Renderer, MAX_ANTIALIAS};
+use crepuscular::renderer::{Method, RenderOptions, Renderer, MAX_ANTIALIAS};
 use crepuscular::scene::builtin::resolve_scene;
 use crepuscular::scene::file::load_scene;
 use crepuscular::scene::Scene;
@@ -82,9 +82,9 @@ fn thin_sky() -> Scene {
 fn antialiased_images_match_a_16x16_supersampled_render() {
     let ctx = common::gpu();
     let analytic = RenderOptions::new(SIZE, Method::Analytic);
-    let adaptive = RenderOptions { base: Base::Analytic, ..RenderOptions::new(SIZE, Method::Adaptive) };
     // (what, scene, options, frame, exact): `exact` for the methods without a march, whose
-    // image has no per-pixel jitter (see below).
+    // image has no per-pixel jitter (see below). Adaptive over analytic renders analytic's bits
+    // (tests/temporal_exact.rs) and the antialiasing is the harness's, after the scattering.
     let cases: Vec<(&str, Scene, RenderOptions, u32, bool)> = vec![
         ("dragon, analytic", resolve_scene("dragon").unwrap(), analytic, 45, true),
         ("dragon, hybrid", resolve_scene("dragon").unwrap(), RenderOptions::new(SIZE, Method::Hybrid), 45, false),
@@ -93,7 +93,6 @@ fn antialiased_images_match_a_16x16_supersampled_render() {
         ("hall-night, analytic", resolve_scene("hall-night").unwrap(), analytic, 45, true),
         ("thin-sky, analytic", thin_sky(), analytic, 0, true),
         ("thin-sky, naive", thin_sky(), RenderOptions::new(SIZE, Method::Naive), 0, false),
-        ("thin-sky, adaptive over analytic", thin_sky(), adaptive, 0, true),
     ];
     let mut failures = Vec::new();
     for (what, scene, options, frame, exact) in &cases {

@@ -101,6 +101,12 @@ pub struct BenchArgs {
     /// only.
     #[arg(long, value_name = "COUNTS")]
     pub lights: Option<String>,
+    /// Instead of the matrix: what anti-aliased edges cost at each of these comma-separated
+    /// samples per pixel side (1..=8; `render --aa`), per scene of --scenes, analytic: frame and
+    /// per-pass time (antialias.json, antialias.md); uses --scenes, --size, --frames, --warmup
+    /// and --out only.
+    #[arg(long, value_name = "FACTORS")]
+    pub antialias: Option<String>,
 }
 
 /// One benchmarked method: a [`Method`] and, for `adaptive`, its base method, mask and reused

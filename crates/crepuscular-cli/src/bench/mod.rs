@@ -18,6 +18,7 @@
 //!
 //! [`Renderer`]: crepuscular::renderer::Renderer
 
+mod antialias;
 mod args;
 mod chart;
 mod lights;
@@ -182,9 +183,64 @@ fn run_lights(args: BenchArgs, counts: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The names `bench --antialias` writes.
+fn antialias_owns(name: &str) -> bool {
+    matches!(name, "antialias.json" | "antialias.md")
+}
+
+/// `bench --antialias` (see [`antialias`]).
+fn run_antialias(args: BenchArgs, factors: &str) -> anyhow::Result<()> {
+    let size = crate::render::parse_size(&args.size)?;
+    let factors: Vec<u32> = factors
+        .split(',')
+        .map(|c| {
+            let k: u32 = c.trim().parse().map_err(|_| anyhow::anyhow!("--antialias: «{c}» is not a number"))?;
+            if !(1..=crepuscular::renderer::MAX_ANTIALIAS).contains(&k) {
+                anyhow::bail!("--antialias: {k} samples per side; 1 to {}", crepuscular::renderer::MAX_ANTIALIAS);
+            }
+            Ok(k)
+        })
+        .collect::<anyhow::Result<_>>()?;
+    if args.frames == 0 {
+        anyhow::bail!("--frames must be at least 1");
+    }
+    let scenes = args::resolve_scenes(args.scenes.as_deref())?;
+    let ctx = GpuContext::new(ContextOptions::default())?;
+    Renderer::check_size(&ctx, size)?;
+    let mut out = OutputDir::open(&args.out, antialias_owns)?;
+    out.clean()?;
+    note!(
+        "bench --antialias: {:?} samples per side, {} scenes at {}x{}, {} frames each after {} warm-up, on {} ({})",
+        factors,
+        scenes.len(),
+        size[0],
+        size[1],
+        args.frames,
+        args.warmup,
+        ctx.adapter.name,
+        ctx.adapter.backend
+    );
+    let bar = frames_bar(antialias::total_frames(scenes.len(), &factors, args.warmup, args.frames));
+    let started = Instant::now();
+    let run = antialias::run(&ctx, &scenes, &factors, size, args.warmup, args.frames, &bar)?;
+    bar.finish_and_clear();
+    out.keep();
+    let dir = out.path().to_path_buf();
+    antialias::write(&dir, &run)?;
+    note!(
+        "bench --antialias: {:.1} s; wrote antialias.json, antialias.md to {}",
+        started.elapsed().as_secs_f64(),
+        shown_path(&dir)
+    );
+    Ok(())
+}
+
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     if args.pareto {
         return run_pareto(args);
+    }
+    if let Some(factors) = args.antialias.clone() {
+        return run_antialias(args, &factors);
     }
     if let Some(counts) = args.lights.clone() {
         return run_lights(args, &counts);

@@ -40,6 +40,7 @@ struct Build {
     spot: bool,
     shadow_map_size: u32,
     options: RenderOptions,
+    antialias: u32,
 }
 
 pub struct Engine {
@@ -100,20 +101,30 @@ impl Engine {
         self.renderer.is_some()
     }
 
-    /// Makes the renderer fit `scene` (`scene_id` changes whenever its objects do) and
-    /// `options`, rebuilding it only when needed. On an error the previous renderer stays.
-    pub fn prepare(&mut self, scene: &Scene, scene_id: u64, options: RenderOptions) -> Result<bool, String> {
+    /// Makes the renderer fit `scene` (`scene_id` changes whenever its objects do), `options`
+    /// and `antialias` (surface samples per pixel side), rebuilding it only when needed. On an
+    /// error the previous renderer stays.
+    pub fn prepare(
+        &mut self,
+        scene: &Scene,
+        scene_id: u64,
+        options: RenderOptions,
+        antialias: u32,
+    ) -> Result<bool, String> {
         let build = Build {
             scene_id,
             spot: matches!(scene.lights[0].light.kind, LightKind::Spot { .. }),
             shadow_map_size: scene.lights[0].light.shadow_map_size,
             options,
+            antialias,
         };
         if self.built.as_ref() == Some(&build) && self.renderer.is_some() {
             return Ok(false);
         }
         Renderer::check_size(&self.ctx, options.size).map_err(message)?;
-        let renderer = Renderer::new(&self.ctx, scene, options).map_err(message)?;
+        let renderer = Renderer::new(&self.ctx, scene, options)
+            .and_then(|r| r.with_antialias(&self.ctx.device, &self.ctx.queue, scene, antialias))
+            .map_err(message)?;
         self.renderer = Some(renderer);
         self.built = Some(build);
         Ok(true)

@@ -98,6 +98,10 @@ pub struct ViewArgs {
     pub size: Option<String>,
     #[command(flatten)]
     pub options: RenderOptionArgs,
+    /// Anti-aliasing: K×K surface samples per pixel (1 to 8; 1: off), the in-scattering averaged
+    /// over each depth edge's pixel area (as `render --aa`). Changeable in the window.
+    #[arg(long, default_value_t = 1, value_name = "K", allow_negative_numbers = true)]
+    pub aa: u32,
     /// First frame index shown.
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub start: u32,

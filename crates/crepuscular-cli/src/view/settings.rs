@@ -28,11 +28,14 @@ pub struct Options {
     pub shadow_filter: Option<ShadowFilter>,
     /// GPU memory budget (bytes; command line only).
     pub memory_budget: u64,
+    /// Surface samples per pixel side (`Renderer::with_antialias`; 1: off).
+    pub antialias: u32,
 }
 
 impl Options {
-    /// The panel's values for `options` (the quality settings are scene values here).
-    pub fn of(options: &RenderOptions) -> Self {
+    /// The panel's values for `options` at `antialias` samples per pixel side (the quality
+    /// settings are scene values here).
+    pub fn of(options: &RenderOptions, antialias: u32) -> Self {
         Self {
             method: options.method,
             base: options.base,
@@ -46,6 +49,7 @@ impl Options {
             froxel: options.froxel,
             shadow_filter: options.shadow_filter,
             memory_budget: options.memory_budget,
+            antialias,
         }
     }
 
@@ -79,6 +83,13 @@ impl Options {
         }
         if self.reuse == Some(0) {
             return Err("the reused frame number must be at least 1".into());
+        }
+        if !(1..=crepuscular::renderer::MAX_ANTIALIAS).contains(&self.antialias) {
+            return Err(format!(
+                "anti-aliasing must be 1 to {} samples per pixel side, not {}",
+                crepuscular::renderer::MAX_ANTIALIAS,
+                self.antialias
+            ));
         }
         if !(0.0..=2.0).contains(&self.fallback) {
             return Err(format!("the fallback coverage must be in [0, 2], not {}", self.fallback));
@@ -268,6 +279,7 @@ mod tests {
             froxel: crepuscular::FroxelOptions::default(),
             shadow_filter: None,
             memory_budget: crepuscular::DEFAULT_MEMORY_BUDGET,
+            antialias: 1,
         };
         assert!(o.check().unwrap_err().contains("scatter scale"));
         assert!(Options { scatter_scale: 2, ..o }.check().unwrap_err().contains("at least 1"));

@@ -325,6 +325,14 @@ fn settings_panel(ui: &mut egui::Ui, m: &mut Model, actions: &mut Vec<Action>) {
             }
         });
         ui.end_row();
+        ui.label("anti-aliasing k×k");
+        ui.horizontal(|ui| {
+            ui.radio_value(&mut o.antialias, 1, "off");
+            for k in [2, 4, 8] {
+                ui.radio_value(&mut o.antialias, k, k.to_string());
+            }
+        });
+        ui.end_row();
         ui.label("shadow filter");
         let name = o.shadow_filter.map(|f| f.name()).unwrap_or("method's own");
         egui::ComboBox::from_id_salt("shadow filter").selected_text(name).show_ui(ui, |ui| {

@@ -8,8 +8,9 @@
 //! six passes under one label). Without `TIMESTAMP_QUERY` every request returns `None` and
 //! there are no times.
 
-/// Most timestamped passes per frame.
-const CAPACITY: u32 = 256;
+/// Most timestamped passes per frame (hall-night's eight lights, six faces each for its point
+/// lamps and a depth hierarchy each, past 256 with anti-aliasing: the last passes went untimed).
+const CAPACITY: u32 = 1024;
 
 /// Timestamp queries of one frame's passes.
 pub struct PassTimer {

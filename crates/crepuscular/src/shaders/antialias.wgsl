@@ -35,6 +35,8 @@
 // smooth surface's distance is linear in the sample's offset to first order, so its samples'
 // mean end is the centre's and mean_s C(e_s) − C(e_c) is second order in the spread.
 const EDGE_SPREAD: f32 = 0.02;
+// The most cells an edge pixel's span is marched in.
+const SPAN_SAMPLES: f32 = 256.0;
 // The largest supersampling factor k (samples per pixel side; passes/antialias.rs MAX_FACTOR).
 const MAX_SAMPLES: u32 = 64u;
 
@@ -239,8 +241,9 @@ fn edges(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         ends[j] = e;
     }
-    // The naive method's sampling of the span: the frame's march step, at most its sample bound.
-    let n = u32(clamp(ceil((span.y - span.x) / frame.march.x), 1.0, frame.march.y));
+    // The naive method's sampling of the span: the frame's march step, at most its sample bound
+    // and SPAN_SAMPLES (a sky edge's span runs to SKY_OPTICAL_DEPTH).
+    let n = u32(clamp(ceil((span.y - span.x) / frame.march.x), 1.0, min(frame.march.y, SPAN_SAMPLES)));
     let dx = (span.y - span.x) / f32(n);
     var sum = vec3<f32>(0.0);
     // ends[0..passed) end before the current cell.

@@ -61,7 +61,7 @@ impl App {
         }
         let result = m.options.check().and_then(|()| {
             let scene = m.frame_scene();
-            open.engine.prepare(&scene, m.scene_id, m.options.render_options(m.size))
+            open.engine.prepare(&scene, m.scene_id, m.options.render_options(m.size), m.options.antialias)
         });
         match result {
             Ok(_) => {

@@ -22,7 +22,7 @@ impl App {
                 let mut s = values.apply(&scene);
                 s.camera = if reload { self.model.camera.camera.clone() } else { scene.camera.clone() };
                 let options = self.model.good_options.render_options(self.model.size);
-                open.engine.prepare(&s, self.model.scene_id + 1, options)?;
+                open.engine.prepare(&s, self.model.scene_id + 1, options, self.model.good_options.antialias)?;
             }
             Ok(scene)
         })();

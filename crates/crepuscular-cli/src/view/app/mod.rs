@@ -263,7 +263,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         Some("scene") => base.camera.size,
         Some(s) => crate::render::parse_size(s)?,
     };
-    let options = Options::of(&args.options.to_options(size, args.method.method()));
+    let options = Options::of(&args.options.to_options(size, args.method.method()), args.aa);
     let steps = match (&args.script, args.frames) {
         (Some(path), _) => {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading script {}", shown_path(path)))?;
