@@ -19,7 +19,8 @@ use indicatif::ProgressBar;
 use serde::Serialize;
 
 /// The passes that antialiasing adds or changes, by their labels in the frame statistics.
-pub(super) const PASSES: [&str; 6] = ["surface", "surface samples", "edge classify", "edge scatter", "glow", "composite"];
+pub(super) const PASSES: [&str; 6] =
+    ["surface", "surface samples", "edge classify", "edge scatter", "glow", "composite"];
 
 /// One scene at one factor.
 #[derive(Serialize)]
@@ -126,7 +127,10 @@ pub(super) fn markdown(run: &AntialiasRun) -> String {
     }
     md.push_str(&format!("\n|---|---|---|---|{}\n", "---|".repeat(PASSES.len())));
     for r in &run.results {
-        md.push_str(&format!("| {} | {}×{} | {:.1} | {:.2} |", r.scene, r.factor, r.factor, r.frame_ms_median, r.vs_first));
+        md.push_str(&format!(
+            "| {} | {}×{} | {:.1} | {:.2} |",
+            r.scene, r.factor, r.factor, r.frame_ms_median, r.vs_first
+        ));
         for (_, ms) in &r.passes_ms {
             md.push_str(&ms.map_or(" – |".to_string(), |ms| format!(" {ms:.1} |")));
         }
