@@ -126,6 +126,5 @@ pub use options::{
     RenderOptions, Reuse, ScatterScale, ShadowFilter, DEFAULT_BASE, DEFAULT_FALLBACK_COVERAGE, DEFAULT_MEMORY_BUDGET,
     DEFAULT_METHOD, DEFAULT_RAYMARCH_STEPS, TILE,
 };
-pub use passes::shadow_volumes::NONE_FRONT;
 pub use renderer::{FrameTiming, HostDepth, HostView, Renderer};
 pub use volumetrics::{LightId, MeshId, ObjectFlags, ObjectId, Settings, Volumetrics};

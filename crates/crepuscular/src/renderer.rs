@@ -474,7 +474,8 @@ impl Renderer {
         self.core.read_scatter(ctx)
     }
 
-    /// `(d_front, d_back)` per pixel of the last frame (hybrid and adaptive only).
+    /// `(d_front, d_back)` per pixel of the last frame (hybrid and adaptive only); `d_front` is
+    /// infinite where no shadow polygon covers the pixel (`d_back` 0 there).
     pub fn read_shadow_distances(&self, ctx: &GpuContext) -> Result<Option<(Vec<f32>, Vec<f32>)>> {
         self.core.read_shadow_distances(ctx)
     }

@@ -16,7 +16,6 @@ use crepuscular::gpu::{readback, GpuContext};
 use crepuscular::renderer::{FrameTiming, RenderOptions, Renderer};
 use crepuscular::scene::{LightKind, Scene};
 use crepuscular::MaskTile;
-use crepuscular::NONE_FRONT;
 
 use super::View;
 
@@ -285,7 +284,7 @@ pub fn false_colour(t: f32) -> [u8; 4] {
 /// `d_front` or `d_back` in false colour on one scale (the largest distance of either);
 /// black where no shadow polygon covers the pixel.
 pub fn distances_image(front: &[f32], back: &[f32], show_front: bool) -> Vec<[u8; 4]> {
-    let covered = |f: f32, b: f32| f < NONE_FRONT && b > 0.0 && f.is_finite() && b.is_finite();
+    let covered = |f: f32, b: f32| f.is_finite() && b > 0.0 && b.is_finite();
     let max =
         front.iter().zip(back).filter(|(f, b)| covered(**f, **b)).map(|(_, b)| *b).fold(0.0f32, f32::max).max(1e-6);
     front
@@ -338,7 +337,7 @@ mod tests {
 
     #[test]
     fn uncovered_pixels_are_black_and_the_scale_is_shared() {
-        let front = [NONE_FRONT, 1.0, 2.0];
+        let front = [f32::INFINITY, 1.0, 2.0];
         let back = [0.0, 4.0, 2.0];
         let f = distances_image(&front, &back, true);
         assert_eq!(f[0], [0, 0, 0, 255]);

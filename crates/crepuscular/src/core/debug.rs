@@ -39,13 +39,18 @@ impl Core {
     }
 
     /// `(d_front, d_back)` per pixel of the last frame (hybrid and adaptive only), the first
-    /// light's.
+    /// light's; `d_front` is infinite where no shadow polygon covers the pixel (`d_back` 0).
     pub fn read_shadow_distances(&self, ctx: &GpuContext) -> Result<Option<(Vec<f32>, Vec<f32>)>> {
         let l = self.light(None)?;
         let Some(volumes) = l.scattering.as_ref().and_then(|s| s.volumes.as_ref()) else { return Ok(None) };
         let f = readback::read_texture(ctx, volumes.front.current(&l.frame), 4)?;
         let b = readback::read_texture(ctx, volumes.back.current(&l.frame), 4)?;
-        Ok(Some((bytemuck::cast_slice(&f).to_vec(), bytemuck::cast_slice(&b).to_vec())))
+        // The GPU's sentinel for "no polygon" stays inside the crate.
+        let front = bytemuck::cast_slice::<u8, f32>(&f)
+            .iter()
+            .map(|&d| if d >= crate::passes::shadow_volumes::NONE_FRONT { f32::INFINITY } else { d })
+            .collect();
+        Ok(Some((front, bytemuck::cast_slice(&b).to_vec())))
     }
 
     /// The first face of the first light's shadow map of the last frame (depth per texel in

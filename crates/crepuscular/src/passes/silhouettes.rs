@@ -326,6 +326,6 @@ mod tests {
         assert_eq!(bits(&one_row.0), bits(&rows.0), "d_front");
         assert_eq!(bits(&one_row.1), bits(&rows.1), "d_back");
         // Not vacuous: the dragon's shadow covers some pixels.
-        assert!(one_row.0.iter().any(|&d| d < crate::passes::shadow_volumes::NONE_FRONT));
+        assert!(one_row.0.iter().any(|d| d.is_finite()));
     }
 }

@@ -34,17 +34,16 @@ use glam::{Mat4, Vec3};
 
 use crate::core::{Core, DsSource, HostView, Output, Poses};
 use crate::error::{Error, Result};
-use crate::options::{
-    Base, FrameStats, FrameTicket, MaskKind, MaskedPass, Method, Precision, RenderOptions, Reuse, ScatterScale,
-    ShadowFilter, DEFAULT_FALLBACK_COVERAGE, DEFAULT_MEMORY_BUDGET,
-};
+use crate::options::{FrameStats, FrameTicket, Method};
 use crate::passes::depth_resolve::DepthResolve;
 use crate::passes::geometry::ObjectDesc;
 use crate::scene::{Camera, Light, Medium, Mesh, RenderSettings, Scene, Timeline};
 use crate::slots::{Key, Miss, Slots};
 
 mod checks;
+mod settings;
 use checks::{check_host_textures, check_mesh, check_placement, check_target_format};
+pub use settings::Settings;
 
 /// A mesh added by [`Volumetrics::add_mesh`]: valid in the instance that made it until
 /// [`Volumetrics::remove_mesh`].
@@ -99,83 +98,6 @@ impl ObjectFlags {
 impl Default for ObjectFlags {
     fn default() -> Self {
         Self::CASTS_SHADOWS
-    }
-}
-
-/// How the in-scattering is computed (the [`RenderOptions`] a host sets; the image size comes
-/// from the host's view).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Settings {
-    /// Scattering method.
-    pub method: Method,
-    /// The adaptive method's base method.
-    pub base: Base,
-    /// Resolution of the scattering grid.
-    pub scatter_scale: ScatterScale,
-    /// Mask of the adaptive method.
-    pub mask: MaskKind,
-    /// Reused frame number `N` of the adaptive method.
-    pub reuse: Reuse,
-    /// Coverage above which the adaptive method recomputes everything (see
-    /// [`RenderOptions::fallback_coverage`]).
-    pub fallback_coverage: f64,
-    /// Precision of the exact mask; `None`: the cheapest, measured.
-    pub precision: Option<Precision>,
-    /// How the adaptive method runs its masked scattering.
-    pub masked_pass: MaskedPass,
-    /// Distance between ray-march samples (m).
-    pub march_step: f32,
-    /// Upper bound on samples per ray.
-    pub max_samples: u32,
-    /// The in-scattering's shadow-map filter; `None`: the method's own (see
-    /// [`RenderOptions::shadow_filter`]).
-    pub shadow_filter: Option<ShadowFilter>,
-    /// The GPU memory the passes and the objects' buffers may take (bytes; see
-    /// [`RenderOptions::memory_budget`], default [`DEFAULT_MEMORY_BUDGET`]).
-    pub memory_budget: u64,
-}
-
-impl Default for Settings {
-    /// The library's default method ([`crate::options::DEFAULT_METHOD`]: adaptive over
-    /// analytic) with the exact mask, `N = 3`, full resolution, a 5 cm march step (for a
-    /// marching base), at most 1024 samples (a scene file's defaults).
-    fn default() -> Self {
-        Self {
-            method: crate::options::DEFAULT_METHOD,
-            base: crate::options::DEFAULT_BASE,
-            scatter_scale: ScatterScale::Full,
-            mask: MaskKind::Exact,
-            reuse: Reuse::THESIS,
-            fallback_coverage: DEFAULT_FALLBACK_COVERAGE,
-            precision: None,
-            masked_pass: MaskedPass::Tiles,
-            march_step: 0.05,
-            max_samples: 1024,
-            shadow_filter: None,
-            memory_budget: DEFAULT_MEMORY_BUDGET,
-        }
-    }
-}
-
-impl Settings {
-    fn options(&self, size: [u32; 2]) -> RenderOptions {
-        RenderOptions {
-            size,
-            method: self.method,
-            base: self.base,
-            scatter_scale: self.scatter_scale,
-            mask: self.mask,
-            reuse: self.reuse,
-            fallback_coverage: self.fallback_coverage,
-            precision: self.precision,
-            masked_pass: self.masked_pass,
-            march_step: Some(self.march_step),
-            max_samples: Some(self.max_samples),
-            shadow_filter: self.shadow_filter,
-            memory_budget: self.memory_budget,
-            // The peers' knobs (raymarch steps, the froxel grid) at their defaults.
-            ..RenderOptions::new(size, self.method)
-        }
     }
 }
 
@@ -358,7 +280,7 @@ impl Volumetrics {
     }
 
     /// Removes an object, in place (see [`Self::add_object`]): the exact mask recomputes only
-    /// the pixels where it and its shadow were. (The thesis mask, [`MaskKind::Thesis`], cannot
+    /// the pixels where it and its shadow were. (The thesis mask, [`MaskKind::Thesis`](crate::MaskKind::Thesis), cannot
     /// draw a removed object at its previous pose: under it the next frame is a full recompute.)
     ///
     /// Refused: an unknown, removed or foreign object.
@@ -378,7 +300,7 @@ impl Volumetrics {
 
     /// The GPU memory (bytes) the passes at a viewport of `size` and the objects' buffers take
     /// with the current light and settings: the upper-bound estimate that
-    /// [`Settings::memory_budget`] is checked against (see [`RenderOptions::memory_budget`]).
+    /// [`Settings::memory_budget`] is checked against (see [`RenderOptions::memory_budget`](crate::RenderOptions::memory_budget)).
     pub fn memory_estimate(&self, size: [u32; 2]) -> u64 {
         let lights: Vec<_> =
             self.lights.iter().map(|(_, l)| (l.kind.clone(), l.shadow_map_size, l.volumetric)).collect();
