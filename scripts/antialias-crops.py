@@ -43,15 +43,8 @@ def main():
     one, best_aa = images[0], images[2]
     h, w = len(one), len(one[0])
     diff = [[sum(abs(p - q) for p, q in zip(one[y][x], best_aa[y][x])) for x in range(w)] for y in range(h)]
-    sat = [[0] * (w + 1) for _ in range(h + 1)]
-    for y in range(h):
-        run = 0
-        for x in range(w):
-            run += diff[y][x]
-            sat[y + 1][x + 1] = sat[y][x + 1] + run
     ww, wh = WINDOW
-    _, x0, y0 = max(((sat[y + wh][x + ww] - sat[y][x + ww] - sat[y + wh][x] + sat[y][x], x, y)
-                     for y in range(0, h - wh + 1, 2) for x in range(0, w - ww + 1, 2)))
+    x0, y0 = _crops.largest_window(diff, WINDOW, 2)
     out_w = len(images) * ww * ZOOM + (len(images) - 1) * GAP
     rows = [[(255, 255, 255)] * out_w for _ in range(wh * ZOOM)]
     for k, img in enumerate(images):

@@ -72,6 +72,22 @@ def write_png(path, rows):
     open(path, "wb").write(png)
 
 
+def largest_window(diff, window, stride):
+    """(x0, y0) of the window (w, h) of `diff` (rows of numbers) with the largest sum, on a grid of
+    `stride` pixels: a summed-area table, then every window."""
+    h, w = len(diff), len(diff[0])
+    sat = [[0] * (w + 1) for _ in range(h + 1)]
+    for y in range(h):
+        run = 0
+        for x in range(w):
+            run += diff[y][x]
+            sat[y + 1][x + 1] = sat[y][x + 1] + run
+    ww, wh = window
+    _, x0, y0 = max(((sat[y + wh][x + ww] - sat[y][x + ww] - sat[y + wh][x] + sat[y][x], x, y)
+                     for y in range(0, h - wh + 1, stride) for x in range(0, w - ww + 1, stride)))
+    return x0, y0
+
+
 def render(out, scene, frame, size, method, extra):
     subprocess.run(["./target/release/crepuscular", "render", "--scene", scene, "--method", method, "--start",
                     str(frame), "--frames", "1", "--size", size, "--out", out] + extra,
@@ -91,17 +107,8 @@ def main():
     bilinear = render(os.path.join(tmp, "bilinear"), scene, frame, size, "naive", ["--march-step", "0.02"])
     h, w = len(hard), len(hard[0])
     diff = [[sum(abs(p - q) for p, q in zip(hard[y][x], boxed[y][x])) for x in range(w)] for y in range(h)]
-    # Summed-area table, then the window with the largest summed difference.
-    sat = [[0] * (w + 1) for _ in range(h + 1)]
-    for y in range(h):
-        run = 0
-        for x in range(w):
-            run += diff[y][x]
-            sat[y + 1][x + 1] = sat[y][x + 1] + run
     ww, wh = WINDOW
-    best = max(((sat[y + wh][x + ww] - sat[y][x + ww] - sat[y + wh][x] + sat[y][x], x, y)
-                for y in range(0, h - wh + 1, 3) for x in range(0, w - ww + 1, 3)))
-    _, x0, y0 = best
+    x0, y0 = largest_window(diff, WINDOW, 3)
     out_w = 4 * ww * ZOOM + 3 * GAP
     rows = [[(255, 255, 255)] * out_w for _ in range(wh * ZOOM)]
     amplified = [[(min(255, 64 * d // 3),) * 3 for d in row] for row in diff]

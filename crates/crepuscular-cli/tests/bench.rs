@@ -341,3 +341,50 @@ fn a_method_a_scene_does_not_support_is_refused_before_any_cell_runs() {
     // Refused before the GPU is touched for a cell: well under a cell's set-up (seconds).
     eprintln!("refused in {:?}", started.elapsed());
 }
+
+#[test]
+fn antialias_writes_a_row_per_scene_and_factor_with_its_passes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("aa");
+    let output = crepuscular()
+        .args([
+            "bench",
+            "--antialias",
+            "1,2",
+            "--scenes",
+            "dragon",
+            "--size",
+            "64x36",
+            "--frames",
+            "2",
+            "--warmup",
+            "0",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("running crepuscular");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("antialias.json")).unwrap()).unwrap();
+    let rows = json["results"].as_array().unwrap();
+    assert_eq!(rows.len(), 2, "{json}");
+    assert_eq!((rows[0]["factor"].as_u64(), rows[1]["factor"].as_u64()), (Some(1), Some(2)));
+    assert_eq!(rows[0]["vs_first"], 1.0);
+    let pass = |row: &serde_json::Value, name: &str| {
+        row["passes_ms"].as_array().unwrap().iter().find(|p| p[0] == name).map(|p| p[1].clone()).unwrap()
+    };
+    // One sample records none of the antialiasing's passes; 2×2 records its samples' surface
+    // pass (where the adapter times passes at all: lavapipe does).
+    assert!(pass(&rows[0], "surface samples").is_null(), "{json}");
+    if pass(&rows[1], "surface").is_number() {
+        assert!(pass(&rows[1], "surface samples").is_number(), "{json}");
+    }
+    let md = std::fs::read_to_string(out.join("antialias.md")).unwrap();
+    assert!(md.contains("| dragon | 2×2 |"), "{md}");
+    // A factor out of range is refused before anything is written.
+    let bad = crepuscular().args(["bench", "--antialias", "9", "--out"]).arg(dir.path().join("bad")).output().unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--antialias: 9 samples per pixel side; 1 to 8"));
+    assert!(!dir.path().join("bad").exists());
+}

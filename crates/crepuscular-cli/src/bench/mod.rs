@@ -131,6 +131,55 @@ fn run_pareto(args: BenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The comma-separated numbers of `flag`'s `list`, each in `range` (`what` they count, for the
+/// error).
+fn numbers<T>(flag: &str, list: &str, range: std::ops::RangeInclusive<T>, what: &str) -> anyhow::Result<Vec<T>>
+where
+    T: std::str::FromStr + PartialOrd + std::fmt::Display,
+{
+    list.split(',')
+        .map(|c| {
+            let n: T =
+                c.trim().parse().map_err(|_| anyhow::anyhow!("{flag}: «{c}» is not a whole number of {what}"))?;
+            if !range.contains(&n) {
+                anyhow::bail!("{flag}: {n} {what}; {} to {} are allowed", range.start(), range.end());
+            }
+            Ok(n)
+        })
+        .collect()
+}
+
+/// A side run's set-up (`--lights`, `--antialias`): `--frames` checked, the context, `size`
+/// checked against it, the output directory locked and cleared of the names `owns` takes.
+fn side_run(args: &BenchArgs, size: [u32; 2], owns: fn(&str) -> bool) -> anyhow::Result<(GpuContext, OutputDir)> {
+    if args.frames == 0 {
+        anyhow::bail!("--frames must be at least 1");
+    }
+    let ctx = GpuContext::new(ContextOptions::default())?;
+    Renderer::check_size(&ctx, size)?;
+    let mut out = OutputDir::open(&args.out, owns)?;
+    out.clean()?;
+    Ok((ctx, out))
+}
+
+/// A side run's end: its bar cleared, its directory kept, `write` into it, and a line naming
+/// the `files` written.
+fn finish(
+    bar: indicatif::ProgressBar,
+    mut out: OutputDir,
+    started: Instant,
+    flag: &str,
+    files: &str,
+    write: impl FnOnce(&std::path::Path) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    bar.finish_and_clear();
+    out.keep();
+    let dir = out.path().to_path_buf();
+    write(&dir)?;
+    note!("bench {flag}: {:.1} s; wrote {files} to {}", started.elapsed().as_secs_f64(), shown_path(&dir));
+    Ok(())
+}
+
 /// The names `bench --lights` writes.
 fn lights_owns(name: &str) -> bool {
     matches!(name, "lights.json" | "lights.md" | "lights.png")
@@ -140,24 +189,8 @@ fn lights_owns(name: &str) -> bool {
 /// `bench --lights` (see [`lights`]).
 fn run_lights(args: BenchArgs, counts: &str) -> anyhow::Result<()> {
     let size = crate::render::parse_size(&args.size)?;
-    let counts: Vec<usize> = counts
-        .split(',')
-        .map(|c| {
-            let n: usize =
-                c.trim().parse().map_err(|_| anyhow::anyhow!("--lights: «{c}» is not a number of lights"))?;
-            if !(1..=lights::MAX_LAMPS).contains(&n) {
-                anyhow::bail!("--lights: {n} lights; the lamp street has 1 to {}", lights::MAX_LAMPS);
-            }
-            Ok(n)
-        })
-        .collect::<anyhow::Result<_>>()?;
-    if args.frames == 0 {
-        anyhow::bail!("--frames must be at least 1");
-    }
-    let ctx = GpuContext::new(ContextOptions::default())?;
-    Renderer::check_size(&ctx, size)?;
-    let mut out = OutputDir::open(&args.out, lights_owns)?;
-    out.clean()?;
+    let counts: Vec<usize> = numbers("--lights", counts, 1..=lights::MAX_LAMPS, "lights (the lamp street's)")?;
+    let (ctx, out) = side_run(&args, size, lights_owns)?;
     note!(
         "bench --lights: {:?} lights at {}x{}, {} frames each after {} warm-up, on {} ({})",
         counts,
@@ -171,16 +204,7 @@ fn run_lights(args: BenchArgs, counts: &str) -> anyhow::Result<()> {
     let bar = frames_bar(lights::total_frames(&counts, args.warmup, args.frames));
     let started = Instant::now();
     let run = lights::run(&ctx, &counts, size, args.warmup, args.frames, &bar)?;
-    bar.finish_and_clear();
-    out.keep();
-    let dir = out.path().to_path_buf();
-    lights::write(&dir, &run)?;
-    note!(
-        "bench --lights: {:.1} s; wrote lights.json, lights.md, lights.png to {}",
-        started.elapsed().as_secs_f64(),
-        shown_path(&dir)
-    );
-    Ok(())
+    finish(bar, out, started, "--lights", "lights.json, lights.md, lights.png", |dir| lights::write(dir, &run))
 }
 
 /// The names `bench --antialias` writes.
@@ -191,24 +215,10 @@ fn antialias_owns(name: &str) -> bool {
 /// `bench --antialias` (see [`antialias`]).
 fn run_antialias(args: BenchArgs, factors: &str) -> anyhow::Result<()> {
     let size = crate::render::parse_size(&args.size)?;
-    let factors: Vec<u32> = factors
-        .split(',')
-        .map(|c| {
-            let k: u32 = c.trim().parse().map_err(|_| anyhow::anyhow!("--antialias: «{c}» is not a number"))?;
-            if !(1..=crepuscular::renderer::MAX_ANTIALIAS).contains(&k) {
-                anyhow::bail!("--antialias: {k} samples per side; 1 to {}", crepuscular::renderer::MAX_ANTIALIAS);
-            }
-            Ok(k)
-        })
-        .collect::<anyhow::Result<_>>()?;
-    if args.frames == 0 {
-        anyhow::bail!("--frames must be at least 1");
-    }
+    let factors: Vec<u32> =
+        numbers("--antialias", factors, 1..=crepuscular::renderer::MAX_ANTIALIAS, "samples per pixel side")?;
     let scenes = args::resolve_scenes(args.scenes.as_deref())?;
-    let ctx = GpuContext::new(ContextOptions::default())?;
-    Renderer::check_size(&ctx, size)?;
-    let mut out = OutputDir::open(&args.out, antialias_owns)?;
-    out.clean()?;
+    let (ctx, out) = side_run(&args, size, antialias_owns)?;
     note!(
         "bench --antialias: {:?} samples per side, {} scenes at {}x{}, {} frames each after {} warm-up, on {} ({})",
         factors,
@@ -223,16 +233,7 @@ fn run_antialias(args: BenchArgs, factors: &str) -> anyhow::Result<()> {
     let bar = frames_bar(antialias::total_frames(scenes.len(), &factors, args.warmup, args.frames));
     let started = Instant::now();
     let run = antialias::run(&ctx, &scenes, &factors, size, args.warmup, args.frames, &bar)?;
-    bar.finish_and_clear();
-    out.keep();
-    let dir = out.path().to_path_buf();
-    antialias::write(&dir, &run)?;
-    note!(
-        "bench --antialias: {:.1} s; wrote antialias.json, antialias.md to {}",
-        started.elapsed().as_secs_f64(),
-        shown_path(&dir)
-    );
-    Ok(())
+    finish(bar, out, started, "--antialias", "antialias.json, antialias.md", |dir| antialias::write(dir, &run))
 }
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {

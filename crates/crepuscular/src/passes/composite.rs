@@ -17,6 +17,21 @@ const ANTIALIASED: Shader = Shader { defines: &["ANTIALIAS"], ..SHADER };
 #[cfg(test)]
 pub const SHADERS: &[Shader] = &[SHADER, ANTIALIASED];
 
+/// Formats of the two outputs.
+const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+const LDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+/// The two outputs at `size` and their views.
+fn outputs(
+    device: &wgpu::Device,
+    size: [u32; 2],
+) -> (wgpu::Texture, wgpu::Texture, wgpu::TextureView, wgpu::TextureView) {
+    let hdr = targets::storage_texture(device, "composite::hdr", size, HDR_FORMAT);
+    let ldr = targets::storage_texture(device, "composite::ldr", size, LDR_FORMAT);
+    let (hdr_view, ldr_view) = (hdr.create_view(&Default::default()), ldr.create_view(&Default::default()));
+    (hdr, ldr, hdr_view, ldr_view)
+}
+
 /// The composite pass and its two outputs.
 pub struct CompositePass {
     pipeline: wgpu::ComputePipeline,
@@ -37,11 +52,8 @@ impl CompositePass {
         lsctr: &wgpu::TextureView,
         size: [u32; 2],
     ) -> Self {
-        let (hdr_format, ldr_format) = (wgpu::TextureFormat::Rgba32Float, wgpu::TextureFormat::Rgba8Unorm);
-        let hdr = targets::storage_texture(device, "composite::hdr", size, hdr_format);
-        let ldr = targets::storage_texture(device, "composite::ldr", size, ldr_format);
-        let (hdr_view, ldr_view) = (hdr.create_view(&Default::default()), ldr.create_view(&Default::default()));
-        let outputs = [(&hdr_view, hdr_format), (&ldr_view, ldr_format)];
+        let (hdr, ldr, hdr_view, ldr_view) = outputs(device, size);
+        let outputs = [(&hdr_view, HDR_FORMAT), (&ldr_view, LDR_FORMAT)];
         let (layout, bind_group) =
             compute::texture_groups(device, "composite", surface, |k| vec![surface.slot(k), lsctr], &outputs);
         let groups: &[_] = &[&frame.layout, &layout];
@@ -58,15 +70,12 @@ impl CompositePass {
         lsctr: &wgpu::TextureView,
         size: [u32; 2],
     ) -> Self {
-        let (hdr_format, ldr_format) = (wgpu::TextureFormat::Rgba32Float, wgpu::TextureFormat::Rgba8Unorm);
-        let hdr = targets::storage_texture(device, "composite::hdr", size, hdr_format);
-        let ldr = targets::storage_texture(device, "composite::ldr", size, ldr_format);
-        let (hdr_view, ldr_view) = (hdr.create_view(&Default::default()), ldr.create_view(&Default::default()));
+        let (hdr, ldr, hdr_view, ldr_view) = outputs(device, size);
         let slots = [
             Slot::Texture,
             Slot::Texture,
-            Slot::Storage(hdr_format),
-            Slot::Storage(ldr_format),
+            Slot::Storage(HDR_FORMAT),
+            Slot::Storage(LDR_FORMAT),
             Slot::Buffer { read_only: true },
         ];
         let layout = pipeline::layout(device, "composite antialiased layout", wgpu::ShaderStages::COMPUTE, &slots);
