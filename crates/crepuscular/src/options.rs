@@ -460,7 +460,7 @@ impl RenderOptions {
         if method == Method::Analytic && filter == ShadowFilter::Bilinear {
             return Err(Error::InvalidOption(
                 "the analytic method integrates the hard or the box-filtered shadow map exactly; the bilinear \
-                 filter's weights are not integrable along a ray: take --shadow-filter hard or box"
+                 filter's weights are not integrable along a ray: set shadow_filter to hard or box"
                     .into(),
             ));
         }
@@ -473,7 +473,7 @@ impl RenderOptions {
                 None
             };
             if let Some(why) = refused {
-                return Err(Error::InvalidOption(format!("--shadow-filter {}: {why}", filter.name())));
+                return Err(Error::InvalidOption(format!("shadow_filter {}: {why}", filter.name())));
             }
         }
         // The scene file's ranges (scene/file/): a positive step (the sample bound caps the

@@ -457,7 +457,7 @@ fn shadow_filters_are_refused_where_they_are_not_built() {
     let e = refused(with(Method::Analytic, ShadowFilter::Bilinear));
     assert!(e.contains("bilinear filter's weights are not integrable"), "{e}");
     let e = refused(with(Method::Froxel, ShadowFilter::Box));
-    assert!(e.contains("--shadow-filter box: the froxel method"), "{e}");
+    assert!(e.contains("shadow_filter box: the froxel method"), "{e}");
     let e = refused(RenderOptions {
         masked_pass: crepuscular::MaskedPass::Stencil,
         ..with(Method::Adaptive, ShadowFilter::Hard)

@@ -98,7 +98,7 @@ fn bad_values_are_refused_by_name_and_the_next_frames_are_unchanged() {
     let bilinear = Settings { method: Method::Analytic, shadow_filter: Some(ShadowFilter::Bilinear), ..settings };
     refused("bilinear analytic", v.set_settings(bilinear), &["analytic", "bilinear filter", "not integrable"]);
     let froxel_box = Settings { method: Method::Froxel, shadow_filter: Some(ShadowFilter::Box), ..settings };
-    refused("box froxel", v.set_settings(froxel_box), &["--shadow-filter box", "froxel"]);
+    refused("box froxel", v.set_settings(froxel_box), &["shadow_filter box", "froxel"]);
 
     refused("zero width", v.resize([0, SIZE[1]]), &["viewport size", "got 0x72"]);
     refused("huge", v.resize([1 << 20, SIZE[1]]), &["viewport size", "max_texture_dimension_2d"]);
