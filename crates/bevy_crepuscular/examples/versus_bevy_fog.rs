@@ -40,7 +40,7 @@
 
 use std::f32::consts::PI;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -292,8 +292,7 @@ fn main() {
             if let Some(ms) = read_stamps(&mut app) {
                 gpu.push(ms);
             }
-            // Our statistics arrive a frame or more late: the newest, once the first moving
-            // frame's can have arrived.
+            // Our statistics arrive a frame or more late: the newest, once the first moving frame's can.
             if let (Fog::Ours(_), true) = (config.fog, f > 0) {
                 if let Some(stats) = app.world().resource::<CrepuscularStats>().get(camera) {
                     coverage.push(stats.coverage);
@@ -608,7 +607,8 @@ fn report(args: &Args, adapter: &str, configs: &[Config], results: &[Measured]) 
             if is_base { "(base)".into() } else { over(m.wall_ms, base_wall) },
         )?;
         let (w, h, px) = crop(&m.still, args.size, key);
-        crepuscular_png(&args.out.join(format!("crop-{light}-{}.png", slug(config.label))), w, h, &px)?;
+        let path = args.out.join(format!("crop-{light}-{}.png", slug(config.label)));
+        bevy_crepuscular::crepuscular::image::write_png(&path, w, h, &px)?;
         if !is_base && !is_reference {
             let cost = m.gpu_ms.zip(base_gpu).map(|(x, b)| x - b).or(m.wall_ms.zip(base_wall).map(|(x, b)| x - b));
             if let Some(cost) = cost {
@@ -624,11 +624,6 @@ fn report(args: &Args, adapter: &str, configs: &[Config], results: &[Measured]) 
         &format!("{}x{}, {adapter}", args.size[0], args.size[1]),
         &points,
     )?;
-    Ok(())
-}
-
-fn crepuscular_png(path: &Path, w: u32, h: u32, px: &[[u8; 4]]) -> anyhow::Result<()> {
-    bevy_crepuscular::crepuscular::image::write_png(path, w, h, px)?;
     Ok(())
 }
 
