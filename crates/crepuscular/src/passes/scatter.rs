@@ -53,9 +53,12 @@ const FRAGMENT: Shader = variant("masked scatter", true, &["HYBRID", "FRAGMENT"]
 #[cfg(test)]
 pub const SHADERS: &[Shader] = &[NAIVE[0], NAIVE[1], RAYMARCH[0], RAYMARCH[1], HYBRID[0], HYBRID[1], FRAGMENT];
 
-/// Uploads the `F/w` table as an `R32Float` texture (`u` along x, `w` along y).
+/// Uploads the `F/w` table as an `R32Float` texture (`u` along x, `w` along y). The table is
+/// computed once per process (the core's hybrid and analytic passes and the harness's
+/// anti-aliasing each upload it).
 pub fn f_table_texture(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::Texture {
-    let table = FTable::build(FTable::DEFAULT_NU, FTable::DEFAULT_NW, FTable::DEFAULT_U_MAX);
+    static TABLE: std::sync::OnceLock<FTable> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| FTable::build(FTable::DEFAULT_NU, FTable::DEFAULT_NW, FTable::DEFAULT_U_MAX));
     device.create_texture_with_data(
         queue,
         &wgpu::TextureDescriptor {
