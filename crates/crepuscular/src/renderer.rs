@@ -348,7 +348,9 @@ impl Renderer {
 
     /// [`Self::record`] with `ds` reconstructed from the host's depth buffer instead of our
     /// surface pass (whose `Ls` is then 0: the host has its colour, see
-    /// [`Self::composite_into`]). The exact mask stays bit-exact on this path.
+    /// [`Self::composite_into`]). The exact mask stays bit-exact on this path. Refused on an
+    /// antialiased renderer ([`Self::with_antialias`]): its samples are of our surface pass,
+    /// which the host's depth replaces.
     pub fn record_with_depth(
         &mut self,
         device: &wgpu::Device,
@@ -358,6 +360,13 @@ impl Renderer {
         index: u32,
         depth: &HostDepth<'_>,
     ) -> Result<FrameTicket> {
+        if self.own.antialias.is_some() {
+            return Err(crate::Error::InvalidOption(
+                "record_with_depth takes the host's depth in place of our surface pass, whose samples an \
+                 antialiased renderer averages: build it with antialias 1"
+                    .into(),
+            ));
+        }
         let ds = DsSource::Host { depth: depth.view, clip_from_view: depth.clip_from_view, view_from_world: None };
         self.core.record(
             device,

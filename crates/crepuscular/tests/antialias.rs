@@ -6,7 +6,7 @@
 mod common;
 
 use crepuscular::gpu::GpuContext;
-use crepuscular::renderer::{Method, RenderOptions, Renderer, MAX_ANTIALIAS};
+use crepuscular::renderer::{Method, RenderOptions, Renderer, CAMERA_NEAR, MAX_ANTIALIAS};
 use crepuscular::scene::builtin::resolve_scene;
 use crepuscular::scene::file::load_scene;
 use crepuscular::scene::Scene;
@@ -163,6 +163,14 @@ fn one_sample_is_the_plain_image_and_bad_factors_are_refused() {
         let e = r.with_antialias(&ctx.device, &ctx.queue, &scene, bad).err().expect("refused");
         assert!(e.to_string().contains("antialias must be in [1, 8]"), "{e}");
     }
+    // A host's depth replaces the surface pass whose samples it would average: refused.
+    let mut aa = render(&ctx, &scene, options, FACTOR, 0);
+    let depth = aa.depth_view().clone();
+    let host =
+        crepuscular::renderer::HostDepth { view: &depth, clip_from_view: scene.camera.clip_from_view(CAMERA_NEAR) };
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    let e = aa.record_with_depth(&ctx.device, &ctx.queue, &mut encoder, &scene, 0, &host).expect_err("refused");
+    assert!(e.to_string().contains("antialias 1"), "{e}");
     // The samples' targets count against the memory budget: 4096×4096 samples do not fit 64 MiB.
     let small = RenderOptions { memory_budget: 64 << 20, ..RenderOptions::new([512, 512], Method::Analytic) };
     let r = Renderer::new(&ctx, &scene, small).unwrap();
